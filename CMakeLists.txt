@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.20)
+project(crater VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CRATER_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CRATER_NATIVE "Tune for the build machine's CPU (-march=native)" OFF)
+
+# -ffp-contract=off: results must not depend on whether the compiler fuses multiply-adds.
+add_compile_options(-Wall -Wextra -pedantic -ffp-contract=off)
+set(CMAKE_C_FLAGS_RELEASE "-O2")
+if(CRATER_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(CRATER_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS C)
+pkg_check_modules(FYAML REQUIRED IMPORTED_TARGET libfyaml)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(EGL IMPORTED_TARGET egl)
+
+# Where the shaders are found: the source tree for a build-tree binary, and the installed
+# data directory for an installed one (src/render looks at both, plus $CRATER_SHADER_DIR).
+include(GNUInstallDirs)
+set(CRATER_SHADER_SOURCE_DIR "${CMAKE_SOURCE_DIR}/shaders")
+set(CRATER_SHADER_INSTALL_DIR "${CMAKE_INSTALL_FULL_DATADIR}/crater/shaders")
+
+add_subdirectory(src)
+
+enable_testing()
+add_subdirectory(tests)
+
+install(DIRECTORY shaders/ DESTINATION ${CMAKE_INSTALL_DATADIR}/crater/shaders)

@@ -1,0 +1,31 @@
+# Each folder of src/ is one module and one static library, so a module builds and tests on
+# its own; the crater executable (app/) links them all.
+function(crater_module name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.c)
+  add_library(crater_${name} STATIC ${sources})
+  target_include_directories(crater_${name} PUBLIC ${CMAKE_SOURCE_DIR}/src)
+endfunction()
+
+crater_module(util)
+target_link_libraries(crater_util PUBLIC m)
+
+crater_module(scene)
+target_link_libraries(crater_scene PUBLIC crater_util PkgConfig::FYAML)
+
+crater_module(engine)
+target_link_libraries(crater_engine PUBLIC crater_scene crater_util OpenMP::OpenMP_C m)
+
+crater_module(media)
+target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::AV PkgConfig::CAIRO)
+
+include(render/render.cmake OPTIONAL)
+
+file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
+add_executable(crater ${app_sources})
+target_link_libraries(crater PRIVATE crater_engine crater_media crater_scene crater_util)
+if(TARGET crater_render)
+  target_link_libraries(crater PRIVATE crater_render)
+  target_compile_definitions(crater PRIVATE CRATER_HAVE_RENDER=1)
+endif()
+target_compile_definitions(crater PRIVATE CRATER_VERSION="${PROJECT_VERSION}")
+install(TARGETS crater)

@@ -1,0 +1,63 @@
+/* Media files: PNG frames, MP4 movies, image comparison and VTK snapshots.
+ * Pixel buffers are 8-bit BGRA (bytes B,G,R,A in memory, which is Cairo's ARGB32 on little
+ * endian and what glReadPixels(GL_BGRA) gives), rows top-down with `stride` bytes per row
+ * unless a function says otherwise. */
+#ifndef CRATER_MEDIA_H
+#define CRATER_MEDIA_H
+
+#include <stdint.h>
+
+#include "media/snapshot.h"
+#include "util/util.h"
+
+/* ---- images ---- */
+typedef struct crater_image {
+  int width, height;
+  int stride;      /* bytes per row, >= 4 * width */
+  uint8_t *bgra;   /* (height x stride) */
+} crater_image;
+
+int crater_image_alloc(crater_image *img, int width, int height);
+void crater_image_free(crater_image *img);
+
+/* Writes an RGB (alpha dropped) or RGBA PNG atomically; fast settings (zlib level 1, SUB
+ * filter) unless `small` asks for the default compression. */
+int crater_png_write(const char *path, const crater_image *img, int keep_alpha, int small,
+                     crater_error *err);
+/* Reads any 8-bit PNG (gray, RGB, RGBA, palette) into a new BGRA image. */
+int crater_png_read(const char *path, crater_image *img, crater_error *err);
+
+/* ---- visual regression (crater imgdiff) ---- */
+typedef struct crater_imgdiff_result {
+  int64_t pixels, differing;  /* pixels compared; pixels whose max channel difference > threshold */
+  double fraction;            /* differing / pixels */
+  int max_difference;         /* largest channel difference seen (0..255) */
+} crater_imgdiff_result;
+/* Compares two images of the same size; a pixel differs when any channel differs by more than
+ * `threshold`. When diff is not NULL it receives an image showing where (a faded gray copy
+ * of a with the differing pixels in red). */
+int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
+                   crater_imgdiff_result *result, crater_image *diff, crater_error *err);
+
+/* ---- movies: H.264 (libx264) in MP4, yuv420p, BT.709, faststart ---- */
+typedef struct crater_movie crater_movie;
+/* width and height must be even. Written to a temporary and renamed on close. */
+crater_movie *crater_movie_open(const char *path, int width, int height, int fps,
+                                crater_error *err);
+/* Adds one BGRA frame (rows top-down). */
+int crater_movie_add_frame(crater_movie *m, const crater_image *frame, crater_error *err);
+/* Flushes the encoder, writes the trailer, renames into place; frees m even on error. */
+int crater_movie_close(crater_movie *m, crater_error *err);
+
+/* ---- VTK snapshots: XML PolyData (.vtp), appended raw binary, zlib-compressed, with a .pvd
+ * index, readable by ParaView and OVITO ---- */
+int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *err);
+/* Reads back what crater_vtp_write wrote (every field of crater_snapshot, including the
+ * step's metadata, which is stored as FieldData). */
+int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err);
+/* Writes the .pvd index (atomically) listing files[i] at times[i] (file names relative to
+ * the .pvd's folder). */
+int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
+                     crater_error *err);
+
+#endif

@@ -1,0 +1,33 @@
+#include "media/snapshot.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "util/util.h"
+
+void crater_snapshot_alloc(crater_snapshot *s, int64_t count) {
+  size_t n = (size_t)(count > 0 ? count : 0);
+  s->count = count;
+  s->id = crater_calloc(n, sizeof *s->id);
+  s->parent = crater_calloc(n, sizeof *s->parent);
+  s->generation = crater_calloc(n, sizeof *s->generation);
+  s->position = crater_calloc(3 * n, sizeof *s->position);
+  s->radius = crater_calloc(n, sizeof *s->radius);
+  s->velocity = crater_calloc(3 * n, sizeof *s->velocity);
+  s->stress = crater_calloc(n, sizeof *s->stress);
+  s->criticality = crater_calloc(n, sizeof *s->criticality);
+  s->displacement = crater_calloc(3 * n, sizeof *s->displacement);
+}
+
+void crater_snapshot_free(crater_snapshot *s) {
+  free(s->id);
+  free(s->parent);
+  free(s->generation);
+  free(s->position);
+  free(s->radius);
+  free(s->velocity);
+  free(s->stress);
+  free(s->criticality);
+  free(s->displacement);
+  memset(s, 0, sizeof *s);
+}

@@ -1,0 +1,63 @@
+/* Scene files (SPEC §2): YAML read with libfyaml, checked against the key table of
+ * scene/keys.h, overridden by --set, printed back as YAML that loads to the same scene. */
+#ifndef CRATER_SCENE_H
+#define CRATER_SCENE_H
+
+#include <stdint.h>
+
+#include "scene/keys.h"
+#include "util/util.h"
+
+#define CRATER_TEXT_MAX 4096
+
+#define CRATER_FIELD_REAL(f) double f;
+#define CRATER_FIELD_INT(f) int64_t f;
+#define CRATER_FIELD_BOOL(f) int f;
+#define CRATER_FIELD_TEXT(f) char f[CRATER_TEXT_MAX];
+#define CRATER_FIELD_PATH(f) char f[CRATER_TEXT_MAX];
+#define CRATER_FIELD_ENUM(f) int f;
+#define CRATER_SCENE_FIELD(f, path, type, dnum, dtext, lo, hi, unit, doc) CRATER_FIELD_##type(f)
+
+typedef struct crater_scene {
+  CRATER_SCENE_KEYS(CRATER_SCENE_FIELD)
+  /* where the scene came from, for messages and relative paths */
+  char source_path[CRATER_TEXT_MAX]; /* the scene file, or "" for defaults only */
+  char source_dir[CRATER_TEXT_MAX];  /* folder relative paths resolve against */
+} crater_scene;
+
+/* Every key at its default. */
+void crater_scene_defaults(crater_scene *scene);
+
+/* Reads a scene file over the defaults. On error returns -1 with err->code 2 and a message
+ * "FILE:LINE: KEY: what is wrong" (no line when the file cannot be read at all). */
+int crater_scene_load(crater_scene *scene, const char *path, crater_error *err);
+
+/* Applies one "section.key=value" override (the value is parsed as YAML scalar text);
+ * errors name the override: "--set KEY=VALUE: what is wrong". */
+int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *err);
+
+/* Cross-key checks after loading and overrides (for example snapshot_every a multiple of
+ * every, even frame sizes). */
+int crater_scene_validate(const crater_scene *scene, crater_error *err);
+
+/* Writes the fully resolved scene as YAML (every key, nested by section), loadable again. */
+int crater_scene_write_yaml(const crater_scene *scene, FILE *out);
+
+/* The README's key reference, as a Markdown table. */
+void crater_scene_write_markdown(FILE *out);
+
+/* Exact equality of every key (used by the bed cache and the run-directory guard). */
+int crater_scene_equal(const crater_scene *a, const crater_scene *b);
+
+/* ---- particles.file ---- */
+typedef struct crater_packing {
+  int64_t count;
+  double *x, *y, *z, *r;        /* (count) */
+  double *v;                    /* (count x 6): vx,vy,vz,wx,wy,wz; zeros when absent */
+} crater_packing;
+
+/* Reads a CSV packing; errors are "FILE:LINE: column C: what is wrong" with code 2. */
+int crater_packing_read_csv(crater_packing *p, const char *path, crater_error *err);
+void crater_packing_free(crater_packing *p);
+
+#endif

@@ -1,0 +1,77 @@
+/* Small shared pieces: error text, growable arrays, seeded random streams, wall clock,
+ * exact number printing and atomic file writes. Nothing here exits the process. */
+#ifndef CRATER_UTIL_H
+#define CRATER_UTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+/* ---- errors: the library returns text, the command line decides what to do ---- */
+typedef struct crater_error {
+  int code;        /* 0 none, 1 runtime failure, 2 bad input (mirrors the exit status) */
+  char msg[1024];
+} crater_error;
+
+/* Sets the message (printf-style) and code; returns -1 so callers can `return crater_fail(...)`. */
+int crater_fail(crater_error *err, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* ---- memory ---- */
+void *crater_alloc(size_t bytes);                 /* aborts only on out-of-memory */
+void *crater_realloc(void *p, size_t bytes);
+void *crater_calloc(size_t n, size_t size);
+char *crater_strdup(const char *s);
+
+/* ---- random streams: xoshiro256** seeded through splitmix64 ----
+ * Every consumer gets its own stream from (seed, stream id), so adding a consumer never
+ * shifts another's numbers. */
+typedef struct crater_rng { uint64_t s[4]; } crater_rng;
+enum { RNG_STREAM_PACKING = 1, RNG_STREAM_BREAKAGE = 2, RNG_STREAM_STRENGTH = 3 };
+void crater_rng_init(crater_rng *rng, uint64_t seed, uint64_t stream);
+uint64_t crater_rng_next(crater_rng *rng);
+double crater_rng_uniform(crater_rng *rng);       /* [0, 1) with 53 random bits */
+
+/* ---- time ---- */
+double crater_wall_seconds(void);                 /* monotonic */
+
+/* ---- numbers that read back exactly: the shortest %.{15,16,17}g that round-trips ---- */
+char *crater_fmt_double(char buf[32], double x);
+
+/* ---- atomic files: write to a temporary beside the target, then rename over it ---- */
+typedef struct crater_afile {
+  FILE *fp;
+  char path[4096];
+  char tmp[4096];
+} crater_afile;
+int crater_afile_open(crater_afile *f, const char *path, crater_error *err);
+int crater_afile_commit(crater_afile *f, crater_error *err); /* flush, fsync, rename */
+void crater_afile_abort(crater_afile *f);
+
+/* ---- paths ---- */
+int crater_mkdir_p(const char *path, crater_error *err);
+int crater_file_exists(const char *path);
+/* Joins dir and rel unless rel is absolute. */
+void crater_path_join(char *out, size_t n, const char *dir, const char *rel);
+/* Folder part of a path ("." when there is none). */
+void crater_path_dirname(char *out, size_t n, const char *path);
+
+/* ---- growable arrays of any type: CRATER_ARRAY(double) a = {0}; crater_array_push(a, x); ---- */
+#define CRATER_ARRAY(T) struct { T *data; size_t count, capacity; }
+#define crater_array_reserve(a, n)                                                        \
+  do {                                                                                    \
+    if ((n) > (a).capacity) {                                                             \
+      size_t cap_ = (a).capacity ? (a).capacity : 16;                                     \
+      while (cap_ < (n)) cap_ *= 2;                                                       \
+      (a).data = crater_realloc((a).data, cap_ * sizeof *(a).data);                      \
+      (a).capacity = cap_;                                                                \
+    }                                                                                     \
+  } while (0)
+#define crater_array_push(a, x)                                                           \
+  do {                                                                                    \
+    crater_array_reserve(a, (a).count + 1);                                               \
+    (a).data[(a).count++] = (x);                                                          \
+  } while (0)
+#define crater_array_free(a) do { free((a).data); (a).data = NULL; (a).count = (a).capacity = 0; } while (0)
+
+#endif

@@ -1,0 +1,25 @@
+# Every module keeps its tests in tests/<module>.cmake; crater_c_test() builds one C test
+# program (tests/NAME.c) and registers it with ctest.
+set(CRATER_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR})
+function(crater_c_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.c)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} m)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE CRATER_TEST_DATA="${CRATER_TEST_DATA}"
+                             CRATER_BINARY="$<TARGET_FILE:crater>")
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  if(T_TIMEOUT)
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
+  endif()
+  if(T_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+  endif()
+  add_dependencies(${name} crater)
+endfunction()
+
+file(GLOB module_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${module_tests})
+  include(${f})
+endforeach()
