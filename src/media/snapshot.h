@@ -1,7 +1,7 @@
 /* A snapshot is what an output step knows of the state, in plain arrays with no engine or GL
  * types: the VTK writer saves it, the VTK reader loads it back for `crater render`, and the
  * renderer draws it. Data flow of an output step: engine state -> crater_snapshot ->
- * {snapshots/*.vtp, renderer -> RGBA frame -> PNG, movie}. */
+ * {snapshots/NNN.vtp, renderer -> RGBA frame -> PNG, movie}. */
 #ifndef CRATER_SNAPSHOT_H
 #define CRATER_SNAPSHOT_H
 
