@@ -49,6 +49,24 @@ void crater_scene_write_markdown(FILE *out);
 /* Exact equality of every key (used by the bed cache and the run-directory guard). */
 int crater_scene_equal(const crater_scene *a, const crater_scene *b);
 
+/* ---- helpers for commands that take a scene (additive, scene module) ---- */
+
+/* Recognises "--set K=V" and "--set=K=V" at argv[*i]: returns 1 with *assignment pointing
+ * at "K=V" (and *i advanced past a separate value), 0 when argv[*i] is something else, -1
+ * with err code 2 when --set has no value. Collect the assignments while parsing the
+ * command line, then hand them to crater_scene_resolve(). */
+int crater_scene_arg_set(int argc, char **argv, int *i, const char **assignment,
+                         crater_error *err);
+
+/* What every command does with a scene: load PATH (NULL: defaults only), apply the
+ * "section.key=value" assignments in order, validate. */
+int crater_scene_resolve(crater_scene *scene, const char *path, int set_count,
+                         const char *const *sets, crater_error *err);
+
+/* The value of one key as the YAML writer prints it (for reports and study folders);
+ * -1 and "" for an unknown key. */
+int crater_scene_value_text(const crater_scene *scene, const char *key, char *out, size_t n);
+
 /* ---- particles.file ---- */
 typedef struct crater_packing {
   int64_t count;

@@ -1,0 +1,331 @@
+/* Reading scene YAML with libfyaml: a scene file (crater_scene_load) and the value of a
+ * --set override (crater_scene_set).
+ *
+ * libfyaml's own diagnostics are collected, never printed, so the first error comes back
+ * as one "FILE:LINE: ..." message like every other scene error. Duplicate keys are let
+ * through the parser and caught here, so the message can name the key and both lines.
+ * libfyaml counts lines from 0; messages count from 1. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <libfyaml.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "scene/scene_private.h"
+
+#define PATH_MAX_KEY 256
+
+/* A parser whose diagnostics are collected instead of written to stderr. */
+static struct fy_parser *quiet_parser(struct fy_diag **diag_out) {
+  struct fy_diag_cfg dcfg;
+  fy_diag_cfg_default(&dcfg);
+  dcfg.fp = NULL;
+  dcfg.output_fn = NULL;
+  dcfg.colorize = false;
+  struct fy_diag *diag = fy_diag_create(&dcfg);
+  if (!diag) return NULL;
+  fy_diag_set_collect_errors(diag, true);
+
+  struct fy_parse_cfg cfg;
+  memset(&cfg, 0, sizeof cfg);
+  cfg.flags = FYPCF_QUIET | FYPCF_ALLOW_DUPLICATE_KEYS | FYPCF_DEFAULT_VERSION_1_2 |
+              FYPCF_JSON_NONE;
+  cfg.diag = diag;
+  struct fy_parser *parser = fy_parser_create(&cfg);
+  if (!parser) {
+    fy_diag_destroy(diag);
+    return NULL;
+  }
+  *diag_out = diag;
+  return parser;
+}
+
+static void quiet_parser_destroy(struct fy_parser *parser, struct fy_diag *diag) {
+  fy_parser_destroy(parser);
+  fy_diag_destroy(diag);
+}
+
+/* The first collected error, or NULL. */
+static struct fy_diag_error *first_error(struct fy_diag *diag) {
+  void *iter = NULL;
+  struct fy_diag_error *e;
+  while ((e = fy_diag_errors_iterate(diag, &iter)))
+    if (e->type >= FYET_ERROR) return e;
+  return NULL;
+}
+
+/* 1-based line where a node starts, or fallback when libfyaml kept no token for it (an
+ * empty value) */
+static int node_line(struct fy_node *node, int fallback) {
+  if (!node) return fallback;
+  switch (fy_node_get_type(node)) {
+    case FYNT_SCALAR: {
+      struct fy_token *t = fy_node_get_scalar_token(node);
+      const struct fy_mark *m = t ? fy_token_start_mark(t) : NULL;
+      return m ? m->line + 1 : fallback;
+    }
+    case FYNT_MAPPING: {
+      void *iter = NULL;
+      struct fy_node_pair *pair = fy_node_mapping_iterate(node, &iter);
+      return pair ? node_line(fy_node_pair_key(pair), fallback) : fallback;
+    }
+    case FYNT_SEQUENCE: {
+      void *iter = NULL;
+      struct fy_node *item = fy_node_sequence_iterate(node, &iter);
+      return item ? node_line(item, fallback) : fallback;
+    }
+  }
+  return fallback;
+}
+
+static scene_value value_of(struct fy_node *node) {
+  scene_value v = {VALUE_NULL, "", 0, 0};
+  if (!node) return v;
+  switch (fy_node_get_type(node)) {
+    case FYNT_MAPPING: v.kind = VALUE_MAPPING; break;
+    case FYNT_SEQUENCE: v.kind = VALUE_SEQUENCE; break;
+    case FYNT_SCALAR: {
+      enum fy_node_style style = fy_node_get_style(node);
+      v.kind = VALUE_SCALAR;
+      v.text = fy_node_get_scalar(node, &v.len);
+      if (!v.text) v.text = "", v.len = 0;
+      v.quoted = style != FYNS_PLAIN;
+      /* an empty plain value ("key:") is YAML's null */
+      if (!v.quoted && v.len == 0) v.kind = VALUE_NULL;
+      break;
+    }
+  }
+  return v;
+}
+
+typedef struct load_context {
+  crater_scene *scene;
+  const char *file;
+  crater_error *err;
+} load_context;
+
+/* Reads one mapping level whose keys are below prefix ("" at the top). */
+static int load_mapping(load_context *c, struct fy_node *map, const char *prefix, int map_line) {
+  enum { SEEN_MAX = 128 };
+  struct { const char *text; size_t len; int line; } seen[SEEN_MAX];
+  int seen_count = 0;
+  void *iter = NULL;
+  struct fy_node_pair *pair;
+  while ((pair = fy_node_mapping_iterate(map, &iter))) {
+    struct fy_node *key_node = fy_node_pair_key(pair);
+    struct fy_node *value_node = fy_node_pair_value(pair);
+    int line = node_line(key_node, map_line);
+    if (!key_node || fy_node_get_type(key_node) != FYNT_SCALAR)
+      return crater_fail(c->err, 2, "%s:%d: %s%skeys must be plain names", c->file, line,
+                         prefix, prefix[0] ? ": " : "");
+    size_t key_len;
+    const char *key_text = fy_node_get_scalar(key_node, &key_len);
+    char path[PATH_MAX_KEY];
+    if (!key_text || key_len == 0 || key_len + strlen(prefix) + 2 > sizeof path)
+      return crater_fail(c->err, 2, "%s:%d: %s%sempty or overlong key", c->file, line, prefix,
+                         prefix[0] ? ": " : "");
+    snprintf(path, sizeof path, "%s%s%.*s", prefix, prefix[0] ? "." : "", (int)key_len, key_text);
+
+    for (int i = 0; i < seen_count; i++)
+      if (seen[i].len == key_len && !memcmp(seen[i].text, key_text, key_len))
+        return crater_fail(c->err, 2, "%s:%d: %s: duplicate key (first given on line %d)",
+                           c->file, line, path, seen[i].line);
+    if (seen_count < SEEN_MAX) {
+      seen[seen_count].text = key_text;
+      seen[seen_count].len = key_len;
+      seen[seen_count].line = line;
+      seen_count++;
+    }
+
+    /* "container.diameter: 3" written flat: the format nests sections, and a flat key
+     * would escape the duplicate check */
+    if (memchr(key_text, '.', key_len)) {
+      const char *dot = strrchr(path, '.');
+      if (scene_key_find(path, strlen(path)))
+        return crater_fail(c->err, 2, "%s:%d: %s: unknown key (sections nest: write %.*s: {%s: ...})",
+                           c->file, line, path, (int)(dot - path), path, dot + 1);
+      char hint[PATH_MAX_KEY + 32];
+      scene_suggest(path, hint, sizeof hint);
+      return crater_fail(c->err, 2, "%s:%d: %s: unknown key%s", c->file, line, path, hint);
+    }
+
+    const scene_key *k = scene_key_find(path, strlen(path));
+    if (k) {
+      char where[PATH_MAX_KEY + CRATER_TEXT_MAX];
+      scene_value v = value_of(value_node);
+      int value_line = v.kind == VALUE_SCALAR ? node_line(value_node, line) : line;
+      snprintf(where, sizeof where, "%s:%d: %s", c->file, value_line, path);
+      if (scene_assign(c->scene, k, &v, where, c->scene->source_dir, c->err) != 0) return -1;
+      continue;
+    }
+    if (scene_is_section(path, strlen(path))) {
+      scene_value v = value_of(value_node);
+      if (v.kind == VALUE_NULL) continue; /* "section:" with every key commented out */
+      if (v.kind != VALUE_MAPPING) {
+        char got[96];
+        if (v.kind == VALUE_SCALAR) scene_quote_for_message(v.text, v.len, got, sizeof got);
+        else snprintf(got, sizeof got, "a sequence");
+        return crater_fail(c->err, 2,
+                           "%s:%d: %s: is a section and needs a mapping of its keys "
+                           "(for example %s: {key: value}), got %s",
+                           c->file, line, path, path, got);
+      }
+      if (load_mapping(c, value_node, path, line) != 0) return -1;
+      continue;
+    }
+    char hint[PATH_MAX_KEY + 32];
+    scene_suggest(path, hint, sizeof hint);
+    return crater_fail(c->err, 2, "%s:%d: %s: unknown key%s", c->file, line, path, hint);
+  }
+  return 0;
+}
+
+/* The whole file in memory, so a missing or unreadable file gets the system's reason. */
+static char *read_file(const char *path, size_t *len, crater_error *err) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) {
+    crater_fail(err, 2, "%s: cannot read: %s", path, strerror(errno));
+    return NULL;
+  }
+  size_t cap = 4096, used = 0;
+  char *buf = crater_alloc(cap);
+  for (;;) {
+    size_t got = fread(buf + used, 1, cap - used, fp);
+    used += got;
+    if (used < cap) break;
+    cap *= 2;
+    buf = crater_realloc(buf, cap);
+  }
+  int failed = ferror(fp);
+  int saved = errno;
+  fclose(fp);
+  if (failed) {
+    free(buf);
+    crater_fail(err, 2, "%s: cannot read: %s", path, strerror(saved));
+    return NULL;
+  }
+  *len = used;
+  return buf;
+}
+
+static int yaml_error(crater_error *err, const char *file, struct fy_diag *diag, int fallback) {
+  struct fy_diag_error *e = first_error(diag);
+  if (!e) return crater_fail(err, 2, "%s:%d: YAML syntax error", file, fallback);
+  return crater_fail(err, 2, "%s:%d: YAML syntax error: %s", file, e->line + 1,
+                     e->msg ? e->msg : "invalid YAML");
+}
+
+int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) {
+  crater_scene_defaults(scene);
+  snprintf(scene->source_path, sizeof scene->source_path, "%s", path);
+  crater_path_dirname(scene->source_dir, sizeof scene->source_dir, path);
+  scene_file_stem(path, scene->name, sizeof scene->name);
+
+  size_t len = 0;
+  char *text = read_file(path, &len, err);
+  if (!text) return -1;
+
+  struct fy_diag *diag = NULL;
+  struct fy_parser *parser = quiet_parser(&diag);
+  if (!parser) {
+    free(text);
+    return crater_fail(err, 1, "%s: cannot start the YAML parser", path);
+  }
+  int status = 0;
+  struct fy_document *doc = NULL, *extra = NULL;
+  if (fy_parser_set_string(parser, text, len) != 0) {
+    status = crater_fail(err, 2, "%s: cannot read as YAML", path);
+    goto done;
+  }
+  doc = fy_parse_load_document(parser);
+  if (first_error(diag) || (doc && fy_document_resolve(doc) != 0)) {
+    status = yaml_error(err, path, diag, 1);
+    goto done;
+  }
+  if (!doc) goto done; /* empty (or comments only): every key at its default */
+
+  extra = fy_parse_load_document(parser);
+  if (extra || first_error(diag)) {
+    status = extra ? crater_fail(err, 2, "%s:%d: a scene file holds one YAML document, found a second",
+                                 path, node_line(fy_document_root(extra), 1))
+                   : yaml_error(err, path, diag, 1);
+    goto done;
+  }
+
+  struct fy_node *root = fy_document_root(doc);
+  if (!root) goto done;
+  if (fy_node_get_type(root) != FYNT_MAPPING) {
+    scene_value v = value_of(root);
+    if (v.kind == VALUE_NULL) goto done; /* a lone "~" or "null" */
+    status = crater_fail(err, 2, "%s:%d: a scene is a mapping of keys and sections, got %s",
+                         path, node_line(root, 1),
+                         v.kind == VALUE_SEQUENCE ? "a sequence" : "a scalar");
+    goto done;
+  }
+  load_context c = {scene, path, err};
+  status = load_mapping(&c, root, "", 1);
+
+done:
+  if (extra) fy_parse_document_destroy(parser, extra);
+  if (doc) fy_parse_document_destroy(parser, doc);
+  quiet_parser_destroy(parser, diag);
+  free(text);
+  return status;
+}
+
+int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *err) {
+  const char *eq = strchr(assignment, '=');
+  if (!eq || eq == assignment)
+    return crater_fail(err, 2, "--set %s: expected section.key=value", assignment);
+  size_t key_len = (size_t)(eq - assignment);
+  const char *value_text = eq + 1;
+  char key[PATH_MAX_KEY];
+  snprintf(key, sizeof key, "%.*s", (int)(key_len < sizeof key ? key_len : sizeof key - 1),
+           assignment);
+  char where[PATH_MAX_KEY + CRATER_TEXT_MAX];
+  snprintf(where, sizeof where, "--set %.*s", CRATER_TEXT_MAX, assignment);
+
+  const scene_key *k = scene_key_find(assignment, key_len);
+  if (!k) {
+    if (scene_is_section(assignment, key_len)) {
+      const char *example = "";
+      for (int i = 0; i < scene_key_count; i++)
+        if (!strncmp(scene_keys[i].path, key, key_len) && scene_keys[i].path[key_len] == '.') {
+          example = scene_keys[i].path;
+          break;
+        }
+      return crater_fail(err, 2, "%s: %s is a section; set one of its keys, for example %s",
+                         where, key, example);
+    }
+    char hint[PATH_MAX_KEY + 32];
+    scene_suggest(key, hint, sizeof hint);
+    return crater_fail(err, 2, "%s: unknown key %s%s", where, key, hint);
+  }
+
+  /* the value is read as a YAML scalar, so "5e6", "true", "'text'" mean what they mean in a file */
+  struct fy_diag *diag = NULL;
+  struct fy_parser *parser = quiet_parser(&diag);
+  if (!parser) return crater_fail(err, 1, "%s: cannot start the YAML parser", where);
+  int status = 0;
+  struct fy_document *doc = NULL;
+  size_t value_len = strlen(value_text);
+  if (fy_parser_set_string(parser, value_len ? value_text : "~", value_len ? value_len : 1) != 0) {
+    status = crater_fail(err, 2, "%s: cannot read the value as YAML", where);
+    goto done;
+  }
+  doc = fy_parse_load_document(parser);
+  if (first_error(diag) || (doc && fy_document_resolve(doc) != 0)) {
+    struct fy_diag_error *e = first_error(diag);
+    status = crater_fail(err, 2, "%s: not a valid YAML value: %s", where,
+                         e && e->msg ? e->msg : "syntax error");
+    goto done;
+  }
+  scene_value v = value_of(doc ? fy_document_root(doc) : NULL);
+  /* --set paths are typed on the command line, so they resolve against the current folder */
+  status = scene_assign(scene, k, &v, where, "", err);
+
+done:
+  if (doc) fy_parse_document_destroy(parser, doc);
+  quiet_parser_destroy(parser, diag);
+  return status;
+}

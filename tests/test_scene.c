@@ -1,0 +1,2 @@
+#include "check.h"
+int main(void) { return check_exit("test_scene"); }
