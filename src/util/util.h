@@ -7,6 +7,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#define CRATER_PI 3.14159265358979323846
+
 /* ---- errors: the library returns text, the command line decides what to do ---- */
 typedef struct crater_error {
   int code;        /* 0 none, 1 runtime failure, 2 bad input (mirrors the exit status) */

@@ -1,0 +1,98 @@
+/* Contact law of SPEC §1.2, shared by particle-particle, particle-wall and particle-hammer
+ * contacts. Two small pieces, each with its own coefficients:
+ *
+ *   normal:     hysteretic linear spring (Walton-Braun). Loading follows k_load*delta, unloading
+ *               and reloading follow k_unload*(delta - delta0), delta0 = dmax*(1 - R_h), so the
+ *               force is min(k_load*delta, k_unload*(delta - delta0)), never tensile.
+ *   tangential: incremental linear spring k_s, rotated into the current contact plane,
+ *               capped at mu*F_n (rescaled to the cap when sliding).
+ *
+ * Energy. The elastic energy stored in a contact is F_n^2/(2 k_unload) + |F_s|^2/(2 k_s): what
+ * unloading would give back. When dmax grows the loading line has put in 1/2 k_load delta^2
+ * of which only 1/2 k_load R_h delta^2 is recoverable, so hysteresis dissipates
+ * 1/2 k_load (1 - R_h) (dmax_new^2 - dmax_old^2). Sliding dissipates the work of the trapezoid
+ * rule (the rule leapfrog integrates with) that the tangential spring did not store. */
+#ifndef CRATER_CONTACT_H
+#define CRATER_CONTACT_H
+
+#include <math.h>
+
+#include "engine/engine.h"
+
+typedef struct crater_contact_energy {
+  double elastic;     /* stored now */
+  double hysteresis;  /* dissipated this step */
+  double friction;    /* dissipated this step */
+} crater_contact_energy;
+
+/* Normal force magnitude for overlap delta > 0 (updates dmax). */
+static inline double crater_normal_force(const crater_contact_law *law, double overlap,
+                                         double *dmax, crater_contact_energy *e) {
+  double d0 = *dmax;
+  if (overlap > d0) {
+    e->hysteresis += 0.5 * law->k_load * (1.0 - law->rh) * (overlap * overlap - d0 * d0);
+    *dmax = overlap;
+    return law->k_load * overlap;
+  }
+  double force = law->k_unload * (overlap - d0 * (1.0 - law->rh));
+  return force > 0.0 ? force : 0.0;
+}
+
+/* Tangential force on the body, from the contact-point velocity of the other body relative
+ * to it (vrel), over one step dt. shear holds the force of the previous step (history). */
+static inline void crater_tangential_force(const crater_contact_law *law, const double n[3],
+                                           const double vrel[3], double dt, double normal_force,
+                                           double shear[3], crater_contact_energy *e) {
+  if (law->k_shear <= 0.0) {
+    shear[0] = shear[1] = shear[2] = 0.0;
+    return;
+  }
+  /* rotate last step's force into the current contact plane, keeping its magnitude */
+  double sn = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
+  double old[3] = {shear[0] - sn * n[0], shear[1] - sn * n[1], shear[2] - sn * n[2]};
+  double mag2_before = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
+  double mag2_after = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
+  if (mag2_after > 0.0 && mag2_after != mag2_before) {
+    double scale = sqrt(mag2_before / mag2_after);
+    old[0] *= scale, old[1] *= scale, old[2] *= scale;
+  }
+  double vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
+  double du[3] = {(vrel[0] - vn * n[0]) * dt, (vrel[1] - vn * n[1]) * dt, (vrel[2] - vn * n[2]) * dt};
+  double s[3] = {old[0] + law->k_shear * du[0], old[1] + law->k_shear * du[1],
+                 old[2] + law->k_shear * du[2]};
+  double s2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+  double cap = law->friction * normal_force;
+  if (s2 > cap * cap) {
+    double scale = s2 > 0.0 ? cap / sqrt(s2) : 0.0;
+    s[0] *= scale, s[1] *= scale, s[2] *= scale;
+    double old2 = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
+    double new2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    double work = 0.5 * ((old[0] + s[0]) * du[0] + (old[1] + s[1]) * du[1] + (old[2] + s[2]) * du[2]);
+    e->friction += work - (new2 - old2) / (2.0 * law->k_shear);
+  }
+  shear[0] = s[0], shear[1] = s[1], shear[2] = s[2];
+  e->elastic += (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) / (2.0 * law->k_shear);
+}
+
+/* A full contact: n is the unit normal from the body towards the other, overlap > 0.
+ * Writes the force on the body; returns the normal force magnitude. */
+static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
+                                          double overlap, const double vrel[3], double dt,
+                                          double shear[3], double *dmax, double force[3],
+                                          crater_contact_energy *e) {
+  double fn = crater_normal_force(law, overlap, dmax, e);
+  e->elastic += fn * fn / (2.0 * law->k_unload);
+  crater_tangential_force(law, n, vrel, dt, fn, shear, e);
+  force[0] = shear[0] - fn * n[0];
+  force[1] = shear[1] - fn * n[1];
+  force[2] = shear[2] - fn * n[2];
+  return fn;
+}
+
+static inline void crater_cross(const double a[3], const double b[3], double out[3]) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+#endif

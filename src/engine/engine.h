@@ -1,0 +1,248 @@
+/* The DEM engine: static model, dynamic state, and the step (SPEC §1).
+ *
+ * Data flow of one time step (crater_step):
+ *   1. neighbours: if any particle moved more than half the skin since the last build, or the
+ *      particle set changed, rebuild the cell grid and the pair list, carrying contact
+ *      history over by particle-id pair (neighbor.c);
+ *   2. pair forces: for every candidate pair, overlap -> hysteretic normal force and
+ *      Coulomb-capped tangential spring (contact.h), scattered (1 thread) or stored per pair
+ *      and gathered per particle in pair order (several threads): the same sums in the same
+ *      order, so results are bit-identical at any thread count (forces.c);
+ *   3. walls, gravity, local damping, leapfrog update of velocities and positions, energy
+ *      sums over fixed-size blocks (integrate.c);
+ *   4. time advances; structural changes (fragments) happen only between steps.
+ *
+ * Determinism: every floating-point sum has a fixed order that does not depend on the
+ * number of threads: per particle in pair-index order, globally over fixed blocks of
+ * particles or pairs added in block order. */
+#ifndef CRATER_ENGINE_H
+#define CRATER_ENGINE_H
+
+#include <stdint.h>
+
+#include "scene/scene.h"
+#include "util/util.h"
+
+/* ---------------------------------------------------------------- static model */
+
+/* One contact type's coefficients (SPEC §1.2): hysteretic linear normal spring and a
+ * Coulomb-capped linear tangential spring. */
+typedef struct crater_contact_law {
+  double k_load;    /* 2 R_h k_m / (1 + R_h), N/m */
+  double k_unload;  /* 2 k_m / (1 + R_h), N/m */
+  double rh;        /* k_load / k_unload */
+  double k_shear;   /* N/m */
+  double friction;  /* mu */
+} crater_contact_law;
+
+crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_shear, double friction);
+
+typedef struct crater_model {
+  double gravity;                    /* m/s^2, magnitude */
+  double gravity_vector[3];          /* m/s^2, (0, 0, -gravity) unless a test tilts it */
+  double container_radius;           /* m */
+  double container_height;           /* m */
+  crater_contact_law particle_law;   /* particle-particle */
+  double density;                    /* kg/m^3 */
+  double damping;                    /* local damping alpha of particles */
+  double safety;                     /* dt = safety * min sqrt(m / k_max) */
+  crater_contact_law wall_law;       /* particle-platen and particle-cylinder */
+  crater_contact_law hammer_law;     /* particle-hammer */
+  double skin;                       /* neighbour-list skin, m */
+  int walls;                         /* bit 0 platen, bit 1 cylinder (tests turn them off) */
+} crater_model;
+
+enum { CRATER_WALL_PLATEN = 1, CRATER_WALL_CYLINDER = 2 };
+
+void crater_model_from_scene(crater_model *model, const crater_scene *scene);
+
+/* ---------------------------------------------------------------- dynamic state */
+
+/* Particles: dense struct-of-arrays; index i is dense and changes when particles are
+ * reordered or removed, id is stable. */
+typedef struct crater_particles {
+  int64_t count, capacity;
+
+  /* integrated every step (hot) */
+  double *x;            /* (count x 3) position at step n, m */
+  double *v;            /* (count x 3) velocity at n - 1/2 before the step, n + 1/2 after */
+  double *w;            /* (count x 3) angular velocity, same staggering, rad/s */
+  double *f;            /* (count x 3) force at step n: contacts + walls + gravity, N */
+  double *t;            /* (count x 3) torque at step n, N m */
+  double *radius;       /* (count) m */
+  double *mass;         /* (count) kg */
+  double *inv_mass;     /* (count) 1/kg */
+  double *inv_inertia;  /* (count) 1/(kg m^2), sphere: 1 / (2/5 m r^2) */
+
+  /* wall contact history: tangential force on the particle and maximum overlap */
+  double *platen_shear;    /* (count x 3) */
+  double *platen_dmax;     /* (count) */
+  double *cylinder_shear;  /* (count x 3) */
+  double *cylinder_dmax;   /* (count) */
+
+  /* lineage and outputs (cold) */
+  int64_t *id;          /* (count) stable id */
+  int64_t *parent;      /* (count) parent id, -1 for an original grain */
+  int32_t *generation;  /* (count) 0 original, +1 per breakage */
+  double *birth_time;   /* (count) s */
+  double *x_ref;        /* (count x 3) reference position for displacement output */
+
+  /* neighbour-list bookkeeping */
+  double *x_build;      /* (count x 3) position at the last pair-list build */
+
+  /* id -> dense index (-1 when the id is gone) */
+  int64_t *index_of_id; /* (next_id) */
+  int64_t next_id, id_capacity;
+} crater_particles;
+
+/* Candidate contacts between particles (half list: each pair once, the lower id first),
+ * with the contact history that must persist while the pair stays in contact. */
+typedef struct crater_pairs {
+  int64_t count, capacity;
+  int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
+  double *shear;        /* (count x 3) tangential force on a, N (history) */
+  double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
+  /* per-step results, used to gather forces when several threads compute pairs */
+  double *force;        /* (count x 3) total contact force on a (b gets the opposite) */
+  double *moment;       /* (count x 3) n x force: torque on a is r_a*moment, on b r_b*moment */
+  /* for each particle, the pairs it is in, in pair order (CSR): entry = 2*pair + side */
+  int64_t *adj_start;   /* (particles + 1) */
+  int64_t *adj;         /* (2 x count) */
+} crater_pairs;
+
+/* The cell grid used to build the pair list. */
+typedef struct crater_grid {
+  double origin[3], cell_size;
+  int64_t dims[3], ncells, ncells_capacity;
+  int64_t *cell_start;     /* (ncells + 1) */
+  int64_t *cell_particles; /* (particles) dense indices sorted by cell */
+  int64_t *cell_of;        /* (particles) scratch */
+  int64_t particles_capacity;
+} crater_grid;
+
+/* Energy bookkeeping (SPEC §1.3), J. The balance:
+ *   energy in  = E0 + work of gravity + injected,
+ *   accounted  = kinetic + elastic + dissipated (damping + hysteresis + friction),
+ *   residual   = energy in - accounted. */
+typedef struct crater_energy {
+  double kinetic;            /* at step n: 1/2 m v(n-1/2).v(n+1/2) + rotation (leapfrog's own measure) */
+  double potential;          /* m g z of every body, relative to z = 0 */
+  double elastic;            /* stored in contact springs, normal + tangential */
+  double damping;            /* dissipated by local damping, cumulative */
+  double hysteresis;         /* dissipated by the hysteretic normal law, cumulative */
+  double friction;           /* dissipated by Coulomb sliding, cumulative */
+  double injected;           /* put in by fragment creation, cumulative */
+  double initial;            /* kinetic + potential + elastic when bookkeeping started */
+} crater_energy;
+
+double crater_energy_residual(const crater_energy *e);
+double crater_energy_input(const crater_energy *e); /* initial - potential change + injected */
+
+/* Time spent in each stage, wall seconds, cumulative. */
+typedef struct crater_profile {
+  double neighbor, pairs, integrate, total;
+  int64_t rebuilds;
+} crater_profile;
+
+typedef struct crater_state {
+  crater_particles particles;
+  crater_pairs pairs;
+  crater_grid grid;
+  crater_energy energy;
+  crater_profile profile;
+
+  double time;           /* simulated, s */
+  int64_t step;          /* steps taken */
+  double dt;             /* current time step, s */
+  int need_rebuild;      /* particle set changed */
+  double max_drift2;     /* largest squared displacement since the last pair-list build */
+  int energy_started;    /* 0 until the first step after crater_energy_reset */
+  double step_energy[8]; /* this step's energy terms (internal.h TERM_*) */
+  double max_radius;     /* of the current particle set */
+
+  /* per-block partial sums (fixed block size, so sums do not depend on thread count) */
+  double *block_sums;    /* (blocks x CRATER_BLOCK_TERMS) */
+  int64_t block_capacity;
+
+  /* runtime warnings (the library never exits): NaN, runaway overlap */
+  char warning[256];
+} crater_state;
+
+/* Fixed block sizes of the deterministic reductions. */
+#define CRATER_PARTICLE_BLOCK 1024
+#define CRATER_PAIR_BLOCK 2048
+
+/* ---------------------------------------------------------------- lifecycle */
+
+void crater_state_init(crater_state *state);
+void crater_state_free(crater_state *state);
+
+/* Appends a particle at rest; returns its dense index. Sets need_rebuild. */
+int64_t crater_particle_add(crater_state *state, const crater_model *model, const double x[3],
+                            double radius);
+/* Removes by dense index (swap with the last), keeping the id map right. */
+void crater_particle_remove(crater_state *state, int64_t index);
+
+/* dt = safety * min_i sqrt(m_i / k_max): recomputed whenever the particle set changes. */
+double crater_stable_dt(const crater_state *state, const crater_model *model);
+
+/* Starts the energy bookkeeping from the current state (after the first force evaluation). */
+void crater_energy_reset(crater_state *state, const crater_model *model);
+
+/* ---------------------------------------------------------------- the step */
+
+/* Advances one step of state->dt. */
+void crater_step(crater_state *state, const crater_model *model);
+
+/* Stage entry points (the step calls them in order; tests call them one by one). */
+void crater_neighbor_update(crater_state *state, const crater_model *model);
+void crater_neighbor_build(crater_state *state, const crater_model *model);
+void crater_pair_forces(crater_state *state, const crater_model *model);
+void crater_integrate(crater_state *state, const crater_model *model);
+
+/* Brute-force candidate pairs (for tests): fills pairs (a < b by id) within cutoff + skin. */
+int64_t crater_pairs_brute_force(const crater_state *state, double skin, int32_t **a, int32_t **b);
+
+/* ---------------------------------------------------------------- measures */
+
+typedef struct crater_contact_stats {
+  int64_t contacts;            /* particle-particle contacts with overlap > 0 */
+  int64_t wall_contacts;
+  double mean_contact_force;   /* mean normal force over all contacts, N */
+  double mean_unbalanced_force;/* mean |f| over particles (contacts + walls + gravity), N */
+  double contacts_per_particle;/* 2 * contacts / particles (particle-particle only) */
+} crater_contact_stats;
+
+void crater_contact_stats_compute(const crater_state *state, const crater_model *model,
+                                  crater_contact_stats *out);
+
+/* ---------------------------------------------------------------- preparation (SPEC §1.4) */
+
+/* Places scene->particles_count spheres without overlap on a jittered lattice filling a
+ * taller column of the container, with a small seeded random velocity. */
+int crater_bed_generate(crater_state *state, const crater_model *model, const crater_scene *scene,
+                        crater_error *err);
+/* Loads particles.file. */
+int crater_bed_from_packing(crater_state *state, const crater_model *model,
+                            const crater_packing *packing, crater_error *err);
+
+typedef void (*crater_progress_fn)(void *user, const crater_state *state, double ratio);
+
+/* Settles under gravity until mean unbalanced / mean contact force < ratio or max_time.
+ * Returns the final ratio. */
+double crater_bed_settle(crater_state *state, const crater_model *model, double ratio,
+                         double max_time, crater_progress_fn progress, void *user);
+
+/* ---------------------------------------------------------------- state files */
+
+/* Saves everything that determines the future of the run (particles, contact history, the
+ * pair list in its order, energy sums, time), atomically, with a checksum; `tag` is free
+ * text stored with it (the bed-defining scene keys, for the bed cache). */
+int crater_state_save(const crater_state *state, const char *path, const char *tag,
+                      const void *extra, size_t extra_size, crater_error *err);
+/* Loads a state file; *tag_out (malloc'd) receives the tag, *extra_out/extra_size the extra
+ * block, when not NULL. */
+int crater_state_load(crater_state *state, const crater_model *model, const char *path,
+                      char **tag_out, void **extra_out, size_t *extra_size, crater_error *err);
+
+#endif

@@ -1,0 +1,139 @@
+/* Per-particle stage: gather pair forces (several threads), wall contacts, gravity, local
+ * damping, and the leapfrog update (SPEC §1.3):
+ *   v(n+1/2) = v(n-1/2) + dt (F(n) + F_damp) / m,   x(n+1) = x(n) + dt v(n+1/2),
+ * where F_damp,i = -alpha |F_i| sign(v_i(n-1/2)) for each degree of freedom (PFC's local
+ * damping), the same for moments with omega.
+ *
+ * Energies use leapfrog's own measures, which close the balance exactly for linear springs:
+ * kinetic energy at step n is 1/2 m v(n-1/2).v(n+1/2), and a force F(n) does work
+ * F(n).(v(n-1/2) + v(n+1/2))/2 dt over the step around n. */
+#include <math.h>
+#include <string.h>
+
+#include "engine/contact.h"
+#include "engine/engine.h"
+#include "engine/internal.h"
+
+/* Contact with a static wall: n from the particle to the wall, overlap > 0. */
+static inline void wall_contact(const crater_contact_law *law, const double n[3], double overlap,
+                                double r, const double v[3], const double w[3], double dt,
+                                double *shear, double *dmax, double f[3], double t[3],
+                                crater_contact_energy *e) {
+  double rn[3] = {r * n[0], r * n[1], r * n[2]}, spin[3];
+  crater_cross(w, rn, spin);
+  double vrel[3] = {-v[0] - spin[0], -v[1] - spin[1], -v[2] - spin[2]};
+  double force[3], moment[3];
+  crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+  crater_cross(n, force, moment);
+  f[0] += force[0], f[1] += force[1], f[2] += force[2];
+  t[0] += r * moment[0], t[1] += r * moment[1], t[2] += r * moment[2];
+}
+
+static inline double damp(double force, double velocity, double alpha) {
+  if (velocity > 0.0) return force - alpha * fabs(force);
+  if (velocity < 0.0) return force + alpha * fabs(force);
+  return force;
+}
+
+void crater_integrate(crater_state *state, const crater_model *model) {
+  crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  const int64_t n = p->count;
+  const int gather = crater_threads() > 1;
+  const double dt = state->dt, alpha = model->damping;
+  const double *g = model->gravity_vector;
+  const double R = model->container_radius;
+  const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
+  const int64_t blocks = (n + CRATER_PARTICLE_BLOCK - 1) / CRATER_PARTICLE_BLOCK;
+  enum { TERMS = 7 };
+  crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
+  double *sums = state->block_sums;
+
+#pragma omp parallel for schedule(static)
+  for (int64_t blk = 0; blk < blocks; blk++) {
+    crater_contact_energy e = {0, 0, 0};
+    double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0;
+    int64_t end = (blk + 1) * CRATER_PARTICLE_BLOCK < n ? (blk + 1) * CRATER_PARTICLE_BLOCK : n;
+    for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
+      double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i];
+      double f[3], t[3];
+      if (gather) {
+        f[0] = f[1] = f[2] = t[0] = t[1] = t[2] = 0.0;
+        double r = p->radius[i];
+        for (int64_t s = pr->adj_start[i]; s < pr->adj_start[i + 1]; s++) {
+          int64_t k = pr->adj[s] >> 1;
+          const double *fk = &pr->force[3 * k], *mk = &pr->moment[3 * k];
+          if (pr->adj[s] & 1) f[0] -= fk[0], f[1] -= fk[1], f[2] -= fk[2];
+          else f[0] += fk[0], f[1] += fk[1], f[2] += fk[2];
+          t[0] += r * mk[0], t[1] += r * mk[1], t[2] += r * mk[2];
+        }
+      } else {
+        memcpy(f, &p->f[3 * i], sizeof f);
+        memcpy(t, &p->t[3 * i], sizeof t);
+      }
+      double r = p->radius[i];
+      if (platen && x[2] < r) {
+        static const double down[3] = {0.0, 0.0, -1.0};
+        wall_contact(&model->wall_law, down, r - x[2], r, v, w, dt, &p->platen_shear[3 * i],
+                     &p->platen_dmax[i], f, t, &e);
+      } else if (p->platen_dmax[i] != 0.0) {
+        p->platen_dmax[i] = 0.0;
+        memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
+      }
+      double rho2 = x[0] * x[0] + x[1] * x[1];
+      if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) {
+        double rho = sqrt(rho2);
+        double out[3] = {x[0] / rho, x[1] / rho, 0.0};
+        wall_contact(&model->wall_law, out, r - (R - rho), r, v, w, dt, &p->cylinder_shear[3 * i],
+                     &p->cylinder_dmax[i], f, t, &e);
+      } else if (p->cylinder_dmax[i] != 0.0) {
+        p->cylinder_dmax[i] = 0.0;
+        memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
+      }
+      double m = p->mass[i];
+      f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];
+      memcpy(&p->f[3 * i], f, sizeof f);
+      memcpy(&p->t[3 * i], t, sizeof t);
+
+      double inv_m = p->inv_mass[i], inv_i = p->inv_inertia[i];
+      double ke = 0.0, work = 0.0;
+      for (int c = 0; c < 3; c++) {
+        double fd = damp(f[c], v[c], alpha);
+        double v_old = v[c], v_new = v_old + dt * fd * inv_m;
+        work += (fd - f[c]) * 0.5 * (v_old + v_new);
+        ke += v_old * v_new * m;
+        v[c] = v_new;
+        double td = damp(t[c], w[c], alpha);
+        double w_old = w[c], w_new = w_old + dt * td * inv_i;
+        work += (td - t[c]) * 0.5 * (w_old + w_new);
+        ke += w_old * w_new / inv_i;
+        w[c] = w_new;
+      }
+      kinetic += 0.5 * ke;
+      damping -= work * dt;
+      potential -= m * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
+      x[0] += dt * v[0], x[1] += dt * v[1], x[2] += dt * v[2];
+      const double *xb = &p->x_build[3 * i];
+      double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
+      double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 > drift2) drift2 = d2;
+    }
+    double *s = &sums[TERMS * blk];
+    s[0] = e.elastic, s[1] = e.hysteresis, s[2] = e.friction;
+    s[3] = kinetic, s[4] = potential, s[5] = damping, s[6] = drift2;
+  }
+
+  double total[TERMS] = {0};
+  double drift2 = 0.0;
+  for (int64_t blk = 0; blk < blocks; blk++) {
+    for (int k = 0; k < 6; k++) total[k] += sums[TERMS * blk + k];
+    if (sums[TERMS * blk + 6] > drift2) drift2 = sums[TERMS * blk + 6];
+  }
+  state->max_drift2 = drift2;
+  state->step_energy[TERM_ELASTIC] += total[0];
+  state->step_energy[TERM_HYSTERESIS] += total[1];
+  state->step_energy[TERM_FRICTION] += total[2];
+  state->step_energy[TERM_KINETIC] = total[3];
+  state->step_energy[TERM_POTENTIAL] = total[4];
+  state->step_energy[TERM_DAMPING] = total[5];
+}

@@ -1,0 +1,36 @@
+/* Engine internals shared between its files (not part of the engine's API). */
+#ifndef CRATER_ENGINE_INTERNAL_H
+#define CRATER_ENGINE_INTERNAL_H
+
+#include <stddef.h>
+
+#include "engine/engine.h"
+
+/* Every per-particle array, with the bytes one particle takes in it: growing, removing,
+ * reordering and saving particles all walk this one list, so a new field is added once. */
+typedef struct crater_field {
+  const char *name;
+  void **data;
+  size_t element_size;
+} crater_field;
+
+int crater_particle_fields(crater_particles *p, crater_field *out, int max);
+
+/* Applies a permutation: new index k holds the particle that was at order[k]. */
+void crater_particles_permute(crater_state *state, const int64_t *order);
+
+void crater_particles_reserve(crater_particles *p, int64_t capacity);
+
+/* Sums of the per-block partials, in block order. */
+void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
+
+int crater_threads(void);
+
+/* Rebuilds the per-particle pair index the multi-threaded gather reads. */
+void crater_pairs_adjacency(crater_state *state);
+
+/* Energy terms summed over blocks. */
+enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,
+       CRATER_BLOCK_TERMS };
+
+#endif

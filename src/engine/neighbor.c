@@ -1,0 +1,290 @@
+/* Neighbour search: a cell grid sorted by counting sort, and a half pair list with a skin
+ * (a Verlet list), rebuilt only when some particle has moved more than half the skin.
+ *
+ * Contact history (tangential force, maximum overlap) lives beside the pair list. At a
+ * rebuild the pairs that are in contact are put in a hash table keyed by their particle ids,
+ * and every new pair looks its history up there: history follows the pair of particles,
+ * whatever their dense indices have become. Pairs keep the lower id first, so a history's
+ * orientation never flips.
+ *
+ * Every so often the particles themselves are reordered by cell, so that neighbours sit
+ * near each other in memory. The order of the pair list depends only on the dense order
+ * and the positions, never on the number of threads. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <omp.h>
+
+#include "engine/engine.h"
+#include "engine/internal.h"
+
+/* reorder the particles by cell at the first build and then every this many rebuilds */
+#define REORDER_EVERY 16
+
+/* ---- history table: open addressing on (id_a, id_b) ---- */
+typedef struct history_entry {
+  int64_t a, b; /* ids; a == -1 marks an empty slot */
+  double shear[3], dmax;
+} history_entry;
+
+typedef struct history_table {
+  history_entry *slots;
+  uint64_t mask;
+} history_table;
+
+static uint64_t hash_pair(int64_t a, int64_t b) {
+  uint64_t h = (uint64_t)a * 0x9e3779b97f4a7c15ull ^ ((uint64_t)b + 0x632be59bd9b4e019ull) * 0xbf58476d1ce4e5b9ull;
+  return h ^ (h >> 29);
+}
+
+static void history_init(history_table *t, int64_t entries) {
+  uint64_t size = 64;
+  while (size < (uint64_t)(2 * entries + 1)) size *= 2;
+  t->slots = crater_alloc(size * sizeof *t->slots);
+  for (uint64_t k = 0; k < size; k++) t->slots[k].a = -1;
+  t->mask = size - 1;
+}
+
+static void history_put(history_table *t, int64_t a, int64_t b, const double shear[3], double dmax) {
+  uint64_t k = hash_pair(a, b) & t->mask;
+  while (t->slots[k].a != -1) k = (k + 1) & t->mask;
+  history_entry *e = &t->slots[k];
+  e->a = a, e->b = b, e->dmax = dmax;
+  memcpy(e->shear, shear, sizeof e->shear);
+}
+
+static const history_entry *history_get(const history_table *t, int64_t a, int64_t b) {
+  uint64_t k = hash_pair(a, b) & t->mask;
+  while (t->slots[k].a != -1) {
+    if (t->slots[k].a == a && t->slots[k].b == b) return &t->slots[k];
+    k = (k + 1) & t->mask;
+  }
+  return NULL;
+}
+
+/* ---- grid ---- */
+static void grid_bin(crater_state *state, double cell_size) {
+  crater_particles *p = &state->particles;
+  crater_grid *g = &state->grid;
+  int64_t n = p->count;
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int64_t i = 0; i < n; i++)
+    for (int c = 0; c < 3; c++) {
+      double xc = p->x[3 * i + c];
+      if (xc < lo[c]) lo[c] = xc;
+      if (xc > hi[c]) hi[c] = xc;
+    }
+  if (n == 0) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0.0;
+  /* a particle flung far away must not make the grid huge: grow the cells instead */
+  for (;;) {
+    int64_t cells = 1;
+    for (int c = 0; c < 3; c++) {
+      g->dims[c] = (int64_t)floor((hi[c] - lo[c]) / cell_size) + 1;
+      cells *= g->dims[c];
+    }
+    if (cells <= 8 * n + 64) break;
+    cell_size *= 1.5;
+  }
+  memcpy(g->origin, lo, sizeof lo);
+  g->cell_size = cell_size;
+  g->ncells = g->dims[0] * g->dims[1] * g->dims[2];
+  if (g->ncells + 1 > g->ncells_capacity) {
+    g->ncells_capacity = 2 * (g->ncells + 1);
+    g->cell_start = crater_realloc(g->cell_start, (size_t)g->ncells_capacity * sizeof(int64_t));
+  }
+  if (n > g->particles_capacity) {
+    g->particles_capacity = 2 * n;
+    g->cell_particles = crater_realloc(g->cell_particles, (size_t)g->particles_capacity * sizeof(int64_t));
+    g->cell_of = crater_realloc(g->cell_of, (size_t)g->particles_capacity * sizeof(int64_t));
+  }
+  memset(g->cell_start, 0, (size_t)(g->ncells + 1) * sizeof(int64_t));
+  double inv = 1.0 / cell_size;
+  for (int64_t i = 0; i < n; i++) {
+    int64_t ix = (int64_t)((p->x[3 * i + 0] - lo[0]) * inv);
+    int64_t iy = (int64_t)((p->x[3 * i + 1] - lo[1]) * inv);
+    int64_t iz = (int64_t)((p->x[3 * i + 2] - lo[2]) * inv);
+    if (ix >= g->dims[0]) ix = g->dims[0] - 1;
+    if (iy >= g->dims[1]) iy = g->dims[1] - 1;
+    if (iz >= g->dims[2]) iz = g->dims[2] - 1;
+    int64_t cell = (iz * g->dims[1] + iy) * g->dims[0] + ix;
+    g->cell_of[i] = cell;
+    g->cell_start[cell + 1]++;
+  }
+  for (int64_t c = 0; c < g->ncells; c++) g->cell_start[c + 1] += g->cell_start[c];
+  /* counting sort, stable in dense index */
+  int64_t *fill = crater_alloc((size_t)g->ncells * sizeof(int64_t));
+  memcpy(fill, g->cell_start, (size_t)g->ncells * sizeof(int64_t));
+  for (int64_t i = 0; i < n; i++) g->cell_particles[fill[g->cell_of[i]]++] = i;
+  free(fill);
+}
+
+static void pairs_reserve(crater_pairs *pr, int64_t count, int64_t particles) {
+  if (count > pr->capacity) {
+    int64_t cap = pr->capacity ? pr->capacity : 1024;
+    while (cap < count) cap *= 2;
+    pr->a = crater_realloc(pr->a, (size_t)cap * sizeof(int32_t));
+    pr->b = crater_realloc(pr->b, (size_t)cap * sizeof(int32_t));
+    pr->shear = crater_realloc(pr->shear, (size_t)cap * 3 * sizeof(double));
+    pr->dmax = crater_realloc(pr->dmax, (size_t)cap * sizeof(double));
+    pr->force = crater_realloc(pr->force, (size_t)cap * 3 * sizeof(double));
+    pr->moment = crater_realloc(pr->moment, (size_t)cap * 3 * sizeof(double));
+    pr->adj = crater_realloc(pr->adj, (size_t)cap * 2 * sizeof(int64_t));
+    pr->capacity = cap;
+  }
+  pr->adj_start = crater_realloc(pr->adj_start, (size_t)(particles + 1) * sizeof(int64_t));
+}
+
+/* Builds the CSR of pairs per particle, in pair order (the gather's summation order). */
+static void build_adjacency(crater_pairs *pr, int64_t n) {
+  int64_t *start = pr->adj_start;
+  memset(start, 0, (size_t)(n + 1) * sizeof(int64_t));
+  for (int64_t k = 0; k < pr->count; k++) {
+    start[pr->a[k] + 1]++;
+    start[pr->b[k] + 1]++;
+  }
+  for (int64_t i = 0; i < n; i++) start[i + 1] += start[i];
+  int64_t *fill = crater_alloc((size_t)(n + 1) * sizeof(int64_t));
+  memcpy(fill, start, (size_t)(n + 1) * sizeof(int64_t));
+  for (int64_t k = 0; k < pr->count; k++) {
+    pr->adj[fill[pr->a[k]]++] = 2 * k;
+    pr->adj[fill[pr->b[k]]++] = 2 * k + 1;
+  }
+  free(fill);
+}
+
+typedef struct pair_buffer {
+  int32_t *a, *b;
+  int64_t count, capacity;
+} pair_buffer;
+
+static void buffer_push(pair_buffer *buf, int32_t a, int32_t b) {
+  if (buf->count == buf->capacity) {
+    buf->capacity = buf->capacity ? 2 * buf->capacity : 4096;
+    buf->a = crater_realloc(buf->a, (size_t)buf->capacity * sizeof(int32_t));
+    buf->b = crater_realloc(buf->b, (size_t)buf->capacity * sizeof(int32_t));
+  }
+  buf->a[buf->count] = a;
+  buf->b[buf->count++] = b;
+}
+
+void crater_neighbor_build(crater_state *state, const crater_model *model) {
+  crater_particles *p = &state->particles;
+  crater_pairs *pr = &state->pairs;
+  crater_grid *g = &state->grid;
+  int64_t n = p->count;
+  double skin = model->skin;
+
+  /* 1. keep the history of the pairs in contact, by id */
+  int64_t active = 0;
+  for (int64_t k = 0; k < pr->count; k++) active += pr->dmax[k] > 0.0;
+  history_table table;
+  history_init(&table, active);
+  for (int64_t k = 0; k < pr->count; k++)
+    if (pr->dmax[k] > 0.0) history_put(&table, p->id[pr->a[k]], p->id[pr->b[k]], &pr->shear[3 * k], pr->dmax[k]);
+
+  /* 2. bin, and now and then reorder the particles by cell for locality */
+  double rmax = 0.0;
+  for (int64_t i = 0; i < n; i++)
+    if (p->radius[i] > rmax) rmax = p->radius[i];
+  state->max_radius = rmax;
+  double cell_size = 2.0 * rmax + skin;
+  if (cell_size <= 0.0) cell_size = 1.0;
+  grid_bin(state, cell_size);
+  if (state->profile.rebuilds % REORDER_EVERY == 0 && n > 1) {
+    crater_particles_permute(state, g->cell_particles);
+    grid_bin(state, cell_size);
+  }
+
+  /* 3. candidate pairs: each thread takes a contiguous range of particles and the ranges
+   * are joined in order, so the list is the same for any number of threads */
+  int threads = crater_threads();
+  pair_buffer *buffers = crater_calloc((size_t)threads, sizeof *buffers);
+#pragma omp parallel num_threads(threads)
+  {
+    int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    int64_t lo = n * t / nt, hi = n * (t + 1) / nt;
+    pair_buffer *buf = &buffers[t];
+    for (int64_t i = lo; i < hi; i++) {
+      const double *xi = &p->x[3 * i];
+      double ri = p->radius[i];
+      int64_t cell = g->cell_of[i];
+      int64_t cx = cell % g->dims[0], cy = (cell / g->dims[0]) % g->dims[1], cz = cell / (g->dims[0] * g->dims[1]);
+      for (int64_t z = cz - 1; z <= cz + 1; z++) {
+        if (z < 0 || z >= g->dims[2]) continue;
+        for (int64_t y = cy - 1; y <= cy + 1; y++) {
+          if (y < 0 || y >= g->dims[1]) continue;
+          int64_t row = (z * g->dims[1] + y) * g->dims[0];
+          int64_t x0 = cx > 0 ? cx - 1 : 0, x1 = cx + 1 < g->dims[0] ? cx + 1 : g->dims[0] - 1;
+          for (int64_t s = g->cell_start[row + x0]; s < g->cell_start[row + x1 + 1]; s++) {
+            int64_t j = g->cell_particles[s];
+            if (j <= i) continue;
+            double dx = p->x[3 * j] - xi[0], dy = p->x[3 * j + 1] - xi[1], dz = p->x[3 * j + 2] - xi[2];
+            double cut = ri + p->radius[j] + skin;
+            if (dx * dx + dy * dy + dz * dz < cut * cut) {
+              if (p->id[i] < p->id[j]) buffer_push(buf, (int32_t)i, (int32_t)j);
+              else buffer_push(buf, (int32_t)j, (int32_t)i);
+            }
+          }
+        }
+      }
+    }
+  }
+  int64_t total = 0;
+  for (int t = 0; t < threads; t++) total += buffers[t].count;
+  pairs_reserve(pr, total, n);
+  pr->count = 0;
+  for (int t = 0; t < threads; t++) {
+    memcpy(pr->a + pr->count, buffers[t].a, (size_t)buffers[t].count * sizeof(int32_t));
+    memcpy(pr->b + pr->count, buffers[t].b, (size_t)buffers[t].count * sizeof(int32_t));
+    pr->count += buffers[t].count;
+    free(buffers[t].a), free(buffers[t].b);
+  }
+  free(buffers);
+
+  /* 4. history back by id */
+#pragma omp parallel for schedule(static)
+  for (int64_t k = 0; k < pr->count; k++) {
+    const history_entry *e = active ? history_get(&table, p->id[pr->a[k]], p->id[pr->b[k]]) : NULL;
+    if (e) {
+      memcpy(&pr->shear[3 * k], e->shear, 3 * sizeof(double));
+      pr->dmax[k] = e->dmax;
+    } else {
+      pr->shear[3 * k] = pr->shear[3 * k + 1] = pr->shear[3 * k + 2] = 0.0;
+      pr->dmax[k] = 0.0;
+    }
+  }
+  free(table.slots);
+
+  if (threads > 1) build_adjacency(pr, n);
+  memcpy(p->x_build, p->x, (size_t)n * 3 * sizeof(double));
+  state->need_rebuild = 0;
+  state->profile.rebuilds++;
+}
+
+/* Rebuilds the gather index of the current pair list (after loading a state file). */
+void crater_pairs_adjacency(crater_state *state) {
+  if (crater_threads() > 1) build_adjacency(&state->pairs, state->particles.count);
+}
+
+void crater_neighbor_update(crater_state *state, const crater_model *model) {
+  double half = 0.5 * model->skin;
+  if (state->need_rebuild || state->max_drift2 > half * half) crater_neighbor_build(state, model);
+}
+
+int64_t crater_pairs_brute_force(const crater_state *state, double skin, int32_t **a_out, int32_t **b_out) {
+  const crater_particles *p = &state->particles;
+  pair_buffer buf = {0};
+  for (int64_t i = 0; i < p->count; i++)
+    for (int64_t j = i + 1; j < p->count; j++) {
+      double dx = p->x[3 * j] - p->x[3 * i], dy = p->x[3 * j + 1] - p->x[3 * i + 1], dz = p->x[3 * j + 2] - p->x[3 * i + 2];
+      double cut = p->radius[i] + p->radius[j] + skin;
+      if (dx * dx + dy * dy + dz * dz < cut * cut) {
+        if (p->id[i] < p->id[j]) buffer_push(&buf, (int32_t)i, (int32_t)j);
+        else buffer_push(&buf, (int32_t)j, (int32_t)i);
+      }
+    }
+  *a_out = buf.a;
+  *b_out = buf.b;
+  return buf.count;
+}

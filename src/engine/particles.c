@@ -1,0 +1,195 @@
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <omp.h>
+
+#include "engine/engine.h"
+#include "engine/internal.h"
+
+crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_shear, double friction) {
+  crater_contact_law law;
+  law.k_load = 2.0 * rh * k_mean / (1.0 + rh);
+  law.k_unload = 2.0 * k_mean / (1.0 + rh);
+  law.rh = rh;
+  law.k_shear = k_shear;
+  law.friction = friction;
+  return law;
+}
+
+void crater_model_from_scene(crater_model *model, const crater_scene *s) {
+  memset(model, 0, sizeof *model);
+  model->gravity = s->gravity;
+  model->gravity_vector[2] = -s->gravity;
+  model->container_radius = 0.5 * s->container_diameter;
+  model->container_height = s->container_height;
+  model->particle_law = crater_contact_law_make(s->particles_kn, s->particles_rh, s->particles_ks,
+                                                s->particles_friction);
+  model->wall_law = crater_contact_law_make(s->container_kn, s->particles_rh, s->container_ks,
+                                            s->container_friction);
+  model->hammer_law = crater_contact_law_make(s->hammer_kn, s->particles_rh, s->hammer_ks,
+                                              s->hammer_friction);
+  model->density = s->particles_density;
+  model->damping = s->particles_damping;
+  model->safety = s->time_safety;
+  /* a tenth of a grain diameter, as in the LAMMPS benchmark deck */
+  model->skin = 0.2 * s->particles_radius;
+  model->walls = CRATER_WALL_PLATEN | CRATER_WALL_CYLINDER;
+}
+
+int crater_threads(void) { return omp_get_max_threads(); }
+
+int crater_particle_fields(crater_particles *p, crater_field *out, int max) {
+  const size_t d = sizeof(double);
+  crater_field fields[] = {
+      {"x", (void **)&p->x, 3 * d},
+      {"v", (void **)&p->v, 3 * d},
+      {"w", (void **)&p->w, 3 * d},
+      {"f", (void **)&p->f, 3 * d},
+      {"t", (void **)&p->t, 3 * d},
+      {"radius", (void **)&p->radius, d},
+      {"mass", (void **)&p->mass, d},
+      {"inv_mass", (void **)&p->inv_mass, d},
+      {"inv_inertia", (void **)&p->inv_inertia, d},
+      {"platen_shear", (void **)&p->platen_shear, 3 * d},
+      {"platen_dmax", (void **)&p->platen_dmax, d},
+      {"cylinder_shear", (void **)&p->cylinder_shear, 3 * d},
+      {"cylinder_dmax", (void **)&p->cylinder_dmax, d},
+      {"id", (void **)&p->id, sizeof(int64_t)},
+      {"parent", (void **)&p->parent, sizeof(int64_t)},
+      {"generation", (void **)&p->generation, sizeof(int32_t)},
+      {"birth_time", (void **)&p->birth_time, d},
+      {"x_ref", (void **)&p->x_ref, 3 * d},
+      {"x_build", (void **)&p->x_build, 3 * d},
+  };
+  int n = (int)(sizeof fields / sizeof fields[0]);
+  if (n > max) n = max;
+  memcpy(out, fields, (size_t)n * sizeof fields[0]);
+  return n;
+}
+
+void crater_particles_reserve(crater_particles *p, int64_t capacity) {
+  if (capacity <= p->capacity) return;
+  int64_t cap = p->capacity ? p->capacity : 256;
+  while (cap < capacity) cap *= 2;
+  crater_field fields[32];
+  int nf = crater_particle_fields(p, fields, 32);
+  for (int k = 0; k < nf; k++)
+    *fields[k].data = crater_realloc(*fields[k].data, (size_t)cap * fields[k].element_size);
+  p->capacity = cap;
+}
+
+void crater_state_init(crater_state *state) { memset(state, 0, sizeof *state); }
+
+void crater_state_free(crater_state *state) {
+  crater_field fields[32];
+  int nf = crater_particle_fields(&state->particles, fields, 32);
+  for (int k = 0; k < nf; k++) free(*fields[k].data);
+  free(state->particles.index_of_id);
+  crater_pairs *pr = &state->pairs;
+  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->force), free(pr->moment);
+  free(pr->adj_start), free(pr->adj);
+  crater_grid *g = &state->grid;
+  free(g->cell_start), free(g->cell_particles), free(g->cell_of);
+  free(state->block_sums);
+  memset(state, 0, sizeof *state);
+}
+
+static void set_mass(crater_particles *p, int64_t i, double density) {
+  double r = p->radius[i];
+  double m = density * (4.0 / 3.0) * CRATER_PI * r * r * r;
+  p->mass[i] = m;
+  p->inv_mass[i] = 1.0 / m;
+  p->inv_inertia[i] = 1.0 / (0.4 * m * r * r);
+}
+
+int64_t crater_particle_add(crater_state *state, const crater_model *model, const double x[3],
+                            double radius) {
+  crater_particles *p = &state->particles;
+  crater_particles_reserve(p, p->count + 1);
+  int64_t i = p->count++;
+  crater_field fields[32];
+  int nf = crater_particle_fields(p, fields, 32);
+  for (int k = 0; k < nf; k++)
+    memset((char *)*fields[k].data + (size_t)i * fields[k].element_size, 0, fields[k].element_size);
+  memcpy(&p->x[3 * i], x, 3 * sizeof(double));
+  memcpy(&p->x_ref[3 * i], x, 3 * sizeof(double));
+  memcpy(&p->x_build[3 * i], x, 3 * sizeof(double));
+  p->radius[i] = radius;
+  set_mass(p, i, model->density);
+  p->parent[i] = -1;
+  p->birth_time[i] = state->time;
+  if (p->next_id >= p->id_capacity) {
+    int64_t cap = p->id_capacity ? 2 * p->id_capacity : 1024;
+    p->index_of_id = crater_realloc(p->index_of_id, (size_t)cap * sizeof(int64_t));
+    p->id_capacity = cap;
+  }
+  p->id[i] = p->next_id;
+  p->index_of_id[p->next_id++] = i;
+  if (radius > state->max_radius) state->max_radius = radius;
+  state->need_rebuild = 1;
+  return i;
+}
+
+void crater_particle_remove(crater_state *state, int64_t index) {
+  crater_particles *p = &state->particles;
+  int64_t last = p->count - 1;
+  p->index_of_id[p->id[index]] = -1;
+  if (index != last) {
+    crater_field fields[32];
+    int nf = crater_particle_fields(p, fields, 32);
+    for (int k = 0; k < nf; k++) {
+      size_t es = fields[k].element_size;
+      memcpy((char *)*fields[k].data + (size_t)index * es, (char *)*fields[k].data + (size_t)last * es, es);
+    }
+    p->index_of_id[p->id[index]] = index;
+  }
+  p->count--;
+  state->need_rebuild = 1;
+}
+
+void crater_particles_permute(crater_state *state, const int64_t *order) {
+  crater_particles *p = &state->particles;
+  int64_t n = p->count;
+  crater_field fields[32];
+  int nf = crater_particle_fields(p, fields, 32);
+  size_t max_es = 0;
+  for (int k = 0; k < nf; k++)
+    if (fields[k].element_size > max_es) max_es = fields[k].element_size;
+  char *scratch = crater_alloc((size_t)n * max_es);
+  for (int k = 0; k < nf; k++) {
+    size_t es = fields[k].element_size;
+    char *data = *fields[k].data;
+#pragma omp parallel for schedule(static)
+    for (int64_t i = 0; i < n; i++) memcpy(scratch + (size_t)i * es, data + (size_t)order[i] * es, es);
+    memcpy(data, scratch, (size_t)n * es);
+  }
+  free(scratch);
+  for (int64_t i = 0; i < n; i++) p->index_of_id[p->id[i]] = i;
+}
+
+void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms) {
+  int64_t need = blocks * terms;
+  if (need > state->block_capacity) {
+    state->block_sums = crater_realloc(state->block_sums, (size_t)need * sizeof(double));
+    state->block_capacity = need;
+  }
+}
+
+double crater_stable_dt(const crater_state *state, const crater_model *model) {
+  double k = model->particle_law.k_unload;
+  if (model->walls && model->wall_law.k_unload > k) k = model->wall_law.k_unload;
+  if (model->hammer_law.k_unload > k) k = model->hammer_law.k_unload;
+  double min_mass = INFINITY;
+  for (int64_t i = 0; i < state->particles.count; i++)
+    if (state->particles.mass[i] < min_mass) min_mass = state->particles.mass[i];
+  if (!isfinite(min_mass)) return 0.0;
+  return model->safety * sqrt(min_mass / k);
+}
+
+double crater_energy_residual(const crater_energy *e) {
+  return e->initial + e->injected -
+         (e->kinetic + e->potential + e->elastic + e->damping + e->hysteresis + e->friction);
+}
+
+double crater_energy_input(const crater_energy *e) { return e->initial - e->potential + e->injected; }

@@ -1,0 +1,212 @@
+/* State files: beds and checkpoints are one format. Everything that determines the future of
+ * a run is saved bit for bit, the pair list in its order included, so a run continued from a
+ * file gives exactly the numbers of a run that never stopped.
+ *
+ * Layout (little endian): "CRATERST", u32 version, then length-prefixed blocks, and a final
+ * FNV-1a 64 checksum of all bytes before it. */
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/engine.h"
+#include "engine/internal.h"
+
+#define STATE_MAGIC "CRATERST"
+#define STATE_VERSION 1u
+
+typedef struct writer {
+  FILE *fp;
+  uint64_t hash;
+  int failed;
+} writer;
+
+static void fnv(uint64_t *h, const void *data, size_t n) {
+  const unsigned char *c = data;
+  uint64_t x = *h;
+  for (size_t i = 0; i < n; i++) x = (x ^ c[i]) * 0x100000001b3ull;
+  *h = x;
+}
+
+static void put(writer *w, const void *data, size_t n) {
+  if (n == 0) return;
+  fnv(&w->hash, data, n);
+  if (fwrite(data, 1, n, w->fp) != n) w->failed = 1;
+}
+
+static void put_block(writer *w, const void *data, size_t n) {
+  uint64_t len = n;
+  put(w, &len, sizeof len);
+  put(w, data, n);
+}
+
+typedef struct reader {
+  const unsigned char *data;
+  size_t size, pos;
+  int failed;
+} reader;
+
+static const void *get(reader *r, size_t n) {
+  if (r->failed || r->size - r->pos < n) {
+    r->failed = 1;
+    return NULL;
+  }
+  const void *p = r->data + r->pos;
+  r->pos += n;
+  return p;
+}
+
+/* Returns a pointer to the block's bytes and its length. */
+static const void *get_block(reader *r, size_t *n) {
+  const uint64_t *len = get(r, sizeof *len);
+  if (!len) return NULL;
+  *n = (size_t)*len;
+  return get(r, *n);
+}
+
+static void get_exact(reader *r, void *out, size_t n) {
+  size_t got = 0;
+  const void *p = get_block(r, &got);
+  if (!p || got != n) {
+    r->failed = 1;
+    return;
+  }
+  memcpy(out, p, n);
+}
+
+typedef struct scalars {
+  double time, dt, max_drift2, max_radius;
+  int64_t step, need_rebuild, energy_started, rebuilds, next_id, particles, pairs;
+  double step_energy[8];
+  crater_energy energy;
+} scalars;
+
+int crater_state_save(const crater_state *state, const char *path, const char *tag,
+                      const void *extra, size_t extra_size, crater_error *err) {
+  crater_afile af;
+  if (crater_afile_open(&af, path, err)) return -1;
+  writer w = {af.fp, 0xcbf29ce484222325ull, 0};
+  uint32_t version = STATE_VERSION;
+  put(&w, STATE_MAGIC, 8);
+  put(&w, &version, sizeof version);
+  put_block(&w, tag ? tag : "", tag ? strlen(tag) : 0);
+  put_block(&w, extra, extra ? extra_size : 0);
+  scalars s;
+  memset(&s, 0, sizeof s);
+  s.time = state->time, s.dt = state->dt, s.max_drift2 = state->max_drift2, s.max_radius = state->max_radius;
+  s.step = state->step, s.need_rebuild = state->need_rebuild, s.energy_started = state->energy_started;
+  s.rebuilds = state->profile.rebuilds, s.next_id = state->particles.next_id;
+  s.particles = state->particles.count, s.pairs = state->pairs.count;
+  memcpy(s.step_energy, state->step_energy, sizeof s.step_energy);
+  s.energy = state->energy;
+  put_block(&w, &s, sizeof s);
+  crater_particles *p = (crater_particles *)&state->particles;
+  crater_field fields[32];
+  int nf = crater_particle_fields(p, fields, 32);
+  for (int k = 0; k < nf; k++) {
+    put_block(&w, fields[k].name, strlen(fields[k].name));
+    put_block(&w, *fields[k].data, (size_t)p->count * fields[k].element_size);
+  }
+  put_block(&w, p->index_of_id, (size_t)p->next_id * sizeof(int64_t));
+  const crater_pairs *pr = &state->pairs;
+  put_block(&w, pr->a, (size_t)pr->count * sizeof(int32_t));
+  put_block(&w, pr->b, (size_t)pr->count * sizeof(int32_t));
+  put_block(&w, pr->shear, (size_t)pr->count * 3 * sizeof(double));
+  put_block(&w, pr->dmax, (size_t)pr->count * sizeof(double));
+  uint64_t hash = w.hash;
+  put(&w, &hash, sizeof hash);
+  if (w.failed) {
+    crater_afile_abort(&af);
+    return crater_fail(err, 1, "%s: write failed: %s", path, strerror(errno));
+  }
+  return crater_afile_commit(&af, err);
+}
+
+int crater_state_load(crater_state *state, const crater_model *model, const char *path,
+                      char **tag_out, void **extra_out, size_t *extra_size, crater_error *err) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return crater_fail(err, 1, "%s: cannot read: %s", path, strerror(errno));
+  fseek(fp, 0, SEEK_END);
+  long size = ftell(fp);
+  fseek(fp, 0, SEEK_SET);
+  unsigned char *data = crater_alloc(size > 0 ? (size_t)size : 1);
+  size_t got = size > 0 ? fread(data, 1, (size_t)size, fp) : 0;
+  fclose(fp);
+  if (size < 24 || got != (size_t)size || memcmp(data, STATE_MAGIC, 8) != 0) {
+    free(data);
+    return crater_fail(err, 1, "%s: not a crater state file", path);
+  }
+  uint64_t hash = 0xcbf29ce484222325ull, stored;
+  fnv(&hash, data, (size_t)size - 8);
+  memcpy(&stored, data + size - 8, 8);
+  uint32_t version;
+  memcpy(&version, data + 8, 4);
+  if (hash != stored || version != STATE_VERSION) {
+    free(data);
+    return crater_fail(err, 1, "%s: %s", path, hash != stored ? "damaged (checksum mismatch)" : "written by another version of crater");
+  }
+  reader r = {data, (size_t)size - 8, 12, 0};
+  size_t n;
+  const char *tag = get_block(&r, &n);
+  if (tag_out && tag) {
+    *tag_out = crater_alloc(n + 1);
+    memcpy(*tag_out, tag, n);
+    (*tag_out)[n] = 0;
+  }
+  const void *extra = get_block(&r, &n);
+  if (extra_out && extra) {
+    *extra_out = crater_alloc(n ? n : 1);
+    memcpy(*extra_out, extra, n);
+    if (extra_size) *extra_size = n;
+  }
+  scalars s;
+  get_exact(&r, &s, sizeof s);
+  if (r.failed) goto bad;
+
+  crater_state_free(state);
+  crater_state_init(state);
+  crater_particles *p = &state->particles;
+  crater_particles_reserve(p, s.particles > 0 ? s.particles : 1);
+  p->count = s.particles;
+  crater_field fields[32];
+  int nf = crater_particle_fields(p, fields, 32);
+  for (int k = 0; k < nf; k++) {
+    const char *name = get_block(&r, &n);
+    if (!name || n != strlen(fields[k].name) || memcmp(name, fields[k].name, n) != 0) goto bad;
+    get_exact(&r, *fields[k].data, (size_t)p->count * fields[k].element_size);
+  }
+  p->next_id = s.next_id;
+  p->id_capacity = s.next_id > 0 ? s.next_id : 1;
+  p->index_of_id = crater_alloc((size_t)p->id_capacity * sizeof(int64_t));
+  get_exact(&r, p->index_of_id, (size_t)s.next_id * sizeof(int64_t));
+
+  crater_pairs *pr = &state->pairs;
+  int64_t np = s.pairs;
+  pr->capacity = np > 0 ? np : 1;
+  pr->a = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
+  pr->b = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
+  pr->shear = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
+  pr->dmax = crater_alloc((size_t)pr->capacity * sizeof(double));
+  pr->force = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
+  pr->moment = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
+  pr->adj = crater_alloc((size_t)pr->capacity * 2 * sizeof(int64_t));
+  pr->adj_start = crater_alloc((size_t)(p->count + 1) * sizeof(int64_t));
+  pr->count = np;
+  get_exact(&r, pr->a, (size_t)np * sizeof(int32_t));
+  get_exact(&r, pr->b, (size_t)np * sizeof(int32_t));
+  get_exact(&r, pr->shear, (size_t)np * 3 * sizeof(double));
+  get_exact(&r, pr->dmax, (size_t)np * sizeof(double));
+  if (r.failed) goto bad;
+  free(data);
+
+  state->time = s.time, state->dt = s.dt, state->max_drift2 = s.max_drift2, state->max_radius = s.max_radius;
+  state->step = s.step, state->need_rebuild = (int)s.need_rebuild, state->energy_started = (int)s.energy_started;
+  state->profile.rebuilds = s.rebuilds;
+  memcpy(state->step_energy, s.step_energy, sizeof s.step_energy);
+  state->energy = s.energy;
+  (void)model;
+  crater_pairs_adjacency(state);
+  return 0;
+bad:
+  free(data);
+  return crater_fail(err, 1, "%s: truncated or malformed state file", path);
+}

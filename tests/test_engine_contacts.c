@@ -1,0 +1,277 @@
+/* Analytic cases of the contact law and the integrator (SPEC §1.2, §1.3). Every expected
+ * value is computed here from the formulas, never from the code under test. */
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+
+#include "check.h"
+#include "engine/engine.h"
+#include "engine_fixture.h"
+
+#define PI 3.14159265358979323846
+
+/* Two equal spheres approaching head-on along x with speed v each. Returns the contact
+ * duration and the relative speed after, and tracks momentum and the minimum force. */
+typedef struct impact {
+  double duration, v_rel_after, momentum_before, momentum_after, min_normal_force;
+} impact;
+
+static impact two_sphere_impact(double kn, double rh, double v, double dt_fraction) {
+  crater_model model = fixture_model(kn, rh, 0.0, 0.5, 0.0);
+  crater_state s;
+  crater_state_init(&s);
+  double r = 0.04;
+  double gap = 1e-3; /* start just apart */
+  double xa[3] = {-r - gap / 2, 0, 0}, xb[3] = {r + gap / 2, 0, 0};
+  crater_particle_add(&s, &model, xa, r);
+  crater_particle_add(&s, &model, xb, r);
+  s.particles.v[0] = v;
+  s.particles.v[3] = -v;
+  double m = s.particles.mass[0];
+  double mstar = m / 2;
+  double k_max = model.particle_law.k_unload;
+  s.dt = dt_fraction * sqrt(mstar / k_max);
+  impact out = {0, 0, 0, 0, 0};
+  out.momentum_before = m * s.particles.v[0] + m * s.particles.v[3];
+  int in_contact = 0, done = 0;
+  double t_start = 0;
+  for (int step = 0; step < 1000000 && !done; step++) {
+    crater_step(&s, &model);
+    /* contact force on particle 0 from the pair: f (no walls, no gravity) */
+    double fx = s.particles.f[0];
+    if (-fx < out.min_normal_force) out.min_normal_force = -fx; /* repulsive force on a is -x */
+    int touching = s.pairs.count > 0 && s.pairs.dmax[0] > 0.0;
+    double overlap = 2 * r - (s.particles.x[3] - s.particles.x[0]);
+    (void)overlap;
+    if (touching && !in_contact) in_contact = 1, t_start = s.time - s.dt;
+    if (!touching && in_contact) {
+      out.duration = (s.time - s.dt) - t_start;
+      done = 1;
+    }
+  }
+  /* v holds v(n+1/2) after the step: the velocity of free flight once separated */
+  out.v_rel_after = s.particles.v[3] - s.particles.v[0];
+  out.momentum_after = m * s.particles.v[0] + m * s.particles.v[3];
+  crater_state_free(&s);
+  return out;
+}
+
+static void test_elastic_impact(void) {
+  double kn = 5e6, r = 0.04, m = sphere_mass(r, 2600);
+  double expected = PI * sqrt((m / 2) / kn); /* pi sqrt(m_eff / k) */
+  impact im = two_sphere_impact(kn, 1.0, 1.0, 0.02);
+  /* the contact begins and ends between steps: duration is known to one step */
+  double dt = 0.02 * sqrt((m / 2) / kn);
+  CHECK_NEAR(im.duration, expected, 1.5 * dt);
+  CHECK_REL(im.v_rel_after, 2.0, 1e-3); /* restitution 1: relative speed 2 m/s after */
+  CHECK_NEAR(im.momentum_after, im.momentum_before, 1e-12);
+}
+
+static void test_hysteretic_restitution(void) {
+  const double rhs[] = {1.0, 0.8, 0.5, 0.2};
+  const double speeds[] = {0.1, 1.0, 5.0, 14.0};
+  for (int a = 0; a < 4; a++)
+    for (int b = 0; b < 4; b++) {
+      double v = speeds[b] / 2; /* each sphere moves at half the impact speed */
+      impact im = two_sphere_impact(5e6, rhs[a], v, 0.02);
+      double e = im.v_rel_after / (2 * v);
+      CHECK_REL(e, sqrt(rhs[a]), 5e-3);
+      CHECK(im.min_normal_force >= 0.0); /* never tensile */
+      CHECK_NEAR(im.momentum_after, im.momentum_before, 1e-12 * (1 + fabs(im.momentum_before)));
+    }
+  /* and at the default time step (safety 0.4 of sqrt(m/k_unload) with m the sphere mass) */
+  impact im = two_sphere_impact(5e6, 0.5, 7.0, 0.4 / sqrt(0.5));
+  CHECK_REL(im.v_rel_after / 14.0, sqrt(0.5), 0.03);
+}
+
+/* A sphere dropped on the platen with speed v0 and no gravity: restitution sqrt(R_h). */
+static void test_platen_impact(void) {
+  const double rhs[] = {1.0, 0.5, 0.2};
+  for (int a = 0; a < 3; a++) {
+    crater_model model = fixture_model(1e8, rhs[a], 1e8, 0.5, 0.0);
+    model.walls = CRATER_WALL_PLATEN;
+    crater_state s;
+    crater_state_init(&s);
+    double r = 0.04, x[3] = {0, 0, r + 1e-4};
+    crater_particle_add(&s, &model, x, r);
+    s.particles.v[2] = -3.0;
+    s.dt = 0.02 * sqrt(s.particles.mass[0] / model.wall_law.k_unload);
+    for (int i = 0; i < 100000 && !(s.particles.v[2] > 0 && s.particles.x[2] > r + 1e-4); i++) crater_step(&s, &model);
+    CHECK_REL(s.particles.v[2] / 3.0, sqrt(rhs[a]), 3e-3);
+    CHECK_NEAR(s.particles.v[0], 0.0, 1e-12); /* head-on: no sideways kick, no spin */
+    CHECK_NEAR(s.particles.w[1], 0.0, 1e-12);
+    crater_state_free(&s);
+  }
+}
+
+/* A sphere resting on the platen: force m g; overlap m g / k for the elastic law, and on the
+ * unloading line delta0 + m g / k_unload for the hysteretic one. */
+static void test_resting_sphere(void) {
+  const double rhs[] = {1.0, 0.5};
+  for (int a = 0; a < 2; a++) {
+    double k = 1e8, g = 9.8;
+    crater_model model = fixture_model(k, rhs[a], 1e8, 0.5, 0.7);
+    model.walls = CRATER_WALL_PLATEN;
+    model.gravity = g;
+    model.gravity_vector[2] = -g;
+    crater_state s;
+    crater_state_init(&s);
+    double r = 0.04, x[3] = {0, 0, r + 0.001};
+    crater_particle_add(&s, &model, x, r);
+    s.dt = crater_stable_dt(&s, &model);
+    for (int i = 0; i < 20000; i++) crater_step(&s, &model);
+    double m = s.particles.mass[0];
+    double overlap = r - s.particles.x[2];
+    crater_contact_law law = crater_contact_law_make(k, rhs[a], 1e8, 0.5);
+    double dmax = s.particles.platen_dmax[0];
+    double expected = rhs[a] == 1.0 ? m * g / k : dmax * (1 - law.rh) + m * g / law.k_unload;
+    CHECK_REL(overlap, expected, 1e-6);
+    /* contact force = weight: the unbalanced force f (contact + gravity) vanishes */
+    CHECK_NEAR(s.particles.f[2], 0.0, 1e-6 * m * g);
+    crater_state_free(&s);
+  }
+}
+
+/* Mass on a spring: a sphere pressed onto the platen by gravity oscillates about m g / k with
+ * period 2 pi sqrt(m/k) while it stays in contact. The conventional energy (1/2 m v^2 with
+ * v the mean of the half-step velocities) has a bounded error that shrinks as dt^2;
+ * leapfrog's own measure closes to rounding. */
+typedef struct spring_run {
+  double period, conventional_error, leapfrog_error;
+} spring_run;
+
+static spring_run mass_on_spring(double safety) {
+  double k = 1e8, g = 9.8, r = 0.04;
+  crater_model model = fixture_model(k, 1.0, 0.0, 0.0, 0.0);
+  model.walls = CRATER_WALL_PLATEN;
+  model.gravity = g;
+  model.gravity_vector[2] = -g;
+  crater_state s;
+  crater_state_init(&s);
+  double m = sphere_mass(r, 2600);
+  double eq = m * g / k;
+  double x[3] = {0, 0, r - eq - 0.5 * eq}; /* displaced by half the static overlap: stays in contact */
+  crater_particle_add(&s, &model, x, r);
+  s.dt = safety * sqrt(m / k);
+  double z_eq = r - eq;
+  double E0 = 0.5 * k * (1.5 * eq) * (1.5 * eq) + m * g * x[2];
+  double first = -1, last = -1;
+  int crossings = 0;
+  double prev = x[2] - z_eq, conv_err = 0, lf_err = 0;
+  crater_energy_reset(&s, &model);
+  for (int i = 0; i < 200000; i++) {
+    double z_before = s.particles.x[2];
+    double v_before = s.particles.v[2];
+    crater_step(&s, &model);
+    /* step n evaluated at z_before; v(n) ~ (v(n-1/2) + v(n+1/2))/2 */
+    double vn = 0.5 * (v_before + s.particles.v[2]);
+    double delta = r - z_before;
+    double e_conv = 0.5 * m * vn * vn + 0.5 * k * delta * delta + m * g * z_before;
+    if (i > 0 && fabs(e_conv - E0) > conv_err) conv_err = fabs(e_conv - E0);
+    double lf = fabs(crater_energy_residual(&s.energy));
+    if (lf > lf_err) lf_err = lf;
+    double now = s.particles.x[2] - z_eq;
+    if (prev < 0 && now >= 0) {
+      double t_cross = s.time - s.dt * now / (now - prev); /* interpolated */
+      if (first < 0) first = t_cross;
+      last = t_cross;
+      crossings++;
+    }
+    prev = now;
+  }
+  spring_run out;
+  out.period = (last - first) / (crossings - 1);
+  out.conventional_error = conv_err / (0.5 * k * (0.5 * eq) * (0.5 * eq));
+  out.leapfrog_error = lf_err / (0.5 * k * (0.5 * eq) * (0.5 * eq));
+  crater_state_free(&s);
+  return out;
+}
+
+static void test_mass_on_spring(void) {
+  double k = 1e8, m = sphere_mass(0.04, 2600);
+  double T = 2 * PI * sqrt(m / k);
+  spring_run coarse = mass_on_spring(0.2), fine = mass_on_spring(0.1);
+  CHECK_REL(coarse.period, T, 3e-3);  /* leapfrog: relative period error (w dt)^2/24 */
+  CHECK_REL(fine.period, T, 1e-3);
+  CHECK(fabs(fine.period - T) < fabs(coarse.period - T));
+  CHECK(coarse.conventional_error < 0.05);                 /* bounded */
+  double ratio = coarse.conventional_error / fine.conventional_error;
+  CHECK(ratio > 3.0 && ratio < 5.0);                        /* second order: ~4 */
+  CHECK(coarse.leapfrog_error < 1e-6);
+  printf("mass on spring: T %.6g s, periods %.6g / %.6g, energy error %.3g / %.3g (ratio %.2f), leapfrog %.2g\n",
+         T, coarse.period, fine.period, coarse.conventional_error, fine.conventional_error, ratio,
+         coarse.leapfrog_error);
+}
+
+/* A sphere on an incline (gravity tilted by theta) with friction mu, starting at rest at its
+ * static overlap: it rolls without slipping, a = 5/7 g sin(theta), while tan(theta) < 3.5 mu,
+ * and slides, a = g (sin(theta) - mu cos(theta)), above. */
+static double incline_acceleration(double theta, double mu, double *spin_ratio) {
+  double g = 9.8, k = 1e8, r = 0.04;
+  crater_model model = fixture_model(k, 1.0, k, mu, 0.0);
+  model.walls = CRATER_WALL_PLATEN;
+  model.gravity = g;
+  model.gravity_vector[0] = g * sin(theta);
+  model.gravity_vector[2] = -g * cos(theta);
+  crater_state s;
+  crater_state_init(&s);
+  double m = sphere_mass(r, 2600);
+  double x[3] = {0, 0, r - m * g * cos(theta) / k};
+  crater_particle_add(&s, &model, x, r);
+  s.dt = 0.1 * sqrt(m / k);
+  double T = 0.2;
+  while (s.time < T) crater_step(&s, &model);
+  /* x(t) = a t^2 / 2 from rest */
+  double a = 2 * s.particles.x[0] / (s.time * s.time);
+  /* rolling: v = w r; sliding: v > w r */
+  *spin_ratio = s.particles.w[1] * r / s.particles.v[0];
+  crater_state_free(&s);
+  return a;
+}
+
+static void test_incline(void) {
+  double g = 9.8, mu = 0.3, spin;
+  double theta_roll = atan(0.5 * 3.5 * mu);  /* well below tan(theta) = 3.5 mu */
+  double a_roll = incline_acceleration(theta_roll, mu, &spin);
+  CHECK_REL(a_roll, 5.0 / 7.0 * g * sin(theta_roll), 0.01);
+  CHECK_REL(spin, 1.0, 0.02);
+  double theta_slide = atan(1.5 * 3.5 * mu); /* above */
+  double a_slide = incline_acceleration(theta_slide, mu, &spin);
+  CHECK_REL(a_slide, g * (sin(theta_slide) - mu * cos(theta_slide)), 0.01);
+  CHECK(spin < 0.9);
+  printf("incline: rolling a = %.5g (5/7 g sin = %.5g), sliding a = %.5g (expected %.5g)\n", a_roll,
+         5.0 / 7.0 * g * sin(theta_roll), a_slide, g * (sin(theta_slide) - mu * cos(theta_slide)));
+}
+
+/* Local damping, no gravity: a sphere bounces on an elastic contact and leaves with its speed
+ * times sqrt((1 - alpha)/(1 + alpha)). */
+static void test_local_damping(void) {
+  const double alphas[] = {0.7, 0.3, 0.0};
+  for (int a = 0; a < 3; a++) {
+    crater_model model = fixture_model(1e8, 1.0, 0.0, 0.0, alphas[a]);
+    model.walls = CRATER_WALL_PLATEN;
+    crater_state s;
+    crater_state_init(&s);
+    double r = 0.04, x[3] = {0, 0, r + 1e-4};
+    crater_particle_add(&s, &model, x, r);
+    s.particles.v[2] = -2.0;
+    s.dt = 0.01 * sqrt(s.particles.mass[0] / 1e8);
+    while (!(s.particles.x[2] > r + 1e-4 && s.particles.v[2] > 0)) crater_step(&s, &model);
+    double expected = sqrt((1 - alphas[a]) / (1 + alphas[a]));
+    CHECK_REL(s.particles.v[2] / 2.0, expected, 5e-3);
+    if (a == 0) CHECK_NEAR(expected, 0.420, 5e-4);
+    crater_state_free(&s);
+  }
+}
+
+int main(void) {
+  omp_set_num_threads(1);
+  test_elastic_impact();
+  test_hysteretic_restitution();
+  test_platen_impact();
+  test_resting_sphere();
+  test_mass_on_spring();
+  test_incline();
+  test_local_damping();
+  return check_exit("test_engine_contacts");
+}
