@@ -1,1 +1,2 @@
 crater_c_test(test_engine_contacts LIBS crater_engine TIMEOUT 300)
+crater_c_test(test_engine_bed LIBS crater_engine TIMEOUT 300)

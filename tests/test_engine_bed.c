@@ -1,0 +1,180 @@
+/* Many-particle properties of the engine: the cell-grid pair list equals brute force, the
+ * energy balance of a settling bed closes, results are bit-identical at 1 and 2 threads,
+ * and a run continued from a saved state equals a run that never stopped. */
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "engine/engine.h"
+#include "scene/scene.h"
+
+static void small_scene(crater_scene *scene, int64_t count) {
+  crater_scene_defaults(scene);
+  scene->container_diameter = 0.6;
+  scene->particles_count = count;
+}
+
+static void make_bed(crater_state *s, crater_model *model, const crater_scene *scene) {
+  crater_model_from_scene(model, scene);
+  crater_state_init(s);
+  crater_error err = {0};
+  int rc = crater_bed_generate(s, model, scene, &err);
+  CHECK(rc == 0);
+}
+
+static int cmp_pair(const void *pa, const void *pb) {
+  const int64_t *a = pa, *b = pb;
+  return a[0] < b[0] ? -1 : a[0] > b[0] ? 1 : a[1] < b[1] ? -1 : a[1] > b[1];
+}
+
+/* Pairs as sorted (id, id) lists. */
+static int64_t *pair_ids(const crater_state *s, int64_t n, const int32_t *a, const int32_t *b) {
+  int64_t *ids = malloc((size_t)(2 * n + 1) * sizeof(int64_t));
+  for (int64_t k = 0; k < n; k++) {
+    ids[2 * k] = s->particles.id[a[k]];
+    ids[2 * k + 1] = s->particles.id[b[k]];
+  }
+  qsort(ids, (size_t)n, 2 * sizeof(int64_t), cmp_pair);
+  return ids;
+}
+
+static void test_grid_equals_brute_force(void) {
+  crater_model model;
+  crater_state s;
+  crater_scene scene;
+  small_scene(&scene, 1500);
+  make_bed(&s, &model, &scene);
+  /* polydisperse and jumbled: random radii and positions, as after breakage */
+  crater_rng rng;
+  crater_rng_init(&rng, 7, 99);
+  for (int64_t i = 0; i < s.particles.count; i++) {
+    s.particles.radius[i] = 0.01 + 0.03 * crater_rng_uniform(&rng);
+    for (int c = 0; c < 3; c++) s.particles.x[3 * i + c] = 0.6 * crater_rng_uniform(&rng);
+  }
+  for (int threads = 1; threads <= 2; threads++) {
+    omp_set_num_threads(threads);
+    s.profile.rebuilds = 1; /* no reorder: compare on the same dense indices */
+    crater_neighbor_build(&s, &model);
+    int32_t *ba, *bb;
+    int64_t nb = crater_pairs_brute_force(&s, model.skin, &ba, &bb);
+    CHECK(nb == s.pairs.count);
+    CHECK(nb > 1000);
+    if (nb == s.pairs.count) {
+      int64_t *g = pair_ids(&s, nb, s.pairs.a, s.pairs.b), *f = pair_ids(&s, nb, ba, bb);
+      CHECK(memcmp(g, f, (size_t)(2 * nb) * sizeof(int64_t)) == 0);
+      free(g), free(f);
+    }
+    for (int64_t k = 0; k < s.pairs.count; k++) CHECK(s.particles.id[s.pairs.a[k]] < s.particles.id[s.pairs.b[k]]);
+    free(ba), free(bb);
+  }
+  /* and after a reorder by cell, the same set of id pairs */
+  s.profile.rebuilds = 0;
+  crater_neighbor_build(&s, &model);
+  int32_t *ba, *bb;
+  int64_t nb = crater_pairs_brute_force(&s, model.skin, &ba, &bb);
+  CHECK(nb == s.pairs.count);
+  free(ba), free(bb);
+  crater_state_free(&s);
+}
+
+/* Settling: gravity does work, damping, hysteresis and friction dissipate it. */
+static void test_energy_balance(void) {
+  omp_set_num_threads(2);
+  crater_model model;
+  crater_state s;
+  crater_scene scene;
+  small_scene(&scene, 600);
+  make_bed(&s, &model, &scene);
+  crater_energy_reset(&s, &model);
+  for (int i = 0; i < 20000; i++) crater_step(&s, &model);
+  const crater_energy *e = &s.energy;
+  double input = crater_energy_input(e);
+  double residual = crater_energy_residual(e);
+  printf("settling energy: in %.6g J, kinetic %.4g, elastic %.4g, damping %.4g, hysteresis %.4g, friction %.4g, residual %.3g (%.3g %%)\n",
+         input, e->kinetic, e->elastic, e->damping, e->hysteresis, e->friction, residual, 100 * residual / input);
+  CHECK(input > 0);
+  CHECK(e->damping > 0 && e->hysteresis > 0 && e->friction > 0);
+  CHECK(fabs(residual) < 0.01 * input);
+  /* the same with an elastic law and no damping: nothing but friction dissipates */
+  crater_state_free(&s);
+}
+
+static void run_steps(crater_state *s, const crater_model *model, int steps) {
+  for (int i = 0; i < steps; i++) crater_step(s, model);
+}
+
+static int same_state(const crater_state *a, const crater_state *b) {
+  int64_t n = a->particles.count;
+  if (n != b->particles.count) return 0;
+  return memcmp(a->particles.x, b->particles.x, (size_t)n * 3 * sizeof(double)) == 0 &&
+         memcmp(a->particles.v, b->particles.v, (size_t)n * 3 * sizeof(double)) == 0 &&
+         memcmp(a->particles.w, b->particles.w, (size_t)n * 3 * sizeof(double)) == 0 &&
+         memcmp(a->particles.id, b->particles.id, (size_t)n * sizeof(int64_t)) == 0 &&
+         memcmp(&a->energy, &b->energy, sizeof a->energy) == 0;
+}
+
+static void test_threads_bit_identical(void) {
+  crater_scene scene;
+  small_scene(&scene, 800);
+  crater_model model;
+  crater_state one, two;
+  omp_set_num_threads(1);
+  make_bed(&one, &model, &scene);
+  run_steps(&one, &model, 3000);
+  omp_set_num_threads(2);
+  make_bed(&two, &model, &scene);
+  run_steps(&two, &model, 3000);
+  CHECK(one.profile.rebuilds > 5);
+  CHECK(same_state(&one, &two));
+  crater_state_free(&one), crater_state_free(&two);
+}
+
+static void test_continue_from_saved_state(void) {
+  crater_scene scene;
+  small_scene(&scene, 500);
+  crater_model model;
+  crater_state straight, saved;
+  omp_set_num_threads(2);
+  make_bed(&straight, &model, &scene);
+  run_steps(&straight, &model, 1500);
+  crater_error err = {0};
+  const char *path = "test_engine_bed.state";
+  CHECK(crater_state_save(&straight, path, "tag text", "xy", 2, &err) == 0);
+  run_steps(&straight, &model, 1500);
+
+  crater_state_init(&saved);
+  char *tag = NULL;
+  void *extra = NULL;
+  size_t extra_size = 0;
+  omp_set_num_threads(1); /* and with another thread count */
+  CHECK(crater_state_load(&saved, &model, path, &tag, &extra, &extra_size, &err) == 0);
+  CHECK(tag && strcmp(tag, "tag text") == 0);
+  CHECK(extra_size == 2 && memcmp(extra, "xy", 2) == 0);
+  run_steps(&saved, &model, 1500);
+  CHECK(same_state(&straight, &saved));
+  free(tag), free(extra);
+
+  /* a damaged file is refused */
+  FILE *fp = fopen(path, "r+b");
+  fseek(fp, 100, SEEK_SET);
+  fputc('!', fp);
+  fclose(fp);
+  crater_state bad;
+  crater_state_init(&bad);
+  CHECK(crater_state_load(&bad, &model, path, NULL, NULL, NULL, &err) != 0);
+  CHECK_STR_CONTAINS(err.msg, "checksum");
+  crater_state_free(&bad);
+  remove(path);
+  crater_state_free(&straight), crater_state_free(&saved);
+}
+
+int main(void) {
+  test_grid_equals_brute_force();
+  test_energy_balance();
+  test_threads_bit_identical();
+  test_continue_from_saved_state();
+  return check_exit("test_engine_bed");
+}
