@@ -115,7 +115,7 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
     struct fy_node *key_node = fy_node_pair_key(pair);
     struct fy_node *value_node = fy_node_pair_value(pair);
     int line = node_line(key_node, map_line);
-    if (!key_node || fy_node_get_type(key_node) != FYNT_SCALAR)
+    if (!key_node || fy_node_get_type(key_node) != FYNT_SCALAR || fy_node_is_alias(key_node))
       return crater_fail(c->err, 2, "%s:%d: %s%skeys must be plain names", c->file, line,
                          prefix, prefix[0] ? ": " : "");
     size_t key_len;
@@ -147,6 +147,19 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
       char hint[PATH_MAX_KEY + 32];
       scene_suggest(path, hint, sizeof hint);
       return crater_fail(c->err, 2, "%s:%d: %s: unknown key%s", c->file, line, path, hint);
+    }
+
+    /* aliases (&anchor / *anchor) are followed here rather than by resolving the whole
+     * document, which would re-check duplicate keys with a message naming neither key */
+    if (value_node && fy_node_is_alias(value_node)) {
+      struct fy_node *target = fy_node_resolve_alias(value_node);
+      if (!target) {
+        size_t alias_len;
+        const char *alias = fy_node_get_scalar(value_node, &alias_len);
+        return crater_fail(c->err, 2, "%s:%d: %s: unknown alias *%.*s", c->file, line, path,
+                           (int)alias_len, alias ? alias : "");
+      }
+      value_node = target;
     }
 
     const scene_key *k = scene_key_find(path, strlen(path));
@@ -238,7 +251,7 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
     goto done;
   }
   doc = fy_parse_load_document(parser);
-  if (first_error(diag) || (doc && fy_document_resolve(doc) != 0)) {
+  if (first_error(diag)) {
     status = yaml_error(err, path, diag, 1);
     goto done;
   }
@@ -256,7 +269,10 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
   if (!root) goto done;
   if (fy_node_get_type(root) != FYNT_MAPPING) {
     scene_value v = value_of(root);
-    if (v.kind == VALUE_NULL) goto done; /* a lone "~" or "null" */
+    /* a lone "~" or "null" is an empty scene, like an empty file */
+    if (v.kind == VALUE_NULL || (!v.quoted && ((v.len == 1 && v.text[0] == '~') ||
+                                               (v.len == 4 && !memcmp(v.text, "null", 4)))))
+      goto done;
     status = crater_fail(err, 2, "%s:%d: a scene is a mapping of keys and sections, got %s",
                          path, node_line(root, 1),
                          v.kind == VALUE_SEQUENCE ? "a sequence" : "a scalar");
@@ -314,13 +330,18 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
     goto done;
   }
   doc = fy_parse_load_document(parser);
-  if (first_error(diag) || (doc && fy_document_resolve(doc) != 0)) {
+  if (first_error(diag)) {
     struct fy_diag_error *e = first_error(diag);
     status = crater_fail(err, 2, "%s: not a valid YAML value: %s", where,
                          e && e->msg ? e->msg : "syntax error");
     goto done;
   }
-  scene_value v = value_of(doc ? fy_document_root(doc) : NULL);
+  struct fy_node *root = doc ? fy_document_root(doc) : NULL;
+  if (root && fy_node_is_alias(root)) {
+    status = crater_fail(err, 2, "%s: an alias cannot be resolved in a --set value", where);
+    goto done;
+  }
+  scene_value v = value_of(root);
   /* --set paths are typed on the command line, so they resolve against the current folder */
   status = scene_assign(scene, k, &v, where, "", err);
 

@@ -1,0 +1,3 @@
+# Starts from a saved packing; the path is relative to this file's folder.
+particles:
+  file: packing.csv
