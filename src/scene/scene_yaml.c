@@ -325,7 +325,13 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
   int status = 0;
   struct fy_document *doc = NULL;
   size_t value_len = strlen(value_text);
-  if (fy_parser_set_string(parser, value_len ? value_text : "~", value_len ? value_len : 1) != 0) {
+  if (value_len == 0) {
+    /* "key=" gives nothing, as "key:" does in a file */
+    scene_value nothing = {VALUE_NULL, "", 0, 0};
+    status = scene_assign(scene, k, &nothing, where, "", err);
+    goto done;
+  }
+  if (fy_parser_set_string(parser, value_text, value_len) != 0) {
     status = crater_fail(err, 2, "%s: cannot read the value as YAML", where);
     goto done;
   }
