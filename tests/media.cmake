@@ -9,3 +9,17 @@ if(TARGET test_media_movie)
   # 77: ffprobe is not installed, so the movie cannot be checked
   set_tests_properties(test_media_movie PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# The .vtp files are checked a second time by a reader that shares no code with crater's:
+# tests/vtk_check.py (Python standard library only) decodes the files test_media_vtk leaves
+# behind and compares them with the expectations it writes beside them.
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET test_media_vtk AND Python3_Interpreter_FOUND)
+  set_tests_properties(test_media_vtk PROPERTIES FIXTURES_SETUP media_vtk_files)
+  add_test(NAME test_media_vtk_python
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_check.py
+                   --pvd vtk.pvd vtk_pvd.expected vtk_5000 vtk_4096 vtk_0)
+  set_tests_properties(test_media_vtk_python PROPERTIES
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       FIXTURES_REQUIRED media_vtk_files)
+endif()

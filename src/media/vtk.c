@@ -1,0 +1,433 @@
+/* VTK XML snapshots: PolyData (.vtp) with appended, zlib-compressed raw binary arrays, and
+ * the .pvd collection that gives ParaView the time of each file.
+ *
+ * Layout of a .vtp (VTK file format version 1.0, header_type UInt64):
+ *   <VTKFile type="PolyData" ... compressor="vtkZLibDataCompressor">
+ *     <PolyData>
+ *       <FieldData> step metadata, one tuple each (TimeValue first, for ParaView) </FieldData>
+ *       <Piece NumberOfPoints=N NumberOfVerts=N>
+ *         <PointData> radius id generation parent velocity speed stress criticality
+ *                     displacement </PointData>
+ *         <Points> Points (Float64 x 3) </Points>
+ *         <Verts> connectivity, offsets: one vertex cell per particle, so ParaView draws
+ *                 the points without a Glyph filter </Verts>
+ *   <AppendedData encoding="raw">_ then, for each array at its `offset` from the byte after
+ *   the underscore: a header of UInt64 words
+ *     [number of blocks][block size][size of the last block, 0 when it is full]
+ *     [compressed size of block 0] ... [compressed size of block n-1]
+ *   followed by the blocks, each compressed on its own with zlib (compress2).
+ * The data are the machine's own doubles and integers (byte_order says which), so
+ * crater_vtp_read gets every value back bit for bit, including the step metadata, which is
+ * what `crater render` needs to redraw a step exactly.
+ *
+ * crater_vtp_read parses what crater_vtp_write writes; it is not a general VTK reader. */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+
+#include "media/media.h"
+
+enum { vtk_block_size = 1 << 15 }; /* VTK's own default block size */
+/* doubles barely compress past level 1; the ids and cells shrink a lot at any level */
+enum { vtk_zlib_level = 1 };
+
+typedef struct vtk_array {
+  const char *name;
+  const char *type;   /* Float64, Int64 or Int32 */
+  int components;
+  int64_t tuples;
+  const void *data;
+  uint8_t *encoded;   /* header + compressed blocks, as they go into the file */
+  size_t encoded_size;
+  uint64_t offset;    /* from the start of the appended data */
+} vtk_array;
+
+static size_t type_size(const char *type) { return strcmp(type, "Int32") ? 8 : 4; }
+
+static int host_little_endian(void) {
+  const uint16_t one = 1;
+  uint8_t first;
+  memcpy(&first, &one, 1);
+  return first == 1;
+}
+
+static void put_u64(uint8_t *p, uint64_t v) { memcpy(p, &v, 8); }
+static uint64_t get_u64(const uint8_t *p) {
+  uint64_t v;
+  memcpy(&v, p, 8);
+  return v;
+}
+
+static int vtk_encode(vtk_array *a, crater_error *err) {
+  size_t total = (size_t)a->tuples * (size_t)a->components * type_size(a->type);
+  size_t nblocks = (total + vtk_block_size - 1) / vtk_block_size;
+  size_t header = (3 + nblocks) * 8;
+  size_t bound = compressBound(vtk_block_size);
+  a->encoded = crater_alloc(header + nblocks * bound);
+  put_u64(a->encoded, nblocks);
+  put_u64(a->encoded + 8, vtk_block_size);
+  put_u64(a->encoded + 16, total % vtk_block_size);
+  size_t at = header;
+  const uint8_t *src = a->data;
+  for (size_t b = 0; b < nblocks; b++) {
+    size_t n = b + 1 < nblocks || total % vtk_block_size == 0 ? vtk_block_size
+                                                                : total % vtk_block_size;
+    uLongf out = (uLongf)bound;
+    int rc = compress2(a->encoded + at, &out, src + b * vtk_block_size, (uLong)n,
+                       vtk_zlib_level);
+    if (rc != Z_OK) return crater_fail(err, 1, "zlib failed on array %s (%d)", a->name, rc);
+    put_u64(a->encoded + 24 + 8 * b, out);
+    at += out;
+  }
+  a->encoded_size = at;
+  return 0;
+}
+
+static void write_array_tag(FILE *fp, const char *indent, const vtk_array *a, int field) {
+  fprintf(fp, "%s<DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"", indent, a->type,
+          a->name, a->components);
+  if (field) fprintf(fp, " NumberOfTuples=\"%lld\"", (long long)a->tuples);
+  fprintf(fp, " format=\"appended\" offset=\"%llu\"/>\n", (unsigned long long)a->offset);
+}
+
+int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *err) {
+  if (!s || s->count < 0) return crater_fail(err, 2, "%s: invalid snapshot", path);
+  size_t n = (size_t)s->count;
+  int32_t hammer_present = s->hammer_present, blow = s->blow, blows = s->blows;
+
+  /* derived arrays: |v| for colouring in ParaView, and the vertex cells */
+  double *speed = crater_alloc(n * sizeof *speed);
+  int64_t *connectivity = crater_alloc(n * sizeof *connectivity);
+  int64_t *offsets = crater_alloc(n * sizeof *offsets);
+  for (size_t i = 0; i < n; i++) {
+    const double *v = s->velocity + 3 * i;
+    speed[i] = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    connectivity[i] = (int64_t)i;
+    offsets[i] = (int64_t)i + 1;
+  }
+
+  vtk_array fields[] = {
+      {"TimeValue", "Float64", 1, 1, &s->time, NULL, 0, 0},
+      {"step", "Int64", 1, 1, &s->step, NULL, 0, 0},
+      {"time", "Float64", 1, 1, &s->time, NULL, 0, 0},
+      {"blow", "Int32", 1, 1, &blow, NULL, 0, 0},
+      {"blows", "Int32", 1, 1, &blows, NULL, 0, 0},
+      {"drop_height", "Float64", 1, 1, &s->drop_height, NULL, 0, 0},
+      {"crater_depth", "Float64", 1, 1, &s->crater_depth, NULL, 0, 0},
+      {"br", "Float64", 1, 1, &s->br, NULL, 0, 0},
+      {"n_fragments", "Int64", 1, 1, &s->n_fragments, NULL, 0, 0},
+      {"container_diameter", "Float64", 1, 1, &s->container_diameter, NULL, 0, 0},
+      {"container_height", "Float64", 1, 1, &s->container_height, NULL, 0, 0},
+      {"hammer_present", "Int32", 1, 1, &hammer_present, NULL, 0, 0},
+      {"hammer_center", "Float64", 3, 1, s->hammer_center, NULL, 0, 0},
+      {"hammer_quat", "Float64", 4, 1, s->hammer_quat, NULL, 0, 0},
+      {"hammer_diameter", "Float64", 1, 1, &s->hammer_diameter, NULL, 0, 0},
+      {"hammer_height", "Float64", 1, 1, &s->hammer_height, NULL, 0, 0},
+      {"hammer_axis_xy", "Float64", 2, 1, s->hammer_axis_xy, NULL, 0, 0},
+  };
+  vtk_array points[] = {
+      {"radius", "Float64", 1, s->count, s->radius, NULL, 0, 0},
+      {"id", "Int64", 1, s->count, s->id, NULL, 0, 0},
+      {"generation", "Int32", 1, s->count, s->generation, NULL, 0, 0},
+      {"parent", "Int64", 1, s->count, s->parent, NULL, 0, 0},
+      {"velocity", "Float64", 3, s->count, s->velocity, NULL, 0, 0},
+      {"speed", "Float64", 1, s->count, speed, NULL, 0, 0},
+      {"stress", "Float64", 1, s->count, s->stress, NULL, 0, 0},
+      {"criticality", "Float64", 1, s->count, s->criticality, NULL, 0, 0},
+      {"displacement", "Float64", 3, s->count, s->displacement, NULL, 0, 0},
+      {"Points", "Float64", 3, s->count, s->position, NULL, 0, 0},
+      {"connectivity", "Int64", 1, s->count, connectivity, NULL, 0, 0},
+      {"offsets", "Int64", 1, s->count, offsets, NULL, 0, 0},
+  };
+  enum { nfields = sizeof fields / sizeof fields[0], npoints = sizeof points / sizeof points[0] };
+  enum { first_points = npoints - 3, first_verts = npoints - 2 };
+  vtk_array *all[nfields + npoints];
+  for (int i = 0; i < nfields; i++) all[i] = &fields[i];
+  for (int i = 0; i < npoints; i++) all[nfields + i] = &points[i];
+
+  int rc = 0;
+  uint64_t offset = 0;
+  for (int i = 0; i < nfields + npoints && rc == 0; i++) {
+    if (n > 0 && !all[i]->data) rc = crater_fail(err, 2, "%s: array %s missing", path, all[i]->name);
+    if (rc == 0) rc = vtk_encode(all[i], err);
+    all[i]->offset = offset;
+    offset += all[i]->encoded_size;
+  }
+
+  crater_afile file;
+  if (rc == 0) rc = crater_afile_open(&file, path, err);
+  if (rc == 0) {
+    FILE *fp = file.fp;
+    fprintf(fp,
+            "<?xml version=\"1.0\"?>\n"
+            "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" "
+            "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n"
+            "  <PolyData>\n    <FieldData>\n",
+            host_little_endian() ? "LittleEndian" : "BigEndian");
+    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1);
+    fprintf(fp,
+            "    </FieldData>\n"
+            "    <Piece NumberOfPoints=\"%lld\" NumberOfVerts=\"%lld\" NumberOfLines=\"0\" "
+            "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+            "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n",
+            (long long)s->count, (long long)s->count);
+    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &points[i], 0);
+    fprintf(fp, "      </PointData>\n      <Points>\n");
+    write_array_tag(fp, "        ", &points[first_points], 0);
+    fprintf(fp, "      </Points>\n      <Verts>\n");
+    for (int i = first_verts; i < npoints; i++) write_array_tag(fp, "        ", &points[i], 0);
+    fprintf(fp, "      </Verts>\n    </Piece>\n  </PolyData>\n"
+                "  <AppendedData encoding=\"raw\">\n   _");
+    for (int i = 0; i < nfields + npoints; i++)
+      fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
+    fprintf(fp, "\n  </AppendedData>\n</VTKFile>\n");
+    rc = crater_afile_commit(&file, err); /* checks the stream for write errors */
+  }
+  for (int i = 0; i < nfields + npoints; i++) free(all[i]->encoded);
+  free(speed);
+  free(connectivity);
+  free(offsets);
+  return rc;
+}
+
+/* ---- reading ---- */
+
+typedef struct vtp_file {
+  const char *path;
+  uint8_t *bytes;
+  size_t size;
+  const char *xml_end;  /* where <AppendedData starts: every tag we need lies before it */
+  const uint8_t *base;  /* first byte after the '_' */
+} vtp_file;
+
+typedef struct span {
+  const char *begin, *end;
+} span;
+
+/* Finds attribute key="..." in the tag starting at tag; copies its value. */
+static int tag_attr(const char *tag, const char *key, char *out, size_t n) {
+  const char *end = strchr(tag, '>');
+  size_t klen = strlen(key);
+  for (const char *p = tag + 1; end && p + klen + 2 < end; p++) {
+    if ((p[-1] != ' ' && p[-1] != '\n' && p[-1] != '\t') || strncmp(p, key, klen) ||
+        p[klen] != '=' || p[klen + 1] != '"')
+      continue;
+    const char *v = p + klen + 2, *q = strchr(v, '"');
+    if (!q || q > end || (size_t)(q - v) >= n) return -1;
+    memcpy(out, v, (size_t)(q - v));
+    out[q - v] = '\0';
+    return 0;
+  }
+  return -1;
+}
+
+static span find_section(const vtp_file *f, const char *open, const char *close) {
+  span s = {NULL, NULL};
+  const char *b = strstr((const char *)f->bytes, open);
+  if (!b || b >= f->xml_end) return s;
+  const char *e = strstr(b, close);
+  if (!e || e >= f->xml_end) return s;
+  s.begin = b;
+  s.end = e;
+  return s;
+}
+
+static const char *find_array(span sec, const char *name) {
+  char value[128];
+  for (const char *p = sec.begin; p && (p = strstr(p, "<DataArray")) && p < sec.end; p++)
+    if (tag_attr(p, "Name", value, sizeof value) == 0 && !strcmp(value, name)) return p;
+  return NULL;
+}
+
+/* Decodes array `name` of section sec into out, which holds tuples x components values. */
+static int read_array(const vtp_file *f, span sec, const char *name, const char *type,
+                      int components, int64_t tuples, void *out, crater_error *err) {
+  const char *tag = sec.begin ? find_array(sec, name) : NULL;
+  if (!tag) return crater_fail(err, 2, "%s: no array '%s'", f->path, name);
+  char value[64];
+  if (tag_attr(tag, "type", value, sizeof value) || strcmp(value, type))
+    return crater_fail(err, 2, "%s: array '%s' is not %s", f->path, name, type);
+  int found_components = 1;
+  if (tag_attr(tag, "NumberOfComponents", value, sizeof value) == 0) found_components = atoi(value);
+  if (found_components != components)
+    return crater_fail(err, 2, "%s: array '%s' has %d components, expected %d", f->path, name,
+                       found_components, components);
+  if (tag_attr(tag, "format", value, sizeof value) || strcmp(value, "appended") ||
+      tag_attr(tag, "offset", value, sizeof value))
+    return crater_fail(err, 2, "%s: array '%s' is not appended data", f->path, name);
+  char *end;
+  errno = 0;
+  unsigned long long offset = strtoull(value, &end, 10);
+  const uint8_t *limit = f->bytes + f->size;
+  if (*end || errno || offset > (unsigned long long)(limit - f->base))
+    return crater_fail(err, 2, "%s: array '%s' has a bad offset", f->path, name);
+
+  const uint8_t *p = f->base + offset;
+  size_t expected = (size_t)tuples * (size_t)components * type_size(type);
+  if (limit - p < 24) return crater_fail(err, 2, "%s: array '%s' truncated", f->path, name);
+  uint64_t nblocks = get_u64(p), block = get_u64(p + 8), last = get_u64(p + 16);
+  uint64_t total = nblocks == 0 ? 0 : (nblocks - 1) * block + (last ? last : block);
+  if (block == 0 || block > (1u << 30) || last >= block || total != expected || (uint64_t)(limit - p - 24) / 8 < nblocks)
+    return crater_fail(err, 2, "%s: array '%s' has a bad compression header", f->path, name);
+  const uint8_t *data = p + 24 + 8 * nblocks;
+  uint8_t *dst = out;
+  for (uint64_t b = 0; b < nblocks; b++) {
+    uint64_t csize = get_u64(p + 24 + 8 * b);
+    uLongf want = (uLongf)(b + 1 < nblocks || !last ? block : last), got = want;
+    uLong used = (uLong)csize; /* uncompress2 says how much input the stream really took */
+    if (csize > (uint64_t)(limit - data) ||
+        uncompress2(dst, &got, data, &used) != Z_OK || got != want || used != csize)
+      return crater_fail(err, 2, "%s: array '%s': corrupt compressed block %llu", f->path, name,
+                         (unsigned long long)b);
+    data += csize;
+    dst += want;
+  }
+  return 0;
+}
+
+static int load_file(vtp_file *f, const char *path, crater_error *err) {
+  memset(f, 0, sizeof *f);
+  f->path = path;
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return crater_fail(err, 2, "%s: cannot open: %s", path, strerror(errno));
+  size_t cap = 1 << 16;
+  f->bytes = crater_alloc(cap + 1);
+  size_t got;
+  while ((got = fread(f->bytes + f->size, 1, cap - f->size, fp)) > 0) {
+    f->size += got;
+    if (f->size == cap) f->bytes = crater_realloc(f->bytes, (cap *= 2) + 1);
+  }
+  int bad = ferror(fp);
+  fclose(fp);
+  if (bad) return crater_fail(err, 2, "%s: read error", path);
+  f->bytes[f->size] = '\0'; /* the XML part can be searched as a string */
+  const char *appended = strstr((const char *)f->bytes, "<AppendedData");
+  const char *underscore = appended ? strchr(appended, '_') : NULL;
+  if (!underscore) return crater_fail(err, 2, "%s: not a crater .vtp (no appended data)", path);
+  /* a file cut short (a crash mid-write of a copy, say) lacks the closing tag */
+  size_t tail = f->size;
+  while (tail > 0 && (f->bytes[tail - 1] == '\n' || f->bytes[tail - 1] == ' ')) tail--;
+  if (tail < 10 || memcmp(f->bytes + tail - 10, "</VTKFile>", 10))
+    return crater_fail(err, 2, "%s: truncated (no closing </VTKFile>)", path);
+  f->xml_end = appended;
+  f->base = (const uint8_t *)underscore + 1;
+  return 0;
+}
+
+int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
+  vtp_file f;
+  crater_snapshot r;
+  memset(&r, 0, sizeof r);
+  int rc = load_file(&f, path, err);
+  const char *vtkfile = rc ? NULL : strstr((const char *)f.bytes, "<VTKFile");
+  char value[64];
+  if (rc == 0 && (!vtkfile || vtkfile > f.xml_end || tag_attr(vtkfile, "type", value, sizeof value) ||
+                  strcmp(value, "PolyData")))
+    rc = crater_fail(err, 2, "%s: not a VTK PolyData file", path);
+  if (rc == 0 && (tag_attr(vtkfile, "byte_order", value, sizeof value) ||
+                  strcmp(value, host_little_endian() ? "LittleEndian" : "BigEndian")))
+    rc = crater_fail(err, 2, "%s: byte order differs from this machine's", path);
+  if (rc == 0 && (tag_attr(vtkfile, "header_type", value, sizeof value) || strcmp(value, "UInt64")))
+    rc = crater_fail(err, 2, "%s: header_type must be UInt64", path);
+  if (rc == 0 && (tag_attr(vtkfile, "compressor", value, sizeof value) ||
+                  strcmp(value, "vtkZLibDataCompressor")))
+    rc = crater_fail(err, 2, "%s: compressor must be vtkZLibDataCompressor", path);
+
+  const char *piece = rc ? NULL : strstr((const char *)f.bytes, "<Piece");
+  long long count = -1;
+  if (rc == 0 && piece && piece < f.xml_end && !tag_attr(piece, "NumberOfPoints", value, sizeof value))
+    count = strtoll(value, NULL, 10);
+  /* zlib packs at most ~1032:1 and each point has 24 bytes of Points, so a count beyond
+   * this bound is a corrupt file, not a reason to allocate gigabytes */
+  if (rc == 0 && (count < 0 || (uint64_t)count > 64 * (uint64_t)f.size + 1024))
+    rc = crater_fail(err, 2, "%s: bad or missing NumberOfPoints", path);
+
+  if (rc == 0) {
+    span fd = find_section(&f, "<FieldData", "</FieldData>");
+    int32_t hammer_present = 0;
+    struct {
+      const char *name, *type;
+      int components;
+      void *out;
+    } fields[] = {
+        {"step", "Int64", 1, &r.step},
+        {"time", "Float64", 1, &r.time},
+        {"blow", "Int32", 1, &r.blow},
+        {"blows", "Int32", 1, &r.blows},
+        {"drop_height", "Float64", 1, &r.drop_height},
+        {"crater_depth", "Float64", 1, &r.crater_depth},
+        {"br", "Float64", 1, &r.br},
+        {"n_fragments", "Int64", 1, &r.n_fragments},
+        {"container_diameter", "Float64", 1, &r.container_diameter},
+        {"container_height", "Float64", 1, &r.container_height},
+        {"hammer_present", "Int32", 1, &hammer_present},
+        {"hammer_center", "Float64", 3, r.hammer_center},
+        {"hammer_quat", "Float64", 4, r.hammer_quat},
+        {"hammer_diameter", "Float64", 1, &r.hammer_diameter},
+        {"hammer_height", "Float64", 1, &r.hammer_height},
+        {"hammer_axis_xy", "Float64", 2, r.hammer_axis_xy},
+    };
+    _Static_assert(sizeof r.blow == 4 && sizeof r.blows == 4, "blow fields are stored as Int32");
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0] && rc == 0; i++)
+      rc = read_array(&f, fd, fields[i].name, fields[i].type, fields[i].components, 1,
+                      fields[i].out, err);
+    r.hammer_present = hammer_present;
+  }
+  if (rc == 0) {
+    crater_snapshot_alloc(&r, (int64_t)count);
+    span pd = find_section(&f, "<PointData", "</PointData>");
+    span pts = find_section(&f, "<Points>", "</Points>");
+    int64_t n = r.count;
+    if (!rc) rc = read_array(&f, pts, "Points", "Float64", 3, n, r.position, err);
+    if (!rc) rc = read_array(&f, pd, "radius", "Float64", 1, n, r.radius, err);
+    if (!rc) rc = read_array(&f, pd, "id", "Int64", 1, n, r.id, err);
+    if (!rc) rc = read_array(&f, pd, "generation", "Int32", 1, n, r.generation, err);
+    if (!rc) rc = read_array(&f, pd, "parent", "Int64", 1, n, r.parent, err);
+    if (!rc) rc = read_array(&f, pd, "velocity", "Float64", 3, n, r.velocity, err);
+    if (!rc) rc = read_array(&f, pd, "stress", "Float64", 1, n, r.stress, err);
+    if (!rc) rc = read_array(&f, pd, "criticality", "Float64", 1, n, r.criticality, err);
+    if (!rc) rc = read_array(&f, pd, "displacement", "Float64", 3, n, r.displacement, err);
+    if (rc) crater_snapshot_free(&r);
+  }
+  free(f.bytes);
+  if (rc == 0) *s = r;
+  return rc;
+}
+
+/* ---- the .pvd collection ---- */
+
+static void write_xml_attr_value(FILE *fp, const char *s) {
+  for (; *s; s++) {
+    switch (*s) {
+      case '&': fputs("&amp;", fp); break;
+      case '<': fputs("&lt;", fp); break;
+      case '>': fputs("&gt;", fp); break;
+      case '"': fputs("&quot;", fp); break;
+      default: fputc(*s, fp);
+    }
+  }
+}
+
+int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
+                     crater_error *err) {
+  if (n < 0 || (n > 0 && (!files || !times)))
+    return crater_fail(err, 2, "%s: invalid collection", path);
+  crater_afile file;
+  if (crater_afile_open(&file, path, err)) return -1;
+  FILE *fp = file.fp;
+  fprintf(fp,
+          "<?xml version=\"1.0\"?>\n"
+          "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"%s\">\n  <Collection>\n",
+          host_little_endian() ? "LittleEndian" : "BigEndian");
+  for (int i = 0; i < n; i++) {
+    char t[32];
+    fprintf(fp, "    <DataSet timestep=\"%s\" group=\"\" part=\"0\" file=\"",
+            crater_fmt_double(t, times[i]));
+    write_xml_attr_value(fp, files[i]);
+    fprintf(fp, "\"/>\n");
+  }
+  fprintf(fp, "  </Collection>\n</VTKFile>\n");
+  return crater_afile_commit(&file, err);
+}

@@ -1,0 +1,253 @@
+/* VTK snapshots: write snapshots of known values, read them back bit for bit, and leave, for
+ * each case NAME, NAME.vtp plus NAME.expected (every array's values printed with %a, that
+ * is exactly, without going through the VTK writer) for the independent Python checker
+ * tests/vtk_check.py, which decodes the file with the standard library only. Cases:
+ *   vtk_5000  5000 particles: arrays span several 32 KiB compression blocks, the last partial
+ *   vtk_4096  4096 particles: a Float64 array is exactly one full block (last size 0)
+ *   vtk_0     no particles (the hammer's first drop on an empty container, say)
+ * and vtk.pvd + vtk_pvd.expected for the collection index. Also: corrupt and truncated files
+ * fail with a message instead of crashing. */
+#define _POSIX_C_SOURCE 200809L
+#include <float.h>
+#include <stdlib.h>
+
+#include "check.h"
+#include "media/media.h"
+
+static void make_snapshot(crater_snapshot *s, int64_t n) {
+  memset(s, 0, sizeof *s);
+  crater_snapshot_alloc(s, n);
+  s->step = 123456789012LL;
+  s->time = 0.1 + 0.2; /* 0.30000000000000004: not a short decimal */
+  s->blow = 3;
+  s->blows = 10;
+  s->drop_height = 10.0;
+  s->crater_depth = 0.123456789;
+  s->br = 0.04313;
+  s->n_fragments = n * 4 / 5;
+  s->container_diameter = 3.5;
+  s->container_height = 3.25;
+  s->hammer_present = 1;
+  s->hammer_center[0] = 0.1, s->hammer_center[1] = -0.2, s->hammer_center[2] = 1.2345;
+  s->hammer_quat[0] = cos(0.1), s->hammer_quat[2] = sin(0.1), s->hammer_quat[3] = -0.0;
+  s->hammer_diameter = 0.5;
+  s->hammer_height = 0.2;
+  s->hammer_axis_xy[0] = 0.01, s->hammer_axis_xy[1] = -0.02;
+  for (int64_t i = 0; i < n; i++) {
+    s->id[i] = 1000 + 7 * i;
+    s->parent[i] = i % 5 == 0 ? -1 : 1000 + 7 * (i / 5);
+    s->generation[i] = i % 5 == 0 ? 0 : (int32_t)(1 + i % 3);
+    double *x = s->position + 3 * i, *v = s->velocity + 3 * i, *u = s->displacement + 3 * i;
+    x[0] = (double)(i % 50) * 0.08 - 2.0 + 1e-9 * (double)i;
+    x[1] = (double)((i / 50) % 50) * 0.08 - 2.0;
+    x[2] = 0.04 + (double)(i / 2500) * 0.0693 + (double)i * 1e-12;
+    s->radius[i] = 0.04 * pow(4.0, -s->generation[i] / 3.0);
+    v[0] = sin((double)i * 0.37), v[1] = cos((double)i * 0.11) * 1e-3, v[2] = -(double)i * 1e-4;
+    s->stress[i] = (double)(i % 7) * 1.5e5 + (double)i * 0.1;
+    s->criticality[i] = (double)(i % 11) / 10.0;
+    u[0] = 1e-6 * (double)i, u[1] = -1e-7 * (double)i, u[2] = -2e-5 * (double)(i % 13);
+  }
+  /* values that a decimal text format would get wrong */
+  if (n > 4) {
+    s->position[0] = -0.0;
+    s->stress[1] = 4.9e-324;   /* subnormal */
+    s->stress[2] = 1e300;
+    s->criticality[3] = DBL_MAX;
+    s->radius[4] = 0.1;
+  }
+}
+
+static void print_doubles(FILE *fp, const char *sec, const char *name, int comps, int64_t n,
+                          const double *v) {
+  fprintf(fp, "%s %s Float64 %d", sec, name, comps);
+  for (int64_t i = 0; i < n * comps; i++) fprintf(fp, " %a", v[i]);
+  fputc('\n', fp);
+}
+
+static void print_int64(FILE *fp, const char *sec, const char *name, int64_t n, const int64_t *v) {
+  fprintf(fp, "%s %s Int64 1", sec, name);
+  for (int64_t i = 0; i < n; i++) fprintf(fp, " %lld", (long long)v[i]);
+  fputc('\n', fp);
+}
+
+/* The checker's expectations: one line per array, "section name type components values". */
+static void write_expected(const char *path, const crater_snapshot *s) {
+  FILE *fp = fopen(path, "w");
+  int64_t n = s->count;
+  fprintf(fp, "count %lld\n", (long long)n);
+  print_doubles(fp, "field", "TimeValue", 1, 1, &s->time);
+  print_int64(fp, "field", "step", 1, &s->step);
+  print_doubles(fp, "field", "time", 1, 1, &s->time);
+  fprintf(fp, "field blow Int32 1 %d\nfield blows Int32 1 %d\n", s->blow, s->blows);
+  print_doubles(fp, "field", "drop_height", 1, 1, &s->drop_height);
+  print_doubles(fp, "field", "crater_depth", 1, 1, &s->crater_depth);
+  print_doubles(fp, "field", "br", 1, 1, &s->br);
+  print_int64(fp, "field", "n_fragments", 1, &s->n_fragments);
+  print_doubles(fp, "field", "container_diameter", 1, 1, &s->container_diameter);
+  print_doubles(fp, "field", "container_height", 1, 1, &s->container_height);
+  fprintf(fp, "field hammer_present Int32 1 %d\n", s->hammer_present);
+  print_doubles(fp, "field", "hammer_center", 3, 1, s->hammer_center);
+  print_doubles(fp, "field", "hammer_quat", 4, 1, s->hammer_quat);
+  print_doubles(fp, "field", "hammer_diameter", 1, 1, &s->hammer_diameter);
+  print_doubles(fp, "field", "hammer_height", 1, 1, &s->hammer_height);
+  print_doubles(fp, "field", "hammer_axis_xy", 2, 1, s->hammer_axis_xy);
+  print_doubles(fp, "points", "Points", 3, n, s->position);
+  print_doubles(fp, "pointdata", "radius", 1, n, s->radius);
+  print_int64(fp, "pointdata", "id", n, s->id);
+  fprintf(fp, "pointdata generation Int32 1");
+  for (int64_t i = 0; i < n; i++) fprintf(fp, " %d", s->generation[i]);
+  fputc('\n', fp);
+  print_int64(fp, "pointdata", "parent", n, s->parent);
+  print_doubles(fp, "pointdata", "velocity", 3, n, s->velocity);
+  print_doubles(fp, "pointdata", "stress", 1, n, s->stress);
+  print_doubles(fp, "pointdata", "criticality", 1, n, s->criticality);
+  print_doubles(fp, "pointdata", "displacement", 3, n, s->displacement);
+  fclose(fp);
+}
+
+#define SAME_ARRAY(a, b, count) ((count) == 0 || memcmp((a), (b), (size_t)(count) * sizeof *(a)) == 0)
+
+static int same_snapshot(const crater_snapshot *a, const crater_snapshot *b) {
+  int64_t n = a->count;
+  int same = a->count == b->count && a->step == b->step && a->blow == b->blow &&
+             a->blows == b->blows && a->n_fragments == b->n_fragments &&
+             a->hammer_present == b->hammer_present;
+  /* doubles compared as bytes, so -0.0 and the last bit count */
+  const double *da[] = {&a->time, &a->drop_height, &a->crater_depth, &a->br,
+                        &a->container_diameter, &a->container_height, &a->hammer_diameter,
+                        &a->hammer_height};
+  const double *db[] = {&b->time, &b->drop_height, &b->crater_depth, &b->br,
+                        &b->container_diameter, &b->container_height, &b->hammer_diameter,
+                        &b->hammer_height};
+  for (int i = 0; i < 8; i++) same &= memcmp(da[i], db[i], sizeof(double)) == 0;
+  same &= SAME_ARRAY(a->hammer_center, b->hammer_center, 3);
+  same &= SAME_ARRAY(a->hammer_quat, b->hammer_quat, 4);
+  same &= SAME_ARRAY(a->hammer_axis_xy, b->hammer_axis_xy, 2);
+  if (!same) return 0;
+  same &= SAME_ARRAY(a->id, b->id, n);
+  same &= SAME_ARRAY(a->parent, b->parent, n);
+  same &= SAME_ARRAY(a->generation, b->generation, n);
+  same &= SAME_ARRAY(a->position, b->position, 3 * n);
+  same &= SAME_ARRAY(a->radius, b->radius, n);
+  same &= SAME_ARRAY(a->velocity, b->velocity, 3 * n);
+  same &= SAME_ARRAY(a->stress, b->stress, n);
+  same &= SAME_ARRAY(a->criticality, b->criticality, n);
+  same &= SAME_ARRAY(a->displacement, b->displacement, 3 * n);
+  return same;
+}
+
+static void round_trip(const char *name, int64_t n) {
+  crater_error err = {0};
+  crater_snapshot s, back;
+  char vtp[256], expected[256];
+  snprintf(vtp, sizeof vtp, "%s.vtp", name);
+  snprintf(expected, sizeof expected, "%s.expected", name);
+  make_snapshot(&s, n);
+  CHECK(crater_vtp_write(vtp, &s, &err) == 0);
+  write_expected(expected, &s);
+  int rc = crater_vtp_read(vtp, &back, &err);
+  CHECK(rc == 0);
+  if (rc) fprintf(stderr, "  %s\n", err.msg);
+  if (rc == 0) {
+    CHECK(same_snapshot(&s, &back));
+    crater_snapshot_free(&back);
+  }
+  crater_snapshot_free(&s);
+}
+
+static long file_size(const char *path) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return -1;
+  fseek(fp, 0, SEEK_END);
+  long n = ftell(fp);
+  fclose(fp);
+  return n;
+}
+
+/* Copies path to out, cut to `keep` bytes or with byte `flip` inverted. */
+static void damaged_copy(const char *path, const char *out, long keep, long flip) {
+  long n = file_size(path);
+  unsigned char *buf = malloc((size_t)n);
+  FILE *fp = fopen(path, "rb");
+  CHECK(fread(buf, 1, (size_t)n, fp) == (size_t)n);
+  fclose(fp);
+  if (flip >= 0) buf[flip] ^= 0xff;
+  fp = fopen(out, "wb");
+  fwrite(buf, 1, (size_t)(keep >= 0 ? keep : n), fp);
+  fclose(fp);
+  free(buf);
+}
+
+static void errors(void) {
+  crater_error err = {0};
+  crater_snapshot s;
+  CHECK(crater_vtp_read("no_such_file.vtp", &s, &err) == -1);
+  CHECK(err.code == 2);
+  CHECK_STR_CONTAINS(err.msg, "no_such_file.vtp");
+
+  FILE *fp = fopen("vtk_text.vtp", "w");
+  fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\"></VTKFile>\n", fp);
+  fclose(fp);
+  CHECK(crater_vtp_read("vtk_text.vtp", &s, &err) == -1);
+
+  /* every cut of the file fails cleanly (the reader checks every size it reads) */
+  long n = file_size("vtk_5000.vtp");
+  int failures = 0, tries = 0;
+  for (long keep = 0; keep < n; keep += n / 97 + 1) {
+    damaged_copy("vtk_5000.vtp", "vtk_cut.vtp", keep, -1);
+    failures += crater_vtp_read("vtk_cut.vtp", &s, &err) == -1;
+    tries++;
+  }
+  CHECK(failures == tries);
+
+  /* a damaged byte inside the compressed positions is caught by zlib's checksum */
+  char *text = malloc((size_t)n + 1);
+  fp = fopen("vtk_5000.vtp", "rb");
+  CHECK(fread(text, 1, (size_t)n, fp) == (size_t)n);
+  fclose(fp);
+  text[n] = '\0';
+  const char *points = strstr(text, "Name=\"Points\"");
+  const char *offset = points ? strstr(points, "offset=\"") : NULL;
+  const char *base = strstr(text, "<AppendedData");
+  base = base ? strchr(base, '_') : NULL;
+  CHECK(offset && base);
+  long flip = offset && base ? (long)(base + 1 - text) + atol(offset + 8) + 1000 : 0;
+  free(text);
+  damaged_copy("vtk_5000.vtp", "vtk_flip.vtp", -1, flip);
+  CHECK(crater_vtp_read("vtk_flip.vtp", &s, &err) == -1);
+  CHECK_STR_CONTAINS(err.msg, "corrupt");
+
+  crater_snapshot ok;
+  make_snapshot(&ok, 3);
+  CHECK(crater_vtp_write("no_such_dir/x.vtp", &ok, &err) == -1);
+  CHECK(err.code == 1);
+  crater_snapshot_free(&ok);
+}
+
+static void collection(void) {
+  crater_error err = {0};
+  const char *files[] = {"vtk_0.vtp", "vtk_4096.vtp", "vtk_5000.vtp", "odd & <name>.vtp"};
+  const double times[] = {0.0, 0.005, 0.1 + 0.2, 1.25};
+  CHECK(crater_pvd_write("vtk.pvd", 4, files, times, &err) == 0);
+  FILE *fp = fopen("vtk_pvd.expected", "w");
+  for (int i = 0; i < 4; i++) fprintf(fp, "%a %s\n", times[i], files[i]);
+  fclose(fp);
+
+  char text[2048] = {0};
+  fp = fopen("vtk.pvd", "r");
+  CHECK(fread(text, 1, sizeof text - 1, fp) > 0);
+  fclose(fp);
+  CHECK_STR_CONTAINS(text, "<VTKFile type=\"Collection\"");
+  CHECK_STR_CONTAINS(text, "timestep=\"0.30000000000000004\"");
+  CHECK_STR_CONTAINS(text, "file=\"odd &amp; &lt;name&gt;.vtp\"");
+  CHECK(crater_pvd_write("vtk_empty.pvd", 0, NULL, NULL, &err) == 0);
+}
+
+int main(void) {
+  round_trip("vtk_5000", 5000);
+  round_trip("vtk_4096", 4096);
+  round_trip("vtk_0", 0);
+  collection();
+  errors();
+  return check_exit("test_media_vtk");
+}
