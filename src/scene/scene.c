@@ -164,7 +164,8 @@ void scene_suggest(const char *path, char *out, size_t n) {
       snprintf(best, sizeof best, "%s", k);
     }
   }
-  size_t allowed = strlen(path) / 3;
+  /* the leaf is what was mistyped: "contaner" may be 2 edits off, "rhh" only 1 */
+  size_t allowed = strlen(leaf_of(path)) / 3;
   if (allowed < 1) allowed = 1;
   if (allowed > 3) allowed = 3;
   if (best_distance <= allowed) {

@@ -125,6 +125,12 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
       return crater_fail(c->err, 2, "%s:%d: %s%sempty or overlong key", c->file, line, prefix,
                          prefix[0] ? ": " : "");
     snprintf(path, sizeof path, "%s%s%.*s", prefix, prefix[0] ? "." : "", (int)key_len, key_text);
+    /* a quoted key may hold control characters; keep the message on one line */
+    for (char *ch = path; *ch; ch++)
+      if ((unsigned char)*ch < 0x20 || *ch == 0x7f) *ch = '?';
+    if (key_len == 2 && !memcmp(key_text, "<<", 2))
+      return crater_fail(c->err, 2, "%s:%d: %s: YAML merge keys are not supported; write the keys out",
+                         c->file, line, path);
 
     for (int i = 0; i < seen_count; i++)
       if (seen[i].len == key_len && !memcmp(seen[i].text, key_text, key_len))
