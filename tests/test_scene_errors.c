@@ -95,7 +95,7 @@ static void test_load_errors(void) {
   /* 8. a section given a scalar */
   expect_load_error("bad_section_scalar.yaml", "seed: 1\ncontainer: 3.5\n",
                     "bad_section_scalar.yaml:2: container: is a section and needs a mapping of its "
-                    "keys (for example container: {key: value}), got \"3.5\"");
+                    "keys (for example container: {diameter: ...}), got \"3.5\"");
   /* 9. a scalar key given a mapping */
   expect_load_error("bad_key_mapping.yaml", "particles:\n  kn:\n    value: 5\n",
                     "bad_key_mapping.yaml:2: particles.kn: expected a number, got a mapping");
@@ -134,7 +134,7 @@ static void test_load_errors(void) {
   /* 20. a section given a sequence */
   expect_load_error("bad_section_seq.yaml", "render:\n  - 1\n",
                     "bad_section_seq.yaml:1: render: is a section and needs a mapping of its "
-                    "keys (for example render: {key: value}), got a sequence");
+                    "keys (for example render: {width: ...}), got a sequence");
   /* 21. an undefined alias */
   expect_load_error("bad_alias.yaml", "particles:\n  kn: 1e6\n  ks: *stiffness\n",
                     "bad_alias.yaml:3: particles.ks: unknown alias *stiffness");

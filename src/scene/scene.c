@@ -55,6 +55,14 @@ int scene_is_section(const char *path, size_t len) {
   return 0;
 }
 
+const char *scene_section_example(const char *section, size_t len) {
+  for (int i = 0; i < scene_key_count; i++) {
+    const char *k = scene_keys[i].path;
+    if (strlen(k) > len && !memcmp(k, section, len) && k[len] == '.') return k;
+  }
+  return "";
+}
+
 /* ---- small text helpers ---- */
 
 void scene_file_stem(const char *path, char *out, size_t n) {

@@ -31,6 +31,9 @@ const scene_key *scene_key_find(const char *path, size_t len);
 /* 1 when path (len bytes) is a section, i.e. the prefix of some key before a dot. */
 int scene_is_section(const char *path, size_t len);
 
+/* The first key of a section, for examples in messages ("container.diameter"). */
+const char *scene_section_example(const char *section, size_t len);
+
 /* Writes the value of one key as YAML scalar text (numbers exact, strings quoted when
  * plain text would read back differently). */
 void scene_format_value(const crater_scene *scene, const scene_key *key, char *out, size_t n);

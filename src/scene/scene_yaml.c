@@ -157,7 +157,8 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
 
     /* aliases (&anchor / *anchor) are followed here rather than by resolving the whole
      * document, which would re-check duplicate keys with a message naming neither key */
-    if (value_node && fy_node_is_alias(value_node)) {
+    int aliased = value_node && fy_node_is_alias(value_node);
+    if (aliased) {
       struct fy_node *target = fy_node_resolve_alias(value_node);
       if (!target) {
         size_t alias_len;
@@ -172,7 +173,8 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
     if (k) {
       char where[PATH_MAX_KEY + CRATER_TEXT_MAX];
       scene_value v = value_of(value_node);
-      int value_line = v.kind == VALUE_SCALAR ? node_line(value_node, line) : line;
+      /* the value's own line, except for an alias, whose target may be far away */
+      int value_line = (v.kind == VALUE_SCALAR && !aliased) ? node_line(value_node, line) : line;
       snprintf(where, sizeof where, "%s:%d: %s", c->file, value_line, path);
       if (scene_assign(c->scene, k, &v, where, c->scene->source_dir, c->err) != 0) return -1;
       continue;
@@ -184,10 +186,13 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
         char got[96];
         if (v.kind == VALUE_SCALAR) scene_quote_for_message(v.text, v.len, got, sizeof got);
         else snprintf(got, sizeof got, "a sequence");
+        const char *example = scene_section_example(path, strlen(path));
+        size_t path_len = strlen(path);
         return crater_fail(c->err, 2,
                            "%s:%d: %s: is a section and needs a mapping of its keys "
-                           "(for example %s: {key: value}), got %s",
-                           c->file, line, path, path, got);
+                           "(for example %s: {%.*s: ...}), got %s",
+                           c->file, line, path, path, (int)strcspn(example + path_len + 1, "."),
+                           example + path_len + 1, got);
       }
       if (load_mapping(c, value_node, path, line) != 0) return -1;
       continue;
@@ -310,12 +315,7 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
   const scene_key *k = scene_key_find(assignment, key_len);
   if (!k) {
     if (scene_is_section(assignment, key_len)) {
-      const char *example = "";
-      for (int i = 0; i < scene_key_count; i++)
-        if (!strncmp(scene_keys[i].path, key, key_len) && scene_keys[i].path[key_len] == '.') {
-          example = scene_keys[i].path;
-          break;
-        }
+      const char *example = scene_section_example(key, key_len);
       return crater_fail(err, 2, "%s: %s is a section; set one of its keys, for example %s",
                          where, key, example);
     }
