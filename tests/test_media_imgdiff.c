@@ -7,9 +7,7 @@
 #include "check.h"
 #include "media/media.h"
 
-static uint8_t *px(crater_image *img, int x, int y) {
-  return img->bgra + (size_t)y * img->stride + 4 * x;
-}
+static uint8_t *px(crater_image *img, int x, int y) { return crater_image_row(img, y) + 4 * x; }
 
 /* a 10x10 opaque gradient; channels stay in 20..230 so +-10 never clips */
 static void make_base(crater_image *img, int w, int h) {
@@ -109,6 +107,17 @@ static void library(void) {
   CHECK(px(&diff, 1, 0)[0] == 255 && px(&diff, 1, 0)[2] == 255);
   crater_image_free(&diff);
   crater_image_free(&bw);
+
+  /* a bottom-up copy (negative stride) of a equals a */
+  uint8_t *memory = malloc(10 * 40);
+  for (int y = 0; y < 10; y++) memcpy(memory + (9 - y) * 40, px(&a, 0, y), 40);
+  crater_image up = {10, 10, -40, memory + 9 * 40};
+  CHECK(crater_imgdiff(&a, &up, 0, &r, NULL, &err) == 0 && r.differing == 0);
+  px(&up, 2, 8)[1] ^= 0x80;
+  CHECK(crater_imgdiff(&a, &up, 0, &r, &diff, &err) == 0 && r.differing == 1);
+  CHECK(px(&diff, 2, 8)[2] == 255 && px(&diff, 2, 8)[1] == 0);
+  crater_image_free(&diff);
+  free(memory);
 
   /* different sizes: a runtime mismatch (1), with both sizes in the message */
   crater_image c;

@@ -14,7 +14,8 @@
 enum { W = 320, H = 240, FPS = 30 };
 
 /* four flat colour patches, and a white square that moves one step per frame */
-static const uint8_t patch_rgb[4][3] = {{200, 30, 30}, {30, 200, 30}, {30, 30, 200}, {128, 128, 128}};
+static const uint8_t patch_rgb[4][3] = {
+    {200, 30, 30}, {30, 200, 30}, {30, 30, 200}, {128, 128, 128}};
 
 static void draw_frame(crater_image *img, int k) {
   for (int y = 0; y < H; y++)
@@ -29,26 +30,39 @@ static void draw_frame(crater_image *img, int k) {
     }
 }
 
-static int encode(const char *path, int frames) {
+/* bottom_up: hand the frames over as glReadPixels gives them (rows bottom-up, negative
+ * stride); the movie must look the same. */
+static int encode(const char *path, int frames, int bottom_up) {
   crater_error err = {0};
-  crater_image img;
+  crater_image img, top;
   crater_image_alloc(&img, W, H);
+  crater_image_alloc(&top, W, H);
   crater_movie *m = crater_movie_open(path, W, H, FPS, &err);
   CHECK(m != NULL);
   if (!m) {
     fprintf(stderr, "%s\n", err.msg);
     crater_image_free(&img);
+    crater_image_free(&top);
     return -1;
   }
   int rc = 0;
   for (int k = 0; k < frames && rc == 0; k++) {
-    draw_frame(&img, k);
-    rc = crater_movie_add_frame(m, &img, &err);
+    if (bottom_up) {
+      draw_frame(&top, k);
+      for (int y = 0; y < H; y++)
+        memcpy(img.bgra + (size_t)(H - 1 - y) * 4 * W, top.bgra + (size_t)y * 4 * W, 4 * W);
+      crater_image up = {W, H, -4 * W, img.bgra + (size_t)(H - 1) * 4 * W};
+      rc = crater_movie_add_frame(m, &up, &err);
+    } else {
+      draw_frame(&img, k);
+      rc = crater_movie_add_frame(m, &img, &err);
+    }
   }
   CHECK(rc == 0);
   CHECK(crater_movie_close(m, &err) == 0);
   if (err.msg[0]) fprintf(stderr, "%s\n", err.msg);
   crater_image_free(&img);
+  crater_image_free(&top);
 
   /* renamed into place: the temporary is gone */
   char tmp[4200];
@@ -200,15 +214,21 @@ int main(void) {
 
   /* 45 frames at 30 fps: exactly 1.5 s, the last frame included */
   remove("movie.mp4");
-  if (encode("movie.mp4", 45) == 0) {
+  if (encode("movie.mp4", 45, 0) == 0) {
     check_movie("movie.mp4", have_x264 ? "h264" : "mpeg4", 45);
     check_colours("movie.mp4", 6);
   }
-  if (encode("movie_one.mp4", 1) == 0) check_movie("movie_one.mp4", have_x264 ? "h264" : "mpeg4", 1);
+  if (encode("movie_one.mp4", 1, 0) == 0)
+    check_movie("movie_one.mp4", have_x264 ? "h264" : "mpeg4", 1);
+
+  if (encode("movie_bottom_up.mp4", 3, 1) == 0) {
+    check_movie("movie_bottom_up.mp4", have_x264 ? "h264" : "mpeg4", 3);
+    check_colours("movie_bottom_up.mp4", 6); /* the patches are not mirror-symmetric */
+  }
 
   /* the fallback for an FFmpeg without libx264 */
   setenv("CRATER_MOVIE_ENCODER", "mpeg4", 1);
-  if (encode("movie_mpeg4.mp4", 45) == 0) {
+  if (encode("movie_mpeg4.mp4", 45, 0) == 0) {
     check_movie("movie_mpeg4.mp4", "mpeg4", 45);
     check_colours("movie_mpeg4.mp4", 8);
   }

@@ -1,6 +1,7 @@
 /* PNG: write -> read round trips (RGB drops alpha, RGBA keeps it, fast and small settings,
  * a padded stride), reading the layouts other tools write (gray, gray+alpha, palette with
- * transparency, 16-bit), atomic writes and error reporting. */
+ * transparency, 16-bit, 1-bit), bottom-up buffers (negative stride), atomic writes and error
+ * reporting. */
 #include <png.h>
 #include <stdlib.h>
 #include <unistd.h>
@@ -39,6 +40,24 @@ static void round_trip(int keep_alpha, int small) {
 }
 
 /* Rows with padding at their ends (stride > 4 * width) must be honoured. */
+/* A bottom-up buffer passed as a negative stride writes the same picture as top-down. */
+static void bottom_up(void) {
+  crater_error err = {0};
+  crater_image top, back;
+  crater_image_alloc(&top, 6, 4);
+  fill(&top);
+  uint8_t *memory = malloc(4 * 6 * 4);
+  for (int y = 0; y < 4; y++) memcpy(memory + (3 - y) * 24, top.bgra + y * 24, 24);
+  crater_image up = {6, 4, -24, memory + 3 * 24};
+  CHECK(crater_image_row(&up, 2) == memory + 24);
+  CHECK(crater_png_write("png_bottom_up.png", &up, 1, 0, &err) == 0);
+  CHECK(crater_png_read("png_bottom_up.png", &back, &err) == 0);
+  CHECK(memcmp(back.bgra, top.bgra, 4 * 24) == 0);
+  free(memory);
+  crater_image_free(&top);
+  crater_image_free(&back);
+}
+
 static void padded_stride(void) {
   crater_error err = {0};
   crater_image img = {5, 3, 4 * 5 + 12, NULL}, back;
@@ -167,6 +186,7 @@ int main(void) {
   round_trip(0, 1);
   round_trip(1, 1);
   padded_stride();
+  bottom_up();
   other_layouts();
   errors();
   return check_exit("test_media_png");

@@ -105,7 +105,8 @@ static void write_expected(const char *path, const crater_snapshot *s) {
   fclose(fp);
 }
 
-#define SAME_ARRAY(a, b, count) ((count) == 0 || memcmp((a), (b), (size_t)(count) * sizeof *(a)) == 0)
+#define SAME_ARRAY(a, b, count) \
+  ((count) == 0 || memcmp((a), (b), (size_t)(count) * sizeof *(a)) == 0)
 
 static int same_snapshot(const crater_snapshot *a, const crater_snapshot *b) {
   int64_t n = a->count;

@@ -20,9 +20,9 @@ int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
   crater_imgdiff_result r = {0};
   r.pixels = (int64_t)a->width * a->height;
   for (int y = 0; y < a->height; y++) {
-    const uint8_t *pa = a->bgra + (size_t)y * (size_t)a->stride;
-    const uint8_t *pb = b->bgra + (size_t)y * (size_t)b->stride;
-    uint8_t *pd = diff ? diff->bgra + (size_t)y * (size_t)diff->stride : NULL;
+    const uint8_t *pa = crater_image_row(a, y);
+    const uint8_t *pb = crater_image_row(b, y);
+    uint8_t *pd = diff ? crater_image_row(diff, y) : NULL;
     for (int x = 0; x < a->width; x++, pa += 4, pb += 4) {
       int worst = 0;
       for (int c = 0; c < 4; c++) {

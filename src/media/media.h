@@ -5,6 +5,7 @@
 #ifndef CRATER_MEDIA_H
 #define CRATER_MEDIA_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "media/snapshot.h"
@@ -16,6 +17,12 @@ typedef struct crater_image {
   int stride;      /* bytes per row, >= 4 * width */
   uint8_t *bgra;   /* (height x stride) */
 } crater_image;
+/* A bottom-up buffer (glReadPixels) can be passed without a copy as a negative stride with
+ * bgra pointing at the start of the LAST row in memory (the top of the picture): the PNG,
+ * movie and imgdiff functions walk rows with crater_image_row and accept it. */
+static inline uint8_t *crater_image_row(const crater_image *img, int y) {
+  return img->bgra + (ptrdiff_t)y * img->stride;
+}
 
 int crater_image_alloc(crater_image *img, int width, int height);
 void crater_image_free(crater_image *img);

@@ -197,13 +197,14 @@ static int encode(crater_movie *m, AVFrame *frame, crater_error *err) {
 
 int crater_movie_add_frame(crater_movie *m, const crater_image *frame, crater_error *err) {
   if (!m) return crater_fail(err, 2, "movie not open");
-  if (!frame || !frame->bgra || frame->width != m->width || frame->height != m->height)
+  if (!frame || !frame->bgra || frame->width != m->width || frame->height != m->height ||
+      abs(frame->stride) < 4 * frame->width)
     return crater_fail(err, 2, "%s: frame is %dx%d, movie is %dx%d", m->path,
                        frame ? frame->width : 0, frame ? frame->height : 0, m->width, m->height);
   /* the encoder may still hold a reference to the previous frame's buffers */
   int rc = av_frame_make_writable(m->frame);
   if (rc < 0) return av_fail(err, m->path, "cannot reuse the frame", rc);
-  const uint8_t *src[1] = {frame->bgra};
+  const uint8_t *src[1] = {frame->bgra}; /* a negative stride (bottom-up rows) works as is */
   const int stride[1] = {frame->stride};
   sws_scale(m->scaler, src, stride, 0, frame->height, m->frame->data, m->frame->linesize);
   m->frame->pts = m->next_pts++;

@@ -47,7 +47,8 @@ static void on_png_warning(png_structp png, png_const_charp msg) {
 
 int crater_png_write(const char *path, const crater_image *img, int keep_alpha, int small,
                      crater_error *err) {
-  if (!img || !img->bgra || img->width <= 0 || img->height <= 0 || img->stride < 4 * img->width)
+  if (!img || !img->bgra || img->width <= 0 || img->height <= 0 ||
+      abs(img->stride) < 4 * img->width)
     return crater_fail(err, 2, "%s: invalid image", path);
   crater_afile file;
   if (crater_afile_open(&file, path, err)) return -1;
@@ -78,7 +79,7 @@ int crater_png_write(const char *path, const crater_image *img, int keep_alpha, 
   png_set_bgr(png);
   if (!keep_alpha) png_set_filler(png, 0, PNG_FILLER_AFTER); /* on write: strip byte 4 */
   for (int y = 0; y < img->height; y++)
-    png_write_row(png, img->bgra + (size_t)y * (size_t)img->stride);
+    png_write_row(png, crater_image_row(img, y));
   png_write_end(png, NULL);
   png_destroy_write_struct(&png, &info);
   return crater_afile_commit(&file, err);

@@ -150,7 +150,8 @@ int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *e
   int rc = 0;
   uint64_t offset = 0;
   for (int i = 0; i < nfields + npoints && rc == 0; i++) {
-    if (n > 0 && !all[i]->data) rc = crater_fail(err, 2, "%s: array %s missing", path, all[i]->name);
+    if (n > 0 && !all[i]->data)
+      rc = crater_fail(err, 2, "%s: array %s missing", path, all[i]->name);
     if (rc == 0) rc = vtk_encode(all[i], err);
     all[i]->offset = offset;
     offset += all[i]->encoded_size;
@@ -269,7 +270,8 @@ static int read_array(const vtp_file *f, span sec, const char *name, const char 
   if (limit - p < 24) return crater_fail(err, 2, "%s: array '%s' truncated", f->path, name);
   uint64_t nblocks = get_u64(p), block = get_u64(p + 8), last = get_u64(p + 16);
   uint64_t total = nblocks == 0 ? 0 : (nblocks - 1) * block + (last ? last : block);
-  if (block == 0 || block > (1u << 30) || last >= block || total != expected || (uint64_t)(limit - p - 24) / 8 < nblocks)
+  if (block == 0 || block > (1u << 30) || last >= block || total != expected ||
+      (uint64_t)(limit - p - 24) / 8 < nblocks)
     return crater_fail(err, 2, "%s: array '%s' has a bad compression header", f->path, name);
   const uint8_t *data = p + 24 + 8 * nblocks;
   uint8_t *dst = out;
@@ -323,8 +325,8 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
   int rc = load_file(&f, path, err);
   const char *vtkfile = rc ? NULL : strstr((const char *)f.bytes, "<VTKFile");
   char value[64];
-  if (rc == 0 && (!vtkfile || vtkfile > f.xml_end || tag_attr(vtkfile, "type", value, sizeof value) ||
-                  strcmp(value, "PolyData")))
+  if (rc == 0 && (!vtkfile || vtkfile > f.xml_end ||
+                  tag_attr(vtkfile, "type", value, sizeof value) || strcmp(value, "PolyData")))
     rc = crater_fail(err, 2, "%s: not a VTK PolyData file", path);
   if (rc == 0 && (tag_attr(vtkfile, "byte_order", value, sizeof value) ||
                   strcmp(value, host_little_endian() ? "LittleEndian" : "BigEndian")))
@@ -337,7 +339,8 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
 
   const char *piece = rc ? NULL : strstr((const char *)f.bytes, "<Piece");
   long long count = -1;
-  if (rc == 0 && piece && piece < f.xml_end && !tag_attr(piece, "NumberOfPoints", value, sizeof value))
+  if (rc == 0 && piece && piece < f.xml_end &&
+      !tag_attr(piece, "NumberOfPoints", value, sizeof value))
     count = strtoll(value, NULL, 10);
   /* zlib packs at most ~1032:1 and each point has 24 bytes of Points, so a count beyond
    * this bound is a corrupt file, not a reason to allocate gigabytes */
