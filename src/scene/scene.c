@@ -8,7 +8,6 @@
 
 #include <errno.h>
 #include <inttypes.h>
-#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -153,23 +152,18 @@ static const char *leaf_of(const char *path) {
 void scene_suggest(const char *path, char *out, size_t n) {
   char best[256] = "";
   size_t best_distance = (size_t)-1;
-  /* candidates: every key and every section (each key's prefixes) */
+  /* candidates: every key and every section it lies in ("breakage", "breakage.measure") */
   for (int i = 0; i < scene_key_count; i++) {
     const char *k = scene_keys[i].path;
-    for (const char *end = k; end; end = strchr(end + 1, '.')) {
+    for (const char *end = strchr(k, '.');; end = strchr(end + 1, '.')) {
       char candidate[256];
-      size_t len = (*end == '.') ? (size_t)(end - k) : strlen(k);
-      if (end == k) continue;
-      snprintf(candidate, sizeof candidate, "%.*s", (int)len, k);
+      snprintf(candidate, sizeof candidate, "%.*s", (int)(end ? (size_t)(end - k) : strlen(k)), k);
       size_t d = edit_distance(path, candidate);
       if (d < best_distance) {
         best_distance = d;
         snprintf(best, sizeof best, "%s", candidate);
       }
-    }
-    if (edit_distance(path, k) < best_distance) {
-      best_distance = edit_distance(path, k);
-      snprintf(best, sizeof best, "%s", k);
+      if (!end) break;
     }
   }
   /* the leaf is what was mistyped: "contaner" may be 2 edits off, "rhh" only 1 */
