@@ -104,7 +104,7 @@ static void write_level(const crater_scene *scene, FILE *out, const char *prefix
     const char *rest = path + prefix_len;
     const char *dot = strchr(rest, '.');
     if (!dot) {
-      char value[2 * CRATER_TEXT_MAX + 64];
+      char value[4 * CRATER_TEXT_MAX + 64]; /* room for every byte escaped as \xNN */
       scene_format_value(scene, &scene_keys[i], value, sizeof value);
       int used = fprintf(out, "%*s%s: %s", indent, "", rest, value);
       /* the unit and meaning beside each value, aligned when the value is short */
