@@ -13,7 +13,7 @@ option(CRATER_NATIVE "Tune for the build machine's CPU (-march=native)" OFF)
 
 # -ffp-contract=off: results must not depend on whether the compiler fuses multiply-adds.
 add_compile_options(-Wall -Wextra -pedantic -ffp-contract=off)
-set(CMAKE_C_FLAGS_RELEASE "-O2")
+set(CMAKE_C_FLAGS_RELEASE "-O2 -g")
 if(CRATER_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -1,10 +1,160 @@
+#define _POSIX_C_SOURCE 200809L
+/* crater bench: the engine's speed on a standard settled bed (SPEC §3). By default the
+ * LAMMPS deck's bed of ../shared/bench: 20,000 spheres r = 0.04 m, density 2600, in a cylinder
+ * of radius 0.875 m (scaled with sqrt(N / 20000) to keep the bed's height), kn = ks = 5e6 N/m
+ * between particles (a linear spring, R_h = 1, as in the deck) and 1e8 N/m at the walls,
+ * friction 0.5, dt = 5e-5 s. The bed is settled once and cached; then a fixed number of
+ * steps is timed. */
+#include <math.h>
+#include <omp.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
+#include "engine/engine.h"
+#include "scene/scene.h"
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "usage: crater bench [--particles N] [--steps S] [--relax R] [--threads N]\n"
+          "                    [--packing FILE.csv] [--cache DIR] [--set KEY=VALUE]... [--quiet]\n\n"
+          "Times the engine on a standard settled bed and prints particle-steps per second.\n"
+          "The last line of the output is one JSON object.\n\n"
+          "  --particles N   spheres in the bed (default 20000; the cylinder radius scales as\n"
+          "                  0.875 m * sqrt(N / 20000) to keep the bed's height)\n"
+          "  --steps S       timed steps (default 2000)\n"
+          "  --relax R       untimed steps before timing, to warm up and rebuild contact\n"
+          "                  history (default 500)\n"
+          "  --threads N     OpenMP threads (default: all cores)\n"
+          "  --packing FILE  start from this packing (CSV x,y,z,r) instead of settling one, for\n"
+          "                  side-by-side runs on the identical bed (tests/bench/compare_lammps.sh)\n"
+          "  --cache DIR     where settled beds are kept (default out/bench)\n"
+          "  --set K=V       override a scene key of the benchmark bed\n"
+          "  --quiet         no progress line\n");
+}
+
+static void settle_progress(void *user, const crater_state *s, double ratio) {
+  cli_progress_print(user, "settling bench bed: t = %.3f s, unbalanced/contact force %.2e", s->time, ratio);
+}
 
 int cmd_bench(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
-  fprintf(stderr, "crater bench: not implemented yet\n");
-  return 1;
+  int64_t particles = 20000, steps = 2000, relax = 500, threads = 0;
+  const char *packing_path = NULL, *cache = "out/bench";
+  const char *sets[64];
+  int nsets = 0, quiet = 0;
+  crater_error err = {0};
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i], *v;
+    const char *assignment;
+    int r = crater_scene_arg_set(argc, argv, &i, &assignment, &err);
+    if (r < 0) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
+    if (r > 0) {
+      if (nsets == 64) return fprintf(stderr, "crater bench: too many --set\n"), 2;
+      sets[nsets++] = assignment;
+      continue;
+    }
+    if (!strcmp(a, "--help") || !strcmp(a, "-h")) return usage(stdout), 0;
+    if (!strcmp(a, "--quiet")) { quiet = 1; continue; }
+    if (!strcmp(a, "--particles") || !strcmp(a, "--steps") || !strcmp(a, "--relax") || !strcmp(a, "--threads") ||
+        !strcmp(a, "--packing") || !strcmp(a, "--cache")) {
+      if (!(v = cli_value("bench", argc, argv, &i))) return 2;
+      if (!strcmp(a, "--particles") && cli_int("bench", a, v, 1, 100000000, &particles)) return 2;
+      if (!strcmp(a, "--steps") && cli_int("bench", a, v, 1, 1000000000, &steps)) return 2;
+      if (!strcmp(a, "--relax") && cli_int("bench", a, v, 0, 1000000000, &relax)) return 2;
+      if (!strcmp(a, "--threads") && cli_int("bench", a, v, 0, 4096, &threads)) return 2;
+      if (!strcmp(a, "--packing")) packing_path = v;
+      if (!strcmp(a, "--cache")) cache = v;
+      continue;
+    }
+    fprintf(stderr, "crater bench: unknown option '%s' (crater bench --help)\n", a);
+    return 2;
+  }
+  cli_set_threads(threads);
+  int nthreads = omp_get_max_threads();
+
+  /* the benchmark bed as a scene, so --set can change any of it */
+  crater_scene scene;
+  crater_scene_defaults(&scene);
+  snprintf(scene.name, sizeof scene.name, "bench");
+  scene.particles_count = particles;
+  scene.particles_rh = 1.0;
+  scene.container_diameter = 2.0 * 0.875 * sqrt((double)particles / 20000.0);
+  scene.container_height = 8.0;
+  scene.settle_max_time = 2.1; /* the deck's 42,000 steps of 5e-5 s */
+  scene.settle_ratio = 1e-3;
+  for (int k = 0; k < nsets; k++)
+    if (crater_scene_set(&scene, sets[k], &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
+  crater_model model;
+  crater_model_from_scene(&model, &scene);
+  model.skin = 0.008; /* the deck's neighbour skin */
+  const double dt = 5e-5;
+
+  crater_state state;
+  crater_state_init(&state);
+  cli_progress progress;
+  cli_progress_init(&progress, quiet);
+  if (packing_path) {
+    crater_packing packing;
+    if (crater_packing_read_csv(&packing, packing_path, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
+    int rc = crater_bed_from_packing(&state, &model, &packing, &err);
+    crater_packing_free(&packing);
+    if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
+    state.dt = dt;
+  } else {
+    /* the cache key is the bed-defining scene, printed */
+    char *key = NULL;
+    size_t key_len = 0;
+    FILE *mem = open_memstream(&key, &key_len);
+    crater_scene_write_yaml(&scene, mem);
+    fclose(mem);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/bed-%lld.state", cache, (long long)particles);
+    char *tag = NULL;
+    if (crater_file_exists(path) && crater_state_load(&state, &model, path, &tag, NULL, NULL, &err) == 0 &&
+        tag && !strcmp(tag, key)) {
+      if (!quiet) fprintf(stderr, "crater bench: reusing the settled bed %s\n", path);
+    } else {
+      crater_state_free(&state);
+      crater_state_init(&state);
+      if (crater_bed_generate(&state, &model, &scene, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
+      state.dt = dt;
+      double t0 = crater_wall_seconds();
+      double ratio = crater_bed_settle(&state, &model, scene.settle_ratio, scene.settle_max_time, settle_progress, &progress);
+      cli_progress_done(&progress);
+      if (!quiet)
+        fprintf(stderr, "crater bench: settled %lld spheres in %.1f s of wall time (ratio %.2e); saved %s\n",
+                (long long)particles, crater_wall_seconds() - t0, ratio, path);
+      if (crater_mkdir_p(cache, &err) || crater_state_save(&state, path, key, NULL, 0, &err))
+        fprintf(stderr, "crater bench: warning: %s\n", err.msg);
+    }
+    free(tag);
+    free(key);
+    state.dt = dt;
+  }
+
+  for (int64_t s = 0; s < relax; s++) crater_step(&state, &model);
+  memset(&state.profile, 0, sizeof state.profile);
+  double t0 = crater_wall_seconds();
+  for (int64_t s = 0; s < steps; s++) crater_step(&state, &model);
+  double seconds = crater_wall_seconds() - t0;
+  crater_contact_stats stats;
+  crater_contact_stats_compute(&state, &model, &stats);
+  double rate = (double)state.particles.count * (double)steps / seconds;
+  const crater_profile *pf = &state.profile;
+  printf("crater bench: %lld particles, %lld steps, %d threads: %.3f s, %.4g particle-steps/s, "
+         "%.2f contacts per particle\n",
+         (long long)state.particles.count, (long long)steps, nthreads, seconds, rate, stats.contacts_per_particle);
+  printf("  time in stages: neighbour %.1f %%, pair forces %.1f %%, integrate %.1f %% (%lld rebuilds)\n",
+         100 * pf->neighbor / pf->total, 100 * pf->pairs / pf->total, 100 * pf->integrate / pf->total,
+         (long long)pf->rebuilds);
+  printf("{\"particles\": %lld, \"steps\": %lld, \"threads\": %d, \"seconds\": %.6f, \"particle_steps_per_s\": %.6g, "
+         "\"contacts_per_particle\": %.4f, \"pairs_per_particle\": %.4f, \"dt\": %g, \"rebuilds\": %lld, "
+         "\"fraction_neighbor\": %.4f, \"fraction_pairs\": %.4f, \"fraction_integrate\": %.4f}\n",
+         (long long)state.particles.count, (long long)steps, nthreads, seconds, rate, stats.contacts_per_particle,
+         (double)state.pairs.count / (double)state.particles.count, state.dt, (long long)pf->rebuilds,
+         pf->neighbor / pf->total, pf->pairs / pf->total, pf->integrate / pf->total);
+  crater_state_free(&state);
+  return 0;
 }

@@ -26,7 +26,7 @@ typedef struct crater_contact_energy {
 } crater_contact_energy;
 
 /* Normal force magnitude for overlap delta > 0 (updates dmax). */
-static inline double crater_normal_force(const crater_contact_law *law, double overlap,
+__attribute__((always_inline)) static inline double crater_normal_force(const crater_contact_law *law, double overlap,
                                          double *dmax, crater_contact_energy *e) {
   double d0 = *dmax;
   if (overlap > d0) {
@@ -40,7 +40,7 @@ static inline double crater_normal_force(const crater_contact_law *law, double o
 
 /* Tangential force on the body, from the contact-point velocity of the other body relative
  * to it (vrel), over one step dt. shear holds the force of the previous step (history). */
-static inline void crater_tangential_force(const crater_contact_law *law, const double n[3],
+__attribute__((always_inline)) static inline void crater_tangential_force(const crater_contact_law *law, const double n[3],
                                            const double vrel[3], double dt, double normal_force,
                                            double shear[3], crater_contact_energy *e) {
   if (law->k_shear <= 0.0) {
@@ -51,10 +51,14 @@ static inline void crater_tangential_force(const crater_contact_law *law, const 
   double sn = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
   double old[3] = {shear[0] - sn * n[0], shear[1] - sn * n[1], shear[2] - sn * n[2]};
   double mag2_before = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
-  double mag2_after = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
-  if (mag2_after > 0.0 && mag2_after != mag2_before) {
-    double scale = sqrt(mag2_before / mag2_after);
-    old[0] *= scale, old[1] *= scale, old[2] *= scale;
+  /* the projection shortens the force by a factor 1 - (sn^2/|F|^2)/2; below 1e-15 that is
+   * under rounding, and skipping the rescale saves a divide and a square root per contact */
+  if (sn * sn > 1e-15 * mag2_before) {
+    double mag2_after = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
+    if (mag2_after > 0.0) {
+      double scale = sqrt(mag2_before / mag2_after);
+      old[0] *= scale, old[1] *= scale, old[2] *= scale;
+    }
   }
   double vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
   double du[3] = {(vrel[0] - vn * n[0]) * dt, (vrel[1] - vn * n[1]) * dt, (vrel[2] - vn * n[2]) * dt};
@@ -68,20 +72,20 @@ static inline void crater_tangential_force(const crater_contact_law *law, const 
     double old2 = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
     double new2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
     double work = 0.5 * ((old[0] + s[0]) * du[0] + (old[1] + s[1]) * du[1] + (old[2] + s[2]) * du[2]);
-    e->friction += work - (new2 - old2) / (2.0 * law->k_shear);
+    e->friction += work - (new2 - old2) * law->half_compliance_shear;
   }
   shear[0] = s[0], shear[1] = s[1], shear[2] = s[2];
-  e->elastic += (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) / (2.0 * law->k_shear);
+  e->elastic += (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * law->half_compliance_shear;
 }
 
 /* A full contact: n is the unit normal from the body towards the other, overlap > 0.
  * Writes the force on the body; returns the normal force magnitude. */
-static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
+__attribute__((always_inline)) static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
                                           double overlap, const double vrel[3], double dt,
                                           double shear[3], double *dmax, double force[3],
                                           crater_contact_energy *e) {
   double fn = crater_normal_force(law, overlap, dmax, e);
-  e->elastic += fn * fn / (2.0 * law->k_unload);
+  e->elastic += fn * fn * law->half_compliance_unload;
   crater_tangential_force(law, n, vrel, dt, fn, shear, e);
   force[0] = shear[0] - fn * n[0];
   force[1] = shear[1] - fn * n[1];

@@ -33,6 +33,8 @@ typedef struct crater_contact_law {
   double rh;        /* k_load / k_unload */
   double k_shear;   /* N/m */
   double friction;  /* mu */
+  double half_compliance_unload; /* 1 / (2 k_unload), for the stored energy */
+  double half_compliance_shear;  /* 1 / (2 k_shear), 0 without a shear spring */
 } crater_contact_law;
 
 crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_shear, double friction);

@@ -12,7 +12,7 @@
 #include "engine/internal.h"
 
 /* Force on a from b for pair k; returns 1 when in contact. */
-static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
+__attribute__((always_inline)) static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
                                int64_t ia, int64_t ib, double *shear, double *dmax, double force[3],
                                double moment[3], crater_contact_energy *e) {
   const double *xa = &p->x[3 * ia], *xb = &p->x[3 * ib];

@@ -15,7 +15,7 @@
 #include "engine/internal.h"
 
 /* Contact with a static wall: n from the particle to the wall, overlap > 0. */
-static inline void wall_contact(const crater_contact_law *law, const double n[3], double overlap,
+__attribute__((always_inline)) static inline void wall_contact(const crater_contact_law *law, const double n[3], double overlap,
                                 double r, const double v[3], const double w[3], double dt,
                                 double *shear, double *dmax, double f[3], double t[3],
                                 crater_contact_energy *e) {
@@ -96,6 +96,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       memcpy(&p->t[3 * i], t, sizeof t);
 
       double inv_m = p->inv_mass[i], inv_i = p->inv_inertia[i];
+      double inertia = 0.4 * m * r * r;
       double ke = 0.0, work = 0.0;
       for (int c = 0; c < 3; c++) {
         double fd = damp(f[c], v[c], alpha);
@@ -106,7 +107,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
         double td = damp(t[c], w[c], alpha);
         double w_old = w[c], w_new = w_old + dt * td * inv_i;
         work += (td - t[c]) * 0.5 * (w_old + w_new);
-        ke += w_old * w_new / inv_i;
+        ke += w_old * w_new * inertia;
         w[c] = w_new;
       }
       kinetic += 0.5 * ke;

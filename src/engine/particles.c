@@ -14,6 +14,8 @@ crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_sh
   law.rh = rh;
   law.k_shear = k_shear;
   law.friction = friction;
+  law.half_compliance_unload = 0.5 / law.k_unload;
+  law.half_compliance_shear = k_shear > 0.0 ? 0.5 / k_shear : 0.0;
   return law;
 }
 
