@@ -1,0 +1,23 @@
+#version 330 core
+in vec3 v_normal;
+in vec3 v_position;
+
+uniform vec4 u_color;
+uniform vec3 u_light;
+uniform int u_lit;          // 0: flat colour (lines)
+
+layout(location = 0) out vec4 o_color;
+
+void main() {
+  if (u_lit == 0) {
+    o_color = u_color;
+    return;
+  }
+  vec3 n = normalize(v_normal);
+  vec3 v = normalize(-v_position);
+  if (dot(n, v) < 0.0) n = -n;
+  float lambert = max(dot(n, u_light), 0.0);
+  vec3 half_vector = normalize(u_light + v);
+  float spec = pow(max(dot(n, half_vector), 0.0), 32.0) * 0.35;
+  o_color = vec4(u_color.rgb * (0.35 + 0.7 * lambert) + vec3(spec), u_color.a);
+}
