@@ -180,6 +180,8 @@ static void command_line(void) {
   crater_image_free(&d);
   crater_image_free(&want);
 
+  CLI(2, "imgdiff_a.png imgdiff_b.png --diff no_such_dir/d.png"); /* cannot write the diff */
+  CHECK_STR_CONTAINS(out, "no_such_dir/d.png");
   CLI(1, "imgdiff_a.png imgdiff_c.png");
   CHECK_STR_CONTAINS(out, "differ in size: 10x10 vs 12x10");
   CLI(2, "imgdiff_a.png no_such_file.png");

@@ -1,7 +1,8 @@
 /* Movies: encode a moving pattern and check the file with ffprobe (codec, yuv420p, BT.709
  * tags, frame count, exact duration), check that moov comes before mdat (faststart) by
  * walking the MP4's top-level boxes, decode the first frame with ffmpeg to check the colours
- * came through the BT.709 matrix, and repeat with the mpeg4 fallback encoder.
+ * came through the BT.709 matrix, check that encoding is repeatable byte for byte, and
+ * repeat with the mpeg4 fallback encoder.
  * Exits 77 (skipped) when ffprobe is not installed. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
@@ -185,6 +186,18 @@ static void check_movie(const char *path, const char *codec, int frames) {
   CHECK(moov < mdat); /* faststart */
 }
 
+static int same_bytes(const char *a, const char *b) {
+  FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+  int same = fa && fb, ca = 0, cb = 0;
+  while (same && (ca != EOF || cb != EOF)) {
+    ca = fgetc(fa), cb = fgetc(fb);
+    same = ca == cb;
+  }
+  if (fa) fclose(fa);
+  if (fb) fclose(fb);
+  return same;
+}
+
 static void errors(void) {
   crater_error err = {0};
   CHECK(crater_movie_open("odd.mp4", 321, 240, 30, &err) == NULL);
@@ -218,6 +231,8 @@ int main(void) {
     check_movie("movie.mp4", have_x264 ? "h264" : "mpeg4", 45);
     check_colours("movie.mp4", 6);
   }
+  /* the same frames give the same file (nothing in it depends on the clock) */
+  if (encode("movie_again.mp4", 45, 0) == 0) CHECK(same_bytes("movie.mp4", "movie_again.mp4"));
   if (encode("movie_one.mp4", 1, 0) == 0)
     check_movie("movie_one.mp4", have_x264 ? "h264" : "mpeg4", 1);
 

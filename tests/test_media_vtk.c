@@ -137,6 +137,18 @@ static int same_snapshot(const crater_snapshot *a, const crater_snapshot *b) {
   return same;
 }
 
+static int same_file(const char *a, const char *b) {
+  FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+  int same = fa && fb, ca = 0, cb = 0;
+  while (same && (ca != EOF || cb != EOF)) {
+    ca = fgetc(fa), cb = fgetc(fb);
+    same = ca == cb;
+  }
+  if (fa) fclose(fa);
+  if (fb) fclose(fb);
+  return same;
+}
+
 static void round_trip(const char *name, int64_t n) {
   crater_error err = {0};
   crater_snapshot s, back;
@@ -151,6 +163,12 @@ static void round_trip(const char *name, int64_t n) {
   if (rc) fprintf(stderr, "  %s\n", err.msg);
   if (rc == 0) {
     CHECK(same_snapshot(&s, &back));
+    /* and writing what was read gives the same bytes (SPEC §5: snapshots are bit-identical) */
+    char again[256];
+    snprintf(again, sizeof again, "%s_again.vtp", name);
+    CHECK(crater_vtp_write(again, &back, &err) == 0);
+    CHECK(same_file(vtp, again));
+    remove(again);
     crater_snapshot_free(&back);
   }
   crater_snapshot_free(&s);

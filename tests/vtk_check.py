@@ -94,7 +94,7 @@ def check_vtp(case):
             fail("%s: VTKFile %s=%r, expected %r" % (case, key, root.get(key), want))
     if appended.get("encoding") != "raw":
         fail("%s: AppendedData encoding %r" % (case, appended.get("encoding")))
-    if data[start:underscore].rstrip().endswith(b">") is False:
+    if not data[start:underscore].rstrip().endswith(b">"):
         fail("%s: stray bytes before '_'" % case)
     closing = data.rindex(b"</AppendedData>")
 

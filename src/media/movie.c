@@ -114,6 +114,9 @@ crater_movie *crater_movie_open(const char *path, int width, int height, int fps
   enc->sample_aspect_ratio = (AVRational){1, 1};
   enc->pix_fmt = AV_PIX_FMT_YUV420P;
   enc->gop_size = 2 * fps; /* a keyframe every 2 s keeps seeking in the viewer quick */
+  /* one thread: the encoder is ~20x faster than the renderer anyway, the cores belong to the
+   * engine, and a single-threaded x264 gives the same bytes on every run */
+  enc->thread_count = 1;
   enc->colorspace = AVCOL_SPC_BT709;
   enc->color_primaries = AVCOL_PRI_BT709;
   enc->color_trc = AVCOL_TRC_BT709;
