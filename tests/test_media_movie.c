@@ -247,6 +247,11 @@ int main(void) {
     check_movie("movie_mpeg4.mp4", "mpeg4", 45);
     check_colours("movie_mpeg4.mp4", 8);
   }
+  setenv("CRATER_MOVIE_ENCODER", "no_such_encoder", 1);
+  crater_error err = {0};
+  CHECK(crater_movie_open("movie_none.mp4", W, H, FPS, &err) == NULL);
+  CHECK_STR_CONTAINS(err.msg, "no no_such_encoder encoder");
+  CHECK(access("movie_none.mp4", F_OK) != 0);
   unsetenv("CRATER_MOVIE_ENCODER");
 
   errors();

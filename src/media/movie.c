@@ -89,7 +89,9 @@ crater_movie *crater_movie_open(const char *path, int width, int height, int fps
 
   const AVCodec *codec = pick_encoder();
   if (!codec) {
-    crater_fail(err, 1, "%s: no H.264 (libx264) or mpeg4 encoder in this FFmpeg", path);
+    const char *forced = getenv("CRATER_MOVIE_ENCODER");
+    crater_fail(err, 1, "%s: no %s encoder in this FFmpeg", path,
+                forced && *forced ? forced : "H.264 (libx264) or mpeg4");
     goto fail;
   }
   int rc = avformat_alloc_output_context2(&m->format, NULL, "mp4", m->tmp);
