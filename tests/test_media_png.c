@@ -1,6 +1,6 @@
 /* PNG: write -> read round trips (RGB drops alpha, RGBA keeps it, fast and small settings,
  * a padded stride), reading the layouts other tools write (gray, gray+alpha, palette with
- * transparency, 16-bit, 1-bit), bottom-up buffers (negative stride), atomic writes and error
+ * transparency, 16-bit, 1-bit, interlaced), bottom-up buffers (negative stride), atomic writes and error
  * reporting. */
 #include <png.h>
 #include <stdlib.h>
@@ -134,6 +134,35 @@ static void other_layouts(void) {
   CHECK(crater_png_read("png_rgb16.png", &img, &err) == 0);
   CHECK(pixel_is(&img, 0, 0, 0x9a, 0x56, 0x12, 255));
   crater_image_free(&img);
+
+  /* Adam7 interlacing (libpng writes the passes itself through png_write_image) */
+  {
+    uint8_t rgb[5 * 9 * 3];
+    png_bytep rows[9];
+    for (int y = 0; y < 9; y++) {
+      rows[y] = rgb + y * 15;
+      for (int x = 0; x < 5; x++)
+        for (int c = 0; c < 3; c++) rgb[y * 15 + 3 * x + c] = pattern(x, y, c);
+    }
+    FILE *fp = fopen("png_interlaced.png", "wb");
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_infop info = png_create_info_struct(png);
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, 5, 9, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_ADAM7,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    png_write_image(png, rows);
+    png_write_end(png, NULL);
+    png_destroy_write_struct(&png, &info);
+    fclose(fp);
+    CHECK(crater_png_read("png_interlaced.png", &img, &err) == 0);
+    int bad = 0;
+    for (int y = 0; y < 9; y++)
+      for (int x = 0; x < 5; x++)
+        bad += !pixel_is(&img, x, y, pattern(x, y, 2), pattern(x, y, 1), pattern(x, y, 0), 255);
+    CHECK(bad == 0);
+    crater_image_free(&img);
+  }
 
   /* 1-bit gray expands to 0 / 255 */
   const uint8_t bits[1] = {0xa0}; /* 1 0 1 0 */

@@ -42,13 +42,16 @@ typedef struct crater_imgdiff_result {
 } crater_imgdiff_result;
 /* Compares two images of the same size; a pixel differs when any channel differs by more than
  * `threshold`. When diff is not NULL it receives an image showing where (a faded gray copy
- * of a with the differing pixels in red). */
+ * of a with the differing pixels in red), allocated here: free it with crater_image_free
+ * (on error diff->bgra is NULL). Different sizes fail with code 1. */
 int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
                    crater_imgdiff_result *result, crater_image *diff, crater_error *err);
 
 /* ---- movies: H.264 (libx264) in MP4, yuv420p, BT.709, faststart ---- */
 typedef struct crater_movie crater_movie;
-/* width and height must be even. Written to a temporary and renamed on close. */
+/* width and height must be even. Written to a temporary and renamed on close. The encoder is
+ * libx264 when FFmpeg has it, else mpeg4; the environment variable CRATER_MOVIE_ENCODER
+ * (an FFmpeg encoder name, e.g. mpeg4) forces one. */
 crater_movie *crater_movie_open(const char *path, int width, int height, int fps,
                                 crater_error *err);
 /* Adds one BGRA frame (rows top-down). */
@@ -60,7 +63,8 @@ int crater_movie_close(crater_movie *m, crater_error *err);
  * index, readable by ParaView and OVITO ---- */
 int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *err);
 /* Reads back what crater_vtp_write wrote (every field of crater_snapshot, including the
- * step's metadata, which is stored as FieldData). */
+ * step's metadata, which is stored as FieldData), bit for bit. Allocates s's arrays (free
+ * with crater_snapshot_free); s is left untouched on error. */
 int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err);
 /* Writes the .pvd index (atomically) listing files[i] at times[i] (file names relative to
  * the .pvd's folder). */
