@@ -200,15 +200,15 @@ static int same_bytes(const char *a, const char *b) {
 
 static void errors(void) {
   crater_error err = {0};
-  CHECK(crater_movie_open("odd.mp4", 321, 240, 30, &err) == NULL);
+  CHECK(crater_movie_open("movie_odd.mp4", 321, 240, 30, &err) == NULL);
   CHECK(err.code == 2);
   CHECK_STR_CONTAINS(err.msg, "even");
-  CHECK(crater_movie_open("nofps.mp4", 320, 240, 0, &err) == NULL);
+  CHECK(crater_movie_open("movie_nofps.mp4", 320, 240, 0, &err) == NULL);
   CHECK(crater_movie_open("no_such_dir/m.mp4", 320, 240, 30, &err) == NULL);
   CHECK(err.code == 1);
 
   /* a frame of the wrong size is refused; closing still succeeds with what was added */
-  crater_movie *m = crater_movie_open("wrong_frame.mp4", 64, 48, 30, &err);
+  crater_movie *m = crater_movie_open("movie_wrong_frame.mp4", 64, 48, 30, &err);
   CHECK(m != NULL);
   crater_image small;
   crater_image_alloc(&small, 32, 32);
