@@ -39,6 +39,27 @@ typedef struct crater_contact_law {
 
 crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_shear, double friction);
 
+/* The hammer (SPEC §1.1): a rigid clump of pebbles filling a solid cylinder, with the mass
+ * and inertia of the solid cylinder. Body frame: origin at the centre of mass, z along the
+ * axis. */
+typedef struct crater_hammer_model {
+  int pebbles;
+  double diameter, height;     /* m */
+  double mass;                 /* rho pi (d/2)^2 h, kg */
+  double inertia[3];           /* principal moments, kg m^2: M(3R^2+h^2)/12 twice, M R^2/2 */
+  double pebble_radius;        /* m */
+  double *pebble_offset;       /* (pebbles x 3) body frame, m */
+  double damping;              /* local damping alpha of the hammer */
+  int layers;                  /* pebble layers along the axis */
+} crater_hammer_model;
+
+/* Lays out the pebbles: `layers` equal layers (the count whose in-layer spacing is closest to
+ * the layer spacing), each a sunflower (Vogel) spiral filling the disc so that the pebbles
+ * touch the side and both faces of the cylinder. */
+void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diameter, double height,
+                              double density, double damping);
+void crater_hammer_model_free(crater_hammer_model *h);
+
 typedef struct crater_model {
   double gravity;                    /* m/s^2, magnitude */
   double gravity_vector[3];          /* m/s^2, (0, 0, -gravity) unless a test tilts it */
@@ -50,6 +71,7 @@ typedef struct crater_model {
   double safety;                     /* dt = safety * min sqrt(m / k_max) */
   crater_contact_law wall_law;       /* particle-platen and particle-cylinder */
   crater_contact_law hammer_law;     /* particle-hammer */
+  crater_hammer_model hammer;        /* pebbles = 0 when the scene has no hammer */
   double skin;                       /* neighbour-list skin, m */
   int walls;                         /* bit 0 platen, bit 1 cylinder (tests turn them off) */
 } crater_model;
@@ -57,6 +79,7 @@ typedef struct crater_model {
 enum { CRATER_WALL_PLATEN = 1, CRATER_WALL_CYLINDER = 2 };
 
 void crater_model_from_scene(crater_model *model, const crater_scene *scene);
+void crater_model_free(crater_model *model);
 
 /* ---------------------------------------------------------------- dynamic state */
 
@@ -134,6 +157,7 @@ typedef struct crater_energy {
   double hysteresis;         /* dissipated by the hysteretic normal law, cumulative */
   double friction;           /* dissipated by Coulomb sliding, cumulative */
   double injected;           /* put in by fragment creation, cumulative */
+  double hammer_work;        /* put in by placing and releasing the hammer, cumulative */
   double initial;            /* kinetic + potential + elastic when bookkeeping started */
 } crater_energy;
 
@@ -146,12 +170,42 @@ typedef struct crater_profile {
   int64_t rebuilds;
 } crater_profile;
 
+/* A particle-pebble contact of the hammer, with its history. */
+typedef struct crater_hammer_contact {
+  int64_t particle_id;
+  int32_t pebble;
+  double shear[3];  /* tangential force on the particle, N */
+  double dmax;      /* m */
+} crater_hammer_contact;
+
+typedef CRATER_ARRAY(crater_hammer_contact) crater_hammer_contact_list;
+
+/* The hammer's motion: leapfrog like the particles, with the angular momentum in the world
+ * frame and the orientation as a unit quaternion. */
+typedef struct crater_hammer {
+  int active;              /* in the container (during a blow) */
+  double x[3];             /* centre of mass at step n, m */
+  double v[3];             /* velocity at n - 1/2 (n + 1/2 after the step), m/s */
+  double q[4];             /* orientation at n, body to world, (w, x, y, z) */
+  double angular_momentum[3]; /* world frame, at n - 1/2, kg m^2/s */
+  double w[3];             /* angular velocity at n - 1/2, world frame, rad/s */
+  double f[3], t[3];       /* force and torque about the centre of mass at step n (with gravity) */
+  double particle_force_z; /* vertical force from particles on the pebbles at step n, N */
+  double *pebble_x;        /* (pebbles x 3) world positions at step n */
+  crater_hammer_contact_list contacts;      /* this step's, in a fixed order */
+  crater_hammer_contact_list contacts_prev; /* last step's, for the history */
+  double *wall_shear;      /* (pebbles x 6) platen then cylinder tangential force */
+  double *wall_dmax;       /* (pebbles x 2) */
+  double elastic;          /* energy stored in its contacts at step n, J */
+} crater_hammer;
+
 typedef struct crater_state {
   crater_particles particles;
   crater_pairs pairs;
   crater_grid grid;
   crater_energy energy;
   crater_profile profile;
+  crater_hammer hammer;
 
   double time;           /* simulated, s */
   int64_t step;          /* steps taken */
@@ -200,7 +254,21 @@ void crater_step(crater_state *state, const crater_model *model);
 void crater_neighbor_update(crater_state *state, const crater_model *model);
 void crater_neighbor_build(crater_state *state, const crater_model *model);
 void crater_pair_forces(crater_state *state, const crater_model *model);
+void crater_gather(crater_state *state, const crater_model *model);
+void crater_hammer_contacts(crater_state *state, const crater_model *model);
 void crater_integrate(crater_state *state, const crater_model *model);
+void crater_hammer_integrate(crater_state *state, const crater_model *model);
+
+/* ---------------------------------------------------------------- the hammer */
+
+/* Places the hammer, axis vertical, centred on (x, y), at the lowest height at which it
+ * overlaps no particle, moving down at speed v0, and books the energy this puts in.
+ * Returns the height of its bottom face. */
+double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double v0);
+/* Takes the hammer out (between blows), booking the energy that leaves with it. */
+void crater_hammer_remove(crater_state *state, const crater_model *model);
+double crater_hammer_bottom_z(const crater_state *state, const crater_model *model);
+double crater_hammer_speed(const crater_state *state);
 
 /* Brute-force candidate pairs (for tests): fills pairs (a < b by id) within cutoff + skin. */
 int64_t crater_pairs_brute_force(const crater_state *state, double skin, int32_t **a, int32_t **b);

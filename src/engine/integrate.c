@@ -1,4 +1,4 @@
-/* Per-particle stage: gather pair forces (several threads), wall contacts, gravity, local
+/* Per-particle stages: gather pair forces (several threads); then wall contacts, gravity, local
  * damping, and the leapfrog update (SPEC §1.3):
  *   v(n+1/2) = v(n-1/2) + dt (F(n) + F_damp) / m,   x(n+1) = x(n) + dt v(n+1/2),
  * where F_damp,i = -alpha |F_i| sign(v_i(n-1/2)) for each degree of freedom (PFC's local
@@ -35,11 +35,33 @@ static inline double damp(double force, double velocity, double alpha) {
   return force;
 }
 
-void crater_integrate(crater_state *state, const crater_model *model) {
+/* With several threads the pair stage stored each pair's force: every particle now adds its
+ * pairs in pair order, exactly the additions the one-thread scatter made. */
+void crater_gather(crater_state *state, const crater_model *model) {
+  (void)model;
+  if (crater_threads() == 1) return;
   crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   const int64_t n = p->count;
-  const int gather = crater_threads() > 1;
+#pragma omp parallel for schedule(static)
+  for (int64_t i = 0; i < n; i++) {
+    double f[3] = {0.0, 0.0, 0.0}, t[3] = {0.0, 0.0, 0.0};
+    double r = p->radius[i];
+    for (int64_t s = pr->adj_start[i]; s < pr->adj_start[i + 1]; s++) {
+      int64_t k = pr->adj[s] >> 1;
+      const double *fk = &pr->force[3 * k], *mk = &pr->moment[3 * k];
+      if (pr->adj[s] & 1) f[0] -= fk[0], f[1] -= fk[1], f[2] -= fk[2];
+      else f[0] += fk[0], f[1] += fk[1], f[2] += fk[2];
+      t[0] += r * mk[0], t[1] += r * mk[1], t[2] += r * mk[2];
+    }
+    memcpy(&p->f[3 * i], f, sizeof f);
+    memcpy(&p->t[3 * i], t, sizeof t);
+  }
+}
+
+void crater_integrate(crater_state *state, const crater_model *model) {
+  crater_particles *p = &state->particles;
+  const int64_t n = p->count;
   const double dt = state->dt, alpha = model->damping;
   const double *g = model->gravity_vector;
   const double R = model->container_radius;
@@ -57,20 +79,8 @@ void crater_integrate(crater_state *state, const crater_model *model) {
     for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
       double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i];
       double f[3], t[3];
-      if (gather) {
-        f[0] = f[1] = f[2] = t[0] = t[1] = t[2] = 0.0;
-        double r = p->radius[i];
-        for (int64_t s = pr->adj_start[i]; s < pr->adj_start[i + 1]; s++) {
-          int64_t k = pr->adj[s] >> 1;
-          const double *fk = &pr->force[3 * k], *mk = &pr->moment[3 * k];
-          if (pr->adj[s] & 1) f[0] -= fk[0], f[1] -= fk[1], f[2] -= fk[2];
-          else f[0] += fk[0], f[1] += fk[1], f[2] += fk[2];
-          t[0] += r * mk[0], t[1] += r * mk[1], t[2] += r * mk[2];
-        }
-      } else {
-        memcpy(f, &p->f[3 * i], sizeof f);
-        memcpy(t, &p->t[3 * i], sizeof t);
-      }
+      memcpy(f, &p->f[3 * i], sizeof f);
+      memcpy(t, &p->t[3 * i], sizeof t);
       double r = p->radius[i];
       if (platen && x[2] < r) {
         static const double down[3] = {0.0, 0.0, -1.0};

@@ -33,4 +33,7 @@ void crater_pairs_adjacency(crater_state *state);
 enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,
        CRATER_BLOCK_TERMS };
 
+/* World position of a body-frame point of the hammer. */
+void crater_quat_rotate(const double q[4], const double v[3], double out[3]);
+
 #endif

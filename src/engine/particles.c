@@ -37,7 +37,12 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   /* a tenth of a grain diameter, as in the LAMMPS benchmark deck */
   model->skin = 0.2 * s->particles_radius;
   model->walls = CRATER_WALL_PLATEN | CRATER_WALL_CYLINDER;
+  if (s->tamping_blows > 0)
+    crater_hammer_model_make(&model->hammer, (int)s->hammer_spheres, s->hammer_diameter, s->hammer_height,
+                             s->hammer_density, s->hammer_damping);
 }
+
+void crater_model_free(crater_model *model) { crater_hammer_model_free(&model->hammer); }
 
 int crater_threads(void) { return omp_get_max_threads(); }
 
@@ -94,6 +99,10 @@ void crater_state_free(crater_state *state) {
   crater_grid *g = &state->grid;
   free(g->cell_start), free(g->cell_particles), free(g->cell_of);
   free(state->block_sums);
+  crater_hammer *h = &state->hammer;
+  free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax);
+  crater_array_free(h->contacts);
+  crater_array_free(h->contacts_prev);
   memset(state, 0, sizeof *state);
 }
 
@@ -181,7 +190,7 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms) {
 double crater_stable_dt(const crater_state *state, const crater_model *model) {
   double k = model->particle_law.k_unload;
   if (model->walls && model->wall_law.k_unload > k) k = model->wall_law.k_unload;
-  if (model->hammer_law.k_unload > k) k = model->hammer_law.k_unload;
+  if (model->hammer.pebbles > 0 && model->hammer_law.k_unload > k) k = model->hammer_law.k_unload;
   double min_mass = INFINITY;
   for (int64_t i = 0; i < state->particles.count; i++)
     if (state->particles.mass[i] < min_mass) min_mass = state->particles.mass[i];
@@ -190,8 +199,10 @@ double crater_stable_dt(const crater_state *state, const crater_model *model) {
 }
 
 double crater_energy_residual(const crater_energy *e) {
-  return e->initial + e->injected -
+  return e->initial + e->injected + e->hammer_work -
          (e->kinetic + e->potential + e->elastic + e->damping + e->hysteresis + e->friction);
 }
 
-double crater_energy_input(const crater_energy *e) { return e->initial - e->potential + e->injected; }
+double crater_energy_input(const crater_energy *e) {
+  return e->initial - e->potential + e->injected + e->hammer_work;
+}

@@ -32,8 +32,11 @@ void crater_step(crater_state *state, const crater_model *model) {
   crater_neighbor_update(state, model);
   double t1 = crater_wall_seconds();
   crater_pair_forces(state, model);
+  crater_gather(state, model);
+  crater_hammer_contacts(state, model);
   double t2 = crater_wall_seconds();
   crater_integrate(state, model);
+  crater_hammer_integrate(state, model);
   double t3 = crater_wall_seconds();
   account_energy(state);
   state->time += state->dt;

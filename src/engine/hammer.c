@@ -1,0 +1,384 @@
+/* The hammer: a rigid clump of pebbles (SPEC §1.1, §1.5).
+ *
+ * Pebbles never touch each other; each meets particles and walls through the hammer's contact
+ * law. Contacts are found every step from the cell grid of the last pair-list build: a
+ * particle is at most half a skin from where it was binned, so searching the cells within
+ * pebble radius + largest particle radius + skin of each pebble finds every overlap. They are
+ * found in pebble order and then grid order, and applied serially, so the hammer's force and
+ * every particle's force are summed in an order that does not depend on threads.
+ *
+ * Motion: leapfrog for the centre of mass; the angular momentum (world frame) is advanced by
+ * the torque, the angular velocity follows from the body-frame inertia, and the orientation
+ * quaternion is turned by the exact rotation of angle |w| dt. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/contact.h"
+#include "engine/engine.h"
+#include "engine/internal.h"
+
+void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diameter, double height,
+                              double density, double damping) {
+  memset(h, 0, sizeof *h);
+  double R = 0.5 * diameter;
+  h->pebbles = pebbles;
+  h->diameter = diameter;
+  h->height = height;
+  h->damping = damping;
+  h->mass = density * CRATER_PI * R * R * height;
+  h->inertia[0] = h->inertia[1] = h->mass * (3.0 * R * R + height * height) / 12.0;
+  h->inertia[2] = 0.5 * h->mass * R * R;
+  /* layers: the count whose in-layer spacing best matches the layer spacing */
+  int best = 1;
+  double best_err = INFINITY;
+  for (int layers = 1; layers <= pebbles; layers++) {
+    double rp = 0.5 * height / layers;
+    if (rp > R) continue;
+    double disc = R - rp;
+    double per_layer = (double)pebbles / layers;
+    double spacing_xy = sqrt(CRATER_PI * disc * disc / per_layer);
+    double err = fabs(log(spacing_xy / (2.0 * rp)));
+    if (disc <= 0.0) err = per_layer <= 1.0 ? 0.0 : INFINITY;
+    if (err < best_err) best_err = err, best = layers;
+  }
+  h->layers = best;
+  double rp = 0.5 * height / best;
+  if (rp > R) rp = R;
+  h->pebble_radius = rp;
+  h->pebble_offset = crater_calloc((size_t)pebbles * 3, sizeof(double));
+  double disc = R - rp;
+  const double golden = CRATER_PI * (3.0 - sqrt(5.0));
+  int k = 0;
+  for (int layer = 0; layer < best; layer++) {
+    /* lower layers take the remainder, so the base has the most pebbles */
+    int count = pebbles / best + (layer < pebbles % best ? 1 : 0);
+    double z = -0.5 * height + rp + 2.0 * rp * layer;
+    for (int j = 0; j < count; j++, k++) {
+      /* the outermost pebble of the spiral touches the side wall */
+      double rho = count > 1 ? disc * sqrt((j + 0.5) / (count - 0.5)) : 0.0;
+      if (rho > disc) rho = disc;
+      double angle = golden * j + layer * 0.5 * golden;
+      h->pebble_offset[3 * k + 0] = rho * cos(angle);
+      h->pebble_offset[3 * k + 1] = rho * sin(angle);
+      h->pebble_offset[3 * k + 2] = z;
+    }
+  }
+}
+
+void crater_hammer_model_free(crater_hammer_model *h) {
+  free(h->pebble_offset);
+  memset(h, 0, sizeof *h);
+}
+
+void crater_quat_rotate(const double q[4], const double v[3], double out[3]) {
+  /* v' = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z) */
+  double u[3] = {q[1], q[2], q[3]}, c[3], cc[3];
+  crater_cross(u, v, c);
+  crater_cross(u, c, cc);
+  for (int i = 0; i < 3; i++) out[i] = v[i] + 2.0 * (q[0] * c[i] + cc[i]);
+}
+
+static void quat_conj_rotate(const double q[4], const double v[3], double out[3]) {
+  double qc[4] = {q[0], -q[1], -q[2], -q[3]};
+  crater_quat_rotate(qc, v, out);
+}
+
+static void update_pebbles(crater_hammer *h, const crater_hammer_model *hm) {
+  for (int k = 0; k < hm->pebbles; k++) {
+    double o[3];
+    crater_quat_rotate(h->q, &hm->pebble_offset[3 * k], o);
+    for (int c = 0; c < 3; c++) h->pebble_x[3 * k + c] = h->x[c] + o[c];
+  }
+}
+
+static void hammer_alloc(crater_hammer *h, const crater_hammer_model *hm) {
+  if (h->pebble_x) return;
+  h->pebble_x = crater_calloc((size_t)hm->pebbles * 3, sizeof(double));
+  h->wall_shear = crater_calloc((size_t)hm->pebbles * 6, sizeof(double));
+  h->wall_dmax = crater_calloc((size_t)hm->pebbles * 2, sizeof(double));
+}
+
+double crater_hammer_bottom_z(const crater_state *state, const crater_model *model) {
+  /* the bottom face's centre, along the hammer's axis */
+  double axis[3], z_axis[3] = {0, 0, 1};
+  crater_quat_rotate(state->hammer.q, z_axis, axis);
+  return state->hammer.x[2] - 0.5 * model->hammer.height * axis[2];
+}
+
+double crater_hammer_speed(const crater_state *state) {
+  const double *v = state->hammer.v;
+  return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+static double hammer_mechanical_energy(const crater_state *state, const crater_model *model) {
+  const crater_hammer *h = &state->hammer;
+  const crater_hammer_model *hm = &model->hammer;
+  if (!h->active) return 0.0;
+  const double *g = model->gravity_vector;
+  double ke = 0.5 * hm->mass * (h->v[0] * h->v[0] + h->v[1] * h->v[1] + h->v[2] * h->v[2]);
+  ke += 0.5 * (h->w[0] * h->angular_momentum[0] + h->w[1] * h->angular_momentum[1] + h->w[2] * h->angular_momentum[2]);
+  return ke - hm->mass * (g[0] * h->x[0] + g[1] * h->x[1] + g[2] * h->x[2]) + h->elastic;
+}
+
+void crater_hammer_remove(crater_state *state, const crater_model *model) {
+  crater_hammer *h = &state->hammer;
+  if (!h->active) return;
+  state->energy.hammer_work -= hammer_mechanical_energy(state, model);
+  h->active = 0;
+  h->contacts.count = h->contacts_prev.count = 0;
+  h->elastic = 0.0;
+  memset(h->v, 0, sizeof h->v);
+  memset(h->w, 0, sizeof h->w);
+  memset(h->angular_momentum, 0, sizeof h->angular_momentum);
+}
+
+double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double v0) {
+  crater_hammer *h = &state->hammer;
+  const crater_hammer_model *hm = &model->hammer;
+  const crater_particles *p = &state->particles;
+  crater_hammer_remove(state, model);
+  hammer_alloc(h, hm);
+  /* lowest centre height with no pebble overlapping a particle: for each pebble and each
+   * particle within reach sideways, the pebble must sit above the particle by
+   * sqrt((r_p + r)^2 - d_xy^2) */
+  double zc = 0.5 * hm->height; /* at least standing on the platen */
+  double reach = 0.5 * hm->diameter + state->max_radius;
+  for (int64_t i = 0; i < p->count; i++) {
+    double dx0 = p->x[3 * i] - x, dy0 = p->x[3 * i + 1] - y;
+    if (dx0 * dx0 + dy0 * dy0 > reach * reach) continue;
+    for (int k = 0; k < hm->pebbles; k++) {
+      const double *o = &hm->pebble_offset[3 * k];
+      double dx = dx0 - o[0], dy = dy0 - o[1];
+      double sum = hm->pebble_radius + p->radius[i];
+      double d2 = dx * dx + dy * dy;
+      if (d2 >= sum * sum) continue;
+      double need = p->x[3 * i + 2] + sqrt(sum * sum - d2) - o[2];
+      if (need > zc) zc = need;
+    }
+  }
+  zc += 1e-9; /* just clear, so the first step starts without overlap */
+  h->x[0] = x, h->x[1] = y, h->x[2] = zc;
+  h->q[0] = 1.0, h->q[1] = h->q[2] = h->q[3] = 0.0;
+  /* leapfrog keeps v at half steps: v(-1/2) = v(0) - a dt/2 makes the free flight exact */
+  for (int c = 0; c < 3; c++) h->v[c] = -0.5 * state->dt * model->gravity_vector[c];
+  h->v[2] -= v0;
+  memset(h->w, 0, sizeof h->w);
+  memset(h->angular_momentum, 0, sizeof h->angular_momentum);
+  memset(h->wall_shear, 0, (size_t)hm->pebbles * 6 * sizeof(double));
+  memset(h->wall_dmax, 0, (size_t)hm->pebbles * 2 * sizeof(double));
+  h->contacts.count = h->contacts_prev.count = 0;
+  h->elastic = 0.0;
+  h->active = 1;
+  update_pebbles(h, hm);
+  state->energy.hammer_work += hammer_mechanical_energy(state, model);
+  return zc - 0.5 * hm->height;
+}
+
+/* ---- contacts ---- */
+
+typedef struct slot { int64_t id; int32_t pebble; int32_t index; } slot;
+
+static uint64_t slot_hash(int64_t id, int32_t pebble) {
+  uint64_t h = (uint64_t)id * 0x9e3779b97f4a7c15ull + (uint64_t)pebble * 0xc2b2ae3d27d4eb4full;
+  return h ^ (h >> 31);
+}
+
+/* Contact of particle i with a moving rigid surface point: n from the particle towards the
+ * hammer, c the contact point. Adds the force to the particle and its reaction to the hammer. */
+static void apply_hammer_contact(crater_state *state, const crater_model *model, int64_t i, const double n[3],
+                                 double overlap, const double c[3], double *shear, double *dmax,
+                                 crater_contact_energy *e, const crater_contact_law *law) {
+  crater_particles *p = &state->particles;
+  crater_hammer *h = &state->hammer;
+  double r = p->radius[i];
+  const double *v = &p->v[3 * i], *w = &p->w[3 * i];
+  double arm_h[3] = {c[0] - h->x[0], c[1] - h->x[1], c[2] - h->x[2]}, vh[3], vp[3];
+  crater_cross(h->w, arm_h, vh);
+  double rn[3] = {r * n[0], r * n[1], r * n[2]};
+  crater_cross(w, rn, vp);
+  double vrel[3];
+  for (int k = 0; k < 3; k++) vrel[k] = (h->v[k] + vh[k]) - (v[k] + vp[k]);
+  double force[3], moment[3], th[3];
+  crater_contact_force(law, n, overlap, vrel, state->dt, shear, dmax, force, e);
+  crater_cross(n, force, moment);
+  double *f = &p->f[3 * i], *t = &p->t[3 * i];
+  for (int k = 0; k < 3; k++) {
+    f[k] += force[k];
+    t[k] += r * moment[k];
+    h->f[k] -= force[k];
+  }
+  double reaction[3] = {-force[0], -force[1], -force[2]};
+  crater_cross(arm_h, reaction, th);
+  for (int k = 0; k < 3; k++) h->t[k] += th[k];
+  (void)model;
+}
+
+void crater_hammer_contacts(crater_state *state, const crater_model *model) {
+  crater_hammer *h = &state->hammer;
+  const crater_hammer_model *hm = &model->hammer;
+  if (!h->active) return;
+  const crater_particles *p = &state->particles;
+  const crater_grid *g = &state->grid;
+  memset(h->f, 0, sizeof h->f);
+  memset(h->t, 0, sizeof h->t);
+  h->particle_force_z = 0.0;
+  crater_contact_energy e = {0, 0, 0};
+
+  /* this step's list becomes last step's */
+  {
+    crater_hammer_contact_list tmp = h->contacts_prev;
+    h->contacts_prev = h->contacts;
+    h->contacts = tmp;
+    h->contacts.count = 0;
+  }
+  /* index of last step's contacts by (particle id, pebble) */
+  size_t nprev = h->contacts_prev.count, size = 16;
+  while (size < 2 * nprev + 1) size *= 2;
+  slot *table = crater_alloc(size * sizeof *table);
+  for (size_t k = 0; k < size; k++) table[k].id = -1;
+  for (size_t k = 0; k < nprev; k++) {
+    const crater_hammer_contact *c = &h->contacts_prev.data[k];
+    size_t s = slot_hash(c->particle_id, c->pebble) & (size - 1);
+    while (table[s].id != -1) s = (s + 1) & (size - 1);
+    table[s].id = c->particle_id, table[s].pebble = c->pebble, table[s].index = (int32_t)k;
+  }
+
+  double reach = hm->pebble_radius + state->max_radius + model->skin;
+  double before_z = 0.0;
+  for (int k = 0; k < hm->pebbles && g->ncells > 0; k++) {
+    const double *px = &h->pebble_x[3 * k];
+    int64_t lo[3], hi[3];
+    int empty = 0;
+    for (int c = 0; c < 3; c++) {
+      lo[c] = (int64_t)floor((px[c] - reach - g->origin[c]) / g->cell_size);
+      hi[c] = (int64_t)floor((px[c] + reach - g->origin[c]) / g->cell_size);
+      if (hi[c] < 0 || lo[c] >= g->dims[c]) empty = 1;
+      if (lo[c] < 0) lo[c] = 0;
+      if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
+    }
+    if (empty) continue;
+    for (int64_t cz = lo[2]; cz <= hi[2]; cz++)
+      for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
+        int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
+        for (int64_t s = g->cell_start[row + lo[0]]; s < g->cell_start[row + hi[0] + 1]; s++) {
+          int64_t i = g->cell_particles[s];
+          const double *xi = &p->x[3 * i];
+          double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
+          double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+          double sum = hm->pebble_radius + p->radius[i];
+          if (dist2 >= sum * sum || dist2 == 0.0) continue;
+          double dist = sqrt(dist2), inv = 1.0 / dist;
+          double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
+          double c[3] = {px[0] - hm->pebble_radius * n[0], px[1] - hm->pebble_radius * n[1],
+                         px[2] - hm->pebble_radius * n[2]};
+          crater_hammer_contact hc = {p->id[i], k, {0, 0, 0}, 0.0};
+          size_t t = slot_hash(hc.particle_id, k) & (size - 1);
+          while (table[t].id != -1) {
+            if (table[t].id == hc.particle_id && table[t].pebble == k) {
+              const crater_hammer_contact *old = &h->contacts_prev.data[table[t].index];
+              memcpy(hc.shear, old->shear, sizeof hc.shear);
+              hc.dmax = old->dmax;
+              break;
+            }
+            t = (t + 1) & (size - 1);
+          }
+          before_z = h->f[2];
+          apply_hammer_contact(state, model, i, n, sum - dist, c, hc.shear, &hc.dmax, &e, &model->hammer_law);
+          h->particle_force_z += h->f[2] - before_z;
+          crater_array_push(h->contacts, hc);
+        }
+      }
+  }
+  free(table);
+
+  /* pebbles against the platen and the cylinder wall */
+  crater_contact_energy ew = {0, 0, 0};
+  for (int k = 0; k < hm->pebbles; k++) {
+    const double *px = &h->pebble_x[3 * k];
+    double rp = hm->pebble_radius;
+    for (int wall = 0; wall < 2; wall++) {
+      double n[3] = {0, 0, -1}, overlap = rp - px[2];
+      if (wall == 1) {
+        double rho = sqrt(px[0] * px[0] + px[1] * px[1]);
+        overlap = rp - (model->container_radius - rho);
+        if (rho > 0) n[0] = px[0] / rho, n[1] = px[1] / rho, n[2] = 0.0;
+      }
+      double *shear = &h->wall_shear[6 * k + 3 * wall], *dmax = &h->wall_dmax[2 * k + wall];
+      if (!(model->walls & (wall ? CRATER_WALL_CYLINDER : CRATER_WALL_PLATEN)) || overlap <= 0.0) {
+        *dmax = 0.0;
+        shear[0] = shear[1] = shear[2] = 0.0;
+        continue;
+      }
+      double c[3] = {px[0] + rp * n[0], px[1] + rp * n[1], px[2] + rp * n[2]};
+      double arm[3] = {c[0] - h->x[0], c[1] - h->x[1], c[2] - h->x[2]}, vh[3];
+      crater_cross(h->w, arm, vh);
+      double vrel[3] = {-(h->v[0] + vh[0]), -(h->v[1] + vh[1]), -(h->v[2] + vh[2])};
+      double force[3], th[3];
+      crater_contact_force(&model->wall_law, n, overlap, vrel, state->dt, shear, dmax, force, &ew);
+      crater_cross(arm, force, th);
+      for (int c2 = 0; c2 < 3; c2++) h->f[c2] += force[c2], h->t[c2] += th[c2];
+    }
+  }
+  h->elastic = e.elastic + ew.elastic;
+  state->step_energy[TERM_ELASTIC] += h->elastic;
+  state->step_energy[TERM_HYSTERESIS] += e.hysteresis + ew.hysteresis;
+  state->step_energy[TERM_FRICTION] += e.friction + ew.friction;
+}
+
+static inline double damp(double force, double velocity, double alpha) {
+  if (velocity > 0.0) return force - alpha * fabs(force);
+  if (velocity < 0.0) return force + alpha * fabs(force);
+  return force;
+}
+
+void crater_hammer_integrate(crater_state *state, const crater_model *model) {
+  crater_hammer *h = &state->hammer;
+  const crater_hammer_model *hm = &model->hammer;
+  if (!h->active) return;
+  const double dt = state->dt, M = hm->mass, alpha = hm->damping;
+  const double *g = model->gravity_vector;
+  double kinetic = 0.0, damping_work = 0.0;
+  for (int c = 0; c < 3; c++) {
+    h->f[c] += M * g[c];
+    double fd = damp(h->f[c], h->v[c], alpha);
+    double v_old = h->v[c], v_new = v_old + dt * fd / M;
+    damping_work += (fd - h->f[c]) * 0.5 * (v_old + v_new);
+    kinetic += 0.5 * M * v_old * v_new;
+    h->v[c] = v_new;
+  }
+  /* rotation: L += dt T (damped with w), w = R I^-1 R^T L */
+  double w_old[3] = {h->w[0], h->w[1], h->w[2]};
+  double L_old[3] = {h->angular_momentum[0], h->angular_momentum[1], h->angular_momentum[2]};
+  double td[3];
+  for (int c = 0; c < 3; c++) {
+    td[c] = damp(h->t[c], h->w[c], alpha);
+    h->angular_momentum[c] += dt * td[c];
+  }
+  double Lb[3], wb[3];
+  quat_conj_rotate(h->q, h->angular_momentum, Lb);
+  for (int c = 0; c < 3; c++) wb[c] = Lb[c] / hm->inertia[c];
+  crater_quat_rotate(h->q, wb, h->w);
+  for (int c = 0; c < 3; c++) {
+    damping_work += (td[c] - h->t[c]) * 0.5 * (w_old[c] + h->w[c]);
+    kinetic += 0.25 * (w_old[c] * h->angular_momentum[c] + h->w[c] * L_old[c]);
+  }
+  state->step_energy[TERM_KINETIC] += kinetic;
+  state->step_energy[TERM_POTENTIAL] -= M * (g[0] * h->x[0] + g[1] * h->x[1] + g[2] * h->x[2]);
+  state->step_energy[TERM_DAMPING] -= damping_work * dt;
+  /* positions to n + 1 */
+  for (int c = 0; c < 3; c++) h->x[c] += dt * h->v[c];
+  double wmag = sqrt(h->w[0] * h->w[0] + h->w[1] * h->w[1] + h->w[2] * h->w[2]);
+  if (wmag > 0.0) {
+    double half = 0.5 * wmag * dt, s = sin(half) / wmag;
+    double dq[4] = {cos(half), h->w[0] * s, h->w[1] * s, h->w[2] * s};
+    double *q = h->q, nq[4];
+    nq[0] = dq[0] * q[0] - dq[1] * q[1] - dq[2] * q[2] - dq[3] * q[3];
+    nq[1] = dq[0] * q[1] + dq[1] * q[0] + dq[2] * q[3] - dq[3] * q[2];
+    nq[2] = dq[0] * q[2] - dq[1] * q[3] + dq[2] * q[0] + dq[3] * q[1];
+    nq[3] = dq[0] * q[3] + dq[1] * q[2] - dq[2] * q[1] + dq[3] * q[0];
+    double norm = sqrt(nq[0] * nq[0] + nq[1] * nq[1] + nq[2] * nq[2] + nq[3] * nq[3]);
+    for (int c = 0; c < 4; c++) q[c] = nq[c] / norm;
+  }
+  update_pebbles(h, hm);
+}

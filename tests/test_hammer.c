@@ -1,0 +1,141 @@
+/* The hammer clump (SPEC §1.1): mass and inertia of the solid cylinder, ballistic free fall,
+ * a rigid clump, and momentum conservation when it strikes a free bed. */
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "check.h"
+#include "engine/engine.h"
+#include "engine_fixture.h"
+#include "scene/scene.h"
+
+#define PI 3.14159265358979323846
+
+static void test_mass_inertia_layout(void) {
+  crater_hammer_model h;
+  crater_hammer_model_make(&h, 88, 0.5, 0.2, 7800, 0.0);
+  /* the paper's hammer: 7800 * pi * 0.25^2 * 0.2 = 306.3 kg */
+  double M = 7800 * PI * 0.0625 * 0.2;
+  CHECK_NEAR(M, 306.3, 0.05);
+  CHECK_REL(h.mass, M, 1e-14);
+  CHECK_REL(h.inertia[0], M * (3 * 0.0625 + 0.04) / 12, 1e-14);
+  CHECK_REL(h.inertia[1], M * (3 * 0.0625 + 0.04) / 12, 1e-14);
+  CHECK_REL(h.inertia[2], M * 0.0625 / 2, 1e-14);
+  CHECK(h.pebbles == 88);
+  /* 3 layers of 30, 29, 29: spacing in a layer ~ 0.071 m, between layers 0.067 m */
+  CHECK(h.layers == 3);
+  CHECK_NEAR(h.pebble_radius, 0.2 / 6, 1e-15);
+  /* every pebble inside the cylinder; the lowest touch the bottom face, the outermost the side */
+  double lowest = 1, highest = -1, widest = 0, cx = 0, cy = 0, cz = 0;
+  for (int k = 0; k < 88; k++) {
+    const double *o = &h.pebble_offset[3 * k];
+    double rho = hypot(o[0], o[1]);
+    CHECK(rho + h.pebble_radius <= 0.25 + 1e-12);
+    CHECK(fabs(o[2]) + h.pebble_radius <= 0.1 + 1e-12);
+    if (o[2] - h.pebble_radius < lowest) lowest = o[2] - h.pebble_radius;
+    if (o[2] + h.pebble_radius > highest) highest = o[2] + h.pebble_radius;
+    if (rho + h.pebble_radius > widest) widest = rho + h.pebble_radius;
+    cx += o[0] / 88, cy += o[1] / 88, cz += o[2] / 88;
+  }
+  CHECK_NEAR(lowest, -0.1, 1e-12);
+  CHECK_NEAR(highest, 0.1, 1e-12);
+  CHECK_NEAR(widest, 0.25, 1e-3);
+  printf("hammer: %d pebbles of radius %.4g m in %d layers, centroid (%.3g, %.3g, %.3g)\n", h.pebbles,
+         h.pebble_radius, h.layers, cx, cy, cz);
+  crater_hammer_model_free(&h);
+}
+
+static crater_model hammer_model(double gravity) {
+  crater_model m = fixture_model(5e6, 0.5, 5e6, 0.5, 0.0);
+  crater_hammer_model_make(&m.hammer, 88, 0.5, 0.2, 7800, 0.0);
+  m.gravity = gravity;
+  m.gravity_vector[2] = -gravity;
+  return m;
+}
+
+static void test_free_fall(void) {
+  crater_model model = hammer_model(9.8);
+  crater_state s;
+  crater_state_init(&s);
+  double x[3] = {0, 0, 0.04}; /* one grain far off to the side, so there is a grid */
+  x[0] = 50;
+  crater_particle_add(&s, &model, x, 0.04);
+  s.dt = 1e-4;
+  crater_neighbor_build(&s, &model);
+  double z_bottom = crater_hammer_place(&s, &model, 0, 0, 3.0);
+  CHECK_NEAR(z_bottom, 0.0, 1e-8); /* nothing under it: it stands on the platen */
+  /* lift it: start 20 m up */
+  s.hammer.x[2] += 20;
+  double z0 = s.hammer.x[2];
+  for (int i = 1; i <= 10000; i++) {
+    crater_step(&s, &model);
+    double t = i * s.dt;
+    double expected = z0 - 3.0 * t - 0.5 * 9.8 * t * t;
+    if (i % 1000 == 0) CHECK_NEAR(s.hammer.x[2], expected, 1e-9 * (1 + fabs(expected)));
+  }
+  CHECK_NEAR(s.hammer.x[0], 0.0, 1e-15);
+  crater_state_free(&s);
+  crater_model_free(&model);
+}
+
+static double pebble_distance(const crater_state *s, int a, int b) {
+  const double *pa = &s->hammer.pebble_x[3 * a], *pb = &s->hammer.pebble_x[3 * b];
+  return sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) + (pa[2] - pb[2]) * (pa[2] - pb[2]));
+}
+
+/* A hammer strikes a loose raft of grains off-centre with gravity and walls off: momentum
+ * is conserved and the clump stays rigid while it spins. */
+static void test_strike_free_bed(void) {
+  omp_set_num_threads(2);
+  crater_model model = hammer_model(0.0);
+  crater_state s;
+  crater_state_init(&s);
+  crater_rng rng;
+  crater_rng_init(&rng, 3, 0);
+  for (int ix = -4; ix <= 4; ix++)
+    for (int iy = -4; iy <= 4; iy++)
+      for (int iz = 0; iz < 3; iz++) {
+        double x[3] = {0.1 + 0.085 * ix + 0.002 * crater_rng_uniform(&rng), 0.085 * iy, 0.04 + 0.085 * iz};
+        crater_particle_add(&s, &model, x, 0.04);
+      }
+  s.dt = crater_stable_dt(&s, &model);
+  crater_neighbor_build(&s, &model);
+  crater_hammer_place(&s, &model, 0.0, 0.0, 5.0);
+  double d01 = pebble_distance(&s, 0, 1), d0last = pebble_distance(&s, 0, 87), d5_60 = pebble_distance(&s, 5, 60);
+  double M = model.hammer.mass;
+  double P0[3] = {M * s.hammer.v[0], M * s.hammer.v[1], M * s.hammer.v[2]};
+  for (int64_t i = 0; i < s.particles.count; i++)
+    for (int c = 0; c < 3; c++) P0[c] += s.particles.mass[i] * s.particles.v[3 * i + c];
+  int contacts_seen = 0;
+  double rigid_err = 0;
+  for (int step = 0; step < 4000; step++) {
+    crater_step(&s, &model);
+    if (s.hammer.contacts.count > 0) contacts_seen++;
+    rigid_err = fmax(rigid_err, fabs(pebble_distance(&s, 0, 1) - d01));
+    rigid_err = fmax(rigid_err, fabs(pebble_distance(&s, 0, 87) - d0last));
+    rigid_err = fmax(rigid_err, fabs(pebble_distance(&s, 5, 60) - d5_60));
+  }
+  double P[3] = {M * s.hammer.v[0], M * s.hammer.v[1], M * s.hammer.v[2]};
+  for (int64_t i = 0; i < s.particles.count; i++)
+    for (int c = 0; c < 3; c++) P[c] += s.particles.mass[i] * s.particles.v[3 * i + c];
+  CHECK(contacts_seen > 100);
+  double spin = sqrt(s.hammer.w[0] * s.hammer.w[0] + s.hammer.w[1] * s.hammer.w[1]);
+  CHECK(spin > 1e-3); /* the off-centre strike tips it */
+  for (int c = 0; c < 3; c++) CHECK_NEAR(P[c], P0[c], 1e-10 * fabs(P0[2]));
+  CHECK(rigid_err < 1e-12);
+  /* the hammer gave momentum to the grains */
+  CHECK(fabs(s.hammer.v[2]) < 5.0 * 0.99);
+  printf("strike: P0z %.10g, Pz %.10g, hammer vz %.4g, spin %.3g rad/s, rigid error %.2g m\n", P0[2], P[2],
+         s.hammer.v[2], spin, rigid_err);
+  crater_state_free(&s);
+  crater_model_free(&model);
+}
+
+int main(void) {
+  omp_set_num_threads(1);
+  test_mass_inertia_layout();
+  test_free_fall();
+  test_strike_free_bed();
+  return check_exit("test_hammer");
+}
