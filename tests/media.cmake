@@ -18,7 +18,8 @@ if(TARGET test_media_vtk AND Python3_Interpreter_FOUND)
   set_tests_properties(test_media_vtk PROPERTIES FIXTURES_SETUP media_vtk_files)
   add_test(NAME test_media_vtk_python
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_check.py
-                   --pvd vtk.pvd vtk_pvd.expected vtk_5000 vtk_4096 vtk_0)
+                   --pvd vtk.pvd vtk_pvd.expected vtk_5000 vtk_4096 vtk_0
+                   vtk_ovito_5000 vtk_ovito_1 vtk_ovito_0)
   set_tests_properties(test_media_vtk_python PROPERTIES
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        FIXTURES_REQUIRED media_vtk_files)
@@ -39,7 +40,7 @@ if(TARGET test_media_vtk)
   if(media_vtk_python)
     add_test(NAME test_media_vtk_reader
              COMMAND ${media_vtk_python} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_reader_check.py
-                     vtk_5000 vtk_4096 vtk_0)
+                     vtk_5000 vtk_4096 vtk_0 vtk_ovito_5000 vtk_ovito_1 vtk_ovito_0)
     set_tests_properties(test_media_vtk_reader PROPERTIES
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                          FIXTURES_REQUIRED media_vtk_files SKIP_RETURN_CODE 77)

@@ -1,7 +1,7 @@
 /* PNG: write -> read round trips (RGB drops alpha, RGBA keeps it, fast and small settings,
  * a padded stride), reading the layouts other tools write (gray, gray+alpha, palette with
- * transparency, 16-bit, 1-bit, interlaced), bottom-up buffers (negative stride), atomic writes and error
- * reporting. */
+ * transparency, 16-bit, 1-bit, interlaced), bottom-up buffers (negative stride), atomic
+ * writes and error reporting. */
 #include <png.h>
 #include <stdlib.h>
 #include <unistd.h>

@@ -5,6 +5,7 @@
  *   vtk_5000  5000 particles: arrays span several 32 KiB compression blocks, the last partial
  *   vtk_4096  4096 particles: a Float64 array is exactly one full block (last size 0)
  *   vtk_0     no particles (the hammer's first drop on an empty container, say)
+ *   vtk_ovito_5000, vtk_ovito_1, vtk_ovito_0: the same in the inline layout OVITO reads
  * and vtk.pvd + vtk_pvd.expected for the collection index. Also: corrupt and truncated files
  * fail with a message instead of crashing. */
 #define _POSIX_C_SOURCE 200809L
@@ -149,14 +150,14 @@ static int same_file(const char *a, const char *b) {
   return same;
 }
 
-static void round_trip(const char *name, int64_t n) {
+static void round_trip(const char *name, int64_t n, crater_vtp_layout layout) {
   crater_error err = {0};
   crater_snapshot s, back;
   char vtp[256], expected[256];
   snprintf(vtp, sizeof vtp, "%s.vtp", name);
   snprintf(expected, sizeof expected, "%s.expected", name);
   make_snapshot(&s, n);
-  CHECK(crater_vtp_write(vtp, &s, &err) == 0);
+  CHECK(crater_vtp_write_layout(vtp, &s, layout, &err) == 0);
   write_expected(expected, &s);
   int rc = crater_vtp_read(vtp, &back, &err);
   CHECK(rc == 0);
@@ -166,7 +167,7 @@ static void round_trip(const char *name, int64_t n) {
     /* and writing what was read gives the same bytes (SPEC §5: snapshots are bit-identical) */
     char again[256];
     snprintf(again, sizeof again, "%s_again.vtp", name);
-    CHECK(crater_vtp_write(again, &back, &err) == 0);
+    CHECK(crater_vtp_write_layout(again, &back, layout, &err) == 0);
     CHECK(same_file(vtp, again));
     remove(again);
     crater_snapshot_free(&back);
@@ -243,6 +244,45 @@ static void errors(void) {
   crater_snapshot_free(&ok);
 }
 
+/* The OVITO layout: no appended data and no compressor, and the reader still catches damage. */
+static void ovito_layout(void) {
+  crater_error err = {0};
+  long n = file_size("vtk_ovito_5000.vtp");
+  char *text = malloc((size_t)n + 1);
+  FILE *fp = fopen("vtk_ovito_5000.vtp", "rb");
+  CHECK(fread(text, 1, (size_t)n, fp) == (size_t)n);
+  fclose(fp);
+  text[n] = '\0';
+  CHECK(strstr(text, "AppendedData") == NULL);
+  CHECK(strstr(text, "compressor") == NULL);
+  CHECK(strstr(text, "format=\"appended\"") == NULL);
+  CHECK_STR_CONTAINS(text, "format=\"binary\"");
+  /* inline base64 costs 4/3 of the raw bytes plus 8 per array: bigger than compressed */
+  CHECK(n > file_size("vtk_5000.vtp"));
+
+  crater_snapshot s;
+  int failures = 0, tries = 0;
+  for (long keep = 0; keep < n; keep += n / 97 + 1) {
+    damaged_copy("vtk_ovito_5000.vtp", "vtk_cut.vtp", keep, -1);
+    failures += crater_vtp_read("vtk_cut.vtp", &s, &err) == -1;
+    tries++;
+  }
+  CHECK(failures == tries);
+  /* a base64 digit turned into another character inside the positions */
+  const char *points = strstr(text, "Name=\"Points\"");
+  long at = points ? (long)(strchr(points, '>') - text) + 200 : 0;
+  damaged_copy("vtk_ovito_5000.vtp", "vtk_flip.vtp", -1, at); /* ~digit becomes a high byte */
+  CHECK(crater_vtp_read("vtk_flip.vtp", &s, &err) == -1);
+  CHECK_STR_CONTAINS(err.msg, "Points");
+  free(text);
+
+  crater_snapshot ok;
+  make_snapshot(&ok, 3);
+  CHECK(crater_vtp_write_layout("vtk_bad_layout.vtp", &ok, (crater_vtp_layout)7, &err) == -1);
+  CHECK(err.code == 2);
+  crater_snapshot_free(&ok);
+}
+
 static void collection(void) {
   crater_error err = {0};
   const char *files[] = {"vtk_0.vtp", "vtk_4096.vtp", "vtk_5000.vtp", "odd & <name>.vtp"};
@@ -263,9 +303,13 @@ static void collection(void) {
 }
 
 int main(void) {
-  round_trip("vtk_5000", 5000);
-  round_trip("vtk_4096", 4096);
-  round_trip("vtk_0", 0);
+  round_trip("vtk_5000", 5000, CRATER_VTP_COMPRESSED);
+  round_trip("vtk_4096", 4096, CRATER_VTP_COMPRESSED);
+  round_trip("vtk_0", 0, CRATER_VTP_COMPRESSED);
+  round_trip("vtk_ovito_5000", 5000, CRATER_VTP_OVITO);
+  round_trip("vtk_ovito_1", 1, CRATER_VTP_OVITO); /* 1 point: base64 padding on every array */
+  round_trip("vtk_ovito_0", 0, CRATER_VTP_OVITO);
+  ovito_layout();
   collection();
   errors();
   return check_exit("test_media_vtk");

@@ -6,12 +6,15 @@ usage: vtk_check.py [--pvd FILE.pvd FILE.expected] CASE...
 For each CASE, reads CASE.vtp and CASE.expected (written by tests/test_media_vtk.c: one line
 per array, "section name type components values...", doubles as C's %a hex floats, so exact)
 and checks, following the VTK XML file format rather than crater's reader:
-  - the XML part parses; VTKFile is PolyData, version 1.0, header_type UInt64, compressor
-    vtkZLibDataCompressor; the AppendedData section is raw and starts with '_';
-  - every DataArray's compressed block header is [nblocks][block size][last partial block
-    size, 0 when full][compressed sizes...], the blocks inflate (zlib) to exactly those
-    sizes, and the arrays tile the appended data with no gap or overlap, the last one ending
-    at the closing </AppendedData>;
+  - the XML part parses; VTKFile is PolyData, version 1.0, header_type UInt64;
+  - default layout: compressor vtkZLibDataCompressor; the AppendedData section is raw and
+    starts with '_'; every DataArray's compressed block header is [nblocks][block size]
+    [last partial block size, 0 when full][compressed sizes...], the blocks inflate (zlib) to
+    exactly those sizes, and the arrays tile the appended data with no gap or overlap, the
+    last one ending at the closing </AppendedData>;
+  - OVITO layout (no AppendedData): what OVITO's VTP particle importer demands: no
+    compressor, LittleEndian, zero lines/strips/polys, NumberOfVerts = NumberOfPoints, every
+    array format="binary" whose base64 decodes to [UInt64 byte count][exactly that many bytes];
   - the Piece has NumberOfPoints = NumberOfVerts = count, and the Verts cells are one vertex
     per point (connectivity 0..n-1, offsets 1..n);
   - every array's values are bit-identical to the expectations, speed = |velocity|, and the
@@ -20,6 +23,7 @@ With --pvd, checks the collection: VTKFile type Collection, one DataSet per expe
 with the same timestep (bit-exact after parsing the decimal) and file name.
 Exits 0 when everything holds, 1 otherwise, printing each failure.
 """
+import base64
 import math
 import struct
 import sys
@@ -79,9 +83,19 @@ def decode(raw, offset, nbytes, label):
     return bytes(out), at - offset
 
 
+def decode_inline(text, nbytes, label):
+    """Decodes one inline format="binary" array (uncompressed): base64 of [UInt64 n][n bytes]."""
+    raw = base64.b64decode("".join(text.split()), validate=True)
+    if len(raw) < 8 or struct.unpack_from("<Q", raw)[0] != len(raw) - 8 or len(raw) - 8 != nbytes:
+        fail("%s: inline array of %d bytes, expected 8 + %d" % (label, len(raw), nbytes))
+    return raw[8:]
+
+
 def check_vtp(case):
     count, expected = parse_expected(case + ".expected")
     data = open(case + ".vtp", "rb").read()
+    if b"<AppendedData" not in data:
+        return check_vtp_inline(case, count, expected, data)
     start = data.index(b"<AppendedData")
     underscore = data.index(b"_", start)
     base = underscore + 1
@@ -132,6 +146,43 @@ def check_vtp(case):
         fail("%s: appended data ends at %d, </AppendedData> line at %d" % (case, base + at,
                                                                            closing))
 
+    compare(case, count, expected, decoded)
+
+
+def check_vtp_inline(case, count, expected, data):
+    root = ET.fromstring(data)
+    # the conditions of OVITO's ParaViewVTPParticleImporter, one by one
+    if root.get("type") != "PolyData" or root.get("byte_order") != "LittleEndian":
+        fail("%s: OVITO wants a LittleEndian PolyData file" % case)
+    if root.get("compressor", "") != "":
+        fail("%s: OVITO rejects compressed arrays (compressor=%r)" % (case, root.get("compressor")))
+    if root.get("version") != "1.0" or root.get("header_type") != "UInt64":
+        fail("%s: version %r header_type %r" % (case, root.get("version"), root.get("header_type")))
+    piece = root.find("PolyData/Piece")
+    if any(int(piece.get(k)) != 0 for k in ("NumberOfLines", "NumberOfStrips", "NumberOfPolys")):
+        fail("%s: OVITO wants vertices only" % case)
+    if int(piece.get("NumberOfPoints")) != count or int(piece.get("NumberOfVerts")) != count:
+        fail("%s: NumberOfPoints/NumberOfVerts differ from %d" % (case, count))
+    sections = {"field": root.find("PolyData/FieldData"), "pointdata": piece.find("PointData"),
+                "points": piece.find("Points"), "verts": piece.find("Verts")}
+    decoded = {}
+    for section, element in sections.items():
+        for array in element.findall("DataArray"):
+            name, typ = array.get("Name"), array.get("type")
+            comps = int(array.get("NumberOfComponents", "1"))
+            tuples = int(array.get("NumberOfTuples")) if section == "field" else count
+            if array.get("format") != "binary" or typ not in TYPES:
+                fail("%s: %s: format %s type %s (OVITO reads only ascii or binary)" % (
+                    case, name, array.get("format"), typ))
+                continue
+            nbytes = tuples * comps * TYPES[typ][1]
+            raw = decode_inline(array.text or "", nbytes, "%s: %s" % (case, name))
+            code = "<%d%s" % (len(raw) // TYPES[typ][1], TYPES[typ][0])
+            decoded[(section, name)] = (typ, comps, raw, list(struct.unpack(code, raw)))
+    compare(case, count, expected, decoded)
+
+
+def compare(case, count, expected, decoded):
     for key, (typ, comps, values) in expected.items():
         if key not in decoded:
             fail("%s: array %s missing" % (case, key[1]))
@@ -187,7 +238,7 @@ def main(argv):
         try:
             check_vtp(case)
         except (OSError, ValueError, KeyError, AttributeError, TypeError, struct.error,
-                zlib.error, ET.ParseError) as e:
+                zlib.error, ET.ParseError, base64.binascii.Error) as e:
             fail("%s: %s: %s" % (case, type(e).__name__, e))
     return 1 if failures else 0
 

@@ -62,6 +62,16 @@ int crater_movie_close(crater_movie *m, crater_error *err);
 /* ---- VTK snapshots: XML PolyData (.vtp), appended raw binary, zlib-compressed, with a .pvd
  * index, readable by ParaView and OVITO ---- */
 int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *err);
+/* The same file for OVITO, whose VTP particle importer rejects appended and compressed
+ * arrays: CRATER_VTP_OVITO writes every array inline (format="binary", base64, no
+ * compression; ~1.4x the bytes of raw data, against ~0.8x for the default). ParaView and
+ * crater_vtp_read read both layouts. */
+typedef enum crater_vtp_layout {
+  CRATER_VTP_COMPRESSED = 0, /* appended raw binary, zlib blocks (what crater_vtp_write does) */
+  CRATER_VTP_OVITO = 1
+} crater_vtp_layout;
+int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_vtp_layout layout,
+                            crater_error *err);
 /* Reads back what crater_vtp_write wrote (every field of crater_snapshot, including the
  * step's metadata, which is stored as FieldData), bit for bit. Allocates s's arrays (free
  * with crater_snapshot_free); s is left untouched on error. */

@@ -20,7 +20,12 @@
  * crater_vtp_read gets every value back bit for bit, including the step metadata, which is
  * what `crater render` needs to redraw a step exactly.
  *
- * crater_vtp_read parses what crater_vtp_write writes; it is not a general VTK reader. */
+ * OVITO's VTP particle importer reads neither appended nor compressed arrays (only ascii and
+ * inline base64 `binary`), so CRATER_VTP_OVITO writes the same arrays inline: format="binary",
+ * base64 of [UInt64 byte count][raw values], no compressor, about 1.4x the bytes.
+ *
+ * crater_vtp_read parses what crater_vtp_write writes, in either layout; it is not a general
+ * VTK reader. */
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -39,10 +44,63 @@ typedef struct vtk_array {
   int components;
   int64_t tuples;
   const void *data;
-  uint8_t *encoded;   /* header + compressed blocks, as they go into the file */
+  uint8_t *encoded;   /* as it goes into the file: header + compressed blocks, or base64 */
   size_t encoded_size;
-  uint64_t offset;    /* from the start of the appended data */
+  uint64_t offset;    /* from the start of the appended data (compressed layout) */
 } vtk_array;
+
+static const char base64_digits[] =
+    "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+/* base64 of (a, na) followed by (b, nb), as one stream */
+static uint8_t *base64_encode(const uint8_t *a, size_t na, const uint8_t *b, size_t nb,
+                              size_t *out_size) {
+  size_t n = na + nb, at = 0;
+  uint8_t *out = crater_alloc(4 * ((n + 2) / 3));
+  for (size_t i = 0; i < n; i += 3) {
+    uint32_t v = 0;
+    int have = n - i < 3 ? (int)(n - i) : 3;
+    for (int k = 0; k < 3; k++) {
+      size_t j = i + (size_t)k;
+      uint8_t byte = k >= have ? 0 : j < na ? a[j] : b[j - na];
+      v = v << 8 | byte;
+    }
+    out[at++] = (uint8_t)base64_digits[v >> 18 & 63];
+    out[at++] = (uint8_t)base64_digits[v >> 12 & 63];
+    out[at++] = have > 1 ? (uint8_t)base64_digits[v >> 6 & 63] : '=';
+    out[at++] = have > 2 ? (uint8_t)base64_digits[v & 63] : '=';
+  }
+  *out_size = at;
+  return out;
+}
+
+/* Decodes base64 text in [p, end), skipping whitespace, into out (at most cap bytes). Returns
+ * the decoded length, or -1 on a bad character or overflow. */
+static long long base64_decode(const char *p, const char *end, uint8_t *out, size_t cap) {
+  int8_t digit[256];
+  memset(digit, -1, sizeof digit);
+  for (int i = 0; i < 64; i++) digit[(uint8_t)base64_digits[i]] = (int8_t)i;
+  uint32_t v = 0;
+  int bits = 0, padding = 0;
+  size_t at = 0;
+  for (; p < end; p++) {
+    int d = digit[(uint8_t)*p];
+    if (*p == ' ' || *p == '\n' || *p == '\r' || *p == '\t') continue;
+    if (*p == '=') {
+      padding++;
+      continue;
+    }
+    if (padding || d < 0) return -1;
+    v = v << 6 | (uint32_t)d;
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      if (at >= cap) return -1;
+      out[at++] = (uint8_t)(v >> bits);
+    }
+  }
+  return (long long)at;
+}
 
 static size_t type_size(const char *type) { return strcmp(type, "Int32") ? 8 : 4; }
 
@@ -60,8 +118,14 @@ static uint64_t get_u64(const uint8_t *p) {
   return v;
 }
 
-static int vtk_encode(vtk_array *a, crater_error *err) {
+static int vtk_encode(vtk_array *a, crater_vtp_layout layout, crater_error *err) {
   size_t total = (size_t)a->tuples * (size_t)a->components * type_size(a->type);
+  if (layout == CRATER_VTP_OVITO) {
+    uint8_t header[8];
+    put_u64(header, total);
+    a->encoded = base64_encode(header, 8, a->data, total, &a->encoded_size);
+    return 0;
+  }
   size_t nblocks = (total + vtk_block_size - 1) / vtk_block_size;
   size_t header = (3 + nblocks) * 8;
   size_t bound = compressBound(vtk_block_size);
@@ -85,15 +149,29 @@ static int vtk_encode(vtk_array *a, crater_error *err) {
   return 0;
 }
 
-static void write_array_tag(FILE *fp, const char *indent, const vtk_array *a, int field) {
+static void write_array_tag(FILE *fp, const char *indent, const vtk_array *a, int field,
+                            crater_vtp_layout layout) {
   fprintf(fp, "%s<DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"", indent, a->type,
           a->name, a->components);
   if (field) fprintf(fp, " NumberOfTuples=\"%lld\"", (long long)a->tuples);
-  fprintf(fp, " format=\"appended\" offset=\"%llu\"/>\n", (unsigned long long)a->offset);
+  if (layout == CRATER_VTP_OVITO) {
+    fprintf(fp, " format=\"binary\">\n%s  ", indent);
+    fwrite(a->encoded, 1, a->encoded_size, fp);
+    fprintf(fp, "\n%s</DataArray>\n", indent);
+  } else {
+    fprintf(fp, " format=\"appended\" offset=\"%llu\"/>\n", (unsigned long long)a->offset);
+  }
 }
 
 int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *err) {
+  return crater_vtp_write_layout(path, s, CRATER_VTP_COMPRESSED, err);
+}
+
+int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_vtp_layout layout,
+                            crater_error *err) {
   if (!s || s->count < 0) return crater_fail(err, 2, "%s: invalid snapshot", path);
+  if (layout != CRATER_VTP_COMPRESSED && layout != CRATER_VTP_OVITO)
+    return crater_fail(err, 2, "%s: unknown .vtp layout %d", path, (int)layout);
   size_t n = (size_t)s->count;
   int32_t hammer_present = s->hammer_present, blow = s->blow, blows = s->blows;
 
@@ -152,7 +230,7 @@ int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *e
   for (int i = 0; i < nfields + npoints && rc == 0; i++) {
     if (n > 0 && !all[i]->data)
       rc = crater_fail(err, 2, "%s: array %s missing", path, all[i]->name);
-    if (rc == 0) rc = vtk_encode(all[i], err);
+    if (rc == 0) rc = vtk_encode(all[i], layout, err);
     all[i]->offset = offset;
     offset += all[i]->encoded_size;
   }
@@ -164,26 +242,31 @@ int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *e
     fprintf(fp,
             "<?xml version=\"1.0\"?>\n"
             "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" "
-            "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n"
+            "header_type=\"UInt64\"%s>\n"
             "  <PolyData>\n    <FieldData>\n",
-            host_little_endian() ? "LittleEndian" : "BigEndian");
-    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1);
+            host_little_endian() ? "LittleEndian" : "BigEndian",
+            layout == CRATER_VTP_OVITO ? "" : " compressor=\"vtkZLibDataCompressor\"");
+    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1, layout);
     fprintf(fp,
             "    </FieldData>\n"
             "    <Piece NumberOfPoints=\"%lld\" NumberOfVerts=\"%lld\" NumberOfLines=\"0\" "
             "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
             "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n",
             (long long)s->count, (long long)s->count);
-    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &points[i], 0);
+    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &points[i], 0, layout);
     fprintf(fp, "      </PointData>\n      <Points>\n");
-    write_array_tag(fp, "        ", &points[first_points], 0);
+    write_array_tag(fp, "        ", &points[first_points], 0, layout);
     fprintf(fp, "      </Points>\n      <Verts>\n");
-    for (int i = first_verts; i < npoints; i++) write_array_tag(fp, "        ", &points[i], 0);
-    fprintf(fp, "      </Verts>\n    </Piece>\n  </PolyData>\n"
-                "  <AppendedData encoding=\"raw\">\n   _");
-    for (int i = 0; i < nfields + npoints; i++)
-      fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
-    fprintf(fp, "\n  </AppendedData>\n</VTKFile>\n");
+    for (int i = first_verts; i < npoints; i++)
+      write_array_tag(fp, "        ", &points[i], 0, layout);
+    fprintf(fp, "      </Verts>\n    </Piece>\n  </PolyData>\n");
+    if (layout == CRATER_VTP_COMPRESSED) {
+      fprintf(fp, "  <AppendedData encoding=\"raw\">\n   _");
+      for (int i = 0; i < nfields + npoints; i++)
+        fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
+      fprintf(fp, "\n  </AppendedData>\n");
+    }
+    fprintf(fp, "</VTKFile>\n");
     rc = crater_afile_commit(&file, err); /* checks the stream for write errors */
   }
   for (int i = 0; i < nfields + npoints; i++) free(all[i]->encoded);
@@ -199,8 +282,9 @@ typedef struct vtp_file {
   const char *path;
   uint8_t *bytes;
   size_t size;
-  const char *xml_end;  /* where <AppendedData starts: every tag we need lies before it */
-  const uint8_t *base;  /* first byte after the '_' */
+  const char *xml_end;  /* where <AppendedData starts (or the end): every tag lies before it */
+  const uint8_t *base;  /* first byte after the '_', NULL without appended data */
+  int compressed;       /* the VTKFile names vtkZLibDataCompressor */
 } vtp_file;
 
 typedef struct span {
@@ -242,6 +326,26 @@ static const char *find_array(span sec, const char *name) {
   return NULL;
 }
 
+/* An inline format="binary" array without compression: base64 of [UInt64 bytes][values]. */
+static int read_inline_array(const vtp_file *f, const char *tag, const char *name,
+                             size_t expected, void *out, crater_error *err) {
+  if (f->compressed)
+    return crater_fail(err, 2, "%s: array '%s': compressed inline data is not supported",
+                       f->path, name);
+  const char *text = strchr(tag, '>');
+  const char *close = text ? strstr(text, "</DataArray>") : NULL;
+  if (!text || text[-1] == '/' || !close || close > f->xml_end)
+    return crater_fail(err, 2, "%s: array '%s' has no inline data", f->path, name);
+  uint8_t *raw = crater_alloc(expected + 8);
+  long long got = base64_decode(text + 1, close, raw, expected + 8);
+  int ok = got == (long long)(expected + 8) && get_u64(raw) == expected;
+  if (ok) memcpy(out, raw + 8, expected);
+  free(raw);
+  if (!ok)
+    return crater_fail(err, 2, "%s: array '%s': corrupt or short inline data", f->path, name);
+  return 0;
+}
+
 /* Decodes array `name` of section sec into out, which holds tuples x components values. */
 static int read_array(const vtp_file *f, span sec, const char *name, const char *type,
                       int components, int64_t tuples, void *out, crater_error *err) {
@@ -255,9 +359,12 @@ static int read_array(const vtp_file *f, span sec, const char *name, const char 
   if (found_components != components)
     return crater_fail(err, 2, "%s: array '%s' has %d components, expected %d", f->path, name,
                        found_components, components);
-  if (tag_attr(tag, "format", value, sizeof value) || strcmp(value, "appended") ||
-      tag_attr(tag, "offset", value, sizeof value))
-    return crater_fail(err, 2, "%s: array '%s' is not appended data", f->path, name);
+  size_t expected = (size_t)tuples * (size_t)components * type_size(type);
+  if (tag_attr(tag, "format", value, sizeof value) == 0 && !strcmp(value, "binary"))
+    return read_inline_array(f, tag, name, expected, out, err);
+  if (tag_attr(tag, "format", value, sizeof value) || strcmp(value, "appended") || !f->base ||
+      !f->compressed || tag_attr(tag, "offset", value, sizeof value))
+    return crater_fail(err, 2, "%s: array '%s' is not compressed appended data", f->path, name);
   char *end;
   errno = 0;
   unsigned long long offset = strtoull(value, &end, 10);
@@ -266,7 +373,6 @@ static int read_array(const vtp_file *f, span sec, const char *name, const char 
     return crater_fail(err, 2, "%s: array '%s' has a bad offset", f->path, name);
 
   const uint8_t *p = f->base + offset;
-  size_t expected = (size_t)tuples * (size_t)components * type_size(type);
   if (limit - p < 24) return crater_fail(err, 2, "%s: array '%s' truncated", f->path, name);
   uint64_t nblocks = get_u64(p), block = get_u64(p + 8), last = get_u64(p + 16);
   uint64_t total = nblocks == 0 ? 0 : (nblocks - 1) * block + (last ? last : block);
@@ -307,14 +413,14 @@ static int load_file(vtp_file *f, const char *path, crater_error *err) {
   f->bytes[f->size] = '\0'; /* the XML part can be searched as a string */
   const char *appended = strstr((const char *)f->bytes, "<AppendedData");
   const char *underscore = appended ? strchr(appended, '_') : NULL;
-  if (!underscore) return crater_fail(err, 2, "%s: not a crater .vtp (no appended data)", path);
+  if (appended && !underscore) return crater_fail(err, 2, "%s: appended data without '_'", path);
   /* a file cut short (a crash mid-write of a copy, say) lacks the closing tag */
   size_t tail = f->size;
   while (tail > 0 && (f->bytes[tail - 1] == '\n' || f->bytes[tail - 1] == ' ')) tail--;
   if (tail < 10 || memcmp(f->bytes + tail - 10, "</VTKFile>", 10))
     return crater_fail(err, 2, "%s: truncated (no closing </VTKFile>)", path);
-  f->xml_end = appended;
-  f->base = (const uint8_t *)underscore + 1;
+  f->xml_end = appended ? appended : (const char *)f->bytes + f->size;
+  f->base = appended ? (const uint8_t *)underscore + 1 : NULL;
   return 0;
 }
 
@@ -333,9 +439,11 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
     rc = crater_fail(err, 2, "%s: byte order differs from this machine's", path);
   if (rc == 0 && (tag_attr(vtkfile, "header_type", value, sizeof value) || strcmp(value, "UInt64")))
     rc = crater_fail(err, 2, "%s: header_type must be UInt64", path);
-  if (rc == 0 && (tag_attr(vtkfile, "compressor", value, sizeof value) ||
-                  strcmp(value, "vtkZLibDataCompressor")))
-    rc = crater_fail(err, 2, "%s: compressor must be vtkZLibDataCompressor", path);
+  if (rc == 0 && tag_attr(vtkfile, "compressor", value, sizeof value) == 0) {
+    if (strcmp(value, "vtkZLibDataCompressor"))
+      rc = crater_fail(err, 2, "%s: compressor must be vtkZLibDataCompressor", path);
+    f.compressed = 1;
+  }
 
   const char *piece = rc ? NULL : strstr((const char *)f.bytes, "<Piece");
   long long count = -1;
