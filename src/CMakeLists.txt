@@ -18,11 +18,15 @@ target_link_libraries(crater_engine PUBLIC crater_scene crater_util OpenMP::Open
 crater_module(media)
 target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::AV PkgConfig::CAIRO)
 
+crater_module(sim)
+target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene crater_util)
+target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_VERSION}")
+
 include(render/render.cmake OPTIONAL)
 
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
 add_executable(crater ${app_sources})
-target_link_libraries(crater PRIVATE crater_engine crater_media crater_scene crater_util)
+target_link_libraries(crater PRIVATE crater_sim crater_engine crater_media crater_scene crater_util)
 if(TARGET crater_render)
   target_link_libraries(crater PRIVATE crater_render)
   target_compile_definitions(crater PRIVATE CRATER_HAVE_RENDER=1)

@@ -1,10 +1,173 @@
+/* crater run: prepare (or reuse) the bed, run the blows, write every output (SPEC §3). */
+#include <math.h>
+#include <omp.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
+#include "scene/scene.h"
+#include "sim/run.h"
+#ifdef CRATER_HAVE_RENDER
+#include "render/render.h"
+#endif
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "usage: crater run SCENE [-o DIR] [--set KEY=VALUE]... [--threads N] [--no-render]\n"
+          "                  [--force] [--beds DIR] [--quiet]\n"
+          "       crater run --resume DIR [--threads N] [--no-render] [--quiet]\n\n"
+          "Prepares (or reuses) the settled bed, runs the blows of tamping, and writes every output\n"
+          "below DIR: scene.yaml, timeseries.csv, blows.csv, psd.csv, frames/, movie.mp4,\n"
+          "snapshots/ and summary.json.\n\n"
+          "  -o DIR          run directory (default out/NAME)\n"
+          "  --set K=V       override a scene key, e.g. --set tamping.drop_height=4\n"
+          "  --threads N     OpenMP threads (default: all cores); results do not depend on it\n"
+          "  --no-render     no frames and no movie\n"
+          "  --force         replace the results already in DIR\n"
+          "  --resume DIR    continue an interrupted run from its last checkpoint\n"
+          "  --beds DIR      cache of settled beds (default: beds/ beside DIR)\n"
+          "  --quiet         no progress line\n\n"
+          "exit status: 0 success, 1 runtime failure, 2 bad input or usage\n");
+}
+
+typedef struct run_ui {
+  cli_progress progress;
+  double last_rate;
+#ifdef CRATER_HAVE_RENDER
+  crater_renderer *renderer;
+  crater_view view;
+  int width, height;
+#endif
+} run_ui;
+
+static void on_progress(void *user, const crater_run_status *s) {
+  run_ui *ui = user;
+  if (!strcmp(s->phase, "settling")) {
+    cli_progress_print(&ui->progress, "settling %lld grains: t = %.3f s, unbalanced/contact force %.2e, %.3g particle-steps/s",
+                       (long long)s->particles, s->time, s->settle_ratio, s->particle_steps_per_s);
+    return;
+  }
+  if (!strcmp(s->phase, "movie")) {
+    cli_progress_print(&ui->progress, "encoding the movie");
+    return;
+  }
+  double left = s->fraction_done > 0.01 ? s->wall_seconds * (1.0 - s->fraction_done) / s->fraction_done : NAN;
+  char eta[64] = "?";
+  if (isfinite(left)) snprintf(eta, sizeof eta, "%.0f min %02.0f s", floor(left / 60), fmod(left, 60));
+  if (s->blows > 0)
+    cli_progress_print(&ui->progress, "blow %d of %d: t = %.4f s, %.3g particle-steps/s, about %s left", s->blow,
+                       s->blows, s->time, s->particle_steps_per_s, eta);
+  else
+    cli_progress_print(&ui->progress, "t = %.4f s, %.3g particle-steps/s, about %s left", s->time,
+                       s->particle_steps_per_s, eta);
+}
+
+#ifdef CRATER_HAVE_RENDER
+static int render_frame(void *user, const crater_snapshot *snap, crater_image *frame, crater_error *err) {
+  run_ui *ui = user;
+  if (!ui->renderer) {
+    crater_render_options ro = crater_render_default_options();
+    ro.width = ui->width;
+    ro.height = ui->height;
+    ui->renderer = crater_renderer_create(&ro, err);
+    if (!ui->renderer) return -1;
+  }
+  return crater_render_frame(ui->renderer, snap, &ui->view, frame, err);
+}
+#endif
 
 int cmd_run(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
-  fprintf(stderr, "crater run: not implemented yet\n");
-  return 1;
+  const char *scene_path = NULL, *out_dir = NULL, *beds = NULL, *resume_dir = NULL;
+  const char *sets[256];
+  int nsets = 0, quiet = 0, no_render = 0, force = 0;
+  int64_t threads = 0;
+  crater_error err = {0};
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i], *v, *assignment;
+    int r = crater_scene_arg_set(argc, argv, &i, &assignment, &err);
+    if (r < 0) return fprintf(stderr, "crater run: %s\n", err.msg), 2;
+    if (r > 0) {
+      if (nsets == 256) return fprintf(stderr, "crater run: too many --set\n"), 2;
+      sets[nsets++] = assignment;
+      continue;
+    }
+    if (!strcmp(a, "--help") || !strcmp(a, "-h")) return usage(stdout), 0;
+    if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--no-render")) no_render = 1;
+    else if (!strcmp(a, "--force")) force = 1;
+    else if (!strcmp(a, "-o") || !strcmp(a, "--beds") || !strcmp(a, "--resume") || !strcmp(a, "--threads")) {
+      if (!(v = cli_value("run", argc, argv, &i))) return 2;
+      if (!strcmp(a, "-o")) out_dir = v;
+      if (!strcmp(a, "--beds")) beds = v;
+      if (!strcmp(a, "--resume")) resume_dir = v;
+      if (!strcmp(a, "--threads") && cli_int("run", a, v, 0, 4096, &threads)) return 2;
+    } else if (a[0] == '-' && a[1]) {
+      return fprintf(stderr, "crater run: unknown option '%s' (crater run --help)\n", a), 2;
+    } else if (!scene_path) {
+      scene_path = a;
+    } else {
+      return fprintf(stderr, "crater run: one scene at a time ('%s' and '%s')\n", scene_path, a), 2;
+    }
+  }
+  if (!resume_dir && !scene_path) return fprintf(stderr, "crater run: which scene? (crater run --help)\n"), 2;
+  if (resume_dir && (scene_path || nsets || out_dir || force))
+    return fprintf(stderr, "crater run: --resume DIR takes the scene from DIR/scene.yaml; give no scene, -o, --set or --force\n"), 2;
+  cli_set_threads(threads);
+
+  crater_scene scene;
+  char dir[4096];
+  if (!resume_dir) {
+    if (crater_scene_resolve(&scene, scene_path, nsets, sets, &err)) return fprintf(stderr, "crater: %s\n", err.msg), 2;
+    if (out_dir) snprintf(dir, sizeof dir, "%s", out_dir);
+    else snprintf(dir, sizeof dir, "out/%.200s", scene.name);
+  } else {
+    snprintf(dir, sizeof dir, "%s", resume_dir);
+  }
+
+  run_ui ui;
+  memset(&ui, 0, sizeof ui);
+  cli_progress_init(&ui.progress, quiet);
+  crater_run_options opt;
+  crater_run_options_default(&opt);
+  opt.out_dir = dir;
+  opt.bed_dir = beds;
+  opt.force = force;
+  opt.resume = resume_dir != NULL;
+  opt.progress = on_progress;
+  opt.progress_user = &ui;
+  const char *stop = getenv("CRATER_TEST_STOP_AFTER_STEPS");
+  if (stop) opt.stop_after_steps = atoll(stop);
+#ifdef CRATER_HAVE_RENDER
+  if (!no_render) {
+    crater_scene view_scene;
+    const crater_scene *vs = &scene;
+    if (resume_dir) {
+      char path[4200];
+      snprintf(path, sizeof path, "%s/scene.yaml", dir);
+      if (crater_scene_load(&view_scene, path, &err)) return fprintf(stderr, "crater: %s\n", err.msg), 2;
+      vs = &view_scene;
+    }
+    ui.view = crater_view_from_scene(vs);
+    ui.width = (int)vs->render_width;
+    ui.height = (int)vs->render_height;
+    opt.render = render_frame;
+    opt.render_user = &ui;
+  }
+#else
+  (void)no_render;
+#endif
+  double t0 = crater_wall_seconds();
+  int rc = crater_run(resume_dir ? NULL : &scene, &opt, &err);
+  cli_progress_done(&ui.progress);
+#ifdef CRATER_HAVE_RENDER
+  if (ui.renderer) crater_renderer_destroy(ui.renderer);
+#endif
+  if (rc) {
+    fprintf(stderr, "crater: %s\n", err.msg);
+    return err.code == 2 ? 2 : 1;
+  }
+  if (!quiet) fprintf(stderr, "crater run: done in %.1f s; results in %s\n", crater_wall_seconds() - t0, dir);
+  return 0;
 }

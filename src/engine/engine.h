@@ -60,6 +60,25 @@ void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diamet
                               double density, double damping);
 void crater_hammer_model_free(crater_hammer_model *h);
 
+/* Grain strength (SPEC §1.6): F_lim = pi^3 sigma_lim^3 (3 r' / (4 E'))^2 with
+ * sigma_lim = sigma_lim0 (d / d0)^(-3/m). */
+typedef struct crater_strength_model {
+  int enabled;                    /* breakage on */
+  double sigma_lim0, d0, weibull_m;
+  double min_diameter;            /* comminution limit: no fragment smaller */
+  double breakable_diameter;      /* min_diameter * 4^(1/3): smaller grains never break */
+  double e_particle_particle;     /* E' of a grain-grain contact, Pa */
+  double e_particle_wall;         /* E' of a grain-wall contact */
+  double e_particle_hammer;       /* E' of a grain-hammer contact */
+} crater_strength_model;
+
+/* E' = ((1 - nu1^2)/E1 + (1 - nu2^2)/E2)^-1 */
+double crater_effective_modulus(double e1, double nu1, double e2, double nu2);
+/* sigma_lim of a grain of diameter d */
+double crater_sigma_lim(const crater_strength_model *s, double diameter);
+/* F_lim for a grain of diameter d in a contact of effective radius r' and modulus E' */
+double crater_force_limit(const crater_strength_model *s, double diameter, double r_eff, double e_eff);
+
 typedef struct crater_model {
   double gravity;                    /* m/s^2, magnitude */
   double gravity_vector[3];          /* m/s^2, (0, 0, -gravity) unless a test tilts it */
@@ -72,6 +91,7 @@ typedef struct crater_model {
   crater_contact_law wall_law;       /* particle-platen and particle-cylinder */
   crater_contact_law hammer_law;     /* particle-hammer */
   crater_hammer_model hammer;        /* pebbles = 0 when the scene has no hammer */
+  crater_strength_model strength;
   double skin;                       /* neighbour-list skin, m */
   int walls;                         /* bit 0 platen, bit 1 cylinder (tests turn them off) */
 } crater_model;
@@ -206,6 +226,7 @@ typedef struct crater_state {
   crater_energy energy;
   crater_profile profile;
   crater_hammer hammer;
+  int64_t hammer_pebbles;  /* size of the hammer's arrays (0 until it is first placed) */
 
   double time;           /* simulated, s */
   int64_t step;          /* steps taken */
@@ -267,6 +288,8 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model);
 double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double v0);
 /* Takes the hammer out (between blows), booking the energy that leaves with it. */
 void crater_hammer_remove(crater_state *state, const crater_model *model);
+/* Recomputes the pebbles' world positions from the hammer's pose. */
+void crater_hammer_update_pebbles(crater_state *state, const crater_model *model);
 double crater_hammer_bottom_z(const crater_state *state, const crater_model *model);
 double crater_hammer_speed(const crater_state *state);
 
@@ -285,6 +308,13 @@ typedef struct crater_contact_stats {
 
 void crater_contact_stats_compute(const crater_state *state, const crater_model *model,
                                   crater_contact_stats *out);
+
+/* Per-particle mean stress p (Pa, compression positive: p = (1/(3V)) sum_c r_c F_n,c, the
+ * trace of (1/V) sum_c f_c (x) (x_c - x_p) with f_c the force the grain exerts at its contact
+ * point) and criticality (max over contacts of F_n / F_lim, SPEC §1.7), from the current
+ * positions and contact history. Either output may be NULL. */
+void crater_particle_measures(const crater_state *state, const crater_model *model, double *stress,
+                              double *criticality);
 
 /* ---------------------------------------------------------------- preparation (SPEC §1.4) */
 

@@ -51,7 +51,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
   const int64_t blocks = (npairs + CRATER_PAIR_BLOCK - 1) / CRATER_PAIR_BLOCK;
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, 3);
   double *sums = state->block_sums;
-  const int threads = crater_threads();
+  const int threads = crater_threads_for(p->count);
 
   if (threads == 1) {
     memset(p->f, 0, (size_t)p->count * 3 * sizeof(double));
@@ -73,7 +73,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
       sums[3 * blk + 0] = e.elastic, sums[3 * blk + 1] = e.hysteresis, sums[3 * blk + 2] = e.friction;
     }
   } else {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads)
     for (int64_t blk = 0; blk < blocks; blk++) {
       crater_contact_energy e = {0, 0, 0};
       int64_t end = (blk + 1) * CRATER_PAIR_BLOCK < npairs ? (blk + 1) * CRATER_PAIR_BLOCK : npairs;

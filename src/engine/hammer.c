@@ -92,8 +92,14 @@ static void update_pebbles(crater_hammer *h, const crater_hammer_model *hm) {
   }
 }
 
-static void hammer_alloc(crater_hammer *h, const crater_hammer_model *hm) {
+void crater_hammer_update_pebbles(crater_state *state, const crater_model *model) {
+  if (state->hammer.pebble_x) update_pebbles(&state->hammer, &model->hammer);
+}
+
+static void hammer_alloc(crater_state *state, const crater_hammer_model *hm) {
+  crater_hammer *h = &state->hammer;
   if (h->pebble_x) return;
+  state->hammer_pebbles = hm->pebbles;
   h->pebble_x = crater_calloc((size_t)hm->pebbles * 3, sizeof(double));
   h->wall_shear = crater_calloc((size_t)hm->pebbles * 6, sizeof(double));
   h->wall_dmax = crater_calloc((size_t)hm->pebbles * 2, sizeof(double));
@@ -138,7 +144,7 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
   const crater_hammer_model *hm = &model->hammer;
   const crater_particles *p = &state->particles;
   crater_hammer_remove(state, model);
-  hammer_alloc(h, hm);
+  hammer_alloc(state, hm);
   /* lowest centre height with no pebble overlapping a particle: for each pebble and each
    * particle within reach sideways, the pebble must sit above the particle by
    * sqrt((r_p + r)^2 - d_xy^2) */

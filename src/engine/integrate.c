@@ -39,11 +39,12 @@ static inline double damp(double force, double velocity, double alpha) {
  * pairs in pair order, exactly the additions the one-thread scatter made. */
 void crater_gather(crater_state *state, const crater_model *model) {
   (void)model;
-  if (crater_threads() == 1) return;
   crater_particles *p = &state->particles;
+  const int threads = crater_threads_for(p->count);
+  if (threads == 1) return;
   const crater_pairs *pr = &state->pairs;
   const int64_t n = p->count;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (int64_t i = 0; i < n; i++) {
     double f[3] = {0.0, 0.0, 0.0}, t[3] = {0.0, 0.0, 0.0};
     double r = p->radius[i];
@@ -71,7 +72,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   double *sums = state->block_sums;
 
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(crater_threads_for(n))
   for (int64_t blk = 0; blk < blocks; blk++) {
     crater_contact_energy e = {0, 0, 0};
     double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0;

@@ -24,7 +24,9 @@ void crater_particles_reserve(crater_particles *p, int64_t capacity);
 /* Sums of the per-block partials, in block order. */
 void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 
-int crater_threads(void);
+/* Threads to use for a stage over this many particles. */
+#define CRATER_MIN_PARTICLES_PER_THREAD 4096
+int crater_threads_for(int64_t particles);
 
 /* Rebuilds the per-particle pair index the multi-threaded gather reads. */
 void crater_pairs_adjacency(crater_state *state);

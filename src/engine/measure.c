@@ -1,5 +1,6 @@
 /* Measures computed on demand from the current state (not in the hot loop). */
 #include <math.h>
+#include <string.h>
 
 #include "engine/contact.h"
 #include "engine/engine.h"
@@ -45,4 +46,71 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   out->mean_contact_force = contacts + wall_contacts ? force_sum / (double)(contacts + wall_contacts) : 0.0;
   out->mean_unbalanced_force = p->count ? unbalanced / (double)p->count : 0.0;
   out->contacts_per_particle = p->count ? 2.0 * (double)contacts / (double)p->count : 0.0;
+}
+
+static void add_measure(double *stress, double *criticality, int64_t i, double r, double fn, double flim) {
+  if (stress) stress[i] += r * fn;
+  if (criticality && flim > 0.0) {
+    double c = fn / flim;
+    if (c > criticality[i]) criticality[i] = c;
+  }
+}
+
+void crater_particle_measures(const crater_state *state, const crater_model *model, double *stress,
+                              double *criticality) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  const crater_strength_model *st = &model->strength;
+  int64_t n = p->count;
+  if (stress) memset(stress, 0, (size_t)n * sizeof(double));
+  if (criticality) memset(criticality, 0, (size_t)n * sizeof(double));
+  crater_contact_energy e = {0, 0, 0};
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
+    double ra = p->radius[a], rb = p->radius[b];
+    double overlap = ra + rb - sqrt(dx * dx + dy * dy + dz * dz);
+    if (overlap <= 0.0) continue;
+    double dmax = pr->dmax[k];
+    double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
+    double r_eff = ra * rb / (ra + rb);
+    add_measure(stress, criticality, a, ra, fn, crater_force_limit(st, 2 * ra, r_eff, st->e_particle_particle));
+    add_measure(stress, criticality, b, rb, fn, crater_force_limit(st, 2 * rb, r_eff, st->e_particle_particle));
+  }
+  for (int64_t i = 0; i < n; i++) {
+    double r = p->radius[i];
+    double flim = crater_force_limit(st, 2 * r, r, st->e_particle_wall);
+    if (p->platen_dmax[i] > 0.0 && r - p->x[3 * i + 2] > 0.0) {
+      double dmax = p->platen_dmax[i];
+      add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e), flim);
+    }
+    double rho = sqrt(p->x[3 * i] * p->x[3 * i] + p->x[3 * i + 1] * p->x[3 * i + 1]);
+    double overlap = r - (model->container_radius - rho);
+    if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0) {
+      double dmax = p->cylinder_dmax[i];
+      add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, overlap, &dmax, &e), flim);
+    }
+  }
+  const crater_hammer *h = &state->hammer;
+  if (h->active) {
+    double rp = model->hammer.pebble_radius;
+    for (size_t k = 0; k < h->contacts.count; k++) {
+      const crater_hammer_contact *c = &h->contacts.data[k];
+      int64_t i = c->particle_id < p->next_id ? p->index_of_id[c->particle_id] : -1;
+      if (i < 0) continue;
+      const double *px = &h->pebble_x[3 * c->pebble], *xi = &p->x[3 * i];
+      double r = p->radius[i];
+      double overlap = r + rp - sqrt((px[0] - xi[0]) * (px[0] - xi[0]) + (px[1] - xi[1]) * (px[1] - xi[1]) +
+                                     (px[2] - xi[2]) * (px[2] - xi[2]));
+      if (overlap <= 0.0) continue;
+      double dmax = c->dmax;
+      double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
+      add_measure(stress, criticality, i, r, fn, crater_force_limit(st, 2 * r, r * rp / (r + rp), st->e_particle_hammer));
+    }
+  }
+  if (stress)
+    for (int64_t i = 0; i < n; i++) {
+      double r = p->radius[i];
+      stress[i] /= 3.0 * (4.0 / 3.0) * CRATER_PI * r * r * r;
+    }
 }

@@ -198,7 +198,7 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
 
   /* 3. candidate pairs: each thread takes a contiguous range of particles and the ranges
    * are joined in order, so the list is the same for any number of threads */
-  int threads = crater_threads();
+  int threads = crater_threads_for(n);
   pair_buffer *buffers = crater_calloc((size_t)threads, sizeof *buffers);
 #pragma omp parallel num_threads(threads)
   {
@@ -243,7 +243,7 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
   free(buffers);
 
   /* 4. history back by id */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (int64_t k = 0; k < pr->count; k++) {
     const history_entry *e = active ? history_get(&table, p->id[pr->a[k]], p->id[pr->b[k]]) : NULL;
     if (e) {
@@ -264,7 +264,7 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
 
 /* Rebuilds the gather index of the current pair list (after loading a state file). */
 void crater_pairs_adjacency(crater_state *state) {
-  if (crater_threads() > 1) build_adjacency(&state->pairs, state->particles.count);
+  if (crater_threads_for(state->particles.count) > 1) build_adjacency(&state->pairs, state->particles.count);
 }
 
 void crater_neighbor_update(crater_state *state, const crater_model *model) {

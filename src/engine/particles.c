@@ -37,14 +37,46 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   /* a tenth of a grain diameter, as in the LAMMPS benchmark deck */
   model->skin = 0.2 * s->particles_radius;
   model->walls = CRATER_WALL_PLATEN | CRATER_WALL_CYLINDER;
+  crater_strength_model *st = &model->strength;
+  st->enabled = s->breakage_enabled;
+  st->sigma_lim0 = s->breakage_sigma_lim0;
+  st->d0 = s->breakage_d0;
+  st->weibull_m = s->breakage_m;
+  st->min_diameter = s->breakage_min_diameter;
+  st->breakable_diameter = s->breakage_min_diameter * cbrt(4.0);
+  st->e_particle_particle = crater_effective_modulus(s->particles_young, s->particles_poisson, s->particles_young,
+                                                     s->particles_poisson);
+  st->e_particle_wall = crater_effective_modulus(s->particles_young, s->particles_poisson, s->container_young,
+                                                 s->container_poisson);
+  st->e_particle_hammer = crater_effective_modulus(s->particles_young, s->particles_poisson, s->hammer_young,
+                                                   s->hammer_poisson);
   if (s->tamping_blows > 0)
     crater_hammer_model_make(&model->hammer, (int)s->hammer_spheres, s->hammer_diameter, s->hammer_height,
                              s->hammer_density, s->hammer_damping);
 }
 
+double crater_effective_modulus(double e1, double nu1, double e2, double nu2) {
+  return 1.0 / ((1.0 - nu1 * nu1) / e1 + (1.0 - nu2 * nu2) / e2);
+}
+
+double crater_sigma_lim(const crater_strength_model *s, double diameter) {
+  return s->sigma_lim0 * pow(diameter / s->d0, -3.0 / s->weibull_m);
+}
+
+double crater_force_limit(const crater_strength_model *s, double diameter, double r_eff, double e_eff) {
+  double sigma = crater_sigma_lim(s, diameter);
+  double a = 3.0 * r_eff / (4.0 * e_eff);
+  return CRATER_PI * CRATER_PI * CRATER_PI * sigma * sigma * sigma * a * a;
+}
+
 void crater_model_free(crater_model *model) { crater_hammer_model_free(&model->hammer); }
 
-int crater_threads(void) { return omp_get_max_threads(); }
+/* Threads are worth their fork and barrier only with enough particles per thread; below that
+ * the one-thread path runs. Both paths give bit-identical results, so this changes speed only. */
+int crater_threads_for(int64_t particles) {
+  int threads = omp_get_max_threads();
+  return particles >= CRATER_MIN_PARTICLES_PER_THREAD * 2 ? threads : 1;
+}
 
 int crater_particle_fields(crater_particles *p, crater_field *out, int max) {
   const size_t d = sizeof(double);
@@ -171,7 +203,7 @@ void crater_particles_permute(crater_state *state, const int64_t *order) {
   for (int k = 0; k < nf; k++) {
     size_t es = fields[k].element_size;
     char *data = *fields[k].data;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(crater_threads_for(n))
     for (int64_t i = 0; i < n; i++) memcpy(scratch + (size_t)i * es, data + (size_t)order[i] * es, es);
     memcpy(data, scratch, (size_t)n * es);
   }

@@ -12,7 +12,12 @@
 #include "engine/internal.h"
 
 #define STATE_MAGIC "CRATERST"
-#define STATE_VERSION 1u
+#define STATE_VERSION 2u
+
+typedef struct hammer_scalars {
+  int64_t active, pebbles, contacts;
+  double x[3], v[3], q[4], angular_momentum[3], w[3], f[3], t[3], particle_force_z, elastic;
+} hammer_scalars;
 
 typedef struct writer {
   FILE *fp;
@@ -80,6 +85,8 @@ typedef struct scalars {
   crater_energy energy;
 } scalars;
 
+static int64_t pebbles_of(const crater_state *state) { return state->hammer_pebbles; }
+
 int crater_state_save(const crater_state *state, const char *path, const char *tag,
                       const void *extra, size_t extra_size, crater_error *err) {
   crater_afile af;
@@ -112,6 +119,20 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   put_block(&w, pr->b, (size_t)pr->count * sizeof(int32_t));
   put_block(&w, pr->shear, (size_t)pr->count * 3 * sizeof(double));
   put_block(&w, pr->dmax, (size_t)pr->count * sizeof(double));
+  const crater_hammer *h = &state->hammer;
+  hammer_scalars hs;
+  memset(&hs, 0, sizeof hs);
+  hs.active = h->active;
+  hs.pebbles = h->pebble_x ? pebbles_of(state) : 0;
+  hs.contacts = (int64_t)h->contacts.count;
+  memcpy(hs.x, h->x, sizeof hs.x), memcpy(hs.v, h->v, sizeof hs.v), memcpy(hs.q, h->q, sizeof hs.q);
+  memcpy(hs.angular_momentum, h->angular_momentum, sizeof hs.angular_momentum);
+  memcpy(hs.w, h->w, sizeof hs.w), memcpy(hs.f, h->f, sizeof hs.f), memcpy(hs.t, h->t, sizeof hs.t);
+  hs.particle_force_z = h->particle_force_z, hs.elastic = h->elastic;
+  put_block(&w, &hs, sizeof hs);
+  put_block(&w, h->contacts.data, h->contacts.count * sizeof(crater_hammer_contact));
+  put_block(&w, h->wall_shear, (size_t)hs.pebbles * 6 * sizeof(double));
+  put_block(&w, h->wall_dmax, (size_t)hs.pebbles * 2 * sizeof(double));
   uint64_t hash = w.hash;
   put(&w, &hash, sizeof hash);
   if (w.failed) {
@@ -195,6 +216,34 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   get_exact(&r, pr->b, (size_t)np * sizeof(int32_t));
   get_exact(&r, pr->shear, (size_t)np * 3 * sizeof(double));
   get_exact(&r, pr->dmax, (size_t)np * sizeof(double));
+  hammer_scalars hs;
+  get_exact(&r, &hs, sizeof hs);
+  if (r.failed || hs.pebbles < 0 || hs.contacts < 0) goto bad;
+  if (hs.pebbles > 0) {
+    if (hs.pebbles != model->hammer.pebbles) {
+      free(data);
+      return crater_fail(err, 1, "%s: saved with a hammer of %lld pebbles, the scene has %d", path,
+                         (long long)hs.pebbles, model->hammer.pebbles);
+    }
+    crater_hammer *h = &state->hammer;
+    state->hammer_pebbles = hs.pebbles;
+    h->pebble_x = crater_calloc((size_t)hs.pebbles * 3, sizeof(double));
+    h->wall_shear = crater_calloc((size_t)hs.pebbles * 6, sizeof(double));
+    h->wall_dmax = crater_calloc((size_t)hs.pebbles * 2, sizeof(double));
+    h->active = (int)hs.active;
+    memcpy(h->x, hs.x, sizeof hs.x), memcpy(h->v, hs.v, sizeof hs.v), memcpy(h->q, hs.q, sizeof hs.q);
+    memcpy(h->angular_momentum, hs.angular_momentum, sizeof hs.angular_momentum);
+    memcpy(h->w, hs.w, sizeof hs.w), memcpy(h->f, hs.f, sizeof hs.f), memcpy(h->t, hs.t, sizeof hs.t);
+    h->particle_force_z = hs.particle_force_z, h->elastic = hs.elastic;
+    crater_array_reserve(h->contacts, (size_t)hs.contacts + 1);
+    h->contacts.count = (size_t)hs.contacts;
+    get_exact(&r, h->contacts.data, (size_t)hs.contacts * sizeof(crater_hammer_contact));
+    get_exact(&r, h->wall_shear, (size_t)hs.pebbles * 6 * sizeof(double));
+    get_exact(&r, h->wall_dmax, (size_t)hs.pebbles * 2 * sizeof(double));
+    crater_hammer_update_pebbles(state, model);
+  } else {
+    get_block(&r, &n), get_block(&r, &n), get_block(&r, &n);
+  }
   if (r.failed) goto bad;
   free(data);
 

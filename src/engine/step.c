@@ -17,7 +17,7 @@ static void account_energy(crater_state *state) {
   e->potential = s[TERM_POTENTIAL];
   e->elastic = s[TERM_ELASTIC];
   if (!state->energy_started) {
-    e->damping = e->hysteresis = e->friction = e->injected = 0.0;
+    e->damping = e->hysteresis = e->friction = e->injected = e->hammer_work = 0.0;
     e->initial = e->kinetic + e->potential + e->elastic;
     state->energy_started = 1;
     return;

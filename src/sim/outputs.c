@@ -1,0 +1,329 @@
+#define _POSIX_C_SOURCE 200809L
+#include "sim/outputs.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static const char *const SERIES_HEADER =
+    "t,blow,hammer_z,hammer_vz,crater_depth,hammer_stress,n_particles,n_fragments,kinetic_energy,"
+    "energy_residual,potential_energy,elastic_energy,damping_energy,hysteresis_energy,friction_energy,"
+    "breakage_energy,hammer_work,dt\n";
+static const char *const BLOWS_HEADER =
+    "blow,drop_height,crater_depth,crater_increment,peak_stress,n_broken,br,duration,impact_velocity,"
+    "drop_energy,energy_residual\n";
+static const char *const PSD_HEADER = "blow,diameter,fraction_passing\n";
+
+char *crater_scene_yaml_text(const crater_scene *scene) {
+  char *text = NULL;
+  size_t len = 0;
+  FILE *mem = open_memstream(&text, &len);
+  crater_scene_write_yaml(scene, mem);
+  fclose(mem);
+  return text;
+}
+
+static char *read_text(const char *path) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  fseek(fp, 0, SEEK_END);
+  long n = ftell(fp);
+  fseek(fp, 0, SEEK_SET);
+  char *text = crater_alloc((size_t)(n > 0 ? n : 0) + 1);
+  size_t got = n > 0 ? fread(text, 1, (size_t)n, fp) : 0;
+  text[got] = 0;
+  fclose(fp);
+  return text;
+}
+
+/* Removes the files a run writes (only those: anything else in the folder stays). */
+static void remove_run_files(const char *dir) {
+  static const char *const files[] = {"timeseries.csv", "timeseries.csv.partial", "blows.csv", "blows.csv.partial",
+                                      "psd.csv", "psd.csv.partial", "summary.json", "movie.mp4",
+                                      "checkpoint.state", "scene.yaml"};
+  char path[4400];
+  for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
+    snprintf(path, sizeof path, "%s/%s", dir, files[k]);
+    unlink(path);
+  }
+  static const char *const folders[] = {"frames", "snapshots", ".frames"};
+  for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
+    char sub[4300];
+    snprintf(sub, sizeof sub, "%s/%s", dir, folders[k]);
+    DIR *d = opendir(sub);
+    if (!d) continue;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+      const char *n = e->d_name;
+      size_t len = strlen(n);
+      int ours = (len > 4 && (!strcmp(n + len - 4, ".png") || !strcmp(n + len - 4, ".vtp") || !strcmp(n + len - 4, ".pvd")));
+      if (!ours) continue;
+      snprintf(path, sizeof path, "%s/%s", sub, n);
+      unlink(path);
+    }
+    closedir(d);
+    rmdir(sub);
+  }
+}
+
+static int dir_is_empty(const char *dir) {
+  DIR *d = opendir(dir);
+  if (!d) return 1;
+  struct dirent *e;
+  int empty = 1;
+  while ((e = readdir(d)))
+    if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) empty = 0;
+  closedir(d);
+  return empty;
+}
+
+static FILE *open_partial(crater_outputs *o, const char *name, const char *header, int resume, crater_error *err) {
+  char path[4400];
+  snprintf(path, sizeof path, "%s/%s.partial", o->dir, name);
+  FILE *fp = fopen(path, resume ? "r+b" : "wb");
+  if (!fp) {
+    crater_fail(err, 1, "%s: cannot write: %s", path, strerror(errno));
+    return NULL;
+  }
+  if (!resume) fputs(header, fp);
+  return fp;
+}
+
+int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *scene, int force, int resume,
+                        crater_error *err) {
+  memset(o, 0, sizeof *o);
+  snprintf(o->dir, sizeof o->dir, "%s", dir);
+  o->scene = scene;
+  char path[4400];
+  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  char *mine = crater_scene_yaml_text(scene);
+  if (!resume && crater_file_exists(path)) {
+    char *theirs = read_text(path);
+    int same = theirs && !strcmp(theirs, mine);
+    free(theirs);
+    if (!force) {
+      free(mine);
+      if (same)
+        return crater_fail(err, 2,
+                           "%s already holds results of this scene: use --resume to continue an unfinished run, "
+                           "or --force to run it again",
+                           dir);
+      return crater_fail(err, 2,
+                         "%s holds the results of another scene: use --force to replace them, or -o to choose "
+                         "another folder",
+                         dir);
+    }
+    remove_run_files(dir);
+  } else if (!resume && crater_file_exists(dir) && !dir_is_empty(dir) && !force) {
+    free(mine);
+    return crater_fail(err, 2, "%s is not empty and holds no crater run: use -o to choose another folder", dir);
+  } else if (!resume && force) {
+    remove_run_files(dir);
+  }
+  if (crater_mkdir_p(dir, err)) return free(mine), -1;
+  o->frames_are_temporary = !scene->output_frames;
+  snprintf(o->frames_dir, sizeof o->frames_dir, "%s/%s", dir, o->frames_are_temporary ? ".frames" : "frames");
+  char snaps[4400];
+  snprintf(snaps, sizeof snaps, "%s/snapshots", dir);
+  if ((scene->output_frames || scene->output_movie) && crater_mkdir_p(o->frames_dir, err)) return free(mine), -1;
+  if (scene->output_snapshots && crater_mkdir_p(snaps, err)) return free(mine), -1;
+  if (!resume) {
+    crater_afile af;
+    if (crater_afile_open(&af, path, err)) return free(mine), -1;
+    fputs(mine, af.fp);
+    if (crater_afile_commit(&af, err)) return free(mine), -1;
+  }
+  free(mine);
+  if (!(o->timeseries = open_partial(o, "timeseries.csv", SERIES_HEADER, resume, err))) return -1;
+  if (!(o->blows = open_partial(o, "blows.csv", BLOWS_HEADER, resume, err))) return -1;
+  if (!(o->psd = open_partial(o, "psd.csv", PSD_HEADER, resume, err))) return -1;
+  return 0;
+}
+
+static void put_number(FILE *fp, double x, int last) {
+  char buf[32];
+  fputs(crater_fmt_double(buf, x), fp);
+  fputc(last ? '\n' : ',', fp);
+}
+
+int crater_outputs_series_row(crater_outputs *o, const crater_series_row *row, crater_error *err) {
+  FILE *fp = o->timeseries;
+  const crater_energy *e = &row->energy;
+  double nan_if_none = row->hammer ? 0.0 : NAN;
+  put_number(fp, row->t_actual, 0);
+  fprintf(fp, "%d,", row->blow);
+  put_number(fp, row->hammer ? row->hammer_z : nan_if_none, 0);
+  put_number(fp, row->hammer ? row->hammer_vz : nan_if_none, 0);
+  put_number(fp, row->crater_depth, 0);
+  put_number(fp, row->hammer_stress, 0);
+  fprintf(fp, "%lld,%lld,", (long long)row->n_particles, (long long)row->n_fragments);
+  put_number(fp, e->kinetic, 0);
+  put_number(fp, row->residual, 0);
+  put_number(fp, e->potential, 0);
+  put_number(fp, e->elastic, 0);
+  put_number(fp, e->damping, 0);
+  put_number(fp, e->hysteresis, 0);
+  put_number(fp, e->friction, 0);
+  put_number(fp, e->injected, 0);
+  put_number(fp, e->hammer_work, 0);
+  put_number(fp, row->dt, 1);
+  if (ferror(fp)) return crater_fail(err, 1, "%s/timeseries.csv.partial: write failed", o->dir);
+  return 0;
+}
+
+int crater_outputs_blow_row(crater_outputs *o, const crater_blow_row *row, crater_error *err) {
+  FILE *fp = o->blows;
+  fprintf(fp, "%d,", row->blow);
+  put_number(fp, row->drop_height, 0);
+  put_number(fp, row->crater_depth, 0);
+  put_number(fp, row->crater_increment, 0);
+  put_number(fp, row->peak_stress, 0);
+  fprintf(fp, "%lld,", (long long)row->n_broken);
+  put_number(fp, row->br, 0);
+  put_number(fp, row->duration, 0);
+  put_number(fp, row->impact_velocity, 0);
+  put_number(fp, row->drop_energy, 0);
+  put_number(fp, row->energy_residual, 1);
+  if (ferror(fp)) return crater_fail(err, 1, "%s/blows.csv.partial: write failed", o->dir);
+  return 0;
+}
+
+int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *diameter, const double *passing,
+                            crater_error *err) {
+  for (int k = 0; k < n; k++) {
+    fprintf(o->psd, "%d,", blow);
+    put_number(o->psd, diameter[k], 0);
+    put_number(o->psd, passing[k], 1);
+  }
+  if (ferror(o->psd)) return crater_fail(err, 1, "%s/psd.csv.partial: write failed", o->dir);
+  return 0;
+}
+
+int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t index, const double *times,
+                            crater_error *err) {
+  char path[4400];
+  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)index);
+  if (crater_vtp_write(path, s, err)) return -1;
+  /* the index lists every snapshot so far, so it is valid at any moment of the run */
+  int n = (int)index + 1;
+  char **names = crater_alloc((size_t)n * sizeof(char *));
+  for (int k = 0; k < n; k++) {
+    names[k] = crater_alloc(32);
+    snprintf(names[k], 32, "snapshot_%06d.vtp", k);
+  }
+  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", o->dir);
+  int rc = crater_pvd_write(path, n, (const char *const *)names, times, err);
+  for (int k = 0; k < n; k++) free(names[k]);
+  free(names);
+  return rc;
+}
+
+int crater_outputs_frame(crater_outputs *o, const crater_image *frame, int64_t index, crater_error *err) {
+  char path[4400];
+  snprintf(path, sizeof path, "%s/frame_%06lld.png", o->frames_dir, (long long)index);
+  return crater_png_write(path, frame, 0, 0, err);
+}
+
+static int flush_one(FILE *fp, int64_t *bytes, const char *dir, const char *name, crater_error *err) {
+  if (fflush(fp) != 0 || fsync(fileno(fp)) != 0) return crater_fail(err, 1, "%s/%s: write failed: %s", dir, name, strerror(errno));
+  *bytes = (int64_t)ftell(fp);
+  return 0;
+}
+
+int crater_outputs_flush(crater_outputs *o, crater_error *err) {
+  if (flush_one(o->timeseries, &o->bytes_timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
+  if (flush_one(o->blows, &o->bytes_blows, o->dir, "blows.csv.partial", err)) return -1;
+  return flush_one(o->psd, &o->bytes_psd, o->dir, "psd.csv.partial", err);
+}
+
+static int truncate_one(FILE *fp, int64_t bytes, const char *dir, const char *name, crater_error *err) {
+  fflush(fp);
+  if (ftruncate(fileno(fp), (off_t)bytes) != 0 || fseek(fp, (long)bytes, SEEK_SET) != 0)
+    return crater_fail(err, 1, "%s/%s: cannot resume: %s", dir, name, strerror(errno));
+  return 0;
+}
+
+int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, crater_error *err) {
+  if (truncate_one(o->timeseries, timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
+  if (truncate_one(o->blows, blows, o->dir, "blows.csv.partial", err)) return -1;
+  return truncate_one(o->psd, psd, o->dir, "psd.csv.partial", err);
+}
+
+static int promote(crater_outputs *o, FILE **fp, const char *name, crater_error *err) {
+  char from[4400], to[4400];
+  snprintf(from, sizeof from, "%s/%s.partial", o->dir, name);
+  snprintf(to, sizeof to, "%s/%s", o->dir, name);
+  int bad = fflush(*fp) != 0 || fsync(fileno(*fp)) != 0;
+  bad |= fclose(*fp) != 0;
+  *fp = NULL;
+  if (bad || rename(from, to) != 0) return crater_fail(err, 1, "%s: cannot write: %s", to, strerror(errno));
+  return 0;
+}
+
+static int encode_movie(crater_outputs *o, int64_t frames, crater_error *err) {
+  const crater_scene *sc = o->scene;
+  char path[4400];
+  snprintf(path, sizeof path, "%s/movie.mp4", o->dir);
+  crater_movie *m = crater_movie_open(path, (int)sc->render_width, (int)sc->render_height, (int)sc->render_fps, err);
+  if (!m) return -1;
+  for (int64_t k = 0; k < frames; k++) {
+    char frame_path[4400];
+    snprintf(frame_path, sizeof frame_path, "%s/frame_%06lld.png", o->frames_dir, (long long)k);
+    crater_image img;
+    if (crater_png_read(frame_path, &img, err)) {
+      crater_movie_close(m, NULL);
+      return -1;
+    }
+    int rc = crater_movie_add_frame(m, &img, err);
+    crater_image_free(&img);
+    if (rc) {
+      crater_movie_close(m, NULL);
+      return -1;
+    }
+    if (o->frames_are_temporary) unlink(frame_path);
+  }
+  if (o->frames_are_temporary) rmdir(o->frames_dir);
+  return crater_movie_close(m, err);
+}
+
+int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err) {
+  if (promote(o, &o->timeseries, "timeseries.csv", err) || promote(o, &o->blows, "blows.csv", err) ||
+      promote(o, &o->psd, "psd.csv", err))
+    return -1;
+  double t_movie = crater_wall_seconds();
+  if (rendered && o->scene->output_movie && frames > 0 && encode_movie(o, frames, err)) return -1;
+  t_movie = crater_wall_seconds() - t_movie;
+  char path[4400];
+  snprintf(path, sizeof path, "%s/summary.json", o->dir);
+  crater_afile af;
+  if (crater_afile_open(&af, path, err)) return -1;
+  FILE *fp = af.fp;
+  char b1[32], b2[32], b3[32], b4[32];
+  double rate = o->wall_run > 0 ? (double)o->run_steps * (double)o->final_particles / o->wall_run : 0;
+  fprintf(fp, "{\n  \"name\": \"%s\",\n  \"crater_version\": \"%s\",\n", o->scene->name, CRATER_VERSION_STRING);
+  fprintf(fp, "  \"particles\": %lld,\n  \"blows\": %lld,\n  \"drop_height\": %s,\n", (long long)o->final_particles,
+          (long long)o->scene->tamping_blows, crater_fmt_double(b1, o->scene->tamping_drop_height));
+  fprintf(fp, "  \"final_crater_depth\": %s,\n  \"energy_residual\": %s,\n  \"energy_input\": %s,\n  \"dt\": %s,\n",
+          crater_fmt_double(b1, o->final_crater_depth), crater_fmt_double(b2, o->final_residual),
+          crater_fmt_double(b3, o->final_input), crater_fmt_double(b4, o->dt));
+  fprintf(fp, "  \"steps\": %lld,\n  \"threads\": %d,\n  \"bed_reused\": %s,\n  \"bed\": \"%s\",\n",
+          (long long)o->run_steps, omp_get_max_threads(), o->bed_reused ? "true" : "false", o->bed_path);
+  fprintf(fp, "  \"wall_seconds\": {\"settle\": %.3f, \"run\": %.3f, \"movie\": %.3f, \"total\": %.3f},\n",
+          o->wall_settle, o->wall_run, t_movie, wall_total);
+  fprintf(fp, "  \"particle_steps_per_s\": %.6g,\n", rate);
+  fprintf(fp, "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"rebuilds\": %lld}\n}\n",
+          o->profile.neighbor, o->profile.pairs, o->profile.integrate, (long long)o->profile.rebuilds);
+  return crater_afile_commit(&af, err);
+}
+
+void crater_outputs_close(crater_outputs *o) {
+  if (o->timeseries) fclose(o->timeseries);
+  if (o->blows) fclose(o->blows);
+  if (o->psd) fclose(o->psd);
+  o->timeseries = o->blows = o->psd = NULL;
+}

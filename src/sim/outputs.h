@@ -1,0 +1,66 @@
+/* The files of a run directory (SPEC §4) and the guard that keeps other results safe. */
+#ifndef CRATER_OUTPUTS_H
+#define CRATER_OUTPUTS_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "engine/engine.h"
+#include "media/media.h"
+#include "scene/scene.h"
+
+typedef struct crater_series_row {
+  double t, t_actual;
+  int blow, hammer;
+  double hammer_z, hammer_vz, crater_depth, hammer_stress;
+  int64_t n_particles, n_fragments;
+  crater_energy energy;
+  double residual, dt;
+} crater_series_row;
+
+typedef struct crater_blow_row {
+  int blow;
+  double drop_height, crater_depth, crater_increment, peak_stress;
+  int64_t n_broken;
+  double br, duration, impact_velocity, drop_energy, energy_residual;
+} crater_blow_row;
+
+typedef struct crater_outputs {
+  char dir[4096];
+  char frames_dir[4200];
+  int frames_are_temporary;     /* output.frames off but a movie wanted */
+  const crater_scene *scene;
+  FILE *timeseries, *blows, *psd;
+  int64_t bytes_timeseries, bytes_blows, bytes_psd;
+  /* for summary.json */
+  int bed_reused;
+  char bed_path[4300];
+  double wall_settle, wall_run, dt, final_crater_depth, final_residual, final_input;
+  int64_t run_steps, final_particles;
+  crater_profile profile;
+} crater_outputs;
+
+/* Checks the directory (SPEC §3: never overwrite another scene's results silently), creates
+ * it, writes scene.yaml, and opens the partial CSV files. */
+int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *scene, int force, int resume,
+                        crater_error *err);
+int crater_outputs_series_row(crater_outputs *o, const crater_series_row *row, crater_error *err);
+int crater_outputs_blow_row(crater_outputs *o, const crater_blow_row *row, crater_error *err);
+/* psd rows: blow, diameter, fraction passing */
+int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *diameter, const double *passing,
+                            crater_error *err);
+int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t index, const double *times,
+                            crater_error *err);
+int crater_outputs_frame(crater_outputs *o, const crater_image *frame, int64_t index, crater_error *err);
+/* Flushes the partial files and records their lengths (for a checkpoint). */
+int crater_outputs_flush(crater_outputs *o, crater_error *err);
+/* After a resume: cut the partial files back to a checkpoint's lengths. */
+int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, crater_error *err);
+/* Moves the CSV files into place, encodes the movie from the frames, writes summary.json. */
+int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err);
+void crater_outputs_close(crater_outputs *o);
+
+/* The resolved scene as YAML text (malloc'd). */
+char *crater_scene_yaml_text(const crater_scene *scene);
+
+#endif

@@ -1,0 +1,55 @@
+/* A run (SPEC §1.4, §1.5, §4): prepare or reuse the settled bed, run the blows (or
+ * time.duration without a hammer), and write every output below the run directory.
+ *
+ * Data flow of an output step: state -> crater_snapshot -> {snapshots/snapshot_N.vtp, the caller's
+ * renderer -> frames/frame_NNNNNN.png}; movie.mp4 is encoded from the frames at the end, so a
+ * resumed run makes the same movie. CSV files grow as NAME.partial and are renamed into
+ * place when the run ends: a killed run never leaves a CSV that looks complete. */
+#ifndef CRATER_RUN_H
+#define CRATER_RUN_H
+
+#include <stdint.h>
+
+#include "media/media.h"
+#include "scene/scene.h"
+#include "util/util.h"
+
+typedef struct crater_run_status {
+  const char *phase;        /* "settling", "blow", "running", "movie" */
+  int blow, blows;
+  double time;              /* simulated, since the start of tamping (settling: since start) */
+  double settle_ratio;      /* settling: unbalanced / contact force */
+  double particle_steps_per_s;
+  double fraction_done;     /* 0..1, a rough estimate */
+  double wall_seconds;
+  int64_t particles;
+} crater_run_status;
+
+typedef int (*crater_render_fn)(void *user, const crater_snapshot *snapshot, crater_image *frame,
+                                crater_error *err);
+
+typedef struct crater_run_options {
+  const char *out_dir;
+  const char *bed_dir;              /* NULL: "beds" beside out_dir */
+  int force;                        /* replace another run's results */
+  int resume;                       /* continue from out_dir/checkpoint.state */
+  double checkpoint_wall_seconds;   /* at most this long between checkpoints (600) */
+  crater_render_fn render;          /* NULL: no frames or movie */
+  void *render_user;
+  void (*progress)(void *user, const crater_run_status *status);
+  void *progress_user;
+  /* for tests: stop (as if killed) after this many steps of the run phase; 0 never */
+  int64_t stop_after_steps;
+} crater_run_options;
+
+void crater_run_options_default(crater_run_options *opt);
+
+/* Runs the scene. With opt->resume the scene is read from out_dir/scene.yaml and `scene`
+ * may be NULL. Returns 0, or -1 with err (code 2: bad input or a guarded directory). */
+int crater_run(const crater_scene *scene, const crater_run_options *opt, crater_error *err);
+
+/* The text that identifies a settled bed: every key that shapes it, and the packing file's
+ * contents hash. Two scenes with the same text share a bed. */
+char *crater_bed_key(const crater_scene *scene);
+
+#endif
