@@ -13,6 +13,7 @@ typedef struct crater_gl_context {
   const char *name;                /* "OSMesa" or "EGL" */
   void *impl;
   crater_gl_proc (*get_proc)(void *impl, const char *name);
+  int (*make_current)(void *impl);   /* 0 on success */
   void (*destroy)(void *impl);
 } crater_gl_context;
 

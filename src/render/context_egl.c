@@ -30,6 +30,11 @@ static crater_gl_proc egl_get_proc(void *impl, const char *name) {
   return (crater_gl_proc)e->GetProcAddress(name);
 }
 
+static int egl_make_current(void *impl) {
+  egl_impl *e = impl;
+  return e->MakeCurrent(e->display, EGL_NO_SURFACE, EGL_NO_SURFACE, e->context) ? 0 : -1;
+}
+
 static void egl_destroy(void *impl) {
   egl_impl *e = impl;
   if (!e) return;
@@ -131,6 +136,7 @@ int crater_gl_egl_create(crater_gl_context *ctx, crater_error *err) {
   ctx->name = "EGL";
   ctx->impl = e;
   ctx->get_proc = egl_get_proc;
+  ctx->make_current = egl_make_current;
   ctx->destroy = egl_destroy;
   return 0;
 }

@@ -17,6 +17,11 @@ static crater_gl_proc osmesa_get_proc(void *impl, const char *name) {
   return (crater_gl_proc)OSMesaGetProcAddress(name);
 }
 
+static int osmesa_make_current(void *impl) {
+  osmesa_impl *o = impl;
+  return OSMesaMakeCurrent(o->context, o->buffer, GL_UNSIGNED_BYTE, 4, 4) ? 0 : -1;
+}
+
 static void osmesa_destroy(void *impl) {
   osmesa_impl *o = impl;
   if (!o) return;
@@ -45,6 +50,7 @@ int crater_gl_osmesa_create(crater_gl_context *ctx, crater_error *err) {
   ctx->name = "OSMesa";
   ctx->impl = o;
   ctx->get_proc = osmesa_get_proc;
+  ctx->make_current = osmesa_make_current;
   ctx->destroy = osmesa_destroy;
   return 0;
 }

@@ -20,12 +20,13 @@
 #include "scene/scene.h"
 
 #define PI 3.14159265358979323846
-/* occupancy cell edge in largest radii; cells this size hold ~9 grains of a dense bed */
-#define CULL_CELL_RADII 4.0
-/* a cell is dense when the grains centred in it fill this fraction of its volume */
-#define CULL_SOLID_FRACTION 0.30
-/* dense cells needed on every side (Chebyshev radius, in cells) */
-#define CULL_RADIUS 1
+/* occupancy cell edge in largest radii: one grain diameter */
+#define CULL_CELL_RADII 2.0
+/* a cell is dense when the grains centred in it and its 26 neighbours fill this fraction of
+ * their volume (one cell holds about one grain, too few to judge alone) */
+#define CULL_SOLID_FRACTION 0.35
+/* dense cells needed on every side (Chebyshev radius, in cells = grain diameters) */
+#define CULL_RADIUS 3
 /* alpha of the faint intact grains of show = fragments */
 #define GHOST_ALPHA 36
 
@@ -173,6 +174,7 @@ static void put_sphere(crater_draw_sphere *d, const crater_snapshot *s, int64_t 
 /* marks buried spheres in `buried` (1 = cull); `included` says which spheres are drawn */
 static int64_t cull_buried(const crater_snapshot *s, const uint8_t *included, uint8_t *buried,
                            const double eye[3], crater_draw_list *list) {
+  const double *cut_n = list->cut_normal, *cut_p = list->cut_point;
   double lo[3] = {DBL_MAX, DBL_MAX, DBL_MAX}, hi[3] = {-DBL_MAX, -DBL_MAX, -DBL_MAX};
   double rmax = 0.0;
   int64_t n_in = 0;
@@ -197,10 +199,12 @@ static int64_t cull_buried(const crater_snapshot *s, const uint8_t *included, ui
   if (dim[0] < 3 || dim[1] < 3 || dim[2] < 3) return 0; /* nothing can be buried */
   int64_t cells = dim[0] * dim[1] * dim[2];
   if (cells > 64 * 1024 * 1024) return 0;
-  /* volume per cell, then two masks */
-  float *volume = scratch(&list->grid, &list->grid_bytes, (size_t)cells * (sizeof(float) + 2));
-  uint8_t *solid = (uint8_t *)(volume + cells);
+  /* volume per cell, a blurred copy, then two masks */
+  float *volume = scratch(&list->grid, &list->grid_bytes, (size_t)cells * (2 * sizeof(float) + 2));
+  float *blurred = volume + cells;
+  uint8_t *solid = (uint8_t *)(blurred + cells);
   uint8_t *tmp = solid + cells;
+  int64_t stride[3] = {1, dim[0], dim[0] * dim[1]};
   memset(volume, 0, (size_t)cells * sizeof *volume);
 #define CELL_OF(i, c)                                                             \
   do {                                                                            \
@@ -216,11 +220,33 @@ static int64_t cull_buried(const crater_snapshot *s, const uint8_t *included, ui
     double r = s->radius[i];
     volume[(c[2] * dim[1] + c[1]) * dim[0] + c[0]] += (float)(4.0 / 3.0 * PI * r * r * r);
   }
-  float threshold = (float)(CULL_SOLID_FRACTION * cell * cell * cell);
+  /* 3 x 3 x 3 box sum, separable; cells beyond the grid hold nothing */
+  for (int axis = 0; axis < 3; axis++) {
+    for (int64_t c = 0; c < cells; c++) {
+      int64_t coord = (c / stride[axis]) % dim[axis];
+      float sum = volume[c];
+      if (coord > 0) sum += volume[c - stride[axis]];
+      if (coord + 1 < dim[axis]) sum += volume[c + stride[axis]];
+      blurred[c] = sum;
+    }
+    memcpy(volume, blurred, (size_t)cells * sizeof *volume);
+  }
+  float threshold = (float)(CULL_SOLID_FRACTION * 27.0 * cell * cell * cell);
   for (int64_t c = 0; c < cells; c++) solid[c] = volume[c] >= threshold;
+  /* a cell the cut plane passes through is half empty however full its far half is */
+  if (list->cut) {
+    double reach = 0.5 * cell * (fabs(cut_n[0]) + fabs(cut_n[1]) + fabs(cut_n[2]));
+    for (int64_t c = 0; c < cells; c++) {
+      if (!solid[c]) continue;
+      double centre[3] = {lo[0] + (c % dim[0] + 0.5) * cell, lo[1] + ((c / dim[0]) % dim[1] + 0.5) * cell,
+                          lo[2] + (c / (dim[0] * dim[1]) + 0.5) * cell};
+      double dist = (centre[0] - cut_p[0]) * cut_n[0] + (centre[1] - cut_p[1]) * cut_n[1] +
+                    (centre[2] - cut_p[2]) * cut_n[2];
+      if (dist > -reach) solid[c] = 0;
+    }
+  }
   /* erode by CULL_RADIUS along each axis in turn (a separable min filter); cells beyond the
    * grid count as empty */
-  int64_t stride[3] = {1, dim[0], dim[0] * dim[1]};
   for (int axis = 0; axis < 3; axis++) {
     for (int64_t c = 0; c < cells; c++) {
       int64_t coord = (c / stride[axis]) % dim[axis];
@@ -294,6 +320,36 @@ static void reserve_spheres(crater_draw_list *list, int64_t n) {
     list->spheres = crater_realloc(list->spheres, (size_t)cap * sizeof *list->spheres);
     list->capacity = cap;
   }
+}
+
+/* Opaque spheres front to back: with the impostors' conservative depth, llvmpipe tests depth
+ * before shading, so spheres drawn behind nearer ones cost almost nothing. A stable counting
+ * sort on the distance from the eye (the draw list stays deterministic). */
+#define SORT_BUCKETS 4096
+static void sort_front_to_back(crater_draw_list *l, int64_t first, int64_t count) {
+  if (count < 2) return;
+  double dmin = 1e300, dmax = -1e300;
+  size_t dist_bytes = ((size_t)count * sizeof(float) + 15) & ~(size_t)15;
+  char *buffer = scratch(&l->grid, &l->grid_bytes, dist_bytes + (size_t)count * sizeof(crater_draw_sphere));
+  float *dist = (float *)buffer;
+  crater_draw_sphere *sorted = (crater_draw_sphere *)(buffer + dist_bytes);
+  for (int64_t i = 0; i < count; i++) {
+    const crater_draw_sphere *s = &l->spheres[first + i];
+    double dx = s->center[0] - l->eye[0], dy = s->center[1] - l->eye[1], dz = s->center[2] - l->eye[2];
+    double d = sqrt(dx * dx + dy * dy + dz * dz) - s->radius;
+    dist[i] = (float)d;
+    dmin = fmin(dmin, dist[i]);
+    dmax = fmax(dmax, dist[i]);
+  }
+  double scale = dmax > dmin ? (SORT_BUCKETS - 1) / (dmax - dmin) : 0.0;
+  int64_t start[SORT_BUCKETS + 1];
+  memset(start, 0, sizeof start);
+#define BUCKET(i) (int)fmin(SORT_BUCKETS - 1, fmax(0.0, ((double)dist[i] - dmin) * scale))
+  for (int64_t i = 0; i < count; i++) start[1 + BUCKET(i)]++;
+  for (int b = 0; b < SORT_BUCKETS; b++) start[b + 1] += start[b];
+  for (int64_t i = 0; i < count; i++) sorted[start[BUCKET(i)]++] = l->spheres[first + i];
+#undef BUCKET
+  memcpy(l->spheres + first, sorted, (size_t)count * sizeof *sorted);
 }
 
 int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
@@ -489,6 +545,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
     out->culled = culled;
   }
   out->ghosts = ghosts;
+  sort_front_to_back(out, 0, out->opaque_count);
 
   /* hammer */
   out->hammer = s->hammer_present && s->hammer_diameter > 0.0 && s->hammer_height > 0.0;

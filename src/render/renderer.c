@@ -391,6 +391,7 @@ fail:
 void crater_renderer_destroy(crater_renderer *r) {
   if (!r) return;
   crater_gl *gl = &r->gl;
+  if (r->ctx.make_current && r->ctx.make_current(r->ctx.impl) != 0) gl->DeleteProgram = NULL;
   if (gl->DeleteProgram) {
     if (r->sphere.id) gl->DeleteProgram(r->sphere.id);
     if (r->mesh.id) gl->DeleteProgram(r->mesh.id);
@@ -468,6 +469,9 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
     return crater_fail(err, 2, "render: output image must be %dx%d with its pixels allocated "
                                "(got %dx%d)", r->width, r->height, out ? out->width : 0,
                        out ? out->height : 0);
+  /* several renderers (even of both backends) may live in one thread */
+  if (r->ctx.make_current(r->ctx.impl) != 0)
+    return crater_fail(err, 1, "%s: cannot make the context current", r->ctx.name);
   double t0 = crater_wall_seconds();
   float view[16], proj[16], light[3];
   look_at(l->eye, l->target, l->up, view);

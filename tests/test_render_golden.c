@@ -1,0 +1,129 @@
+/* Golden images of the OSMesa renderer: a small deterministic bed (tests/render_fixture.h)
+ * in several colour modes, with the cut on and off, fragments only, and the overlay; plus
+ * two equivalence checks that need no golden: CPU culling must not change the picture of a
+ * dense bed (beyond a few isolated pixels), and rendering the same list twice gives the same
+ * bytes. */
+#include "render_fixture.h"
+
+static void render_case(crater_renderer *r, const crater_snapshot *s, const char *name,
+                        crater_view view, crater_image *img) {
+  crater_error err = {0};
+  int rc = crater_render_frame(r, s, &view, img, &err);
+  if (rc != 0) fprintf(stderr, "%s: %s\n", name, err.msg);
+  CHECK(rc == 0);
+  if (rc == 0) render_check_golden(name, img);
+}
+
+int main(void) {
+  crater_error err = {0};
+  crater_render_options opt = crater_render_default_options();
+  opt.width = RENDER_WIDTH;
+  opt.height = RENDER_HEIGHT;
+  opt.backend = CRATER_GL_OSMESA;
+  crater_renderer *r = crater_renderer_create(&opt, &err);
+  if (!r) {
+    fprintf(stderr, "cannot create the renderer: %s\n", err.msg);
+    CHECK(r != NULL);
+    return check_exit("test_render_golden");
+  }
+  printf("%s: %s, %s\n", crater_renderer_backend(r), crater_renderer_gl_version(r),
+         crater_renderer_gl_renderer(r));
+  crater_snapshot s;
+  render_fixture_snapshot(&s);
+  printf("fixture: %lld particles, %lld fragments\n", (long long)s.count, (long long)s.n_fragments);
+  crater_image img = {0};
+  crater_image_alloc(&img, RENDER_WIDTH, RENDER_HEIGHT);
+
+  crater_view v = crater_view_default();
+  v.overlay = 0; /* text depends on the fonts installed: only one case draws it */
+  v.distance = 2.2;
+  render_case(r, &s, "render_generation_cut", v, &img);
+  v.cut = 0;
+  render_case(r, &s, "render_generation_whole", v, &img);
+  v.cut = 1;
+  v.cut_angle = 60.0;
+  v.color = COLOR_STRESS;
+  render_case(r, &s, "render_stress_cut60", v, &img);
+  v.cut_angle = 0.0;
+  v.color = COLOR_CRITICALITY;
+  v.elevation = 35.0;
+  render_case(r, &s, "render_criticality_high", v, &img);
+  v.elevation = 15.0;
+  v.color = COLOR_GENERATION;
+  v.show = SHOW_FRAGMENTS;
+  v.cut = 0;
+  render_case(r, &s, "render_fragments", v, &img);
+  v.show = SHOW_ALL;
+  v.cut = 1;
+  v.color = COLOR_SPEED;
+  v.overlay = 1;
+  render_case(r, &s, "render_speed_overlay", v, &img);
+
+  /* the same frame twice: identical bytes */
+  {
+    crater_image again = {0};
+    crater_image_alloc(&again, RENDER_WIDTH, RENDER_HEIGHT);
+    CHECK(crater_render_frame(r, &s, &v, &again, &err) == 0);
+    CHECK(memcmp(again.bgra, img.bgra, (size_t)img.stride * img.height) == 0);
+    crater_image_free(&again);
+  }
+
+  /* culling is invisible: a dense bed with and without it */
+  {
+    crater_snapshot bed;
+    memset(&bed, 0, sizeof bed);
+    crater_render_demo_snapshot(&bed, 12000, 0.03, 1.6, 0.0, 3);
+    crater_view c = crater_view_default();
+    c.overlay = 0;
+    c.distance = 3.0;
+    for (int cut = 0; cut <= 1; cut++) {
+      c.cut = cut;
+      crater_image with = {0}, without = {0};
+      crater_image_alloc(&with, RENDER_WIDTH, RENDER_HEIGHT);
+      crater_image_alloc(&without, RENDER_WIDTH, RENDER_HEIGHT);
+      c.cull = 1;
+      CHECK(crater_render_frame(r, &bed, &c, &with, &err) == 0);
+      crater_draw_list l = {0};
+      crater_view cv = c;
+      cv.aspect = (double)RENDER_WIDTH / RENDER_HEIGHT;
+      CHECK(crater_draw_list_build(&bed, &cv, &l, &err) == 0);
+      c.cull = 0;
+      CHECK(crater_render_frame(r, &bed, &c, &without, &err) == 0);
+      crater_imgdiff_result d = {0};
+      CHECK(crater_imgdiff(&with, &without, RENDER_THRESHOLD, &d, NULL, &err) == 0);
+      printf("culling (cut %s): %lld of %lld spheres culled; %lld pixels differ (max %d)\n",
+             cut ? "on" : "off", (long long)l.culled, (long long)bed.count, (long long)d.differing,
+             d.max_difference);
+      CHECK(l.culled > (cut ? bed.count / 100 : bed.count / 10));
+      /* this loose, lattice-like bed (packing ~0.48) has straight channels through a few
+       * layers, so a handful of isolated pixels may show a culled grain: allow 0.1 % */
+      CHECK(d.fraction <= 0.001);
+      if (d.fraction > 0.001 || getenv("CRATER_KEEP_IMAGES")) {
+        crater_png_write(cut ? "render_cull_on_cut.png" : "render_cull_on.png", &with, 0, 0, &err);
+        crater_png_write(cut ? "render_cull_off_cut.png" : "render_cull_off.png", &without, 0, 0, &err);
+      }
+      crater_draw_list_free(&l);
+      crater_image_free(&with);
+      crater_image_free(&without);
+    }
+    crater_snapshot_free(&bed);
+  }
+
+  /* bad input comes back as text */
+  {
+    crater_image wrong = {0};
+    crater_image_alloc(&wrong, 64, 64);
+    CHECK(crater_render_frame(r, &s, &v, &wrong, &err) == -1);
+    CHECK_STR_CONTAINS(err.msg, "320x180");
+    crater_image_free(&wrong);
+    crater_render_options bad = opt;
+    bad.width = 0;
+    CHECK(crater_renderer_create(&bad, &err) == NULL);
+    CHECK_STR_CONTAINS(err.msg, "frame size");
+  }
+
+  crater_image_free(&img);
+  crater_snapshot_free(&s);
+  crater_renderer_destroy(r);
+  return check_exit("test_render_golden");
+}
