@@ -162,14 +162,19 @@ static void test_continuous_modes(void) {
   if (k0 >= 0) CHECK(memcmp(l.spheres[k0].rgba, hi, 3) == 0);
   v.range_min = v.range_max = 0.0;
 
-  /* criticality: a fixed 0..1 (1 = about to break) on inferno; 1.25 clamps to the top */
+  /* criticality: a fixed 0..1 (1 = about to break) on inferno from above black; 1.25
+   * clamps to the top */
   v.color = COLOR_CRITICALITY;
   CHECK(crater_draw_list_build(&s, &v, &l, &err) == 0);
   CHECK(l.bar.map == CRATER_MAP_INFERNO);
   CHECK_NEAR(l.bar.max, 1.0, 0.0);
+  CHECK(l.bar.map_low > 0.0 && l.bar.map_low < 0.3);
   crater_colormap(CRATER_MAP_INFERNO, 1.0, hi);
+  crater_colormap(CRATER_MAP_INFERNO, l.bar.map_low, lo);
   k5 = find_sphere(&l, s.position + 15);
   if (k5 >= 0) CHECK(memcmp(l.spheres[k5].rgba, hi, 3) == 0);
+  k0 = find_sphere(&l, s.position + 0);
+  if (k0 >= 0) CHECK(memcmp(l.spheres[k0].rgba, lo, 3) == 0);
 
   /* speed: |v| up to 5 m/s */
   v.color = COLOR_SPEED;

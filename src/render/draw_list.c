@@ -28,7 +28,7 @@
 /* dense cells needed on every side (Chebyshev radius, in cells = grain diameters) */
 #define CULL_RADIUS 3
 /* alpha of the faint intact grains of show = fragments */
-#define GHOST_ALPHA 36
+#define GHOST_ALPHA 16
 
 crater_view crater_view_default(void) {
   crater_view v;
@@ -43,6 +43,7 @@ crater_view crater_view_default(void) {
   v.target_auto = 1;
   v.fov_y = 0.0;
   v.cull = 1;
+  v.sort = 1;
   v.overlay = 1;
   return v;
 }
@@ -308,7 +309,7 @@ static double fit_fov(const crater_draw_list *l, double r, double h, double aspe
       tan_v = fmax(tan_v, fabs(y) / depth);
       tan_h = fmax(tan_h, fabs(x) / depth);
     }
-  double t = fmax(tan_v, tan_h / aspect) * 1.12; /* margin for the overlay */
+  double t = fmax(tan_v, tan_h / aspect) * 1.22; /* margin for the overlay */
   double fov = 2.0 * atan(t) * 180.0 / PI;
   return fov < 1.0 ? 1.0 : fov > 120.0 ? 120.0 : fov;
 }
@@ -388,7 +389,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   if (view->target_auto) {
     out->target[0] = s->hammer_axis_xy[0];
     out->target[1] = s->hammer_axis_xy[1];
-    out->target[2] = 0.5 * bed_height;
+    out->target[2] = 0.62 * bed_height; /* a little high: the bed sits below the overlay */
   } else {
     memcpy(out->target, view->target, sizeof out->target);
   }
@@ -484,12 +485,14 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
       break;
     case COLOR_CRITICALITY:
       bar->map = CRATER_MAP_INFERNO;
+      bar->map_low = 0.15;
       snprintf(bar->title, sizeof bar->title, "criticality F/F_lim");
       bar->label_scale = 1.0;
       bar->unit[0] = '\0';
       break;
     case COLOR_SPEED:
       bar->map = CRATER_MAP_INFERNO;
+      bar->map_low = 0.15;
       snprintf(bar->title, sizeof bar->title, "speed |v|");
       bar_units(bar, "m/s", 1);
       break;
@@ -509,7 +512,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
 
   uint8_t lut[256][3];
   if (bar->kind == CRATER_BAR_CONTINUOUS)
-    for (int k = 0; k < 256; k++) crater_colormap(bar->map, k / 255.0, lut[k]);
+    for (int k = 0; k < 256; k++) crater_colormap(bar->map, bar->map_low + (1.0 - bar->map_low) * k / 255.0, lut[k]);
   double span = bar->max - bar->min;
 
   reserve_spheres(out, s->count);
@@ -545,7 +548,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
     out->culled = culled;
   }
   out->ghosts = ghosts;
-  sort_front_to_back(out, 0, out->opaque_count);
+  if (view->sort) sort_front_to_back(out, 0, out->opaque_count);
 
   /* hammer */
   out->hammer = s->hammer_present && s->hammer_diameter > 0.0 && s->hammer_height > 0.0;

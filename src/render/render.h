@@ -36,6 +36,7 @@ typedef struct crater_view {
   double aspect;           /* frame width / height (crater_render_frame sets it); 0: 16:9 */
   double range_min, range_max; /* colour-map range in SI units; equal: automatic */
   int cull;                /* 1: skip spheres buried too deep to be seen (CPU culling) */
+  int sort;                /* 1: opaque spheres front to back (early depth test; default) */
   int overlay;             /* 1: text and colour bar */
 } crater_view;
 
@@ -58,6 +59,8 @@ enum { CRATER_MAP_VIRIDIS = 0, CRATER_MAP_INFERNO = 1, CRATER_MAP_CIVIDIS = 2 };
 typedef struct crater_color_bar {
   int kind;                /* CRATER_BAR_* */
   int map;                 /* CRATER_MAP_* (continuous) */
+  double map_low;          /* the part of the map used: [map_low, 1] (inferno starts above
+                              black, so zero-valued grains keep their shading) */
   double min, max;         /* range in SI units (continuous) */
   double label_scale;      /* labels show value * label_scale in `unit` (e.g. 1e-3 for kPa) */
   char title[64];          /* e.g. "mean stress p" */
@@ -118,7 +121,8 @@ int crater_draw_list_build(const crater_snapshot *snap, const crater_view *view,
                            crater_draw_list *out, crater_error *err);
 void crater_draw_list_free(crater_draw_list *list);
 
-/* Colour maps, t in [0, 1] (clamped): sRGB bytes. */
+/* Colour maps, t in [0, 1] (clamped): sRGB bytes. A bar's value v maps to
+ * t = map_low + (1 - map_low) * (v - min) / (max - min). */
 void crater_colormap(int map, double t, uint8_t rgb[3]);
 /* Generation palette (Okabe-Ito for fragments, a muted sand for originals). */
 void crater_generation_color(int generation, uint8_t rgb[3]);

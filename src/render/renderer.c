@@ -1,14 +1,14 @@
 /* The GL half of rendering: draws a crater_draw_list off-screen and reads the frame back.
  *
- * Passes: (1) opaque sphere impostors, the hammer and the platen into a colour + depth
- * texture pair; (2) the faint wall outline and the ghost spheres of show = fragments, blended
- * without depth writes; (3) a full-screen pass that fills the background and applies
- * screen-space ambient occlusion from the depth texture, into the frame FBO (blended
- * pixels over the background keep their coverage in alpha: the clear colour is 0, and
- * alpha accumulates as in `over`, so the background shows through by 1 - alpha); (4) glReadPixels
- * as GL_BGRA, which on little endian is Cairo's ARGB32, so (5) the overlay is drawn straight
- * onto the frame. The projection flips y, so GL's bottom-up rows come back top-down and
- * neither the readback nor Cairo needs a flip.
+ * Passes: (1) the hammer and the platen into a colour + depth texture pair; (2) the ghost
+ * spheres of show = fragments, blended without depth writes; (3) the opaque sphere
+ * impostors; (4) the faint wall outline, blended; (5) a full-screen pass into the frame FBO
+ * that fills the background and applies screen-space ambient occlusion from the depth
+ * texture (blended pixels over the background keep their coverage in alpha: the clear colour
+ * is 0 and alpha accumulates as in `over`, so the background shows through by 1 - alpha);
+ * (6) glReadPixels as GL_BGRA, which on little endian is Cairo's ARGB32, so (7) the overlay
+ * is drawn straight onto the frame. The projection flips y, so GL's bottom-up rows come back
+ * top-down and neither the read-back nor Cairo needs a flip.
  *
  * Every GL call goes through r->gl (see gl_api.h). */
 #include <math.h>
@@ -489,7 +489,7 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   }
   if (bytes) gl->BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, l->spheres);
 
-  /* pass 1: opaque geometry */
+  /* pass 1: opaque meshes (hammer, platen) */
   gl->BindFramebuffer(GL_FRAMEBUFFER, r->scene_fbo);
   gl->Viewport(0, 0, r->width, r->height);
   gl->ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
@@ -499,7 +499,6 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   gl->DepthFunc(GL_LESS);
   gl->DepthMask(GL_TRUE);
   gl->Disable(GL_BLEND);
-  draw_spheres(r, l, view, proj, light, 0, l->opaque_count, 0);
 
   float model[16];
   gl->UseProgram(r->mesh.id);
@@ -535,11 +534,33 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
     model[13] = (float)l->container_center[1];
     model[14] = -0.002f * (float)l->container_radius;
     gl->UniformMatrix4fv(r->mesh.model, 1, GL_FALSE, model);
-    gl->Uniform4f(r->mesh.color, 0.80f, 0.80f, 0.78f, 1.0f);
-    gl->Uniform1i(r->mesh.lit, 1);
+    gl->Uniform4f(r->mesh.color, 0.84f, 0.84f, 0.82f, 1.0f);
+    gl->Uniform1i(r->mesh.lit, 0); /* flat: a lit disc seen at a grazing angle goes dark */
     gl->DrawArrays(GL_TRIANGLES, r->disc_first, r->disc_count);
+    gl->Disable(GL_CLIP_DISTANCE0);
+  }
 
-    /* pass 2a: faint wall outline */
+  /* pass 2: ghosts (show = fragments), blended without depth writes; all of one colour and
+   * alpha, so their order matters little. Drawn before the opaque spheres, so fragments show
+   * through the faint intact grains in front of them, as in an X-ray. */
+  if (l->count > l->opaque_count) {
+    gl->Enable(GL_BLEND);
+    gl->BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    gl->DepthMask(GL_FALSE);
+    draw_spheres(r, l, view, proj, light, l->opaque_count, l->count - l->opaque_count, 1);
+    gl->DepthMask(GL_TRUE);
+    gl->Disable(GL_BLEND);
+  }
+
+  /* pass 3: opaque spheres, front to back */
+  draw_spheres(r, l, view, proj, light, 0, l->opaque_count, 0);
+
+  /* pass 4: faint wall outline, depth-tested against everything */
+  if (l->container_radius > 0.0) {
+    gl->UseProgram(r->mesh.id);
+    gl->BindVertexArray(r->mesh_vao);
+    gl->Enable(GL_CLIP_DISTANCE0);
+    gl->Uniform4f(r->mesh.clip_plane, clip[0], clip[1], clip[2], clip[3]);
     gl->Enable(GL_BLEND);
     gl->BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     gl->DepthMask(GL_FALSE);
@@ -553,19 +574,11 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
     gl->Uniform1i(r->mesh.lit, 0);
     gl->DrawArrays(GL_LINES, r->outline_first, r->outline_count);
     gl->Disable(GL_CLIP_DISTANCE0);
+    gl->DepthMask(GL_TRUE);
+    gl->Disable(GL_BLEND);
   }
-  /* pass 2b: ghosts, blended without depth writes (same colour and alpha each, so the order
-   * matters little) */
-  if (l->count > l->opaque_count) {
-    gl->Enable(GL_BLEND);
-    gl->BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    gl->DepthMask(GL_FALSE);
-    draw_spheres(r, l, view, proj, light, l->opaque_count, l->count - l->opaque_count, 1);
-  }
-  gl->DepthMask(GL_TRUE);
-  gl->Disable(GL_BLEND);
 
-  /* pass 3: background and ambient occlusion into the frame buffer */
+  /* pass 5: background and ambient occlusion into the frame buffer */
   gl->BindFramebuffer(GL_FRAMEBUFFER, r->frame_fbo);
   gl->Disable(GL_DEPTH_TEST);
   gl->UseProgram(r->post.id);
@@ -598,7 +611,7 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   gl->Finish(); /* so the profile splits drawing from reading back */
   double t1 = crater_wall_seconds();
 
-  /* pass 4: read back (rows come out top-down thanks to the flipped projection) */
+  /* pass 6: read back (rows come out top-down thanks to the flipped projection) */
   gl->PixelStorei(GL_PACK_ALIGNMENT, 4);
   gl->PixelStorei(GL_PACK_ROW_LENGTH, out->stride / 4);
   gl->ReadBuffer(GL_COLOR_ATTACHMENT0);
@@ -609,7 +622,7 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   double t2 = crater_wall_seconds();
   if (e != GL_NO_ERROR) return crater_fail(err, 1, "%s: GL error 0x%04x while drawing", r->ctx.name, (unsigned)e);
 
-  /* pass 5: overlay */
+  /* pass 7: overlay */
   if (l->overlay && crater_render_overlay(l, out, err) != 0) return -1;
   double t3 = crater_wall_seconds();
   r->profile.gl_ms = 1e3 * (t1 - t0);

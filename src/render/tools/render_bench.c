@@ -3,7 +3,8 @@
  *   crater_render_bench [--width 1280] [--height 720] [--frames 10] [--warmup 2]
  *                       [--count 73318] [--radius 0.04] [--diameter 3.5] [--depth 1.9]
  *                       [--color generation|stress|criticality|speed|displacement]
- *                       [--show all|fragments] [--cut on|off] [--cull on|off] [--ao on|off]
+ *                       [--show all|fragments] [--cut on|off] [--cull on|off] [--sort on|off]
+ *                       [--ao on|off]
  *                       [--backend osmesa|egl] [--ppm FILE]
  *
  * Prints one line per setting and the median of the timed frames, split into the CPU draw
@@ -59,6 +60,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(a, "--depth")) depth = atof(v);
     else if (!strcmp(a, "--cut")) view.cut = on_off(v);
     else if (!strcmp(a, "--cull")) view.cull = on_off(v);
+    else if (!strcmp(a, "--sort")) view.sort = on_off(v);
     else if (!strcmp(a, "--ao")) opt.ambient_occlusion = on_off(v);
     else if (!strcmp(a, "--ppm")) ppm = v;
     else if (!strcmp(a, "--backend")) opt.backend = !strcmp(v, "egl") ? CRATER_GL_EGL : CRATER_GL_OSMESA;
@@ -116,10 +118,10 @@ int main(int argc, char **argv) {
   crater_error e2 = {0};
   crater_draw_list list = {0};
   crater_draw_list_build(&snap, &view, &list, &e2);
-  printf("backend %s (%s, %s), %dx%d, %lld particles, depth %.2f m, cut %s, cull %s, ao %s\n",
+  printf("backend %s (%s, %s), %dx%d, %lld particles, depth %.2f m, cut %s, cull %s, sort %s, ao %s\n",
          crater_renderer_backend(r), crater_renderer_gl_version(r), crater_renderer_gl_renderer(r),
          opt.width, opt.height, (long long)snap.count, depth, view.cut ? "on" : "off",
-         view.cull ? "on" : "off", opt.ambient_occlusion ? "on" : "off");
+         view.cull ? "on" : "off", view.sort ? "on" : "off", opt.ambient_occlusion ? "on" : "off");
   printf("drawn %lld spheres (cut away %lld, culled %lld, ghosts %lld)\n", (long long)list.count,
          (long long)list.cut_away, (long long)list.culled, (long long)list.ghosts);
   int m = frames / 2;
