@@ -31,6 +31,8 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(AV REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(EGL IMPORTED_TARGET egl)
+# crater view's HTTP server (package libmicrohttpd-dev)
+pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 
 # Where the shaders are found: the source tree for a build-tree binary, and the installed
 # data directory for an installed one (src/render looks at both, plus $CRATER_SHADER_DIR).

@@ -23,6 +23,9 @@ target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene 
 target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_VERSION}")
 
 include(render/render.cmake OPTIONAL)
+if(TARGET crater_render)
+  include(view/view.cmake)
+endif()
 
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
 add_executable(crater ${app_sources})
@@ -30,6 +33,10 @@ target_link_libraries(crater PRIVATE crater_sim crater_engine crater_media crate
 if(TARGET crater_render)
   target_link_libraries(crater PRIVATE crater_render)
   target_compile_definitions(crater PRIVATE CRATER_HAVE_RENDER=1)
+endif()
+if(TARGET crater_view)
+  target_link_libraries(crater PRIVATE crater_view)
+  target_compile_definitions(crater PRIVATE CRATER_HAVE_VIEW=1)
 endif()
 target_compile_definitions(crater PRIVATE CRATER_VERSION="${PROJECT_VERSION}")
 install(TARGETS crater)

@@ -1,0 +1,358 @@
+/* The run directory as the viewer sees it: read only, re-read as a live run grows.
+ *
+ * Steps are the snapshot files' indices. The list comes from snapshots/snapshots.pvd, which
+ * the run rewrites atomically after each new snapshot file is complete, so any listed step
+ * can be read. The file of step k is always snapshots/snapshot_%06d.vtp built here from the
+ * integer; the names inside the .pvd are never opened. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "view/viewer_internal.h"
+
+#define MAX_INDEX_BYTES (64u << 20)
+#define MAX_CSV_BYTES (512u << 20)
+#define SERIES_MAX_POINTS 4000
+
+static char *read_file(const char *path, size_t limit, size_t *size_out) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  size_t cap = 1 << 16, len = 0;
+  char *buf = crater_alloc(cap);
+  for (;;) {
+    if (len + 1 >= cap) {
+      if (cap >= limit) break;
+      cap *= 2;
+      buf = crater_realloc(buf, cap);
+    }
+    size_t got = fread(buf + len, 1, cap - len - 1, f);
+    if (got == 0) break;
+    len += got;
+  }
+  fclose(f);
+  buf[len] = '\0';
+  if (size_out) *size_out = len;
+  return buf;
+}
+
+static void scene_name(const char *dir, char *out, size_t n) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  char *text = read_file(path, 1 << 20, NULL);
+  out[0] = '\0';
+  if (text) {
+    for (char *line = text; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+      if (strncmp(line, "name:", 5) != 0) continue;
+      char *v = line + 5;
+      while (*v == ' ' || *v == '\t') v++;
+      size_t len = strcspn(v, "\r\n#");
+      while (len > 0 && (v[len - 1] == ' ' || v[len - 1] == '\t')) len--;
+      if (len >= 2 && (v[0] == '"' || v[0] == '\'') && v[len - 1] == v[0]) v++, len -= 2;
+      if (len >= n) len = n - 1;
+      memcpy(out, v, len);
+      out[len] = '\0';
+      break;
+    }
+    free(text);
+  }
+  if (!out[0]) {
+    /* the folder's own name */
+    size_t len = strlen(dir);
+    while (len > 1 && dir[len - 1] == '/') len--;
+    size_t start = len;
+    while (start > 0 && dir[start - 1] != '/') start--;
+    size_t k = len - start < n - 1 ? len - start : n - 1;
+    memcpy(out, dir + start, k);
+    out[k] = '\0';
+  }
+}
+
+int viewer_run_open(viewer_run *run, const char *dir, crater_error *err) {
+  memset(run, 0, sizeof *run);
+  struct stat st;
+  if (!dir || !*dir) return crater_fail(err, 2, "no run directory given");
+  if (strlen(dir) >= sizeof run->dir - 64) return crater_fail(err, 2, "%s: path too long", dir);
+  if (stat(dir, &st) != 0) return crater_fail(err, 2, "%s: %s", dir, strerror(errno));
+  if (!S_ISDIR(st.st_mode)) return crater_fail(err, 2, "%s: not a directory", dir);
+  char probe[4200], probe2[4200];
+  snprintf(probe, sizeof probe, "%s/scene.yaml", dir);
+  snprintf(probe2, sizeof probe2, "%s/snapshots", dir);
+  if (!crater_file_exists(probe) && !crater_file_exists(probe2))
+    return crater_fail(err, 2, "%s: not a crater run directory (no scene.yaml, no snapshots/)", dir);
+  snprintf(run->dir, sizeof run->dir, "%s", dir);
+  scene_name(dir, run->name, sizeof run->name);
+  pthread_mutex_init(&run->lock, NULL);
+  pthread_mutex_init(&run->load_lock, NULL);
+  viewer_run_refresh(run);
+  return 0;
+}
+
+static void snapshot_unref(viewer_snapshot *s) {
+  if (--s->refs == 0) {
+    crater_snapshot_free(&s->snap);
+    free(s);
+  }
+}
+
+void viewer_run_close(viewer_run *run) {
+  for (int k = 0; k < VIEWER_SNAPSHOT_CACHE; k++)
+    if (run->cache[k]) snapshot_unref(run->cache[k]);
+  free(run->times);
+  pthread_mutex_destroy(&run->lock);
+  pthread_mutex_destroy(&run->load_lock);
+  memset(run, 0, sizeof *run);
+}
+
+/* the timestep="..." values of the .pvd's DataSet elements, in order */
+static int64_t parse_pvd(const char *text, double **times_out) {
+  CRATER_ARRAY(double) times = {0};
+  for (const char *p = strstr(text, "<DataSet"); p; p = strstr(p + 8, "<DataSet")) {
+    const char *end = strchr(p, '>');
+    if (!end) break; /* cut short: the rest is not there yet */
+    const char *t = strstr(p, "timestep=\"");
+    double value = 0.0;
+    if (t && t < end) value = strtod(t + 10, NULL);
+    crater_array_push(times, value);
+  }
+  *times_out = times.data;
+  return (int64_t)times.count;
+}
+
+int64_t viewer_run_refresh(viewer_run *run) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", run->dir);
+  struct stat st;
+  pthread_mutex_lock(&run->lock);
+  int64_t steps = run->steps;
+  if (stat(path, &st) == 0 && S_ISREG(st.st_mode) &&
+      (st.st_mtime != run->pvd_mtime || st.st_mtim.tv_nsec != run->pvd_mtime_ns || st.st_size != run->pvd_size)) {
+    pthread_mutex_unlock(&run->lock);
+    char *text = read_file(path, MAX_INDEX_BYTES, NULL);
+    double *times = NULL;
+    int64_t n = text ? parse_pvd(text, &times) : 0;
+    free(text);
+    pthread_mutex_lock(&run->lock);
+    if (text) {
+      free(run->times);
+      run->times = times;
+      run->steps = n;
+      run->pvd_mtime = st.st_mtime;
+      run->pvd_mtime_ns = st.st_mtim.tv_nsec;
+      run->pvd_size = st.st_size;
+    } else {
+      free(times);
+    }
+    steps = run->steps;
+  }
+  pthread_mutex_unlock(&run->lock);
+  return steps;
+}
+
+void viewer_run_steps_json(viewer_run *run, vbuf *out) {
+  viewer_run_refresh(run);
+  char path[4200];
+  snprintf(path, sizeof path, "%s/summary.json", run->dir);
+  int finished = crater_file_exists(path);
+  pthread_mutex_lock(&run->lock);
+  VSTR(out, "{\"run\":");
+  vbuf_string(out, run->name);
+  vbuf_printf(out, ",\"finished\":%s,\"count\":%lld,\"times\":[", finished ? "true" : "false",
+              (long long)run->steps);
+  for (int64_t i = 0; i < run->steps; i++) {
+    if (i) VSTR(out, ",");
+    vbuf_number(out, run->times[i]);
+  }
+  VSTR(out, "]}");
+  pthread_mutex_unlock(&run->lock);
+}
+
+/* ---- CSV series ---- */
+typedef struct csv_table {
+  char *text;
+  char *columns[64];
+  int ncolumns;
+  char *rows;              /* first data row */
+} csv_table;
+
+/* the finished file, else the one being written (its last line may be incomplete) */
+static int csv_open(const viewer_run *run, const char *name, csv_table *t) {
+  memset(t, 0, sizeof *t);
+  char path[4300];
+  snprintf(path, sizeof path, "%s/%s", run->dir, name);
+  size_t size = 0;
+  t->text = read_file(path, MAX_CSV_BYTES, &size);
+  if (!t->text) {
+    snprintf(path, sizeof path, "%s/%s.partial", run->dir, name);
+    t->text = read_file(path, MAX_CSV_BYTES, &size);
+  }
+  if (!t->text) return -1;
+  /* drop an incomplete last line */
+  char *last_nl = strrchr(t->text, '\n');
+  if (!last_nl) {
+    t->text[0] = '\0';
+    return -1;
+  }
+  last_nl[1] = '\0';
+  char *nl = strchr(t->text, '\n');
+  *nl = '\0';
+  if (nl > t->text && nl[-1] == '\r') nl[-1] = '\0';
+  t->rows = nl + 1;
+  for (char *c = t->text; c && t->ncolumns < 64;) {
+    t->columns[t->ncolumns++] = c;
+    char *comma = strchr(c, ',');
+    if (comma) *comma = '\0', c = comma + 1;
+    else c = NULL;
+  }
+  return 0;
+}
+
+static int csv_column(const csv_table *t, const char *name) {
+  for (int k = 0; k < t->ncolumns; k++)
+    if (!strcmp(t->columns[k], name)) return k;
+  return -1;
+}
+
+/* reads the next row's fields (as numbers) into v; 0 at the end */
+static int csv_next(char **cursor, double *v, int ncolumns) {
+  char *p = *cursor;
+  if (!p || !*p) return 0;
+  char *end = strchr(p, '\n');
+  if (end) *end = '\0';
+  int k = 0;
+  while (k < ncolumns) {
+    char *stop;
+    v[k] = strtod(p, &stop);
+    if (stop == p) v[k] = NAN;
+    k++;
+    char *comma = strchr(p, ',');
+    if (!comma) break;
+    p = comma + 1;
+  }
+  for (; k < ncolumns; k++) v[k] = NAN;
+  *cursor = end ? end + 1 : NULL;
+  return 1;
+}
+
+void viewer_run_series_json(viewer_run *run, vbuf *out) {
+  csv_table t;
+  double v[64];
+  VSTR(out, "{\"blows\":[");
+  if (csv_open(run, "blows.csv", &t) == 0) {
+    int cb = csv_column(&t, "blow"), cd = csv_column(&t, "crater_depth"), cp = csv_column(&t, "peak_stress"),
+        cr = csv_column(&t, "br");
+    int first = 1;
+    for (char *cur = t.rows; cb >= 0 && cd >= 0 && csv_next(&cur, v, t.ncolumns);) {
+      vbuf_printf(out, "%s{\"blow\":", first ? "" : ",");
+      vbuf_number(out, v[cb]);
+      VSTR(out, ",\"crater_depth\":");
+      vbuf_number(out, v[cd]);
+      VSTR(out, ",\"peak_stress\":");
+      vbuf_number(out, cp >= 0 ? v[cp] : NAN);
+      VSTR(out, ",\"br\":");
+      vbuf_number(out, cr >= 0 ? v[cr] : NAN);
+      VSTR(out, "}");
+      first = 0;
+    }
+  }
+  free(t.text);
+  VSTR(out, "],\"stress\":{\"t\":[");
+  vbuf tv = {0}, sv = {0};
+  if (csv_open(run, "timeseries.csv", &t) == 0) {
+    int ct = csv_column(&t, "t"), cs = csv_column(&t, "hammer_stress");
+    CRATER_ARRAY(double) ts = {0};
+    CRATER_ARRAY(double) ss = {0};
+    for (char *cur = t.rows; ct >= 0 && cs >= 0 && csv_next(&cur, v, t.ncolumns);) {
+      crater_array_push(ts, v[ct]);
+      crater_array_push(ss, v[cs]);
+    }
+    /* too many points for a plot: keep each bucket's first point and its peak, so the
+     * impacts' spikes survive */
+    size_t n = ts.count, buckets = n > SERIES_MAX_POINTS ? SERIES_MAX_POINTS / 2 : n;
+    for (size_t b = 0; b < buckets; b++) {
+      size_t lo = b * n / buckets, hi = (b + 1) * n / buckets;
+      size_t peak = lo;
+      for (size_t i = lo; i < hi; i++)
+        if (ss.data[i] > ss.data[peak]) peak = i;
+      size_t pick[2] = {lo, peak};
+      for (int k = 0; k < (peak != lo ? 2 : 1); k++) {
+        if (tv.len) VSTR(&tv, ","), VSTR(&sv, ",");
+        vbuf_number(&tv, ts.data[pick[k]]);
+        vbuf_number(&sv, ss.data[pick[k]]);
+      }
+    }
+    crater_array_free(ts);
+    crater_array_free(ss);
+  }
+  free(t.text);
+  if (tv.len) vbuf_append(out, tv.data, tv.len);
+  VSTR(out, "],\"v\":[");
+  if (sv.len) vbuf_append(out, sv.data, sv.len);
+  VSTR(out, "]}}");
+  vbuf_free(&tv);
+  vbuf_free(&sv);
+}
+
+/* ---- snapshots ---- */
+viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_error *err) {
+  int64_t steps = viewer_run_refresh(run);
+  if (index < 0 || index >= steps)
+    return crater_fail(err, 2, "no step %lld (the run has %lld)", (long long)index, (long long)steps), NULL;
+  char path[4300];
+  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", run->dir, (long long)index);
+  struct stat st;
+  if (stat(path, &st) != 0 || !S_ISREG(st.st_mode))
+    return crater_fail(err, 1, "step %lld: snapshot file missing", (long long)index), NULL;
+  pthread_mutex_lock(&run->load_lock);
+  pthread_mutex_lock(&run->lock);
+  for (int k = 0; k < VIEWER_SNAPSHOT_CACHE; k++) {
+    viewer_snapshot *c = run->cache[k];
+    if (c && c->index == index && c->mtime == st.st_mtime && c->mtime_ns == st.st_mtim.tv_nsec &&
+        c->size == st.st_size) {
+      c->refs++;
+      c->last_use = ++run->clock;
+      pthread_mutex_unlock(&run->lock);
+      pthread_mutex_unlock(&run->load_lock);
+      return c;
+    }
+  }
+  pthread_mutex_unlock(&run->lock);
+  viewer_snapshot *s = crater_calloc(1, sizeof *s);
+  crater_error load_err = {0};
+  if (crater_vtp_read(path, &s->snap, &load_err) != 0) {
+    pthread_mutex_unlock(&run->load_lock);
+    free(s);
+    crater_fail(err, 1, "step %lld: cannot read its snapshot: %s", (long long)index, load_err.msg);
+    return NULL;
+  }
+  s->index = index;
+  s->mtime = st.st_mtime;
+  s->mtime_ns = st.st_mtim.tv_nsec;
+  s->size = st.st_size;
+  s->refs = 2; /* the cache's and the caller's */
+  pthread_mutex_lock(&run->lock);
+  s->last_use = ++run->clock;
+  int slot = 0;
+  for (int k = 0; k < VIEWER_SNAPSHOT_CACHE; k++) {
+    if (!run->cache[k]) {
+      slot = k;
+      break;
+    }
+    if (run->cache[k]->last_use < run->cache[slot]->last_use) slot = k;
+  }
+  if (run->cache[slot]) snapshot_unref(run->cache[slot]);
+  run->cache[slot] = s;
+  pthread_mutex_unlock(&run->lock);
+  pthread_mutex_unlock(&run->load_lock);
+  return s;
+}
+
+void viewer_snapshot_release(viewer_run *run, viewer_snapshot *s) {
+  if (!s) return;
+  pthread_mutex_lock(&run->lock);
+  snapshot_unref(s);
+  pthread_mutex_unlock(&run->lock);
+}
