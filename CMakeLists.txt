@@ -33,6 +33,8 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(EGL IMPORTED_TARGET egl)
 # crater view's HTTP server (package libmicrohttpd-dev)
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
+# plots of `crater study` (packages libplplot-dev and plplot-driver-cairo)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 
 # Where the shaders are found: the source tree for a build-tree binary, and the installed
 # data directory for an installed one (src/render looks at both, plus $CRATER_SHADER_DIR).

@@ -22,6 +22,9 @@ crater_module(sim)
 target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene crater_util)
 target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_VERSION}")
 
+crater_module(study)
+target_link_libraries(crater_study PUBLIC crater_sim crater_scene crater_util PkgConfig::PLPLOT m)
+
 include(render/render.cmake OPTIONAL)
 if(TARGET crater_render)
   include(view/view.cmake)
@@ -29,7 +32,7 @@ endif()
 
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
 add_executable(crater ${app_sources})
-target_link_libraries(crater PRIVATE crater_sim crater_engine crater_media crater_scene crater_util)
+target_link_libraries(crater PRIVATE crater_study crater_sim crater_engine crater_media crater_scene crater_util)
 if(TARGET crater_render)
   target_link_libraries(crater PRIVATE crater_render)
   target_compile_definitions(crater PRIVATE CRATER_HAVE_RENDER=1)

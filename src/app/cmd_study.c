@@ -1,10 +1,146 @@
+/* crater study: every combination of the varied keys from one settled bed (SPEC §3). The
+ * work is in src/study; this file is the command line. */
+#define _POSIX_C_SOURCE 200809L
+#include <limits.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
+#include "scene/scene.h"
+#include "study/study.h"
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "usage: crater study SCENE --vary KEY=V1,V2,... [--vary ...] [-j N] [-o DIR] [--set KEY=VALUE]...\n"
+          "                    [--threads N] [--no-render] [--force] [--replot] [--quiet]\n\n"
+          "Runs every combination of the varied keys, each in its own run directory below DIR, all from\n"
+          "one settled bed (settled first, in DIR/beds), N runs at a time, then gathers DIR/study.csv\n"
+          "(every run's blows.csv, the varied keys as leading columns), DIR/br_fit.csv, the figures in\n"
+          "DIR/plots (PNG and SVG) and DIR/report.html.\n\n"
+          "Run the same command again to go on after an interruption: finished runs (summary.json) are\n"
+          "skipped, interrupted ones resume from their checkpoint.\n\n"
+          "  --vary K=V,...  a scene key and its values; several --vary make a grid\n"
+          "                  (e.g. --vary tamping.drop_height=2,4,6,8,10 --vary breakage.enabled=true,false)\n"
+          "  -j N            runs at a time (default 1)\n"
+          "  -o DIR          study folder (default out/NAME-study)\n"
+          "  --set K=V       override a scene key in every run\n"
+          "  --threads N     OpenMP threads per run (default: cores / N, at least 1)\n"
+          "  --no-render     no frames and no movies\n"
+          "  --force         replace another study (or this one's results) in DIR\n"
+          "  --replot        redraw study.csv, plots and report.html even when nothing ran\n"
+          "  --quiet         no progress\n\n"
+          "Each run's output goes to DIR/logs/RUN.log. The published grid (SPEC §9):\n"
+          "  crater study scenes/paper-study.yaml --vary tamping.drop_height=2,4,6,8,10 \\\n"
+          "               --vary breakage.enabled=true,false -j 2\n\n"
+          "exit status: 0 success, 1 runtime failure (a run failed or was interrupted), 2 bad input or usage\n");
+}
 
 int cmd_study(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
-  fprintf(stderr, "crater study: not implemented yet\n");
-  return 1;
+  const char *scene_path = NULL, *out_dir = NULL;
+  const char *sets[256];
+  crater_study_axis axes[CRATER_STUDY_MAX_AXES];
+  int nsets = 0, naxes = 0, quiet = 0, no_render = 0, force = 0, replot = 0;
+  int64_t jobs = 1, threads = 0;
+  crater_error err = {0};
+  int status = 2;
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i], *v, *assignment;
+    int r = crater_scene_arg_set(argc, argv, &i, &assignment, &err);
+    if (r < 0) {
+      fprintf(stderr, "crater study: %s\n", err.msg);
+      goto out;
+    }
+    if (r > 0) {
+      if (nsets == 256) {
+        fprintf(stderr, "crater study: too many --set\n");
+        goto out;
+      }
+      sets[nsets++] = assignment;
+      continue;
+    }
+    if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+      usage(stdout);
+      status = 0;
+      goto out;
+    }
+    if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--no-render")) no_render = 1;
+    else if (!strcmp(a, "--force")) force = 1;
+    else if (!strcmp(a, "--replot")) replot = 1;
+    else if (!strncmp(a, "--vary=", 7) || !strcmp(a, "--vary")) {
+      if (a[6] == '=') v = a + 7;
+      else if (!(v = cli_value("study", argc, argv, &i))) goto out;
+      if (naxes == CRATER_STUDY_MAX_AXES) {
+        fprintf(stderr, "crater study: at most %d --vary\n", CRATER_STUDY_MAX_AXES);
+        goto out;
+      }
+      if (crater_study_axis_parse(&axes[naxes], v, &err)) {
+        fprintf(stderr, "crater study: %s\n", err.msg);
+        goto out;
+      }
+      naxes++;
+    } else if (!strcmp(a, "-o") || !strcmp(a, "-j") || !strcmp(a, "--jobs") || !strcmp(a, "--threads")) {
+      if (!(v = cli_value("study", argc, argv, &i))) goto out;
+      if (!strcmp(a, "-o")) out_dir = v;
+      else if (!strcmp(a, "--threads")) {
+        if (cli_int("study", a, v, 0, 4096, &threads)) goto out;
+      } else if (cli_int("study", a, v, 1, 1024, &jobs)) {
+        goto out;
+      }
+    } else if (a[0] == '-' && a[1]) {
+      fprintf(stderr, "crater study: unknown option '%s' (crater study --help)\n", a);
+      goto out;
+    } else if (!scene_path) {
+      scene_path = a;
+    } else {
+      fprintf(stderr, "crater study: one scene at a time ('%s' and '%s')\n", scene_path, a);
+      goto out;
+    }
+  }
+  if (!scene_path) {
+    fprintf(stderr, "crater study: which scene? (crater study --help)\n");
+    goto out;
+  }
+  if (!naxes) {
+    fprintf(stderr, "crater study: nothing to vary: give at least one --vary KEY=V1,V2,... (crater study --help)\n");
+    goto out;
+  }
+  /* the runs are children running this very executable */
+  char exe[PATH_MAX];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n > 0) exe[n] = 0;
+  else snprintf(exe, sizeof exe, "%s", argv[-1] ? argv[-1] : "crater");
+  char command_line[8192];
+  size_t len = (size_t)snprintf(command_line, sizeof command_line, "crater");
+  for (int i = 0; i < argc && len < sizeof command_line; i++)
+    len += (size_t)snprintf(command_line + len, sizeof command_line - len, " %s", argv[i]);
+
+  crater_study_options opt;
+  memset(&opt, 0, sizeof opt);
+  opt.scene_path = scene_path;
+  opt.nsets = nsets;
+  opt.sets = sets;
+  opt.naxes = naxes;
+  opt.axes = axes;
+  opt.out_dir = out_dir;
+  opt.jobs = (int)jobs;
+  opt.threads = (int)threads;
+  opt.no_render = no_render;
+  opt.force = force;
+  opt.quiet = quiet;
+  opt.replot = replot;
+  opt.exe = exe;
+  opt.command_line = command_line;
+  if (crater_study_run(&opt, &err)) {
+    fprintf(stderr, "crater study: %s\n", err.msg);
+    status = err.code == 2 ? 2 : 1;
+  } else {
+    status = 0;
+  }
+out:
+  for (int k = 0; k < naxes; k++) crater_study_axis_free(&axes[k]);
+  return status;
 }

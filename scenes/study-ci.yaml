@@ -1,0 +1,24 @@
+# The reduced study of the CI test (tests/study.cmake): the tiny bed, 2 blows, short blows.
+#   crater study scenes/study-ci.yaml --vary tamping.drop_height=1,2 \
+#                --vary breakage.enabled=true,false -j 2 --no-render
+name: study-ci
+container:
+  diameter: 1.2
+  height: 1.5
+particles:
+  count: 800
+settle:
+  max_time: 1.0
+tamping:
+  drop_height: 2.0
+  blows: 2
+  max_blow_time: 0.2
+breakage:
+  enabled: true
+output:
+  every: 0.01
+  snapshot_every: 0.05
+  snapshots: false
+render:
+  width: 320
+  height: 180

@@ -1,0 +1,578 @@
+/* PLplot figures (see plots.h). PLplot starts with white-on-black colour map 0 (axes in
+ * red): every figure sets the background and the whole map first. Lines that are not
+ * finite are split into segments, because a NaN handed to plline draws garbage. */
+#define _POSIX_C_SOURCE 200809L
+#include "study/plots.h"
+
+#include <errno.h>
+#include <math.h>
+#include <plplot.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "scene/scene.h"
+
+/* colour map 0: 0 page, 1 axes and text, 2 grid, then the line colours (Okabe-Ito, which
+ * colour-blind readers can tell apart; the yellow is darkened to read on white) */
+static const int PALETTE[][3] = {
+    {255, 255, 255}, {25, 25, 25},   {215, 215, 215}, {0, 114, 178},  {213, 94, 0},  {0, 158, 115},
+    {204, 121, 167}, {86, 180, 233}, {230, 159, 0},   {120, 120, 120}, {180, 150, 0}};
+enum { COLOR_PAGE = 0, COLOR_INK = 1, COLOR_GRID = 2, COLOR_FIRST_LINE = 3 };
+
+void crater_plot_panel_init(crater_plot_panel *p) {
+  memset(p, 0, sizeof *p);
+  p->xmin = p->xmax = p->ymin = p->ymax = NAN;
+  p->legend = 1;
+}
+
+static int line_color(int color) {
+  int k = color % CRATER_PLOT_COLORS;
+  if (k < 0) k += CRATER_PLOT_COLORS;
+  return COLOR_FIRST_LINE + k;
+}
+
+static double plot_x(const crater_plot_panel *p, double x) {
+  if (!p->log_x) return x;
+  return x > 0 ? log10(x) : NAN;
+}
+
+/* The data range of a panel, widened where it is empty or flat. */
+static void panel_range(const crater_plot_panel *p, double *x0, double *x1, double *y0, double *y1) {
+  double xl = INFINITY, xh = -INFINITY, yl = INFINITY, yh = -INFINITY;
+  for (int l = 0; l < p->nlines; l++) {
+    const crater_plot_line *ln = &p->lines[l];
+    for (int k = 0; k < ln->n; k++) {
+      double x = plot_x(p, ln->x[k]), y = ln->y[k];
+      if (!isfinite(x) || !isfinite(y)) continue;
+      if (x < xl) xl = x;
+      if (x > xh) xh = x;
+      if (y < yl) yl = y;
+      if (y > yh) yh = y;
+    }
+  }
+  if (isfinite(p->xmin)) xl = plot_x(p, p->xmin);
+  if (isfinite(p->xmax)) xh = plot_x(p, p->xmax);
+  if (isfinite(p->ymin)) yl = p->ymin;
+  if (isfinite(p->ymax)) yh = p->ymax;
+  if (!isfinite(xl) || !isfinite(xh)) xl = 0, xh = 1;
+  if (!isfinite(yl) || !isfinite(yh)) yl = 0, yh = 1;
+  if (xh - xl <= 1e-12 * fmax(fabs(xl), fabs(xh))) {
+    double w = xl != 0 ? 0.1 * fabs(xl) : 1;
+    xl -= w, xh += w;
+  }
+  if (yh - yl <= 1e-12 * fmax(fabs(yl), fabs(yh))) {
+    /* a flat line (Br = 0 everywhere): show it on a small axis rather than fail */
+    double w = yl != 0 ? 0.1 * fabs(yl) : 1;
+    if (isfinite(p->ymin)) yh = yl + 2 * w;
+    else yl -= w, yh += w;
+  }
+  /* a margin above and below the data, unless the caller fixed the bound */
+  double my = 0.05 * (yh - yl);
+  if (!isfinite(p->ymin)) yl -= my;
+  if (!isfinite(p->ymax)) yh += my;
+  *x0 = xl, *x1 = xh, *y0 = yl, *y1 = yh;
+}
+
+static void draw_line(const crater_plot_panel *p, const crater_plot_line *ln) {
+  if (ln->n <= 0) return;
+  double *xs = crater_alloc((size_t)ln->n * sizeof(double)), *ys = crater_alloc((size_t)ln->n * sizeof(double));
+  plcol0(line_color(ln->color));
+  plwidth(2.0);
+  pllsty(ln->dashed ? 3 : 1);
+  int m = 0;
+  for (int k = 0; k <= ln->n; k++) {
+    double x = k < ln->n ? plot_x(p, ln->x[k]) : NAN, y = k < ln->n ? ln->y[k] : NAN;
+    if (isfinite(x) && isfinite(y)) {
+      xs[m] = x, ys[m] = y, m++;
+      continue;
+    }
+    if (m > 1 && !ln->no_line) plline(m, xs, ys);
+    if (m > 0 && (ln->markers || ln->no_line || m == 1)) {
+      pllsty(1);
+      plssym(0, 1.0);
+      plpoin(m, xs, ys, ln->dashed ? 4 : 17);
+      pllsty(ln->dashed ? 3 : 1);
+    }
+    m = 0;
+  }
+  pllsty(1);
+  free(xs);
+  free(ys);
+}
+
+static void draw_legend(const crater_plot_panel *p) {
+  int n = 0;
+  for (int l = 0; l < p->nlines; l++) n += p->lines[l].label && p->lines[l].label[0];
+  if (!n || !p->legend) return;
+  PLINT *opt = crater_calloc((size_t)n, sizeof(PLINT)), *colors = crater_calloc((size_t)n, sizeof(PLINT));
+  PLINT *styles = crater_calloc((size_t)n, sizeof(PLINT)), *symbol_numbers = crater_calloc((size_t)n, sizeof(PLINT));
+  PLINT *text_colors = crater_calloc((size_t)n, sizeof(PLINT));
+  PLFLT *widths = crater_calloc((size_t)n, sizeof(PLFLT)), *symbol_scales = crater_calloc((size_t)n, sizeof(PLFLT));
+  const char **text = crater_calloc((size_t)n, sizeof(char *)), **symbols = crater_calloc((size_t)n, sizeof(char *));
+  int k = 0;
+  for (int l = 0; l < p->nlines; l++) {
+    const crater_plot_line *ln = &p->lines[l];
+    if (!ln->label || !ln->label[0]) continue;
+    opt[k] = (ln->no_line ? 0 : PL_LEGEND_LINE) | (ln->markers || ln->no_line ? PL_LEGEND_SYMBOL : 0);
+    colors[k] = line_color(ln->color);
+    text_colors[k] = COLOR_INK;
+    styles[k] = ln->dashed ? 3 : 1;
+    widths[k] = 2.0;
+    symbol_numbers[k] = 1;
+    symbol_scales[k] = 1.0;
+    symbols[k] = ln->dashed ? "#(225)" : "#(228)";
+    text[k] = ln->label;
+    k++;
+  }
+  static const PLINT where[] = {0, PL_POSITION_TOP | PL_POSITION_RIGHT, PL_POSITION_TOP | PL_POSITION_LEFT,
+                                PL_POSITION_BOTTOM | PL_POSITION_RIGHT, PL_POSITION_BOTTOM | PL_POSITION_LEFT};
+  PLFLT lw, lh;
+  pllsty(1);
+  plwidth(1.0);
+  pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, where[p->legend > 4 ? 1 : p->legend] | PL_POSITION_INSIDE,
+           0.02, 0.02, 0.08, COLOR_PAGE, COLOR_INK, 1, 0, 0, n, opt, 1.0, 0.8, 1.8, 0.0, text_colors,
+           (const char *const *)text, NULL, NULL, NULL, NULL, colors, styles, widths, colors, symbol_scales,
+           symbol_numbers, (const char *const *)symbols);
+  free(opt), free(colors), free(styles), free(symbol_numbers), free(text_colors);
+  free(widths), free(symbol_scales), free(text), free(symbols);
+}
+
+static void draw_panel(const crater_plot_panel *p) {
+  pladv(0);
+  plvpor(0.13, 0.95, 0.14, 0.9);
+  double x0, x1, y0, y1;
+  panel_range(p, &x0, &x1, &y0, &y1);
+  plwind(x0, x1, y0, y1);
+  const char *xopt = p->log_x ? "bclnst" : "bcnst";
+  /* a light grid under the data, the dark frame and ticks over it */
+  plcol0(COLOR_GRID);
+  plwidth(0.5);
+  pllsty(1);
+  plbox(p->log_x ? "gl" : "g", 0, 0, "g", 0, 0);
+  for (int l = 0; l < p->nlines; l++) draw_line(p, &p->lines[l]);
+  plcol0(COLOR_INK);
+  plwidth(1.0);
+  pllsty(1);
+  plbox(xopt, 0, 0, "bcnstv", 0, 0);
+  pllab(p->xlabel ? p->xlabel : "", p->ylabel ? p->ylabel : "", p->title ? p->title : "");
+  if (p->note && p->note[0]) plmtex("t", -2.0, 0.5, 0.5, p->note);
+  draw_legend(p);
+}
+
+static int draw_figure(const crater_plot_figure *fig, const char *device, const char *path, crater_error *err) {
+  /* PLplot exits the process when it cannot open its file: find out first */
+  FILE *probe = fopen(path, "wb");
+  if (!probe) return crater_fail(err, 1, "%s: cannot write: %s", path, strerror(errno));
+  fclose(probe);
+  int ncols = fig->ncols > 0 ? fig->ncols : 1;
+  int nrows = (fig->npanels + ncols - 1) / ncols;
+  if (nrows < 1) nrows = 1;
+  plsdev(device);
+  plsfnam(path);
+  plspage(0, 0, fig->width > 0 ? fig->width : 1000, fig->height > 0 ? fig->height : 700, 0, 0);
+  plscolbg(PALETTE[0][0], PALETTE[0][1], PALETTE[0][2]);
+  int ncolors = (int)(sizeof PALETTE / sizeof PALETTE[0]);
+  plscmap0n(16);
+  for (int k = 0; k < ncolors; k++) plscol0(k, PALETTE[k][0], PALETTE[k][1], PALETTE[k][2]);
+  plssub(ncols, nrows);
+  plinit();
+  plfontld(1);
+  plschr(0, nrows > 1 || ncols > 1 ? 1.1 : 1.0);
+  for (int k = 0; k < fig->npanels; k++) draw_panel(&fig->panels[k]);
+  if (fig->npanels == 0) pladv(0);
+  plend();
+  return 0;
+}
+
+int crater_plot_write(const crater_plot_figure *fig, const char *stem, crater_error *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s.png", stem);
+  if (draw_figure(fig, "pngcairo", path, err)) return -1;
+  snprintf(path, sizeof path, "%s.svg", stem);
+  return draw_figure(fig, "svg", path, err);
+}
+
+/* ---------------------------------------------------------------- the paper's figures */
+
+static int column(const crater_table *t, const char *name) { return t ? crater_table_column(t, name) : -1; }
+
+void crater_br_fit_blows(const crater_table *blows, crater_br_fit *fit) {
+  memset(fit, 0, sizeof *fit);
+  fit->r2 = NAN;
+  int cb = column(blows, "blow"), cr = column(blows, "br");
+  if (cb < 0 || cr < 0) return;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (int64_t r = 0; r < blows->nrows; r++) {
+    double N = crater_table_at(blows, r, cb), br = crater_table_at(blows, r, cr);
+    if (!(N >= 1) || !isfinite(br)) continue;
+    double x = log(N);
+    sx += x, sy += br, sxx += x * x, sxy += x * br;
+    n++;
+    fit->br_last = br;
+  }
+  fit->n = n;
+  if (!n) return;
+  double mx = sx / n, my = sy / n, vxx = sxx / n - mx * mx, vxy = sxy / n - mx * my;
+  fit->a = my;
+  double ss_tot = 0, ss_res = 0;
+  int flat = 1;
+  for (int64_t r = 0; r < blows->nrows; r++) {
+    double N = crater_table_at(blows, r, cb), br = crater_table_at(blows, r, cr);
+    if (!(N >= 1) || !isfinite(br)) continue;
+    if (br != crater_table_at(blows, 0, cr)) flat = 0;
+  }
+  if (flat || n < 2 || vxx <= 0) {
+    fit->constant = flat;
+    return;
+  }
+  fit->b = vxy / vxx;
+  fit->a = my - fit->b * mx;
+  for (int64_t r = 0; r < blows->nrows; r++) {
+    double N = crater_table_at(blows, r, cb), br = crater_table_at(blows, r, cr);
+    if (!(N >= 1) || !isfinite(br)) continue;
+    double e = br - (fit->a + fit->b * log(N));
+    ss_res += e * e;
+    ss_tot += (br - my) * (br - my);
+  }
+  fit->r2 = ss_tot > 0 ? 1.0 - ss_res / ss_tot : NAN;
+}
+
+void crater_br_fit_csv_header(FILE *fp) { fputs("run,a,b,r2,blows,br_last,note\n", fp); }
+
+static void csv_text(FILE *fp, const char *s) {
+  if (!strpbrk(s, ",\"\n")) {
+    fputs(s, fp);
+    return;
+  }
+  fputc('"', fp);
+  for (; *s; s++) {
+    if (*s == '"') fputc('"', fp);
+    fputc(*s, fp);
+  }
+  fputc('"', fp);
+}
+
+void crater_br_fit_csv_row(FILE *fp, const char *label, const crater_br_fit *fit) {
+  char a[32], b[32], r2[32], last[32];
+  csv_text(fp, label);
+  const char *note = fit->n == 0 ? "no blows" : fit->constant ? "Br constant: no breakage measured" : fit->n < 3 ? "fewer than 3 blows" : "";
+  fprintf(fp, ",%s,%s,%s,%d,%s,%s\n", crater_fmt_double(a, fit->a), crater_fmt_double(b, fit->b),
+          isfinite(fit->r2) ? crater_fmt_double(r2, fit->r2) : "nan", fit->n, crater_fmt_double(last, fit->br_last), note);
+}
+
+/* Lines of one run: the rows of `table` selected by blow (0: every row), x and y columns. */
+typedef struct run_lines {
+  CRATER_ARRAY(crater_plot_line) lines;
+  CRATER_ARRAY(double *) buffers;
+} run_lines;
+
+static double *keep(run_lines *rl, double *buffer) {
+  crater_array_push(rl->buffers, buffer);
+  return buffer;
+}
+
+static void run_lines_free(run_lines *rl) {
+  for (size_t k = 0; k < rl->buffers.count; k++) free(rl->buffers.data[k]);
+  crater_array_free(rl->buffers);
+  crater_array_free(rl->lines);
+}
+
+static crater_plot_line run_line(const crater_plot_run *run) {
+  crater_plot_line ln;
+  memset(&ln, 0, sizeof ln);
+  ln.label = run->label;
+  ln.color = run->color;
+  ln.dashed = !run->breakage;
+  return ln;
+}
+
+int crater_plot_hammer_displacement(const crater_plot_run *runs, int n, const char *title, const char *stem,
+                                    crater_error *err) {
+  run_lines rl = {0};
+  for (int k = 0; k < n; k++) {
+    const crater_table *t = runs[k].series;
+    int ct = column(t, "t"), cd = column(t, "crater_depth"), cb = column(t, "blow");
+    if (ct < 0 || cd < 0) continue;
+    double *x = keep(&rl, crater_alloc((size_t)(t->nrows + 1) * sizeof(double)));
+    double *y = keep(&rl, crater_alloc((size_t)(t->nrows + 1) * sizeof(double)));
+    int m = 0;
+    for (int64_t r = 0; r < t->nrows; r++) {
+      if (cb >= 0 && crater_table_at(t, r, cb) < 1) continue;
+      x[m] = crater_table_at(t, r, ct);
+      y[m] = -crater_table_at(t, r, cd); /* downward, as in the paper's Fig 5 */
+      m++;
+    }
+    crater_plot_line ln = run_line(&runs[k]);
+    ln.n = m, ln.x = x, ln.y = y;
+    crater_array_push(rl.lines, ln);
+  }
+  crater_plot_panel p;
+  crater_plot_panel_init(&p);
+  p.title = title;
+  p.xlabel = "Time t (s)";
+  p.ylabel = "Hammer displacement (m)";
+  p.xmin = 0;
+  p.legend = 4;
+  p.nlines = (int)rl.lines.count;
+  p.lines = rl.lines.data;
+  if (!p.nlines) p.note = "no time series";
+  crater_plot_figure fig = {1000, 650, 1, 1, &p};
+  int rc = crater_plot_write(&fig, stem, err);
+  run_lines_free(&rl);
+  return rc;
+}
+
+static int max_blow(const crater_plot_run *runs, int n) {
+  int blows = 0;
+  for (int k = 0; k < n; k++) {
+    const crater_table *t = runs[k].blows;
+    int cb = column(t, "blow");
+    for (int64_t r = 0; cb >= 0 && r < t->nrows; r++)
+      if (crater_table_at(t, r, cb) > blows) blows = (int)crater_table_at(t, r, cb);
+  }
+  return blows;
+}
+
+int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *title, const char *stem,
+                              crater_error *err) {
+  int blows = max_blow(runs, n);
+  if (blows < 1) blows = 1;
+  run_lines *per_blow = crater_calloc((size_t)blows, sizeof(run_lines));
+  crater_plot_panel *panels = crater_calloc((size_t)blows, sizeof(crater_plot_panel));
+  char(*titles)[256] = crater_calloc((size_t)blows, 256);
+  for (int b = 1; b <= blows; b++) {
+    run_lines *rl = &per_blow[b - 1];
+    double peak = 0, t_last = 0;
+    for (int k = 0; k < n; k++) {
+      const crater_table *t = runs[k].series;
+      int ct = column(t, "t"), cs = column(t, "hammer_stress"), cb = column(t, "blow");
+      if (ct < 0 || cs < 0 || cb < 0) continue;
+      double *x = keep(rl, crater_alloc((size_t)(t->nrows + 1) * sizeof(double)));
+      double *y = keep(rl, crater_alloc((size_t)(t->nrows + 1) * sizeof(double)));
+      int m = 0;
+      double t0 = NAN;
+      for (int64_t r = 0; r < t->nrows; r++) {
+        if (crater_table_at(t, r, cb) != b) continue;
+        double tr = crater_table_at(t, r, ct), s = crater_table_at(t, r, cs);
+        if (!isfinite(t0)) t0 = tr;
+        x[m] = 1e3 * (tr - t0);
+        y[m] = 1e-6 * s;
+        if (isfinite(y[m]) && y[m] > peak) peak = y[m];
+        m++;
+      }
+      crater_plot_line ln = run_line(&runs[k]);
+      ln.n = m, ln.x = x, ln.y = y;
+      if (b > 1) ln.label = NULL; /* one legend, in the first panel */
+      crater_array_push(rl->lines, ln);
+    }
+    /* zoom on the impact: up to where the stress has fallen for good below 3 % of the peak */
+    for (size_t l = 0; l < rl->lines.count; l++) {
+      const crater_plot_line *ln = &rl->lines.data[l];
+      for (int k = 0; k < ln->n; k++)
+        if (ln->y[k] > 0.03 * peak && ln->x[k] > t_last) t_last = ln->x[k];
+    }
+    crater_plot_panel *p = &panels[b - 1];
+    crater_plot_panel_init(p);
+    snprintf(titles[b - 1], 256, "%s%sblow %d", title ? title : "", title && title[0] ? ": " : "", b);
+    p->title = titles[b - 1];
+    p->xlabel = "Time since impact (ms)";
+    p->ylabel = "Impact stress (MPa)";
+    p->xmin = 0;
+    p->xmax = peak > 0 ? fmax(1.0, 1.4 * t_last) : NAN;
+    p->ymin = 0;
+    p->nlines = (int)rl->lines.count;
+    p->lines = rl->lines.data;
+    if (peak <= 0) p->note = "no contact force";
+  }
+  int ncols = blows <= 1 ? 1 : blows <= 4 ? 2 : blows <= 9 ? 3 : 5;
+  int nrows = (blows + ncols - 1) / ncols;
+  crater_plot_figure fig = {ncols == 1 ? 1000 : 380 * ncols, ncols == 1 ? 650 : 300 * nrows + 40, ncols, blows, panels};
+  int rc = crater_plot_write(&fig, stem, err);
+  for (int b = 0; b < blows; b++) run_lines_free(&per_blow[b]);
+  free(per_blow);
+  free(panels);
+  free(titles);
+  return rc;
+}
+
+int crater_plot_crater_depth(const crater_plot_run *runs, int n, const char *title, const char *stem,
+                             crater_error *err) {
+  run_lines rl = {0};
+  for (int k = 0; k < n; k++) {
+    double *x = crater_table_copy_column(runs[k].blows, "blow"), *y = crater_table_copy_column(runs[k].blows, "crater_depth");
+    if (!x || !y) {
+      free(x), free(y);
+      continue;
+    }
+    keep(&rl, x), keep(&rl, y);
+    crater_plot_line ln = run_line(&runs[k]);
+    ln.n = (int)runs[k].blows->nrows, ln.x = x, ln.y = y, ln.markers = 1;
+    crater_array_push(rl.lines, ln);
+  }
+  crater_plot_panel p;
+  crater_plot_panel_init(&p);
+  p.title = title;
+  p.xlabel = "Blow number N";
+  p.ylabel = "Crater depth (m)";
+  p.xmin = 0;
+  p.xmax = max_blow(runs, n) + 0.5;
+  p.ymin = 0;
+  p.legend = 2;
+  p.nlines = (int)rl.lines.count;
+  p.lines = rl.lines.data;
+  if (!p.nlines) p.note = "no finished blows";
+  crater_plot_figure fig = {1000, 650, 1, 1, &p};
+  int rc = crater_plot_write(&fig, stem, err);
+  run_lines_free(&rl);
+  return rc;
+}
+
+int crater_plot_psd(const crater_plot_run *run, const char *title, const char *stem, crater_error *err) {
+  const crater_table *t = run->psd;
+  int cb = column(t, "blow"), cd = column(t, "diameter"), cf = column(t, "fraction_passing");
+  if (cb < 0 || cd < 0 || cf < 0 || t->nrows == 0) return 1;
+  run_lines rl = {0};
+  CRATER_ARRAY(char *) labels = {0};
+  int64_t r = 0;
+  int curve = 0;
+  while (r < t->nrows) {
+    int b = (int)crater_table_at(t, r, cb);
+    double *x = keep(&rl, crater_alloc((size_t)t->nrows * sizeof(double)));
+    double *y = keep(&rl, crater_alloc((size_t)t->nrows * sizeof(double)));
+    int m = 0;
+    for (; r < t->nrows && crater_table_at(t, r, cb) == b; r++) {
+      x[m] = crater_table_at(t, r, cd);
+      y[m] = 100.0 * crater_table_at(t, r, cf);
+      m++;
+    }
+    char *label = crater_alloc(64);
+    if (b == 0) snprintf(label, 64, "initial");
+    else snprintf(label, 64, "after blow %d", b);
+    crater_array_push(labels, label);
+    crater_plot_line ln;
+    memset(&ln, 0, sizeof ln);
+    ln.label = label;
+    ln.color = curve++;
+    ln.n = m, ln.x = x, ln.y = y, ln.markers = m < 30;
+    crater_array_push(rl.lines, ln);
+  }
+  crater_plot_panel p;
+  crater_plot_panel_init(&p);
+  p.title = title;
+  p.xlabel = "Particle diameter d (m)";
+  p.ylabel = "Mass passing (%)";
+  p.log_x = 1;
+  p.ymin = 0;
+  p.ymax = 100;
+  p.legend = 2;
+  p.nlines = (int)rl.lines.count;
+  p.lines = rl.lines.data;
+  crater_plot_figure fig = {1000, 650, 1, 1, &p};
+  int rc = crater_plot_write(&fig, stem, err);
+  run_lines_free(&rl);
+  for (size_t k = 0; k < labels.count; k++) free(labels.data[k]);
+  crater_array_free(labels);
+  return rc;
+}
+
+int crater_plot_br(const crater_plot_run *runs, int n, const crater_br_fit *fits, const char *title,
+                   const char *stem, crater_error *err) {
+  run_lines rl = {0};
+  CRATER_ARRAY(char *) labels = {0};
+  int blows = max_blow(runs, n), measured = 0;
+  for (int k = 0; k < n; k++) {
+    double *x = crater_table_copy_column(runs[k].blows, "blow"), *y = crater_table_copy_column(runs[k].blows, "br");
+    if (!x || !y) {
+      free(x), free(y);
+      continue;
+    }
+    keep(&rl, x), keep(&rl, y);
+    crater_plot_line pts = run_line(&runs[k]);
+    pts.n = (int)runs[k].blows->nrows, pts.x = x, pts.y = y, pts.no_line = 1;
+    const crater_br_fit *f = &fits[k];
+    char *label = crater_alloc(512);
+    crater_array_push(labels, label);
+    if (f->n >= 2 && !f->constant) {
+      measured = 1;
+      snprintf(label, 512, "%s: %.3g %s %.3g ln N (R#u2#d = %.3f)", runs[k].label, f->a, f->b < 0 ? "-" : "+", fabs(f->b),
+               isfinite(f->r2) ? f->r2 : 0.0);
+      pts.label = label;
+      crater_array_push(rl.lines, pts);
+      /* the fitted curve, sampled finely */
+      int m = 60;
+      double *fx = keep(&rl, crater_alloc((size_t)m * sizeof(double))), *fy = keep(&rl, crater_alloc((size_t)m * sizeof(double)));
+      for (int j = 0; j < m; j++) {
+        fx[j] = 1.0 + (double)j * (fmax(blows, 2) - 1.0) / (m - 1);
+        fy[j] = f->a + f->b * log(fx[j]);
+      }
+      crater_plot_line fl = run_line(&runs[k]);
+      fl.label = NULL, fl.n = m, fl.x = fx, fl.y = fy;
+      crater_array_push(rl.lines, fl);
+    } else {
+      snprintf(label, 512, "%s: Br = %.3g (no fit)", runs[k].label, f->n ? f->br_last : 0.0);
+      pts.label = label;
+      crater_array_push(rl.lines, pts);
+    }
+  }
+  crater_plot_panel p;
+  crater_plot_panel_init(&p);
+  p.title = title;
+  p.xlabel = "Blow number N";
+  p.ylabel = "Relative breakage B#dr#u";
+  p.xmin = 0;
+  p.xmax = blows + 0.5;
+  p.ymin = 0;
+  p.legend = 2;
+  p.nlines = (int)rl.lines.count;
+  p.lines = rl.lines.data;
+  if (!measured) p.note = rl.lines.count ? "B#dr#u = 0 after every blow: no breakage measured" : "no finished blows";
+  crater_plot_figure fig = {1000, 650, 1, 1, &p};
+  int rc = crater_plot_write(&fig, stem, err);
+  run_lines_free(&rl);
+  for (size_t k = 0; k < labels.count; k++) free(labels.data[k]);
+  crater_array_free(labels);
+  return rc;
+}
+
+int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
+  crater_table series, blows, psd;
+  char path[4400];
+  snprintf(path, sizeof path, "%s/timeseries.csv", run_dir);
+  if (crater_table_read(&series, path, err)) return -1;
+  snprintf(path, sizeof path, "%s/blows.csv", run_dir);
+  if (crater_table_read(&blows, path, err)) return crater_table_free(&series), -1;
+  snprintf(path, sizeof path, "%s/psd.csv", run_dir);
+  if (crater_table_read(&psd, path, err)) return crater_table_free(&series), crater_table_free(&blows), -1;
+  /* solid lines for a run with breakage, dashed without, as in the study figures */
+  crater_scene scene;
+  crater_error scene_err = {0};
+  snprintf(path, sizeof path, "%s/scene.yaml", run_dir);
+  int breakage = crater_scene_load(&scene, path, &scene_err) == 0 ? scene.breakage_enabled : 1;
+  crater_plot_run run = {label, 0, breakage, &series, &blows, &psd};
+  crater_br_fit fit;
+  crater_br_fit_blows(&blows, &fit);
+  int rc = crater_mkdir_p(out_dir, err);
+  char stem[4400];
+#define STEM(name) (snprintf(stem, sizeof stem, "%s/%s", out_dir, name), stem)
+  if (!rc) rc = crater_plot_hammer_displacement(&run, 1, label, STEM("hammer_displacement"), err);
+  if (!rc) rc = crater_plot_impact_stress(&run, 1, label, STEM("impact_stress"), err);
+  if (!rc) rc = crater_plot_crater_depth(&run, 1, label, STEM("crater_depth"), err);
+  if (!rc && crater_plot_psd(&run, label, STEM("psd"), err) < 0) rc = -1;
+  if (!rc) rc = crater_plot_br(&run, 1, &fit, label, STEM("br"), err);
+#undef STEM
+  if (!rc) {
+    crater_afile af;
+    snprintf(path, sizeof path, "%s/br_fit.csv", out_dir);
+    rc = crater_afile_open(&af, path, err);
+    if (!rc) {
+      crater_br_fit_csv_header(af.fp);
+      crater_br_fit_csv_row(af.fp, label, &fit);
+      rc = crater_afile_commit(&af, err);
+    }
+  }
+  crater_table_free(&series);
+  crater_table_free(&blows);
+  crater_table_free(&psd);
+  return rc;
+}

@@ -1,0 +1,497 @@
+/* report.html: one page beside the study's files (images and movies are linked, not copied).
+ *
+ * The table of the paper's trends (SPEC §9) is worked out from the numbers of this study
+ * only, and says "not measurable" with the reason whenever the study cannot tell (one drop
+ * height, breakage never on, nothing broke, too few blows). */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "study/study_internal.h"
+
+const char *study_num(char buf[32], double x, int digits) {
+  if (!isfinite(x)) snprintf(buf, 32, "n/a");
+  else snprintf(buf, 32, "%.*g", digits, x);
+  return buf;
+}
+
+static void html_text(FILE *fp, const char *s) {
+  for (; *s; s++) {
+    if (*s == '<') fputs("&lt;", fp);
+    else if (*s == '>') fputs("&gt;", fp);
+    else if (*s == '&') fputs("&amp;", fp);
+    else if (*s == '"') fputs("&quot;", fp);
+    else fputc(*s, fp);
+  }
+}
+
+/* ---------------------------------------------------------------- numbers of a run */
+
+static double blow_value(const study_run *r, int row, const char *column) {
+  int c = crater_table_column(&r->blows_table, column);
+  if (c < 0 || row < 0 || row >= r->blows_table.nrows) return NAN;
+  return crater_table_at(&r->blows_table, row, c);
+}
+static int nblows(const study_run *r) { return r->loaded ? (int)r->blows_table.nrows : 0; }
+static double last_value(const study_run *r, const char *column) { return blow_value(r, nblows(r) - 1, column); }
+static double max_value(const study_run *r, const char *column) {
+  double m = NAN;
+  for (int k = 0; k < nblows(r); k++) {
+    double v = blow_value(r, k, column);
+    if (isfinite(v) && !(v <= m)) m = v;
+  }
+  return m;
+}
+static double sum_value(const study_run *r, const char *column) {
+  double s = 0;
+  for (int k = 0; k < nblows(r); k++) {
+    double v = blow_value(r, k, column);
+    if (isfinite(v)) s += v;
+  }
+  return s;
+}
+
+/* the varied values other than drop height and breakage, so runs can be compared in pairs */
+static int same_except(const study *st, const study_run *a, const study_run *b, int skip1, int skip2) {
+  for (int k = 0; k < st->naxes; k++)
+    if (k != skip1 && k != skip2 && strcmp(a->values[k], b->values[k])) return 0;
+  return 1;
+}
+
+typedef struct trend {
+  const char *claim;
+  char verdict[32];
+  char detail[2048];
+} trend;
+
+static void verdict(trend *t, int yes, int total) {
+  snprintf(t->verdict, sizeof t->verdict, "%s", total == 0 ? "not measurable" : yes == total ? "yes" : yes == 0 ? "no" : "partly");
+}
+
+static void append(char *out, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void append(char *out, size_t n, const char *fmt, ...) {
+  size_t len = strlen(out);
+  if (len + 1 >= n) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(out + len, n - len, fmt, ap);
+  va_end(ap);
+}
+
+/* crater depth grows with drop height: within each series that differs only in H */
+static void trend_depth_height(const study *st, trend *t) {
+  t->claim = "Crater depth grows with drop height";
+  if (st->height_axis < 0 || st->axes[st->height_axis].nvalues < 2) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "only one drop height in this study");
+    return;
+  }
+  int yes = 0, total = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *lead = &st->runs[i];
+    /* one series per combination of the other axes: start it at its first run */
+    int first = 1;
+    for (int j = 0; j < i; j++)
+      if (same_except(st, &st->runs[j], lead, st->height_axis, -1)) first = 0;
+    if (!first) continue;
+    const study_run *lo = NULL, *hi = NULL;
+    int monotone = 1, count = 0;
+    double prev_h = -INFINITY, prev_d = -INFINITY;
+    /* runs of the series in increasing H */
+    for (;;) {
+      const study_run *best = NULL;
+      for (int j = 0; j < st->nruns; j++) {
+        const study_run *r = &st->runs[j];
+        if (!r->loaded || !nblows(r) || !same_except(st, r, lead, st->height_axis, -1)) continue;
+        if (r->drop_height > prev_h && (!best || r->drop_height < best->drop_height)) best = r;
+      }
+      if (!best) break;
+      double d = last_value(best, "crater_depth");
+      if (count && !(d > prev_d)) monotone = 0;
+      prev_h = best->drop_height, prev_d = d;
+      if (!lo) lo = best;
+      hi = best;
+      count++;
+    }
+    if (count < 2) continue;
+    total++;
+    yes += monotone;
+    char a[32], b[32], c[32], e[32];
+    append(t->detail, sizeof t->detail, "%s%s: %s m at %s m, %s m at %s m after blow %d%s", t->detail[0] ? "; " : "",
+           lead->breakage ? "breakage on" : "breakage off", study_num(a, last_value(lo, "crater_depth"), 3),
+           study_num(b, lo->drop_height, 3), study_num(c, last_value(hi, "crater_depth"), 3),
+           study_num(e, hi->drop_height, 3), nblows(hi), monotone ? "" : " (not monotonic)");
+  }
+  verdict(t, yes, total);
+  if (!total) snprintf(t->detail, sizeof t->detail, "fewer than two finished runs per series");
+}
+
+static void trend_depth_blows(const study *st, trend *t, int increments) {
+  t->claim = increments ? "Crater increments shrink from blow to blow" : "Crater depth grows with the number of blows";
+  int yes = 0, total = 0;
+  const study_run *example = NULL;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    int n = nblows(r);
+    if (n < (increments ? 3 : 2)) continue;
+    total++;
+    int ok = 1;
+    for (int k = 1; k < n; k++) {
+      if (increments) ok &= blow_value(r, k, "crater_increment") <= blow_value(r, k - 1, "crater_increment");
+      else ok &= blow_value(r, k, "crater_depth") > blow_value(r, k - 1, "crater_depth");
+    }
+    if (increments && !ok) /* the overall trend: the last increment below the first */
+      ok = blow_value(r, n - 1, "crater_increment") < blow_value(r, 0, "crater_increment") ? 2 : 0;
+    yes += ok == 1;
+    if (!example || (r->drop_height > example->drop_height)) example = r;
+  }
+  verdict(t, yes, total);
+  if (!total) {
+    snprintf(t->detail, sizeof t->detail, "needs at least %d blows per run", increments ? 3 : 2);
+    return;
+  }
+  char a[32], b[32];
+  int n = nblows(example);
+  if (increments)
+    snprintf(t->detail, sizeof t->detail, "in %d of %d runs every increment is smaller than the one before; %s: %s m at blow 1, %s m at blow %d",
+             yes, total, example->pretty, study_num(a, blow_value(example, 0, "crater_increment"), 3),
+             study_num(b, blow_value(example, n - 1, "crater_increment"), 3), n);
+  else
+    snprintf(t->detail, sizeof t->detail, "in %d of %d runs; %s: %s m after blow 1, %s m after blow %d", yes, total,
+             example->pretty, study_num(a, blow_value(example, 0, "crater_depth"), 3),
+             study_num(b, blow_value(example, n - 1, "crater_depth"), 3), n);
+}
+
+static int any_broke(const study *st) {
+  for (int i = 0; i < st->nruns; i++)
+    if (st->runs[i].loaded && st->runs[i].breakage && (sum_value(&st->runs[i], "n_broken") > 0 || max_value(&st->runs[i], "br") > 0))
+      return 1;
+  return 0;
+}
+
+/* breakage vs none, in pairs that differ only in breakage.enabled */
+static void trend_breakage_pairs(const study *st, trend *t, int stress) {
+  t->claim = stress ? "Breakage raises the peak hammer stress" : "Breakage reduces the crater depth";
+  if (st->breakage_axis < 0) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "breakage.enabled is not varied: no runs to compare with and without breakage");
+    return;
+  }
+  if (!any_broke(st)) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "no particle broke in the breakage-on runs (n_broken = 0, Br = 0): the pairs are the same model");
+    return;
+  }
+  int yes = 0, total = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *on = &st->runs[i];
+    if (!on->loaded || !on->breakage || !nblows(on)) continue;
+    for (int j = 0; j < st->nruns; j++) {
+      const study_run *off = &st->runs[j];
+      if (!off->loaded || off->breakage || !nblows(off) || !same_except(st, on, off, st->breakage_axis, -1)) continue;
+      total++;
+      char a[32], b[32];
+      double von, voff;
+      if (stress) {
+        von = max_value(on, "peak_stress"), voff = max_value(off, "peak_stress");
+        yes += von > voff;
+        append(t->detail, sizeof t->detail, "%s%s: %s MPa with, %s MPa without", t->detail[0] ? "; " : "", on->group_pretty,
+               study_num(a, 1e-6 * von, 3), study_num(b, 1e-6 * voff, 3));
+      } else {
+        von = last_value(on, "crater_depth"), voff = last_value(off, "crater_depth");
+        yes += von < voff;
+        append(t->detail, sizeof t->detail, "%s%s: %s m with, %s m without", t->detail[0] ? "; " : "", on->group_pretty,
+               study_num(a, von, 3), study_num(b, voff, 3));
+      }
+    }
+  }
+  verdict(t, yes, total);
+  if (stress && total) append(t->detail, sizeof t->detail, " (largest peak over the blows)");
+  if (!stress && total) append(t->detail, sizeof t->detail, " (after the last blow)");
+  if (!total) snprintf(t->detail, sizeof t->detail, "no finished pair of runs with and without breakage");
+}
+
+static void trend_concentration(const study *st, trend *t) {
+  t->claim = "Breakage concentrates under the impact point";
+  verdict(t, 0, 0);
+  if (!any_broke(st))
+    snprintf(t->detail, sizeof t->detail, "not measurable: no particle broke%s",
+             st->breakage_axis < 0 && st->nruns && !st->runs[0].breakage ? " (breakage off)" : "");
+  else
+    snprintf(t->detail, sizeof t->detail,
+             "not measured by the study's tables (they hold Br in the measurement cylinder only); the snapshots' "
+             "generation field and the frames show where the fragments are");
+}
+
+static void trend_br_height(const study *st, trend *t) {
+  t->claim = "Br grows with drop height";
+  int on_runs = 0;
+  for (int i = 0; i < st->nruns; i++) on_runs += st->runs[i].loaded && st->runs[i].breakage;
+  if (!on_runs) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "breakage off in every run");
+    return;
+  }
+  if (!any_broke(st)) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "Br = 0 in every run: nothing broke");
+    return;
+  }
+  if (st->height_axis < 0 || st->axes[st->height_axis].nvalues < 2) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "only one drop height in this study");
+    return;
+  }
+  int yes = 0, total = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *lead = &st->runs[i];
+    if (!lead->breakage) continue;
+    int first = 1;
+    for (int j = 0; j < i; j++)
+      if (st->runs[j].breakage && same_except(st, &st->runs[j], lead, st->height_axis, -1)) first = 0;
+    if (!first) continue;
+    const study_run *lo = NULL, *hi = NULL;
+    int monotone = 1, count = 0;
+    double prev_h = -INFINITY, prev_br = -INFINITY;
+    for (;;) {
+      const study_run *best = NULL;
+      for (int j = 0; j < st->nruns; j++) {
+        const study_run *r = &st->runs[j];
+        if (!r->loaded || !r->breakage || !nblows(r) || !same_except(st, r, lead, st->height_axis, -1)) continue;
+        if (r->drop_height > prev_h && (!best || r->drop_height < best->drop_height)) best = r;
+      }
+      if (!best) break;
+      double br = last_value(best, "br");
+      if (count && !(br > prev_br)) monotone = 0;
+      prev_h = best->drop_height, prev_br = br;
+      if (!lo) lo = best;
+      hi = best;
+      count++;
+    }
+    if (count < 2) continue;
+    total++;
+    yes += monotone;
+    char a[32], b[32], c[32], d[32];
+    append(t->detail, sizeof t->detail, "%sBr = %s at %s m, %s at %s m after blow %d%s", t->detail[0] ? "; " : "",
+           study_num(a, last_value(lo, "br"), 3), study_num(b, lo->drop_height, 3), study_num(c, last_value(hi, "br"), 3),
+           study_num(d, hi->drop_height, 3), nblows(hi), monotone ? "" : " (not monotonic)");
+  }
+  verdict(t, yes, total);
+  if (!total) snprintf(t->detail, sizeof t->detail, "fewer than two finished breakage runs per series");
+}
+
+static void trend_br_log(const study *st, trend *t) {
+  t->claim = "Br grows roughly logarithmically with the number of blows";
+  if (!any_broke(st)) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "%s", st->nruns && st->breakage_axis < 0 && !st->runs[0].breakage ? "breakage off" : "Br = 0 in every run: nothing broke");
+    return;
+  }
+  int yes = 0, total = 0;
+  double r2_lo = INFINITY, r2_hi = -INFINITY;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    if (!r->loaded || !r->breakage || r->fit.constant || r->fit.n < 3 || !isfinite(r->fit.r2)) continue;
+    total++;
+    yes += r->fit.r2 >= 0.9 && r->fit.b > 0;
+    if (r->fit.r2 < r2_lo) r2_lo = r->fit.r2;
+    if (r->fit.r2 > r2_hi) r2_hi = r->fit.r2;
+  }
+  verdict(t, yes, total);
+  char a[32], b[32];
+  if (total)
+    snprintf(t->detail, sizeof t->detail, "Br = a + b ln N with b > 0 and R² ≥ 0.9 in %d of %d runs (R² from %s to %s; br_fit.csv)",
+             yes, total, study_num(a, r2_lo, 3), study_num(b, r2_hi, 3));
+  else
+    snprintf(t->detail, sizeof t->detail, "needs at least 3 blows with breakage to judge a fit");
+}
+
+/* ---------------------------------------------------------------- the page */
+
+static void figure(FILE *fp, const char *stem, const char *caption) {
+  fprintf(fp, "<figure><a href=\"%s.svg\"><img src=\"%s.png\" alt=\"", stem, stem);
+  html_text(fp, caption);
+  fprintf(fp, "\" loading=\"lazy\"></a><figcaption>");
+  html_text(fp, caption);
+  fprintf(fp, " (<a href=\"%s.svg\">SVG</a>)</figcaption></figure>\n", stem);
+}
+
+int study_write_report(const study *st, crater_error *err) {
+  char path[4400];
+  snprintf(path, sizeof path, "%s/report.html", st->dir);
+  crater_afile af;
+  if (crater_afile_open(&af, path, err)) return -1;
+  FILE *fp = af.fp;
+  char a[32], b[32], c[32], d[32];
+  fprintf(fp, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>crater study: ");
+  html_text(fp, st->name);
+  fprintf(fp, "</title>\n<style>\n"
+              "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222;background:#fff}\n"
+              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;text-align:left;vertical-align:top}\n"
+              "th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
+              "figure{display:inline-block;margin:.5em;max-width:100%%}figure img{max-width:100%%;border:1px solid #ddd}\n"
+              "img.frame{max-width:240px}pre{background:#f6f6f6;padding:1em;overflow:auto;max-height:30em}\n"
+              ".yes{color:#060;font-weight:bold}.no{color:#a00;font-weight:bold}.partly{color:#a60;font-weight:bold}.nm{color:#666}\n"
+              "</style></head><body>\n");
+  fprintf(fp, "<h1>crater study: ");
+  html_text(fp, st->name);
+  fprintf(fp, "</h1>\n<p>%d runs: every combination of ", st->nruns);
+  for (int k = 0; k < st->naxes; k++) {
+    fprintf(fp, "%s<code>", k ? (k == st->naxes - 1 ? " and " : ", ") : "");
+    html_text(fp, st->axes[k].key);
+    fprintf(fp, "</code> = ");
+    for (int v = 0; v < st->axes[k].nvalues; v++) {
+      fprintf(fp, "%s", v ? ", " : "");
+      html_text(fp, st->axes[k].values[v]);
+    }
+  }
+  fprintf(fp, ", all from one settled bed. Numbers: <a href=\"study.csv\">study.csv</a> (every blow of every run), "
+              "<a href=\"br_fit.csv\">br_fit.csv</a>; the scene: <a href=\"base.yaml\">base.yaml</a>.</p>\n");
+  if (st->opt->command_line) {
+    fprintf(fp, "<p>Made with: <code>");
+    html_text(fp, st->opt->command_line);
+    fprintf(fp, "</code></p>\n");
+  }
+
+  /* trends */
+  trend trends[8];
+  memset(trends, 0, sizeof trends);
+  trend_depth_height(st, &trends[0]);
+  trend_depth_blows(st, &trends[1], 0);
+  trend_depth_blows(st, &trends[2], 1);
+  trend_breakage_pairs(st, &trends[3], 0);
+  trend_breakage_pairs(st, &trends[4], 1);
+  trend_concentration(st, &trends[5]);
+  trend_br_height(st, &trends[6]);
+  trend_br_log(st, &trends[7]);
+  fprintf(fp, "<h2>The paper's trends (SPEC §9), from this study's numbers</h2>\n<table><tr><th>Trend</th><th>Reproduced?</th><th>Evidence</th></tr>\n");
+  for (int k = 0; k < 8; k++) {
+    const char *cls = !strcmp(trends[k].verdict, "yes") ? "yes" : !strcmp(trends[k].verdict, "no") ? "no" : !strcmp(trends[k].verdict, "partly") ? "partly" : "nm";
+    fprintf(fp, "<tr><td>%s</td><td class=\"%s\">%s</td><td>", trends[k].claim, cls, trends[k].verdict);
+    html_text(fp, trends[k].detail);
+    fprintf(fp, "</td></tr>\n");
+  }
+  fprintf(fp, "</table>\n");
+
+  /* figures */
+  fprintf(fp, "<h2>Figures</h2>\n");
+  figure(fp, "plots/hammer_displacement", "Hammer displacement vs time, all blows (paper Fig 5); dashed: breakage off");
+  figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off");
+  for (int g = 0;; g++) {
+    const study_run *first = NULL;
+    for (int i = 0; i < st->nruns && !first; i++)
+      if (st->runs[i].group == g) first = &st->runs[i];
+    if (!first) break;
+    int loaded = 0;
+    for (int i = 0; i < st->nruns; i++) loaded |= st->runs[i].group == g && st->runs[i].loaded;
+    if (!loaded) continue;
+    char stem[64], caption[700];
+    snprintf(stem, sizeof stem, "plots/impact_stress_%d", g);
+    snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Figs 6, 8)",
+             first->group_pretty);
+    figure(fp, stem, caption);
+  }
+  figure(fp, "plots/br", "Relative breakage Br vs blow number with fitted Br = a + b ln N (paper Fig 10)");
+  int psd_shown = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    if (!r->loaded || r->psd.nrows == 0) continue;
+    char stem[1200], caption[700];
+    snprintf(stem, sizeof stem, "plots/%s/psd", r->label);
+    snprintf(caption, sizeof caption, "PSD in the measurement region after each blow, %s (paper Fig 9)", r->pretty);
+    figure(fp, stem, caption);
+    psd_shown++;
+  }
+  if (!psd_shown) fprintf(fp, "<p>No PSD figure (paper Fig 9): psd.csv has no rows in any run.</p>\n");
+
+  /* Br fits */
+  fprintf(fp, "<h2>Br = a + b ln N</h2>\n<table><tr><th>Run</th><th>a</th><th>b</th><th>R²</th><th>blows</th><th>Br after the last blow</th><th>note</th></tr>\n");
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    if (!r->loaded) continue;
+    const crater_br_fit *f = &r->fit;
+    fprintf(fp, "<tr><td>");
+    html_text(fp, r->pretty);
+    fprintf(fp, "</td><td class=\"num\">%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td><td class=\"num\">%d</td><td class=\"num\">%s</td><td>%s</td></tr>\n",
+            study_num(a, f->a, 4), study_num(b, f->b, 4), study_num(c, f->r2, 4), f->n, study_num(d, f->br_last, 4),
+            !r->breakage ? "breakage off" : f->constant ? "Br constant: no breakage measured" : f->n < 3 ? "fewer than 3 blows" : "");
+  }
+  fprintf(fp, "</table>\n");
+
+  /* runs */
+  fprintf(fp, "<h2>Runs</h2>\n<table><tr><th>Run</th><th>Status</th><th>Blows</th><th>Crater depth (m)</th><th>Peak stress (MPa)</th>"
+              "<th>Br</th><th>Particles</th><th>Wall time (s): settle / run / movie / total</th><th>Particle-steps/s</th>"
+              "<th>Threads</th><th>Frame</th><th>Files</th></tr>\n");
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    const char *status = r->loaded ? (r->result == RESULT_SKIPPED ? "finished earlier" : "finished")
+                                   : r->result == RESULT_FAILED ? "FAILED" : "not finished";
+    fprintf(fp, "<tr><td>");
+    html_text(fp, r->pretty);
+    fprintf(fp, "<br><small><code>");
+    html_text(fp, r->label);
+    fprintf(fp, "</code></small></td><td>%s</td>", status);
+    if (r->loaded) {
+      const study_summary *s = &r->summary;
+      fprintf(fp, "<td class=\"num\">%d</td><td class=\"num\">%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>", nblows(r),
+              study_num(a, last_value(r, "crater_depth"), 4), study_num(b, 1e-6 * max_value(r, "peak_stress"), 4),
+              study_num(c, last_value(r, "br"), 4));
+      fprintf(fp, "<td class=\"num\">%s</td>", study_num(a, s->particles, 8));
+      char w1[32], w2[32], w3[32], w4[32];
+      fprintf(fp, "<td class=\"num\">%s / %s / %s / %s%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>",
+              study_num(w1, s->wall_settle, 3), study_num(w2, s->wall_run, 3), study_num(w3, s->wall_movie, 3),
+              study_num(w4, s->wall_total, 3), s->bed_reused ? " (bed reused)" : "", study_num(b, s->particle_steps_per_s, 3),
+              study_num(c, s->threads, 3));
+      fprintf(fp, "<td>");
+      if (r->frame[0]) {
+        fprintf(fp, "<a href=\"");
+        html_text(fp, r->label);
+        fprintf(fp, "/%s\"><img class=\"frame\" src=\"", r->frame);
+        html_text(fp, r->label);
+        fprintf(fp, "/%s\" alt=\"a frame of the run\" loading=\"lazy\"></a>", r->frame);
+      } else {
+        fprintf(fp, "no frames (--no-render or output.frames off)");
+      }
+      fprintf(fp, "</td><td>");
+      if (r->has_movie) {
+        fprintf(fp, "<a href=\"");
+        html_text(fp, r->label);
+        fprintf(fp, "/movie.mp4\">movie.mp4</a><br>");
+      }
+      static const char *const links[][2] = {{"blows.csv", "blows.csv"}, {"timeseries.csv", "timeseries.csv"},
+                                             {"psd.csv", "psd.csv"}, {"summary.json", "summary.json"}, {"scene.yaml", "scene.yaml"}};
+      for (size_t k = 0; k < sizeof links / sizeof links[0]; k++) {
+        fprintf(fp, "<a href=\"");
+        html_text(fp, r->label);
+        fprintf(fp, "/%s\">%s</a> ", links[k][0], links[k][1]);
+      }
+      fprintf(fp, "<br>plots: ");
+      static const char *const plots[] = {"hammer_displacement", "impact_stress", "crater_depth", "br"};
+      for (size_t k = 0; k < sizeof plots / sizeof plots[0]; k++) {
+        fprintf(fp, "<a href=\"plots/");
+        html_text(fp, r->label);
+        fprintf(fp, "/%s.png\">%s</a> ", plots[k], plots[k]);
+      }
+      if (r->psd.nrows) {
+        fprintf(fp, "<a href=\"plots/");
+        html_text(fp, r->label);
+        fprintf(fp, "/psd.png\">psd</a>");
+      }
+      fprintf(fp, "</td>");
+    } else {
+      fprintf(fp, "<td colspan=\"10\">see <a href=\"logs/");
+      html_text(fp, r->label);
+      fprintf(fp, ".log\">its log</a></td>");
+    }
+    fprintf(fp, "</tr>\n");
+  }
+  fprintf(fp, "</table>\n");
+
+  fprintf(fp, "<h2>Scene</h2>\n<p>The resolved scene every run starts from, before the varied keys are set:</p>\n<pre>");
+  html_text(fp, st->base_yaml);
+  fprintf(fp, "</pre>\n<p><small>Written by crater study. Wall times and rates are of the machine that ran each run.</small></p>\n</body></html>\n");
+  return crater_afile_commit(&af, err);
+}
