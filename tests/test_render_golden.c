@@ -3,7 +3,46 @@
  * two equivalence checks that need no golden: CPU culling must not change the picture of a
  * dense bed (beyond a few isolated pixels), and rendering the same list twice gives the same
  * bytes. */
+#define _POSIX_C_SOURCE 200809L
+#include <sys/stat.h>
+
 #include "render_fixture.h"
+
+static int copy_file(const char *from, const char *to, const char *replace_with) {
+  FILE *in = replace_with ? NULL : fopen(from, "rb"), *out = fopen(to, "wb");
+  if ((!in && !replace_with) || !out) return -1;
+  if (replace_with) fputs(replace_with, out);
+  else {
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, in)) > 0) fwrite(buf, 1, n, out);
+    fclose(in);
+  }
+  return fclose(out);
+}
+
+/* a shader that does not compile: the renderer says which file and what the compiler said */
+static void test_shader_errors(void) {
+  const char *names[] = {"sphere.vert", "sphere.frag", "mesh.vert", "mesh.frag", "post.vert", "post.frag"};
+  mkdir("broken_shaders", 0755);
+  for (int i = 0; i < 6; i++) {
+    char from[4096], to[4096];
+    snprintf(from, sizeof from, "%s/../shaders/%s", CRATER_TEST_DATA, names[i]);
+    snprintf(to, sizeof to, "broken_shaders/%s", names[i]);
+    CHECK(copy_file(from, to, i == 1 ? "#version 330 core\nvoid main() { this is not glsl; }\n" : NULL) == 0);
+  }
+  setenv("CRATER_SHADER_DIR", "broken_shaders", 1);
+  crater_error err = {0};
+  crater_render_options opt = crater_render_default_options();
+  opt.width = 64;
+  opt.height = 64;
+  CHECK(crater_renderer_create(&opt, &err) == NULL);
+  CHECK_STR_CONTAINS(err.msg, "broken_shaders/sphere.frag");
+  CHECK_STR_CONTAINS(err.msg, "does not compile");
+  CHECK_STR_CONTAINS(err.msg, "error");
+  printf("broken shader: %s\n", err.msg);
+  unsetenv("CRATER_SHADER_DIR");
+}
 
 static void render_case(crater_renderer *r, const crater_snapshot *s, const char *name,
                         crater_view view, crater_image *img) {
@@ -125,5 +164,6 @@ int main(void) {
   crater_image_free(&img);
   crater_snapshot_free(&s);
   crater_renderer_destroy(r);
+  test_shader_errors();
   return check_exit("test_render_golden");
 }

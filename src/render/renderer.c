@@ -465,9 +465,11 @@ static void draw_spheres(crater_renderer *r, const crater_draw_list *l, const fl
 int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crater_image *out,
                             crater_error *err) {
   crater_gl *gl = &r->gl;
-  if (!out || !out->bgra || out->width != r->width || out->height != r->height || out->stride < 4 * r->width)
-    return crater_fail(err, 2, "render: output image must be %dx%d with its pixels allocated "
-                               "(got %dx%d)", r->width, r->height, out ? out->width : 0,
+  if (!out || !out->bgra || out->width != r->width || out->height != r->height ||
+      out->stride < 4 * r->width || out->stride % 4 != 0)
+    return crater_fail(err, 2, "render: output image must be %dx%d, top-down (stride a positive "
+                               "multiple of 4), with its pixels allocated (got %dx%d)",
+                       r->width, r->height, out ? out->width : 0,
                        out ? out->height : 0);
   /* several renderers (even of both backends) may live in one thread */
   if (r->ctx.make_current(r->ctx.impl) != 0)

@@ -13,8 +13,17 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "render/render.h"
+
+/* CPU time of the whole process (every llvmpipe thread): a measure of work that a busy
+ * machine disturbs less than wall time */
+static double cpu_seconds(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 static int cmp_double(const void *a, const void *b) {
   double x = *(const double *)a, y = *(const double *)b;
@@ -97,17 +106,18 @@ int main(int argc, char **argv) {
   double *gl = crater_calloc((size_t)frames, sizeof *gl);
   double *readback = crater_calloc((size_t)frames, sizeof *readback);
   double *overlay = crater_calloc((size_t)frames, sizeof *overlay);
+  double *cpu = crater_calloc((size_t)frames, sizeof *cpu);
   for (int f = 0; f < warmup + frames; f++) {
-    double t0 = crater_wall_seconds();
+    double t0 = crater_wall_seconds(), c0 = cpu_seconds();
     if (crater_render_frame(r, &snap, &view, &img, &err) != 0) {
       fprintf(stderr, "render_bench: %s\n", err.msg);
       return 1;
     }
-    double ms = 1e3 * (crater_wall_seconds() - t0);
+    double ms = 1e3 * (crater_wall_seconds() - t0), cpu_ms = 1e3 * (cpu_seconds() - c0);
     if (f >= warmup) {
       crater_render_profile p = crater_renderer_profile(r);
       int k = f - warmup;
-      total[k] = ms, build[k] = p.build_ms, gl[k] = p.gl_ms, readback[k] = p.readback_ms, overlay[k] = p.overlay_ms;
+      cpu[k] = cpu_ms, total[k] = ms, build[k] = p.build_ms, gl[k] = p.gl_ms, readback[k] = p.readback_ms, overlay[k] = p.overlay_ms;
     }
   }
   qsort(total, (size_t)frames, sizeof *total, cmp_double);
@@ -115,6 +125,7 @@ int main(int argc, char **argv) {
   qsort(gl, (size_t)frames, sizeof *gl, cmp_double);
   qsort(readback, (size_t)frames, sizeof *readback, cmp_double);
   qsort(overlay, (size_t)frames, sizeof *overlay, cmp_double);
+  qsort(cpu, (size_t)frames, sizeof *cpu, cmp_double);
   crater_error e2 = {0};
   crater_draw_list list = {0};
   crater_draw_list_build(&snap, &view, &list, &e2);
@@ -125,11 +136,11 @@ int main(int argc, char **argv) {
   printf("drawn %lld spheres (cut away %lld, culled %lld, ghosts %lld)\n", (long long)list.count,
          (long long)list.cut_away, (long long)list.culled, (long long)list.ghosts);
   int m = frames / 2;
-  printf("median of %d frames after %d warm-up: %.1f ms/frame (draw list %.1f, GL %.1f, read back %.1f, overlay %.1f); min %.1f, max %.1f\n",
-         frames, warmup, total[m], build[m], gl[m], readback[m], overlay[m], total[0], total[frames - 1]);
+  printf("median of %d frames after %d warm-up: %.1f ms/frame (draw list %.1f, GL %.1f, read back %.1f, overlay %.1f); min %.1f, max %.1f; CPU %.1f ms/frame (all threads)\n",
+         frames, warmup, total[m], build[m], gl[m], readback[m], overlay[m], total[0], total[frames - 1], cpu[m]);
   if (ppm && write_ppm(ppm, &img) != 0) fprintf(stderr, "render_bench: cannot write %s\n", ppm);
   crater_draw_list_free(&list);
-  free(total), free(build), free(gl), free(readback), free(overlay);
+  free(cpu), free(total), free(build), free(gl), free(readback), free(overlay);
   free(img.bgra);
   crater_renderer_destroy(r);
   crater_snapshot_free(&snap);
