@@ -18,6 +18,8 @@ static const int PALETTE[][3] = {
     {255, 255, 255}, {25, 25, 25},   {215, 215, 215}, {0, 114, 178},  {213, 94, 0},  {0, 158, 115},
     {204, 121, 167}, {86, 180, 233}, {230, 159, 0},   {120, 120, 120}, {180, 150, 0}};
 enum { COLOR_PAGE = 0, COLOR_INK = 1, COLOR_GRID = 2, COLOR_FIRST_LINE = 3 };
+/* Hershey glyphs for the markers, the same in the plot and its legend */
+static const char *const SYMBOL_SOLID = "#(228)", *const SYMBOL_DASHED = "#(225)";
 
 void crater_plot_panel_init(crater_plot_panel *p) {
   memset(p, 0, sizeof *p);
@@ -89,8 +91,7 @@ static void draw_line(const crater_plot_panel *p, const crater_plot_line *ln) {
     if (m > 1 && !ln->no_line) plline(m, xs, ys);
     if (m > 0 && (ln->markers || ln->no_line || m == 1)) {
       pllsty(1);
-      plssym(0, 1.0);
-      plpoin(m, xs, ys, ln->dashed ? 4 : 17);
+      plstring(m, xs, ys, ln->dashed ? SYMBOL_DASHED : SYMBOL_SOLID);
       pllsty(ln->dashed ? 3 : 1);
     }
     m = 0;
@@ -120,7 +121,7 @@ static void draw_legend(const crater_plot_panel *p) {
     widths[k] = 2.0;
     symbol_numbers[k] = 1;
     symbol_scales[k] = 1.0;
-    symbols[k] = ln->dashed ? "#(225)" : "#(228)";
+    symbols[k] = ln->dashed ? SYMBOL_DASHED : SYMBOL_SOLID;
     text[k] = ln->label;
     k++;
   }
@@ -130,32 +131,45 @@ static void draw_legend(const crater_plot_panel *p) {
   pllsty(1);
   plwidth(1.0);
   pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, where[p->legend > 4 ? 1 : p->legend] | PL_POSITION_INSIDE,
-           0.02, 0.02, 0.08, COLOR_PAGE, COLOR_INK, 1, 0, 0, n, opt, 1.0, 0.8, 1.8, 0.0, text_colors,
+           0.02, 0.02, 0.05, COLOR_PAGE, COLOR_INK, 1, 0, 0, n, opt, 1.0, 0.8, 1.8, 0.0, text_colors,
            (const char *const *)text, NULL, NULL, NULL, NULL, colors, styles, widths, colors, symbol_scales,
            symbol_numbers, (const char *const *)symbols);
   free(opt), free(colors), free(styles), free(symbol_numbers), free(text_colors);
   free(widths), free(symbol_scales), free(text), free(symbols);
 }
 
-static void draw_panel(const crater_plot_panel *p) {
+static void draw_panel(const crater_plot_panel *p, int single) {
   pladv(0);
-  plvpor(0.13, 0.95, 0.14, 0.9);
+  if (single) plvpor(0.12, 0.95, 0.13, 0.9);
+  else plvpor(0.17, 0.96, 0.18, 0.88);
   double x0, x1, y0, y1;
   panel_range(p, &x0, &x1, &y0, &y1);
   plwind(x0, x1, y0, y1);
-  const char *xopt = p->log_x ? "bclnst" : "bcnst";
+  /* a log axis labels only whole decades, and a PSD often spans less than one: label
+   * 1, 2 and 5 times the powers of ten by hand */
+  const char *xopt = p->log_x ? "bclst" : "bcnst";
   /* a light grid under the data, the dark frame and ticks over it */
   plcol0(COLOR_GRID);
   plwidth(0.5);
   pllsty(1);
-  plbox(p->log_x ? "gl" : "g", 0, 0, "g", 0, 0);
+  plbox(p->log_x ? "gl" : "g", p->xtick, 0, "g", 0, 0);
   for (int l = 0; l < p->nlines; l++) draw_line(p, &p->lines[l]);
   plcol0(COLOR_INK);
   plwidth(1.0);
   pllsty(1);
-  plbox(xopt, 0, 0, "bcnstv", 0, 0);
+  plbox(xopt, p->xtick, 0, "bcnstv", 0, 0);
+  if (p->log_x) {
+    for (int e = (int)floor(x0) - 1; e <= (int)ceil(x1); e++)
+      for (int m = 1; m <= 5; m += m == 1 ? 1 : 3) {
+        double v = m * pow(10.0, e), at = (log10(v) - x0) / (x1 - x0);
+        if (at < -1e-9 || at > 1 + 1e-9) continue;
+        char text[32];
+        snprintf(text, sizeof text, "%g", v);
+        plmtex("b", 1.6, at, 0.5, text);
+      }
+  }
   pllab(p->xlabel ? p->xlabel : "", p->ylabel ? p->ylabel : "", p->title ? p->title : "");
-  if (p->note && p->note[0]) plmtex("t", -2.0, 0.5, 0.5, p->note);
+  if (p->note && p->note[0]) plptex(0.5 * (x0 + x1), 0.5 * (y0 + y1), 1, 0, 0.5, p->note);
   draw_legend(p);
 }
 
@@ -178,7 +192,7 @@ static int draw_figure(const crater_plot_figure *fig, const char *device, const 
   plinit();
   plfontld(1);
   plschr(0, nrows > 1 || ncols > 1 ? 1.1 : 1.0);
-  for (int k = 0; k < fig->npanels; k++) draw_panel(&fig->panels[k]);
+  for (int k = 0; k < fig->npanels; k++) draw_panel(&fig->panels[k], fig->npanels == 1);
   if (fig->npanels == 0) pladv(0);
   plend();
   return 0;
@@ -366,11 +380,11 @@ int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *ti
       if (b > 1) ln.label = NULL; /* one legend, in the first panel */
       crater_array_push(rl->lines, ln);
     }
-    /* zoom on the impact: up to where the stress has fallen for good below 3 % of the peak */
+    /* zoom on the impact: up to where the stress has fallen for good below 10 % of the peak */
     for (size_t l = 0; l < rl->lines.count; l++) {
       const crater_plot_line *ln = &rl->lines.data[l];
       for (int k = 0; k < ln->n; k++)
-        if (ln->y[k] > 0.03 * peak && ln->x[k] > t_last) t_last = ln->x[k];
+        if (ln->y[k] > 0.1 * peak && ln->x[k] > t_last) t_last = ln->x[k];
     }
     crater_plot_panel *p = &panels[b - 1];
     crater_plot_panel_init(p);
@@ -387,7 +401,7 @@ int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *ti
   }
   int ncols = blows <= 1 ? 1 : blows <= 4 ? 2 : blows <= 9 ? 3 : 5;
   int nrows = (blows + ncols - 1) / ncols;
-  crater_plot_figure fig = {ncols == 1 ? 1000 : 380 * ncols, ncols == 1 ? 650 : 300 * nrows + 40, ncols, blows, panels};
+  crater_plot_figure fig = {ncols == 1 ? 1000 : 480 * ncols, ncols == 1 ? 650 : 380 * nrows, ncols, blows, panels};
   int rc = crater_plot_write(&fig, stem, err);
   for (int b = 0; b < blows; b++) run_lines_free(&per_blow[b]);
   free(per_blow);
@@ -417,6 +431,7 @@ int crater_plot_crater_depth(const crater_plot_run *runs, int n, const char *tit
   p.ylabel = "Crater depth (m)";
   p.xmin = 0;
   p.xmax = max_blow(runs, n) + 0.5;
+  p.xtick = p.xmax <= 13 ? 1 : 0;
   p.ymin = 0;
   p.legend = 2;
   p.nlines = (int)rl.lines.count;
@@ -522,10 +537,12 @@ int crater_plot_br(const crater_plot_run *runs, int n, const crater_br_fit *fits
   p.ylabel = "Relative breakage B#dr#u";
   p.xmin = 0;
   p.xmax = blows + 0.5;
+  p.xtick = p.xmax <= 13 ? 1 : 0;
   p.ymin = 0;
   p.legend = 2;
   p.nlines = (int)rl.lines.count;
   p.lines = rl.lines.data;
+  if (!measured) p.ymax = 0.1; /* Br is in [0, 1]; a flat 0 needs no more room */
   if (!measured) p.note = rl.lines.count ? "B#dr#u = 0 after every blow: no breakage measured" : "no finished blows";
   crater_plot_figure fig = {1000, 650, 1, 1, &p};
   int rc = crater_plot_write(&fig, stem, err);

@@ -34,6 +34,7 @@ typedef struct crater_plot_panel {
   const char *note;        /* a line of text inside the panel (e.g. why it is empty) */
   int log_x;               /* x data are plain values, drawn on a log10 axis */
   double xmin, xmax, ymin, ymax; /* NAN: from the data */
+  double xtick;            /* interval of the x ticks; 0: PLplot's choice */
   int legend;              /* 0 none, 1 top right, 2 top left, 3 bottom right, 4 bottom left */
   int nlines;
   const crater_plot_line *lines;

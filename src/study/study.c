@@ -110,6 +110,13 @@ static int write_text(const char *path, const char *text, crater_error *err) {
   return crater_afile_commit(&af, err);
 }
 
+static int write_if_changed(const char *path, const char *text, crater_error *err) {
+  char *old = read_text(path);
+  int same = old && !strcmp(old, text);
+  free(old);
+  return same ? 0 : write_text(path, text, err);
+}
+
 static int path_exists(const char *dir, const char *name) {
   char path[4400];
   sfmt(path, sizeof path, "%s/%s", dir, name);
@@ -301,12 +308,11 @@ static int guard(study *st, crater_error *err) {
                        st->dir);
   }
   if (crater_mkdir_p(st->dir, err)) return -1;
-  sfmt(path, sizeof path, "%s/logs", st->dir);
-  if (crater_mkdir_p(path, err)) return -1;
+  /* rewritten only when they change, so that re-running a finished study touches nothing */
   sfmt(path, sizeof path, "%s/base.yaml", st->dir);
-  if (write_text(path, st->base_yaml, err)) return -1;
+  if (write_if_changed(path, st->base_yaml, err)) return -1;
   sfmt(path, sizeof path, "%s/study.yaml", st->dir);
-  return write_text(path, st->study_yaml, err);
+  return write_if_changed(path, st->study_yaml, err);
 }
 
 static void classify(study *st) {
@@ -562,7 +568,10 @@ static int run_all(study *st, crater_error *err) {
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
   stop_signal = 0;
-  int rc = settle_beds(st, &pl, err);
+  char logs[4400];
+  sfmt(logs, sizeof logs, "%s/logs", st->dir);
+  int rc = crater_mkdir_p(logs, err);
+  if (!rc) rc = settle_beds(st, &pl, err);
   int jobs = opt->jobs > 0 ? opt->jobs : 1;
   if (jobs > todo) jobs = todo;
   int threads = threads_per_run(st, jobs);
