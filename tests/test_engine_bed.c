@@ -172,6 +172,8 @@ static void test_continue_from_saved_state(void) {
 }
 
 int main(void) {
+  /* small beds: lower the grain so that two threads really take the store-and-gather path */
+  crater_engine_set_thread_grain(64);
   test_grid_equals_brute_force();
   test_energy_balance();
   test_threads_bit_identical();

@@ -133,6 +133,7 @@ static void test_strike_free_bed(void) {
 }
 
 int main(void) {
+  crater_engine_set_thread_grain(16);
   omp_set_num_threads(1);
   test_mass_inertia_layout();
   test_free_fall();

@@ -28,6 +28,8 @@ static void usage(FILE *out) {
           "  --force         replace the results already in DIR\n"
           "  --resume DIR    continue an interrupted run from its last checkpoint\n"
           "  --beds DIR      cache of settled beds (default: beds/ beside DIR)\n"
+          "  --checkpoint-every S  wall seconds between checkpoints (default 600; one is\n"
+          "                  also written at the end of every blow)\n"
           "  --quiet         no progress line\n\n"
           "exit status: 0 success, 1 runtime failure, 2 bad input or usage\n");
 }
@@ -83,6 +85,7 @@ int cmd_run(int argc, char **argv) {
   const char *sets[256];
   int nsets = 0, quiet = 0, no_render = 0, force = 0;
   int64_t threads = 0;
+  double checkpoint_every = 600.0;
   crater_error err = {0};
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i], *v, *assignment;
@@ -97,7 +100,9 @@ int cmd_run(int argc, char **argv) {
     if (!strcmp(a, "--quiet")) quiet = 1;
     else if (!strcmp(a, "--no-render")) no_render = 1;
     else if (!strcmp(a, "--force")) force = 1;
-    else if (!strcmp(a, "-o") || !strcmp(a, "--beds") || !strcmp(a, "--resume") || !strcmp(a, "--threads")) {
+    else if (!strcmp(a, "--checkpoint-every")) {
+      if (!(v = cli_value("run", argc, argv, &i)) || cli_real("run", a, v, 0.0, 1e9, &checkpoint_every)) return 2;
+    } else if (!strcmp(a, "-o") || !strcmp(a, "--beds") || !strcmp(a, "--resume") || !strcmp(a, "--threads")) {
       if (!(v = cli_value("run", argc, argv, &i))) return 2;
       if (!strcmp(a, "-o")) out_dir = v;
       if (!strcmp(a, "--beds")) beds = v;
@@ -135,6 +140,7 @@ int cmd_run(int argc, char **argv) {
   opt.bed_dir = beds;
   opt.force = force;
   opt.resume = resume_dir != NULL;
+  opt.checkpoint_wall_seconds = checkpoint_every;
   opt.progress = on_progress;
   opt.progress_user = &ui;
   const char *stop = getenv("CRATER_TEST_STOP_AFTER_STEPS");

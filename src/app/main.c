@@ -1,5 +1,8 @@
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include "engine/engine.h"
 
 #include "app/commands.h"
 
@@ -28,6 +31,8 @@ static void usage(FILE *out) {
 }
 
 int main(int argc, char **argv) {
+  const char *grain = getenv("CRATER_THREAD_GRAIN");
+  if (grain && *grain) crater_engine_set_thread_grain(atoll(grain));
   if (argc < 2) {
     usage(stderr);
     return 2;

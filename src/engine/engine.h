@@ -50,6 +50,7 @@ typedef struct crater_hammer_model {
   double pebble_radius;        /* m */
   double *pebble_offset;       /* (pebbles x 3) body frame, m */
   double damping;              /* local damping alpha of the hammer */
+  int guided;                  /* 1: vertical translation only (no tilt, no sideways drift) */
   int layers;                  /* pebble layers along the axis */
 } crater_hammer_model;
 
@@ -250,6 +251,11 @@ typedef struct crater_state {
 #define CRATER_PAIR_BLOCK 2048
 
 /* ---------------------------------------------------------------- lifecycle */
+
+/* Stages use several threads only with at least this many particles per thread (default
+ * 4096); results are the same either way. Tests lower it to exercise the threaded path on
+ * small beds (the environment variable CRATER_THREAD_GRAIN does the same for crater). */
+void crater_engine_set_thread_grain(int64_t particles_per_thread);
 
 void crater_state_init(crater_state *state);
 void crater_state_free(crater_state *state);

@@ -345,8 +345,13 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
   const double dt = state->dt, M = hm->mass, alpha = hm->damping;
   const double *g = model->gravity_vector;
   double kinetic = 0.0, damping_work = 0.0;
+  if (hm->guided) {
+    /* the guide takes the sideways force and every torque; it does no work */
+    h->f[0] = h->f[1] = 0.0;
+    h->t[0] = h->t[1] = h->t[2] = 0.0;
+  }
   for (int c = 0; c < 3; c++) {
-    h->f[c] += M * g[c];
+    h->f[c] += hm->guided && c < 2 ? 0.0 : M * g[c];
     double fd = damp(h->f[c], h->v[c], alpha);
     double v_old = h->v[c], v_new = v_old + dt * fd / M;
     damping_work += (fd - h->f[c]) * 0.5 * (v_old + v_new);

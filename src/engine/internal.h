@@ -28,8 +28,8 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 #define CRATER_MIN_PARTICLES_PER_THREAD 4096
 int crater_threads_for(int64_t particles);
 
-/* Rebuilds the per-particle pair index the multi-threaded gather reads. */
-void crater_pairs_adjacency(crater_state *state);
+/* Rebuilds the gather index and the cell grid of a loaded state (neighbor.c). */
+void crater_neighbor_restore(crater_state *state, const crater_model *model);
 
 /* Energy terms summed over blocks. */
 enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,

@@ -64,14 +64,15 @@ static const history_entry *history_get(const history_table *t, int64_t a, int64
 }
 
 /* ---- grid ---- */
-static void grid_bin(crater_state *state, double cell_size) {
+/* Bins positions xs (particles x 3) into the grid. */
+static void grid_bin(crater_state *state, const double *xs, double cell_size) {
   crater_particles *p = &state->particles;
   crater_grid *g = &state->grid;
   int64_t n = p->count;
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (int64_t i = 0; i < n; i++)
     for (int c = 0; c < 3; c++) {
-      double xc = p->x[3 * i + c];
+      double xc = xs[3 * i + c];
       if (xc < lo[c]) lo[c] = xc;
       if (xc > hi[c]) hi[c] = xc;
     }
@@ -101,9 +102,9 @@ static void grid_bin(crater_state *state, double cell_size) {
   memset(g->cell_start, 0, (size_t)(g->ncells + 1) * sizeof(int64_t));
   double inv = 1.0 / cell_size;
   for (int64_t i = 0; i < n; i++) {
-    int64_t ix = (int64_t)((p->x[3 * i + 0] - lo[0]) * inv);
-    int64_t iy = (int64_t)((p->x[3 * i + 1] - lo[1]) * inv);
-    int64_t iz = (int64_t)((p->x[3 * i + 2] - lo[2]) * inv);
+    int64_t ix = (int64_t)((xs[3 * i + 0] - lo[0]) * inv);
+    int64_t iy = (int64_t)((xs[3 * i + 1] - lo[1]) * inv);
+    int64_t iz = (int64_t)((xs[3 * i + 2] - lo[2]) * inv);
     if (ix >= g->dims[0]) ix = g->dims[0] - 1;
     if (iy >= g->dims[1]) iy = g->dims[1] - 1;
     if (iz >= g->dims[2]) iz = g->dims[2] - 1;
@@ -190,10 +191,10 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
   state->max_radius = rmax;
   double cell_size = 2.0 * rmax + skin;
   if (cell_size <= 0.0) cell_size = 1.0;
-  grid_bin(state, cell_size);
+  grid_bin(state, p->x, cell_size);
   if (state->profile.rebuilds % REORDER_EVERY == 0 && n > 1) {
     crater_particles_permute(state, g->cell_particles);
-    grid_bin(state, cell_size);
+    grid_bin(state, p->x, cell_size);
   }
 
   /* 3. candidate pairs: each thread takes a contiguous range of particles and the ranges
@@ -262,9 +263,13 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
   state->profile.rebuilds++;
 }
 
-/* Rebuilds the gather index of the current pair list (after loading a state file). */
-void crater_pairs_adjacency(crater_state *state) {
+/* After loading a state file: the gather index of the saved pair list, and the cell grid as
+ * the last build binned it (from the positions of that build), which the hammer's contact
+ * search reads. Both are functions of saved data, so a loaded state steps on exactly as the
+ * saved one would have. */
+void crater_neighbor_restore(crater_state *state, const crater_model *model) {
   if (crater_threads_for(state->particles.count) > 1) build_adjacency(&state->pairs, state->particles.count);
+  if (state->particles.count > 0) grid_bin(state, state->particles.x_build, 2.0 * state->max_radius + model->skin);
 }
 
 void crater_neighbor_update(crater_state *state, const crater_model *model) {

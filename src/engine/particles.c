@@ -53,6 +53,7 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   if (s->tamping_blows > 0)
     crater_hammer_model_make(&model->hammer, (int)s->hammer_spheres, s->hammer_diameter, s->hammer_height,
                              s->hammer_density, s->hammer_damping);
+  model->hammer.guided = (int)s->hammer_guided;
 }
 
 double crater_effective_modulus(double e1, double nu1, double e2, double nu2) {
@@ -73,9 +74,15 @@ void crater_model_free(crater_model *model) { crater_hammer_model_free(&model->h
 
 /* Threads are worth their fork and barrier only with enough particles per thread; below that
  * the one-thread path runs. Both paths give bit-identical results, so this changes speed only. */
+static int64_t thread_grain = CRATER_MIN_PARTICLES_PER_THREAD;
+
+void crater_engine_set_thread_grain(int64_t particles_per_thread) {
+  thread_grain = particles_per_thread > 0 ? particles_per_thread : 1;
+}
+
 int crater_threads_for(int64_t particles) {
   int threads = omp_get_max_threads();
-  return particles >= CRATER_MIN_PARTICLES_PER_THREAD * 2 ? threads : 1;
+  return particles >= thread_grain * 2 ? threads : 1;
 }
 
 int crater_particle_fields(crater_particles *p, crater_field *out, int max) {

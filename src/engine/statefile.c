@@ -252,8 +252,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   state->profile.rebuilds = s.rebuilds;
   memcpy(state->step_energy, s.step_energy, sizeof s.step_energy);
   state->energy = s.energy;
-  (void)model;
-  crater_pairs_adjacency(state);
+  crater_neighbor_restore(state, model);
   return 0;
 bad:
   free(data);

@@ -43,6 +43,7 @@
   KEY(hammer_kn,                 "hammer.kn",                  REAL, 5e6,    "",          1e-6, 1e15, "N/m", "hammer-particle mean normal stiffness k_m") \
   KEY(hammer_ks,                 "hammer.ks",                  REAL, 5e6,    "",          0, 1e15, "N/m", "hammer-particle shear stiffness") \
   KEY(hammer_friction,           "hammer.friction",            REAL, 0.5,    "",          0, 100, "", "hammer-particle friction coefficient") \
+  KEY(hammer_guided,             "hammer.guided",              BOOL, 0,      "",          0, 1, "", "(crater) true: the hammer only moves vertically, as if guided by the crane; false: a free 6-DOF rigid body") \
   KEY(hammer_damping,            "hammer.damping",             REAL, 0.0,    "",          0, 0.999, "", "local damping of the hammer") \
   KEY(hammer_young,              "hammer.young",               REAL, 200e9,  "",          1, 1e15, "Pa", "hammer Young's modulus (breakage criterion)") \
   KEY(hammer_poisson,            "hammer.poisson",             REAL, 0.3,    "",          -1, 0.5, "", "hammer Poisson's ratio (breakage criterion)") \

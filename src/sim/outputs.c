@@ -13,7 +13,7 @@
 static const char *const SERIES_HEADER =
     "t,blow,hammer_z,hammer_vz,crater_depth,hammer_stress,n_particles,n_fragments,kinetic_energy,"
     "energy_residual,potential_energy,elastic_energy,damping_energy,hysteresis_energy,friction_energy,"
-    "breakage_energy,hammer_work,dt\n";
+    "breakage_energy,hammer_work,dt,hammer_x,hammer_y,hammer_tilt\n";
 static const char *const BLOWS_HEADER =
     "blow,drop_height,crater_depth,crater_increment,peak_stress,n_broken,br,duration,impact_velocity,"
     "drop_energy,energy_residual\n";
@@ -171,7 +171,10 @@ int crater_outputs_series_row(crater_outputs *o, const crater_series_row *row, c
   put_number(fp, e->friction, 0);
   put_number(fp, e->injected, 0);
   put_number(fp, e->hammer_work, 0);
-  put_number(fp, row->dt, 1);
+  put_number(fp, row->dt, 0);
+  put_number(fp, row->hammer ? row->hammer_x : nan_if_none, 0);
+  put_number(fp, row->hammer ? row->hammer_y : nan_if_none, 0);
+  put_number(fp, row->hammer ? row->hammer_tilt : nan_if_none, 1);
   if (ferror(fp)) return crater_fail(err, 1, "%s/timeseries.csv.partial: write failed", o->dir);
   return 0;
 }

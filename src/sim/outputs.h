@@ -13,6 +13,7 @@ typedef struct crater_series_row {
   double t, t_actual;
   int blow, hammer;
   double hammer_z, hammer_vz, crater_depth, hammer_stress;
+  double hammer_x, hammer_y, hammer_tilt; /* centre offset from the axis (m), axis tilt (deg) */
   int64_t n_particles, n_fragments;
   crater_energy energy;
   double residual, dt;

@@ -186,6 +186,14 @@ static int write_series_row(run *r, crater_error *err) {
   row.hammer = s->hammer.active;
   row.hammer_z = s->hammer.active ? crater_hammer_bottom_z(s, &r->model) : 0;
   row.hammer_vz = s->hammer.v[2];
+  row.hammer_x = s->hammer.x[0];
+  row.hammer_y = s->hammer.x[1];
+  if (s->hammer.active) {
+    /* the axis's z component is 1 - 2 (qx^2 + qy^2) */
+    const double *q = s->hammer.q;
+    double cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+    row.hammer_tilt = acos(cz > 1.0 ? 1.0 : cz < -1.0 ? -1.0 : cz) * 180.0 / CRATER_PI;
+  }
   row.crater_depth = crater_depth_now(r);
   row.hammer_stress = impact_stress(r);
   row.n_particles = s->particles.count;

@@ -1,0 +1,45 @@
+"""Helpers for tests that drive the crater binary: run it, read its CSV outputs."""
+import csv
+import os
+import subprocess
+import sys
+import tempfile
+
+CRATER = sys.argv[1] if len(sys.argv) > 1 else "crater"
+SOURCE = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..")
+failures = []
+
+
+def scene(name):
+    return os.path.join(SOURCE, "scenes", name)
+
+
+def run(args, env=None, check=True):
+    full_env = dict(os.environ)
+    full_env.update(env or {})
+    p = subprocess.run([CRATER] + args, capture_output=True, text=True, env=full_env)
+    if check and p.returncode != 0:
+        raise SystemExit(f"crater {' '.join(args)} failed ({p.returncode}):\n{p.stderr}")
+    return p
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return [{k: float(v) if k not in ("blow",) else int(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def workdir(name):
+    base = os.environ.get("CRATER_TEST_TMP") or tempfile.mkdtemp(prefix=name + "-")
+    os.makedirs(base, exist_ok=True)
+    return base
+
+
+def finish(name):
+    print(f"{name}: {len(failures)} failed")
+    sys.exit(1 if failures else 0)

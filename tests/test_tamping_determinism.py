@@ -1,0 +1,64 @@
+"""Determinism at the command line (SPEC §5): the same scene at 1 and 2 threads gives
+byte-identical CSVs and snapshots; a run killed with SIGKILL and resumed gives the same bytes
+as a run that was never interrupted; the settled bed is reused by a second run."""
+import filecmp
+import json
+import os
+import signal
+import subprocess
+import time
+
+from cratertest import CRATER, check, finish, run, scene, workdir
+
+work = workdir("tamping-determinism")
+beds = os.path.join(work, "beds")
+# a small grain forces the multi-threaded store-and-gather path even on this small bed
+env = {"CRATER_THREAD_GRAIN": "64"}
+common = ["--no-render", "--quiet", "--beds", beds, "--set", "tamping.blows=2", "--set", "tamping.max_blow_time=0.3",
+          "--set", "output.snapshot_every=0.05"]
+
+run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--threads", "1"] + common, env)
+run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t2"), "--threads", "2"] + common, env)
+with open(os.path.join(work, "t2", "summary.json")) as f:
+    check(json.load(f)["bed_reused"] is True, "the second run reuses the settled bed")
+for name in ["timeseries.csv", "blows.csv", "psd.csv", "scene.yaml"]:
+    check(filecmp.cmp(os.path.join(work, "t1", name), os.path.join(work, "t2", name), shallow=False),
+          f"{name}: 1 and 2 threads byte-identical")
+snaps = sorted(os.listdir(os.path.join(work, "t1", "snapshots")))
+check(len(snaps) > 5, f"{len(snaps)} snapshot files")
+check(all(filecmp.cmp(os.path.join(work, "t1", "snapshots", s), os.path.join(work, "t2", "snapshots", s), shallow=False)
+          for s in snaps), "snapshots byte-identical at 1 and 2 threads")
+
+# kill part-way, resume, compare with the uninterrupted run t2
+killed = os.path.join(work, "killed")
+p = subprocess.Popen([CRATER, "run", scene("tiny.yaml"), "-o", killed, "--threads", "2", "--checkpoint-every", "0.3"] + common,
+                     env=dict(os.environ, **env), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+deadline = time.time() + 60
+partial = os.path.join(killed, "timeseries.csv.partial")
+# wait until the run is well into its blows and has checkpointed at least once mid-run
+while time.time() < deadline and p.poll() is None:
+    if os.path.exists(partial) and os.path.getsize(partial) > 40000:
+        break
+    time.sleep(0.05)
+time.sleep(0.4)
+was_running = p.poll() is None
+p.send_signal(signal.SIGKILL)
+p.wait()
+check(was_running, "the run was killed while still running")
+check(not os.path.exists(os.path.join(killed, "timeseries.csv")), "a killed run leaves no complete-looking timeseries.csv")
+check(not os.path.exists(os.path.join(killed, "summary.json")), "a killed run leaves no summary.json")
+r = run(["run", "--resume", killed, "--threads", "1", "--no-render", "--quiet"], env, check=False)
+check(r.returncode == 0, "crater run --resume succeeds: " + r.stderr.strip())
+for name in ["timeseries.csv", "blows.csv", "psd.csv"]:
+    a, b = os.path.join(work, "t2", name), os.path.join(killed, name)
+    check(os.path.exists(b) and filecmp.cmp(a, b, shallow=False), f"{name}: resumed run byte-identical to the uninterrupted one")
+snaps_k = sorted(os.listdir(os.path.join(killed, "snapshots")))
+check(snaps_k == snaps and all(filecmp.cmp(os.path.join(work, "t2", "snapshots", s), os.path.join(killed, "snapshots", s),
+                                           shallow=False) for s in snaps), "snapshots of the resumed run byte-identical")
+
+# the guard: another scene into the same folder is refused with exit status 2
+g = run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--set", "tamping.drop_height=3"] + common, check=False)
+check(g.returncode == 2 and "another scene" in g.stderr, "refuses to overwrite another scene's results: " + g.stderr.strip())
+g = run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1")] + common, check=False)
+check(g.returncode == 2 and "--force" in g.stderr, "refuses to overwrite the same scene's results without --force")
+finish("test_tamping_determinism")
