@@ -1,0 +1,26 @@
+# The README's demo: the paper's physics (SPEC §2 defaults: grains, contacts, hammer, breakage)
+# in a smaller container, about 3,500 grains, three blows from 10 m. It runs start to finish in
+# a few minutes on 2 cores and writes a movie, frames, snapshots and time series to out/demo.
+#
+# The hammer is guided (vertical motion only): in a container this small, a free hammer sinks
+# deep into loose grains and tips over, which the paper's 3.5 m bed does not suffer.
+container:
+  diameter: 1.6
+  height: 2.0
+particles:
+  count: 3500
+settle:
+  max_time: 2.5
+hammer:
+  guided: true
+tamping:
+  drop_height: 10.0
+  blows: 3
+  max_blow_time: 0.6
+output:
+  every: 0.01
+  snapshot_every: 0.05
+render:
+  width: 960
+  height: 540
+  fps: 30
