@@ -275,9 +275,11 @@ static int64_t cull_buried(const crater_snapshot *s, const uint8_t *included, ui
   return culled;
 }
 
-/* the vertical field of view that fits the bed's cylinder (radius r, height h, centred on
- * the container axis) in the frame with a margin, for the camera already in `l` */
-static double fit_fov(const crater_draw_list *l, double r, double h, double aspect) {
+/* Fits the bed's cylinder (radius r, height h, on the container axis; only its far half with
+ * the cut on) in the frame: returns the vertical field of view, and when `recentre` is set
+ * first slides the eye and target along the camera's up vector (the view direction does not
+ * change) so that the bed sits in the middle of the frame, a little low. */
+static double fit_view(crater_draw_list *l, double r, double h, double aspect, int recentre) {
   if (!(r > 0.0) || !(h > 0.0)) return 40.0;
   double f[3], len = 0.0;
   for (int k = 0; k < 3; k++) f[k] = l->target[k] - l->eye[k], len += f[k] * f[k];
@@ -290,26 +292,40 @@ static double fit_fov(const crater_draw_list *l, double r, double h, double aspe
   right[0] /= rl, right[1] /= rl;
   double up[3] = {right[1] * f[2] - right[2] * f[1], right[2] * f[0] - right[0] * f[2],
                   right[0] * f[1] - right[1] * f[0]};
-  double tan_v = 0.0, tan_h = 0.0;
-  for (int ring = 0; ring < 2; ring++)
-    for (int i = 0; i < 32; i++) {
-      double a = 2.0 * PI * i / 32.0;
-      double wx = l->container_center[0] + r * cos(a), wy = l->container_center[1] + r * sin(a);
-      /* with the cut on, only the far half is drawn: fit that (the cut line's ends included) */
-      if (l->cut && (wx - l->cut_point[0]) * l->cut_normal[0] + (wy - l->cut_point[1]) * l->cut_normal[1] > 1e-9 * r) {
-        double side = (wx - l->cut_point[0]) * -l->cut_normal[1] + (wy - l->cut_point[1]) * l->cut_normal[0];
-        wx = l->cut_point[0] + (side >= 0 ? 1.0 : -1.0) * r * -l->cut_normal[1];
-        wy = l->cut_point[1] + (side >= 0 ? 1.0 : -1.0) * r * l->cut_normal[0];
+  double tan_lo = 0.0, tan_hi = 0.0, tan_h = 0.0;
+  for (int pass = 0; pass < (recentre ? 3 : 1); pass++) {
+    tan_lo = 1e300, tan_hi = -1e300, tan_h = 0.0;
+    for (int ring = 0; ring < 2; ring++)
+      for (int i = 0; i < 32; i++) {
+        double a = 2.0 * PI * i / 32.0;
+        double wx = l->container_center[0] + r * cos(a), wy = l->container_center[1] + r * sin(a);
+        /* with the cut on, only the far half is drawn: fit that (the cut line's ends included) */
+        if (l->cut && (wx - l->cut_point[0]) * l->cut_normal[0] + (wy - l->cut_point[1]) * l->cut_normal[1] > 1e-9 * r) {
+          double side = (wx - l->cut_point[0]) * -l->cut_normal[1] + (wy - l->cut_point[1]) * l->cut_normal[0];
+          wx = l->cut_point[0] + (side >= 0 ? 1.0 : -1.0) * r * -l->cut_normal[1];
+          wy = l->cut_point[1] + (side >= 0 ? 1.0 : -1.0) * r * l->cut_normal[0];
+        }
+        double p[3] = {wx - l->eye[0], wy - l->eye[1], ring * h - l->eye[2]};
+        double depth = p[0] * f[0] + p[1] * f[1] + p[2] * f[2];
+        if (depth <= 1e-6) return 60.0; /* the eye is inside: a wide view */
+        double x = p[0] * right[0] + p[1] * right[1] + p[2] * right[2];
+        double y = p[0] * up[0] + p[1] * up[1] + p[2] * up[2];
+        tan_lo = fmin(tan_lo, y / depth);
+        tan_hi = fmax(tan_hi, y / depth);
+        tan_h = fmax(tan_h, fabs(x) / depth);
       }
-      double p[3] = {wx - l->eye[0], wy - l->eye[1], ring * h - l->eye[2]};
-      double depth = p[0] * f[0] + p[1] * f[1] + p[2] * f[2];
-      if (depth <= 1e-6) return 60.0; /* the eye is inside: a wide view */
-      double x = p[0] * right[0] + p[1] * right[1] + p[2] * right[2];
-      double y = p[0] * up[0] + p[1] * up[1] + p[2] * up[2];
-      tan_v = fmax(tan_v, fabs(y) / depth);
-      tan_h = fmax(tan_h, fabs(x) / depth);
+    if (recentre && pass < 2) {
+      double shift = 0.5 * (tan_lo + tan_hi) * len;
+      for (int k = 0; k < 3; k++) l->eye[k] += shift * up[k], l->target[k] += shift * up[k];
     }
-  double t = fmax(tan_v, tan_h / aspect) * 1.22; /* margin for the overlay */
+  }
+  double tan_v = fmax(fabs(tan_lo), fabs(tan_hi));
+  double t = fmax(tan_v, tan_h / aspect) * 1.28;
+  /* and a little below the middle, clear of the overlay's panels in the top corners */
+  if (recentre) {
+    double shift = 0.12 * t * len;
+    for (int k = 0; k < 3; k++) l->eye[k] += shift * up[k], l->target[k] += shift * up[k];
+  }
   double fov = 2.0 * atan(t) * 180.0 / PI;
   return fov < 1.0 ? 1.0 : fov > 120.0 ? 120.0 : fov;
 }
@@ -389,7 +405,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   if (view->target_auto) {
     out->target[0] = s->hammer_axis_xy[0];
     out->target[1] = s->hammer_axis_xy[1];
-    out->target[2] = 0.62 * bed_height; /* a little high: the bed sits below the overlay */
+    out->target[2] = 0.5 * bed_height;
   } else {
     memcpy(out->target, view->target, sizeof out->target);
   }
@@ -408,8 +424,8 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   out->cut_point[1] = s->hammer_axis_xy[1];
   out->cut_point[2] = 0.0;
   out->fov_y = view->fov_y > 0.0 ? view->fov_y
-                                 : fit_fov(out, container_r, bed_height + 1.5 * s->hammer_height,
-                                           view->aspect > 0.0 ? view->aspect : 16.0 / 9.0);
+                                 : fit_view(out, container_r, bed_height + 1.5 * s->hammer_height,
+                                            view->aspect > 0.0 ? view->aspect : 16.0 / 9.0, view->target_auto);
 
   /* the cut plane (set above) passes through the hammer axis and faces the camera, turned
    * by cut_angle */

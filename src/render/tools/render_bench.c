@@ -5,7 +5,11 @@
  *                       [--color generation|stress|criticality|speed|displacement]
  *                       [--show all|fragments] [--cut on|off] [--cull on|off] [--sort on|off]
  *                       [--ao on|off]
- *                       [--backend osmesa|egl] [--ppm FILE]
+ *                       [--backend osmesa|egl] [--ppm FILE] [--png FILE] [--vtp SNAPSHOT]
+ *                       [--distance M] [--azimuth DEG] [--elevation DEG] [--cut-angle DEG]
+ *
+ * --vtp renders a saved snapshot (a .vtp of a run's snapshots folder) instead of the synthetic
+ * bed.
  *
  * Prints one line per setting and the median of the timed frames, split into the CPU draw
  * list, GL drawing, read-back and overlay. */
@@ -51,7 +55,7 @@ int main(int argc, char **argv) {
   int frames = 10, warmup = 2;
   long long count = 73318;
   double radius = 0.04, diameter = 3.5, depth = 1.9;
-  const char *ppm = NULL;
+  const char *ppm = NULL, *png = NULL, *vtp = NULL;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     if (!v) {
@@ -72,6 +76,12 @@ int main(int argc, char **argv) {
     else if (!strcmp(a, "--sort")) view.sort = on_off(v);
     else if (!strcmp(a, "--ao")) opt.ambient_occlusion = on_off(v);
     else if (!strcmp(a, "--ppm")) ppm = v;
+    else if (!strcmp(a, "--png")) png = v;
+    else if (!strcmp(a, "--vtp")) vtp = v;
+    else if (!strcmp(a, "--distance")) view.distance = atof(v);
+    else if (!strcmp(a, "--azimuth")) view.azimuth = atof(v);
+    else if (!strcmp(a, "--elevation")) view.elevation = atof(v);
+    else if (!strcmp(a, "--cut-angle")) view.cut_angle = atof(v);
     else if (!strcmp(a, "--backend")) opt.backend = !strcmp(v, "egl") ? CRATER_GL_EGL : CRATER_GL_OSMESA;
     else if (!strcmp(a, "--show")) view.show = !strcmp(v, "fragments") ? SHOW_FRAGMENTS : SHOW_ALL;
     else if (!strcmp(a, "--color")) {
@@ -92,8 +102,15 @@ int main(int argc, char **argv) {
 
   crater_snapshot snap;
   memset(&snap, 0, sizeof snap);
-  crater_render_demo_snapshot(&snap, count, radius, diameter, depth, 1);
   crater_error err = {0};
+  if (vtp) {
+    if (crater_vtp_read(vtp, &snap, &err) != 0) {
+      fprintf(stderr, "render_bench: %s\n", err.msg);
+      return 1;
+    }
+  } else {
+    crater_render_demo_snapshot(&snap, count, radius, diameter, depth, 1);
+  }
   crater_renderer *r = crater_renderer_create(&opt, &err);
   if (!r) {
     fprintf(stderr, "render_bench: %s\n", err.msg);
@@ -139,6 +156,7 @@ int main(int argc, char **argv) {
   printf("median of %d frames after %d warm-up: %.1f ms/frame (draw list %.1f, GL %.1f, read back %.1f, overlay %.1f); min %.1f, max %.1f; CPU %.1f ms/frame (all threads)\n",
          frames, warmup, total[m], build[m], gl[m], readback[m], overlay[m], total[0], total[frames - 1], cpu[m]);
   if (ppm && write_ppm(ppm, &img) != 0) fprintf(stderr, "render_bench: cannot write %s\n", ppm);
+  if (png && crater_png_write(png, &img, 0, 0, &err) != 0) fprintf(stderr, "render_bench: %s\n", err.msg);
   crater_draw_list_free(&list);
   free(cpu), free(total), free(build), free(gl), free(readback), free(overlay);
   free(img.bgra);
