@@ -3,3 +3,31 @@
 add_executable(test_view_fixture ${CMAKE_CURRENT_SOURCE_DIR}/test_view_fixture.c)
 target_link_libraries(test_view_fixture PRIVATE crater_render crater_media crater_util m)
 target_include_directories(test_view_fixture PRIVATE ${CMAKE_SOURCE_DIR}/src)
+
+# the HTTP API against malformed, oversized and hostile requests (Python standard library)
+find_program(CRATER_PYTHON3 python3)
+if(CRATER_PYTHON3)
+  add_test(NAME test_view_api
+           COMMAND ${CRATER_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_view_api.py $<TARGET_FILE:crater>
+                   $<TARGET_FILE:test_view_fixture> ${CMAKE_CURRENT_BINARY_DIR}/view_api)
+  set_tests_properties(test_view_api PROPERTIES TIMEOUT 180 LABELS view)
+endif()
+
+# the page in a real browser: Node + playwright-core (tests/view/node_modules, `npm ci` there)
+# driving /usr/bin/chromium; skipped (77) when either is missing. The golden screenshot is
+# tests/view/golden.png: see tests/view/README.md to regenerate it.
+add_test(NAME test_view_browser_fixture
+         COMMAND test_view_fixture ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run --steps 3 --count 1500)
+set_tests_properties(test_view_browser_fixture PROPERTIES FIXTURES_SETUP view_browser_run LABELS view)
+find_program(CRATER_NODE node)
+if(CRATER_NODE)
+  add_test(NAME test_view_browser
+           COMMAND ${CRATER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_view_browser.js $<TARGET_FILE:crater>
+                   ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run ${CMAKE_CURRENT_SOURCE_DIR}/view/golden.png
+                   ${CMAKE_CURRENT_BINARY_DIR}/view_browser/out)
+else()
+  add_test(NAME test_view_browser COMMAND sh -c "echo 'SKIP: node not found'; exit 77")
+endif()
+set_tests_properties(test_view_browser PROPERTIES FIXTURES_REQUIRED view_browser_run SKIP_RETURN_CODE 77
+                     TIMEOUT 240 LABELS view)
+add_dependencies(test_view_fixture crater)

@@ -420,6 +420,26 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
   return rc;
 }
 
+/* %XX decoding of the path and the query, as libmicrohttpd's own, except that %00 becomes
+ * DEL: a NUL would end the C string early, so "/app.js%00.png" would read as "/app.js" */
+static size_t unescape(void *cls, struct MHD_Connection *c, char *s) {
+  (void)cls;
+  (void)c;
+  char *out = s;
+  for (const char *in = s; *in;) {
+    if (in[0] == '%' && isxdigit((unsigned char)in[1]) && isxdigit((unsigned char)in[2])) {
+      char hex[3] = {in[1], in[2], 0};
+      int byte = (int)strtol(hex, NULL, 16);
+      *out++ = byte ? (char)byte : 0x7f;
+      in += 3;
+    } else {
+      *out++ = *in++;
+    }
+  }
+  *out = '\0';
+  return (size_t)(out - s);
+}
+
 static void on_log(void *cls, const char *fmt, va_list ap) {
   crater_viewer *v = cls;
   if (!v->log) return;
@@ -468,6 +488,7 @@ crater_viewer *crater_viewer_start(const crater_viewer_options *opt_in, crater_e
                                MHD_OPTION_CONNECTION_LIMIT, (unsigned)MAX_CONNECTIONS,
                                MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)CONNECTION_TIMEOUT_S,
                                MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)32768,
+                               MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,
                                MHD_OPTION_EXTERNAL_LOGGER, on_log, v, MHD_OPTION_END);
   if (!v->daemon) {
     crater_fail(err, 1, "cannot listen on %s port %d (in use? try --port 0 for any free port)", opt.bind, opt.port);
