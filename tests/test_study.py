@@ -134,6 +134,7 @@ check(rows[1:] == expected, "study.csv in run order")
 # ---- Br fits: one row per run, no crash on Br = 0
 fits = list(csv.DictReader(open(os.path.join(out, "br_fit.csv"))))
 check(sorted(f["run"] for f in fits) == sorted(RUNS), "br_fit.csv has every run")
+check(list(fits[0].keys())[:3] == ["tamping.drop_height", "breakage.enabled", "run"], "br_fit.csv: varied keys first")
 for f in fits:
     for k in ["a", "b", "r2"]:
         float(f[k])  # numbers or nan, never empty text

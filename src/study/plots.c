@@ -88,7 +88,29 @@ static void draw_line(const crater_plot_panel *p, const crater_plot_line *ln) {
       xs[m] = x, ys[m] = y, m++;
       continue;
     }
-    if (m > 1 && !ln->no_line) plline(m, xs, ys);
+    if (m > 1 && !ln->no_line) {
+      /* long series (a paper run has 30,000 rows) are thinned to the minimum and maximum of
+       * each of ~2000 buckets: peaks survive, and the SVG stays a few hundred kB */
+      int keep = m;
+      if (m > 4000 && !ln->markers) {
+        int buckets = 2000, out = 0;
+        for (int bk = 0; bk < buckets; bk++) {
+          int from = (int)((long)m * bk / buckets), to = (int)((long)m * (bk + 1) / buckets);
+          if (to <= from) continue;
+          int lo = from, hi = from;
+          for (int j = from; j < to; j++) {
+            if (ys[j] < ys[lo]) lo = j;
+            if (ys[j] > ys[hi]) hi = j;
+          }
+          int first = lo < hi ? lo : hi, second = lo < hi ? hi : lo;
+          double fx = xs[first], fy = ys[first], sx = xs[second], sy = ys[second];
+          xs[out] = fx, ys[out] = fy, out++;
+          if (second != first) xs[out] = sx, ys[out] = sy, out++;
+        }
+        keep = out;
+      }
+      plline(keep, xs, ys);
+    }
     if (m > 0 && (ln->markers || ln->no_line || m == 1)) {
       pllsty(1);
       plstring(m, xs, ys, ln->dashed ? SYMBOL_DASHED : SYMBOL_SOLID);

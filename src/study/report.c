@@ -218,7 +218,7 @@ static void trend_concentration(const study *st, trend *t) {
   t->claim = "Breakage concentrates under the impact point";
   verdict(t, 0, 0);
   if (!any_broke(st))
-    snprintf(t->detail, sizeof t->detail, "not measurable: no particle broke%s",
+    snprintf(t->detail, sizeof t->detail, "no particle broke%s",
              st->breakage_axis < 0 && st->nruns && !st->runs[0].breakage ? " (breakage off)" : "");
   else
     snprintf(t->detail, sizeof t->detail,
@@ -311,8 +311,9 @@ static void trend_br_log(const study *st, trend *t) {
 
 /* ---------------------------------------------------------------- the page */
 
-static void figure(FILE *fp, const char *stem, const char *caption) {
-  fprintf(fp, "<figure><a href=\"%s.svg\"><img src=\"%s.png\" alt=\"", stem, stem);
+static void figure(FILE *fp, const char *stem, const char *caption, int wide) {
+  fprintf(fp, "<figure%s><a", wide ? " class=\"wide\"" : "");
+  fprintf(fp, " href=\"%s.svg\"><img src=\"%s.png\" alt=\"", stem, stem);
   html_text(fp, caption);
   fprintf(fp, "\" loading=\"lazy\"></a><figcaption>");
   html_text(fp, caption);
@@ -332,7 +333,8 @@ int study_write_report(const study *st, crater_error *err) {
               "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222;background:#fff}\n"
               "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;text-align:left;vertical-align:top}\n"
               "th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
-              "figure{display:inline-block;margin:.5em;max-width:100%%}figure img{max-width:100%%;border:1px solid #ddd}\n"
+              "figure{display:inline-block;margin:.5em;width:47%%;vertical-align:top}figure.wide{width:97%%}\n"
+              "figure img{width:100%%;border:1px solid #ddd}figcaption{font-size:90%%}\n"
               "img.frame{max-width:240px}pre{background:#f6f6f6;padding:1em;overflow:auto;max-height:30em}\n"
               ".yes{color:#060;font-weight:bold}.no{color:#a00;font-weight:bold}.partly{color:#a60;font-weight:bold}.nm{color:#666}\n"
               "</style></head><body>\n");
@@ -378,8 +380,8 @@ int study_write_report(const study *st, crater_error *err) {
 
   /* figures */
   fprintf(fp, "<h2>Figures</h2>\n");
-  figure(fp, "plots/hammer_displacement", "Hammer displacement vs time, all blows (paper Fig 5); dashed: breakage off");
-  figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off");
+  figure(fp, "plots/hammer_displacement", "Hammer displacement vs time, all blows (paper Fig 5); dashed: breakage off", 0);
+  figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off", 0);
   for (int g = 0;; g++) {
     const study_run *first = NULL;
     for (int i = 0; i < st->nruns && !first; i++)
@@ -392,9 +394,9 @@ int study_write_report(const study *st, crater_error *err) {
     snprintf(stem, sizeof stem, "plots/impact_stress_%d", g);
     snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Figs 6, 8)",
              first->group_pretty);
-    figure(fp, stem, caption);
+    figure(fp, stem, caption, 1);
   }
-  figure(fp, "plots/br", "Relative breakage Br vs blow number with fitted Br = a + b ln N (paper Fig 10)");
+  figure(fp, "plots/br", "Relative breakage Br vs blow number with fitted Br = a + b ln N (paper Fig 10)", 0);
   int psd_shown = 0;
   for (int i = 0; i < st->nruns; i++) {
     const study_run *r = &st->runs[i];
@@ -402,7 +404,7 @@ int study_write_report(const study *st, crater_error *err) {
     char stem[1200], caption[700];
     snprintf(stem, sizeof stem, "plots/%s/psd", r->label);
     snprintf(caption, sizeof caption, "PSD in the measurement region after each blow, %s (paper Fig 9)", r->pretty);
-    figure(fp, stem, caption);
+    figure(fp, stem, caption, 0);
     psd_shown++;
   }
   if (!psd_shown) fprintf(fp, "<p>No PSD figure (paper Fig 9): psd.csv has no rows in any run.</p>\n");

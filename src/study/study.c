@@ -812,9 +812,20 @@ static int write_fits_csv(const study *st, crater_error *err) {
   sfmt(path, sizeof path, "%s/br_fit.csv", st->dir);
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
+  /* the varied keys first, as in study.csv, then the fit of plots.h */
+  for (int a = 0; a < st->naxes; a++) {
+    csv_field(af.fp, st->axes[a].key);
+    fputc(',', af.fp);
+  }
   crater_br_fit_csv_header(af.fp);
-  for (int i = 0; i < st->nruns; i++)
-    if (st->runs[i].loaded) crater_br_fit_csv_row(af.fp, st->runs[i].label, &st->runs[i].fit);
+  for (int i = 0; i < st->nruns; i++) {
+    if (!st->runs[i].loaded) continue;
+    for (int a = 0; a < st->naxes; a++) {
+      csv_field(af.fp, st->runs[i].values[a]);
+      fputc(',', af.fp);
+    }
+    crater_br_fit_csv_row(af.fp, st->runs[i].label, &st->runs[i].fit);
+  }
   return crater_afile_commit(&af, err);
 }
 
