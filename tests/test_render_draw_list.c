@@ -274,25 +274,29 @@ static void test_culling(void) {
   printf("culling: %lld of %lld culled\n", (long long)l.culled, (long long)s.count);
   CHECK(l.culled > s.count / 5);
   CHECK(l.count + l.culled == s.count);
-  /* every sphere of the outer three layers is still drawn (three dense cells of a grain
-   * diameter must lie between a culled sphere and the outside) */
+  /* every sphere of the faces the camera sees (azimuth 30, elevation 15: the +x, -y and +z
+   * faces) is still drawn; spheres under them, seen at a grazing angle through the outer
+   * layers, and those along the far faces, hidden behind the block, may go. (Whether what
+   * goes is really invisible is checked on pictures in test_render_golden.) */
+  CHECK(l.eye[0] > 0.0 && l.eye[1] < 0.0 && l.eye[2] > 0.0);
   int64_t skin_missing = 0;
   i = 0;
   for (int z = 0; z < n; z++)
     for (int y = 0; y < n; y++)
       for (int x = 0; x < n; x++, i++) {
-        int depth = x;
-        if (n - 1 - x < depth) depth = n - 1 - x;
+        int depth = n - 1 - x;
         if (y < depth) depth = y;
-        if (n - 1 - y < depth) depth = n - 1 - y;
-        if (z < depth) depth = z;
         if (n - 1 - z < depth) depth = n - 1 - z;
-        if (depth < 3 && find_sphere(&l, s.position + 3 * i) < 0) skin_missing++;
+        int drawn = find_sphere(&l, s.position + 3 * i) >= 0;
+        if (depth < 1 && !drawn) skin_missing++;
       }
+  /* more go than the spheres buried four layers deep on every side: hidden ones too */
+  CHECK(l.culled > (int64_t)(n - 8) * (n - 8) * (n - 8));
   CHECK(skin_missing == 0);
   /* with the cut on, the cut face is a boundary too: spheres next to the plane stay */
   v.cut = 1;
   v.azimuth = 0.0;
+  v.elevation = 0.0;
   CHECK(crater_draw_list_build(&s, &v, &l, &err) == 0);
   CHECK(l.culled > 0);
   int64_t face_missing = 0;

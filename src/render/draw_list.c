@@ -1,15 +1,16 @@
 /* The CPU half of rendering: snapshot + view -> flat draw list (no GL types).
  *
  * Culling is where the time goes. Drawing every sphere of a 73k bed costs ~245 ms a frame on
- * llvmpipe (TOOLCHAIN.md), and most of those spheres are buried. A sphere is culled when
- * every cell of a coarse occupancy grid within `CULL_RADIUS` cells of its own is densely
- * filled by drawn spheres: then at least a couple of grain layers of dense packing lie
- * between it and any point outside the bed, in every direction, so it cannot be seen from
- * any camera outside the bed. Spheres cut away by the section plane do not fill cells, so
- * the cut face is a boundary like the free surface. The test does not depend on the camera
- * (only on the cut), and it is switched off when the eye is inside the grid. Its
- * conservativeness is checked in tests/test_render_golden.c by rendering with and without
- * it. */
+ * llvmpipe (TOOLCHAIN.md), and most of those spheres are buried. The drawn spheres fill a
+ * coarse occupancy grid (cells one grain diameter wide; a cell is dense when the grain
+ * volume centred in it and its 26 neighbours fills 35 % of them; cells the cut plane passes
+ * through count as empty, so the cut face is a boundary like the free surface); "thick"
+ * cells are dense with dense neighbours all round. A sphere is culled when its line of sight
+ * to the eye runs through CULL_DEPTH thick cells right after its own: a tube of dense
+ * packing at least a diameter wide and four long hides it. So the spheres along the far
+ * wall and the platen go too, not only the deep ones. Culling is off when the eye is inside
+ * the grid. That it is invisible is checked in tests/test_render_golden.c by rendering with
+ * and without it. */
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -25,8 +26,8 @@
 /* a cell is dense when the grains centred in it and its 26 neighbours fill this fraction of
  * their volume (one cell holds about one grain, too few to judge alone) */
 #define CULL_SOLID_FRACTION 0.35
-/* dense cells needed on every side (Chebyshev radius, in cells = grain diameters) */
-#define CULL_RADIUS 3
+/* thick cells needed along a sphere's line of sight (cells = grain diameters) */
+#define CULL_DEPTH 4
 /* alpha of the faint intact grains of show = fragments */
 #define GHOST_ALPHA 16
 
@@ -246,27 +247,44 @@ static int64_t cull_buried(const crater_snapshot *s, const uint8_t *included, ui
       if (dist > -reach) solid[c] = 0;
     }
   }
-  /* erode by CULL_RADIUS along each axis in turn (a separable min filter); cells beyond the
-   * grid count as empty */
+  /* erode by one cell along each axis in turn (a separable min filter; cells beyond the
+   * grid count as empty): a "thick" cell is dense and so are its 26 neighbours */
   for (int axis = 0; axis < 3; axis++) {
     for (int64_t c = 0; c < cells; c++) {
       int64_t coord = (c / stride[axis]) % dim[axis];
       uint8_t v = solid[c];
-      for (int d = -CULL_RADIUS; d <= CULL_RADIUS && v; d++) {
-        int64_t q = coord + d;
-        if (q < 0 || q >= dim[axis]) v = 0;
-        else v = solid[c + d * stride[axis]];
-      }
+      if (v && (coord == 0 || !solid[c - stride[axis]])) v = 0;
+      if (v && (coord + 1 == dim[axis] || !solid[c + stride[axis]])) v = 0;
       tmp[c] = v;
     }
     memcpy(solid, tmp, (size_t)cells);
   }
+  /* A sphere is hidden when the first CULL_DEPTH cells of its line of sight to the eye (after
+   * its own cell) are all thick: a tube at least a grain diameter wide of dense packing,
+   * CULL_DEPTH diameters long, then stands between it and the camera. Sampled every half
+   * cell. */
   int64_t culled = 0;
   for (int64_t i = 0; i < s->count; i++) {
     if (!included[i]) continue;
-    int64_t c[3];
-    CELL_OF(i, c);
-    if (solid[(c[2] * dim[1] + c[1]) * dim[0] + c[0]]) {
+    const double *p = s->position + 3 * i;
+    double dir[3] = {eye[0] - p[0], eye[1] - p[1], eye[2] - p[2]};
+    double len = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    if (!(len > (CULL_DEPTH + 2) * cell)) continue;
+    int hidden = 1;
+    for (int step = 2; step <= 2 * (CULL_DEPTH + 1) && hidden; step++) {
+      double t = 0.5 * step * cell / len;
+      int64_t c[3];
+      for (int k = 0; k < 3; k++) {
+        double q = floor((p[k] + t * dir[k] - lo[k]) / cell);
+        if (q < 0 || q >= (double)dim[k]) {
+          hidden = 0;
+          break;
+        }
+        c[k] = (int64_t)q;
+      }
+      if (hidden && !solid[(c[2] * dim[1] + c[1]) * dim[0] + c[0]]) hidden = 0;
+    }
+    if (hidden) {
       buried[i] = 1;
       culled++;
     }

@@ -70,7 +70,12 @@
   X(PFNGLUNIFORM2FPROC, Uniform2f)                                      \
   X(PFNGLUNIFORM3FPROC, Uniform3f)                                      \
   X(PFNGLUNIFORM4FPROC, Uniform4f)                                      \
-  X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)
+  X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                        \
+  X(PFNGLGENQUERIESPROC, GenQueries)                                    \
+  X(PFNGLDELETEQUERIESPROC, DeleteQueries)                              \
+  X(PFNGLBEGINQUERYPROC, BeginQuery)                                    \
+  X(PFNGLENDQUERYPROC, EndQuery)                                        \
+  X(PFNGLGETQUERYOBJECTUI64VPROC, GetQueryObjectui64v)
 
 typedef struct crater_gl {
 #define CRATER_GL_MEMBER(type, name) type name;

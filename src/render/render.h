@@ -142,6 +142,8 @@ typedef struct crater_render_options {
   int width, height;       /* px */
   int backend;             /* CRATER_GL_*; DEFAULT: $CRATER_GL ("osmesa" or "egl"), else OSMesa */
   int ambient_occlusion;   /* 1: screen-space ambient occlusion pass (default) */
+  int statistics;          /* 1: count fragment-shader invocations of the sphere pass (needs
+                              ARB_pipeline_statistics_query; for benchmarks) */
 } crater_render_options;
 
 crater_render_options crater_render_default_options(void); /* 1280 x 720, default backend */
@@ -167,6 +169,7 @@ int crater_render_frame(crater_renderer *r, const crater_snapshot *snap, const c
 /* Milliseconds spent in the last frame's stages (build, draw, read back, overlay). */
 typedef struct crater_render_profile {
   double build_ms, gl_ms, readback_ms, overlay_ms;
+  int64_t sphere_fragments;  /* fragment-shader runs of the opaque spheres (-1: not counted) */
 } crater_render_profile;
 crater_render_profile crater_renderer_profile(const crater_renderer *r);
 

@@ -37,6 +37,7 @@ struct crater_renderer {
   crater_gl gl;
   int width, height;
   int ambient_occlusion;
+  GLuint statistics_query;  /* 0: statistics off */
   char version[256], renderer_name[256];
   char shader_dir[4096];
 
@@ -377,6 +378,16 @@ crater_renderer *crater_renderer_create(const crater_render_options *opt_in, cra
   if (build_program(r, &r->post, "post.vert", "post.frag", err) != 0) goto fail;
   build_geometry(r);
   if (build_framebuffers(r, err) != 0) goto fail;
+  if (opt.statistics) {
+    r->gl.GenQueries(1, &r->statistics_query);
+    /* probe: contexts without ARB_pipeline_statistics_query reject the target */
+    r->gl.BeginQuery(GL_FRAGMENT_SHADER_INVOCATIONS, r->statistics_query);
+    r->gl.EndQuery(GL_FRAGMENT_SHADER_INVOCATIONS);
+    if (r->gl.GetError() != GL_NO_ERROR) {
+      r->gl.DeleteQueries(1, &r->statistics_query);
+      r->statistics_query = 0;
+    }
+  }
   GLenum e = r->gl.GetError();
   if (e != GL_NO_ERROR) {
     crater_fail(err, 1, "%s: GL error 0x%04x while setting up the renderer", r->ctx.name, (unsigned)e);
@@ -404,6 +415,7 @@ void crater_renderer_destroy(crater_renderer *r) {
     gl->DeleteBuffers(2, buffers);
     GLuint vaos[3] = {r->sphere_vao, r->mesh_vao, r->empty_vao};
     gl->DeleteVertexArrays(3, vaos);
+    if (r->statistics_query) gl->DeleteQueries(1, &r->statistics_query);
   }
   if (r->ctx.destroy) r->ctx.destroy(r->ctx.impl);
   crater_draw_list_free(&r->list);
@@ -555,7 +567,9 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   }
 
   /* pass 3: opaque spheres, front to back */
+  if (r->statistics_query) gl->BeginQuery(GL_FRAGMENT_SHADER_INVOCATIONS, r->statistics_query);
   draw_spheres(r, l, view, proj, light, 0, l->opaque_count, 0);
+  if (r->statistics_query) gl->EndQuery(GL_FRAGMENT_SHADER_INVOCATIONS);
 
   /* pass 4: faint wall outline, depth-tested against everything */
   if (l->container_radius > 0.0) {
@@ -627,6 +641,12 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   /* pass 7: overlay */
   if (l->overlay && crater_render_overlay(l, out, err) != 0) return -1;
   double t3 = crater_wall_seconds();
+  r->profile.sphere_fragments = -1;
+  if (r->statistics_query) {
+    GLuint64 n = 0;
+    gl->GetQueryObjectui64v(r->statistics_query, GL_QUERY_RESULT, &n);
+    r->profile.sphere_fragments = (int64_t)n;
+  }
   r->profile.gl_ms = 1e3 * (t1 - t0);
   r->profile.readback_ms = 1e3 * (t2 - t1);
   r->profile.overlay_ms = 1e3 * (t3 - t2);

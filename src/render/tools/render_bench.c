@@ -51,6 +51,7 @@ static int write_ppm(const char *path, const crater_image *img) {
 
 int main(int argc, char **argv) {
   crater_render_options opt = crater_render_default_options();
+  opt.statistics = 1;
   crater_view view = crater_view_default();
   int frames = 10, warmup = 2;
   long long count = 73318;
@@ -150,8 +151,9 @@ int main(int argc, char **argv) {
          crater_renderer_backend(r), crater_renderer_gl_version(r), crater_renderer_gl_renderer(r),
          opt.width, opt.height, (long long)snap.count, depth, view.cut ? "on" : "off",
          view.cull ? "on" : "off", view.sort ? "on" : "off", opt.ambient_occlusion ? "on" : "off");
-  printf("drawn %lld spheres (cut away %lld, culled %lld, ghosts %lld)\n", (long long)list.count,
-         (long long)list.cut_away, (long long)list.culled, (long long)list.ghosts);
+  printf("drawn %lld spheres (cut away %lld, culled %lld, ghosts %lld); sphere fragment-shader runs %lld\n",
+         (long long)list.count, (long long)list.cut_away, (long long)list.culled, (long long)list.ghosts,
+         (long long)crater_renderer_profile(r).sphere_fragments);
   int m = frames / 2;
   printf("median of %d frames after %d warm-up: %.1f ms/frame (draw list %.1f, GL %.1f, read back %.1f, overlay %.1f); min %.1f, max %.1f; CPU %.1f ms/frame (all threads)\n",
          frames, warmup, total[m], build[m], gl[m], readback[m], overlay[m], total[0], total[frames - 1], cpu[m]);
