@@ -3,6 +3,11 @@
  * is quick, deterministic and independent of the engine.
  *
  *   test_view_fixture DIR [--count N] [--steps K] [--first F] [--unfinished]
+ *                     [--radius R] [--diameter D] [--depth H]
+ *
+ * The bed is crater_render_demo_snapshot(N, R = 0.04, D = 1.6, H = 0: packed, seed 7): N grains
+ * plus the fragments under the crater. The paper's bed for benchmarks: --count 73318
+ * --diameter 3.5 --depth 1.9.
  *
  * Writes steps F..F+K-1 (snapshots, the .pvd listing 0..F+K-1, blows.csv and timeseries.csv
  * up to the last step's time); --first F > 0 appends to a run written before, as a live run
@@ -27,8 +32,10 @@ static int write_text(const char *path, const char *text) {
 }
 
 /* the demo bed at step k: the same grains, the hammer lower and the numbers growing */
+static double bed_radius = 0.04, bed_diameter = 1.6, bed_depth = 0.0;
+
 static void make_step(crater_snapshot *s, int64_t count, int k) {
-  crater_render_demo_snapshot(s, count, 0.04, 1.6, 0.0, 7);
+  crater_render_demo_snapshot(s, count, bed_radius, bed_diameter, bed_depth, 7);
   s->step = 5 * k;
   s->time = STEP_DT * k;
   s->blow = 1 + k / 2;
@@ -57,6 +64,9 @@ int main(int argc, char **argv) {
     else if (i + 1 < argc && !strcmp(argv[i], "--count")) count = atoll(argv[++i]);
     else if (i + 1 < argc && !strcmp(argv[i], "--steps")) steps = atoi(argv[++i]);
     else if (i + 1 < argc && !strcmp(argv[i], "--first")) first = atoi(argv[++i]);
+    else if (i + 1 < argc && !strcmp(argv[i], "--radius")) bed_radius = atof(argv[++i]);
+    else if (i + 1 < argc && !strcmp(argv[i], "--diameter")) bed_diameter = atof(argv[++i]);
+    else if (i + 1 < argc && !strcmp(argv[i], "--depth")) bed_depth = atof(argv[++i]);
     else {
       fprintf(stderr, "test_view_fixture: unknown option %s\n", argv[i]);
       return 2;

@@ -372,10 +372,22 @@ static enum MHD_Result route(crater_viewer *v, struct MHD_Connection *c, const c
     if (check_keys(&p, FRAME_KEYS) || parse_view(&p, &req)) return respond_text(c, 400, "bad request: %s", p.error);
     vbuf png = {0};
     char msg[1200] = "";
-    int status = viewer_worker_frame(v->worker, &req, &png, msg, sizeof msg);
+    double render_ms = 0.0;
+    char timing[256];
+    int status = viewer_worker_frame(v->worker, &req, &png, msg, sizeof msg, &render_ms, timing, sizeof timing);
     if (status == 200) {
-      char *data = png.data;
-      return respond(c, 200, "image/png", data, png.len, 1);
+      struct MHD_Response *r = MHD_create_response_from_buffer(png.len, png.data, MHD_RESPMEM_MUST_FREE);
+      if (!r) {
+        vbuf_free(&png);
+        return MHD_NO;
+      }
+      MHD_add_response_header(r, "Content-Type", "image/png");
+      MHD_add_response_header(r, "Cache-Control", "no-store");
+      MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
+      MHD_add_response_header(r, "Server-Timing", timing);
+      enum MHD_Result rc = MHD_queue_response(c, 200, r);
+      MHD_destroy_response(r);
+      return rc;
     }
     vbuf_free(&png);
     if (status == 204) return respond(c, 204, NULL, (void *)"", 0, 0);

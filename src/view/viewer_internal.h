@@ -97,10 +97,13 @@ int viewer_pick_particle(const crater_snapshot *snap, const viewer_request *req,
 typedef struct viewer_worker viewer_worker;
 viewer_worker *viewer_worker_start(viewer_run *run, crater_error *err);
 void viewer_worker_stop(viewer_worker *w);
-/* Renders (or takes from the cache) the request's frame as PNG into png. Returns 200, 204
+/* Renders (or takes from the cache) the request's frame as PNG into png; render_ms gets the
+ * time spent drawing it (0 from the cache) and encoding it, timing the stages as a
+ * Server-Timing header value. Returns 200, 204
  * when a newer request of the same client superseded this one before it was drawn, 400 /
  * 404 with a message for a bad request, 500 / 503 for a failure. */
-int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, char *msg, size_t msg_size);
+int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, char *msg, size_t msg_size,
+                        double *render_ms, char *timing, size_t timing_size);
 /* the last frames' render times, ms (median of the recent ones), for the log */
 double viewer_worker_last_ms(viewer_worker *w);
 

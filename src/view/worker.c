@@ -35,6 +35,8 @@ typedef struct job {
   int status;              /* HTTP status when done */
   char msg[1200];
   crater_image image;      /* the frame (worker-allocated) */
+  double render_ms;
+  crater_render_profile profile;
   struct job *next;
 } job;
 
@@ -110,7 +112,9 @@ static void render_job(viewer_worker *w, job *j) {
     return;
   }
   j->status = 200;
-  w->ms[w->ms_count++ % TIMING_WINDOW] = 1e3 * (crater_wall_seconds() - t0);
+  j->render_ms = 1e3 * (crater_wall_seconds() - t0);
+  j->profile = crater_renderer_profile(w->renderer);
+  w->ms[w->ms_count++ % TIMING_WINDOW] = j->render_ms;
 }
 
 static void *worker_main(void *arg) {
@@ -251,8 +255,11 @@ static void cache_put(viewer_worker *w, const char *key, const vbuf *png) {
   pthread_mutex_unlock(&w->lock);
 }
 
-int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, char *msg, size_t msg_size) {
+int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, char *msg, size_t msg_size,
+                        double *render_ms, char *timing, size_t timing_size) {
   crater_error err = {0};
+  *render_ms = 0.0;
+  snprintf(timing, timing_size, "cache;dur=0");
   viewer_snapshot *snap = viewer_run_snapshot(w->run, req->step, &err);
   if (!snap) {
     snprintf(msg, msg_size, "%s", err.msg);
@@ -327,7 +334,13 @@ int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, 
 
   int status = j->status;
   if (status == 200) {
-    if (viewer_png_encode(&j->image, png, &err) != 0) {
+    double t0 = crater_wall_seconds();
+    int rc = viewer_png_encode(&j->image, png, &err);
+    double png_ms = 1e3 * (crater_wall_seconds() - t0);
+    *render_ms = j->render_ms + png_ms;
+    snprintf(timing, timing_size, "render;dur=%.1f, build;dur=%.1f, gl;dur=%.1f, readback;dur=%.1f, overlay;dur=%.1f, png;dur=%.1f",
+             j->render_ms, j->profile.build_ms, j->profile.gl_ms, j->profile.readback_ms, j->profile.overlay_ms, png_ms);
+    if (rc != 0) {
       status = 500;
       snprintf(msg, msg_size, "%s", err.msg);
     } else {

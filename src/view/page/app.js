@@ -71,21 +71,24 @@ function setMessage(text) {
   m.textContent = text || '';
 }
 
+// At most MAX_IN_FLIGHT requests at a time; a view asked for meanwhile waits as `pending`
+// (only the newest matters). The server, for its part, answers 204 to a request of this
+// page that a newer one overtook in its queue.
+let lastSentKey = '';
 async function requestFrame() {
   if (state.count === 0) return;
+  const key = currentKey();
+  if (key === shownKey || key === lastSentKey) {
+    if (key === shownKey && inFlight === 0) $('frame').dataset.ready = '1';
+    return;
+  }
   if (inFlight >= MAX_IN_FLIGHT) {
     pending = true;
     return;
   }
-  const params = viewParams();
-  params.set('cid', clientId);
-  const key = params.toString();
-  if (key === shownKey && !pending) {
-    $('frame').dataset.ready = '1';
-    return;
-  }
   pending = false;
   const seq = ++seqSent;
+  lastSentKey = key;
   inFlight++;
   $('frame').dataset.ready = '0';
   try {
@@ -104,13 +107,15 @@ async function requestFrame() {
       }
     } else if (r.status !== 204) {
       setMessage(`frame: ${r.status} ${(await r.text()).trim()}`);
+      shownKey = key; // do not ask again for a view the server refuses
     }
   } catch (e) {
     setMessage('frame: ' + e);
   } finally {
     inFlight--;
+    if (lastSentKey === key) lastSentKey = '';
   }
-  if (pending || shownKey !== currentKey()) {
+  if (pending || currentKey() !== shownKey) {
     pending = false;
     requestFrame();
   } else if (inFlight === 0) {
