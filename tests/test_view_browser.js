@@ -1,11 +1,13 @@
 // Browser test of crater view: Node + playwright-core drive the system's Chromium
 // (/usr/bin/chromium, headless) against a small finished synthetic run.
 //
-//   node tests/test_view_browser.js CRATER FIXTURE_DIR GOLDEN.png OUT_DIR
+//   node tests/test_view_browser.js CRATER FIXTURE_DIR GOLDEN.png OUT_DIR [TEST_VIEW_FIXTURE]
 //
 // It loads the page, drags to orbit, changes the colour mode, scrubs the timeline, clicks a
 // particle and checks the info shown against /api/pick, then compares a screenshot with
-// tests/view/golden.png through `crater imgdiff`. Exit 77 (ctest SKIP) when Chromium or
+// tests/view/golden.png through `crater imgdiff`. With TEST_VIEW_FIXTURE it then serves a
+// live run that grows while the page is open: the page follows the newest step, and stays
+// where the user scrubbed back to. Exit 77 (ctest SKIP) when Chromium or
 // tests/view/node_modules (npm install there) is missing.
 // Regenerate the golden: CRATER_UPDATE_GOLDEN=1 ctest -R test_view_browser (see tests/view/README.md).
 'use strict';
@@ -14,7 +16,7 @@ const path = require('path');
 const { spawn, spawnSync } = require('child_process');
 
 const SKIP = 77;
-const [crater, fixture, golden, outDir] = process.argv.slice(2);
+const [crater, fixture, golden, outDir, fixtureTool] = process.argv.slice(2);
 const chromium = process.env.CRATER_CHROMIUM || '/usr/bin/chromium';
 if (!fs.existsSync(chromium)) {
   console.log(`SKIP: no Chromium at ${chromium} (apt-get install chromium)`);
@@ -37,9 +39,9 @@ function check(cond, what) {
   }
 }
 
-function startServer() {
+function startServer(dir) {
   return new Promise((resolve, reject) => {
-    const p = spawn(crater, ['view', fixture, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
+    const p = spawn(crater, ['view', dir, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
     let out = '';
     const timer = setTimeout(() => reject(new Error('crater view printed no URL within 30 s')), 30000);
     p.stdout.on('data', (d) => {
@@ -63,7 +65,8 @@ async function frameReady(page) {
 
 async function main() {
   fs.mkdirSync(outDir, { recursive: true });
-  const server = await startServer();
+  const server = await startServer(fixture);
+  let live = null;
   const userDir = fs.mkdtempSync(path.join(outDir, 'chromium-profile-'));
   // a fresh profile each time (playwright passes it as --user-data-dir)
   const browser = await playwright.chromium.launchPersistentContext(userDir, {
@@ -156,6 +159,35 @@ async function main() {
       process.stdout.write(diff.stderr || '');
       check(diff.status === 0, `screenshot matches ${golden} (crater imgdiff exit ${diff.status}; see ${outDir})`);
     }
+
+    // a live run: the timeline grows and the page follows the newest step, unless scrubbed back
+    if (fixtureTool) {
+      const liveDir = path.join(outDir, 'live');
+      fs.rmSync(liveDir, { recursive: true, force: true });
+      const grow = (args) => spawnSync(fixtureTool, [liveDir, '--count', '600', ...args], { stdio: 'inherit' });
+      grow(['--steps', '2', '--unfinished']);
+      live = await startServer(liveDir);
+      const lp = await browser.newPage();
+      lp.on('pageerror', (e) => errors.push(String(e)));
+      await lp.goto(live.url);
+      await frameReady(lp);
+      check((await lp.textContent('#status')) === 'live', 'a live run says live');
+      check((await lp.inputValue('#timeline')) === '1', 'live: the newest of 2 steps is shown');
+      grow(['--first', '2', '--steps', '1', '--unfinished']);
+      await lp.waitForFunction(() => document.getElementById('timeline').max === '2', null, { timeout: 15000 });
+      await lp.waitForFunction(() => document.getElementById('timeline').value === '2', null, { timeout: 15000 });
+      await frameReady(lp);
+      check((await lp.textContent('#info-time')).startsWith('0.1 s'), 'live: follows the new step');
+      await lp.focus('#timeline');
+      await lp.keyboard.press('Home');
+      await frameReady(lp);
+      grow(['--first', '3', '--steps', '1']);
+      await lp.waitForFunction(() => document.getElementById('status').textContent === 'finished', null,
+                               { timeout: 15000 });
+      check((await lp.getAttribute('#timeline', 'max')) === '3', 'live: the fourth step appears');
+      check((await lp.inputValue('#timeline')) === '0', 'live: stays on the step scrubbed back to');
+      check(errors.length === 0, `no page errors on the live run (${errors.join('; ')})`);
+    }
   } catch (e) {
     const pages = browser.pages();
     if (pages.length) await pages[0].screenshot({ path: path.join(outDir, 'view_browser_failed.png') }).catch(() => {});
@@ -163,6 +195,7 @@ async function main() {
   } finally {
     await browser.close();
     server.proc.kill('SIGTERM');
+    if (live) live.proc.kill('SIGTERM');
     fs.rmSync(userDir, { recursive: true, force: true });
   }
   console.log(`${passes} passed, ${failures} failed`);

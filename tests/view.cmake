@@ -24,7 +24,7 @@ if(CRATER_NODE)
   add_test(NAME test_view_browser
            COMMAND ${CRATER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_view_browser.js $<TARGET_FILE:crater>
                    ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run ${CMAKE_CURRENT_SOURCE_DIR}/view/golden.png
-                   ${CMAKE_CURRENT_BINARY_DIR}/view_browser/out)
+                   ${CMAKE_CURRENT_BINARY_DIR}/view_browser/out $<TARGET_FILE:test_view_fixture>)
 else()
   add_test(NAME test_view_browser COMMAND sh -c "echo 'SKIP: node not found'; exit 77")
 endif()
