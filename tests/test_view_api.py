@@ -199,6 +199,10 @@ check(len(series["stress"]["t"]) == len(series["stress"]["v"]) > 50, "series: st
 status, headers, body = expect("/api/frame?step=1&w=320&h=180&color=stress&az=40&el=20&dist=5&cut=1&cut_angle=30"
                                "&show=fragments&mingen=0&cid=7&overlay=1", 200)
 check(headers.get("content-type") == "image/png" and png_size(body) == (320, 180), "frame is a 320x180 PNG")
+step_info = json.loads(headers.get("x-crater-step", "{}"))
+check(step_info.get("step") == 1 and step_info.get("blow") == 1, f"the frame carries its step's figures: {step_info}")
+check("render;dur=" in headers.get("server-timing", "") or "cache;dur=" in headers.get("server-timing", ""),
+      "Server-Timing header")
 status, _, body = expect("/api/frame?step=0&w=320&h=180&mingen=2", 200)
 check(png_size(body) == (320, 180), "frame with generation >= 2 only")
 status, _, body = expect("/api/pick?step=1&w=320&h=180&x=160&y=110", 200)
@@ -285,6 +289,11 @@ for method in (b"POST", b"PUT", b"DELETE", b"OPTIONS"):
     check(status == 405, f"{method.decode()}: 405 ({status})")
 status, _, body = get("/api/steps", host="evil.example.com")
 check(status == 403, f"a foreign Host header (DNS rebinding): 403 ({status})")
+for host in ("127.attacker.example", "127.0.0.1.attacker.example", "localhost.attacker.example", "[::2]:80", ""):
+    status, _, _ = get("/api/steps", host=host)
+    check(status in (400, 403), f"Host {host!r}: refused ({status})")
+status, _, _ = get("/api/steps", host="127.0.0.2:%d" % PORT)
+check(status == 200, f"Host 127.0.0.2: 200 ({status})")
 status, _, _ = get("/api/steps", host="localhost:%d" % 1)
 check(status == 200, f"Host localhost: 200 ({status})")
 status, _, _ = raw(b"HELLO\r\n\r\n")

@@ -297,7 +297,22 @@ void viewer_run_series_json(viewer_run *run, vbuf *out) {
 }
 
 /* ---- snapshots ---- */
-viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_error *err) {
+static viewer_snapshot *cache_find(viewer_run *run, int64_t index, const struct stat *st) {
+  for (int k = 0; k < VIEWER_SNAPSHOT_CACHE; k++) {
+    viewer_snapshot *c = run->cache[k];
+    if (c && c->index == index && c->mtime == st->st_mtime && c->mtime_ns == st->st_mtim.tv_nsec &&
+        c->size == st->st_size) {
+      c->refs++;
+      c->last_use = ++run->clock;
+      return c;
+    }
+  }
+  return NULL;
+}
+
+viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, int (*abort_load)(void *), void *ctx,
+                                              int *aborted, crater_error *err) {
+  if (aborted) *aborted = 0;
   int64_t steps = viewer_run_refresh(run);
   if (index < 0 || index >= steps)
     return crater_fail(err, 2, "no step %lld (the run has %lld)", (long long)index, (long long)steps), NULL;
@@ -306,20 +321,25 @@ viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_erro
   struct stat st;
   if (stat(path, &st) != 0 || !S_ISREG(st.st_mode))
     return crater_fail(err, 1, "step %lld: snapshot file missing", (long long)index), NULL;
+  /* a hit needs only the short lock; a miss waits for the loads before it, which may have
+   * brought this step in, or made the request stale */
+  pthread_mutex_lock(&run->lock);
+  viewer_snapshot *hit = cache_find(run, index, &st);
+  pthread_mutex_unlock(&run->lock);
+  if (hit) return hit;
   pthread_mutex_lock(&run->load_lock);
   pthread_mutex_lock(&run->lock);
-  for (int k = 0; k < VIEWER_SNAPSHOT_CACHE; k++) {
-    viewer_snapshot *c = run->cache[k];
-    if (c && c->index == index && c->mtime == st.st_mtime && c->mtime_ns == st.st_mtim.tv_nsec &&
-        c->size == st.st_size) {
-      c->refs++;
-      c->last_use = ++run->clock;
-      pthread_mutex_unlock(&run->lock);
-      pthread_mutex_unlock(&run->load_lock);
-      return c;
-    }
-  }
+  hit = cache_find(run, index, &st);
   pthread_mutex_unlock(&run->lock);
+  if (hit) {
+    pthread_mutex_unlock(&run->load_lock);
+    return hit;
+  }
+  if (abort_load && abort_load(ctx)) {
+    pthread_mutex_unlock(&run->load_lock);
+    if (aborted) *aborted = 1;
+    return crater_fail(err, 1, "superseded before loading"), NULL;
+  }
   viewer_snapshot *s = crater_calloc(1, sizeof *s);
   crater_error load_err = {0};
   if (crater_vtp_read(path, &s->snap, &load_err) != 0) {
@@ -348,6 +368,10 @@ viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_erro
   pthread_mutex_unlock(&run->lock);
   pthread_mutex_unlock(&run->load_lock);
   return s;
+}
+
+viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_error *err) {
+  return viewer_run_snapshot_or_abort(run, index, NULL, NULL, NULL, err);
 }
 
 void viewer_snapshot_release(viewer_run *run, viewer_snapshot *s) {

@@ -241,8 +241,10 @@ static int host_allowed(struct MHD_Connection *c, const crater_viewer *v) {
   /* strip the port */
   char *colon = strrchr(name, ':');
   if (colon && (name[0] != '[' || colon > strchr(name, ']'))) *colon = '\0';
-  return !strcmp(name, "127.0.0.1") || !strcmp(name, "localhost") || !strcmp(name, "[::1]") ||
-         !strncmp(name, "127.", 4);
+  /* numeric loopback addresses only: a name like 127.example.com is anyone's */
+  struct in_addr a;
+  if (inet_pton(AF_INET, name, &a) == 1) return (ntohl(a.s_addr) >> 24) == 127;
+  return !strcmp(name, "localhost") || !strcmp(name, "[::1]");
 }
 
 /* ---- routes ---- */
@@ -253,7 +255,7 @@ static const char *const FRAME_KEYS[] = {"step", "w", "h", "color", "show", "cut
 static const char *const PICK_KEYS[] = {"step", "w", "h", "color", "show", "cut", "cut_angle", "az", "el",
                                         "dist", "mingen", "cid", "overlay", "x", "y", NULL};
 
-static void snapshot_info_json(const viewer_snapshot *vs, vbuf *b) {
+void viewer_snapshot_info_json(const viewer_snapshot *vs, vbuf *b) {
   const crater_snapshot *s = &vs->snap;
   vbuf_printf(b, "{\"step\":%lld,\"output_step\":%lld,\"time\":", (long long)vs->index, (long long)s->step);
   vbuf_number(b, s->time);
@@ -363,7 +365,7 @@ static enum MHD_Result route(crater_viewer *v, struct MHD_Connection *c, const c
     viewer_snapshot *vs = viewer_run_snapshot(&v->run, step, &err);
     if (!vs) return respond_text(c, err.code == 2 ? 404 : 500, "%s", err.msg);
     vbuf b = {0};
-    snapshot_info_json(vs, &b);
+    viewer_snapshot_info_json(vs, &b);
     viewer_snapshot_release(&v->run, vs);
     return respond_json(c, &b);
   }
@@ -374,22 +376,27 @@ static enum MHD_Result route(crater_viewer *v, struct MHD_Connection *c, const c
     char msg[1200] = "";
     double render_ms = 0.0;
     char timing[256];
-    int status = viewer_worker_frame(v->worker, &req, &png, msg, sizeof msg, &render_ms, timing, sizeof timing);
+    vbuf info = {0};
+    int status = viewer_worker_frame(v->worker, &req, &png, msg, sizeof msg, &render_ms, timing, sizeof timing, &info);
     if (status == 200) {
       struct MHD_Response *r = MHD_create_response_from_buffer(png.len, png.data, MHD_RESPMEM_MUST_FREE);
       if (!r) {
         vbuf_free(&png);
+        vbuf_free(&info);
         return MHD_NO;
       }
       MHD_add_response_header(r, "Content-Type", "image/png");
       MHD_add_response_header(r, "Cache-Control", "no-store");
       MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
       MHD_add_response_header(r, "Server-Timing", timing);
+      if (info.data) MHD_add_response_header(r, "X-Crater-Step", info.data);
+      vbuf_free(&info);
       enum MHD_Result rc = MHD_queue_response(c, 200, r);
       MHD_destroy_response(r);
       return rc;
     }
     vbuf_free(&png);
+    vbuf_free(&info);
     if (status == 204) return respond(c, 204, NULL, (void *)"", 0, 0);
     return respond_text(c, (unsigned)status, "%s", msg);
   }

@@ -28,7 +28,7 @@ void vbuf_free(vbuf *b);
 #define VSTR(b, literal) vbuf_append((b), (literal), sizeof(literal) - 1)
 
 /* ---- the run directory (read only) ---- */
-#define VIEWER_SNAPSHOT_CACHE 4
+#define VIEWER_SNAPSHOT_CACHE 6
 
 typedef struct viewer_snapshot {
   int64_t index;           /* step: snapshots/snapshot_%06d.vtp */
@@ -67,6 +67,12 @@ void viewer_run_series_json(viewer_run *run, vbuf *out);
 /* A decoded snapshot of step `index`, shared: release it with viewer_snapshot_release.
  * NULL with a message (code 2: no such step; 1: unreadable file). */
 viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_error *err);
+/* The same, but when the step is not in the cache, abort_load(ctx) is asked just before
+ * loading it; a yes returns NULL with *aborted = 1 (a request made stale while it waited). */
+viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, int (*abort_load)(void *), void *ctx,
+                                              int *aborted, crater_error *err);
+/* JSON of a step's own figures (blow, time, crater depth, Br, counts) */
+void viewer_snapshot_info_json(const viewer_snapshot *s, vbuf *out);
 void viewer_snapshot_release(viewer_run *run, viewer_snapshot *s);
 
 /* ---- what a frame or pick request asks for ---- */
@@ -99,11 +105,13 @@ viewer_worker *viewer_worker_start(viewer_run *run, crater_error *err);
 void viewer_worker_stop(viewer_worker *w);
 /* Renders (or takes from the cache) the request's frame as PNG into png; render_ms gets the
  * time spent drawing it (0 from the cache) and encoding it, timing the stages as a
- * Server-Timing header value. Returns 200, 204
+ * Server-Timing header value, and info the step's figures as JSON (viewer_snapshot_info_json),
+ * so the page shows the numbers of the picture it shows. A request of a client that sent a
+ * newer one while this one waited for its snapshot is answered 204 before loading it. Returns 200, 204
  * when a newer request of the same client superseded this one before it was drawn, 400 /
  * 404 with a message for a bad request, 500 / 503 for a failure. */
 int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, char *msg, size_t msg_size,
-                        double *render_ms, char *timing, size_t timing_size);
+                        double *render_ms, char *timing, size_t timing_size, vbuf *info);
 /* the last frames' render times, ms (median of the recent ones), for the log */
 double viewer_worker_last_ms(viewer_worker *w);
 

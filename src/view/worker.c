@@ -46,8 +46,16 @@ typedef struct cache_entry {
   uint64_t last_use;
 } cache_entry;
 
+/* each client's newest request number: a request that is no longer its client's newest
+ * when its snapshot would be loaded is stale */
+#define CLIENTS 64
+typedef struct client_seq {
+  uint64_t client, seq, last_use;
+} client_seq;
+
 struct viewer_worker {
   viewer_run *run;
+  client_seq clients[CLIENTS];
   pthread_t thread;
   pthread_mutex_t lock;
   pthread_cond_t wake, done;
@@ -255,16 +263,58 @@ static void cache_put(viewer_worker *w, const char *key, const vbuf *png) {
   pthread_mutex_unlock(&w->lock);
 }
 
+/* the request number of this client's new request */
+static uint64_t client_next(viewer_worker *w, uint64_t client) {
+  pthread_mutex_lock(&w->lock);
+  int slot = 0;
+  for (int k = 0; k < CLIENTS; k++) {
+    if (w->clients[k].last_use && w->clients[k].client == client) {
+      slot = k;
+      goto found;
+    }
+    if (w->clients[k].last_use < w->clients[slot].last_use) slot = k;
+  }
+  w->clients[slot].client = client;
+  w->clients[slot].seq = 0;
+found:
+  w->clients[slot].last_use = ++w->clock;
+  uint64_t seq = ++w->clients[slot].seq;
+  pthread_mutex_unlock(&w->lock);
+  return seq;
+}
+
+typedef struct stale_check {
+  viewer_worker *w;
+  uint64_t client, seq;
+} stale_check;
+
+static int is_stale(void *ctx) {
+  stale_check *c = ctx;
+  int stale = 0;
+  pthread_mutex_lock(&c->w->lock);
+  for (int k = 0; k < CLIENTS; k++)
+    if (c->w->clients[k].last_use && c->w->clients[k].client == c->client) stale = c->w->clients[k].seq != c->seq;
+  pthread_mutex_unlock(&c->w->lock);
+  return stale;
+}
+
 int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, char *msg, size_t msg_size,
-                        double *render_ms, char *timing, size_t timing_size) {
+                        double *render_ms, char *timing, size_t timing_size, vbuf *info) {
   crater_error err = {0};
   *render_ms = 0.0;
   snprintf(timing, timing_size, "cache;dur=0");
-  viewer_snapshot *snap = viewer_run_snapshot(w->run, req->step, &err);
+  stale_check stale = {w, req->client, client_next(w, req->client)};
+  int aborted = 0;
+  viewer_snapshot *snap = viewer_run_snapshot_or_abort(w->run, req->step, is_stale, &stale, &aborted, &err);
   if (!snap) {
+    if (aborted) {
+      snprintf(msg, msg_size, "superseded by a newer request");
+      return 204;
+    }
     snprintf(msg, msg_size, "%s", err.msg);
     return err.code == 2 ? 404 : 500;
   }
+  viewer_snapshot_info_json(snap, info);
   char key[512];
   request_key(req, snap, key, sizeof key);
   if (cache_get(w, key, png)) {

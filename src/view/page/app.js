@@ -104,6 +104,8 @@ async function requestFrame() {
         shownUrl = url;
         shownKey = key;
         setMessage('');
+        const info = r.headers.get('X-Crater-Step');
+        if (info) showInfo(JSON.parse(info));
       }
     } else if (r.status !== 204) {
       setMessage(`frame: ${r.status} ${(await r.text()).trim()}`);
@@ -130,21 +132,15 @@ function currentKey() {
   return p.toString();
 }
 
-async function loadInfo() {
-  const step = state.step;
-  try {
-    const r = await fetch('/api/info?step=' + step);
-    if (!r.ok) return;
-    const info = await r.json();
-    if (step !== state.step) return;
-    state.info = info;
-    $('info-blow').textContent = info.blow > 0 ? `${info.blow} of ${info.blows} (drop ${fmt(info.drop_height)} m)` : `before the first (${info.blows} blows)`;
-    $('info-time').textContent = `${fmt(info.time, 4)} s`;
-    $('info-depth').textContent = `${fmt(info.crater_depth, 3)} m`;
-    $('info-br').textContent = fmt(info.br, 3);
-    $('info-particles').textContent = `${info.particles.toLocaleString('en')} (${info.fragments.toLocaleString('en')} fragments)`;
-    drawPlots();
-  } catch (e) { /* the next poll tries again */ }
+// the figures of the step in the picture come with the picture (X-Crater-Step)
+function showInfo(info) {
+  state.info = info;
+  $('info-blow').textContent = info.blow > 0 ? `${info.blow} of ${info.blows} (drop ${fmt(info.drop_height)} m)` : `before the first (${info.blows} blows)`;
+  $('info-time').textContent = `${fmt(info.time, 4)} s`;
+  $('info-depth').textContent = `${fmt(info.crater_depth, 3)} m`;
+  $('info-br').textContent = fmt(info.br, 3);
+  $('info-particles').textContent = `${info.particles.toLocaleString('en')} (${info.fragments.toLocaleString('en')} fragments)`;
+  drawPlots();
 }
 
 function updateTimeline() {
@@ -165,7 +161,6 @@ function setStep(step, byUser) {
   state.step = step;
   clearPick();
   updateTimeline();
-  loadInfo();
   requestFrame();
 }
 
