@@ -2,7 +2,7 @@
  * tolerance), and both can live in one process. Skipped (exit 77) when EGL cannot give a
  * context on this machine. Also checks that a bad CRATER_GL is a clear error. */
 #define _POSIX_C_SOURCE 200809L
-#include "render_fixture.h"
+#include "test_render_fixture.h"
 
 int main(void) {
   crater_error err = {0};

@@ -1,4 +1,4 @@
-/* Golden images of the OSMesa renderer: a small deterministic bed (tests/render_fixture.h)
+/* Golden images of the OSMesa renderer: a small deterministic bed (tests/test_render_fixture.h)
  * in several colour modes, with the cut on and off, fragments only, and the overlay; plus
  * two equivalence checks that need no golden: CPU culling must not change the picture of a
  * dense bed (beyond a few isolated pixels), and rendering the same list twice gives the same
@@ -6,7 +6,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <sys/stat.h>
 
-#include "render_fixture.h"
+#include "test_render_fixture.h"
 
 static int copy_file(const char *from, const char *to, const char *replace_with) {
   FILE *in = replace_with ? NULL : fopen(from, "rb"), *out = fopen(to, "wb");
