@@ -106,6 +106,26 @@ async function main() {
     check(Math.abs(st.az - (az0 - 48)) < 1e-6, `drag turned the camera (az ${st.az}, expected ${az0 - 48})`);
     check(Math.abs(st.el - (15 + 9)) < 1e-6, `drag raised the camera (el ${st.el})`);
 
+    // wheel to zoom, cut off and on, only fragments and back
+    const d0 = await page.evaluate(() => window.craterView.state.dist);
+    await page.mouse.move(vp.x + vp.width / 2, vp.y + vp.height / 2);
+    await page.mouse.wheel(0, 200);
+    await frameReady(page);
+    const d1 = await page.evaluate(() => window.craterView.state.dist);
+    check(Math.abs(d1 - d0 * Math.exp(0.2)) < 1e-6, `wheel zooms out (dist ${d0} -> ${d1})`);
+    await page.mouse.wheel(0, -200);
+    await frameReady(page);
+    await page.uncheck('#cut');
+    await frameReady(page);
+    check(await page.evaluate(() => window.craterView.currentKey().includes('cut=0')), 'cut off');
+    await page.check('#cut');
+    await page.selectOption('#show', 'mingen');
+    await frameReady(page);
+    check(await page.isVisible('#mingen'), 'generation filter shows its k');
+    check(await page.evaluate(() => window.craterView.currentKey().includes('mingen=1')), 'only fragments');
+    await page.selectOption('#show', 'all');
+    await frameReady(page);
+
     // colour mode
     await page.selectOption('#color', 'stress');
     await frameReady(page);
