@@ -21,6 +21,11 @@ enum { COLOR_PAGE = 0, COLOR_INK = 1, COLOR_GRID = 2, COLOR_FIRST_LINE = 3 };
 /* Hershey glyphs for the markers, the same in the plot and its legend */
 static const char *const SYMBOL_SOLID = "#(228)", *const SYMBOL_DASHED = "#(225)";
 
+/* PLplot's cairo driver leaves fontconfig's caches and libltdl's module list allocated at
+ * exit; a sanitizer build (CRATER_SANITIZE) would call that a leak of ours and fail. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void) { return "leak:libfontconfig.so\nleak:libltdl.so\nleak:libplplot.so\n"; }
+
 void crater_plot_panel_init(crater_plot_panel *p) {
   memset(p, 0, sizeof *p);
   p->xmin = p->xmax = p->ymin = p->ymax = NAN;
