@@ -148,6 +148,19 @@ int main(void) {
     crater_snapshot_free(&bed);
   }
 
+  /* an empty container without a hammer renders (background, platen and outline only) */
+  {
+    crater_snapshot empty;
+    memset(&empty, 0, sizeof empty);
+    empty.container_diameter = 1.0;
+    empty.container_height = 1.0;
+    crater_view e = crater_view_default();
+    CHECK(crater_render_frame(r, &empty, &e, &img, &err) == 0);
+    e.cut = 0;
+    e.color = COLOR_STRESS;
+    CHECK(crater_render_frame(r, &empty, &e, &img, &err) == 0);
+  }
+
   /* bad input comes back as text */
   {
     crater_image wrong = {0};
