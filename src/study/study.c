@@ -195,8 +195,15 @@ static int plan(study *st, crater_error *err) {
   for (int a = 0; a < st->naxes; a++) {
     const crater_study_axis *ax = &st->axes[a];
     char probe[64];
-    if (crater_scene_value_text(&scene, ax->key, probe, sizeof probe))
-      return crater_fail(err, 2, "--vary %s: no such scene key (crater check SCENE lists them)", ax->key);
+    if (crater_scene_value_text(&scene, ax->key, probe, sizeof probe)) {
+      /* the scene module's message names the nearest key */
+      char assignment[512];
+      crater_error why = {0};
+      sfmt(assignment, sizeof assignment, "%s=%s", ax->key, ax->values[0]);
+      crater_scene_set(&scene, assignment, &why);
+      const char *hint = strstr(why.msg, "unknown key");
+      return crater_fail(err, 2, "--vary %s: %s", ax->key, hint ? hint : "no such scene key (crater check SCENE lists them)");
+    }
     for (int b = 0; b < a; b++)
       if (!strcmp(st->axes[b].key, ax->key)) return crater_fail(err, 2, "--vary %s given twice", ax->key);
     size_t klen = strlen(ax->key);
