@@ -394,7 +394,7 @@ int study_write_report(const study *st, crater_error *err) {
     snprintf(stem, sizeof stem, "plots/impact_stress_%d", g);
     snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Figs 6, 8)",
              first->group_pretty);
-    figure(fp, stem, caption, 1);
+    figure(fp, stem, caption, first->blows > 2);
   }
   figure(fp, "plots/br", "Relative breakage Br vs blow number with fitted Br = a + b ln N (paper Fig 10)", 0);
   int psd_shown = 0;
