@@ -64,6 +64,12 @@ struct viewer_worker {
   int started;             /* 1 ok, -1 failed (init_error) */
   crater_error init_error;
 
+  /* the next step, loaded ahead on its own thread while the worker draws this one, so
+   * playing through a run does not wait for each snapshot to be read */
+  pthread_t prefetch_thread;
+  pthread_cond_t prefetch_wake;
+  int64_t prefetch_step;   /* -1: nothing to do */
+
   /* worker-thread only */
   crater_renderer *renderer;
   int width, height;
@@ -172,12 +178,32 @@ static void *worker_main(void *arg) {
   return NULL;
 }
 
+static void *prefetch_main(void *arg) {
+  viewer_worker *w = arg;
+  pthread_mutex_lock(&w->lock);
+  for (;;) {
+    while (!w->stop && w->prefetch_step < 0) pthread_cond_wait(&w->prefetch_wake, &w->lock);
+    if (w->stop) break;
+    int64_t step = w->prefetch_step;
+    w->prefetch_step = -1;
+    pthread_mutex_unlock(&w->lock);
+    crater_error err = {0};
+    viewer_snapshot *s = step < viewer_run_refresh(w->run) ? viewer_run_snapshot(w->run, step, &err) : NULL;
+    viewer_snapshot_release(w->run, s);
+    pthread_mutex_lock(&w->lock);
+  }
+  pthread_mutex_unlock(&w->lock);
+  return NULL;
+}
+
 viewer_worker *viewer_worker_start(viewer_run *run, crater_error *err) {
   viewer_worker *w = crater_calloc(1, sizeof *w);
   w->run = run;
   pthread_mutex_init(&w->lock, NULL);
   pthread_cond_init(&w->wake, NULL);
   pthread_cond_init(&w->done, NULL);
+  pthread_cond_init(&w->prefetch_wake, NULL);
+  w->prefetch_step = -1;
   if (pthread_create(&w->thread, NULL, worker_main, w) != 0) {
     crater_fail(err, 1, "cannot start the render thread: %s", strerror(errno));
     free(w);
@@ -192,6 +218,16 @@ viewer_worker *viewer_worker_start(viewer_run *run, crater_error *err) {
     free(w);
     return NULL;
   }
+  if (pthread_create(&w->prefetch_thread, NULL, prefetch_main, w) != 0) {
+    crater_fail(err, 1, "cannot start the prefetch thread: %s", strerror(errno));
+    pthread_mutex_lock(&w->lock);
+    w->stop = 1;
+    pthread_cond_broadcast(&w->wake);
+    pthread_mutex_unlock(&w->lock);
+    pthread_join(w->thread, NULL);
+    free(w);
+    return NULL;
+  }
   return w;
 }
 
@@ -200,8 +236,11 @@ void viewer_worker_stop(viewer_worker *w) {
   pthread_mutex_lock(&w->lock);
   w->stop = 1;
   pthread_cond_broadcast(&w->wake);
+  pthread_cond_broadcast(&w->prefetch_wake);
   pthread_mutex_unlock(&w->lock);
   pthread_join(w->thread, NULL);
+  pthread_join(w->prefetch_thread, NULL);
+  pthread_cond_destroy(&w->prefetch_wake);
   for (int k = 0; k < PNG_CACHE_ENTRIES; k++) vbuf_free(&w->cache[k].png);
   pthread_mutex_destroy(&w->lock);
   pthread_cond_destroy(&w->wake);
@@ -315,6 +354,10 @@ int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, 
     return err.code == 2 ? 404 : 500;
   }
   viewer_snapshot_info_json(snap, info);
+  pthread_mutex_lock(&w->lock);
+  w->prefetch_step = req->step + 1;
+  pthread_cond_signal(&w->prefetch_wake);
+  pthread_mutex_unlock(&w->lock);
   char key[512];
   request_key(req, snap, key, sizeof key);
   if (cache_get(w, key, png)) {

@@ -26,13 +26,15 @@ ap.add_argument("--width", type=int, default=960)
 ap.add_argument("--height", type=int, default=540)
 ap.add_argument("--count", type=int, default=73318)
 ap.add_argument("--color", default="generation")
+ap.add_argument("--play", type=int, default=0, metavar="STEPS",
+                help="also time playing through STEPS steps (one frame per step, a snapshot load each)")
 a = ap.parse_args()
 crater = os.path.join(a.build, "src", "crater")
 fixture = os.path.join(a.build, "tests", "test_view_fixture")
 
 with tempfile.TemporaryDirectory() as tmp:
     run = os.path.join(tmp, "run")
-    subprocess.run([fixture, run, "--steps", "1", "--count", str(a.count), "--diameter", "3.5", "--depth", "1.9"],
+    subprocess.run([fixture, run, "--steps", str(max(1, a.play)), "--count", str(a.count), "--diameter", "3.5", "--depth", "1.9"],
                    check=True)
     server = subprocess.Popen([crater, "view", run, "--port", "0"], stdout=subprocess.PIPE, text=True)
     try:
@@ -67,9 +69,19 @@ with tempfile.TemporaryDirectory() as tmp:
               f"{statistics.median(server_ms):.1f} ms; PNG {statistics.mean(sizes) / 1024:.0f} KiB")
         print("server stages, median ms: " + ", ".join(
             f"{k} {statistics.median(s[k] for s in stages):.1f}" for k in stages[0]))
+        play_ms = None
+        if a.play > 1:
+            times = []
+            for step in range(a.play):
+                status, body, ms, _ = get(f"/api/frame?step={step}&w={a.width}&h={a.height}&color={a.color}&cid=2&az=77")
+                assert status == 200, status
+                times.append(ms)
+            play_ms = statistics.median(times[1:])
+            print(f"playing {a.play} steps: median {play_ms:.1f} ms per step ({1e3 / play_ms:.1f} frames/s)")
         print(json.dumps({"particles": info["particles"], "width": a.width, "height": a.height,
                           "median_ms": round(statistics.median(wall), 1),
-                          "server_median_ms": round(statistics.median(server_ms), 1)}))
+                          "server_median_ms": round(statistics.median(server_ms), 1),
+                          "play_median_ms": play_ms and round(play_ms, 1)}))
     finally:
         server.terminate()
         server.wait(timeout=30)
