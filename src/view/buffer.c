@@ -2,6 +2,7 @@
  * module writes PNG files; a response needs the bytes). */
 #include <math.h>
 #include <png.h>
+#include <zlib.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -104,6 +105,7 @@ int viewer_png_encode(const crater_image *img, vbuf *out, crater_error *err) {
   png_set_write_fn(png, &sink, sink_write, sink_flush);
   /* the fastest settings that still compress the flat background well */
   png_set_compression_level(png, 1);
+  png_set_compression_strategy(png, Z_RLE);
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
   png_set_IHDR(png, info, (png_uint_32)img->width, (png_uint_32)img->height, 8, PNG_COLOR_TYPE_RGB,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);

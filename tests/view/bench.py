@@ -54,7 +54,13 @@ with tempfile.TemporaryDirectory() as tmp:
         base = f"/api/frame?step=0&w={a.width}&h={a.height}&color={a.color}&cid=1"
         for k in range(2):
             get(base + f"&az={-40 - k}")
+        def cpu_seconds():
+            # the server's user + system time: less dependent on other work on the machine
+            fields = open(f"/proc/{server.pid}/stat").read().rsplit(")", 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
         wall, server_ms, sizes, stages = [], [], [], []
+        cpu0 = cpu_seconds()
         for k in range(a.frames):
             status, body, ms, timing = get(base + f"&az={30 + 3 * k}&el={15 + k % 5}")
             assert status == 200, status
@@ -67,6 +73,9 @@ with tempfile.TemporaryDirectory() as tmp:
               f"median {statistics.median(wall):.1f} ms per request (mean {statistics.mean(wall):.1f}, "
               f"min {min(wall):.1f}, max {max(wall):.1f}); server render + PNG median "
               f"{statistics.median(server_ms):.1f} ms; PNG {statistics.mean(sizes) / 1024:.0f} KiB")
+        cpu_per_frame = 1e3 * (cpu_seconds() - cpu0) / a.frames
+        print(f"server CPU time {cpu_per_frame:.1f} ms per frame (all its threads; {os.cpu_count()} cores; "
+              f"load average {os.getloadavg()[0]:.2f})")
         print("server stages, median ms: " + ", ".join(
             f"{k} {statistics.median(s[k] for s in stages):.1f}" for k in stages[0]))
         play_ms = None
@@ -81,6 +90,7 @@ with tempfile.TemporaryDirectory() as tmp:
         print(json.dumps({"particles": info["particles"], "width": a.width, "height": a.height,
                           "median_ms": round(statistics.median(wall), 1),
                           "server_median_ms": round(statistics.median(server_ms), 1),
+                          "server_cpu_ms_per_frame": round(cpu_per_frame, 1),
                           "play_median_ms": play_ms and round(play_ms, 1)}))
     finally:
         server.terminate()
