@@ -31,3 +31,6 @@ endif()
 set_tests_properties(test_view_browser PROPERTIES FIXTURES_REQUIRED view_browser_run SKIP_RETURN_CODE 77
                      TIMEOUT 240 LABELS view)
 add_dependencies(test_view_fixture crater)
+
+# picking on a hand-made snapshot (no GL context)
+crater_c_test(test_view_pick LIBS crater_view LABELS view)
