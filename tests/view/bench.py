@@ -26,6 +26,8 @@ ap.add_argument("--width", type=int, default=960)
 ap.add_argument("--height", type=int, default=540)
 ap.add_argument("--count", type=int, default=73318)
 ap.add_argument("--color", default="generation")
+ap.add_argument("--nice", type=int, default=None,
+                help="run the server at this nice level (root: negative, to measure it on a shared machine)")
 ap.add_argument("--play", type=int, default=0, metavar="STEPS",
                 help="also time playing through STEPS steps (one frame per step, a snapshot load each)")
 a = ap.parse_args()
@@ -36,7 +38,8 @@ with tempfile.TemporaryDirectory() as tmp:
     run = os.path.join(tmp, "run")
     subprocess.run([fixture, run, "--steps", str(max(1, a.play)), "--count", str(a.count), "--diameter", "3.5", "--depth", "1.9"],
                    check=True)
-    server = subprocess.Popen([crater, "view", run, "--port", "0"], stdout=subprocess.PIPE, text=True)
+    prefix = ["nice", "-n", str(a.nice)] if a.nice is not None else []
+    server = subprocess.Popen(prefix + [crater, "view", run, "--port", "0"], stdout=subprocess.PIPE, text=True)
     try:
         port = int(re.search(r"127\.0\.0\.1:(\d+)", server.stdout.readline()).group(1))
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=120)
