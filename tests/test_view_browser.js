@@ -97,11 +97,21 @@ async function main() {
     // drag to orbit
     const vp = await page.locator('#viewport').boundingBox();
     const az0 = await page.evaluate(() => window.craterView.state.az);
+    const frameWidths = [];
+    const onRequest = (r) => {
+      const m = r.url().match(/\/api\/frame\?.*\bw=(\d+)/);
+      if (m) frameWidths.push(+m[1]);
+    };
+    page.on('request', onRequest);
     await page.mouse.move(vp.x + vp.width / 2, vp.y + vp.height / 2);
     await page.mouse.down();
     for (let k = 1; k <= 10; k++) await page.mouse.move(vp.x + vp.width / 2 + 12 * k, vp.y + vp.height / 2 + 3 * k);
     await page.mouse.up();
     await frameReady(page);
+    page.off('request', onRequest);
+    const fullWidth = (await page.evaluate(() => window.craterView.frameSize())).w;
+    check(frameWidths.includes(fullWidth / 2) && frameWidths[frameWidths.length - 1] === fullWidth,
+          `half-size frames while dragging, full size after (${frameWidths.join(' ')})`);
     const st = await page.evaluate(() => ({ ...window.craterView.state }));
     check(Math.abs(st.az - (az0 - 48)) < 1e-6, `drag turned the camera (az ${st.az}, expected ${az0 - 48})`);
     check(Math.abs(st.el - (15 + 9)) < 1e-6, `drag raised the camera (el ${st.el})`);

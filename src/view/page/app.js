@@ -31,6 +31,12 @@ const clientId = Math.floor(Math.random() * 2 ** 52);
 
 let seqSent = 0, seqShown = 0, inFlight = 0, pending = false, shownKey = '', shownUrl = null;
 let frameSize = { w: 960, h: 540 };
+// while the user drags or zooms, frames come at half size (a quarter of the pixels: about
+// twice as fast on the server), and at full size once the hand stops
+let draft = false, draftTimer = 0;
+function requestSize() {
+  return draft ? { w: frameSize.w / 2, h: frameSize.h / 2 } : frameSize;
+}
 
 function fmt(x, digits = 3) {
   if (x === null || x === undefined || !isFinite(x)) return '–';
@@ -46,8 +52,9 @@ function withUnit(x, unit, digits = 3) {
 }
 
 function viewParams() {
+  const size = requestSize();
   const p = new URLSearchParams({
-    step: state.step, w: frameSize.w, h: frameSize.h, color: state.color,
+    step: state.step, w: size.w, h: size.h, color: state.color,
     show: state.show === 'fragments' ? 'fragments' : 'all',
     cut: state.cut ? 1 : 0, cut_angle: state.cutAngle,
     az: state.az.toFixed(2), el: state.el.toFixed(2), dist: state.dist.toFixed(3),
@@ -79,7 +86,7 @@ async function requestFrame() {
   if (state.count === 0) return;
   const key = currentKey();
   if (key === shownKey || key === lastSentKey) {
-    if (key === shownKey && inFlight === 0) $('frame').dataset.ready = '1';
+    if (key === shownKey && inFlight === 0 && !draft) $('frame').dataset.ready = '1';
     return;
   }
   if (inFlight >= MAX_IN_FLIGHT) {
@@ -120,7 +127,7 @@ async function requestFrame() {
   if (pending || currentKey() !== shownKey) {
     pending = false;
     requestFrame();
-  } else if (inFlight === 0) {
+  } else if (inFlight === 0 && !draft) {
     $('frame').dataset.ready = '1';
     if (state.playing) setTimeout(advancePlay, 60);
   }
@@ -222,6 +229,7 @@ async function pickAt(clientX, clientY) {
   const box = frameBox();
   const x = (clientX - rect.left - box.left) / box.scale, y = (clientY - rect.top - box.top) / box.scale;
   if (x < 0 || y < 0 || x > frameSize.w || y > frameSize.h) return;
+  draft = false;
   const params = viewParams();
   params.set('x', x.toFixed(1));
   params.set('y', y.toFixed(1));
@@ -388,7 +396,7 @@ function setupControls() {
     if (!drag) return;
     const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
     if (!drag.moved && Math.hypot(dx, dy) < 4) return;
-    if (!drag.moved) { drag.moved = true; vp.classList.add('dragging'); clearPick(); }
+    if (!drag.moved) { drag.moved = true; draft = true; vp.classList.add('dragging'); clearPick(); }
     state.az = ((drag.az - dx * 0.4) % 360 + 540) % 360 - 180;
     state.el = Math.max(-10, Math.min(89, drag.el + dy * 0.3));
     requestFrame();
@@ -399,6 +407,10 @@ function setupControls() {
     drag = null;
     vp.classList.remove('dragging');
     if (clicked && e.type === 'pointerup') pickAt(e.clientX, e.clientY);
+    else {
+      draft = false;
+      requestFrame();
+    }
   };
   vp.addEventListener('pointerup', end);
   vp.addEventListener('pointercancel', end);
@@ -406,6 +418,9 @@ function setupControls() {
     e.preventDefault();
     state.dist = Math.max(0.5, Math.min(100, state.dist * Math.exp(e.deltaY * 0.001)));
     clearPick();
+    draft = true;
+    clearTimeout(draftTimer);
+    draftTimer = setTimeout(() => { draft = false; requestFrame(); }, 250);
     requestFrame();
   }, { passive: false });
   let resizeTimer = 0;
