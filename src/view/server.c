@@ -25,8 +25,8 @@
 
 #define MAX_PARAMS 24
 #define MAX_VALUE_CHARS 40
-#define MAX_CONNECTIONS 64
-#define CONNECTION_TIMEOUT_S 30
+#define MAX_CONNECTIONS 128
+#define CONNECTION_TIMEOUT_S 15
 
 struct crater_viewer {
   viewer_run run;
