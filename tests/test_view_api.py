@@ -403,6 +403,16 @@ for target in ["/api/steps", "/api/series", "/api/info?step=3", "/api/frame?step
     get(target)
 check(listing(RUN) == before, "DIR unchanged by serving")
 
+# ---- a damaged snapshot: an error for that step, the others still served ----
+damaged = os.path.join(RUN, "snapshots", "snapshot_000003.vtp")
+with open(damaged, "r+b") as f:
+    f.truncate(4000)
+expect("/api/frame?step=3&w=320&h=180&az=1", 500, "cannot read its snapshot")
+expect("/api/info?step=3", 500, "step 3")
+os.remove(damaged)
+expect("/api/info?step=3", 500, "snapshot file missing")
+expect("/api/frame?step=2&w=320&h=180", 200)
+
 # ---- stops cleanly ----
 alive("everything")
 server.send_signal(signal.SIGTERM)
