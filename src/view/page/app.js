@@ -40,7 +40,8 @@ function requestSize() {
 
 function fmt(x, digits = 3) {
   if (x === null || x === undefined || !isFinite(x)) return '–';
-  return Number(x).toPrecision(digits).replace(/\.?0+(e|$)/, '$1');
+  // the shortest text of x rounded to `digits` significant digits (200, 0.05, 1.5e-7)
+  return String(parseFloat(Number(x).toPrecision(digits)));
 }
 
 function withUnit(x, unit, digits = 3) {
@@ -292,7 +293,7 @@ function niceTicks(lo, hi, n = 4) {
 
 function plot(svg, xs, ys, opt) {
   svg.replaceChildren();
-  const W = 320, H = 170, L = 46, R = 10, T = 10, B = 30;
+  const W = 320, H = 135, L = 46, R = 10, T = 8, B = 28;
   if (!xs.length) {
     svg.appendChild(el('text', { x: W / 2, y: H / 2, 'text-anchor': 'middle', class: 'empty' }, opt.empty));
     return;
@@ -310,7 +311,7 @@ function plot(svg, xs, ys, opt) {
     svg.appendChild(el('text', { x: L - 4, y: sy(t) + 3, 'text-anchor': 'end' }, fmt(t * opt.yscale, 3)));
   }
   for (const t of xt) {
-    if (t < x0 || t > x1) continue;
+    if (t < x0 || t > x1 || (opt.integerX && !Number.isInteger(t))) continue;
     svg.appendChild(el('text', { x: sx(t), y: H - B + 12, 'text-anchor': 'middle' }, fmt(t, 3)));
   }
   svg.appendChild(el('line', { x1: L, x2: L, y1: T, y2: H - B, class: 'axis' }));
@@ -319,7 +320,7 @@ function plot(svg, xs, ys, opt) {
   svg.appendChild(el('text', { x: 10, y: (T + H - B) / 2, 'text-anchor': 'middle', transform: `rotate(-90 10 ${(T + H - B) / 2})` }, opt.ylabel));
   const pts = xs.map((x, i) => `${sx(x).toFixed(1)},${sy(ys[i]).toFixed(1)}`).join(' ');
   svg.appendChild(el('polyline', { points: pts, class: 'line' }));
-  if (opt.dots) for (let i = 0; i < xs.length; i++) svg.appendChild(el('circle', { cx: sx(xs[i]), cy: sy(ys[i]), r: 2.5, class: 'dot' }));
+  if (opt.dots) for (let i = opt.firstDot || 0; i < xs.length; i++) svg.appendChild(el('circle', { cx: sx(xs[i]), cy: sy(ys[i]), r: 2.5, class: 'dot' }));
   if (opt.now !== undefined && opt.now >= x0 && opt.now <= x1)
     svg.appendChild(el('line', { x1: sx(opt.now), x2: sx(opt.now), y1: T, y2: H - B, class: 'now' }));
 }
@@ -328,8 +329,11 @@ function drawPlots() {
   const s = state.series;
   if (!s) return;
   const blows = s.blows.filter((b) => b.blow !== null && b.crater_depth !== null);
-  plot($('plot-depth'), blows.map((b) => b.blow), blows.map((b) => b.crater_depth), {
-    xlabel: 'blow', ylabel: 'crater depth (m)', yscale: 1, dots: true, xmin: 0,
+  // the crater starts at depth 0 before the first blow
+  const depthX = blows.length ? [0, ...blows.map((b) => b.blow)] : [];
+  const depthY = blows.length ? [0, ...blows.map((b) => b.crater_depth)] : [];
+  plot($('plot-depth'), depthX, depthY, {
+    xlabel: 'blow', ylabel: 'crater depth (m)', yscale: 1, dots: true, firstDot: 1, integerX: true, xmin: 0,
     xmax: Math.max(1, state.info ? state.info.blows : 0, ...blows.map((b) => b.blow)),
     empty: 'no finished blow yet', now: state.info && state.info.blow > 0 ? state.info.blow : undefined,
   });
