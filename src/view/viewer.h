@@ -7,7 +7,26 @@
  * the routes are fixed and every parameter is a number or a word from a short list.
  *
  * Frames are drawn by one renderer (one GL context) on one worker thread; a newer frame
- * request from the same page supersedes an older one still waiting (the older gets 204). */
+ * request from the same page supersedes an older one still waiting (the older gets 204).
+ *
+ * Routes (GET or HEAD; anything else is 405, an unknown route 404, a bad parameter 400 with a
+ * one-line message):
+ *   /  /app.js  /style.css   the page, embedded in the binary
+ *   /api/steps               {"run", "finished", "count", "times": [s per step]}
+ *   /api/series              {"blows": [{blow, crater_depth, peak_stress, br}],
+ *                             "stress": {"t": [s], "v": [Pa]}} (impact stress, peaks kept)
+ *   /api/info?step=K         {step, output_step, time, blow, blows, drop_height, crater_depth,
+ *                             br, particles, fragments}
+ *   /api/frame?step=K&w=W&h=H[&color=generation|stress|criticality|speed|displacement]
+ *             [&show=all|fragments][&mingen=0..64][&cut=0|1][&cut_angle=-360..360]
+ *             [&az=-3600..3600][&el=-89..89][&dist=0.05..1000][&overlay=0|1][&cid=N]
+ *                            a PNG (W 16..2560, H 16..1600, W*H <= 2560*1440), with the
+ *                            step's figures in X-Crater-Step and the stages in Server-Timing;
+ *                            204 when superseded by a newer request of the same cid
+ *   /api/pick?(the frame's parameters)&x=X&y=Y   the particle under pixel (X, Y) of that
+ *                            frame: {hit: "particle"|"hammer"|null, id, generation, parent,
+ *                            ghost, diameter, stress, criticality, speed, displacement,
+ *                            position} */
 #ifndef CRATER_VIEWER_H
 #define CRATER_VIEWER_H
 
