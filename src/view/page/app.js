@@ -79,6 +79,16 @@ function setMessage(text) {
   m.textContent = text || '';
 }
 
+// data-ready tells when the picture shown is the view asked for (tests wait for it); a
+// "rendering" note appears when the server takes a while
+let busyTimer = 0;
+function setReady(ready) {
+  $('frame').dataset.ready = ready ? '1' : '0';
+  clearTimeout(busyTimer);
+  if (ready) $('busy').hidden = true;
+  else busyTimer = setTimeout(() => { $('busy').hidden = false; }, 300);
+}
+
 // At most MAX_IN_FLIGHT requests at a time; a view asked for meanwhile waits as `pending`
 // (only the newest matters). The server, for its part, answers 204 to a request of this
 // page that a newer one overtook in its queue.
@@ -87,7 +97,7 @@ async function requestFrame() {
   if (state.count === 0) return;
   const key = currentKey();
   if (key === shownKey || key === lastSentKey) {
-    if (key === shownKey && inFlight === 0 && !draft) $('frame').dataset.ready = '1';
+    if (key === shownKey && inFlight === 0 && !draft) setReady(true);
     return;
   }
   if (inFlight >= MAX_IN_FLIGHT) {
@@ -98,7 +108,7 @@ async function requestFrame() {
   const seq = ++seqSent;
   lastSentKey = key;
   inFlight++;
-  $('frame').dataset.ready = '0';
+  setReady(false);
   try {
     const r = await fetch('/api/frame?' + key);
     if (r.status === 200) {
@@ -129,7 +139,7 @@ async function requestFrame() {
     pending = false;
     requestFrame();
   } else if (inFlight === 0 && !draft) {
-    $('frame').dataset.ready = '1';
+    setReady(true);
     if (state.playing) setTimeout(advancePlay, 60);
   }
 }
