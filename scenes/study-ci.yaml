@@ -15,6 +15,9 @@ tamping:
   max_blow_time: 0.2
 breakage:
   enabled: true
+  # one generation at most (fragments of 0.0504 m are below 0.05 * 4^(1/3) = 0.079 m), so a
+  # bed that breaks everywhere grows to 3200 spheres at worst and the test stays short
+  min_diameter: 0.05
 output:
   every: 0.01
   snapshot_every: 0.05

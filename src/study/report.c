@@ -131,21 +131,22 @@ static void trend_depth_height(const study *st, trend *t) {
 
 static void trend_depth_blows(const study *st, trend *t, int increments) {
   t->claim = increments ? "Crater increments shrink from blow to blow" : "Crater depth grows with the number of blows";
-  int yes = 0, total = 0;
+  /* increments: judged on the overall trend (the last below the first), with how many runs
+   * shrink at every single blow said beside it */
+  int yes = 0, strict = 0, total = 0;
   const study_run *example = NULL;
   for (int i = 0; i < st->nruns; i++) {
     const study_run *r = &st->runs[i];
     int n = nblows(r);
     if (n < (increments ? 3 : 2)) continue;
     total++;
-    int ok = 1;
+    int every = 1;
     for (int k = 1; k < n; k++) {
-      if (increments) ok &= blow_value(r, k, "crater_increment") <= blow_value(r, k - 1, "crater_increment");
-      else ok &= blow_value(r, k, "crater_depth") > blow_value(r, k - 1, "crater_depth");
+      if (increments) every &= blow_value(r, k, "crater_increment") < blow_value(r, k - 1, "crater_increment");
+      else every &= blow_value(r, k, "crater_depth") > blow_value(r, k - 1, "crater_depth");
     }
-    if (increments && !ok) /* the overall trend: the last increment below the first */
-      ok = blow_value(r, n - 1, "crater_increment") < blow_value(r, 0, "crater_increment") ? 2 : 0;
-    yes += ok == 1;
+    strict += every;
+    yes += increments ? blow_value(r, n - 1, "crater_increment") < blow_value(r, 0, "crater_increment") : every;
     if (!example || (r->drop_height > example->drop_height)) example = r;
   }
   verdict(t, yes, total);
@@ -156,12 +157,14 @@ static void trend_depth_blows(const study *st, trend *t, int increments) {
   char a[32], b[32];
   int n = nblows(example);
   if (increments)
-    snprintf(t->detail, sizeof t->detail, "in %d of %d runs every increment is smaller than the one before; %s: %s m at blow 1, %s m at blow %d",
-             yes, total, example->pretty, study_num(a, blow_value(example, 0, "crater_increment"), 3),
+    snprintf(t->detail, sizeof t->detail,
+             "the last increment is smaller than the first in %d of %d runs (smaller at every blow in %d); %s: %s m at "
+             "blow 1, %s m at blow %d",
+             yes, total, strict, example->pretty, study_num(a, blow_value(example, 0, "crater_increment"), 3),
              study_num(b, blow_value(example, n - 1, "crater_increment"), 3), n);
   else
-    snprintf(t->detail, sizeof t->detail, "in %d of %d runs; %s: %s m after blow 1, %s m after blow %d", yes, total,
-             example->pretty, study_num(a, blow_value(example, 0, "crater_depth"), 3),
+    snprintf(t->detail, sizeof t->detail, "deeper after every blow in %d of %d runs; %s: %s m after blow 1, %s m after blow %d",
+             yes, total, example->pretty, study_num(a, blow_value(example, 0, "crater_depth"), 3),
              study_num(b, blow_value(example, n - 1, "crater_depth"), 3), n);
 }
 
