@@ -878,7 +878,9 @@ static int write_plots(study *st, crater_error *err) {
     const char *group_label = NULL;
     for (int i = 0; i < st->nruns; i++)
       if (st->runs[i].loaded && st->runs[i].group == g) {
-        all[m++] = plot_run_of(&st->runs[i]);
+        all[m] = plot_run_of(&st->runs[i]);
+        all[m].color = m; /* within one drop height, with and without breakage get their own colours */
+        m++;
         group_label = st->runs[i].group_pretty;
       }
     int exists = 0;
