@@ -1,10 +1,434 @@
+/* crater render DIR [--step K | --all] [view flags] [-o FILE]: draw saved snapshots again,
+ * with another colour, cut or camera, without simulating anything (SPEC §3).
+ *
+ * The view starts from DIR/scene.yaml's render.* keys; the flags override them. --step K
+ * draws snapshots/snapshot_K.vtp (default: the last) to one PNG. --all draws every snapshot
+ * and rebuilds the movie:
+ *   - when the run wrote a snapshot at every output step (output.snapshot_every equal to
+ *     output.every) the snapshots are the frames: each one taken at an output step is drawn
+ *     to frames/frame_STEP.png, the extra snapshots taken at the end of a blow and of the run
+ *     (which have no frame) are skipped, and movie.mp4 gets the run's own frame count and
+ *     frame rate;
+ *   - otherwise every snapshot is drawn, in order, to snapshot_frames/frame_K.png (the run's
+ *     frames/ stay as they are) and movie.mp4 has one frame per snapshot, at a frame rate
+ *     that keeps the run's playback speed (render.fps x every / snapshot_every, at least 1).
+ * A snapshot is "at an output step" when its time has reached step x output.every, the very
+ * test the run makes (sim/run.c); the end-of-blow and end-of-run snapshots carry the number
+ * of the next step, not reached yet. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include "app/cli.h"
 #include "app/commands.h"
+#include "scene/scene.h"
+#ifdef CRATER_HAVE_RENDER
+#include "render/render.h"
+#endif
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "usage: crater render DIR [--step K | --all] [--color MODE] [--cut on|off]\n"
+          "                     [--cut-angle DEG] [--show all|fragments] [--camera AZ,EL,DIST]\n"
+          "                     [--size WxH] [--range LO,HI] [--no-overlay] [--fps N]\n"
+          "                     [-o FILE] [--force] [--quiet]\n\n"
+          "Draws the snapshots a run saved (DIR/snapshots/snapshot_K.vtp) again, with another\n"
+          "colour, cut or camera, without simulating anything. The view starts from the render.*\n"
+          "keys of DIR/scene.yaml; the flags override them.\n\n"
+          "  --step K        draw snapshot K, 0 = the first (default: the last) to one PNG\n"
+          "  --all           draw every snapshot and rebuild DIR/movie.mp4 from them. This works\n"
+          "                  from the snapshots, not from the simulation: when the run saved a\n"
+          "                  snapshot at every output step (output.snapshot_every = output.every),\n"
+          "                  each is drawn to DIR/frames/frame_STEP.png (replacing the run's frame)\n"
+          "                  and the movie has the run's frames and frame rate; otherwise every\n"
+          "                  snapshot is drawn to DIR/snapshot_frames/frame_K.png and the movie has\n"
+          "                  one frame per snapshot, at a frame rate that keeps the run's playback\n"
+          "                  speed (render.fps x output.every / output.snapshot_every)\n"
+          "  --color MODE    generation, stress, criticality, speed or displacement\n"
+          "  --cut on|off    cut away the near half of the bed through the hammer axis\n"
+          "  --cut-angle DEG turn the cut plane about the axis (0: facing the camera)\n"
+          "  --show WHAT     all, or fragments (intact grains drawn faint)\n"
+          "  --camera AZ,EL,DIST  azimuth and elevation in degrees, distance in m; leave a field\n"
+          "                  empty to keep it (e.g. --camera ,35,)\n"
+          "  --size WxH      frame size in pixels (even for --all)\n"
+          "  --range LO,HI   colour-map range in SI units (Pa, m/s, m; criticality 0..1);\n"
+          "                  default: automatic per frame\n"
+          "  --no-overlay    no text and no colour bar\n"
+          "  --fps N         frame rate of the rebuilt movie (--all)\n"
+          "  -o FILE         --step: the PNG (default DIR/render_K.png); --all: the movie\n"
+          "                  (default DIR/movie.mp4)\n"
+          "  --force         overwrite FILE when it exists (DIR/movie.mp4 is always rebuilt)\n"
+          "  --quiet         no progress line\n\n"
+          "The OpenGL backend is OSMesa unless CRATER_GL=egl.\n"
+          "exit status: 0 success, 1 runtime failure (e.g. no GL context), 2 bad usage, bad DIR\n"
+          "             or a step out of range\n");
+}
+
+/* "--flag value" or "--flag=value" at argv[*i]; NULL when argv[*i] is another flag, "" with
+ * a message when the value is missing (*bad set). */
+static const char *flag_value(int argc, char **argv, int *i, const char *flag, int *bad) {
+  size_t n = strlen(flag);
+  if (strncmp(argv[*i], flag, n)) return NULL;
+  if (argv[*i][n] == '=') return argv[*i] + n + 1;
+  if (argv[*i][n] != '\0') return NULL;
+  if (*i + 1 >= argc) {
+    fprintf(stderr, "crater render: %s needs a value\n", flag);
+    *bad = 1;
+    return "";
+  }
+  return argv[++*i];
+}
+
+static int pick(const char *flag, const char *text, const char *const *names, int n, int *out) {
+  for (int k = 0; k < n; k++)
+    if (!strcmp(text, names[k])) return *out = k, 0;
+  fprintf(stderr, "crater render: %s: \"%s\" is not one of", flag, text);
+  for (int k = 0; k < n; k++) fprintf(stderr, "%s %s", k ? (k == n - 1 ? " or" : ",") : "", names[k]);
+  fprintf(stderr, "\n");
+  return -1;
+}
+
+/* "A,B[,C]" with empty fields kept (set[k] = 0) */
+static int real_list(const char *flag, const char *text, int n, double *v, int *set, int allow_empty) {
+  const char *p = text;
+  for (int k = 0; k < n; k++) {
+    const char *end = strchr(p, ',');
+    size_t len = end ? (size_t)(end - p) : strlen(p);
+    if ((k < n - 1) != (end != NULL)) {
+      fprintf(stderr, "crater render: %s: expected %d numbers separated by commas, got \"%s\"\n", flag, n, text);
+      return -1;
+    }
+    char field[64];
+    if (len >= sizeof field) len = sizeof field - 1;
+    memcpy(field, p, len);
+    field[len] = '\0';
+    set[k] = len > 0;
+    if (!len && !allow_empty) {
+      fprintf(stderr, "crater render: %s: expected %d numbers separated by commas, got \"%s\"\n", flag, n, text);
+      return -1;
+    }
+    if (len && cli_real("render", flag, field, -1e300, 1e300, &v[k])) return -1;
+    p = end ? end + 1 : p + len;
+  }
+  return 0;
+}
+
+static int is_dir(const char *path) {
+  struct stat st;
+  return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/* Snapshots in DIR: the DataSet entries of snapshots/snapshots.pvd (what the run lists once
+ * each file is complete), else the files snapshot_000000.vtp, ... that exist in a row. */
+static int64_t count_snapshots(const char *dir) {
+  char path[4400];
+  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", dir);
+  FILE *fp = fopen(path, "rb");
+  int64_t n = 0;
+  if (fp) {
+    char line[4096];
+    int found_collection = 0;
+    while (fgets(line, sizeof line, fp)) {
+      if (strstr(line, "<Collection")) found_collection = 1;
+      for (const char *p = strstr(line, "<DataSet"); p; p = strstr(p + 8, "<DataSet")) n++;
+    }
+    fclose(fp);
+    if (found_collection) return n;
+  }
+  for (n = 0;; n++) {
+    snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)n);
+    if (!crater_file_exists(path)) return n;
+  }
+}
+
+static void snapshot_path(char *out, size_t size, const char *dir, int64_t k) {
+  snprintf(out, size, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)k);
+}
+
+#ifdef CRATER_HAVE_RENDER
+typedef struct render_job {
+  const char *dir;
+  crater_view view;
+  int width, height;
+  crater_renderer *renderer;
+  crater_image image;
+  crater_snapshot snap;
+  int have_snap;
+} render_job;
+
+/* Loads snapshot k into job->snap. */
+static int load(render_job *job, int64_t k, crater_error *err) {
+  char path[4400];
+  snapshot_path(path, sizeof path, job->dir, k);
+  if (job->have_snap) crater_snapshot_free(&job->snap);
+  job->have_snap = 0;
+  if (crater_vtp_read(path, &job->snap, err)) return -1;
+  job->have_snap = 1;
+  return 0;
+}
+
+static int draw(render_job *job, crater_error *err) {
+  if (!job->renderer) {
+    crater_render_options ro = crater_render_default_options();
+    ro.width = job->width;
+    ro.height = job->height;
+    job->renderer = crater_renderer_create(&ro, err);
+    if (!job->renderer) return -1;
+    if (crater_image_alloc(&job->image, job->width, job->height))
+      return crater_fail(err, 1, "out of memory for a %dx%d frame", job->width, job->height);
+  }
+  return crater_render_frame(job->renderer, &job->snap, &job->view, &job->image, err);
+}
+
+static void job_free(render_job *job) {
+  if (job->renderer) {
+    crater_renderer_destroy(job->renderer);
+    crater_image_free(&job->image);
+  }
+  if (job->have_snap) crater_snapshot_free(&job->snap);
+}
+
+static int exit_code(const crater_error *err) { return err->code == 2 ? 2 : 1; }
+#endif
 
 int cmd_render(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
-  fprintf(stderr, "crater render: not implemented yet\n");
+  const char *dir = NULL, *out_file = NULL, *v;
+  int64_t step = -1, fps = 0;
+  int all = 0, force = 0, quiet = 0, bad = 0;
+  /* overrides: -1 = from the scene */
+  int color = -1, cut = -1, show = -1, overlay = 1;
+  double cut_angle = NAN, camera[3] = {0, 0, 0}, range[2] = {0, 0};
+  int camera_set[3] = {0, 0, 0}, range_set[2] = {0, 0};
+  int64_t width = 0, height = 0;
+  static const char *const colors[] = {CRATER_ENUM_render_color};
+  static const char *const shows[] = {CRATER_ENUM_render_show};
+  static const char *const on_off[] = {"off", "on"};
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    if (!strcmp(a, "--help") || !strcmp(a, "-h")) return usage(stdout), 0;
+    if (!strcmp(a, "--all")) all = 1;
+    else if (!strcmp(a, "--force")) force = 1;
+    else if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--no-overlay")) overlay = 0;
+    else if ((v = flag_value(argc, argv, &i, "--step", &bad))) {
+      if (bad || cli_int("render", "--step", v, 0, INT64_MAX, &step)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--color", &bad))) {
+      if (bad || pick("--color", v, colors, (int)(sizeof colors / sizeof *colors), &color)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--cut-angle", &bad))) {
+      if (bad || cli_real("render", "--cut-angle", v, -360, 360, &cut_angle)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--cut", &bad))) {
+      if (bad || pick("--cut", v, on_off, 2, &cut)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--show", &bad))) {
+      if (bad || pick("--show", v, shows, (int)(sizeof shows / sizeof *shows), &show)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--camera", &bad))) {
+      if (bad || real_list("--camera", v, 3, camera, camera_set, 1)) return 2;
+      if (camera_set[0] && fabs(camera[0]) > 360) return fprintf(stderr, "crater render: --camera: azimuth %g is out of range [-360, 360]\n", camera[0]), 2;
+      if (camera_set[1] && fabs(camera[1]) > 90) return fprintf(stderr, "crater render: --camera: elevation %g is out of range [-90, 90]\n", camera[1]), 2;
+      if (camera_set[2] && !(camera[2] >= 1e-3 && camera[2] <= 1e5))
+        return fprintf(stderr, "crater render: --camera: distance %g is out of range [0.001, 1e5] m\n", camera[2]), 2;
+    } else if ((v = flag_value(argc, argv, &i, "--size", &bad))) {
+      char w[32], h[32], extra;
+      if (bad) return 2;
+      if (sscanf(v, "%31[0-9]x%31[0-9]%c", w, h, &extra) != 2)
+        return fprintf(stderr, "crater render: --size: expected WIDTHxHEIGHT in pixels (e.g. 960x540), got \"%s\"\n", v), 2;
+      if (cli_int("render", "--size width", w, 16, 8192, &width) || cli_int("render", "--size height", h, 16, 8192, &height)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--range", &bad))) {
+      if (bad || real_list("--range", v, 2, range, range_set, 0)) return 2;
+      if (!(range[1] > range[0])) return fprintf(stderr, "crater render: --range: LO must be below HI (got \"%s\")\n", v), 2;
+    } else if ((v = flag_value(argc, argv, &i, "--fps", &bad))) {
+      if (bad || cli_int("render", "--fps", v, 1, 240, &fps)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "-o", &bad)) || (v = flag_value(argc, argv, &i, "--output", &bad))) {
+      if (bad) return 2;
+      if (!*v) return fprintf(stderr, "crater render: -o needs a file name\n"), 2;
+      out_file = v;
+    } else if (a[0] == '-' && a[1]) {
+      return fprintf(stderr, "crater render: unknown option '%s' (crater render --help)\n", a), 2;
+    } else if (!dir) {
+      dir = a;
+    } else {
+      return fprintf(stderr, "crater render: one run directory at a time ('%s' and '%s')\n", dir, a), 2;
+    }
+  }
+  if (!dir) return fprintf(stderr, "crater render: which run directory? (crater render --help)\n"), 2;
+  if (all && step >= 0) return fprintf(stderr, "crater render: --step and --all exclude each other\n"), 2;
+  if (!all && fps) return fprintf(stderr, "crater render: --fps is for --all (the movie)\n"), 2;
+
+  /* the run directory */
+  if (!is_dir(dir)) {
+    if (crater_file_exists(dir)) return fprintf(stderr, "crater render: %s is not a directory\n", dir), 2;
+    return fprintf(stderr, "crater render: %s: no such directory\n", dir), 2;
+  }
+  char path[4400];
+  crater_error err = {0};
+  crater_scene scene;
+  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  int have_scene = crater_file_exists(path);
+  if (have_scene) {
+    if (crater_scene_load(&scene, path, &err)) return fprintf(stderr, "crater render: %s\n", err.msg), 2;
+  } else {
+    crater_scene_defaults(&scene);
+  }
+  char snaps_dir[4400];
+  snprintf(snaps_dir, sizeof snaps_dir, "%s/snapshots", dir);
+  if (!have_scene && !is_dir(snaps_dir))
+    return fprintf(stderr, "crater render: %s is not a crater run directory (no scene.yaml, no snapshots/)\n", dir), 2;
+  int64_t n = count_snapshots(dir);
+  if (n == 0) {
+    fprintf(stderr, "crater render: %s has no snapshots", dir);
+    if (have_scene && !scene.output_snapshots) fprintf(stderr, " (the run had output.snapshots: false)");
+    fprintf(stderr, "\n");
+    return 2;
+  }
+  if (!all) {
+    if (step < 0) step = n - 1;
+    if (step >= n) return fprintf(stderr, "crater render: step %lld out of range 0..%lld\n", (long long)step, (long long)(n - 1)), 2;
+  }
+  if (!have_scene && !quiet) fprintf(stderr, "crater render: %s has no scene.yaml; the render.* keys are at their defaults\n", dir);
+
+  if (!width) {
+    width = scene.render_width;
+    height = scene.render_height;
+  }
+  if (all && (width % 2 || height % 2))
+    return fprintf(stderr, "crater render: --size %lldx%lld: the movie needs an even width and height\n", (long long)width, (long long)height), 2;
+
+  /* where the result goes */
+  char target[4400];
+  if (out_file) snprintf(target, sizeof target, "%s", out_file);
+  else if (all) snprintf(target, sizeof target, "%s/movie.mp4", dir);
+  else snprintf(target, sizeof target, "%s/render_%lld.png", dir, (long long)step);
+  if (out_file && crater_file_exists(target) && !force)
+    return fprintf(stderr, "crater render: %s exists (--force to overwrite it)\n", target), 2;
+  if (!out_file && !all && crater_file_exists(target) && !force)
+    return fprintf(stderr, "crater render: %s exists (--force to overwrite it, or -o FILE)\n", target), 2;
+  /* the result is written beside the target and renamed over it: never over a device, a
+   * pipe or a folder */
+  struct stat target_st;
+  if (stat(target, &target_st) == 0 && !S_ISREG(target_st.st_mode))
+    return fprintf(stderr, "crater render: %s is not a regular file\n", target), 2;
+
+#ifndef CRATER_HAVE_RENDER
+  (void)cut_angle, (void)overlay;
+  fprintf(stderr, "crater render: this crater was built without the renderer (OSMesa)\n");
   return 1;
+#else
+  render_job job;
+  memset(&job, 0, sizeof job);
+  job.dir = dir;
+  job.view = crater_view_from_scene(&scene);
+  if (color >= 0) job.view.color = color;
+  if (cut >= 0) job.view.cut = cut;
+  if (show >= 0) job.view.show = show;
+  if (!isnan(cut_angle)) job.view.cut_angle = cut_angle;
+  if (camera_set[0]) job.view.azimuth = camera[0];
+  if (camera_set[1]) job.view.elevation = camera[1];
+  if (camera_set[2]) job.view.distance = camera[2];
+  if (range_set[0]) job.view.range_min = range[0], job.view.range_max = range[1];
+  job.view.overlay = overlay;
+  job.width = (int)width;
+  job.height = (int)height;
+  int rc = 0;
+
+  if (!all) {
+    if (load(&job, step, &err) || draw(&job, &err) || crater_png_write(target, &job.image, 0, 1, &err)) {
+      fprintf(stderr, "crater render: %s\n", err.msg);
+      rc = exit_code(&err);
+    } else if (!quiet) {
+      fprintf(stderr, "crater render: snapshot %lld of %lld (t = %.4f s, blow %d) -> %s\n", (long long)step,
+              (long long)n, job.snap.time, job.snap.blow, target);
+    }
+    job_free(&job);
+    return rc;
+  }
+
+  /* --all */
+  double every = scene.output_every;
+  int64_t per_snapshot = (int64_t)llround(scene.output_snapshot_every / every);
+  if (per_snapshot < 1) per_snapshot = 1;
+  int as_frames = per_snapshot == 1;
+  int movie_fps = (int)scene.render_fps;
+  if (!as_frames) movie_fps = (int)fmax(1.0, floor((double)scene.render_fps / (double)per_snapshot + 0.5));
+  if (fps) movie_fps = (int)fps;
+  char frames_dir[4400];
+  int write_frames = !as_frames || scene.output_frames;
+  snprintf(frames_dir, sizeof frames_dir, "%s/%s", dir, as_frames ? "frames" : "snapshot_frames");
+  if (write_frames && crater_mkdir_p(frames_dir, &err)) {
+    fprintf(stderr, "crater render: %s\n", err.msg);
+    return 1;
+  }
+  /* the movie is built beside the target and only replaces it when complete */
+  char movie_tmp[4500];
+  snprintf(movie_tmp, sizeof movie_tmp, "%s.partial.mp4", target);
+  cli_progress progress;
+  cli_progress_init(&progress, quiet);
+  crater_movie *movie = NULL;
+  int64_t frames = 0, skipped = 0;
+  double t0 = crater_wall_seconds();
+  for (int64_t k = 0; k < n && !rc; k++) {
+    cli_progress_print(&progress, "snapshot %lld of %lld", (long long)k + 1, (long long)n);
+    if (load(&job, k, &err)) {
+      rc = exit_code(&err);
+      break;
+    }
+    /* at an output step: the run's own test (sim/run.c) */
+    int at_step = job.snap.time >= (double)job.snap.step * every - 1e-12 * every;
+    if (as_frames && !at_step) {
+      skipped++;
+      continue;
+    }
+    if (draw(&job, &err)) {
+      rc = exit_code(&err);
+      break;
+    }
+    if (!movie && !(movie = crater_movie_open(movie_tmp, job.width, job.height, movie_fps, &err))) {
+      rc = 1;
+      break;
+    }
+    if (crater_movie_add_frame(movie, &job.image, &err)) {
+      rc = 1;
+      break;
+    }
+    if (write_frames) {
+      char frame[4500];
+      snprintf(frame, sizeof frame, "%s/frame_%06lld.png", frames_dir, (long long)(as_frames ? job.snap.step : k));
+      if (crater_png_write(frame, &job.image, 0, 0, &err)) {
+        rc = 1;
+        break;
+      }
+    }
+    frames++;
+  }
+  cli_progress_done(&progress);
+  if (movie) {
+    crater_error close_err = {0};
+    if (crater_movie_close(movie, rc ? NULL : &close_err) && !rc) {
+      err = close_err;
+      rc = 1;
+    }
+    if (!rc && rename(movie_tmp, target) != 0) {
+      crater_fail(&err, 1, "%s: cannot write: %s", target, strerror(errno));
+      rc = 1;
+    }
+    if (rc) unlink(movie_tmp);
+  }
+  if (!rc && frames == 0) {
+    fprintf(stderr, "crater render: none of the %lld snapshots of %s is at an output step\n", (long long)n, dir);
+    rc = 2;
+  } else if (rc) {
+    fprintf(stderr, "crater render: %s\n", err.msg);
+  } else if (!quiet) {
+    fprintf(stderr, "crater render: %lld frames from %lld snapshots", (long long)frames, (long long)n);
+    if (skipped) fprintf(stderr, " (%lld taken at the end of a blow or of the run have no frame)", (long long)skipped);
+    fprintf(stderr, " in %.1f s -> %s at %d fps", crater_wall_seconds() - t0, target, movie_fps);
+    if (write_frames) fprintf(stderr, ", frames in %s", frames_dir);
+    fprintf(stderr, "\n");
+  }
+  job_free(&job);
+  return rc;
+#endif
 }
