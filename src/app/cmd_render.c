@@ -276,7 +276,7 @@ int cmd_render(int argc, char **argv) {
   char snaps_dir[4400];
   snprintf(snaps_dir, sizeof snaps_dir, "%s/snapshots", dir);
   if (!have_scene && !is_dir(snaps_dir))
-    return fprintf(stderr, "crater render: %s is not a crater run directory (no scene.yaml, no snapshots/)\n", dir), 2;
+    return fprintf(stderr, "crater render: %s has no snapshots (and no scene.yaml: not a crater run directory)\n", dir), 2;
   int64_t n = count_snapshots(dir);
   if (n == 0) {
     fprintf(stderr, "crater render: %s has no snapshots", dir);

@@ -1,0 +1,195 @@
+"""crater render (SPEC §3): re-render saved snapshots without re-simulating.
+
+Two tiny runs (one blow of 0.1 s on the 800-grain bed of scenes/tiny.yaml, the second reusing
+the first one's settled bed):
+  A: snapshots every 0.05 s, frames every 0.01 s (the scene's own cadence);
+  B: a snapshot at every output step (output.snapshot_every = output.every).
+Checks: --step K to a PNG of the right size (the default view redraws the run's own frame,
+another colour differs from it), the default file name and its overwrite guard, --all (A: one
+movie frame per snapshot; B: the run's frames, the end-of-blow snapshots skipped), the usage
+errors (exit 2, with their messages), a runtime failure (exit 1) and --help.
+
+usage: test_render_cmd.py CRATER SOURCE_DIR
+"""
+import os
+import shutil
+import struct
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cratertest as ct  # noqa: E402
+
+RUN_SETS = ["--set", "tamping.blows=1", "--set", "tamping.max_blow_time=0.1"]
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    return struct.unpack(">II", head[16:24])
+
+
+def movie_frames(path):
+    """(frames, fps) of the first video stream, counted by decoding"""
+    p = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0",
+                        "-show_entries", "stream=nb_read_frames,r_frame_rate,width,height",
+                        "-of", "default=noprint_wrappers=1", path], capture_output=True, text=True)
+    info = dict(line.split("=", 1) for line in p.stdout.split() if "=" in line)
+    num, _, den = info.get("r_frame_rate", "0/1").partition("/")
+    return int(info.get("nb_read_frames", "-1")), float(num) / float(den or 1), \
+        (int(info.get("width", 0)), int(info.get("height", 0)))
+
+
+def same_image(a, b):
+    """crater imgdiff with the golden tests' tolerance: True / False"""
+    p = ct.run(["imgdiff", a, b, "--threshold", "12", "--tolerance", "0.003"], check=False)
+    if p.returncode not in (0, 1):
+        raise SystemExit(f"imgdiff {a} {b}: exit {p.returncode}: {p.stderr}")
+    return p.returncode == 0
+
+
+def snapshots(run_dir):
+    return sorted(f for f in os.listdir(os.path.join(run_dir, "snapshots")) if f.endswith(".vtp"))
+
+
+def render(args, **kw):
+    return ct.run(["render", "--quiet"] + args, check=False, **kw)
+
+
+def main():
+    tmp = ct.workdir("render-cmd")
+    a_dir, b_dir = os.path.join(tmp, "a"), os.path.join(tmp, "b")
+    for d in (a_dir, b_dir):
+        shutil.rmtree(d, ignore_errors=True)
+    beds = os.path.join(tmp, "beds")
+    ct.run(["run", ct.scene("tiny.yaml"), *RUN_SETS, "-o", a_dir, "--beds", beds, "--quiet"])
+    ct.run(["run", ct.scene("tiny.yaml"), *RUN_SETS, "--set", "output.snapshot_every=0.01",
+            "-o", b_dir, "--beds", beds, "--quiet"])
+
+    # ---- --step ----
+    n_a = len(snapshots(a_dir))
+    ct.check(n_a >= 3, f"run A saved {n_a} snapshots")
+    frame0 = os.path.join(a_dir, "frames", "frame_000000.png")
+    same = os.path.join(tmp, "same.png")
+    x = os.path.join(tmp, "X.png")
+    for f in (same, x):
+        if os.path.exists(f):
+            os.unlink(f)
+    p = render([a_dir, "--step", "0", "-o", same])
+    ct.check(p.returncode == 0 and os.path.exists(same), f"--step 0 -o same.png: exit {p.returncode} {p.stderr.strip()}")
+    ct.check(os.path.exists(same) and same_image(same, frame0),
+             "--step 0 with the scene's view redraws the run's frame 0")
+    p = render([a_dir, "--step", "0", "--color", "stress", "--cut", "off", "-o", x])
+    ct.check(p.returncode == 0, f"--step 0 --color stress --cut off -o X.png: exit {p.returncode} {p.stderr.strip()}")
+    ct.check(png_size(x) == (320, 180), f"X.png is 320x180 (render.width/height): {png_size(x)}")
+    ct.check(os.path.exists(x) and not same_image(x, frame0), "X.png (stress, no cut) differs from the generation frame")
+    small = os.path.join(tmp, "small.png")
+    p = render([a_dir, "--step=1", "--size", "160x90", "--camera", ",40,3", "--show", "fragments",
+                "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "-o", small, "--force"])
+    ct.check(p.returncode == 0 and png_size(small) == (160, 90), f"--size 160x90 and the other view flags: exit {p.returncode} {png_size(small)} {p.stderr.strip()}")
+
+    default = os.path.join(a_dir, f"render_{n_a - 1}.png")
+    if os.path.exists(default):
+        os.unlink(default)
+    p = render([a_dir])
+    ct.check(p.returncode == 0 and os.path.exists(default), f"no --step: the last snapshot to DIR/render_{n_a - 1}.png")
+    p = render([a_dir])
+    ct.check(p.returncode == 2 and "exists" in p.stderr, f"an existing render_K.png is not overwritten: exit {p.returncode} {p.stderr.strip()}")
+    p = render([a_dir, "-o", x])
+    ct.check(p.returncode == 2 and "exists" in p.stderr, f"nor an existing -o FILE: exit {p.returncode}")
+    p = render([a_dir, "--force"])
+    ct.check(p.returncode == 0, "--force overwrites it")
+
+    # ---- --all, sparse snapshots: one movie frame per snapshot ----
+    frames_before = sorted(os.listdir(os.path.join(a_dir, "frames")))
+    stamp = os.stat(frame0).st_mtime_ns
+    p = render([a_dir, "--all", "--color", "stress"])
+    ct.check(p.returncode == 0, f"A: --all: exit {p.returncode} {p.stderr.strip()}")
+    frames, fps, size = movie_frames(os.path.join(a_dir, "movie.mp4"))
+    ct.check(frames == n_a, f"A: movie.mp4 has one frame per snapshot ({frames} frames, {n_a} snapshots)")
+    ct.check(size == (320, 180), f"A: movie is 320x180: {size}")
+    ct.check(abs(fps - 6) < 1e-9, f"A: movie at 30 fps x 0.01 s / 0.05 s = 6 fps: {fps}")
+    redrawn = sorted(os.listdir(os.path.join(a_dir, "snapshot_frames")))
+    ct.check(len(redrawn) == n_a, f"A: {len(redrawn)} frames in snapshot_frames/")
+    ct.check(sorted(os.listdir(os.path.join(a_dir, "frames"))) == frames_before and os.stat(frame0).st_mtime_ns == stamp,
+             "A: the run's frames/ are left alone")
+    ct.check(not any(f.endswith(".partial.mp4") for f in os.listdir(a_dir)), "A: no temporary movie left")
+
+    # ---- --all, a snapshot at every output step: the run's frames again ----
+    run_frames = sorted(os.listdir(os.path.join(b_dir, "frames")))
+    n_b = len(snapshots(b_dir))
+    orig_frames, orig_fps, _ = movie_frames(os.path.join(b_dir, "movie.mp4"))
+    ct.check(n_b > len(run_frames), f"B: {n_b} snapshots, {len(run_frames)} frames (end-of-blow and end-of-run extras)")
+    last = os.path.join(b_dir, "frames", run_frames[-1])
+    keep = os.path.join(tmp, "b_last_generation.png")
+    shutil.copy(last, keep)
+    p = render([b_dir, "--all", "--color", "speed"])
+    ct.check(p.returncode == 0, f"B: --all: exit {p.returncode} {p.stderr.strip()}")
+    frames, fps, _ = movie_frames(os.path.join(b_dir, "movie.mp4"))
+    ct.check(frames == len(run_frames) == orig_frames and fps == orig_fps,
+             f"B: movie.mp4 has the run's {orig_frames} frames at {orig_fps} fps: {frames} at {fps}")
+    ct.check(sorted(os.listdir(os.path.join(b_dir, "frames"))) == run_frames, "B: the same frame files")
+    ct.check(not same_image(last, keep), "B: the frames are redrawn (speed colours)")
+    p = render([b_dir, "--all", "--color", "generation", "-o", os.path.join(tmp, "b.mp4"), "--force"])
+    ct.check(p.returncode == 0 and same_image(last, keep), "B: --all with the run's view gives back its frames")
+
+    # ---- usage errors: exit 2 with a message ----
+    empty = os.path.join(tmp, "empty")
+    os.makedirs(empty, exist_ok=True)
+    no_snaps = os.path.join(tmp, "no_snaps")
+    os.makedirs(no_snaps, exist_ok=True)
+    shutil.copy(os.path.join(a_dir, "scene.yaml"), no_snaps)
+    # a target that is not a regular file must never be renamed over (a pipe stands for
+    # /dev/null, which a root run would otherwise replace)
+    fifo = os.path.join(tmp, "pipe")
+    if not os.path.exists(fifo):
+        os.mkfifo(fifo)
+    bad = [
+        ([a_dir, "--step", "9"], f"step 9 out of range 0..{n_a - 1}"),
+        ([no_snaps], "has no snapshots"),
+        ([empty], "has no snapshots"),
+        ([os.path.join(tmp, "nowhere")], "no such directory"),
+        ([a_dir, "--step", "0", "--all"], "exclude each other"),
+        ([a_dir, "--step", "-1"], "--step"),
+        ([a_dir, "--step"], "needs a value"),
+        ([a_dir, "--bogus"], "unknown option"),
+        ([a_dir, "--color", "pink"], "not one of"),
+        ([a_dir, "--cut", "maybe"], "not one of"),
+        ([a_dir, "--show", "some"], "not one of"),
+        ([a_dir, "--camera", "30,15"], "3 numbers"),
+        ([a_dir, "--camera", "30,95,6"], "elevation"),
+        ([a_dir, "--size", "640"], "WIDTHxHEIGHT"),
+        ([a_dir, "--all", "--size", "321x180"], "even"),
+        ([a_dir, "--range", "5,1"], "LO must be below HI"),
+        ([a_dir, "-o", fifo, "--force"], "not a regular file"),
+        ([a_dir, a_dir], "one run directory"),
+        ([], "which run directory"),
+    ]
+    for args, message in bad:
+        p = render(args)
+        ct.check(p.returncode == 2 and message in p.stderr,
+                 f"crater render {' '.join(os.path.relpath(a, tmp) if a.startswith(tmp) else a for a in args)}: "
+                 f"exit 2 with \"{message}\" (exit {p.returncode}: {p.stderr.strip()})")
+    ct.check(os.path.exists(fifo) and not os.path.isfile(fifo), "the pipe is still a pipe")
+
+    # ---- a runtime failure: shaders that do not compile ----
+    shaders = os.path.join(tmp, "bad_shaders")
+    os.makedirs(shaders, exist_ok=True)
+    for name in ("sphere.vert", "sphere.frag", "mesh.vert", "mesh.frag", "post.vert", "post.frag"):
+        with open(os.path.join(shaders, name), "w") as f:
+            f.write("#version 330 core\nthis is not GLSL\n")
+    p = render([a_dir, "-o", os.path.join(tmp, "never.png")], env={"CRATER_SHADER_DIR": shaders})
+    ct.check(p.returncode == 1 and not os.path.exists(os.path.join(tmp, "never.png")),
+             f"a renderer that cannot start: exit 1 ({p.returncode}: {p.stderr.strip()[:120]})")
+
+    # ---- --help ----
+    p = ct.run(["render", "--help"], check=False)
+    ct.check(p.returncode == 0 and "--all" in p.stdout and "one frame per snapshot" in p.stdout,
+             "--help: exit 0, explains --all")
+    ct.finish("test_render_cmd")
+
+
+if __name__ == "__main__":
+    main()
