@@ -3,10 +3,11 @@
  * is quick, deterministic and independent of the engine.
  *
  *   test_view_fixture DIR [--count N] [--steps K] [--first F] [--unfinished]
- *                     [--radius R] [--diameter D] [--depth H]
+ *                     [--radius R] [--diameter D] [--depth H] [--total T]
  *
  * The bed is crater_render_demo_snapshot(N, R = 0.04, D = 1.6, H = 0: packed, seed 7): N grains
- * plus the fragments under the crater. The paper's bed for benchmarks: --count 73318
+ * plus the fragments under the crater; --total T then drops intact grains from the top until
+ * T particles are left. The paper's bed for benchmarks: --count 73318 --total 73318
  * --diameter 3.5 --depth 1.9.
  *
  * Writes steps F..F+K-1 (snapshots, the .pvd listing 0..F+K-1, blows.csv and timeseries.csv
@@ -33,9 +34,36 @@ static int write_text(const char *path, const char *text) {
 
 /* the demo bed at step k: the same grains, the hammer lower and the numbers growing */
 static double bed_radius = 0.04, bed_diameter = 1.6, bed_depth = 0.0;
+static long long bed_total = 0; /* > 0: drop intact grains from the top down to this many particles */
+
+static void trim_to_total(crater_snapshot *s, int64_t total) {
+  int64_t keep = s->count;
+  uint8_t *drop = calloc((size_t)s->count, 1);
+  for (int64_t i = s->count - 1; i >= 0 && keep > total; i--)
+    if (s->generation[i] == 0) drop[i] = 1, keep--;
+  int64_t j = 0;
+  for (int64_t i = 0; i < s->count; i++) {
+    if (drop[i]) continue;
+    s->id[j] = s->id[i];
+    s->parent[j] = s->parent[i];
+    s->generation[j] = s->generation[i];
+    s->radius[j] = s->radius[i];
+    s->stress[j] = s->stress[i];
+    s->criticality[j] = s->criticality[i];
+    for (int k = 0; k < 3; k++) {
+      s->position[3 * j + k] = s->position[3 * i + k];
+      s->velocity[3 * j + k] = s->velocity[3 * i + k];
+      s->displacement[3 * j + k] = s->displacement[3 * i + k];
+    }
+    j++;
+  }
+  s->count = j;
+  free(drop);
+}
 
 static void make_step(crater_snapshot *s, int64_t count, int k) {
   crater_render_demo_snapshot(s, count, bed_radius, bed_diameter, bed_depth, 7);
+  if (bed_total > 0) trim_to_total(s, bed_total);
   s->step = 5 * k;
   s->time = STEP_DT * k;
   s->blow = 1 + k / 2;
@@ -67,6 +95,7 @@ int main(int argc, char **argv) {
     else if (i + 1 < argc && !strcmp(argv[i], "--radius")) bed_radius = atof(argv[++i]);
     else if (i + 1 < argc && !strcmp(argv[i], "--diameter")) bed_diameter = atof(argv[++i]);
     else if (i + 1 < argc && !strcmp(argv[i], "--depth")) bed_depth = atof(argv[++i]);
+    else if (i + 1 < argc && !strcmp(argv[i], "--total")) bed_total = atoll(argv[++i]);
     else {
       fprintf(stderr, "test_view_fixture: unknown option %s\n", argv[i]);
       return 2;

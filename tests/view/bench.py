@@ -3,8 +3,9 @@
 
     python3 tests/view/bench.py BUILD_DIR [--frames 12] [--width 960] [--height 540] [--count 73318]
 
-Writes a one-step synthetic run (test_view_fixture: the demo bed of src/render, COUNT grains
-in a 3.5 m cylinder filled to 1.9 m, plus the fragments under its crater) into a temporary
+Writes a one-step synthetic run (test_view_fixture: the demo bed of src/render, COUNT particles
+in a 3.5 m cylinder filled to 1.9 m, fragments under its crater included: intact grains are
+dropped from the top to make room for them) into a temporary
 folder, serves it, warms up (snapshot load, first frame), then asks for FRAMES frames one
 after another, each from a new azimuth so none comes from the cache, as a drag does. Prints
 the median and mean wall time per request seen by the client, the server's own render +
@@ -36,7 +37,8 @@ fixture = os.path.join(a.build, "tests", "test_view_fixture")
 
 with tempfile.TemporaryDirectory() as tmp:
     run = os.path.join(tmp, "run")
-    subprocess.run([fixture, run, "--steps", str(max(1, a.play)), "--count", str(a.count), "--diameter", "3.5", "--depth", "1.9"],
+    subprocess.run([fixture, run, "--steps", str(max(1, a.play)), "--count", str(a.count), "--total", str(a.count),
+                    "--diameter", "3.5", "--depth", "1.9"],
                    check=True)
     prefix = ["nice", "-n", str(a.nice)] if a.nice is not None else []
     server = subprocess.Popen(prefix + [crater, "view", run, "--port", "0"], stdout=subprocess.PIPE, text=True)
