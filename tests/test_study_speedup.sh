@@ -12,7 +12,8 @@ repeats=${2:-3}
 shift $(( $# >= 2 ? 2 : 1 ))
 here=$(cd "$(dirname "$0")/.." && pwd)
 out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+# kept when a study fails, so that its logs can be read
+trap 'status=$?; if [ $status = 0 ]; then rm -rf "$out"; else echo "logs: $out/study/logs" >&2; fi' EXIT
 args=("$here/scenes/study-ci.yaml" --vary tamping.drop_height=1,2 --vary breakage.enabled=true,false
       --no-render --quiet -o "$out/study" "$@")
 "$crater" study "${args[@]}" -j 2 >/dev/null   # settles the bed once

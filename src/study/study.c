@@ -558,6 +558,13 @@ static int settle_beds(study *st, progress_line *pl, crater_error *err) {
   return 0;
 }
 
+/* 1 when run a is expected to take longer than run b */
+static int longer_first(const study_run *a, const study_run *b) {
+  if (a->breakage != b->breakage) return a->breakage > b->breakage;
+  if (a->blows != b->blows) return a->blows > b->blows;
+  return a->drop_height > b->drop_height;
+}
+
 static int run_all(study *st, crater_error *err) {
   const crater_study_options *opt = st->opt;
   progress_line pl = {!opt->quiet && isatty(STDERR_FILENO), 0, 0};
@@ -583,10 +590,20 @@ static int run_all(study *st, crater_error *err) {
   if (jobs > todo) jobs = todo;
   int threads = threads_per_run(st, jobs);
   double t0 = crater_wall_seconds();
+  /* the likely longest runs first (breakage on, then the higher drops), so that with N at a
+   * time the last run to finish is a short one: fragments multiply the particles and shrink dt */
+  int *order = crater_alloc((size_t)st->nruns * sizeof(int));
+  for (int i = 0; i < st->nruns; i++) order[i] = i;
+  for (int i = 1; i < st->nruns; i++) /* insertion sort: stable, and the grid is small */
+    for (int j = i; j > 0 && longer_first(&st->runs[order[j]], &st->runs[order[j - 1]]); j--) {
+      int swap = order[j];
+      order[j] = order[j - 1];
+      order[j - 1] = swap;
+    }
   int next = 0, running = 0, failed = 0;
   while (!rc) {
     while (!stop_signal && running < jobs && next < st->nruns) {
-      study_run *r = &st->runs[next++];
+      study_run *r = &st->runs[order[next++]];
       if (r->state == RUN_DONE) continue;
       char dir[4400], log[4400], beds[4400];
       sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
@@ -658,6 +675,7 @@ static int run_all(study *st, crater_error *err) {
     struct timespec ts = {0, 100000000};
     nanosleep(&ts, NULL);
   }
+  free(order);
   progress_clear(&pl);
   sigaction(SIGINT, &old_int, NULL);
   sigaction(SIGTERM, &old_term, NULL);
