@@ -333,11 +333,10 @@ static enum MHD_Result route_pick(crater_viewer *v, struct MHD_Connection *c, pa
   return respond_json(c, &b);
 }
 
-static enum MHD_Result route(crater_viewer *v, struct MHD_Connection *c, const char *url, int *status_out) {
+static enum MHD_Result route(crater_viewer *v, struct MHD_Connection *c, const char *url) {
   params p;
   memset(&p, 0, sizeof p);
   MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect, &p);
-  *status_out = 0;
 
   for (size_t k = 0; k < viewer_asset_count; k++) {
     const viewer_asset *a = &viewer_assets[k];
@@ -433,9 +432,11 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     return MHD_YES;
   }
   double t0 = crater_wall_seconds();
-  int status = 0;
-  enum MHD_Result rc = route(v, c, url, &status);
-  if (v->log) fprintf(stderr, "crater view: %s %s %.1f ms\n", method, url, 1e3 * (crater_wall_seconds() - t0));
+  enum MHD_Result rc = route(v, c, url);
+  if (v->log) {
+    char q[120];
+    fprintf(stderr, "crater view: %s %s %.1f ms\n", method, quote(url, q, sizeof q), 1e3 * (crater_wall_seconds() - t0));
+  }
   return rc;
 }
 
