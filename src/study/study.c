@@ -17,6 +17,7 @@
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -483,6 +484,17 @@ static void show_progress(const study *st, progress_line *p, int done, int total
   p->printed = 1;
 }
 
+/* Whether beds/ already holds the bed of this key, named as sim/run.c names it
+ * (bed-FNV1a64(key).state). Should that naming change, the answer is "no" and the bed is
+ * merely loaded once more by a settling child, which is slower but still right. */
+static int bed_exists(const char *beds, const char *key) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (const char *c = key; *c; c++) h = (h ^ (unsigned char)*c) * 0x100000001b3ull;
+  char path[4500];
+  sfmt(path, sizeof path, "%s/bed-%016llx.state", beds, (unsigned long long)h);
+  return crater_file_exists(path);
+}
+
 /* Settles every bed a fresh run needs, one child per distinct bed key. */
 static int settle_beds(study *st, progress_line *pl, crater_error *err) {
   char beds[4400];
@@ -495,7 +507,7 @@ static int settle_beds(study *st, progress_line *pl, crater_error *err) {
     for (int j = 0; j < i; j++)
       if ((st->runs[j].state == RUN_FRESH || st->runs[j].state == RUN_REDO) && !strcmp(st->runs[j].bed_key, r->bed_key))
         seen = 1;
-    if (seen) continue;
+    if (seen || bed_exists(beds, r->bed_key)) continue;
     char dir[4400], log[4400];
     sfmt(dir, sizeof dir, "%s/settle-%d", beds, nbeds);
     sfmt(log, sizeof log, "%s/logs/settle-%d.log", st->dir, nbeds);
