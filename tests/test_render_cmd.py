@@ -87,7 +87,7 @@ def main():
     ct.check(os.path.exists(x) and not same_image(x, frame0), "X.png (stress, no cut) differs from the generation frame")
     small = os.path.join(tmp, "small.png")
     p = render([a_dir, "--step=1", "--size", "160x90", "--camera", ",40,3", "--show", "fragments",
-                "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "-o", small, "--force"])
+                "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "--fov", "20", "--hammer", "off", "-o", small, "--force"])
     ct.check(p.returncode == 0 and png_size(small) == (160, 90), f"--size 160x90 and the other view flags: exit {p.returncode} {png_size(small)} {p.stderr.strip()}")
 
     default = os.path.join(a_dir, f"render_{n_a - 1}.png")
@@ -163,6 +163,9 @@ def main():
         ([a_dir, "--size", "640"], "WIDTHxHEIGHT"),
         ([a_dir, "--all", "--size", "321x180"], "even"),
         ([a_dir, "--range", "5,1"], "LO must be below HI"),
+        ([a_dir, "--fov", "180"], "--fov"),
+        ([a_dir, "--hammer", "no"], "not one of"),
+        ([a_dir, "--fps", "10"], "--fps is for --all"),
         ([a_dir, "-o", fifo, "--force"], "not a regular file"),
         ([a_dir, a_dir], "one run directory"),
         ([], "which run directory"),

@@ -35,7 +35,8 @@ static void usage(FILE *out) {
   fprintf(out,
           "usage: crater render DIR [--step K | --all] [--color MODE] [--cut on|off]\n"
           "                     [--cut-angle DEG] [--show all|fragments] [--camera AZ,EL,DIST]\n"
-          "                     [--size WxH] [--range LO,HI] [--no-overlay] [--fps N]\n"
+          "                     [--fov DEG] [--hammer on|off] [--size WxH] [--range LO,HI]\n"
+          "                     [--no-overlay] [--fps N]\n"
           "                     [-o FILE] [--force] [--quiet]\n\n"
           "Draws the snapshots a run saved (DIR/snapshots/snapshot_K.vtp) again, with another\n"
           "colour, cut or camera, without simulating anything. The view starts from the render.*\n"
@@ -55,6 +56,9 @@ static void usage(FILE *out) {
           "  --show WHAT     all, or fragments (intact grains drawn faint)\n"
           "  --camera AZ,EL,DIST  azimuth and elevation in degrees, distance in m; leave a field\n"
           "                  empty to keep it (e.g. --camera ,35,)\n"
+          "  --fov DEG       vertical field of view; 0 (default) fits the bed in the frame, and\n"
+          "                  then the camera distance only sets the perspective, not the size\n"
+          "  --hammer on|off draw the hammer (default on); off bares the crater beneath it\n"
           "  --size WxH      frame size in pixels (even for --all)\n"
           "  --range LO,HI   colour-map range in SI units (Pa, m/s, m; criticality 0..1);\n"
           "                  default: automatic per frame\n"
@@ -159,6 +163,7 @@ typedef struct render_job {
   crater_image image;
   crater_snapshot snap;
   int have_snap;
+  int hammer;              /* 0: leave the hammer out of the picture */
 } render_job;
 
 /* Loads snapshot k into job->snap. */
@@ -169,6 +174,7 @@ static int load(render_job *job, int64_t k, crater_error *err) {
   job->have_snap = 0;
   if (crater_vtp_read(path, &job->snap, err)) return -1;
   job->have_snap = 1;
+  if (!job->hammer) job->snap.hammer_present = 0;
   return 0;
 }
 
@@ -201,7 +207,8 @@ int cmd_render(int argc, char **argv) {
   int64_t step = -1, fps = 0;
   int all = 0, force = 0, quiet = 0, bad = 0;
   /* overrides: -1 = from the scene */
-  int color = -1, cut = -1, show = -1, overlay = 1;
+  int color = -1, cut = -1, show = -1, overlay = 1, hammer = 1;
+  double fov = 0.0;
   double cut_angle = NAN, camera[3] = {0, 0, 0}, range[2] = {0, 0};
   int camera_set[3] = {0, 0, 0}, range_set[2] = {0, 0};
   int64_t width = 0, height = 0;
@@ -223,6 +230,10 @@ int cmd_render(int argc, char **argv) {
       if (bad || cli_real("render", "--cut-angle", v, -360, 360, &cut_angle)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--cut", &bad))) {
       if (bad || pick("--cut", v, on_off, 2, &cut)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--hammer", &bad))) {
+      if (bad || pick("--hammer", v, on_off, 2, &hammer)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--fov", &bad))) {
+      if (bad || cli_real("render", "--fov", v, 0, 170, &fov)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--show", &bad))) {
       if (bad || pick("--show", v, shows, (int)(sizeof shows / sizeof *shows), &show)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--camera", &bad))) {
@@ -313,7 +324,7 @@ int cmd_render(int argc, char **argv) {
     return fprintf(stderr, "crater render: %s is not a regular file\n", target), 2;
 
 #ifndef CRATER_HAVE_RENDER
-  (void)cut_angle, (void)overlay;
+  (void)cut_angle, (void)overlay, (void)fov, (void)hammer;
   fprintf(stderr, "crater render: this crater was built without the renderer (OSMesa)\n");
   return 1;
 #else
@@ -330,6 +341,8 @@ int cmd_render(int argc, char **argv) {
   if (camera_set[2]) job.view.distance = camera[2];
   if (range_set[0]) job.view.range_min = range[0], job.view.range_max = range[1];
   job.view.overlay = overlay;
+  job.view.fov_y = fov;
+  job.hammer = hammer;
   job.width = (int)width;
   job.height = (int)height;
   int rc = 0;

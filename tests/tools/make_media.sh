@@ -1,0 +1,77 @@
+#!/bin/sh
+# Makes the README's pictures (media/*.png) and clip (media/demo.mp4) from scenes/demo.yaml:
+# one run of the demo (about 3,500 grains, breakage on, a guided hammer, 3 blows from 10 m)
+# with a snapshot at every output step, then `crater render` for each picture.
+#
+# usage: tests/tools/make_media.sh [CRATER] [RUN_DIR]
+#   CRATER   the crater binary (default: build/src/crater)
+#   RUN_DIR  where the run goes (default: out/media); an existing finished run of the same
+#            resolved scene is reused, so the pictures can be redrawn without simulating
+# environment: STRESS_BLOW (default 1) picks the blow whose impact the stress picture shows;
+#              MEDIA_SETS adds --set overrides (for a quick preview, e.g.
+#              MEDIA_SETS="--set tamping.blows=1 --set breakage.enabled=false");
+#              MEDIA_DIR writes the pictures elsewhere (default: media/);
+#              CRATER_GL=osmesa|egl picks the OpenGL backend.
+set -eu
+root=$(cd "$(dirname "$0")/../.." && pwd)
+crater=${1:-$root/build/src/crater}
+run=${2:-$root/out/media}
+media=${MEDIA_DIR:-$root/media}
+scene=$root/scenes/demo.yaml
+stress_blow=${STRESS_BLOW:-1}
+# a snapshot at every output step (0.01 s): the stress picture can catch an impact, and
+# `crater render --all` rebuilds the clip from every step
+sets="--set output.snapshot_every=0.01 ${MEDIA_SETS:-}"
+mkdir -p "$media"
+
+# 1. the run (reused when RUN_DIR already holds a finished run of this very scene)
+# shellcheck disable=SC2086
+if [ -f "$run/summary.json" ] && "$crater" check "$scene" $sets | cmp -s - "$run/scene.yaml"; then
+  echo "make_media: reusing the run in $run"
+else
+  # shellcheck disable=SC2086
+  "$crater" run "$scene" $sets -o "$run" --no-render --force
+fi
+
+# 2. which snapshots: the last one, and the one nearest the peak hammer stress of blow
+#    STRESS_BLOW (hammer_stress of timeseries.csv at the snapshot times of snapshots.pvd)
+last=$(grep -c '<DataSet' "$run/snapshots/snapshots.pvd")
+last=$((last - 1))
+impact=$(python3 - "$run" "$stress_blow" <<'EOF'
+import csv, re, sys
+run, blow = sys.argv[1], int(sys.argv[2])
+times = [float(t) for t in re.findall(r'timestep="([^"]+)"', open(run + "/snapshots/snapshots.pvd").read())]
+rows = [(float(r["t"]), int(r["blow"]), float(r["hammer_stress"])) for r in csv.DictReader(open(run + "/timeseries.csv"))]
+best, best_stress, j = 0, -1.0, 0
+for k, t in enumerate(times):
+    while j + 1 < len(rows) and abs(rows[j + 1][0] - t) <= abs(rows[j][0] - t):
+        j += 1
+    if rows[j][1] == blow and rows[j][2] > best_stress:
+        best, best_stress = k, rows[j][2]
+print(best)
+EOF
+)
+echo "make_media: last snapshot $last, impact of blow $stress_blow at snapshot $impact"
+
+# 3. the pictures, 960 x 540, the camera square to the cut face and a fixed field of view
+#    (the fitted one leaves the bed small in a 16:9 frame)
+size=960x540
+view="--size $size --fov 18"
+# shellcheck disable=SC2086
+"$crater" render "$run" --step "$last" $view --camera 0,15,5 --color generation --cut on \
+  -o "$media/crater_generation.png" --force
+# shellcheck disable=SC2086
+"$crater" render "$run" --step "$impact" $view --camera 0,15,5 --color stress --cut on \
+  -o "$media/impact_stress.png" --force
+# shellcheck disable=SC2086
+"$crater" render "$run" --step "$last" $view --camera 30,20,5 --color generation --cut off \
+  --show fragments -o "$media/fragments.png" --force
+# shellcheck disable=SC2086
+"$crater" render "$run" --step "$last" $view --camera 0,15,5 --color displacement --cut on \
+  -o "$media/displacement.png" --force
+
+# 4. the clip: every output step of the three blows, 640 x 360 at 30 frames/s
+"$crater" render "$run" --all --size 640x360 --fov 18 --camera 0,15,5 --color generation --cut on \
+  -o "$media/demo.mp4" --force
+
+ls -l "$media"
