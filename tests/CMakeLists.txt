@@ -1,6 +1,7 @@
 # Every module keeps its tests in tests/<module>.cmake; crater_c_test() builds one C test
 # program (tests/NAME.c) and registers it with ctest.
 set(CRATER_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR})
+find_program(PYTHON3 python3 REQUIRED)
 function(crater_c_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.c)

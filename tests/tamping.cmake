@@ -1,4 +1,3 @@
-find_program(PYTHON3 python3 REQUIRED)
 foreach(t test_tamping_physics test_tamping_determinism)
   add_test(NAME ${t} COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR})
   set_tests_properties(${t} PROPERTIES TIMEOUT 600)

@@ -8,14 +8,21 @@ import signal
 import subprocess
 import time
 
+import sys
+
 from cratertest import CRATER, check, finish, run, scene, workdir
 
-work = workdir("tamping-determinism")
+# "breakage" as third argument: the same checks with fragments appearing during the blows
+with_breakage = len(sys.argv) > 3 and sys.argv[3] == "breakage"
+work = workdir("breakage-determinism" if with_breakage else "tamping-determinism")
 beds = os.path.join(work, "beds")
 # a small grain forces the multi-threaded store-and-gather path even on this small bed
 env = {"CRATER_THREAD_GRAIN": "64"}
 common = ["--no-render", "--quiet", "--beds", beds, "--set", "tamping.blows=2", "--set", "tamping.max_blow_time=0.3",
           "--set", "output.snapshot_every=0.05"]
+if with_breakage:
+    common += ["--set", "breakage.enabled=true", "--set", "breakage.relax_time=0.05", "--set", "tamping.drop_height=4",
+               "--set", "tamping.max_blow_time=0.15"]
 
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--threads", "1"] + common, env)
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t2"), "--threads", "2"] + common, env)
@@ -57,8 +64,13 @@ check(snaps_k == snaps and all(filecmp.cmp(os.path.join(work, "t2", "snapshots",
                                            shallow=False) for s in snaps), "snapshots of the resumed run byte-identical")
 
 # the guard: another scene into the same folder is refused with exit status 2
-g = run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--set", "tamping.drop_height=3"] + common, check=False)
+g = run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1")] + common + ["--set", "tamping.drop_height=3"], check=False)
 check(g.returncode == 2 and "another scene" in g.stderr, "refuses to overwrite another scene's results: " + g.stderr.strip())
 g = run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1")] + common, check=False)
 check(g.returncode == 2 and "--force" in g.stderr, "refuses to overwrite the same scene's results without --force")
-finish("test_tamping_determinism")
+if with_breakage:
+    import csv
+    with open(os.path.join(work, "t1", "blows.csv")) as f:
+        broken = [int(r["n_broken"]) for r in csv.DictReader(f)]
+    check(sum(broken) > 10, f"grains broke during the blows: {broken}")
+finish("test_breakage_determinism" if with_breakage else "test_tamping_determinism")

@@ -71,6 +71,10 @@ typedef struct crater_strength_model {
   double e_particle_particle;     /* E' of a grain-grain contact, Pa */
   double e_particle_wall;         /* E' of a grain-wall contact */
   double e_particle_hammer;       /* E' of a grain-hammer contact */
+  int scatter;                    /* per-grain Weibull strength factor from the seeded stream */
+  int dispersal;                  /* DISPERSAL_RELAXED or DISPERSAL_RAW (scene/keys.h) */
+  double relax_time;              /* s, decay of the siblings' reference overlap (relaxed) */
+  uint64_t seed;
 } crater_strength_model;
 
 /* E' = ((1 - nu1^2)/E1 + (1 - nu2^2)/E2)^-1 */
@@ -132,6 +136,7 @@ typedef struct crater_particles {
   int32_t *generation;  /* (count) 0 original, +1 per breakage */
   double *birth_time;   /* (count) s */
   double *x_ref;        /* (count x 3) reference position for displacement output */
+  double *strength;     /* (count) factor on sigma_lim: 1, or a Weibull draw with scatter */
 
   /* neighbour-list bookkeeping */
   double *x_build;      /* (count x 3) position at the last pair-list build */
@@ -151,6 +156,13 @@ typedef struct crater_pairs {
   /* per-step results, used to gather forces when several threads compute pairs */
   double *force;        /* (count x 3) total contact force on a (b gets the opposite) */
   double *moment;       /* (count x 3) n x force: torque on a is r_a*moment, on b r_b*moment */
+  /* sibling fragments being pushed apart (relaxed dispersal): the reference overlap each pair
+   * subtracts from its overlap at this step, and how much it shrank since the last step; NULL
+   * when no pair is relaxing. A pure function of the particles and the time (breakage.c). */
+  double *offset;       /* (count) m */
+  double *offset_drop;  /* (count) m */
+  int64_t relaxing;     /* pairs with a reference overlap */
+  int64_t *relax_pairs; /* (relaxing) their indices */
   /* for each particle, the pairs it is in, in pair order (CSR): entry = 2*pair + side */
   int64_t *adj_start;   /* (particles + 1) */
   int64_t *adj;         /* (2 x count) */
@@ -321,6 +333,22 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
  * positions and contact history. Either output may be NULL. */
 void crater_particle_measures(const crater_state *state, const crater_model *model, double *stress,
                               double *criticality);
+
+/* ---------------------------------------------------------------- breakage (SPEC §1.6) */
+
+/* Replaces every breakable grain whose criticality has reached 1 (F >= F_lim at any contact)
+ * by 4 fragments, in id order, then rebuilds the pair list. Books the energy the breaks put
+ * in. Returns the number of grains broken; broken_ids (if not NULL) receives their ids. */
+int64_t crater_breakage_check(crater_state *state, const crater_model *model, int64_t **broken_ids);
+
+/* Fragment geometry, for tests: the 4 centres (body offsets from the parent centre) of a
+ * break of grain `id` (orientation from the seeded stream) and their radius. */
+void crater_fragment_offsets(const crater_model *model, int64_t id, double radius, double offsets[4][3],
+                             double *fragment_radius);
+
+/* The reference overlaps of relaxing sibling pairs at the current time (after a rebuild or a
+ * load; the step calls it too). */
+void crater_siblings_update(crater_state *state, const crater_model *model);
 
 /* ---------------------------------------------------------------- preparation (SPEC §1.4) */
 

@@ -33,7 +33,10 @@ void crater_neighbor_restore(crater_state *state, const crater_model *model);
 
 /* Energy terms summed over blocks. */
 enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,
-       CRATER_BLOCK_TERMS };
+       TERM_INJECTED, CRATER_BLOCK_TERMS };
+
+/* Finds the relaxing sibling pairs of the pair list (after a build or a load; breakage.c). */
+void crater_siblings_scan(crater_state *state, const crater_model *model);
 
 /* World position of a body-frame point of the hammer. */
 void crater_quat_rotate(const double q[4], const double v[3], double out[3]);

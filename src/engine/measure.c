@@ -48,6 +48,7 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   out->contacts_per_particle = p->count ? 2.0 * (double)contacts / (double)p->count : 0.0;
 }
 
+/* flim is the grain's own limit: the closed form times its strength factor */
 static void add_measure(double *stress, double *criticality, int64_t i, double r, double fn, double flim) {
   if (stress) stress[i] += r * fn;
   if (criticality && flim > 0.0) {
@@ -69,17 +70,25 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
     int64_t a = pr->a[k], b = pr->b[k];
     double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
     double ra = p->radius[a], rb = p->radius[b];
-    double overlap = ra + rb - sqrt(dx * dx + dy * dy + dz * dz);
+    /* relaxing siblings: the force (and so the stress) acts only past the reference overlap */
+    double overlap = ra + rb - sqrt(dx * dx + dy * dy + dz * dz) - (pr->offset ? pr->offset[k] : 0.0);
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
     double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
     double r_eff = ra * rb / (ra + rb);
-    add_measure(stress, criticality, a, ra, fn, crater_force_limit(st, 2 * ra, r_eff, st->e_particle_particle));
-    add_measure(stress, criticality, b, rb, fn, crater_force_limit(st, 2 * rb, r_eff, st->e_particle_particle));
+    /* siblings of one break overlap by construction: their mutual push is an artifact of the
+     * replacement, not a load that crushes either of them, so it counts in their stress but
+     * not in their criticality */
+    if (p->generation[a] > 0 && p->parent[a] == p->parent[b] && p->birth_time[a] == p->birth_time[b]) {
+      if (stress) stress[a] += ra * fn, stress[b] += rb * fn;
+      continue;
+    }
+    add_measure(stress, criticality, a, ra, fn, p->strength[a] * crater_force_limit(st, 2 * ra, r_eff, st->e_particle_particle));
+    add_measure(stress, criticality, b, rb, fn, p->strength[b] * crater_force_limit(st, 2 * rb, r_eff, st->e_particle_particle));
   }
   for (int64_t i = 0; i < n; i++) {
     double r = p->radius[i];
-    double flim = crater_force_limit(st, 2 * r, r, st->e_particle_wall);
+    double flim = p->strength[i] * crater_force_limit(st, 2 * r, r, st->e_particle_wall);
     if (p->platen_dmax[i] > 0.0 && r - p->x[3 * i + 2] > 0.0) {
       double dmax = p->platen_dmax[i];
       add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e), flim);
@@ -105,7 +114,8 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
       if (overlap <= 0.0) continue;
       double dmax = c->dmax;
       double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
-      add_measure(stress, criticality, i, r, fn, crater_force_limit(st, 2 * r, r * rp / (r + rp), st->e_particle_hammer));
+      add_measure(stress, criticality, i, r, fn,
+                  p->strength[i] * crater_force_limit(st, 2 * r, r * rp / (r + rp), st->e_particle_hammer));
     }
   }
   if (stress)

@@ -258,6 +258,7 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
   free(table.slots);
 
   if (threads > 1) build_adjacency(pr, n);
+  crater_siblings_scan(state, model);
   memcpy(p->x_build, p->x, (size_t)n * 3 * sizeof(double));
   state->need_rebuild = 0;
   state->profile.rebuilds++;
@@ -269,6 +270,7 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
  * saved one would have. */
 void crater_neighbor_restore(crater_state *state, const crater_model *model) {
   if (crater_threads_for(state->particles.count) > 1) build_adjacency(&state->pairs, state->particles.count);
+  crater_siblings_scan(state, model);
   if (state->particles.count > 0) grid_bin(state, state->particles.x_build, 2.0 * state->max_radius + model->skin);
 }
 

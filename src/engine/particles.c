@@ -44,6 +44,10 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   st->weibull_m = s->breakage_m;
   st->min_diameter = s->breakage_min_diameter;
   st->breakable_diameter = s->breakage_min_diameter * cbrt(4.0);
+  st->scatter = s->breakage_scatter;
+  st->dispersal = s->breakage_dispersal;
+  st->relax_time = s->breakage_relax_time;
+  st->seed = (uint64_t)s->seed;
   st->e_particle_particle = crater_effective_modulus(s->particles_young, s->particles_poisson, s->particles_young,
                                                      s->particles_poisson);
   st->e_particle_wall = crater_effective_modulus(s->particles_young, s->particles_poisson, s->container_young,
@@ -106,6 +110,7 @@ int crater_particle_fields(crater_particles *p, crater_field *out, int max) {
       {"generation", (void **)&p->generation, sizeof(int32_t)},
       {"birth_time", (void **)&p->birth_time, d},
       {"x_ref", (void **)&p->x_ref, 3 * d},
+      {"strength", (void **)&p->strength, d},
       {"x_build", (void **)&p->x_build, 3 * d},
   };
   int n = (int)(sizeof fields / sizeof fields[0]);
@@ -134,7 +139,7 @@ void crater_state_free(crater_state *state) {
   free(state->particles.index_of_id);
   crater_pairs *pr = &state->pairs;
   free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->force), free(pr->moment);
-  free(pr->adj_start), free(pr->adj);
+  free(pr->adj_start), free(pr->adj), free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs);
   crater_grid *g = &state->grid;
   free(g->cell_start), free(g->cell_particles), free(g->cell_of);
   free(state->block_sums);
@@ -168,6 +173,7 @@ int64_t crater_particle_add(crater_state *state, const crater_model *model, cons
   p->radius[i] = radius;
   set_mass(p, i, model->density);
   p->parent[i] = -1;
+  p->strength[i] = 1.0;
   p->birth_time[i] = state->time;
   if (p->next_id >= p->id_capacity) {
     int64_t cap = p->id_capacity ? 2 * p->id_capacity : 1024;

@@ -314,6 +314,8 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"final_crater_depth\": %s,\n  \"energy_residual\": %s,\n  \"energy_input\": %s,\n  \"dt\": %s,\n",
           crater_fmt_double(b1, o->final_crater_depth), crater_fmt_double(b2, o->final_residual),
           crater_fmt_double(b3, o->final_input), crater_fmt_double(b4, o->dt));
+  fprintf(fp, "  \"grains_broken\": %lld,\n  \"final_br\": %s,\n", (long long)o->broken_total,
+          crater_fmt_double(b1, o->final_br));
   fprintf(fp, "  \"steps\": %lld,\n  \"threads\": %d,\n  \"bed_reused\": %s,\n  \"bed\": \"%s\",\n",
           (long long)o->run_steps, omp_get_max_threads(), o->bed_reused ? "true" : "false", o->bed_path);
   fprintf(fp, "  \"wall_seconds\": {\"settle\": %.3f, \"run\": %.3f, \"movie\": %.3f, \"total\": %.3f},\n",

@@ -37,7 +37,8 @@ typedef struct crater_outputs {
   int bed_reused;
   char bed_path[4300];
   double wall_settle, wall_run, dt, final_crater_depth, final_residual, final_input;
-  int64_t run_steps, final_particles;
+  int64_t run_steps, final_particles, broken_total;
+  double final_br;
   crater_profile profile;
 } crater_outputs;
 

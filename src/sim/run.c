@@ -13,6 +13,7 @@
 
 #include "engine/engine.h"
 #include "sim/outputs.h"
+#include "sim/psd.h"
 
 enum { PHASE_BLOW_START = 0, PHASE_BLOW = 1, PHASE_DURATION = 2, PHASE_DONE = 3 };
 
@@ -30,6 +31,10 @@ typedef struct run_progress {
   int64_t n_broken_blow, n_broken_total;
   int64_t bytes_timeseries, bytes_blows, bytes_psd;
   int64_t snapshots, frames;
+  int64_t break_index;        /* the next breakage check is due at t >= index * interval */
+  double psd_s0, psd_d_max;   /* initial PSD integral in the measurement region; d_M */
+  double psd_z_top;           /* top of the measurement region: the untamped surface */
+  double br;                  /* relative breakage after the last blow */
   double wall_settle;         /* wall seconds of settling (not part of any deterministic output) */
   double wall_run;
   int64_t particle_steps;
@@ -220,7 +225,7 @@ static void fill_snapshot(run *r) {
   snap->blows = (int)r->scene->tamping_blows;
   snap->drop_height = r->scene->tamping_drop_height;
   snap->crater_depth = crater_depth_now(r);
-  snap->br = 0.0;
+  snap->br = r->pr.br;
   snap->n_fragments = count_fragments(s);
   snap->container_diameter = r->scene->container_diameter;
   snap->container_height = r->scene->container_height;
@@ -328,7 +333,17 @@ static int finish_blow(run *r, crater_error *err) {
   row.crater_increment = depth - r->pr.prev_crater_depth;
   row.peak_stress = r->pr.peak_stress;
   row.n_broken = r->pr.n_broken_blow;
-  row.br = 0.0;
+  if (sc->breakage_enabled) {
+    crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+    enum { MAX_SIZES = 256 };
+    double diameter[MAX_SIZES], passing[MAX_SIZES];
+    int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
+    if (crater_outputs_psd_rows(&r->out, r->pr.blow, n, diameter, passing, err)) return -1;
+    double bp = crater_br_potential(sc->breakage_min_diameter, r->pr.psd_d_max, sc->breakage_fractal_dimension, r->pr.psd_s0);
+    double bt = crater_psd_integral(&r->state, &region, r->pr.psd_d_max) - r->pr.psd_s0;
+    r->pr.br = bp > 0.0 ? bt / bp : 0.0;
+  }
+  row.br = r->pr.br;
   row.duration = r->state.time - r->pr.blow_start;
   row.impact_velocity = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
   row.drop_energy = r->model.hammer.mass * r->model.gravity * sc->tamping_drop_height;
@@ -346,7 +361,17 @@ static int start_blow(run *r) {
   r->pr.blow++;
   double v0 = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
   double bottom = crater_hammer_place(&r->state, &r->model, 0.0, 0.0, v0);
-  if (r->pr.blow == 1) r->pr.z_ref = bottom;
+  if (r->pr.blow == 1) {
+    r->pr.z_ref = bottom;
+    /* the measurement region's top is the untamped surface; its initial PSD is F_0 */
+    r->pr.psd_z_top = bottom;
+    double dmax = 0.0;
+    for (int64_t i = 0; i < r->state.particles.count; i++)
+      if (2.0 * r->state.particles.radius[i] > dmax) dmax = 2.0 * r->state.particles.radius[i];
+    r->pr.psd_d_max = dmax;
+    crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, bottom};
+    r->pr.psd_s0 = crater_psd_integral(&r->state, &region, dmax);
+  }
   r->pr.blow_start = r->state.time;
   r->pr.rest_since = -1.0;
   r->pr.peak_stress = 0.0;
@@ -380,6 +405,15 @@ static int run_step(run *r, crater_error *err) {
   while (t >= (double)r->pr.output_index * sc->output_every - 1e-12 * sc->output_every) {
     if (output_step(r, 0, err)) return -1;
     r->pr.output_index++;
+  }
+  if (sc->breakage_enabled &&
+      t >= (double)r->pr.break_index * sc->breakage_interval - 1e-12 * sc->breakage_interval) {
+    if (r->pr.break_index > 0) {
+      int64_t broken = crater_breakage_check(s, &r->model, NULL);
+      r->pr.n_broken_blow += broken;
+      r->pr.n_broken_total += broken;
+    }
+    r->pr.break_index++;
   }
   if (r->pr.phase == PHASE_BLOW) {
     double speed = crater_hammer_speed(s);
@@ -497,6 +531,8 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   r.out.run_steps = r.pr.run_steps;
   r.out.final_particles = r.state.particles.count;
   r.out.final_crater_depth = r.pr.prev_crater_depth;
+  r.out.broken_total = r.pr.n_broken_total;
+  r.out.final_br = r.pr.br;
   r.out.final_residual = crater_energy_residual(&r.state.energy);
   r.out.final_input = crater_energy_input(&r.state.energy);
   r.out.dt = r.state.dt;

@@ -1,0 +1,303 @@
+/* Particle breakage by fragment replacement (SPEC §1.6).
+ *
+ * The check reads every grain's criticality (max over its contacts of F_n / F_lim) from the
+ * current state; grains at or past 1 that are above the comminution limit are queued and
+ * replaced serially, in id order, between steps, so the run stays deterministic. A parent of
+ * radius r becomes 4 fragments of radius r 4^(-1/3) and mass m/4 (division by 4 is exact, so
+ * mass is conserved to the bit), centred on a regular tetrahedron of circumradius r - r_f
+ * whose orientation comes from a stream seeded by (seed, parent id).
+ *
+ * Momentum. Fragments move with the parent as a rigid body, v + w x offset; their spin is
+ * set so that angular momentum is conserved exactly: I_f w_f = (I w - sum m_f o x (w x o)) / 4.
+ * (Giving each fragment the parent's w, as SPEC §1.6 words it, would lose the part of the
+ * spin's angular momentum that smaller fragments cannot hold; the issue asks for exact
+ * conservation, which wins.)
+ *
+ * Energy. A break changes the books in three ways, each measured from the state: the kinetic
+ * energy of the new velocities, the elastic energy the parent's contacts held (released),
+ * and the loading work of the fragments' first overlaps with their neighbours, which the next
+ * force evaluation books as elastic energy plus hysteresis. Their sum is `injected`. In relaxed
+ * dispersal a sibling pair's overlap is measured from a reference that shrinks linearly from
+ * the birth overlap to zero over relax_time, so the siblings part gently; the work that
+ * shrinking does is booked by the pair stage. In raw dispersal the full overlap acts at once
+ * and its loading work is part of the break's injection. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/contact.h"
+#include "engine/engine.h"
+#include "engine/internal.h"
+
+/* Weibull factor with modulus m and mean 1: (-ln U)^(1/m) / Gamma(1 + 1/m). */
+static double strength_factor(const crater_model *model, int64_t id) {
+  crater_rng rng;
+  crater_rng_init(&rng, model->strength.seed ^ ((uint64_t)id * 0x9e3779b97f4a7c15ull), RNG_STREAM_STRENGTH);
+  double u = crater_rng_uniform(&rng);
+  if (u <= 0.0) u = 0x1.0p-53;
+  double m = model->strength.weibull_m;
+  return pow(-log(u), 1.0 / m) / tgamma(1.0 + 1.0 / m);
+}
+
+void crater_fragment_offsets(const crater_model *model, int64_t id, double radius, double offsets[4][3],
+                             double *fragment_radius) {
+  double rf = radius / cbrt(4.0);
+  double a = radius - rf;
+  /* a regular tetrahedron: alternate corners of a cube, circumradius sqrt(3) */
+  static const double corner[4][3] = {{1, 1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, 1}};
+  /* a uniform random rotation (Shoemake's quaternion from three uniforms) */
+  crater_rng rng;
+  crater_rng_init(&rng, model->strength.seed ^ ((uint64_t)id * 0xd6e8feb86659fd93ull), RNG_STREAM_BREAKAGE);
+  double u1 = crater_rng_uniform(&rng), u2 = crater_rng_uniform(&rng), u3 = crater_rng_uniform(&rng);
+  double q[4] = {sqrt(1 - u1) * sin(2 * CRATER_PI * u2), sqrt(1 - u1) * cos(2 * CRATER_PI * u2),
+                 sqrt(u1) * sin(2 * CRATER_PI * u3), sqrt(u1) * cos(2 * CRATER_PI * u3)};
+  double scale = a / sqrt(3.0);
+  for (int k = 0; k < 4; k++) {
+    double c[3] = {corner[k][0] * scale, corner[k][1] * scale, corner[k][2] * scale};
+    crater_quat_rotate(q, c, offsets[k]);
+  }
+  *fragment_radius = rf;
+}
+
+/* Overlap between two siblings at birth: fragments of radius rf at distance edge = a sqrt(8/3). */
+static double sibling_birth_overlap(double fragment_radius) {
+  double parent = fragment_radius * cbrt(4.0);
+  double a = parent - fragment_radius;
+  return 2.0 * fragment_radius - a * sqrt(8.0 / 3.0);
+}
+
+/* The siblings' reference overlap at `age`: the whole birth overlap up to birth (ages at or
+ * below zero, which rounding of t - t_birth can give), falling linearly to zero at relax_time. */
+static double reference_overlap(const crater_model *model, double rf, double age) {
+  double tau = model->strength.relax_time;
+  if (tau <= 0.0 || age >= tau) return 0.0;
+  double left = age <= 0.0 ? 1.0 : 1.0 - age / tau;
+  return sibling_birth_overlap(rf) * left;
+}
+
+static int relaxing_pair(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
+  return model->strength.dispersal == DISPERSAL_RELAXED && p->generation[a] > 0 && p->parent[a] == p->parent[b] &&
+         p->birth_time[a] == p->birth_time[b] && t - p->birth_time[a] < model->strength.relax_time;
+}
+
+void crater_siblings_scan(crater_state *state, const crater_model *model) {
+  crater_pairs *pr = &state->pairs;
+  const crater_particles *p = &state->particles;
+  free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs);
+  pr->offset = pr->offset_drop = NULL;
+  pr->relax_pairs = NULL;
+  pr->relaxing = 0;
+  if (model->strength.dispersal != DISPERSAL_RELAXED) return;
+  int64_t count = 0;
+  for (int64_t k = 0; k < pr->count; k++) count += relaxing_pair(p, model, pr->a[k], pr->b[k], state->time);
+  if (count == 0) return;
+  pr->offset = crater_calloc((size_t)pr->count, sizeof(double));
+  pr->offset_drop = crater_calloc((size_t)pr->count, sizeof(double));
+  pr->relax_pairs = crater_alloc((size_t)count * sizeof(int64_t));
+  for (int64_t k = 0; k < pr->count; k++)
+    if (relaxing_pair(p, model, pr->a[k], pr->b[k], state->time)) pr->relax_pairs[pr->relaxing++] = k;
+  crater_siblings_update(state, model);
+}
+
+void crater_siblings_update(crater_state *state, const crater_model *model) {
+  crater_pairs *pr = &state->pairs;
+  const crater_particles *p = &state->particles;
+  if (!pr->offset) return;
+  int64_t live = 0;
+  for (int64_t j = 0; j < pr->relaxing; j++) {
+    int64_t k = pr->relax_pairs[j];
+    double rf = p->radius[pr->a[k]], age = state->time - p->birth_time[pr->a[k]];
+    double now = reference_overlap(model, rf, age);
+    pr->offset[k] = now;
+    /* the reference of the step before (none before birth) */
+    pr->offset_drop[k] = age > 0.0 ? reference_overlap(model, rf, age - state->dt) - now : 0.0;
+    if (now > 0.0 || pr->offset_drop[k] > 0.0) live++;
+  }
+  if (live == 0) {
+    free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs);
+    pr->offset = pr->offset_drop = NULL;
+    pr->relax_pairs = NULL;
+    pr->relaxing = 0;
+  }
+}
+
+static double kinetic(const crater_particles *p, int64_t i) {
+  const double *v = &p->v[3 * i], *w = &p->w[3 * i];
+  double inertia = 1.0 / p->inv_inertia[i];
+  return 0.5 * p->mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) +
+         0.5 * inertia * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+}
+
+/* Elastic energy stored in the contacts of each flagged grain (pairs, walls, hammer). */
+static double flagged_elastic(const crater_state *state, const crater_model *model, const unsigned char *flag) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  double total = 0.0;
+  crater_contact_energy e = {0, 0, 0};
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    if (!flag[a] && !flag[b]) continue;
+    if (pr->dmax[k] <= 0.0) continue;
+    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
+    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - (pr->offset ? pr->offset[k] : 0.0);
+    if (overlap <= 0.0) continue;
+    double dmax = pr->dmax[k];
+    double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
+    const double *s = &pr->shear[3 * k];
+    total += fn * fn * model->particle_law.half_compliance_unload +
+             (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->particle_law.half_compliance_shear;
+  }
+  for (int64_t i = 0; i < p->count; i++) {
+    if (!flag[i]) continue;
+    double r = p->radius[i];
+    if (p->platen_dmax[i] > 0.0 && r - p->x[3 * i + 2] > 0.0) {
+      double dmax = p->platen_dmax[i];
+      double fn = crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e);
+      const double *s = &p->platen_shear[3 * i];
+      total += fn * fn * model->wall_law.half_compliance_unload +
+               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear;
+    }
+    double rho = hypot(p->x[3 * i], p->x[3 * i + 1]), overlap = r - (model->container_radius - rho);
+    if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0) {
+      double dmax = p->cylinder_dmax[i];
+      double fn = crater_normal_force(&model->wall_law, overlap, &dmax, &e);
+      const double *s = &p->cylinder_shear[3 * i];
+      total += fn * fn * model->wall_law.half_compliance_unload +
+               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear;
+    }
+  }
+  const crater_hammer *h = &state->hammer;
+  if (h->active)
+    for (size_t k = 0; k < h->contacts.count; k++) {
+      const crater_hammer_contact *c = &h->contacts.data[k];
+      int64_t i = c->particle_id < p->next_id ? p->index_of_id[c->particle_id] : -1;
+      if (i < 0 || !flag[i] || c->dmax <= 0.0) continue;
+      const double *px = &h->pebble_x[3 * c->pebble], *xi = &p->x[3 * i];
+      double overlap = p->radius[i] + model->hammer.pebble_radius -
+                       sqrt((px[0] - xi[0]) * (px[0] - xi[0]) + (px[1] - xi[1]) * (px[1] - xi[1]) + (px[2] - xi[2]) * (px[2] - xi[2]));
+      if (overlap <= 0.0) continue;
+      double dmax = c->dmax;
+      double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
+      total += fn * fn * model->hammer_law.half_compliance_unload +
+               (c->shear[0] * c->shear[0] + c->shear[1] * c->shear[1] + c->shear[2] * c->shear[2]) *
+                   model->hammer_law.half_compliance_shear;
+    }
+  return total;
+}
+
+/* Loading work of the first overlaps of newborn fragments: new contacts have no history, so
+ * the next force evaluation loads them from zero to their overlap, 1/2 k_load delta^2. */
+static double newborn_loading_work(const crater_state *state, const crater_model *model, double birth) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  double work = 0.0;
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    int born_a = p->generation[a] > 0 && p->birth_time[a] == birth, born_b = p->generation[b] > 0 && p->birth_time[b] == birth;
+    if (!born_a && !born_b) continue;
+    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
+    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - (pr->offset ? pr->offset[k] : 0.0);
+    if (overlap > 0.0) work += 0.5 * model->particle_law.k_load * overlap * overlap;
+  }
+  for (int64_t i = 0; i < p->count; i++) {
+    if (!(p->generation[i] > 0 && p->birth_time[i] == birth)) continue;
+    double r = p->radius[i];
+    if ((model->walls & CRATER_WALL_PLATEN) && r - p->x[3 * i + 2] > 0.0)
+      work += 0.5 * model->wall_law.k_load * (r - p->x[3 * i + 2]) * (r - p->x[3 * i + 2]);
+    double rho = hypot(p->x[3 * i], p->x[3 * i + 1]), overlap = r - (model->container_radius - rho);
+    if ((model->walls & CRATER_WALL_CYLINDER) && overlap > 0.0) work += 0.5 * model->wall_law.k_load * overlap * overlap;
+    const crater_hammer *h = &state->hammer;
+    if (!h->active) continue;
+    for (int q = 0; q < model->hammer.pebbles; q++) {
+      const double *px = &h->pebble_x[3 * q], *xi = &p->x[3 * i];
+      double d = r + model->hammer.pebble_radius -
+                 sqrt((px[0] - xi[0]) * (px[0] - xi[0]) + (px[1] - xi[1]) * (px[1] - xi[1]) + (px[2] - xi[2]) * (px[2] - xi[2]));
+      if (d > 0.0) work += 0.5 * model->hammer_law.k_load * d * d;
+    }
+  }
+  return work;
+}
+
+static int cmp_id(const void *a, const void *b) {
+  int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+int64_t crater_breakage_check(crater_state *state, const crater_model *model, int64_t **broken_ids) {
+  crater_particles *p = &state->particles;
+  const crater_strength_model *st = &model->strength;
+  int64_t n = p->count;
+  if (broken_ids) *broken_ids = NULL;
+  if (!st->enabled || n == 0) return 0;
+  double *criticality = crater_alloc((size_t)n * sizeof(double));
+  crater_particle_measures(state, model, NULL, criticality);
+  CRATER_ARRAY(int64_t) ids = {0};
+  unsigned char *flag = crater_calloc((size_t)n, 1);
+  for (int64_t i = 0; i < n; i++)
+    if (2.0 * p->radius[i] >= st->breakable_diameter && criticality[i] >= 1.0) {
+      crater_array_push(ids, p->id[i]);
+      flag[i] = 1;
+    }
+  free(criticality);
+  if (ids.count == 0) {
+    free(flag);
+    return 0;
+  }
+  qsort(ids.data, ids.count, sizeof(int64_t), cmp_id);
+  double released = flagged_elastic(state, model, flag);
+  free(flag);
+
+  double kinetic_change = 0.0, potential_change = 0.0;
+  const double *g = model->gravity_vector;
+  for (size_t e = 0; e < ids.count; e++) {
+    int64_t i = p->index_of_id[ids.data[e]];
+    double x[3], v[3], w[3], x_ref[3], r = p->radius[i], m = p->mass[i], inertia = 1.0 / p->inv_inertia[i];
+    memcpy(x, &p->x[3 * i], sizeof x), memcpy(v, &p->v[3 * i], sizeof v), memcpy(w, &p->w[3 * i], sizeof w);
+    memcpy(x_ref, &p->x_ref[3 * i], sizeof x_ref);
+    int64_t parent_id = p->id[i];
+    int32_t generation = p->generation[i];
+    kinetic_change -= kinetic(p, i);
+    potential_change += m * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
+    double o[4][3], rf;
+    crater_fragment_offsets(model, parent_id, r, o, &rf);
+    double mf = 0.25 * m, inertia_f = 0.4 * mf * rf * rf;
+    /* spin that conserves angular momentum: 4 I_f w_f = I w - sum m_f o x (w x o) */
+    double orbital[3] = {0, 0, 0};
+    for (int k = 0; k < 4; k++) {
+      double wxo[3], oxwxo[3];
+      crater_cross(w, o[k], wxo);
+      crater_cross(o[k], wxo, oxwxo);
+      for (int c = 0; c < 3; c++) orbital[c] += mf * oxwxo[c];
+    }
+    double wf[3];
+    for (int c = 0; c < 3; c++) wf[c] = (inertia * w[c] - orbital[c]) / (4.0 * inertia_f);
+    crater_particle_remove(state, i);
+    for (int k = 0; k < 4; k++) {
+      double xf[3] = {x[0] + o[k][0], x[1] + o[k][1], x[2] + o[k][2]}, wxo[3];
+      int64_t j = crater_particle_add(state, model, xf, rf);
+      p->mass[j] = mf;
+      p->inv_mass[j] = 1.0 / mf;
+      p->inv_inertia[j] = 1.0 / inertia_f;
+      crater_cross(w, o[k], wxo);
+      for (int c = 0; c < 3; c++) {
+        p->v[3 * j + c] = v[c] + wxo[c];
+        p->w[3 * j + c] = wf[c];
+      }
+      p->generation[j] = generation + 1;
+      p->parent[j] = parent_id;
+      p->birth_time[j] = state->time;
+      p->strength[j] = st->scatter ? strength_factor(model, p->id[j]) : 1.0;
+      /* displacement stays measured from where the parent started */
+      for (int c = 0; c < 3; c++) p->x_ref[3 * j + c] = x_ref[c] + o[k][c];
+      kinetic_change += kinetic(p, j);
+      potential_change -= mf * (g[0] * xf[0] + g[1] * xf[1] + g[2] * xf[2]);
+    }
+  }
+  state->dt = crater_stable_dt(state, model);
+  crater_neighbor_build(state, model);
+  double loading = newborn_loading_work(state, model, state->time);
+  state->energy.injected += kinetic_change + potential_change + loading - released;
+  if (broken_ids) *broken_ids = ids.data;
+  else free(ids.data);
+  return (int64_t)ids.count;
+}
