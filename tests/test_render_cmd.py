@@ -87,7 +87,7 @@ def main():
     ct.check(os.path.exists(x) and not same_image(x, frame0), "X.png (stress, no cut) differs from the generation frame")
     small = os.path.join(tmp, "small.png")
     p = render([a_dir, "--step=1", "--size", "160x90", "--camera", ",40,3", "--show", "fragments",
-                "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "--fov", "20", "--hammer", "off", "-o", small, "--force"])
+                "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "--fov", "20", "--target", "0,0,0.3", "--hammer", "off", "-o", small, "--force"])
     ct.check(p.returncode == 0 and png_size(small) == (160, 90), f"--size 160x90 and the other view flags: exit {p.returncode} {png_size(small)} {p.stderr.strip()}")
 
     default = os.path.join(a_dir, f"render_{n_a - 1}.png")
@@ -164,6 +164,7 @@ def main():
         ([a_dir, "--all", "--size", "321x180"], "even"),
         ([a_dir, "--range", "5,1"], "LO must be below HI"),
         ([a_dir, "--fov", "180"], "--fov"),
+        ([a_dir, "--target", "0,,1"], "3 numbers"),
         ([a_dir, "--hammer", "no"], "not one of"),
         ([a_dir, "--fps", "10"], "--fps is for --all"),
         ([a_dir, "-o", fifo, "--force"], "not a regular file"),
@@ -185,7 +186,7 @@ def main():
             f.write("#version 330 core\nthis is not GLSL\n")
     p = render([a_dir, "-o", os.path.join(tmp, "never.png")], env={"CRATER_SHADER_DIR": shaders})
     ct.check(p.returncode == 1 and not os.path.exists(os.path.join(tmp, "never.png")),
-             f"a renderer that cannot start: exit 1 ({p.returncode}: {p.stderr.strip()[:120]})")
+             f"a renderer that cannot start: exit 1 ({p.returncode}: {p.stderr.strip().splitlines()[0][:100] if p.stderr.strip() else ''})")
 
     # ---- --help ----
     p = ct.run(["render", "--help"], check=False)

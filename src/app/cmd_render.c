@@ -35,9 +35,9 @@ static void usage(FILE *out) {
   fprintf(out,
           "usage: crater render DIR [--step K | --all] [--color MODE] [--cut on|off]\n"
           "                     [--cut-angle DEG] [--show all|fragments] [--camera AZ,EL,DIST]\n"
-          "                     [--fov DEG] [--hammer on|off] [--size WxH] [--range LO,HI]\n"
-          "                     [--no-overlay] [--fps N]\n"
-          "                     [-o FILE] [--force] [--quiet]\n\n"
+          "                     [--fov DEG] [--target X,Y,Z] [--hammer on|off] [--size WxH]\n"
+          "                     [--range LO,HI] [--no-overlay] [--fps N] [-o FILE] [--force]\n"
+          "                     [--quiet]\n\n"
           "Draws the snapshots a run saved (DIR/snapshots/snapshot_K.vtp) again, with another\n"
           "colour, cut or camera, without simulating anything. The view starts from the render.*\n"
           "keys of DIR/scene.yaml; the flags override them.\n\n"
@@ -58,6 +58,8 @@ static void usage(FILE *out) {
           "                  empty to keep it (e.g. --camera ,35,)\n"
           "  --fov DEG       vertical field of view; 0 (default) fits the bed in the frame, and\n"
           "                  then the camera distance only sets the perspective, not the size\n"
+          "  --target X,Y,Z  the point the camera looks at, m (default: the hammer axis at half the\n"
+          "                  bed's height); with --fov, zooms on a part of the bed\n"
           "  --hammer on|off draw the hammer (default on); off bares the crater beneath it\n"
           "  --size WxH      frame size in pixels (even for --all)\n"
           "  --range LO,HI   colour-map range in SI units (Pa, m/s, m; criticality 0..1);\n"
@@ -210,7 +212,8 @@ int cmd_render(int argc, char **argv) {
   int color = -1, cut = -1, show = -1, overlay = 1, hammer = 1;
   double fov = 0.0;
   double cut_angle = NAN, camera[3] = {0, 0, 0}, range[2] = {0, 0};
-  int camera_set[3] = {0, 0, 0}, range_set[2] = {0, 0};
+  int camera_set[3] = {0, 0, 0}, range_set[2] = {0, 0}, target_set[3] = {0, 0, 0};
+  double target_xyz[3] = {0, 0, 0};
   int64_t width = 0, height = 0;
   static const char *const colors[] = {CRATER_ENUM_render_color};
   static const char *const shows[] = {CRATER_ENUM_render_show};
@@ -232,6 +235,8 @@ int cmd_render(int argc, char **argv) {
       if (bad || pick("--cut", v, on_off, 2, &cut)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--hammer", &bad))) {
       if (bad || pick("--hammer", v, on_off, 2, &hammer)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--target", &bad))) {
+      if (bad || real_list("--target", v, 3, target_xyz, target_set, 0)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--fov", &bad))) {
       if (bad || cli_real("render", "--fov", v, 0, 170, &fov)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--show", &bad))) {
@@ -342,6 +347,10 @@ int cmd_render(int argc, char **argv) {
   if (range_set[0]) job.view.range_min = range[0], job.view.range_max = range[1];
   job.view.overlay = overlay;
   job.view.fov_y = fov;
+  if (target_set[0]) {
+    job.view.target_auto = 0;
+    memcpy(job.view.target, target_xyz, sizeof job.view.target);
+  }
   job.hammer = hammer;
   job.width = (int)width;
   job.height = (int)height;

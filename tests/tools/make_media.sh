@@ -34,24 +34,28 @@ else
 fi
 
 # 2. which snapshots: the last one, and the one nearest the peak hammer stress of blow
-#    STRESS_BLOW (hammer_stress of timeseries.csv at the snapshot times of snapshots.pvd)
-last=$(grep -c '<DataSet' "$run/snapshots/snapshots.pvd")
-last=$((last - 1))
-impact=$(python3 - "$run" "$stress_blow" <<'EOF'
-import csv, re, sys
+#    STRESS_BLOW (hammer_stress of timeseries.csv at the snapshot times of snapshots.pvd);
+#    and where the hammer's base ended (the last hammer_z), for the close-up
+picks=$(python3 - "$run" "$stress_blow" <<'EOF'
+import csv, math, re, sys
 run, blow = sys.argv[1], int(sys.argv[2])
 times = [float(t) for t in re.findall(r'timestep="([^"]+)"', open(run + "/snapshots/snapshots.pvd").read())]
-rows = [(float(r["t"]), int(r["blow"]), float(r["hammer_stress"])) for r in csv.DictReader(open(run + "/timeseries.csv"))]
+rows = [(float(r["t"]), int(r["blow"]), float(r["hammer_stress"]), float(r["hammer_z"]))
+        for r in csv.DictReader(open(run + "/timeseries.csv"))]
 best, best_stress, j = 0, -1.0, 0
 for k, t in enumerate(times):
     while j + 1 < len(rows) and abs(rows[j + 1][0] - t) <= abs(rows[j][0] - t):
         j += 1
     if rows[j][1] == blow and rows[j][2] > best_stress:
         best, best_stress = k, rows[j][2]
-print(best)
+base = [r[3] for r in rows if math.isfinite(r[3])][-1]
+print(len(times) - 1, best, "%.3f" % base)
 EOF
 )
-echo "make_media: last snapshot $last, impact of blow $stress_blow at snapshot $impact"
+# shellcheck disable=SC2086
+set -- $picks
+last=$1 impact=$2 base=$3
+echo "make_media: last snapshot $last, impact of blow $stress_blow at snapshot $impact, hammer base at $base m"
 
 # 3. the pictures, 960 x 540, the camera square to the cut face and a fixed field of view
 #    (the fitted one leaves the bed small in a 16:9 frame)
@@ -63,9 +67,10 @@ view="--size $size --fov 18"
 # shellcheck disable=SC2086
 "$crater" render "$run" --step "$impact" $view --camera 0,15,5 --color stress --cut on \
   -o "$media/impact_stress.png" --force
-# shellcheck disable=SC2086
-"$crater" render "$run" --step "$last" $view --camera 30,20,5 --color generation --cut off \
-  --show fragments -o "$media/fragments.png" --force
+# the fragments close up: intact grains faint, the camera on the crater just below the
+# hammer's base
+"$crater" render "$run" --step "$last" --size $size --fov 11 --target "0,0,$base" --camera 25,25,5 \
+  --color generation --cut off --show fragments -o "$media/fragments.png" --force
 # shellcheck disable=SC2086
 "$crater" render "$run" --step "$last" $view --camera 0,15,5 --color displacement --cut on \
   -o "$media/displacement.png" --force
