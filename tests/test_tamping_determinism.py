@@ -21,8 +21,10 @@ env = {"CRATER_THREAD_GRAIN": "64"}
 common = ["--no-render", "--quiet", "--beds", beds, "--set", "tamping.blows=2", "--set", "tamping.max_blow_time=0.3",
           "--set", "output.snapshot_every=0.05"]
 if with_breakage:
+    # one generation of fragments (min_diameter 0.05: only the original 0.08 m grains can break)
+    # keeps the test short: every generation halves the time step
     common += ["--set", "breakage.enabled=true", "--set", "breakage.relax_time=0.05", "--set", "tamping.drop_height=4",
-               "--set", "tamping.max_blow_time=0.15"]
+               "--set", "tamping.max_blow_time=0.12", "--set", "breakage.min_diameter=0.05"]
 
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--threads", "1"] + common, env)
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t2"), "--threads", "2"] + common, env)

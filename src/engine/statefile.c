@@ -62,9 +62,12 @@ static const void *get(reader *r, size_t n) {
 
 /* Returns a pointer to the block's bytes and its length. */
 static const void *get_block(reader *r, size_t *n) {
-  const uint64_t *len = get(r, sizeof *len);
-  if (!len) return NULL;
-  *n = (size_t)*len;
+  /* blocks follow each other without padding: read the length through memcpy, not a cast */
+  const void *at = get(r, sizeof(uint64_t));
+  if (!at) return NULL;
+  uint64_t len;
+  memcpy(&len, at, sizeof len);
+  *n = (size_t)len;
   return get(r, *n);
 }
 
