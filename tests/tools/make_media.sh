@@ -7,7 +7,7 @@
 #   CRATER   the crater binary (default: build/src/crater)
 #   RUN_DIR  where the run goes (default: out/media); an existing finished run of the same
 #            resolved scene is reused, so the pictures can be redrawn without simulating
-# environment: STRESS_BLOW (default 1) picks the blow whose impact the stress picture shows;
+# environment: STRESS_BLOW (default 2) picks the blow whose impact the stress picture shows;
 #              MEDIA_SETS adds --set overrides (for a quick preview, e.g.
 #              MEDIA_SETS="--set tamping.blows=1 --set breakage.enabled=false");
 #              MEDIA_DIR writes the pictures elsewhere (default: media/);
@@ -18,7 +18,7 @@ crater=${1:-$root/build/src/crater}
 run=${2:-$root/out/media}
 media=${MEDIA_DIR:-$root/media}
 scene=$root/scenes/demo.yaml
-stress_blow=${STRESS_BLOW:-1}
+stress_blow=${STRESS_BLOW:-2}
 # a snapshot at every output step (0.01 s): the stress picture can catch an impact, and
 # `crater render --all` rebuilds the clip from every step
 sets="--set output.snapshot_every=0.01 ${MEDIA_SETS:-}"
@@ -65,14 +65,19 @@ view="--size $size --fov 18"
 "$crater" render "$run" --step "$last" $view --camera 0,15,5 --color generation --cut on \
   -o "$media/crater_generation.png" --force
 # shellcheck disable=SC2086
-"$crater" render "$run" --step "$impact" $view --camera 0,15,5 --color stress --cut on \
+# stress: a fixed range, 0-300 kPa. The automatic one (to the 99th percentile) is set by the
+# fragments, whose p = tr(sigma)/3 is large for their small volume, and leaves the intact
+# grains' stress bulb black
+"$crater" render "$run" --step "$impact" $view --camera 0,15,5 --color stress --range 0,3e5 --cut on \
   -o "$media/impact_stress.png" --force
 # the fragments close up: intact grains faint, the camera on the crater just below the
 # hammer's base
 "$crater" render "$run" --step "$last" --size $size --fov 11 --target "0,0,$base" --camera 25,25,5 \
   --color generation --cut off --show fragments -o "$media/fragments.png" --force
 # shellcheck disable=SC2086
-"$crater" render "$run" --step "$last" $view --camera 0,15,5 --color displacement --cut on \
+# displacement: 0-0.3 m (the automatic range is set by the few fragments thrown out of the
+# crater)
+"$crater" render "$run" --step "$last" $view --camera 0,15,5 --color displacement --range 0,0.3 --cut on \
   -o "$media/displacement.png" --force
 
 # 4. the clip: every output step of the three blows, 640 x 360 at 30 frames/s
