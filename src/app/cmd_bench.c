@@ -104,11 +104,7 @@ int cmd_bench(int argc, char **argv) {
     state.dt = dt;
   } else {
     /* the cache key is the bed-defining scene, printed */
-    char *key = NULL;
-    size_t key_len = 0;
-    FILE *mem = open_memstream(&key, &key_len);
-    crater_scene_write_yaml(&scene, mem);
-    fclose(mem);
+    char *key = crater_scene_yaml_text(&scene);
     char path[4096];
     snprintf(path, sizeof path, "%s/bed-%lld.state", cache, (long long)particles);
     char *tag = NULL;

@@ -43,6 +43,10 @@ int crater_scene_validate(const crater_scene *scene, crater_error *err);
 /* Writes the fully resolved scene as YAML (every key, nested by section), loadable again. */
 int crater_scene_write_yaml(const crater_scene *scene, FILE *out);
 
+/* The same YAML as text (malloc'd): what scene.yaml holds, and how runs and studies compare
+ * scenes. */
+char *crater_scene_yaml_text(const crater_scene *scene);
+
 /* The README's key reference, as a Markdown table. */
 void crater_scene_write_markdown(FILE *out);
 

@@ -1,3 +1,4 @@
+#define _POSIX_C_SOURCE 200809L
 /* Writing scenes back out: the fully resolved YAML (`crater check`, a run's scene.yaml) and
  * the Markdown key reference for the README. Both walk the descriptor table, so a new key
  * in keys.h appears in both without touching this file.
@@ -185,4 +186,13 @@ void crater_scene_write_markdown(FILE *out) {
     markdown_cell(out, k->doc);
     fprintf(out, " |\n");
   }
+}
+
+char *crater_scene_yaml_text(const crater_scene *scene) {
+  char *text = NULL;
+  size_t len = 0;
+  FILE *mem = open_memstream(&text, &len);
+  crater_scene_write_yaml(scene, mem);
+  fclose(mem);
+  return text;
 }

@@ -19,28 +19,6 @@ static const char *const BLOWS_HEADER =
     "drop_energy,energy_residual\n";
 static const char *const PSD_HEADER = "blow,diameter,fraction_passing\n";
 
-char *crater_scene_yaml_text(const crater_scene *scene) {
-  char *text = NULL;
-  size_t len = 0;
-  FILE *mem = open_memstream(&text, &len);
-  crater_scene_write_yaml(scene, mem);
-  fclose(mem);
-  return text;
-}
-
-static char *read_text(const char *path) {
-  FILE *fp = fopen(path, "rb");
-  if (!fp) return NULL;
-  fseek(fp, 0, SEEK_END);
-  long n = ftell(fp);
-  fseek(fp, 0, SEEK_SET);
-  char *text = crater_alloc((size_t)(n > 0 ? n : 0) + 1);
-  size_t got = n > 0 ? fread(text, 1, (size_t)n, fp) : 0;
-  text[got] = 0;
-  fclose(fp);
-  return text;
-}
-
 /* Removes the files a run writes (only those: anything else in the folder stays). */
 static void remove_run_files(const char *dir) {
   static const char *const files[] = {"timeseries.csv", "timeseries.csv.partial", "blows.csv", "blows.csv.partial",
@@ -103,7 +81,7 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
   snprintf(path, sizeof path, "%s/scene.yaml", dir);
   char *mine = crater_scene_yaml_text(scene);
   if (!resume && crater_file_exists(path)) {
-    char *theirs = read_text(path);
+    char *theirs = crater_read_file(path, NULL);
     int same = theirs && !strcmp(theirs, mine);
     free(theirs);
     if (!force) {

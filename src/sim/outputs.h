@@ -62,7 +62,4 @@ int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err);
 void crater_outputs_close(crater_outputs *o);
 
-/* The resolved scene as YAML text (malloc'd). */
-char *crater_scene_yaml_text(const crater_scene *scene);
-
 #endif

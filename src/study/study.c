@@ -81,29 +81,6 @@ void crater_study_axis_free(crater_study_axis *axis) {
 
 /* ---------------------------------------------------------------- small helpers */
 
-static char *scene_yaml(const crater_scene *scene) {
-  char *text = NULL;
-  size_t len = 0;
-  FILE *mem = open_memstream(&text, &len);
-  crater_scene_write_yaml(scene, mem);
-  fclose(mem);
-  return text;
-}
-
-static char *read_text(const char *path) {
-  FILE *fp = fopen(path, "rb");
-  if (!fp) return NULL;
-  char *text = NULL;
-  size_t len = 0;
-  FILE *mem = open_memstream(&text, &len);
-  char buf[8192];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, fp)) > 0) fwrite(buf, 1, n, mem);
-  fclose(fp);
-  fclose(mem);
-  return text;
-}
-
 static int write_text(const char *path, const char *text, crater_error *err) {
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
@@ -112,7 +89,7 @@ static int write_text(const char *path, const char *text, crater_error *err) {
 }
 
 static int write_if_changed(const char *path, const char *text, crater_error *err) {
-  char *old = read_text(path);
+  char *old = crater_read_file(path, NULL);
   int same = old && !strcmp(old, text);
   free(old);
   return same ? 0 : write_text(path, text, err);
@@ -191,7 +168,7 @@ static int plan(study *st, crater_error *err) {
   crater_scene scene;
   if (crater_scene_resolve(&scene, opt->scene_path, opt->nsets, opt->sets, err)) return -1;
   sfmt(st->name, sizeof st->name, "%s", scene.name);
-  st->base_yaml = scene_yaml(&scene);
+  st->base_yaml = crater_scene_yaml_text(&scene);
   long total = 1;
   for (int a = 0; a < st->naxes; a++) {
     const crater_study_axis *ax = &st->axes[a];
@@ -244,7 +221,7 @@ static int plan(study *st, crater_error *err) {
       free(group_names);
       return -1;
     }
-    r->yaml = scene_yaml(&rs);
+    r->yaml = crater_scene_yaml_text(&rs);
     r->bed_key = crater_bed_key(&rs);
     r->breakage = rs.breakage_enabled;
     r->drop_height = rs.tamping_drop_height;
@@ -300,9 +277,9 @@ static int guard(study *st, crater_error *err) {
   char path[4400];
   sfmt(path, sizeof path, "%s/study.yaml", st->dir);
   if (crater_file_exists(path)) {
-    char *theirs = read_text(path), *base = NULL;
+    char *theirs = crater_read_file(path, NULL), *base = NULL;
     sfmt(path, sizeof path, "%s/base.yaml", st->dir);
-    base = read_text(path);
+    base = crater_read_file(path, NULL);
     int same = theirs && base && !strcmp(theirs, st->study_yaml) && !strcmp(base, st->base_yaml);
     free(theirs);
     free(base);
@@ -718,7 +695,7 @@ static double json_number(const char *text, const char *key) {
 static void load_summary(study_run *r, const char *dir) {
   char path[4400];
   sfmt(path, sizeof path, "%s/summary.json", dir);
-  char *text = read_text(path);
+  char *text = crater_read_file(path, NULL);
   study_summary *s = &r->summary;
   memset(s, 0, sizeof *s);
   if (!text) return;

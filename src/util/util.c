@@ -162,3 +162,23 @@ void crater_path_dirname(char *out, size_t n, const char *path) {
   else if (slash == path) snprintf(out, n, "/");
   else snprintf(out, n, "%.*s", (int)(slash - path), path);
 }
+
+char *crater_read_file(const char *path, size_t *length) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  size_t cap = 4096, len = 0, n;
+  char *text = crater_alloc(cap);
+  while ((n = fread(text + len, 1, cap - len - 1, fp)) > 0) {
+    len += n;
+    if (cap - len - 1 == 0) text = crater_realloc(text, cap *= 2);
+  }
+  int bad = ferror(fp);
+  fclose(fp);
+  if (bad) {
+    free(text);
+    return NULL;
+  }
+  text[len] = 0;
+  if (length) *length = len;
+  return text;
+}

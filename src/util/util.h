@@ -50,6 +50,10 @@ int crater_afile_open(crater_afile *f, const char *path, crater_error *err);
 int crater_afile_commit(crater_afile *f, crater_error *err); /* flush, fsync, rename */
 void crater_afile_abort(crater_afile *f);
 
+/* ---- whole files ---- */
+/* Reads a file into a NUL-terminated buffer (malloc'd); NULL when it cannot be read. */
+char *crater_read_file(const char *path, size_t *length);
+
 /* ---- paths ---- */
 int crater_mkdir_p(const char *path, crater_error *err);
 int crater_file_exists(const char *path);
