@@ -93,6 +93,15 @@ __attribute__((always_inline)) static inline double crater_contact_force(const c
   return fn;
 }
 
+/* PFC's local damping of one degree of freedom, F - alpha |F| sign(v). Branch-free: in a bed at
+ * rest the signs of the velocity components are random, and a branch on each mispredicts half
+ * the time. Multiplying by sign(v) in {-1, 0, 1} is exact, so the result is the same bits as
+ * the branching form. */
+static inline double crater_local_damping(double force, double velocity, double alpha) {
+  double sign = (double)((velocity > 0.0) - (velocity < 0.0));
+  return force - alpha * fabs(force) * sign;
+}
+
 static inline void crater_cross(const double a[3], const double b[3], double out[3]) {
   out[0] = a[1] * b[2] - a[2] * b[1];
   out[1] = a[2] * b[0] - a[0] * b[2];

@@ -332,11 +332,6 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   state->step_energy[TERM_FRICTION] += e.friction + ew.friction;
 }
 
-static inline double damp(double force, double velocity, double alpha) {
-  if (velocity > 0.0) return force - alpha * fabs(force);
-  if (velocity < 0.0) return force + alpha * fabs(force);
-  return force;
-}
 
 void crater_hammer_integrate(crater_state *state, const crater_model *model) {
   crater_hammer *h = &state->hammer;
@@ -352,7 +347,7 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
   }
   for (int c = 0; c < 3; c++) {
     h->f[c] += hm->guided && c < 2 ? 0.0 : M * g[c];
-    double fd = damp(h->f[c], h->v[c], alpha);
+    double fd = crater_local_damping(h->f[c], h->v[c], alpha);
     double v_old = h->v[c], v_new = v_old + dt * fd / M;
     damping_work += (fd - h->f[c]) * 0.5 * (v_old + v_new);
     kinetic += 0.5 * M * v_old * v_new;
@@ -363,7 +358,7 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
   double L_old[3] = {h->angular_momentum[0], h->angular_momentum[1], h->angular_momentum[2]};
   double td[3];
   for (int c = 0; c < 3; c++) {
-    td[c] = damp(h->t[c], h->w[c], alpha);
+    td[c] = crater_local_damping(h->t[c], h->w[c], alpha);
     h->angular_momentum[c] += dt * td[c];
   }
   double Lb[3], wb[3];

@@ -29,11 +29,6 @@ __attribute__((always_inline)) static inline void wall_contact(const crater_cont
   t[0] += r * moment[0], t[1] += r * moment[1], t[2] += r * moment[2];
 }
 
-static inline double damp(double force, double velocity, double alpha) {
-  if (velocity > 0.0) return force - alpha * fabs(force);
-  if (velocity < 0.0) return force + alpha * fabs(force);
-  return force;
-}
 
 /* With several threads the pair stage stored each pair's force: every particle now adds its
  * pairs in pair order, exactly the additions the one-thread scatter made. */
@@ -110,12 +105,12 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       double inertia = 0.4 * m * r * r;
       double ke = 0.0, work = 0.0;
       for (int c = 0; c < 3; c++) {
-        double fd = damp(f[c], v[c], alpha);
+        double fd = crater_local_damping(f[c], v[c], alpha);
         double v_old = v[c], v_new = v_old + dt * fd * inv_m;
         work += (fd - f[c]) * 0.5 * (v_old + v_new);
         ke += v_old * v_new * m;
         v[c] = v_new;
-        double td = damp(t[c], w[c], alpha);
+        double td = crater_local_damping(t[c], w[c], alpha);
         double w_old = w[c], w_new = w_old + dt * td * inv_i;
         work += (td - t[c]) * 0.5 * (w_old + w_new);
         ke += w_old * w_new * inertia;
