@@ -98,6 +98,11 @@ char *crater_fmt_double(char buf[32], double x) {
 
 int crater_afile_open(crater_afile *f, const char *path, crater_error *err) {
   memset(f, 0, sizeof *f);
+  /* the rename at commit replaces whatever is there: never a device, a pipe or a folder
+   * (run as root, "-o /dev/null" would otherwise turn /dev/null into a file) */
+  struct stat st;
+  if (stat(path, &st) == 0 && !S_ISREG(st.st_mode))
+    return crater_fail(err, 2, "%s: exists and is not a regular file; not replacing it", path);
   snprintf(f->path, sizeof f->path, "%s", path);
   snprintf(f->tmp, sizeof f->tmp, "%s.tmp.%ld", path, (long)getpid());
   f->fp = fopen(f->tmp, "wb");

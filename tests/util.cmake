@@ -1,0 +1,1 @@
+crater_c_test(test_util LIBS crater_util)
