@@ -56,6 +56,9 @@ p.wait()
 check(was_running, "the run was killed while still running")
 check(not os.path.exists(os.path.join(killed, "timeseries.csv")), "a killed run leaves no complete-looking timeseries.csv")
 check(not os.path.exists(os.path.join(killed, "summary.json")), "a killed run leaves no summary.json")
+# make sure the sweep of a killed run's temporaries is exercised, whatever moment the kill hit
+with open(os.path.join(killed, "snapshots", "snapshot_000099.vtp.tmp.12345"), "w") as f:
+    f.write("half-written")
 r = run(["run", "--resume", killed, "--threads", "1", "--no-render", "--quiet"], env, check=False)
 check(r.returncode == 0, "crater run --resume succeeds: " + r.stderr.strip())
 for name in ["timeseries.csv", "blows.csv", "psd.csv"]:

@@ -49,6 +49,27 @@ static void remove_run_files(const char *dir) {
   }
 }
 
+/* A killed run can leave the temporaries of its atomic writes (NAME.tmp.PID): a resumed run
+ * sweeps them away, so the folder ends exactly as an uninterrupted run leaves it. */
+static void remove_stale_temporaries(const char *dir) {
+  static const char *const folders[] = {"", "/snapshots", "/frames", "/.frames"};
+  for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
+    char sub[4300];
+    snprintf(sub, sizeof sub, "%s%s", dir, folders[k]);
+    DIR *d = opendir(sub);
+    if (!d) continue;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+      const char *tmp = strstr(e->d_name, ".tmp.");
+      if (!tmp || !tmp[5] || strspn(tmp + 5, "0123456789") != strlen(tmp + 5)) continue;
+      char path[4600];
+      snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
+      unlink(path);
+    }
+    closedir(d);
+  }
+}
+
 static int dir_is_empty(const char *dir) {
   DIR *d = opendir(dir);
   if (!d) return 1;
@@ -104,6 +125,7 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
     remove_run_files(dir);
   }
   if (crater_mkdir_p(dir, err)) return free(mine), -1;
+  if (resume) remove_stale_temporaries(dir);
   o->frames_are_temporary = !scene->output_frames;
   snprintf(o->frames_dir, sizeof o->frames_dir, "%s/%s", dir, o->frames_are_temporary ? ".frames" : "frames");
   char snaps[4400];
