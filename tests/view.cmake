@@ -31,8 +31,10 @@ if(CRATER_NODE)
 else()
   add_test(NAME test_view_browser COMMAND sh -c "echo 'SKIP: node not found'; exit 77")
 endif()
+# RUN_SERIAL: alone it takes ~11 s; beside the simulation tests on 2 cores the page once waited
+# over 60 s for the frame after a drag (an open problem of the viewer under load, reported)
 set_tests_properties(test_view_browser PROPERTIES FIXTURES_REQUIRED view_browser_run SKIP_RETURN_CODE 77
-                     TIMEOUT 240 LABELS view)
+                     TIMEOUT 240 LABELS view RUN_SERIAL TRUE)
 add_dependencies(test_view_fixture crater)
 
 # picking on a hand-made snapshot (no GL context)
