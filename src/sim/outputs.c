@@ -70,16 +70,6 @@ static void remove_stale_temporaries(const char *dir) {
   }
 }
 
-static int dir_is_empty(const char *dir) {
-  DIR *d = opendir(dir);
-  if (!d) return 1;
-  struct dirent *e;
-  int empty = 1;
-  while ((e = readdir(d)))
-    if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) empty = 0;
-  closedir(d);
-  return empty;
-}
 
 static FILE *open_partial(crater_outputs *o, const char *name, const char *header, int resume, crater_error *err) {
   char path[4400];
@@ -118,7 +108,7 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
                          dir);
     }
     remove_run_files(dir);
-  } else if (!resume && crater_file_exists(dir) && !dir_is_empty(dir) && !force) {
+  } else if (!resume && crater_file_exists(dir) && !crater_dir_is_empty(dir) && !force) {
     free(mine);
     return crater_fail(err, 2, "%s is not empty and holds no crater run: use -o to choose another folder", dir);
   } else if (!resume && force) {

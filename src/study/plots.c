@@ -281,22 +281,10 @@ void crater_br_fit_blows(const crater_table *blows, crater_br_fit *fit) {
 
 void crater_br_fit_csv_header(FILE *fp) { fputs("run,a,b,r2,blows,br_last,note\n", fp); }
 
-static void csv_text(FILE *fp, const char *s) {
-  if (!strpbrk(s, ",\"\n")) {
-    fputs(s, fp);
-    return;
-  }
-  fputc('"', fp);
-  for (; *s; s++) {
-    if (*s == '"') fputc('"', fp);
-    fputc(*s, fp);
-  }
-  fputc('"', fp);
-}
 
 void crater_br_fit_csv_row(FILE *fp, const char *label, const crater_br_fit *fit) {
   char a[32], b[32], r2[32], last[32];
-  csv_text(fp, label);
+  crater_csv_text(fp, label);
   const char *note = fit->n == 0 ? "no blows" : fit->constant ? "Br constant: no breakage measured" : fit->n < 3 ? "fewer than 3 blows" : "";
   fprintf(fp, ",%s,%s,%s,%d,%s,%s\n", crater_fmt_double(a, fit->a), crater_fmt_double(b, fit->b),
           isfinite(fit->r2) ? crater_fmt_double(r2, fit->r2) : "nan", fit->n, crater_fmt_double(last, fit->br_last), note);

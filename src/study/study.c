@@ -101,16 +101,6 @@ static int path_exists(const char *dir, const char *name) {
   return crater_file_exists(path);
 }
 
-static int dir_is_empty(const char *dir) {
-  DIR *d = opendir(dir);
-  if (!d) return 1;
-  struct dirent *e;
-  int empty = 1;
-  while ((e = readdir(d)))
-    if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) empty = 0;
-  closedir(d);
-  return empty;
-}
 
 static double mtime_of(const char *path) {
   struct stat sb;
@@ -288,7 +278,7 @@ static int guard(study *st, crater_error *err) {
                          "%s holds another study (a different scene, --set or --vary): use --force to replace it, "
                          "or -o to choose another folder",
                          st->dir);
-  } else if (crater_file_exists(st->dir) && !dir_is_empty(st->dir) && !st->opt->force) {
+  } else if (crater_file_exists(st->dir) && !crater_dir_is_empty(st->dir) && !st->opt->force) {
     return crater_fail(err, 2, "%s is not empty and holds no crater study: use -o to choose another folder, or --force",
                        st->dir);
   }
@@ -308,7 +298,7 @@ static void classify(study *st) {
     if (st->opt->force) r->state = crater_file_exists(dir) ? RUN_REDO : RUN_FRESH;
     else if (path_exists(dir, "summary.json")) r->state = RUN_DONE;
     else if (path_exists(dir, "checkpoint.state") && path_exists(dir, "scene.yaml")) r->state = RUN_RESUME;
-    else if (crater_file_exists(dir) && !dir_is_empty(dir)) r->state = RUN_REDO;
+    else if (crater_file_exists(dir) && !crater_dir_is_empty(dir)) r->state = RUN_REDO;
     else r->state = RUN_FRESH;
     if (r->state == RUN_DONE) r->result = RESULT_SKIPPED;
   }
@@ -754,18 +744,6 @@ static void load_results(study *st) {
   }
 }
 
-static void csv_field(FILE *fp, const char *s) {
-  if (!strpbrk(s, ",\"\n\r")) {
-    fputs(s, fp);
-    return;
-  }
-  fputc('"', fp);
-  for (; *s; s++) {
-    if (*s == '"') fputc('"', fp);
-    fputc(*s, fp);
-  }
-  fputc('"', fp);
-}
 
 /* study.csv: the varied keys, then each run's blows.csv rows exactly as the run wrote them. */
 static int write_study_csv(const study *st, crater_error *err) {
@@ -780,7 +758,7 @@ static int write_study_csv(const study *st, crater_error *err) {
     if (!header) {
       header = r->blows_table.header;
       for (int a = 0; a < st->naxes; a++) {
-        csv_field(af.fp, st->axes[a].key);
+        crater_csv_text(af.fp, st->axes[a].key);
         fputc(',', af.fp);
       }
       fprintf(af.fp, "%s\n", header);
@@ -803,7 +781,7 @@ static int write_study_csv(const study *st, crater_error *err) {
         continue;
       }
       for (int a = 0; a < st->naxes; a++) {
-        csv_field(af.fp, r->values[a]);
+        crater_csv_text(af.fp, r->values[a]);
         fputc(',', af.fp);
       }
       fprintf(af.fp, "%s\n", line);
@@ -813,7 +791,7 @@ static int write_study_csv(const study *st, crater_error *err) {
   }
   if (!header) {
     for (int a = 0; a < st->naxes; a++) {
-      csv_field(af.fp, st->axes[a].key);
+      crater_csv_text(af.fp, st->axes[a].key);
       fputc(',', af.fp);
     }
     fputs("blow\n", af.fp);
@@ -828,14 +806,14 @@ static int write_fits_csv(const study *st, crater_error *err) {
   if (crater_afile_open(&af, path, err)) return -1;
   /* the varied keys first, as in study.csv, then the fit of plots.h */
   for (int a = 0; a < st->naxes; a++) {
-    csv_field(af.fp, st->axes[a].key);
+    crater_csv_text(af.fp, st->axes[a].key);
     fputc(',', af.fp);
   }
   crater_br_fit_csv_header(af.fp);
   for (int i = 0; i < st->nruns; i++) {
     if (!st->runs[i].loaded) continue;
     for (int a = 0; a < st->naxes; a++) {
-      csv_field(af.fp, st->runs[i].values[a]);
+      crater_csv_text(af.fp, st->runs[i].values[a]);
       fputc(',', af.fp);
     }
     crater_br_fit_csv_row(af.fp, st->runs[i].label, &st->runs[i].fit);

@@ -1,6 +1,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "util/util.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <stdarg.h>
@@ -186,4 +187,28 @@ char *crater_read_file(const char *path, size_t *length) {
   text[len] = 0;
   if (length) *length = len;
   return text;
+}
+
+int crater_dir_is_empty(const char *path) {
+  DIR *d = opendir(path);
+  if (!d) return 1;
+  struct dirent *e;
+  int empty = 1;
+  while ((e = readdir(d)))
+    if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) empty = 0;
+  closedir(d);
+  return empty;
+}
+
+void crater_csv_text(FILE *fp, const char *s) {
+  if (!strpbrk(s, ",\"\n\r")) {
+    fputs(s, fp);
+    return;
+  }
+  fputc('"', fp);
+  for (; *s; s++) {
+    if (*s == '"') fputc('"', fp);
+    fputc(*s, fp);
+  }
+  fputc('"', fp);
 }

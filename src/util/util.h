@@ -54,9 +54,15 @@ void crater_afile_abort(crater_afile *f);
 /* Reads a file into a NUL-terminated buffer (malloc'd); NULL when it cannot be read. */
 char *crater_read_file(const char *path, size_t *length);
 
+/* ---- CSV ---- */
+/* Writes s as one CSV field, quoted (with doubled quotes) only when it holds , " or a newline. */
+void crater_csv_text(FILE *fp, const char *s);
+
 /* ---- paths ---- */
 int crater_mkdir_p(const char *path, crater_error *err);
 int crater_file_exists(const char *path);
+/* 1 when the folder holds nothing (or does not exist). */
+int crater_dir_is_empty(const char *path);
 /* Joins dir and rel unless rel is absolute. */
 void crater_path_join(char *out, size_t n, const char *dir, const char *rel);
 /* Folder part of a path ("." when there is none). */
