@@ -76,8 +76,8 @@ static double reference_overlap(const crater_model *model, double rf, double age
 }
 
 static int relaxing_pair(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
-  return model->strength.dispersal == DISPERSAL_RELAXED && p->generation[a] > 0 && p->parent[a] == p->parent[b] &&
-         p->birth_time[a] == p->birth_time[b] && t - p->birth_time[a] < model->strength.relax_time;
+  return model->strength.dispersal == DISPERSAL_RELAXED && crater_siblings(p, a, b) &&
+         t - p->birth_time[a] < model->strength.relax_time;
 }
 
 void crater_siblings_scan(crater_state *state, const crater_model *model) {

@@ -230,6 +230,8 @@ typedef struct crater_hammer {
   double *wall_shear;      /* (pebbles x 6) platen then cylinder tangential force */
   double *wall_dmax;       /* (pebbles x 2) */
   double elastic;          /* energy stored in its contacts at step n, J */
+  void *lookup;            /* scratch: last step's contacts by (particle id, pebble), reused */
+  size_t lookup_capacity;  /* slots */
 } crater_hammer;
 
 typedef struct crater_state {

@@ -192,7 +192,7 @@ static uint64_t slot_hash(int64_t id, int32_t pebble) {
 
 /* Contact of particle i with a moving rigid surface point: n from the particle towards the
  * hammer, c the contact point. Adds the force to the particle and its reaction to the hammer. */
-static void apply_hammer_contact(crater_state *state, const crater_model *model, int64_t i, const double n[3],
+static void apply_hammer_contact(crater_state *state, int64_t i, const double n[3],
                                  double overlap, const double c[3], double *shear, double *dmax,
                                  crater_contact_energy *e, const crater_contact_law *law) {
   crater_particles *p = &state->particles;
@@ -217,7 +217,6 @@ static void apply_hammer_contact(crater_state *state, const crater_model *model,
   double reaction[3] = {-force[0], -force[1], -force[2]};
   crater_cross(arm_h, reaction, th);
   for (int k = 0; k < 3; k++) h->t[k] += th[k];
-  (void)model;
 }
 
 void crater_hammer_contacts(crater_state *state, const crater_model *model) {
@@ -241,7 +240,12 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   /* index of last step's contacts by (particle id, pebble) */
   size_t nprev = h->contacts_prev.count, size = 16;
   while (size < 2 * nprev + 1) size *= 2;
-  slot *table = crater_alloc(size * sizeof *table);
+  if (size > h->lookup_capacity) {
+    free(h->lookup);
+    h->lookup = crater_alloc(size * sizeof(slot));
+    h->lookup_capacity = size;
+  }
+  slot *table = h->lookup;
   for (size_t k = 0; k < size; k++) table[k].id = -1;
   for (size_t k = 0; k < nprev; k++) {
     const crater_hammer_contact *c = &h->contacts_prev.data[k];
@@ -290,13 +294,12 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
             t = (t + 1) & (size - 1);
           }
           before_z = h->f[2];
-          apply_hammer_contact(state, model, i, n, sum - dist, c, hc.shear, &hc.dmax, &e, &model->hammer_law);
+          apply_hammer_contact(state, i, n, sum - dist, c, hc.shear, &hc.dmax, &e, &model->hammer_law);
           h->particle_force_z += h->f[2] - before_z;
           crater_array_push(h->contacts, hc);
         }
       }
   }
-  free(table);
 
   /* pebbles against the platen and the cylinder wall */
   crater_contact_energy ew = {0, 0, 0};

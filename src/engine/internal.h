@@ -35,6 +35,11 @@ void crater_neighbor_restore(crater_state *state, const crater_model *model);
 enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,
        TERM_INJECTED, CRATER_BLOCK_TERMS };
 
+/* Two fragments of the same break: same parent, born in the same instant. */
+static inline int crater_siblings(const crater_particles *p, int64_t a, int64_t b) {
+  return p->generation[a] > 0 && p->parent[a] == p->parent[b] && p->birth_time[a] == p->birth_time[b];
+}
+
 /* Finds the relaxing sibling pairs of the pair list (after a build or a load; breakage.c). */
 void crater_siblings_scan(crater_state *state, const crater_model *model);
 

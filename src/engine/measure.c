@@ -79,7 +79,7 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
     /* siblings of one break overlap by construction: their mutual push is an artifact of the
      * replacement, not a load that crushes either of them, so it counts in their stress but
      * not in their criticality */
-    if (p->generation[a] > 0 && p->parent[a] == p->parent[b] && p->birth_time[a] == p->birth_time[b]) {
+    if (crater_siblings(p, a, b)) {
       if (stress) stress[a] += ra * fn, stress[b] += rb * fn;
       continue;
     }

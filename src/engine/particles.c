@@ -144,7 +144,7 @@ void crater_state_free(crater_state *state) {
   free(g->cell_start), free(g->cell_particles), free(g->cell_of);
   free(state->block_sums);
   crater_hammer *h = &state->hammer;
-  free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax);
+  free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax), free(h->lookup);
   crater_array_free(h->contacts);
   crater_array_free(h->contacts_prev);
   memset(state, 0, sizeof *state);

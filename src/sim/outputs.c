@@ -19,6 +19,31 @@ static const char *const BLOWS_HEADER =
     "drop_energy,energy_residual\n";
 static const char *const PSD_HEADER = "blow,diameter,fraction_passing\n";
 
+/* Unlinks the files of `folder` that `ours` picks. */
+static void sweep(const char *folder, int (*ours)(const char *name)) {
+  DIR *d = opendir(folder);
+  if (!d) return;
+  struct dirent *e;
+  while ((e = readdir(d))) {
+    if (!ours(e->d_name)) continue;
+    char path[4600];
+    snprintf(path, sizeof path, "%s/%s", folder, e->d_name);
+    unlink(path);
+  }
+  closedir(d);
+}
+
+static int is_frame_or_snapshot(const char *n) {
+  size_t len = strlen(n);
+  return len > 4 && (!strcmp(n + len - 4, ".png") || !strcmp(n + len - 4, ".vtp") || !strcmp(n + len - 4, ".pvd"));
+}
+
+/* NAME.tmp.PID: what a killed atomic write leaves */
+static int is_stale_temporary(const char *n) {
+  const char *tmp = strstr(n, ".tmp.");
+  return tmp && tmp[5] && strspn(tmp + 5, "0123456789") == strlen(tmp + 5);
+}
+
 /* Removes the files a run writes (only those: anything else in the folder stays). */
 static void remove_run_files(const char *dir) {
   static const char *const files[] = {"timeseries.csv", "timeseries.csv.partial", "blows.csv", "blows.csv.partial",
@@ -31,45 +56,22 @@ static void remove_run_files(const char *dir) {
   }
   static const char *const folders[] = {"frames", "snapshots", ".frames"};
   for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
-    char sub[4300];
-    snprintf(sub, sizeof sub, "%s/%s", dir, folders[k]);
-    DIR *d = opendir(sub);
-    if (!d) continue;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-      const char *n = e->d_name;
-      size_t len = strlen(n);
-      int ours = (len > 4 && (!strcmp(n + len - 4, ".png") || !strcmp(n + len - 4, ".vtp") || !strcmp(n + len - 4, ".pvd")));
-      if (!ours) continue;
-      snprintf(path, sizeof path, "%s/%s", sub, n);
-      unlink(path);
-    }
-    closedir(d);
-    rmdir(sub);
+    snprintf(path, sizeof path, "%s/%s", dir, folders[k]);
+    sweep(path, is_frame_or_snapshot);
+    rmdir(path);
   }
 }
 
-/* A killed run can leave the temporaries of its atomic writes (NAME.tmp.PID): a resumed run
- * sweeps them away, so the folder ends exactly as an uninterrupted run leaves it. */
+/* A killed run can leave the temporaries of its atomic writes: a resumed run sweeps them away,
+ * so the folder ends exactly as an uninterrupted run leaves it. */
 static void remove_stale_temporaries(const char *dir) {
   static const char *const folders[] = {"", "/snapshots", "/frames", "/.frames"};
   for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
     char sub[4300];
     snprintf(sub, sizeof sub, "%s%s", dir, folders[k]);
-    DIR *d = opendir(sub);
-    if (!d) continue;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-      const char *tmp = strstr(e->d_name, ".tmp.");
-      if (!tmp || !tmp[5] || strspn(tmp + 5, "0123456789") != strlen(tmp + 5)) continue;
-      char path[4600];
-      snprintf(path, sizeof path, "%s/%s", sub, e->d_name);
-      unlink(path);
-    }
-    closedir(d);
+    sweep(sub, is_stale_temporary);
   }
 }
-
 
 static FILE *open_partial(crater_outputs *o, const char *name, const char *header, int resume, crater_error *err) {
   char path[4400];
@@ -145,7 +147,7 @@ int crater_outputs_series_row(crater_outputs *o, const crater_series_row *row, c
   FILE *fp = o->timeseries;
   const crater_energy *e = &row->energy;
   double nan_if_none = row->hammer ? 0.0 : NAN;
-  put_number(fp, row->t_actual, 0);
+  put_number(fp, row->t, 0);
   fprintf(fp, "%d,", row->blow);
   put_number(fp, row->hammer ? row->hammer_z : nan_if_none, 0);
   put_number(fp, row->hammer ? row->hammer_vz : nan_if_none, 0);

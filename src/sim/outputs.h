@@ -10,7 +10,7 @@
 #include "scene/scene.h"
 
 typedef struct crater_series_row {
-  double t, t_actual;
+  double t;                    /* simulated time since the first release, s */
   int blow, hammer;
   double hammer_z, hammer_vz, crater_depth, hammer_stress;
   double hammer_x, hammer_y, hammer_tilt; /* centre offset from the axis (m), axis tilt (deg) */

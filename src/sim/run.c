@@ -185,8 +185,7 @@ static int write_series_row(run *r, crater_error *err) {
   const crater_energy *e = &s->energy;
   crater_series_row row;
   memset(&row, 0, sizeof row);
-  row.t = (double)r->pr.series_index * r->scene->output_series_every;
-  row.t_actual = s->time - r->pr.t0;
+  row.t = s->time - r->pr.t0;
   row.blow = r->pr.phase == PHASE_DURATION ? 0 : r->pr.blow;
   row.hammer = s->hammer.active;
   row.hammer_z = s->hammer.active ? crater_hammer_bottom_z(s, &r->model) : 0;
