@@ -13,10 +13,6 @@ settle:
   max_time: 2.5
 hammer:
   guided: true
-breakage:
-  # SPEC's default relax_time (0.003 s) pushes siblings apart at ~5 m/s; in a bed this
-  # small the fragments then break their neighbours in a cascade. 0.05 s parts them gently.
-  relax_time: 0.05
 tamping:
   drop_height: 10.0
   blows: 3

@@ -122,14 +122,20 @@ static void test_split(void) {
   crater_state_free(&s);
 }
 
-/* Dispersal after a single break at rest, gravity off. Relaxed: the fragments' kinetic energy
- * is bounded by the work the shrinking reference can do, at most k_load delta_b^2 per sibling
- * pair (force at most k_load delta_b over a travel of delta_b): 6 k_load delta_b^2, twice what
- * the raw overlap puts in at once. Raw: the injected energy is reported and the books close. */
+/* Dispersal after a single break at rest, gravity off. Relaxed: a sibling pair's reference
+ * overlap only ever drops, and only while the pair pushes with at most F_cap = relax_force
+ * F_lim (F_lim of a fragment against its sibling); the work a dropping reference does is at most
+ * F_cap times the drop, and each of the six pairs drops by its birth overlap delta_b at most,
+ * so the kinetic energy the fragments reach is at most 6 F_cap delta_b. Raw: the injected
+ * energy is reported and the books close. */
 static void test_dispersal(void) {
   double r = 0.04, rf = r / cbrt(4.0), a = r - rf, delta_b = 2 * rf - a * sqrt(8.0 / 3.0);
   crater_contact_law law = crater_contact_law_make(5e6, 0.5, 5e6, 0.5);
   double raw_energy = 6 * 0.5 * law.k_load * delta_b * delta_b;
+  /* SPEC's defaults: sigma_lim0 3 GPa at d0 2 mm, m 10; E' of two grains of E 70 GPa, nu 0.3 */
+  double sigma = 3e9 * pow(2 * rf / 0.002, -0.3), e_pp = 1.0 / (2 * (1 - 0.09) / 70e9);
+  double flim = pow(PI, 3) * pow(sigma, 3) * pow(3 * (0.5 * rf) / (4 * e_pp), 2);
+  double bound = 6 * 0.02 * flim * delta_b; /* relax_force 0.02, the default */
   double ke[2], injected[2], residual[2];
   for (int mode = 0; mode < 2; mode++) {
     crater_model m = breakage_model(mode == 0 ? DISPERSAL_RELAXED : DISPERSAL_RAW);
@@ -150,8 +156,9 @@ static void test_dispersal(void) {
   }
   printf("dispersal: relaxed KE max %.4g J (bound %.4g J), injected %.4g J, residual %.3g J; raw KE max %.4g J, "
          "injected %.4g J (6 x 1/2 k_load delta_b^2 = %.4g J), residual %.3g J\n",
-         ke[0], 2 * raw_energy, injected[0], residual[0], ke[1], injected[1], raw_energy, residual[1]);
-  CHECK(ke[0] <= 2 * raw_energy);
+         ke[0], bound, injected[0], residual[0], ke[1], injected[1], raw_energy, residual[1]);
+  CHECK(ke[0] <= bound);
+  CHECK(injected[0] <= bound);
   CHECK(ke[0] <= injected[0] + fabs(residual[0]));
   CHECK(fabs(residual[0]) < 0.05 * injected[0]);
   CHECK_REL(injected[1], raw_energy, 0.05); /* what raw puts in is the overlap's loading work */

@@ -339,7 +339,7 @@ static void test_markdown(void) {
   CHECK_STR_CONTAINS(text, "| `output.frames` | true |  | true, false |");
   int rows = 0;
   for (char *p = text; (p = strstr(p, "\n| `")); p++) rows++;
-  CHECK(rows == 69); /* one row per key of keys.h: 64 of SPEC §2 and 5 marked (crater) */
+  CHECK(rows == 70); /* one row per key of keys.h: 64 of SPEC §2 and 6 marked (crater) */
 }
 
 int main(void) {

@@ -17,9 +17,10 @@
  * energy of the new velocities, the elastic energy the parent's contacts held (released),
  * and the loading work of the fragments' first overlaps with their neighbours, which the next
  * force evaluation books as elastic energy plus hysteresis. Their sum is `injected`. In relaxed
- * dispersal a sibling pair's overlap is measured from a reference that shrinks linearly from
- * the birth overlap to zero over relax_time, so the siblings part gently; the work that
- * shrinking does is booked by the pair stage. In raw dispersal the full overlap acts at once
+ * dispersal a sibling pair's overlap is measured from a reference that shrinks from the birth
+ * overlap to zero over relax_time, but no faster than the pair's push stays under a cap
+ * (crater_siblings_update), so the siblings part gently and cannot crush their neighbours;
+ * the work that shrinking does is booked by the pair stage. In raw dispersal the full overlap acts at once
  * and its loading work is part of the break's injection. */
 #include <math.h>
 #include <stdlib.h>
@@ -66,57 +67,91 @@ static double sibling_birth_overlap(double fragment_radius) {
   return 2.0 * fragment_radius - a * sqrt(8.0 / 3.0);
 }
 
-/* The siblings' reference overlap at `age`: the whole birth overlap up to birth (ages at or
- * below zero, which rounding of t - t_birth can give), falling linearly to zero at relax_time. */
-static double reference_overlap(const crater_model *model, double rf, double age) {
+/* The relaxation's schedule at `age`: the whole birth overlap up to birth (ages at or below
+ * zero, which rounding of t - t_birth can give), falling linearly to zero at relax_time. */
+static double scheduled_overlap(const crater_model *model, double rf, double age) {
   double tau = model->strength.relax_time;
   if (tau <= 0.0 || age >= tau) return 0.0;
   double left = age <= 0.0 ? 1.0 : 1.0 - age / tau;
   return sibling_birth_overlap(rf) * left;
 }
 
-static int relaxing_pair(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
-  return model->strength.dispersal == DISPERSAL_RELAXED && crater_siblings(p, a, b) &&
-         t - p->birth_time[a] < model->strength.relax_time;
+/* Relaxing pairs: siblings while their schedule runs, and any pair that still holds a
+ * reference overlap (siblings after it, and fragments that took one over from their parent). */
+static int sibling_scheduled(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
+  return crater_siblings(p, a, b) && t - p->birth_time[a] < model->strength.relax_time;
+}
+
+static int relaxing_pair(const crater_particles *p, const crater_pairs *pr, const crater_model *model, int64_t k,
+                         double t) {
+  return model->strength.dispersal == DISPERSAL_RELAXED &&
+         (pr->offset[k] > 0.0 || sibling_scheduled(p, model, pr->a[k], pr->b[k], t));
+}
+
+/* The elastic overlap at which a pair pushes with relax_force F_lim (F_lim of the smaller grain
+ * against the other; on the loading line, where a fresh pair is). */
+static double relax_slack(const crater_model *model, double ra, double rb) {
+  const crater_strength_model *st = &model->strength;
+  double flim = crater_force_limit(st, 2.0 * (ra < rb ? ra : rb), ra * rb / (ra + rb), st->e_particle_particle);
+  return st->relax_force * flim / model->particle_law.k_load;
+}
+
+/* The schedule a pair's reference follows down: the siblings' linear decay; zero for a
+ * reference taken over from a parent (it falls as fast as the cap allows). */
+static double schedule_of(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
+  return crater_siblings(p, a, b) ? scheduled_overlap(model, p->radius[a], t - p->birth_time[a]) : 0.0;
 }
 
 void crater_siblings_scan(crater_state *state, const crater_model *model) {
   crater_pairs *pr = &state->pairs;
   const crater_particles *p = &state->particles;
-  free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs);
-  pr->offset = pr->offset_drop = NULL;
-  pr->relax_pairs = NULL;
   pr->relaxing = 0;
   if (model->strength.dispersal != DISPERSAL_RELAXED) return;
   int64_t count = 0;
-  for (int64_t k = 0; k < pr->count; k++) count += relaxing_pair(p, model, pr->a[k], pr->b[k], state->time);
+  for (int64_t k = 0; k < pr->count; k++) count += relaxing_pair(p, pr, model, k, state->time);
   if (count == 0) return;
-  pr->offset = crater_calloc((size_t)pr->count, sizeof(double));
-  pr->offset_drop = crater_calloc((size_t)pr->count, sizeof(double));
-  pr->relax_pairs = crater_alloc((size_t)count * sizeof(int64_t));
-  for (int64_t k = 0; k < pr->count; k++)
-    if (relaxing_pair(p, model, pr->a[k], pr->b[k], state->time)) pr->relax_pairs[pr->relaxing++] = k;
-  crater_siblings_update(state, model);
+  pr->relax_pairs = crater_realloc(pr->relax_pairs, (size_t)count * sizeof(int64_t));
+  pr->relax_slack = crater_realloc(pr->relax_slack, (size_t)count * sizeof(double));
+  for (int64_t k = 0; k < pr->count; k++) {
+    if (!relaxing_pair(p, pr, model, k, state->time)) continue;
+    int64_t a = pr->a[k], b = pr->b[k];
+    /* siblings met for the first time start on the schedule (at birth: the birth overlap) */
+    if (pr->offset[k] <= 0.0) pr->offset[k] = schedule_of(p, model, a, b, state->time);
+    pr->relax_slack[pr->relaxing] = relax_slack(model, p->radius[a], p->radius[b]);
+    pr->relax_pairs[pr->relaxing++] = k;
+  }
 }
 
+/* One step of relaxation. The reference follows the schedule down, but never so far below
+ * the pair's actual overlap that the pair would push harder than the cap:
+ *   reference = min(reference before, max(schedule, overlap - slack)).
+ * Free siblings part on the schedule; siblings that their neighbours hold in place keep
+ * their overlap (the fragments fill the parent's volume, which spheres cannot do without
+ * overlapping) and push on each other with at most relax_force F_lim, so they cannot crush
+ * the grains around them. The reference only shrinks: pushed together, the pair resists with
+ * the full stiffness. Its drop at fixed positions is work put into the pair's spring, which
+ * the force stage books as injected energy. */
 void crater_siblings_update(crater_state *state, const crater_model *model) {
   crater_pairs *pr = &state->pairs;
   const crater_particles *p = &state->particles;
-  if (!pr->offset) return;
   int64_t live = 0;
   for (int64_t j = 0; j < pr->relaxing; j++) {
-    int64_t k = pr->relax_pairs[j];
-    double rf = p->radius[pr->a[k]], age = state->time - p->birth_time[pr->a[k]];
-    double now = reference_overlap(model, rf, age);
+    int64_t k = pr->relax_pairs[j], a = pr->a[k], b = pr->b[k];
+    const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
+    double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
+    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
+    double schedule = schedule_of(p, model, a, b, state->time);
+    double held = overlap - pr->relax_slack[j];
+    double target = schedule > held ? schedule : held;
+    double before = pr->offset[k];
+    double now = target < before ? target : before;
+    if (now < 0.0) now = 0.0;
     pr->offset[k] = now;
-    /* the reference of the step before (none before birth) */
-    pr->offset_drop[k] = age > 0.0 ? reference_overlap(model, rf, age - state->dt) - now : 0.0;
-    if (now > 0.0 || pr->offset_drop[k] > 0.0) live++;
+    pr->offset_drop[k] = before - now;
+    live += now > 0.0 || sibling_scheduled(p, model, a, b, state->time);
   }
   if (live == 0) {
-    free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs);
-    pr->offset = pr->offset_drop = NULL;
-    pr->relax_pairs = NULL;
+    for (int64_t j = 0; j < pr->relaxing; j++) pr->offset_drop[pr->relax_pairs[j]] = 0.0;
     pr->relaxing = 0;
   }
 }
@@ -139,7 +174,7 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
     if (!flag[a] && !flag[b]) continue;
     if (pr->dmax[k] <= 0.0) continue;
     double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
-    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - (pr->offset ? pr->offset[k] : 0.0);
+    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - pr->offset[k];
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
     double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
@@ -196,7 +231,7 @@ static double newborn_loading_work(const crater_state *state, const crater_model
     int born_a = p->generation[a] > 0 && p->birth_time[a] == birth, born_b = p->generation[b] > 0 && p->birth_time[b] == birth;
     if (!born_a && !born_b) continue;
     double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
-    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - (pr->offset ? pr->offset[k] : 0.0);
+    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - pr->offset[k];
     if (overlap > 0.0) work += 0.5 * model->particle_law.k_load * overlap * overlap;
   }
   for (int64_t i = 0; i < p->count; i++) {
@@ -246,6 +281,8 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
   qsort(ids.data, ids.count, sizeof(int64_t), cmp_id);
   double released = flagged_elastic(state, model, flag);
   free(flag);
+  /* the contact history by id, while the pair list's indices still name the right grains */
+  crater_history *history = crater_history_capture(state);
 
   double kinetic_change = 0.0, potential_change = 0.0;
   const double *g = model->gravity_vector;
@@ -294,7 +331,7 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
     }
   }
   state->dt = crater_stable_dt(state, model);
-  crater_neighbor_build(state, model);
+  crater_neighbor_build_with(state, model, history);
   double loading = newborn_loading_work(state, model, state->time);
   state->energy.injected += kinetic_change + potential_change + loading - released;
   if (broken_ids) *broken_ids = ids.data;

@@ -74,6 +74,7 @@ typedef struct crater_strength_model {
   int scatter;                    /* per-grain Weibull strength factor from the seeded stream */
   int dispersal;                  /* DISPERSAL_RELAXED or DISPERSAL_RAW (scene/keys.h) */
   double relax_time;              /* s, decay of the siblings' reference overlap (relaxed) */
+  double relax_force;             /* cap on a relaxing sibling pair's push, fraction of its F_lim */
   uint64_t seed;
 } crater_strength_model;
 
@@ -99,6 +100,7 @@ typedef struct crater_model {
   crater_strength_model strength;
   double skin;                       /* neighbour-list skin, m */
   int walls;                         /* bit 0 platen, bit 1 cylinder (tests turn them off) */
+  int dt_at_rebuild;                 /* recompute dt (crater_stable_dt) at every pair-list rebuild */
 } crater_model;
 
 enum { CRATER_WALL_PLATEN = 1, CRATER_WALL_CYLINDER = 2 };
@@ -157,12 +159,13 @@ typedef struct crater_pairs {
   double *force;        /* (count x 3) total contact force on a (b gets the opposite) */
   double *moment;       /* (count x 3) n x force: torque on a is r_a*moment, on b r_b*moment */
   /* sibling fragments being pushed apart (relaxed dispersal): the reference overlap each pair
-   * subtracts from its overlap at this step, and how much it shrank since the last step; NULL
-   * when no pair is relaxing. A pure function of the particles and the time (breakage.c). */
+   * subtracts from its overlap (history: it only ever shrinks, see breakage.c), and how much
+   * it shrank at this step; 0 for every other pair */
   double *offset;       /* (count) m */
   double *offset_drop;  /* (count) m */
-  int64_t relaxing;     /* pairs with a reference overlap */
+  int64_t relaxing;     /* pairs with a reference overlap; 0: the force loop ignores offset */
   int64_t *relax_pairs; /* (relaxing) their indices */
+  double *relax_slack;  /* (relaxing) the elastic overlap at the pair's push cap, m */
   /* for each particle, the pairs it is in, in pair order (CSR): entry = 2*pair + side */
   int64_t *adj_start;   /* (particles + 1) */
   int64_t *adj;         /* (2 x count) */
@@ -280,7 +283,14 @@ int64_t crater_particle_add(crater_state *state, const crater_model *model, cons
 /* Removes by dense index (swap with the last), keeping the id map right. */
 void crater_particle_remove(crater_state *state, int64_t index);
 
-/* dt = safety * min_i sqrt(m_i / k_max): recomputed whenever the particle set changes. */
+/* dt = safety * min_i sqrt(m_i / k_max,i) (SPEC §1.3), k_max,i the stiffest unloading stiffness
+ * grain i can meet before the pair list is next rebuilt: another grain's or the hammer's
+ * always, a wall's only when i is within skin of it (between rebuilds no grain moves more
+ * than half the skin). Recomputed when the particle set changes and, in a run, after every
+ * rebuild, so a grain that drifts towards a wall is stepped stably when it gets there. With
+ * walls and equal grains the wall sets dt exactly as a global minimum would; fragments deep
+ * in the bed are not held to the wall's stiffness (sqrt(20) = 4.5x larger steps with the
+ * defaults). */
 double crater_stable_dt(const crater_state *state, const crater_model *model);
 
 /* Starts the energy bookkeeping from the current state (after the first force evaluation). */
@@ -348,8 +358,8 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
 void crater_fragment_offsets(const crater_model *model, int64_t id, double radius, double offsets[4][3],
                              double *fragment_radius);
 
-/* The reference overlaps of relaxing sibling pairs at the current time (after a rebuild or a
- * load; the step calls it too). */
+/* One step of the relaxing sibling pairs' reference overlaps (the step calls it before the
+ * pair forces). */
 void crater_siblings_update(crater_state *state, const crater_model *model);
 
 /* ---------------------------------------------------------------- preparation (SPEC §1.4) */

@@ -60,7 +60,8 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
   const int64_t blocks = (npairs + CRATER_PAIR_BLOCK - 1) / CRATER_PAIR_BLOCK;
   enum { TERMS = 4 };
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
-  const double *offsets = pr->offset, *drops = pr->offset_drop;
+  /* only relaxing siblings have a reference overlap; without any, the loop skips the reads */
+  const double *offsets = pr->relaxing ? pr->offset : NULL, *drops = pr->offset_drop;
   double *sums = state->block_sums;
   const int threads = crater_threads_for(p->count);
 

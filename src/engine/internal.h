@@ -40,6 +40,12 @@ static inline int crater_siblings(const crater_particles *p, int64_t a, int64_t 
   return p->generation[a] > 0 && p->parent[a] == p->parent[b] && p->birth_time[a] == p->birth_time[b];
 }
 
+/* Contact history by particle id, taken from the pair list while its dense indices are valid;
+ * crater_neighbor_build_with rebuilds the pair list and hands the history back (and frees it). */
+typedef struct crater_history crater_history;
+crater_history *crater_history_capture(const crater_state *state);
+void crater_neighbor_build_with(crater_state *state, const crater_model *model, crater_history *history);
+
 /* Finds the relaxing sibling pairs of the pair list (after a build or a load; breakage.c). */
 void crater_siblings_scan(crater_state *state, const crater_model *model);
 

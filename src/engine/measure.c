@@ -71,7 +71,7 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
     double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
     double ra = p->radius[a], rb = p->radius[b];
     /* relaxing siblings: the force (and so the stress) acts only past the reference overlap */
-    double overlap = ra + rb - sqrt(dx * dx + dy * dy + dz * dz) - (pr->offset ? pr->offset[k] : 0.0);
+    double overlap = ra + rb - sqrt(dx * dx + dy * dy + dz * dz) - pr->offset[k];
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
     double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);

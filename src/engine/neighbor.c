@@ -1,11 +1,12 @@
 /* Neighbour search: a cell grid sorted by counting sort, and a half pair list with a skin
  * (a Verlet list), rebuilt only when some particle has moved more than half the skin.
  *
- * Contact history (tangential force, maximum overlap) lives beside the pair list. At a
- * rebuild the pairs that are in contact are put in a hash table keyed by their particle ids,
- * and every new pair looks its history up there: history follows the pair of particles,
- * whatever their dense indices have become. Pairs keep the lower id first, so a history's
- * orientation never flips.
+ * Contact history (tangential force, maximum overlap, a sibling pair's reference overlap)
+ * lives beside the pair list. At a rebuild the pairs that have history are put in a hash
+ * table keyed by their particle ids, and every new pair looks its history up there: history
+ * follows the pair of particles, whatever their dense indices have become. Pairs keep the
+ * lower id first, so a history's orientation never flips. Breakage captures the table before
+ * it replaces grains, while the pair list's dense indices still name the right particles.
  *
  * Every so often the particles themselves are reordered by cell, so that neighbours sit
  * near each other in memory. The order of the pair list depends only on the dense order
@@ -25,13 +26,15 @@
 /* ---- history table: open addressing on (id_a, id_b) ---- */
 typedef struct history_entry {
   int64_t a, b; /* ids; a == -1 marks an empty slot */
-  double shear[3], dmax;
+  double shear[3], dmax, offset;
 } history_entry;
 
-typedef struct history_table {
+struct crater_history {
   history_entry *slots;
   uint64_t mask;
-} history_table;
+  int64_t entries;
+};
+typedef struct crater_history history_table;
 
 static uint64_t hash_pair(int64_t a, int64_t b) {
   uint64_t h = (uint64_t)a * 0x9e3779b97f4a7c15ull ^ ((uint64_t)b + 0x632be59bd9b4e019ull) * 0xbf58476d1ce4e5b9ull;
@@ -46,11 +49,12 @@ static void history_init(history_table *t, int64_t entries) {
   t->mask = size - 1;
 }
 
-static void history_put(history_table *t, int64_t a, int64_t b, const double shear[3], double dmax) {
+static void history_put(history_table *t, int64_t a, int64_t b, const double shear[3], double dmax,
+                        double offset) {
   uint64_t k = hash_pair(a, b) & t->mask;
   while (t->slots[k].a != -1) k = (k + 1) & t->mask;
   history_entry *e = &t->slots[k];
-  e->a = a, e->b = b, e->dmax = dmax;
+  e->a = a, e->b = b, e->dmax = dmax, e->offset = offset;
   memcpy(e->shear, shear, sizeof e->shear);
 }
 
@@ -128,6 +132,8 @@ static void pairs_reserve(crater_pairs *pr, int64_t count, int64_t particles) {
     pr->b = crater_realloc(pr->b, (size_t)cap * sizeof(int32_t));
     pr->shear = crater_realloc(pr->shear, (size_t)cap * 3 * sizeof(double));
     pr->dmax = crater_realloc(pr->dmax, (size_t)cap * sizeof(double));
+    pr->offset = crater_realloc(pr->offset, (size_t)cap * sizeof(double));
+    pr->offset_drop = crater_realloc(pr->offset_drop, (size_t)cap * sizeof(double));
     pr->force = crater_realloc(pr->force, (size_t)cap * 3 * sizeof(double));
     pr->moment = crater_realloc(pr->moment, (size_t)cap * 3 * sizeof(double));
     pr->adj = crater_realloc(pr->adj, (size_t)cap * 2 * sizeof(int64_t));
@@ -169,20 +175,37 @@ static void buffer_push(pair_buffer *buf, int32_t a, int32_t b) {
   buf->b[buf->count++] = b;
 }
 
+static int has_history(const crater_pairs *pr, int64_t k) { return pr->dmax[k] > 0.0 || pr->offset[k] > 0.0; }
+
+crater_history *crater_history_capture(const crater_state *state) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  history_table *t = crater_alloc(sizeof *t);
+  int64_t active = 0;
+  for (int64_t k = 0; k < pr->count; k++) active += has_history(pr, k);
+  history_init(t, active);
+  t->entries = active;
+  for (int64_t k = 0; k < pr->count; k++)
+    if (has_history(pr, k))
+      history_put(t, p->id[pr->a[k]], p->id[pr->b[k]], &pr->shear[3 * k], pr->dmax[k], pr->offset[k]);
+  return t;
+}
+
 void crater_neighbor_build(crater_state *state, const crater_model *model) {
+  crater_neighbor_build_with(state, model, crater_history_capture(state));
+}
+
+void crater_neighbor_build_with(crater_state *state, const crater_model *model, crater_history *history) {
   crater_particles *p = &state->particles;
   crater_pairs *pr = &state->pairs;
   crater_grid *g = &state->grid;
   int64_t n = p->count;
   double skin = model->skin;
 
-  /* 1. keep the history of the pairs in contact, by id */
-  int64_t active = 0;
-  for (int64_t k = 0; k < pr->count; k++) active += pr->dmax[k] > 0.0;
-  history_table table;
-  history_init(&table, active);
-  for (int64_t k = 0; k < pr->count; k++)
-    if (pr->dmax[k] > 0.0) history_put(&table, p->id[pr->a[k]], p->id[pr->b[k]], &pr->shear[3 * k], pr->dmax[k]);
+  /* 1. the history of the pairs that have one, by id (captured by the caller) */
+  history_table table = *history;
+  free(history);
+  int64_t active = table.entries;
 
   /* 2. bin, and now and then reorder the particles by cell for locality */
   double rmax = 0.0;
@@ -250,16 +273,38 @@ void crater_neighbor_build(crater_state *state, const crater_model *model) {
     if (e) {
       memcpy(&pr->shear[3 * k], e->shear, 3 * sizeof(double));
       pr->dmax[k] = e->dmax;
+      pr->offset[k] = e->offset;
     } else {
       pr->shear[3 * k] = pr->shear[3 * k + 1] = pr->shear[3 * k + 2] = 0.0;
-      pr->dmax[k] = 0.0;
+      pr->dmax[k] = pr->offset[k] = 0.0;
+      /* a fragment born at this instant takes over its parent's reference overlap with the
+       * other particle (a fragment lies inside its parent, so it overlaps no more than the
+       * parent did): a grain that breaks while still overlapping its own siblings must not
+       * hand its fragments that overlap at full stiffness */
+      int64_t a = pr->a[k], b = pr->b[k];
+      int born_a = p->generation[a] > 0 && p->birth_time[a] == state->time;
+      int born_b = p->generation[b] > 0 && p->birth_time[b] == state->time;
+      if (active && (born_a || born_b)) {
+        int64_t ia = born_a ? p->parent[a] : p->id[a], ib = born_b ? p->parent[b] : p->id[b];
+        const history_entry *pe = ia != ib ? history_get(&table, ia < ib ? ia : ib, ia < ib ? ib : ia) : NULL;
+        if (pe && pe->offset > 0.0) {
+          /* no more than the fragment's own overlap: a reference above it would hold the
+           * spring slack, and lowering it to the overlap does no work */
+          const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
+          double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
+          double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
+          pr->offset[k] = overlap < pe->offset ? (overlap > 0.0 ? overlap : 0.0) : pe->offset;
+        }
+      }
     }
+    pr->offset_drop[k] = 0.0;
   }
   free(table.slots);
 
   if (threads > 1) build_adjacency(pr, n);
   crater_siblings_scan(state, model);
   memcpy(p->x_build, p->x, (size_t)n * 3 * sizeof(double));
+  if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
   state->need_rebuild = 0;
   state->profile.rebuilds++;
 }

@@ -47,6 +47,7 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   st->scatter = s->breakage_scatter;
   st->dispersal = s->breakage_dispersal;
   st->relax_time = s->breakage_relax_time;
+  st->relax_force = s->breakage_relax_force;
   st->seed = (uint64_t)s->seed;
   st->e_particle_particle = crater_effective_modulus(s->particles_young, s->particles_poisson, s->particles_young,
                                                      s->particles_poisson);
@@ -139,7 +140,7 @@ void crater_state_free(crater_state *state) {
   free(state->particles.index_of_id);
   crater_pairs *pr = &state->pairs;
   free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->force), free(pr->moment);
-  free(pr->adj_start), free(pr->adj), free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs);
+  free(pr->adj_start), free(pr->adj), free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs), free(pr->relax_slack);
   crater_grid *g = &state->grid;
   free(g->cell_start), free(g->cell_particles), free(g->cell_of);
   free(state->block_sums);
@@ -233,14 +234,26 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms) {
 }
 
 double crater_stable_dt(const crater_state *state, const crater_model *model) {
-  double k = model->particle_law.k_unload;
-  if (model->walls && model->wall_law.k_unload > k) k = model->wall_law.k_unload;
-  if (model->hammer.pebbles > 0 && model->hammer_law.k_unload > k) k = model->hammer_law.k_unload;
-  double min_mass = INFINITY;
-  for (int64_t i = 0; i < state->particles.count; i++)
-    if (state->particles.mass[i] < min_mass) min_mass = state->particles.mass[i];
-  if (!isfinite(min_mass)) return 0.0;
-  return model->safety * sqrt(min_mass / k);
+  const crater_particles *p = &state->particles;
+  double k_free = model->particle_law.k_unload;
+  if (model->hammer.pebbles > 0 && model->hammer_law.k_unload > k_free) k_free = model->hammer_law.k_unload;
+  double k_wall = model->walls && model->wall_law.k_unload > k_free ? model->wall_law.k_unload : k_free;
+  int platen = (model->walls & CRATER_WALL_PLATEN) != 0, cylinder = (model->walls & CRATER_WALL_CYLINDER) != 0;
+  double reach = model->skin, best = INFINITY; /* min of m_i / k_max,i */
+  for (int64_t i = 0; i < p->count; i++) {
+    double k = k_free;
+    if (k_wall > k_free) {
+      const double *x = &p->x[3 * i];
+      double r = p->radius[i];
+      if ((platen && x[2] - r < reach) ||
+          (cylinder && model->container_radius - sqrt(x[0] * x[0] + x[1] * x[1]) - r < reach))
+        k = k_wall;
+    }
+    double q = p->mass[i] / k;
+    if (q < best) best = q;
+  }
+  if (!isfinite(best)) return 0.0;
+  return model->safety * sqrt(best);
 }
 
 double crater_energy_residual(const crater_energy *e) {

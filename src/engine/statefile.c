@@ -12,7 +12,7 @@
 #include "engine/internal.h"
 
 #define STATE_MAGIC "CRATERST"
-#define STATE_VERSION 2u
+#define STATE_VERSION 3u
 
 typedef struct hammer_scalars {
   int64_t active, pebbles, contacts;
@@ -122,6 +122,7 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   put_block(&w, pr->b, (size_t)pr->count * sizeof(int32_t));
   put_block(&w, pr->shear, (size_t)pr->count * 3 * sizeof(double));
   put_block(&w, pr->dmax, (size_t)pr->count * sizeof(double));
+  put_block(&w, pr->offset, (size_t)pr->count * sizeof(double));
   const crater_hammer *h = &state->hammer;
   hammer_scalars hs;
   memset(&hs, 0, sizeof hs);
@@ -164,7 +165,9 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   memcpy(&stored, data + size - 8, 8);
   uint32_t version;
   memcpy(&version, data + 8, 4);
-  if (hash != stored || version != STATE_VERSION) {
+  /* version 2 lacks only the sibling reference overlaps (zero in every bed and in every run
+   * before them), so cached beds stay usable */
+  if (hash != stored || (version != STATE_VERSION && version != 2u)) {
     free(data);
     return crater_fail(err, 1, "%s: %s", path, hash != stored ? "damaged (checksum mismatch)" : "written by another version of crater");
   }
@@ -210,6 +213,8 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   pr->b = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
   pr->shear = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
   pr->dmax = crater_alloc((size_t)pr->capacity * sizeof(double));
+  pr->offset = crater_alloc((size_t)pr->capacity * sizeof(double));
+  pr->offset_drop = crater_calloc((size_t)pr->capacity, sizeof(double));
   pr->force = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
   pr->moment = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
   pr->adj = crater_alloc((size_t)pr->capacity * 2 * sizeof(int64_t));
@@ -219,6 +224,8 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   get_exact(&r, pr->b, (size_t)np * sizeof(int32_t));
   get_exact(&r, pr->shear, (size_t)np * 3 * sizeof(double));
   get_exact(&r, pr->dmax, (size_t)np * sizeof(double));
+  if (version >= 3u) get_exact(&r, pr->offset, (size_t)np * sizeof(double));
+  else memset(pr->offset, 0, (size_t)np * sizeof(double));
   hammer_scalars hs;
   get_exact(&r, &hs, sizeof hs);
   if (r.failed || hs.pebbles < 0 || hs.contacts < 0) goto bad;

@@ -61,6 +61,7 @@
   KEY(breakage_min_diameter,     "breakage.min_diameter",      REAL, 0.015,  "",          1e-9, 100, "m", "comminution limit: no fragment is smaller") \
   KEY(breakage_dispersal,        "breakage.dispersal",         ENUM, 0,      "relaxed",   0, 0, "", "relaxed or raw") \
   KEY(breakage_relax_time,       "breakage.relax_time",        REAL, 0.003,  "",          0, 1e3, "s", "decay time of sibling overlap (relaxed)") \
+  KEY(breakage_relax_force,      "breakage.relax_force",       REAL, 0.02,    "",          0, 1, "", "(crater) most a sibling pair pushes while relaxing, as a fraction of its F_lim") \
   KEY(breakage_measure_diameter, "breakage.measure.diameter",  REAL, 0.7,    "",          1e-6, 1e4, "m", "PSD/Br measurement cylinder diameter") \
   KEY(breakage_measure_height,   "breakage.measure.height",    REAL, 0.5,    "",          1e-6, 1e4, "m", "PSD/Br measurement cylinder height") \
   KEY(breakage_fractal_dimension,"breakage.fractal_dimension", REAL, 2.5,    "",          0, 2.999, "", "fractal dimension alpha of the ultimate PSD") \

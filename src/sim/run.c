@@ -493,6 +493,7 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   }
   const crater_scene *sc = r.scene;
   crater_model_from_scene(&r.model, sc);
+  r.model.dt_at_rebuild = 1; /* fragments far from the walls step at their own stable dt */
   crater_state_init(&r.state);
   int rc = -1;
   if (crater_outputs_open(&r.out, opt->out_dir, sc, opt->force, opt->resume, err)) goto done;
