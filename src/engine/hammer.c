@@ -139,30 +139,51 @@ void crater_hammer_remove(crater_state *state, const crater_model *model) {
   memset(h->angular_momentum, 0, sizeof h->angular_momentum);
 }
 
+/* The lowest hammer centre height at which no pebble overlaps particle i (-inf when the
+ * particle is out of the hammer's reach sideways): each pebble must sit above the particle
+ * by sqrt((r_p + r)^2 - d_xy^2). */
+static double clearing_height(const crater_state *state, const crater_hammer_model *hm, int64_t i, double x,
+                              double y) {
+  const crater_particles *p = &state->particles;
+  double reach = 0.5 * hm->diameter + state->max_radius, best = -INFINITY;
+  double dx0 = p->x[3 * i] - x, dy0 = p->x[3 * i + 1] - y;
+  if (dx0 * dx0 + dy0 * dy0 > reach * reach) return best;
+  for (int k = 0; k < hm->pebbles; k++) {
+    const double *o = &hm->pebble_offset[3 * k];
+    double dx = dx0 - o[0], dy = dy0 - o[1];
+    double sum = hm->pebble_radius + p->radius[i];
+    double d2 = dx * dx + dy * dy;
+    if (d2 >= sum * sum) continue;
+    double need = p->x[3 * i + 2] + sqrt(sum * sum - d2) - o[2];
+    if (need > best) best = need;
+  }
+  return best;
+}
+
 double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double v0) {
   crater_hammer *h = &state->hammer;
   const crater_hammer_model *hm = &model->hammer;
   const crater_particles *p = &state->particles;
   crater_hammer_remove(state, model);
   hammer_alloc(state, hm);
-  /* lowest centre height with no pebble overlapping a particle: for each pebble and each
-   * particle within reach sideways, the pebble must sit above the particle by
-   * sqrt((r_p + r)^2 - d_xy^2) */
+  /* lowest centre height with no pebble overlapping a particle of the bed. A particle in
+   * flight (no contact at all: a grain thrown up by the last blow) is not the surface, and
+   * placing the hammer on it would drop the hammer from wherever the grain happens to be;
+   * it counts only if the hammer standing on the bed would overlap it. */
+  unsigned char *bed = crater_calloc((size_t)(p->count > 0 ? p->count : 1), 1);
+  for (int64_t k = 0; k < state->pairs.count; k++)
+    if (state->pairs.dmax[k] > 0.0) bed[state->pairs.a[k]] = bed[state->pairs.b[k]] = 1;
+  for (int64_t i = 0; i < p->count; i++)
+    if (p->platen_dmax[i] > 0.0 || p->cylinder_dmax[i] > 0.0) bed[i] = 1;
   double zc = 0.5 * hm->height; /* at least standing on the platen */
-  double reach = 0.5 * hm->diameter + state->max_radius;
-  for (int64_t i = 0; i < p->count; i++) {
-    double dx0 = p->x[3 * i] - x, dy0 = p->x[3 * i + 1] - y;
-    if (dx0 * dx0 + dy0 * dy0 > reach * reach) continue;
-    for (int k = 0; k < hm->pebbles; k++) {
-      const double *o = &hm->pebble_offset[3 * k];
-      double dx = dx0 - o[0], dy = dy0 - o[1];
-      double sum = hm->pebble_radius + p->radius[i];
-      double d2 = dx * dx + dy * dy;
-      if (d2 >= sum * sum) continue;
-      double need = p->x[3 * i + 2] + sqrt(sum * sum - d2) - o[2];
+  for (int pass = 0; pass < 2; pass++)
+    for (int64_t i = 0; i < p->count; i++) {
+      if (bed[i] != (pass == 0)) continue;
+      if (pass == 1 && p->x[3 * i + 2] - p->radius[i] >= zc + 0.5 * hm->height) continue;
+      double need = clearing_height(state, hm, i, x, y);
       if (need > zc) zc = need;
     }
-  }
+  free(bed);
   zc += 1e-9; /* just clear, so the first step starts without overlap */
   h->x[0] = x, h->x[1] = y, h->x[2] = zc;
   h->q[0] = 1.0, h->q[1] = h->q[2] = h->q[3] = 0.0;
