@@ -264,6 +264,7 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
   int64_t n = p->count;
   if (broken_ids) *broken_ids = NULL;
   if (!st->enabled || n == 0) return 0;
+  double wall_start = crater_wall_seconds();
   double *criticality = crater_alloc((size_t)n * sizeof(double));
   crater_particle_measures(state, model, NULL, criticality);
   CRATER_ARRAY(int64_t) ids = {0};
@@ -276,6 +277,7 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
   free(criticality);
   if (ids.count == 0) {
     free(flag);
+    state->profile.breakage += crater_wall_seconds() - wall_start;
     return 0;
   }
   qsort(ids.data, ids.count, sizeof(int64_t), cmp_id);
@@ -336,5 +338,6 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
   state->energy.injected += kinetic_change + potential_change + loading - released;
   if (broken_ids) *broken_ids = ids.data;
   else free(ids.data);
+  state->profile.breakage += crater_wall_seconds() - wall_start;
   return (int64_t)ids.count;
 }

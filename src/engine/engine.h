@@ -202,7 +202,9 @@ double crater_energy_input(const crater_energy *e); /* initial - potential chang
 
 /* Time spent in each stage, wall seconds, cumulative. */
 typedef struct crater_profile {
-  double neighbor, pairs, integrate, total;
+  double neighbor, pairs, integrate, total; /* wall s of the step's stages, and of the step */
+  double breakage;                          /* wall s in breakage checks and replacements */
+  double outputs;                           /* wall s writing outputs (set by the run) */
   int64_t rebuilds;
 } crater_profile;
 

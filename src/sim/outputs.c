@@ -313,8 +313,11 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"wall_seconds\": {\"settle\": %.3f, \"run\": %.3f, \"movie\": %.3f, \"total\": %.3f},\n",
           o->wall_settle, o->wall_run, t_movie, wall_total);
   fprintf(fp, "  \"particle_steps_per_s\": %.6g,\n", rate);
-  fprintf(fp, "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"rebuilds\": %lld}\n}\n",
-          o->profile.neighbor, o->profile.pairs, o->profile.integrate, (long long)o->profile.rebuilds);
+  fprintf(fp,
+          "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
+          "\"outputs\": %.3f, \"rebuilds\": %lld}\n}\n",
+          o->profile.neighbor, o->profile.pairs, o->profile.integrate, o->profile.breakage, o->profile.outputs,
+          (long long)o->profile.rebuilds);
   return crater_afile_commit(&af, err);
 }
 

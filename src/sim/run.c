@@ -248,7 +248,17 @@ static void fill_snapshot(run *r) {
   crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
 }
 
+static int output_step_untimed(run *r, int force_snapshot, crater_error *err);
+
+/* An output step (snapshot, frame), its wall time booked in the profile. */
 static int output_step(run *r, int force_snapshot, crater_error *err) {
+  double start = crater_wall_seconds();
+  int rc = output_step_untimed(r, force_snapshot, err);
+  r->state.profile.outputs += crater_wall_seconds() - start;
+  return rc;
+}
+
+static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
   const crater_scene *sc = r->scene;
   int64_t per_snapshot = (int64_t)llround(sc->output_snapshot_every / sc->output_every);
   if (per_snapshot < 1) per_snapshot = 1;
