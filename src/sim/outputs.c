@@ -286,6 +286,25 @@ static int encode_movie(crater_outputs *o, int64_t frames, crater_error *err) {
   return crater_movie_close(m, err);
 }
 
+/* Bytes in a file, or in the regular files of a folder (one level: frames/, snapshots/). */
+static long long tree_bytes(const char *path) {
+  struct stat st;
+  if (stat(path, &st) != 0) return 0;
+  if (!S_ISDIR(st.st_mode)) return S_ISREG(st.st_mode) ? (long long)st.st_size : 0;
+  DIR *d = opendir(path);
+  if (!d) return 0;
+  long long total = 0;
+  struct dirent *e;
+  char child[4400];
+  while ((e = readdir(d))) {
+    if (e->d_name[0] == '.') continue;
+    snprintf(child, sizeof child, "%s/%s", path, e->d_name);
+    if (stat(child, &st) == 0 && S_ISREG(st.st_mode)) total += (long long)st.st_size;
+  }
+  closedir(d);
+  return total;
+}
+
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err) {
   if (promote(o, &o->timeseries, "timeseries.csv", err) || promote(o, &o->blows, "blows.csv", err) ||
       promote(o, &o->psd, "psd.csv", err))
@@ -294,6 +313,14 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   if (rendered && o->scene->output_movie && frames > 0 && encode_movie(o, frames, err)) return -1;
   t_movie = crater_wall_seconds() - t_movie;
   char path[4400];
+  /* disk used by the run's outputs (the bed cache and checkpoints aside), per blow */
+  const char *parts[] = {"frames", "snapshots", "movie.mp4", "timeseries.csv", "blows.csv", "psd.csv", "scene.yaml"};
+  double disk = 0.0;
+  for (size_t k = 0; k < sizeof parts / sizeof parts[0]; k++) {
+    snprintf(path, sizeof path, "%s/%s", o->dir, parts[k]);
+    disk += (double)tree_bytes(path);
+  }
+  int64_t blows = o->scene->tamping_blows > 0 ? o->scene->tamping_blows : 1;
   snprintf(path, sizeof path, "%s/summary.json", o->dir);
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
@@ -313,6 +340,7 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"wall_seconds\": {\"settle\": %.3f, \"run\": %.3f, \"movie\": %.3f, \"total\": %.3f},\n",
           o->wall_settle, o->wall_run, t_movie, wall_total);
   fprintf(fp, "  \"particle_steps_per_s\": %.6g,\n", rate);
+  fprintf(fp, "  \"disk_bytes\": %.0f,\n  \"disk_bytes_per_blow\": %.0f,\n", disk, disk / (double)blows);
   fprintf(fp,
           "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
           "\"outputs\": %.3f, \"rebuilds\": %lld}\n}\n",
