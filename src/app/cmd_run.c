@@ -9,6 +9,7 @@
 #include "app/commands.h"
 #include "scene/scene.h"
 #include "sim/run.h"
+#include "study/plots.h"
 #ifdef CRATER_HAVE_RENDER
 #include "render/render.h"
 #endif
@@ -19,7 +20,7 @@ static void usage(FILE *out) {
           "                  [--force] [--beds DIR] [--quiet]\n"
           "       crater run --resume DIR [--threads N] [--no-render] [--quiet]\n\n"
           "Prepares (or reuses) the settled bed, runs the blows of tamping, and writes every output\n"
-          "below DIR: scene.yaml, timeseries.csv, blows.csv, psd.csv, frames/, movie.mp4,\n"
+          "below DIR: scene.yaml, timeseries.csv, blows.csv, psd.csv, frames/, movie.mp4, plots/,\n"
           "snapshots/ and summary.json.\n\n"
           "  -o DIR          run directory (default out/NAME)\n"
           "  --set K=V       override a scene key, e.g. --set tamping.drop_height=4\n"
@@ -173,6 +174,18 @@ int cmd_run(int argc, char **argv) {
   if (rc) {
     fprintf(stderr, "crater: %s\n", err.msg);
     return err.code == 2 ? 2 : 1;
+  }
+  /* the run's own figures (hammer displacement, impact stress, crater depth, PSD, Br) */
+  crater_scene done;
+  char path[4200];
+  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  if (crater_scene_load(&done, path, &err) == 0 && done.tamping_blows > 0) {
+    char plots[4200];
+    snprintf(plots, sizeof plots, "%s/plots", dir);
+    if (crater_plot_run_dir(dir, plots, done.name, &err)) {
+      fprintf(stderr, "crater: the run finished, but its plots failed: %s\n", err.msg);
+      return 1;
+    }
   }
   if (!quiet) fprintf(stderr, "crater run: done in %.1f s; results in %s\n", crater_wall_seconds() - t0, dir);
   return 0;
