@@ -16,7 +16,9 @@ hammer:
 tamping:
   drop_height: 10.0
   blows: 3
-  max_blow_time: 0.6
+  # the impact is over in 50 ms; after 0.3 s the hammer only creeps (about 1 cm more by
+  # 0.6 s), and fragments at the walls hold the time step at 3.6e-6 s
+  max_blow_time: 0.3
 output:
   every: 0.01
   snapshot_every: 0.05
