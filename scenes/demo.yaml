@@ -2,8 +2,8 @@
 # in a smaller container, about 3,500 grains, three blows from 10 m. It runs start to finish in
 # a few minutes on 2 cores and writes a movie, frames, snapshots and time series to out/demo.
 #
-# The hammer is guided (vertical motion only): in a container this small, a free hammer sinks
-# deep into loose grains and tips over, which the paper's 3.5 m bed does not suffer.
+# The hammer is guided (vertical motion only): a free hammer tips in its own crater (on the
+# paper's 3.5 m bed without breakage it tumbled past 30 degrees by the fourth blow).
 container:
   diameter: 1.6
   height: 2.0
