@@ -295,11 +295,12 @@ static long long tree_bytes(const char *path) {
   if (!d) return 0;
   long long total = 0;
   struct dirent *e;
-  char child[4400];
+  char child[4400 + 260];
   while ((e = readdir(d))) {
     if (e->d_name[0] == '.') continue;
-    snprintf(child, sizeof child, "%s/%s", path, e->d_name);
-    if (stat(child, &st) == 0 && S_ISREG(st.st_mode)) total += (long long)st.st_size;
+    int n = snprintf(child, sizeof child, "%s/%s", path, e->d_name);
+    if (n > 0 && (size_t)n < sizeof child && stat(child, &st) == 0 && S_ISREG(st.st_mode))
+      total += (long long)st.st_size;
   }
   closedir(d);
   return total;
