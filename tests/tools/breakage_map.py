@@ -55,7 +55,10 @@ def last_snapshot(run_dir):
 
 
 def surface_of(run_dir):
-    with open(os.path.join(run_dir, "timeseries.csv")) as f:
+    path = os.path.join(run_dir, "timeseries.csv")
+    if not os.path.exists(path):  # a run still going
+        path += ".partial"
+    with open(path) as f:
         for row in csv.DictReader(f):
             if float(row["hammer_z"]) > 0:
                 return float(row["hammer_z"]) + float(row["crater_depth"])
