@@ -7,6 +7,7 @@
 #include "check.h"
 #include "engine/engine.h"
 #include "engine_fixture.h"
+#include "scene/scene.h"
 
 #define PI 3.14159265358979323846
 
@@ -264,8 +265,45 @@ static void test_local_damping(void) {
   }
 }
 
+/* The stable time step (SPEC §1.3): safety * min_i sqrt(m_i / k_max,i), where a grain is held
+ * to the wall's stiffness only when it is within the skin of a wall. The scene's defaults:
+ * k_unload = 2 k_m / (1 + R_h) = 6.667e6 N/m between grains (and against the hammer's
+ * pebbles), 1.333e8 N/m against a wall; density 2600; skin 0.2 x 0.04 m = 8 mm. */
+static void test_stable_dt(void) {
+  crater_scene sc;
+  crater_scene_defaults(&sc);
+  crater_model model;
+  crater_model_from_scene(&model, &sc);
+  double k_free = 2 * 5e6 / 1.5, k_wall = 2 * 1e8 / 1.5;
+  double r_big = 0.04, r_small = 0.01, R = 0.5 * sc.container_diameter;
+  double m_big = 2600 * 4.0 / 3.0 * PI * pow(r_big, 3), m_small = 2600 * 4.0 / 3.0 * PI * pow(r_small, 3);
+  /* a big grain on the platen, a small one in the middle of the container, far from walls:
+   * the small grain's own contact with grains sets dt, not the wall's stiffness */
+  crater_state s;
+  crater_state_init(&s);
+  double on_platen[3] = {0, 0, r_big}, middle[3] = {0.5, 0, 1.0};
+  crater_particle_add(&s, &model, on_platen, r_big);
+  int64_t small = crater_particle_add(&s, &model, middle, r_small);
+  double free_dt = 0.4 * fmin(sqrt(m_small / k_free), sqrt(m_big / k_wall));
+  CHECK_REL(crater_stable_dt(&s, &model), free_dt, 1e-12);
+  CHECK_REL(free_dt, 0.4 * sqrt(m_small / k_free), 1e-12); /* 1.62e-5 s: the small grain */
+  /* the small grain 7 mm from the cylinder (within the skin): the wall's stiffness */
+  s.particles.x[3 * small] = R - r_small - 0.007;
+  CHECK_REL(crater_stable_dt(&s, &model), 0.4 * sqrt(m_small / k_wall), 1e-12);
+  /* 9 mm from it (beyond the skin): its own again */
+  s.particles.x[3 * small] = R - r_small - 0.009;
+  CHECK_REL(crater_stable_dt(&s, &model), free_dt, 1e-12);
+  /* 5 mm above the platen: the wall's */
+  s.particles.x[3 * small] = 0.5, s.particles.x[3 * small + 2] = r_small + 0.005;
+  CHECK_REL(crater_stable_dt(&s, &model), 0.4 * sqrt(m_small / k_wall), 1e-12);
+  printf("stable dt: %.4g s free, %.4g s at a wall\n", free_dt, 0.4 * sqrt(m_small / k_wall));
+  crater_state_free(&s);
+  crater_model_free(&model);
+}
+
 int main(void) {
   omp_set_num_threads(1);
+  test_stable_dt();
   test_elastic_impact();
   test_hysteretic_restitution();
   test_platen_impact();
