@@ -96,12 +96,6 @@ static double relax_slack(const crater_model *model, double ra, double rb) {
   return st->relax_force * flim / model->particle_law.k_load;
 }
 
-/* The schedule a pair's reference follows down: the siblings' linear decay; zero for a
- * reference taken over from a parent (it falls as fast as the cap allows). */
-static double schedule_of(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
-  return crater_siblings(p, a, b) ? scheduled_overlap(model, p->radius[a], t - p->birth_time[a]) : 0.0;
-}
-
 void crater_siblings_scan(crater_state *state, const crater_model *model) {
   crater_pairs *pr = &state->pairs;
   const crater_particles *p = &state->particles;
@@ -115,8 +109,9 @@ void crater_siblings_scan(crater_state *state, const crater_model *model) {
   for (int64_t k = 0; k < pr->count; k++) {
     if (!relaxing_pair(p, pr, model, k, state->time)) continue;
     int64_t a = pr->a[k], b = pr->b[k];
-    /* siblings met for the first time start on the schedule (at birth: the birth overlap) */
-    if (pr->offset[k] <= 0.0) pr->offset[k] = schedule_of(p, model, a, b, state->time);
+    /* siblings met for the first time start on the schedule (at birth: the birth overlap);
+     * a relaxing pair without a reference is always such a pair */
+    if (pr->offset[k] <= 0.0) pr->offset[k] = scheduled_overlap(model, p->radius[a], state->time - p->birth_time[a]);
     pr->relax_slack[pr->relaxing] = relax_slack(model, p->radius[a], p->radius[b]);
     pr->relax_pairs[pr->relaxing++] = k;
   }
@@ -137,10 +132,12 @@ void crater_siblings_update(crater_state *state, const crater_model *model) {
   int64_t live = 0;
   for (int64_t j = 0; j < pr->relaxing; j++) {
     int64_t k = pr->relax_pairs[j], a = pr->a[k], b = pr->b[k];
-    const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
-    double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
-    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
-    double schedule = schedule_of(p, model, a, b, state->time);
+    int siblings = crater_siblings(p, a, b);
+    double age = state->time - p->birth_time[a];
+    double overlap = crater_pair_overlap(p, a, b);
+    /* siblings follow their decay; a reference taken over from a parent falls as fast as the
+     * cap allows */
+    double schedule = siblings ? scheduled_overlap(model, p->radius[a], age) : 0.0;
     double held = overlap - pr->relax_slack[j];
     double target = schedule > held ? schedule : held;
     double before = pr->offset[k];
@@ -148,7 +145,7 @@ void crater_siblings_update(crater_state *state, const crater_model *model) {
     if (now < 0.0) now = 0.0;
     pr->offset[k] = now;
     pr->offset_drop[k] = before - now;
-    live += now > 0.0 || sibling_scheduled(p, model, a, b, state->time);
+    live += now > 0.0 || (siblings && age < model->strength.relax_time);
   }
   if (live == 0) {
     for (int64_t j = 0; j < pr->relaxing; j++) pr->offset_drop[pr->relax_pairs[j]] = 0.0;
@@ -173,8 +170,7 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
     int64_t a = pr->a[k], b = pr->b[k];
     if (!flag[a] && !flag[b]) continue;
     if (pr->dmax[k] <= 0.0) continue;
-    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
-    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - pr->offset[k];
+    double overlap = crater_pair_overlap(p, a, b) - pr->offset[k];
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
     double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
@@ -207,9 +203,7 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
       const crater_hammer_contact *c = &h->contacts.data[k];
       int64_t i = c->particle_id < p->next_id ? p->index_of_id[c->particle_id] : -1;
       if (i < 0 || !flag[i] || c->dmax <= 0.0) continue;
-      const double *px = &h->pebble_x[3 * c->pebble], *xi = &p->x[3 * i];
-      double overlap = p->radius[i] + model->hammer.pebble_radius -
-                       sqrt((px[0] - xi[0]) * (px[0] - xi[0]) + (px[1] - xi[1]) * (px[1] - xi[1]) + (px[2] - xi[2]) * (px[2] - xi[2]));
+      double overlap = crater_pebble_overlap(state, model, c->pebble, i);
       if (overlap <= 0.0) continue;
       double dmax = c->dmax;
       double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
@@ -228,14 +222,12 @@ static double newborn_loading_work(const crater_state *state, const crater_model
   double work = 0.0;
   for (int64_t k = 0; k < pr->count; k++) {
     int64_t a = pr->a[k], b = pr->b[k];
-    int born_a = p->generation[a] > 0 && p->birth_time[a] == birth, born_b = p->generation[b] > 0 && p->birth_time[b] == birth;
-    if (!born_a && !born_b) continue;
-    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
-    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz) - pr->offset[k];
+    if (!crater_born_at(p, a, birth) && !crater_born_at(p, b, birth)) continue;
+    double overlap = crater_pair_overlap(p, a, b) - pr->offset[k];
     if (overlap > 0.0) work += 0.5 * model->particle_law.k_load * overlap * overlap;
   }
   for (int64_t i = 0; i < p->count; i++) {
-    if (!(p->generation[i] > 0 && p->birth_time[i] == birth)) continue;
+    if (!crater_born_at(p, i, birth)) continue;
     double r = p->radius[i];
     if ((model->walls & CRATER_WALL_PLATEN) && r - p->x[3 * i + 2] > 0.0)
       work += 0.5 * model->wall_law.k_load * (r - p->x[3 * i + 2]) * (r - p->x[3 * i + 2]);
@@ -244,9 +236,7 @@ static double newborn_loading_work(const crater_state *state, const crater_model
     const crater_hammer *h = &state->hammer;
     if (!h->active) continue;
     for (int q = 0; q < model->hammer.pebbles; q++) {
-      const double *px = &h->pebble_x[3 * q], *xi = &p->x[3 * i];
-      double d = r + model->hammer.pebble_radius -
-                 sqrt((px[0] - xi[0]) * (px[0] - xi[0]) + (px[1] - xi[1]) * (px[1] - xi[1]) + (px[2] - xi[2]) * (px[2] - xi[2]));
+      double d = crater_pebble_overlap(state, model, q, i);
       if (d > 0.0) work += 0.5 * model->hammer_law.k_load * d * d;
     }
   }
@@ -332,8 +322,9 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
       potential_change -= mf * (g[0] * xf[0] + g[1] * xf[1] + g[2] * xf[2]);
     }
   }
-  state->dt = crater_stable_dt(state, model);
   crater_neighbor_build_with(state, model, history);
+  /* the particle set changed: a new dt (the build already set it when it does at every rebuild) */
+  if (!model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
   double loading = newborn_loading_work(state, model, state->time);
   state->energy.injected += kinetic_change + potential_change + loading - released;
   if (broken_ids) *broken_ids = ids.data;

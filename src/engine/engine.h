@@ -158,9 +158,9 @@ typedef struct crater_pairs {
   /* per-step results, used to gather forces when several threads compute pairs */
   double *force;        /* (count x 3) total contact force on a (b gets the opposite) */
   double *moment;       /* (count x 3) n x force: torque on a is r_a*moment, on b r_b*moment */
-  /* sibling fragments being pushed apart (relaxed dispersal): the reference overlap each pair
-   * subtracts from its overlap (history: it only ever shrinks, see breakage.c), and how much
-   * it shrank at this step; 0 for every other pair */
+  /* relaxed dispersal: the reference overlap a pair subtracts from its overlap (sibling
+   * fragments, and fragments that took one over from their parent; history: it only ever
+   * shrinks, see breakage.c), and how much it shrank at this step; 0 for every other pair */
   double *offset;       /* (count) m */
   double *offset_drop;  /* (count) m */
   int64_t relaxing;     /* pairs with a reference overlap; 0: the force loop ignores offset */

@@ -2,6 +2,7 @@
 #ifndef CRATER_ENGINE_INTERNAL_H
 #define CRATER_ENGINE_INTERNAL_H
 
+#include <math.h>
 #include <stddef.h>
 
 #include "engine/engine.h"
@@ -34,6 +35,25 @@ void crater_neighbor_restore(crater_state *state, const crater_model *model);
 /* Energy terms summed over blocks. */
 enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,
        TERM_INJECTED, CRATER_BLOCK_TERMS };
+
+/* Geometric overlap r_a + r_b - |x_b - x_a| of two particles (before any reference overlap). */
+static inline double crater_pair_overlap(const crater_particles *p, int64_t a, int64_t b) {
+  const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
+  double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
+  return p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* Overlap of particle i with pebble q of the hammer (at the pebbles' current positions). */
+static inline double crater_pebble_overlap(const crater_state *state, const crater_model *model, int q, int64_t i) {
+  const double *px = &state->hammer.pebble_x[3 * q], *xi = &state->particles.x[3 * i];
+  double dx = px[0] - xi[0], dy = px[1] - xi[1], dz = px[2] - xi[2];
+  return state->particles.radius[i] + model->hammer.pebble_radius - sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* A fragment born at time t (a break replaces grains between steps, at one instant). */
+static inline int crater_born_at(const crater_particles *p, int64_t i, double t) {
+  return p->generation[i] > 0 && p->birth_time[i] == t;
+}
 
 /* Two fragments of the same break: same parent, born in the same instant. */
 static inline int crater_siblings(const crater_particles *p, int64_t a, int64_t b) {

@@ -14,9 +14,7 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   int64_t contacts = 0, wall_contacts = 0;
   double force_sum = 0.0;
   for (int64_t k = 0; k < pr->count; k++) {
-    int64_t a = pr->a[k], b = pr->b[k];
-    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
-    double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
+    double overlap = crater_pair_overlap(p, pr->a[k], pr->b[k]);
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
     crater_contact_energy e = {0, 0, 0};
@@ -68,10 +66,9 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
   crater_contact_energy e = {0, 0, 0};
   for (int64_t k = 0; k < pr->count; k++) {
     int64_t a = pr->a[k], b = pr->b[k];
-    double dx = p->x[3 * b] - p->x[3 * a], dy = p->x[3 * b + 1] - p->x[3 * a + 1], dz = p->x[3 * b + 2] - p->x[3 * a + 2];
     double ra = p->radius[a], rb = p->radius[b];
     /* relaxing siblings: the force (and so the stress) acts only past the reference overlap */
-    double overlap = ra + rb - sqrt(dx * dx + dy * dy + dz * dz) - pr->offset[k];
+    double overlap = crater_pair_overlap(p, a, b) - pr->offset[k];
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
     double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
@@ -107,10 +104,8 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
       const crater_hammer_contact *c = &h->contacts.data[k];
       int64_t i = c->particle_id < p->next_id ? p->index_of_id[c->particle_id] : -1;
       if (i < 0) continue;
-      const double *px = &h->pebble_x[3 * c->pebble], *xi = &p->x[3 * i];
       double r = p->radius[i];
-      double overlap = r + rp - sqrt((px[0] - xi[0]) * (px[0] - xi[0]) + (px[1] - xi[1]) * (px[1] - xi[1]) +
-                                     (px[2] - xi[2]) * (px[2] - xi[2]));
+      double overlap = crater_pebble_overlap(state, model, c->pebble, i);
       if (overlap <= 0.0) continue;
       double dmax = c->dmax;
       double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);

@@ -282,17 +282,14 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
        * parent did): a grain that breaks while still overlapping its own siblings must not
        * hand its fragments that overlap at full stiffness */
       int64_t a = pr->a[k], b = pr->b[k];
-      int born_a = p->generation[a] > 0 && p->birth_time[a] == state->time;
-      int born_b = p->generation[b] > 0 && p->birth_time[b] == state->time;
+      int born_a = crater_born_at(p, a, state->time), born_b = crater_born_at(p, b, state->time);
       if (active && (born_a || born_b)) {
         int64_t ia = born_a ? p->parent[a] : p->id[a], ib = born_b ? p->parent[b] : p->id[b];
         const history_entry *pe = ia != ib ? history_get(&table, ia < ib ? ia : ib, ia < ib ? ib : ia) : NULL;
         if (pe && pe->offset > 0.0) {
           /* no more than the fragment's own overlap: a reference above it would hold the
            * spring slack, and lowering it to the overlap does no work */
-          const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
-          double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
-          double overlap = p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
+          double overlap = crater_pair_overlap(p, a, b);
           pr->offset[k] = overlap < pe->offset ? (overlap > 0.0 ? overlap : 0.0) : pe->offset;
         }
       }
