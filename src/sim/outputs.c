@@ -327,7 +327,8 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   if (crater_afile_open(&af, path, err)) return -1;
   FILE *fp = af.fp;
   char b1[32], b2[32], b3[32], b4[32];
-  double rate = o->wall_run > 0 ? (double)o->run_steps * (double)o->final_particles / o->wall_run : 0;
+  /* the particles stepped, step by step: breakage grows the count during the run */
+  double rate = o->wall_run > 0 ? (double)o->particle_steps / o->wall_run : 0;
   fprintf(fp, "{\n  \"name\": \"%s\",\n  \"crater_version\": \"%s\",\n", o->scene->name, CRATER_VERSION_STRING);
   fprintf(fp, "  \"particles\": %lld,\n  \"blows\": %lld,\n  \"drop_height\": %s,\n", (long long)o->final_particles,
           (long long)o->scene->tamping_blows, crater_fmt_double(b1, o->scene->tamping_drop_height));

@@ -38,6 +38,7 @@ typedef struct crater_outputs {
   char bed_path[4300];
   double wall_settle, wall_run, dt, final_crater_depth, final_residual, final_input;
   int64_t run_steps, final_particles, broken_total;
+  int64_t particle_steps;       /* sum over the run's steps of the particles stepped */
   double final_br;
   crater_profile profile;
 } crater_outputs;

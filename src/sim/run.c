@@ -50,7 +50,7 @@ typedef struct run {
   double *snapshot_times;     /* (snapshots) */
   int64_t snapshot_capacity;
   double last_checkpoint_wall, start_wall, phase_wall_start;
-  int64_t phase_steps_start;
+  int64_t phase_steps_start, phase_particle_steps_start;
   crater_snapshot snap;
   crater_image frame;
   int have_frame;
@@ -248,16 +248,6 @@ static void fill_snapshot(run *r) {
   crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
 }
 
-static int output_step_untimed(run *r, int force_snapshot, crater_error *err);
-
-/* An output step (snapshot, frame), its wall time booked in the profile. */
-static int output_step(run *r, int force_snapshot, crater_error *err) {
-  double start = crater_wall_seconds();
-  int rc = output_step_untimed(r, force_snapshot, err);
-  r->state.profile.outputs += crater_wall_seconds() - start;
-  return rc;
-}
-
 static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
   const crater_scene *sc = r->scene;
   int64_t per_snapshot = (int64_t)llround(sc->output_snapshot_every / sc->output_every);
@@ -285,6 +275,14 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
     r->pr.frames++;
   }
   return 0;
+}
+
+/* An output step (snapshot, frame), its wall time booked in the profile. */
+static int output_step(run *r, int force_snapshot, crater_error *err) {
+  double start = crater_wall_seconds();
+  int rc = output_step_untimed(r, force_snapshot, err);
+  r->state.profile.outputs += crater_wall_seconds() - start;
+  return rc;
 }
 
 /* ---------------------------------------------------------------- checkpoints */
@@ -320,7 +318,7 @@ static void report(run *r, const char *phase) {
   st.particles = r->state.particles.count;
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
-  st.particle_steps_per_s = wall > 0 ? (double)r->pr.particle_steps / wall : 0;
+  st.particle_steps_per_s = wall > 0 ? (double)(r->pr.particle_steps - r->phase_particle_steps_start) / wall : 0;
   if (sc->tamping_blows > 0) {
     double in_blow = fmin(1.0, (r->state.time - r->pr.blow_start) / fmax(sc->tamping_max_blow_time, 1e-9));
     st.fraction_done = ((double)(r->pr.blow > 0 ? r->pr.blow - 1 : 0) + (r->pr.phase == PHASE_BLOW ? in_blow : 0)) /
@@ -446,7 +444,7 @@ static int run_loop(run *r, crater_error *err) {
   double wall_before = r->pr.wall_run;
   int64_t steps_at_start = r->pr.run_steps;
   int64_t since_report = 0;
-  r->pr.particle_steps = 0;
+  r->phase_particle_steps_start = r->pr.particle_steps;
   while (r->pr.phase != PHASE_DONE) {
     if (r->pr.phase == PHASE_BLOW_START) start_blow(r);
     int over = run_step(r, err);
@@ -539,6 +537,7 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   r.out.wall_settle = r.pr.wall_settle;
   r.out.wall_run = r.pr.wall_run;
   r.out.run_steps = r.pr.run_steps;
+  r.out.particle_steps = r.pr.particle_steps;
   r.out.final_particles = r.state.particles.count;
   r.out.final_crater_depth = r.pr.prev_crater_depth;
   r.out.broken_total = r.pr.n_broken_total;
