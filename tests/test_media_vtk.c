@@ -1,4 +1,5 @@
-/* VTK snapshots: write snapshots of known values, read them back bit for bit, and leave, for
+/* VTK snapshots: write snapshots of known values, read them back bit for bit (the measures
+ * stored as Float32 as the nearest float, saturating at +-FLT_MAX), and leave, for
  * each case NAME, NAME.vtp plus NAME.expected (every array's values printed with %a, that
  * is exactly, without going through the VTK writer) for the independent Python checker
  * tests/vtk_check.py, which decodes the file with the standard library only. Cases:
@@ -65,13 +66,35 @@ static void print_doubles(FILE *fp, const char *sec, const char *name, int comps
   fputc('\n', fp);
 }
 
+static void print_floats(FILE *fp, const char *sec, const char *name, int comps, int64_t n,
+                         const double *v) {
+  fprintf(fp, "%s %s Float32 %d", sec, name, comps);
+  for (int64_t i = 0; i < n * comps; i++) fprintf(fp, " %a", v[i]);
+  fputc('\n', fp);
+}
+
+/* the value a Float32 array holds for v: the nearest float, saturating instead of overflowing */
+static double as_float32(double v) { return v > FLT_MAX ? FLT_MAX : v < -FLT_MAX ? -FLT_MAX : (double)(float)v; }
+
+static void round_measures(crater_snapshot *s) {
+  for (int64_t i = 0; i < 3 * s->count; i++) {
+    s->velocity[i] = as_float32(s->velocity[i]);
+    s->displacement[i] = as_float32(s->displacement[i]);
+  }
+  for (int64_t i = 0; i < s->count; i++) {
+    s->stress[i] = as_float32(s->stress[i]);
+    s->criticality[i] = as_float32(s->criticality[i]);
+  }
+}
+
 static void print_int64(FILE *fp, const char *sec, const char *name, int64_t n, const int64_t *v) {
   fprintf(fp, "%s %s Int64 1", sec, name);
   for (int64_t i = 0; i < n; i++) fprintf(fp, " %lld", (long long)v[i]);
   fputc('\n', fp);
 }
 
-/* The checker's expectations: one line per array, "section name type components values". */
+/* The checker's expectations: one line per array, "section name type components values";
+ * s's measures are already rounded to what the Float32 arrays hold. */
 static void write_expected(const char *path, const crater_snapshot *s) {
   FILE *fp = fopen(path, "w");
   int64_t n = s->count;
@@ -99,10 +122,10 @@ static void write_expected(const char *path, const crater_snapshot *s) {
   for (int64_t i = 0; i < n; i++) fprintf(fp, " %d", s->generation[i]);
   fputc('\n', fp);
   print_int64(fp, "pointdata", "parent", n, s->parent);
-  print_doubles(fp, "pointdata", "velocity", 3, n, s->velocity);
-  print_doubles(fp, "pointdata", "stress", 1, n, s->stress);
-  print_doubles(fp, "pointdata", "criticality", 1, n, s->criticality);
-  print_doubles(fp, "pointdata", "displacement", 3, n, s->displacement);
+  print_floats(fp, "pointdata", "velocity", 3, n, s->velocity);
+  print_floats(fp, "pointdata", "stress", 1, n, s->stress);
+  print_floats(fp, "pointdata", "criticality", 1, n, s->criticality);
+  print_floats(fp, "pointdata", "displacement", 3, n, s->displacement);
   fclose(fp);
 }
 
@@ -158,6 +181,7 @@ static void round_trip(const char *name, int64_t n, crater_vtp_layout layout) {
   snprintf(expected, sizeof expected, "%s.expected", name);
   make_snapshot(&s, n);
   CHECK(crater_vtp_write_layout(vtp, &s, layout, &err) == 0);
+  round_measures(&s);
   write_expected(expected, &s);
   int rc = crater_vtp_read(vtp, &back, &err);
   CHECK(rc == 0);

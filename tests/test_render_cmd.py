@@ -3,15 +3,19 @@
 Two tiny runs (one blow of 0.1 s on the 800-grain bed of scenes/tiny.yaml, the second reusing
 the first one's settled bed):
   A: snapshots every 0.05 s, frames every 0.01 s (the scene's own cadence);
-  B: a snapshot at every output step (output.snapshot_every = output.every).
+  B: a snapshot at every output step (output.snapshot_every = output.every), and output steps
+     that thin out to every 0.03 s once the blow is 0.045 s past its release.
 Checks: --step K to a PNG of the right size (the default view redraws the run's own frame,
 another colour differs from it), the default file name and its overwrite guard, --all (A: one
 movie frame per snapshot; B: the run's frames, the end-of-blow snapshots skipped), the usage
-errors (exit 2, with their messages), a runtime failure (exit 1) and --help.
+errors (exit 2, with their messages), a runtime failure (exit 1) and --help. B's output steps
+are the ones worked out by hand from its cadence: t = 0, 0.01, 0.02, 0.03, 0.04, then 0.06 and
+0.09 (0.05, 0.07, 0.08 and 0.10 are not multiples of 0.03).
 
 usage: test_render_cmd.py CRATER SOURCE_DIR
 """
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -66,6 +70,7 @@ def main():
     beds = os.path.join(tmp, "beds")
     ct.run(["run", ct.scene("tiny.yaml"), *RUN_SETS, "-o", a_dir, "--beds", beds, "--quiet"])
     ct.run(["run", ct.scene("tiny.yaml"), *RUN_SETS, "--set", "output.snapshot_every=0.01",
+            "--set", "output.impact_time=0.045", "--set", "output.settle_every=0.03",
             "-o", b_dir, "--beds", beds, "--quiet"])
 
     # ---- --step ----
@@ -119,6 +124,13 @@ def main():
 
     # ---- --all, a snapshot at every output step: the run's frames again ----
     run_frames = sorted(os.listdir(os.path.join(b_dir, "frames")))
+    ct.check(run_frames == ["frame_%06d.png" % k for k in range(7)],
+             f"B: 7 output steps, frames numbered 0-6: {run_frames}")
+    pvd = open(os.path.join(b_dir, "snapshots", "snapshots.pvd")).read()
+    times = [float(t) for t in re.findall(r'timestep="([^"]+)"', pvd)]
+    at_steps = [round(t / 0.01) for t in times if t < 0.0995]
+    ct.check(at_steps == [0, 1, 2, 3, 4, 6, 9],
+             f"B: output steps at t/0.01 = 0-4, 6, 9 (settling cadence after 0.045 s): {at_steps} from {times}")
     n_b = len(snapshots(b_dir))
     orig_frames, orig_fps, _ = movie_frames(os.path.join(b_dir, "movie.mp4"))
     ct.check(n_b > len(run_frames), f"B: {n_b} snapshots, {len(run_frames)} frames (end-of-blow and end-of-run extras)")

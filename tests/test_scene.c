@@ -68,7 +68,9 @@ static void test_defaults_match_spec(void) {
   CHECK(s->time_duration == 0);
   CHECK(s->output_every == 0.005);
   CHECK(s->output_series_every == 0.0005);
-  CHECK(s->output_snapshot_every == 0.1); /* crater: coarser than SPEC's 0.025, for disk */
+  CHECK(s->output_snapshot_every == 0.25); /* crater: coarser than SPEC's 0.025, for disk */
+  CHECK(s->output_impact_time == 0.25);     /* crater keys: the cadence thins out after impact */
+  CHECK(s->output_settle_every == 0.05);
   CHECK(s->output_frames == 1);
   CHECK(s->output_movie == 1);
   CHECK(s->output_snapshots == 1);
@@ -339,7 +341,7 @@ static void test_markdown(void) {
   CHECK_STR_CONTAINS(text, "| `output.frames` | true |  | true, false |");
   int rows = 0;
   for (char *p = text; (p = strstr(p, "\n| `")); p++) rows++;
-  CHECK(rows == 70); /* one row per key of keys.h: 64 of SPEC §2 and 6 marked (crater) */
+  CHECK(rows == 72); /* one row per key of keys.h: 64 of SPEC §2 and 8 marked (crater) */
 }
 
 int main(void) {

@@ -30,7 +30,7 @@ import sys
 import xml.etree.ElementTree as ET
 import zlib
 
-TYPES = {"Float64": ("d", 8), "Int64": ("q", 8), "Int32": ("i", 4)}
+TYPES = {"Float64": ("d", 8), "Float32": ("f", 4), "Int64": ("q", 8), "Int32": ("i", 4)}
 failures = []
 
 
@@ -48,7 +48,7 @@ def parse_expected(path):
                 count = int(words[1])
                 continue
             section, name, typ, comps = words[0], words[1], words[2], int(words[3])
-            conv = float.fromhex if typ == "Float64" else int
+            conv = float.fromhex if typ.startswith("Float") else int
             arrays[(section, name)] = (typ, comps, [conv(w) for w in words[4:]])
     return count, arrays
 
@@ -199,9 +199,10 @@ def compare(case, count, expected, decoded):
             verts[1][3] != list(range(1, count + 1)):
         fail("%s: Verts are not one vertex cell per point" % case)
     velocity = decoded[("pointdata", "velocity")][3]
+    # speed is a Float32 of |velocity|: within half a float's unit in the last place
     speed = decoded.get(("pointdata", "speed"), (None, None, None, []))[3]
     if len(speed) != count or any(
-            abs(s - math.sqrt(sum(c * c for c in velocity[3 * i:3 * i + 3]))) > 1e-15 * max(s, 1)
+            abs(s - math.sqrt(sum(c * c for c in velocity[3 * i:3 * i + 3]))) > 2.0 ** -24 * s
             for i, s in enumerate(speed)):
         fail("%s: speed is not |velocity|" % case)
     if decoded[("field", "TimeValue")][2] != decoded[("field", "time")][2]:

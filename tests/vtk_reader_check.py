@@ -28,7 +28,7 @@ def fail(msg):
 
 
 def bits(typ, values):
-    return struct.pack("<%d%s" % (len(values), {"Float64": "d", "Int64": "q", "Int32": "i"}[typ]),
+    return struct.pack("<%d%s" % (len(values), {"Float64": "d", "Float32": "f", "Int64": "q", "Int32": "i"}[typ]),
                        *values)
 
 
@@ -54,7 +54,8 @@ def check_case(case):
         if cell.GetCellType() != vtk.VTK_VERTEX or cell.GetPointId(0) != i:
             fail("%s: cell %d is not the vertex of point %d" % (case, i, i))
             break
-    vtk_types = {"Float64": vtk.VTK_DOUBLE, "Int64": vtk.VTK_LONG_LONG, "Int32": vtk.VTK_INT}
+    vtk_types = {"Float64": vtk.VTK_DOUBLE, "Float32": vtk.VTK_FLOAT, "Int64": vtk.VTK_LONG_LONG,
+                 "Int32": vtk.VTK_INT}
     for (section, name), (typ, comps, values) in expected.items():
         if section == "points":
             array = out.GetPoints().GetData()
@@ -70,8 +71,9 @@ def check_case(case):
                                                  array.GetNumberOfComponents()))
             continue
         got = array_values(array)
-        # GetComponent returns doubles: exact for our Float64 and for the small integers here
-        if typ != "Float64":
+        # GetComponent returns doubles: exact for our Float64 and Float32 and for the small
+        # integers here
+        if not typ.startswith("Float"):
             got = [int(v) for v in got]
         if bits(typ, got) != bits(typ, values):
             fail("%s: VTK reads other values for %s" % (case, name))

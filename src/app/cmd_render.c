@@ -6,8 +6,8 @@
  * and rebuilds the movie:
  *   - when the run wrote a snapshot at every output step (output.snapshot_every equal to
  *     output.every) the snapshots are the frames: each one taken at an output step is drawn
- *     to frames/frame_STEP.png, the extra snapshots taken at the end of a blow and of the run
- *     (which have no frame) are skipped, and movie.mp4 gets the run's own frame count and
+ *     to frames/frame_N.png, N counting the output steps as the run numbered its frames; the
+ *     extra snapshots taken at the end of a blow and of the run (which have no frame) are skipped, and movie.mp4 gets the run's own frame count and
  *     frame rate;
  *   - otherwise every snapshot is drawn, in order, to snapshot_frames/frame_K.png (the run's
  *     frames/ stay as they are) and movie.mp4 has one frame per snapshot, at a frame rate
@@ -45,7 +45,7 @@ static void usage(FILE *out) {
           "  --all           draw every snapshot and rebuild DIR/movie.mp4 from them. This works\n"
           "                  from the snapshots, not from the simulation: when the run saved a\n"
           "                  snapshot at every output step (output.snapshot_every = output.every),\n"
-          "                  each is drawn to DIR/frames/frame_STEP.png (replacing the run's frame)\n"
+          "                  each is drawn to DIR/frames/frame_N.png (replacing the run's frame N)  \n"
           "                  and the movie has the run's frames and frame rate; otherwise every\n"
           "                  snapshot is drawn to DIR/snapshot_frames/frame_K.png and the movie has\n"
           "                  one frame per snapshot, at a frame rate that keeps the run's playback\n"
@@ -417,7 +417,7 @@ int cmd_render(int argc, char **argv) {
     }
     if (write_frames) {
       char frame[4500];
-      snprintf(frame, sizeof frame, "%s/frame_%06lld.png", frames_dir, (long long)(as_frames ? job.snap.step : k));
+      snprintf(frame, sizeof frame, "%s/frame_%06lld.png", frames_dir, (long long)(as_frames ? frames : k));
       if (crater_png_write(frame, &job.image, 0, 0, &err)) {
         rc = 1;
         break;

@@ -72,8 +72,14 @@ typedef enum crater_vtp_layout {
 } crater_vtp_layout;
 int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_vtp_layout layout,
                             crater_error *err);
+/* The per-particle measures (velocity, stress, criticality, displacement; and speed) are
+ * stored as Float32: crater_snapshot_float is the value a file holds for v (nearest float,
+ * saturating at +-FLT_MAX), crater_snapshot_round rounds a snapshot's measures so, and the
+ * run draws its frames from rounded snapshots, as `crater render` will see them. */
+float crater_snapshot_float(double v);
+void crater_snapshot_round(crater_snapshot *s);
 /* Reads back what crater_vtp_write wrote (every field of crater_snapshot, including the
- * step's metadata, which is stored as FieldData), bit for bit. Allocates s's arrays (free
+ * step's metadata, which is stored as FieldData): bit for bit for a rounded snapshot. Allocates s's arrays (free
  * with crater_snapshot_free); s is left untouched on error. */
 int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err);
 /* Writes the .pvd index (atomically) listing files[i] at times[i] (file names relative to

@@ -16,9 +16,13 @@
  *     [number of blocks][block size][size of the last block, 0 when it is full]
  *     [compressed size of block 0] ... [compressed size of block n-1]
  *   followed by the blocks, each compressed on its own with zlib (compress2).
- * The data are the machine's own doubles and integers (byte_order says which), so
- * crater_vtp_read gets every value back bit for bit, including the step metadata, which is
- * what `crater render` needs to redraw a step exactly.
+ * The data are the machine's own numbers (byte_order says which). Positions, radii, ids and
+ * the step metadata are Float64 and Int64, so crater_vtp_read gets them back bit for bit.
+ * The per-particle measures (velocity, speed, stress, criticality, displacement) are
+ * Float32: doubles of simulated noise barely compress, and these five were two thirds of a
+ * snapshot's bytes; as floats a snapshot is a third smaller. They are rounded to nearest, and
+ * saturate at +-FLT_MAX (crater_snapshot_round gives the values a file holds); what is read
+ * back and written again gives the same bytes.
  *
  * OVITO's VTP particle importer reads neither appended nor compressed arrays (only ascii and
  * inline base64 `binary`), so CRATER_VTP_OVITO writes the same arrays inline: format="binary",
@@ -27,6 +31,7 @@
  * crater_vtp_read parses what crater_vtp_write writes, in either layout; it is not a general
  * VTK reader. */
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,7 +45,7 @@ enum { vtk_zlib_level = 1 };
 
 typedef struct vtk_array {
   const char *name;
-  const char *type;   /* Float64, Int64 or Int32 */
+  const char *type;   /* Float64, Float32, Int64 or Int32 */
   int components;
   int64_t tuples;
   const void *data;
@@ -102,7 +107,26 @@ static long long base64_decode(const char *p, const char *end, uint8_t *out, siz
   return (long long)at;
 }
 
-static size_t type_size(const char *type) { return strcmp(type, "Int32") ? 8 : 4; }
+static size_t type_size(const char *type) { return strcmp(type, "Int32") && strcmp(type, "Float32") ? 8 : 4; }
+
+float crater_snapshot_float(double v) {
+  if (v > FLT_MAX) return FLT_MAX;
+  if (v < -FLT_MAX) return -FLT_MAX;
+  return (float)v;
+}
+
+void crater_snapshot_round(crater_snapshot *s) {
+  double *arrays[] = {s->velocity, s->stress, s->criticality, s->displacement};
+  int64_t counts[] = {3 * s->count, s->count, s->count, 3 * s->count};
+  for (int a = 0; a < 4; a++)
+    for (int64_t i = 0; i < counts[a]; i++) arrays[a][i] = crater_snapshot_float(arrays[a][i]);
+}
+
+static float *floats_of(const double *v, size_t n) {
+  float *out = crater_alloc((n > 0 ? n : 1) * sizeof *out);
+  for (size_t i = 0; i < n; i++) out[i] = crater_snapshot_float(v[i]);
+  return out;
+}
 
 static int host_little_endian(void) {
   const uint16_t one = 1;
@@ -176,12 +200,15 @@ int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_v
   int32_t hammer_present = s->hammer_present, blow = s->blow, blows = s->blows;
 
   /* derived arrays: |v| for colouring in ParaView, and the vertex cells */
-  double *speed = crater_alloc(n * sizeof *speed);
+  float *speed = crater_alloc((n > 0 ? n : 1) * sizeof *speed);
+  float *velocity = floats_of(s->velocity, 3 * n), *stress = floats_of(s->stress, n);
+  float *criticality = floats_of(s->criticality, n), *displacement = floats_of(s->displacement, 3 * n);
   int64_t *connectivity = crater_alloc(n * sizeof *connectivity);
   int64_t *offsets = crater_alloc(n * sizeof *offsets);
   for (size_t i = 0; i < n; i++) {
-    const double *v = s->velocity + 3 * i;
-    speed[i] = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    /* from the stored velocity, so a snapshot read back and written again is the same file */
+    double v[3] = {velocity[3 * i], velocity[3 * i + 1], velocity[3 * i + 2]};
+    speed[i] = crater_snapshot_float(sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
     connectivity[i] = (int64_t)i;
     offsets[i] = (int64_t)i + 1;
   }
@@ -210,11 +237,11 @@ int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_v
       {"id", "Int64", 1, s->count, s->id, NULL, 0, 0},
       {"generation", "Int32", 1, s->count, s->generation, NULL, 0, 0},
       {"parent", "Int64", 1, s->count, s->parent, NULL, 0, 0},
-      {"velocity", "Float64", 3, s->count, s->velocity, NULL, 0, 0},
-      {"speed", "Float64", 1, s->count, speed, NULL, 0, 0},
-      {"stress", "Float64", 1, s->count, s->stress, NULL, 0, 0},
-      {"criticality", "Float64", 1, s->count, s->criticality, NULL, 0, 0},
-      {"displacement", "Float64", 3, s->count, s->displacement, NULL, 0, 0},
+      {"velocity", "Float32", 3, s->count, velocity, NULL, 0, 0},
+      {"speed", "Float32", 1, s->count, speed, NULL, 0, 0},
+      {"stress", "Float32", 1, s->count, stress, NULL, 0, 0},
+      {"criticality", "Float32", 1, s->count, criticality, NULL, 0, 0},
+      {"displacement", "Float32", 3, s->count, displacement, NULL, 0, 0},
       {"Points", "Float64", 3, s->count, s->position, NULL, 0, 0},
       {"connectivity", "Int64", 1, s->count, connectivity, NULL, 0, 0},
       {"offsets", "Int64", 1, s->count, offsets, NULL, 0, 0},
@@ -271,6 +298,7 @@ int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_v
   }
   for (int i = 0; i < nfields + npoints; i++) free(all[i]->encoded);
   free(speed);
+  free(velocity), free(stress), free(criticality), free(displacement);
   free(connectivity);
   free(offsets);
   return rc;
@@ -395,6 +423,22 @@ static int read_array(const vtp_file *f, span sec, const char *name, const char 
   return 0;
 }
 
+/* A real array stored as Float32 (what crater writes) or Float64 (snapshots before the
+ * change), widened into doubles. */
+static int read_reals(const vtp_file *f, span sec, const char *name, int components, int64_t tuples,
+                      double *out, crater_error *err) {
+  const char *tag = sec.begin ? find_array(sec, name) : NULL;
+  char value[64];
+  if (!tag || tag_attr(tag, "type", value, sizeof value) || strcmp(value, "Float32"))
+    return read_array(f, sec, name, "Float64", components, tuples, out, err);
+  size_t n = (size_t)tuples * (size_t)components;
+  float *tmp = crater_alloc((n > 0 ? n : 1) * sizeof *tmp);
+  int rc = read_array(f, sec, name, "Float32", components, tuples, tmp, err);
+  for (size_t i = 0; rc == 0 && i < n; i++) out[i] = tmp[i];
+  free(tmp);
+  return rc;
+}
+
 static int load_file(vtp_file *f, const char *path, crater_error *err) {
   memset(f, 0, sizeof *f);
   f->path = path;
@@ -496,10 +540,10 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
     if (!rc) rc = read_array(&f, pd, "id", "Int64", 1, n, r.id, err);
     if (!rc) rc = read_array(&f, pd, "generation", "Int32", 1, n, r.generation, err);
     if (!rc) rc = read_array(&f, pd, "parent", "Int64", 1, n, r.parent, err);
-    if (!rc) rc = read_array(&f, pd, "velocity", "Float64", 3, n, r.velocity, err);
-    if (!rc) rc = read_array(&f, pd, "stress", "Float64", 1, n, r.stress, err);
-    if (!rc) rc = read_array(&f, pd, "criticality", "Float64", 1, n, r.criticality, err);
-    if (!rc) rc = read_array(&f, pd, "displacement", "Float64", 3, n, r.displacement, err);
+    if (!rc) rc = read_reals(&f, pd, "velocity", 3, n, r.velocity, err);
+    if (!rc) rc = read_reals(&f, pd, "stress", 1, n, r.stress, err);
+    if (!rc) rc = read_reals(&f, pd, "criticality", 1, n, r.criticality, err);
+    if (!rc) rc = read_reals(&f, pd, "displacement", 3, n, r.displacement, err);
     if (rc) crater_snapshot_free(&r);
   }
   free(f.bytes);

@@ -69,7 +69,9 @@
   KEY(time_duration,             "time.duration",              REAL, 0,      "",          0, 1e6, "s", "with blows 0: simulated seconds to run after settling") \
   KEY(output_every,              "output.every",               REAL, 0.005,  "",          1e-9, 1e6, "s", "simulated time between output steps (frames, snapshots)") \
   KEY(output_series_every,       "output.series_every",        REAL, 0.0005, "",          1e-9, 1e6, "s", "simulated time between time-series rows") \
-  KEY(output_snapshot_every,     "output.snapshot_every",      REAL, 0.1,    "",          1e-9, 1e6, "s", "simulated time between snapshots (a multiple of output.every; SPEC says 0.025, 4x the disk)") \
+  KEY(output_snapshot_every,     "output.snapshot_every",      REAL, 0.25,   "",          1e-9, 1e6, "s", "simulated time between snapshots (a multiple of output.every; SPEC says 0.025, 10x the disk)") \
+  KEY(output_impact_time,        "output.impact_time",         REAL, 0.25,   "",          0, 1e6, "s", "(crater) time after each release with an output step every output.every") \
+  KEY(output_settle_every,       "output.settle_every",        REAL, 0.05,   "",          1e-9, 1e6, "s", "(crater) time between output steps later in a blow, while the hammer settles (a multiple of output.every)") \
   KEY(output_frames,             "output.frames",              BOOL, 1,      "",          0, 1, "", "write frames/frame_NNNNNN.png") \
   KEY(output_movie,              "output.movie",               BOOL, 1,      "",          0, 1, "", "write movie.mp4") \
   KEY(output_snapshots,          "output.snapshots",           BOOL, 1,      "",          0, 1, "", "write VTK snapshots") \

@@ -405,14 +405,19 @@ int crater_scene_validate(const crater_scene *s, crater_error *err) {
     return crater_fail(err, 2, "%srender.height: %" PRId64 " must be even (H.264 yuv420p frames)",
                        where, s->render_height);
 
-  /* snapshots are taken on output steps, so their period is a whole number of them */
-  double ratio = s->output_snapshot_every / s->output_every;
-  double whole = floor(ratio + 0.5);
-  if (whole < 1 || fabs(ratio - whole) > 1e-9 * whole)
-    return crater_fail(err, 2,
-                       "%soutput.snapshot_every: %s is not a multiple of output.every (%s)", where,
-                       crater_fmt_double(a, s->output_snapshot_every),
-                       crater_fmt_double(b, s->output_every));
+  /* snapshots and the settling cadence are taken on output steps, so their periods are a
+   * whole number of them */
+  const struct { const char *key; double value; } periods[] = {
+      {"output.snapshot_every", s->output_snapshot_every},
+      {"output.settle_every", s->output_settle_every},
+  };
+  for (size_t k = 0; k < sizeof periods / sizeof periods[0]; k++) {
+    double ratio = periods[k].value / s->output_every;
+    double whole = floor(ratio + 0.5);
+    if (whole < 1 || fabs(ratio - whole) > 1e-9 * whole)
+      return crater_fail(err, 2, "%s%s: %s is not a multiple of output.every (%s)", where, periods[k].key,
+                         crater_fmt_double(a, periods[k].value), crater_fmt_double(b, s->output_every));
+  }
 
   if (s->tamping_blows > 0 && s->hammer_diameter >= s->container_diameter)
     return crater_fail(err, 2,

@@ -246,10 +246,22 @@ static void fill_snapshot(run *r) {
     }
   }
   crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
+  crater_snapshot_round(snap); /* what the file will hold, so the frame is what a re-render draws */
+}
+
+/* Whether output step r->pr.output_index is taken. Once a blow is output.impact_time past its
+ * release the hammer only settles, and output steps thin out to one every
+ * output.settle_every: the frames and snapshots of a long blow are mostly of a bed at rest. */
+static int output_step_due(const run *r) {
+  const crater_scene *sc = r->scene;
+  if (r->pr.phase != PHASE_BLOW || r->state.time - r->pr.blow_start <= sc->output_impact_time) return 1;
+  int64_t per_settle = (int64_t)llround(sc->output_settle_every / sc->output_every);
+  return per_settle <= 1 || r->pr.output_index % per_settle == 0;
 }
 
 static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
   const crater_scene *sc = r->scene;
+  if (!force_snapshot && !output_step_due(r)) return 0;
   int64_t per_snapshot = (int64_t)llround(sc->output_snapshot_every / sc->output_every);
   if (per_snapshot < 1) per_snapshot = 1;
   int want_snapshot = sc->output_snapshots && (force_snapshot || r->pr.output_index % per_snapshot == 0);
