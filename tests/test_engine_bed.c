@@ -128,6 +128,7 @@ static void test_threads_bit_identical(void) {
   make_bed(&two, &model, &scene);
   run_steps(&two, &model, 3000);
   CHECK(one.profile.rebuilds > 5);
+  CHECK(one.pairs.crossing == 0 && two.pairs.plan_threads == 2 && two.pairs.crossing > 0); /* really split */
   CHECK(same_state(&one, &two));
   crater_state_free(&one), crater_state_free(&two);
 }
@@ -172,7 +173,7 @@ static void test_continue_from_saved_state(void) {
 }
 
 int main(void) {
-  /* small beds: lower the grain so that two threads really take the store-and-gather path */
+  /* small beds: lower the grain so that two threads really share the work */
   crater_engine_set_thread_grain(64);
   test_grid_equals_brute_force();
   test_energy_balance();

@@ -16,7 +16,7 @@ from cratertest import CRATER, check, finish, run, scene, workdir
 with_breakage = len(sys.argv) > 3 and sys.argv[3] == "breakage"
 work = workdir("breakage-determinism" if with_breakage else "tamping-determinism")
 beds = os.path.join(work, "beds")
-# a small grain forces the multi-threaded store-and-gather path even on this small bed
+# a small grain makes two threads share the work even on this small bed
 env = {"CRATER_THREAD_GRAIN": "64"}
 common = ["--no-render", "--quiet", "--beds", beds, "--set", "tamping.blows=2", "--set", "tamping.max_blow_time=0.3",
           "--set", "output.snapshot_every=0.05"]

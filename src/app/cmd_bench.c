@@ -147,10 +147,12 @@ int cmd_bench(int argc, char **argv) {
          (long long)pf->rebuilds);
   printf("{\"particles\": %lld, \"steps\": %lld, \"threads\": %d, \"seconds\": %.6f, \"particle_steps_per_s\": %.6g, "
          "\"contacts_per_particle\": %.4f, \"pairs_per_particle\": %.4f, \"dt\": %g, \"rebuilds\": %lld, "
-         "\"fraction_neighbor\": %.4f, \"fraction_pairs\": %.4f, \"fraction_integrate\": %.4f}\n",
+         "\"fraction_neighbor\": %.4f, \"fraction_pairs\": %.4f, \"fraction_integrate\": %.4f, "
+         "\"cut_pairs\": %.4f}\n",
          (long long)state.particles.count, (long long)steps, nthreads, seconds, rate, stats.contacts_per_particle,
          (double)state.pairs.count / (double)state.particles.count, state.dt, (long long)pf->rebuilds,
-         pf->neighbor / pf->total, pf->pairs / pf->total, pf->integrate / pf->total);
+         pf->neighbor / pf->total, pf->pairs / pf->total, pf->integrate / pf->total,
+         state.pairs.count ? (double)state.pairs.crossing / (double)state.pairs.count : 0.0);
   crater_state_free(&state);
   return 0;
 }

@@ -39,13 +39,14 @@ __attribute__((always_inline)) static inline double crater_normal_force(const cr
 }
 
 /* Tangential force on the body, from the contact-point velocity of the other body relative
- * to it (vrel), over one step dt. shear holds the force of the previous step (history). */
-__attribute__((always_inline)) static inline void crater_tangential_force(const crater_contact_law *law, const double n[3],
+ * to it (vrel), over one step dt. shear holds the force of the previous step (history).
+ * Returns the elastic energy the tangential spring stores. */
+__attribute__((always_inline)) static inline double crater_tangential_force(const crater_contact_law *law, const double n[3],
                                            const double vrel[3], double dt, double normal_force,
                                            double shear[3], crater_contact_energy *e) {
   if (law->k_shear <= 0.0) {
     shear[0] = shear[1] = shear[2] = 0.0;
-    return;
+    return 0.0;
   }
   /* rotate last step's force into the current contact plane, keeping its magnitude */
   double sn = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
@@ -75,18 +76,20 @@ __attribute__((always_inline)) static inline void crater_tangential_force(const 
     e->friction += work - (new2 - old2) * law->half_compliance_shear;
   }
   shear[0] = s[0], shear[1] = s[1], shear[2] = s[2];
-  e->elastic += (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * law->half_compliance_shear;
+  return (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * law->half_compliance_shear;
 }
 
 /* A full contact: n is the unit normal from the body towards the other, overlap > 0.
- * Writes the force on the body; returns the normal force magnitude. */
+ * Writes the force on the body; returns the normal force magnitude. Each energy term of e
+ * gets at most one addition per contact, so a contact's terms computed apart (into a zeroed
+ * e) and added later give the same sums (forces.c relies on it). */
 __attribute__((always_inline)) static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
                                           double overlap, const double vrel[3], double dt,
                                           double shear[3], double *dmax, double force[3],
                                           crater_contact_energy *e) {
   double fn = crater_normal_force(law, overlap, dmax, e);
-  e->elastic += fn * fn * law->half_compliance_unload;
-  crater_tangential_force(law, n, vrel, dt, fn, shear, e);
+  double tangential = crater_tangential_force(law, n, vrel, dt, fn, shear, e);
+  e->elastic += fn * fn * law->half_compliance_unload + tangential;
   force[0] = shear[0] - fn * n[0];
   force[1] = shear[1] - fn * n[1];
   force[2] = shear[2] - fn * n[2];

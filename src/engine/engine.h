@@ -155,9 +155,6 @@ typedef struct crater_pairs {
   int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
   double *shear;        /* (count x 3) tangential force on a, N (history) */
   double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
-  /* per-step results, used to gather forces when several threads compute pairs */
-  double *force;        /* (count x 3) total contact force on a (b gets the opposite) */
-  double *moment;       /* (count x 3) n x force: torque on a is r_a*moment, on b r_b*moment */
   /* relaxed dispersal: the reference overlap a pair subtracts from its overlap (sibling
    * fragments, and fragments that took one over from their parent; history: it only ever
    * shrinks, see breakage.c), and how much it shrank at this step; 0 for every other pair */
@@ -166,9 +163,16 @@ typedef struct crater_pairs {
   int64_t relaxing;     /* pairs with a reference overlap; 0: the force loop ignores offset */
   int64_t *relax_pairs; /* (relaxing) their indices */
   double *relax_slack;  /* (relaxing) the elastic overlap at the pair's push cap, m */
-  /* for each particle, the pairs it is in, in pair order (CSR): entry = 2*pair + side */
-  int64_t *adj_start;   /* (particles + 1) */
-  int64_t *adj;         /* (2 x count) */
+  /* the force stage's plan for plan_threads threads (forces.c; 0: to be made): particle
+   * ranges cut[t] .. cut[t+1] and their first pairs cut_pair[t], and the pairs that reach
+   * from one range into a later one ("crossing"), computed first, their force stored */
+  int plan_threads;
+  int64_t *cut, *cut_pair; /* (plan_threads + 1) */
+  int64_t crossing;
+  int64_t *cross;          /* (crossing) pair indices, in pair order */
+  double *cross_fm;        /* (crossing x 6) force on a, then n x force (torque on a or b: r * it) */
+  double *cross_e;         /* (crossing x 4) the pair's energy terms of the step */
+  unsigned char *cross_on; /* (crossing) 1 when in contact */
 } crater_pairs;
 
 /* The cell grid used to build the pair list. */
@@ -307,7 +311,6 @@ void crater_step(crater_state *state, const crater_model *model);
 void crater_neighbor_update(crater_state *state, const crater_model *model);
 void crater_neighbor_build(crater_state *state, const crater_model *model);
 void crater_pair_forces(crater_state *state, const crater_model *model);
-void crater_gather(crater_state *state, const crater_model *model);
 void crater_hammer_contacts(crater_state *state, const crater_model *model);
 void crater_integrate(crater_state *state, const crater_model *model);
 void crater_hammer_integrate(crater_state *state, const crater_model *model);

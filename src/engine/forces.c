@@ -1,15 +1,34 @@
-/* Pair forces. The pair list is cut into fixed blocks of CRATER_PAIR_BLOCK pairs; each block
- * is computed by one thread in pair order and keeps its own energy partial sums.
+/* Pair forces: every particle's contact forces summed in pair order, the order of the plain
+ * one-thread loop, whatever the number of threads.
  *
- * With one thread the forces are added straight into the particles (in pair order). With
- * several, each pair's force is stored and crater_integrate gathers every particle's pairs
- * in pair order: the same additions in the same order, so the results are bit-identical. */
+ * The pair list is sorted by the lower dense index of each pair (it is built particle by
+ * particle, in dense order, which the neighbour list keeps sorted by cell). With T threads,
+ * the particles are cut into T contiguous ranges, balanced by pairs; thread t takes the pairs
+ * whose lower particle is in its range, in order, and writes only its own particles. The few
+ * pairs that reach into a later thread's range (those across the T - 1 cuts, a layer of cells
+ * each) are computed first, by the thread that owns their upper particle: it adds their force
+ * to that particle before any other, which is their place in pair order, because all of
+ * them precede the pairs of its own range. They store their force, and after a barrier their
+ * lower particle's thread adds it at their place in its loop. So each particle gets the same
+ * additions in the same order as with one thread: the bits do not depend on T, and with one
+ * thread nothing is stored at all.
+ *
+ * Energies are summed per block of ENERGY_BLOCK lower particles (the cuts are on block
+ * boundaries), each pair's terms added in pair order within a block, the crossing pairs' at
+ * their place; then block after block. */
 #include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include <omp.h>
 
 #include "engine/contact.h"
 #include "engine/engine.h"
 #include "engine/internal.h"
+
+/* particles per energy block, and the granularity of the cuts between threads */
+#define ENERGY_BLOCK 128
 
 /* Force on a from b for pair k; returns 1 when in contact. */
 __attribute__((always_inline)) static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
@@ -51,69 +70,174 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
   return 1;
 }
 
+static inline int32_t pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
+static inline int32_t pair_hi(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k]; }
+
+void crater_pair_plan(crater_state *state) {
+  state->pairs.plan_threads = 0; /* made again before the next force stage */
+}
+
+/* The cuts for `threads` threads: particle ranges on block boundaries, about equal in pairs;
+ * and the pairs across them. */
+static void make_plan(crater_state *state, int threads) {
+  const crater_particles *p = &state->particles;
+  crater_pairs *pr = &state->pairs;
+  const int64_t n = p->count, np = pr->count, B = ENERGY_BLOCK;
+  for (int64_t k = 1; k < np && threads > 1; k++)
+    if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
+  pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
+  pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
+  pr->cut[0] = 0, pr->cut[threads] = n;
+  for (int t = 1; t < threads; t++) {
+    int64_t k = np * t / threads;
+    int64_t at = np > 0 ? (int64_t)pair_lo(pr, k) / B * B : n * t / threads / B * B;
+    pr->cut[t] = at < pr->cut[t - 1] ? pr->cut[t - 1] : at > n ? n : at;
+  }
+  /* the first pair of each range, and the pairs whose upper particle is in a later range */
+  int64_t crossing = 0;
+  for (int t = 0, k = 0; t <= threads; t++) {
+    while (k < np && pair_lo(pr, k) < pr->cut[t]) k++;
+    pr->cut_pair[t] = t == threads ? np : k;
+  }
+  for (int t = 0; t < threads; t++)
+    for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++) crossing += pair_hi(pr, k) >= pr->cut[t + 1];
+  pr->crossing = crossing;
+  size_t cap = (size_t)(crossing > 0 ? crossing : 1);
+  pr->cross = crater_realloc(pr->cross, cap * sizeof(int64_t));
+  pr->cross_fm = crater_realloc(pr->cross_fm, cap * 6 * sizeof(double));
+  pr->cross_e = crater_realloc(pr->cross_e, cap * 4 * sizeof(double));
+  pr->cross_on = crater_realloc(pr->cross_on, cap);
+  int64_t q = 0;
+  for (int t = 0; t < threads; t++)
+    for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++)
+      if (pair_hi(pr, k) >= pr->cut[t + 1]) pr->cross[q++] = k;
+  pr->plan_threads = threads;
+}
+
+/* Crossing pair q: 1 when touching; its force on a and n x force into cross_fm, its energy
+ * terms into cross_e (one value per term: the contact law adds each term once, so adding
+ * them later gives the sums the pair would have made in place). */
+__attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr, const crater_particles *p,
+                                                                const crater_contact_law *law, double dt,
+                                                                const double *offsets, int64_t q) {
+  int64_t k = pr->cross[q];
+  double *fm = &pr->cross_fm[6 * q], *eq = &pr->cross_e[4 * q];
+  crater_contact_energy e = {0, 0, 0};
+  double injected = 0.0;
+  int touch = pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], &pr->dmax[k], offsets ? offsets[k] : 0.0,
+                           offsets ? pr->offset_drop[k] : 0.0, fm, fm + 3, &e, &injected);
+  eq[0] = e.elastic, eq[1] = e.hysteresis, eq[2] = e.friction, eq[3] = injected;
+  return touch;
+}
+
+/* Phase 1 of range t: zero its particles and sums, then the pairs from earlier ranges into it,
+ * in pair order: the first additions to its particles. */
+static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
+                         const double *offsets, double *sums, int t) {
+  const int64_t B = ENERGY_BLOCK, first = pr->cut[t], last = pr->cut[t + 1];
+  if (last > first) {
+    memset(&p->f[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
+    memset(&p->t[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
+  }
+  for (int64_t blk = first / B; blk < (last + B - 1) / B; blk++) memset(&sums[4 * blk], 0, 4 * sizeof(double));
+  for (int64_t q = 0; q < pr->crossing; q++) {
+    int64_t k = pr->cross[q];
+    int32_t hi = pair_hi(pr, k);
+    if (hi < first || hi >= last) continue;
+    const double *fm = &pr->cross_fm[6 * q];
+    pr->cross_on[q] = (unsigned char)crossing_terms(pr, p, law, dt, offsets, q);
+    if (!pr->cross_on[q]) continue;
+    double r = p->radius[hi], *f = &p->f[3 * hi], *tq = &p->t[3 * hi];
+    if (hi == pr->b[k]) f[0] -= fm[0], f[1] -= fm[1], f[2] -= fm[2];
+    else f[0] += fm[0], f[1] += fm[1], f[2] += fm[2];
+    tq[0] += r * fm[3], tq[1] += r * fm[4], tq[2] += r * fm[5];
+  }
+}
+
+/* Phase 2 of range t: its pairs in order. */
+static void run_range(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
+                      const double *offsets, double *sums, int t) {
+  const int64_t B = ENERGY_BLOCK;
+  const double *drops = pr->offset_drop;
+  crater_contact_energy e = {0, 0, 0};
+  double injected = 0.0;
+  int64_t blk = -1, q = 0;
+  while (q < pr->crossing && pr->cross[q] < pr->cut_pair[t]) q++;
+  int64_t next_cross = q < pr->crossing ? pr->cross[q] : INT64_MAX;
+  for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++) {
+    int64_t ia = pr->a[k], ib = pr->b[k];
+    int64_t kblk = (ia < ib ? ia : ib) / B;
+    if (kblk != blk) { /* energies per block of lower particles */
+      if (blk >= 0) {
+        double *sb = &sums[4 * blk];
+        sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
+      }
+      e.elastic = e.hysteresis = e.friction = injected = 0.0;
+      blk = kblk;
+    }
+    double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
+    double ra = p->radius[ia], rb = p->radius[ib];
+    if (__builtin_expect(k == next_cross, 0)) { /* into a later range: our side */
+      const double *fm = &pr->cross_fm[6 * q], *eq = &pr->cross_e[4 * q];
+      int on = pr->cross_on[q++];
+      next_cross = q < pr->crossing ? pr->cross[q] : INT64_MAX;
+      e.elastic += eq[0], e.hysteresis += eq[1], e.friction += eq[2], injected += eq[3];
+      if (!on) continue;
+      if (ia < ib) {
+        fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
+        ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
+      } else {
+        fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
+        tb[0] += rb * fm[3], tb[1] += rb * fm[4], tb[2] += rb * fm[5];
+      }
+      continue;
+    }
+    double fm[6];
+    double off = offsets ? offsets[k] : 0.0, drop = offsets ? drops[k] : 0.0;
+    if (!pair_contact(p, law, dt, ia, ib, &pr->shear[3 * k], &pr->dmax[k], off, drop, fm, fm + 3, &e, &injected))
+      continue;
+    fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
+    fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
+    ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
+    tb[0] += rb * fm[3], tb[1] += rb * fm[4], tb[2] += rb * fm[5];
+  }
+  if (blk >= 0) {
+    double *sb = &sums[4 * blk];
+    sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
+  }
+}
+
 void crater_pair_forces(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;
   crater_pairs *pr = &state->pairs;
-  const crater_contact_law *law = &model->particle_law;
-  const double dt = state->dt;
-  const int64_t npairs = pr->count;
-  const int64_t blocks = (npairs + CRATER_PAIR_BLOCK - 1) / CRATER_PAIR_BLOCK;
+  const int64_t blocks = (p->count + ENERGY_BLOCK - 1) / ENERGY_BLOCK;
   enum { TERMS = 4 };
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
+  int threads = crater_threads_for(p->count);
+  if (pr->plan_threads != threads) make_plan(state, threads);
+  threads = pr->plan_threads; /* one, if the list were ever out of order */
   /* only relaxing siblings have a reference overlap; without any, the loop skips the reads */
-  const double *offsets = pr->relaxing ? pr->offset : NULL, *drops = pr->offset_drop;
+  const double *offsets = pr->relaxing ? pr->offset : NULL;
   double *sums = state->block_sums;
-  const int threads = crater_threads_for(p->count);
-
+  const crater_contact_law *law = &model->particle_law;
   if (threads == 1) {
-    memset(p->f, 0, (size_t)p->count * 3 * sizeof(double));
-    memset(p->t, 0, (size_t)p->count * 3 * sizeof(double));
-    for (int64_t blk = 0; blk < blocks; blk++) {
-      crater_contact_energy e = {0, 0, 0};
-      double injected = 0.0;
-      int64_t end = (blk + 1) * CRATER_PAIR_BLOCK < npairs ? (blk + 1) * CRATER_PAIR_BLOCK : npairs;
-      for (int64_t k = blk * CRATER_PAIR_BLOCK; k < end; k++) {
-        int64_t ia = pr->a[k], ib = pr->b[k];
-        double force[3], moment[3];
-        double off = offsets ? offsets[k] : 0.0, drop = offsets ? drops[k] : 0.0;
-        if (!pair_contact(p, law, dt, ia, ib, &pr->shear[3 * k], &pr->dmax[k], off, drop, force, moment, &e, &injected))
-          continue;
-        double ra = p->radius[ia], rb = p->radius[ib];
-        double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
-        fa[0] += force[0], fa[1] += force[1], fa[2] += force[2];
-        fb[0] -= force[0], fb[1] -= force[1], fb[2] -= force[2];
-        ta[0] += ra * moment[0], ta[1] += ra * moment[1], ta[2] += ra * moment[2];
-        tb[0] += rb * moment[0], tb[1] += rb * moment[1], tb[2] += rb * moment[2];
-      }
-      double *sb = &sums[TERMS * blk];
-      sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
-    }
+    run_incoming(pr, p, law, state->dt, offsets, sums, 0);
+    run_range(pr, p, law, state->dt, offsets, sums, 0);
   } else {
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (int64_t blk = 0; blk < blocks; blk++) {
-      crater_contact_energy e = {0, 0, 0};
-      double injected = 0.0;
-      int64_t end = (blk + 1) * CRATER_PAIR_BLOCK < npairs ? (blk + 1) * CRATER_PAIR_BLOCK : npairs;
-      for (int64_t k = blk * CRATER_PAIR_BLOCK; k < end; k++) {
-        double *force = &pr->force[3 * k], *moment = &pr->moment[3 * k];
-        double off = offsets ? offsets[k] : 0.0, drop = offsets ? drops[k] : 0.0;
-        if (!pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], &pr->dmax[k], off, drop, force, moment,
-                          &e, &injected))
-          force[0] = force[1] = force[2] = moment[0] = moment[1] = moment[2] = 0.0;
-      }
-      double *sb = &sums[TERMS * blk];
-      sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
+#pragma omp parallel num_threads(threads)
+    {
+      /* one range per thread; should the runtime give fewer threads, some take several */
+      int id = omp_get_thread_num(), nt = omp_get_num_threads();
+      for (int t = id; t < threads; t += nt) run_incoming(pr, p, law, state->dt, offsets, sums, t);
+#pragma omp barrier
+      for (int t = id; t < threads; t += nt) run_range(pr, p, law, state->dt, offsets, sums, t);
     }
   }
-  double elastic = 0.0, hysteresis = 0.0, friction = 0.0, injected = 0.0;
-  for (int64_t blk = 0; blk < blocks; blk++) {
-    elastic += sums[TERMS * blk + 0];
-    hysteresis += sums[TERMS * blk + 1];
-    friction += sums[TERMS * blk + 2];
-    injected += sums[TERMS * blk + 3];
-  }
-  state->step_energy[TERM_ELASTIC] = elastic;
-  state->step_energy[TERM_HYSTERESIS] = hysteresis;
-  state->step_energy[TERM_FRICTION] = friction;
-  state->step_energy[TERM_INJECTED] = injected;
+  double total[TERMS] = {0.0, 0.0, 0.0, 0.0};
+  for (int64_t blk = 0; blk < blocks; blk++)
+    for (int k = 0; k < TERMS; k++) total[k] += sums[TERMS * blk + k];
+  state->step_energy[TERM_ELASTIC] = total[0];
+  state->step_energy[TERM_HYSTERESIS] = total[1];
+  state->step_energy[TERM_FRICTION] = total[2];
+  state->step_energy[TERM_INJECTED] = total[3];
 }

@@ -1,5 +1,4 @@
-/* Per-particle stages: gather pair forces (several threads); then wall contacts, gravity, local
- * damping, and the leapfrog update (SPEC §1.3):
+/* Per-particle stages: wall contacts, gravity, local damping, and the leapfrog update (SPEC §1.3):
  *   v(n+1/2) = v(n-1/2) + dt (F(n) + F_damp) / m,   x(n+1) = x(n) + dt v(n+1/2),
  * where F_damp,i = -alpha |F_i| sign(v_i(n-1/2)) for each degree of freedom (PFC's local
  * damping), the same for moments with omega.
@@ -29,31 +28,6 @@ __attribute__((always_inline)) static inline void wall_contact(const crater_cont
   t[0] += r * moment[0], t[1] += r * moment[1], t[2] += r * moment[2];
 }
 
-
-/* With several threads the pair stage stored each pair's force: every particle now adds its
- * pairs in pair order, exactly the additions the one-thread scatter made. */
-void crater_gather(crater_state *state, const crater_model *model) {
-  (void)model;
-  crater_particles *p = &state->particles;
-  const int threads = crater_threads_for(p->count);
-  if (threads == 1) return;
-  const crater_pairs *pr = &state->pairs;
-  const int64_t n = p->count;
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (int64_t i = 0; i < n; i++) {
-    double f[3] = {0.0, 0.0, 0.0}, t[3] = {0.0, 0.0, 0.0};
-    double r = p->radius[i];
-    for (int64_t s = pr->adj_start[i]; s < pr->adj_start[i + 1]; s++) {
-      int64_t k = pr->adj[s] >> 1;
-      const double *fk = &pr->force[3 * k], *mk = &pr->moment[3 * k];
-      if (pr->adj[s] & 1) f[0] -= fk[0], f[1] -= fk[1], f[2] -= fk[2];
-      else f[0] += fk[0], f[1] += fk[1], f[2] += fk[2];
-      t[0] += r * mk[0], t[1] += r * mk[1], t[2] += r * mk[2];
-    }
-    memcpy(&p->f[3 * i], f, sizeof f);
-    memcpy(&p->t[3 * i], t, sizeof t);
-  }
-}
 
 void crater_integrate(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;

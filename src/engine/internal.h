@@ -28,8 +28,10 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 /* Threads to use for a stage over this many particles. */
 #define CRATER_MIN_PARTICLES_PER_THREAD 4096
 int crater_threads_for(int64_t particles);
+/* Marks the force stage's plan out of date (forces.c): after every build of the pair list. */
+void crater_pair_plan(crater_state *state);
 
-/* Rebuilds the gather index and the cell grid of a loaded state (neighbor.c). */
+/* Rebuilds the cell grid and the force plan of a loaded state (neighbor.c). */
 void crater_neighbor_restore(crater_state *state, const crater_model *model);
 
 /* Energy terms summed over blocks. */

@@ -124,7 +124,7 @@ static void grid_bin(crater_state *state, const double *xs, double cell_size) {
   free(fill);
 }
 
-static void pairs_reserve(crater_pairs *pr, int64_t count, int64_t particles) {
+static void pairs_reserve(crater_pairs *pr, int64_t count) {
   if (count > pr->capacity) {
     int64_t cap = pr->capacity ? pr->capacity : 1024;
     while (cap < count) cap *= 2;
@@ -134,30 +134,8 @@ static void pairs_reserve(crater_pairs *pr, int64_t count, int64_t particles) {
     pr->dmax = crater_realloc(pr->dmax, (size_t)cap * sizeof(double));
     pr->offset = crater_realloc(pr->offset, (size_t)cap * sizeof(double));
     pr->offset_drop = crater_realloc(pr->offset_drop, (size_t)cap * sizeof(double));
-    pr->force = crater_realloc(pr->force, (size_t)cap * 3 * sizeof(double));
-    pr->moment = crater_realloc(pr->moment, (size_t)cap * 3 * sizeof(double));
-    pr->adj = crater_realloc(pr->adj, (size_t)cap * 2 * sizeof(int64_t));
     pr->capacity = cap;
   }
-  pr->adj_start = crater_realloc(pr->adj_start, (size_t)(particles + 1) * sizeof(int64_t));
-}
-
-/* Builds the CSR of pairs per particle, in pair order (the gather's summation order). */
-static void build_adjacency(crater_pairs *pr, int64_t n) {
-  int64_t *start = pr->adj_start;
-  memset(start, 0, (size_t)(n + 1) * sizeof(int64_t));
-  for (int64_t k = 0; k < pr->count; k++) {
-    start[pr->a[k] + 1]++;
-    start[pr->b[k] + 1]++;
-  }
-  for (int64_t i = 0; i < n; i++) start[i + 1] += start[i];
-  int64_t *fill = crater_alloc((size_t)(n + 1) * sizeof(int64_t));
-  memcpy(fill, start, (size_t)(n + 1) * sizeof(int64_t));
-  for (int64_t k = 0; k < pr->count; k++) {
-    pr->adj[fill[pr->a[k]]++] = 2 * k;
-    pr->adj[fill[pr->b[k]]++] = 2 * k + 1;
-  }
-  free(fill);
 }
 
 typedef struct pair_buffer {
@@ -256,7 +234,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   }
   int64_t total = 0;
   for (int t = 0; t < threads; t++) total += buffers[t].count;
-  pairs_reserve(pr, total, n);
+  pairs_reserve(pr, total);
   pr->count = 0;
   for (int t = 0; t < threads; t++) {
     memcpy(pr->a + pr->count, buffers[t].a, (size_t)buffers[t].count * sizeof(int32_t));
@@ -298,7 +276,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   }
   free(table.slots);
 
-  if (threads > 1) build_adjacency(pr, n);
+  crater_pair_plan(state);
   crater_siblings_scan(state, model);
   memcpy(p->x_build, p->x, (size_t)n * 3 * sizeof(double));
   if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
@@ -306,14 +284,14 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   state->profile.rebuilds++;
 }
 
-/* After loading a state file: the gather index of the saved pair list, and the cell grid as
- * the last build binned it (from the positions of that build), which the hammer's contact
- * search reads. Both are functions of saved data, so a loaded state steps on exactly as the
- * saved one would have. */
+/* After loading a state file: the cell grid as the last build binned it (from the positions
+ * of that build), which the hammer's contact search reads, and the force plan made from it.
+ * Both are functions of saved data, so a loaded state steps on exactly as the saved one
+ * would have. */
 void crater_neighbor_restore(crater_state *state, const crater_model *model) {
-  if (crater_threads_for(state->particles.count) > 1) build_adjacency(&state->pairs, state->particles.count);
   crater_siblings_scan(state, model);
   if (state->particles.count > 0) grid_bin(state, state->particles.x_build, 2.0 * state->max_radius + model->skin);
+  crater_pair_plan(state);
 }
 
 void crater_neighbor_update(crater_state *state, const crater_model *model) {

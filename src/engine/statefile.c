@@ -215,10 +215,6 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   pr->dmax = crater_alloc((size_t)pr->capacity * sizeof(double));
   pr->offset = crater_alloc((size_t)pr->capacity * sizeof(double));
   pr->offset_drop = crater_calloc((size_t)pr->capacity, sizeof(double));
-  pr->force = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
-  pr->moment = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
-  pr->adj = crater_alloc((size_t)pr->capacity * 2 * sizeof(int64_t));
-  pr->adj_start = crater_alloc((size_t)(p->count + 1) * sizeof(int64_t));
   pr->count = np;
   get_exact(&r, pr->a, (size_t)np * sizeof(int32_t));
   get_exact(&r, pr->b, (size_t)np * sizeof(int32_t));

@@ -34,7 +34,6 @@ void crater_step(crater_state *state, const crater_model *model) {
   if (state->pairs.relaxing) crater_siblings_update(state, model);
   double t1 = crater_wall_seconds();
   crater_pair_forces(state, model);
-  crater_gather(state, model);
   crater_hammer_contacts(state, model);
   double t2 = crater_wall_seconds();
   crater_integrate(state, model);
