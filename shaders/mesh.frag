@@ -4,7 +4,8 @@ in vec3 v_position;
 
 uniform vec4 u_color;
 uniform vec3 u_light;
-uniform int u_lit;          // 0: flat colour (lines)
+uniform int u_lit;          // 0: flat colour (lines); 1: lit; 2: lit, and seen from inside flat
+                            // and lighter: a cut solid shows its section
 
 layout(location = 0) out vec4 o_color;
 
@@ -15,7 +16,13 @@ void main() {
   }
   vec3 n = normalize(v_normal);
   vec3 v = normalize(-v_position);
-  if (dot(n, v) < 0.0) n = -n;
+  if (dot(n, v) < 0.0) {
+    if (u_lit == 2) {
+      o_color = vec4(min(u_color.rgb * 1.6 + vec3(0.08), vec3(1.0)), u_color.a);
+      return;
+    }
+    n = -n;
+  }
   float lambert = max(dot(n, u_light), 0.0);
   vec3 half_vector = normalize(u_light + v);
   float spec = pow(max(dot(n, half_vector), 0.0), 32.0) * 0.35;

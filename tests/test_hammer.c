@@ -23,9 +23,39 @@ static void test_mass_inertia_layout(void) {
   CHECK_REL(h.inertia[1], M * (3 * 0.0625 + 0.04) / 12, 1e-14);
   CHECK_REL(h.inertia[2], M * 0.0625 / 2, 1e-14);
   CHECK(h.pebbles == 88);
-  /* 3 layers of 30, 29, 29: spacing in a layer ~ 0.071 m, between layers 0.067 m */
-  CHECK(h.layers == 3);
-  CHECK_NEAR(h.pebble_radius, 0.2 / 6, 1e-15);
+  /* the pebbles fill the cylinder: a fragment of the smallest size the breakage makes (a
+   * 15 mm sphere) finds no room inside the hammer, only in the shallow dips between the
+   * pebbles of a face. 20,000 pseudo-random centres, uniform over the cylinder shrunk by
+   * that radius */
+  double rf = 0.0075;
+  unsigned long long seed = 12345;
+  int room = 0;
+  double deepest = 0;
+  for (int trial = 0; trial < 20000; trial++) {
+    double u[3];
+    for (int c = 0; c < 3; c++) {
+      seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+      u[c] = (double)(seed >> 11) / 9007199254740992.0;
+    }
+    double rho = (0.25 - rf) * sqrt(u[0]), phi = 2 * PI * u[1], z = (0.1 - rf) * (2 * u[2] - 1);
+    double x = rho * cos(phi), y = rho * sin(phi), clear = INFINITY;
+    for (int k = 0; k < 88; k++) {
+      const double *o = &h.pebble_offset[3 * k];
+      double d = sqrt((x - o[0]) * (x - o[0]) + (y - o[1]) * (y - o[1]) + (z - o[2]) * (z - o[2])) - h.pebble_radius;
+      if (d < clear) clear = d;
+    }
+    /* the rim is rounded (radius = pebble radius): a fragment there sits outside the clump */
+    double rim_r = rho - (0.25 - h.pebble_radius), rim_z = fabs(z) - (0.1 - h.pebble_radius);
+    if (rim_r > 0 && rim_z > 0 && hypot(rim_r, rim_z) > h.pebble_radius - rf) continue;
+    /* depth inside the cylinder's surface */
+    double depth = fmin(0.25 - rho, 0.1 - fabs(z));
+    if (clear >= rf && depth > deepest) deepest = depth;
+    room += clear >= rf;
+  }
+  printf("hammer: %d of 20000 fragment spots free, the deepest %.4g m inside the surface\n", room, deepest);
+  /* free room only in the shallow dips between the pebbles of a face, never inside */
+  CHECK(deepest < 0.012);
+  CHECK(h.pebble_radius < 0.07); /* and the faces stay nearly flat */
   /* every pebble inside the cylinder; the lowest touch the bottom face, the outermost the side */
   double lowest = 1, highest = -1, widest = 0, cx = 0, cy = 0, cz = 0;
   for (int k = 0; k < 88; k++) {

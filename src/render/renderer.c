@@ -520,7 +520,8 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   gl->UniformMatrix4fv(r->mesh.proj, 1, GL_FALSE, proj);
   gl->Uniform3f(r->mesh.light, light[0], light[1], light[2]);
   gl->BindVertexArray(r->mesh_vao);
-  /* the cut also cuts the platen and the wall outline, not the hammer */
+  /* the cut cuts the hammer (its inside drawn flat, as a section), the platen and the wall
+   * outline */
   float clip[4] = {0.0f, 0.0f, 0.0f, 1.0f};
   if (l->cut) {
     clip[0] = (float)-l->cut_normal[0];
@@ -532,11 +533,13 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   if (l->hammer) {
     cylinder_model(l, model);
     gl->UniformMatrix4fv(r->mesh.model, 1, GL_FALSE, model);
-    gl->Uniform4f(r->mesh.clip_plane, 0.0f, 0.0f, 0.0f, 1.0f);
+    if (l->cut) gl->Enable(GL_CLIP_DISTANCE0);
+    gl->Uniform4f(r->mesh.clip_plane, clip[0], clip[1], clip[2], clip[3]);
     gl->Uniform4f(r->mesh.color, l->hammer_rgba[0] / 255.0f, l->hammer_rgba[1] / 255.0f,
                   l->hammer_rgba[2] / 255.0f, 1.0f);
-    gl->Uniform1i(r->mesh.lit, 1);
+    gl->Uniform1i(r->mesh.lit, 2);
     gl->DrawArrays(GL_TRIANGLES, r->cylinder_first, r->cylinder_count);
+    gl->Disable(GL_CLIP_DISTANCE0);
   }
   if (l->container_radius > 0.0) {
     gl->Enable(GL_CLIP_DISTANCE0);
