@@ -34,6 +34,7 @@ static void make_snapshot(crater_snapshot *s, int64_t n) {
   s->hammer_quat[0] = cos(0.1), s->hammer_quat[2] = sin(0.1), s->hammer_quat[3] = -0.0;
   s->hammer_diameter = 0.5;
   s->hammer_height = 0.2;
+  s->hammer_rim = 0.0605;
   s->hammer_axis_xy[0] = 0.01, s->hammer_axis_xy[1] = -0.02;
   for (int64_t i = 0; i < n; i++) {
     s->id[i] = 1000 + 7 * i;
@@ -114,6 +115,7 @@ static void write_expected(const char *path, const crater_snapshot *s) {
   print_doubles(fp, "field", "hammer_quat", 4, 1, s->hammer_quat);
   print_doubles(fp, "field", "hammer_diameter", 1, 1, &s->hammer_diameter);
   print_doubles(fp, "field", "hammer_height", 1, 1, &s->hammer_height);
+  print_doubles(fp, "field", "hammer_rim", 1, 1, &s->hammer_rim);
   print_doubles(fp, "field", "hammer_axis_xy", 2, 1, s->hammer_axis_xy);
   print_doubles(fp, "points", "Points", 3, n, s->position);
   print_doubles(fp, "pointdata", "radius", 1, n, s->radius);
@@ -140,11 +142,11 @@ static int same_snapshot(const crater_snapshot *a, const crater_snapshot *b) {
   /* doubles compared as bytes, so -0.0 and the last bit count */
   const double *da[] = {&a->time, &a->drop_height, &a->crater_depth, &a->br,
                         &a->container_diameter, &a->container_height, &a->hammer_diameter,
-                        &a->hammer_height};
+                        &a->hammer_height, &a->hammer_rim};
   const double *db[] = {&b->time, &b->drop_height, &b->crater_depth, &b->br,
                         &b->container_diameter, &b->container_height, &b->hammer_diameter,
-                        &b->hammer_height};
-  for (int i = 0; i < 8; i++) same &= memcmp(da[i], db[i], sizeof(double)) == 0;
+                        &b->hammer_height, &b->hammer_rim};
+  for (int i = 0; i < 9; i++) same &= memcmp(da[i], db[i], sizeof(double)) == 0;
   same &= SAME_ARRAY(a->hammer_center, b->hammer_center, 3);
   same &= SAME_ARRAY(a->hammer_quat, b->hammer_quat, 4);
   same &= SAME_ARRAY(a->hammer_axis_xy, b->hammer_axis_xy, 2);

@@ -25,6 +25,7 @@ typedef struct crater_snapshot {
   double hammer_center[3]; /* centre of mass = centre of the cylinder, m */
   double hammer_quat[4];   /* orientation w, x, y, z (body to world) */
   double hammer_diameter, hammer_height;
+  double hammer_rim;       /* radius of its rounded edge: the pebbles' (0: sharp) */
   double hammer_axis_xy[2];/* where the hammer falls (the cut plane passes through it) */
 
   /* particles (count) */

@@ -230,6 +230,7 @@ int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_v
       {"hammer_quat", "Float64", 4, 1, s->hammer_quat, NULL, 0, 0},
       {"hammer_diameter", "Float64", 1, 1, &s->hammer_diameter, NULL, 0, 0},
       {"hammer_height", "Float64", 1, 1, &s->hammer_height, NULL, 0, 0},
+      {"hammer_rim", "Float64", 1, 1, &s->hammer_rim, NULL, 0, 0},
       {"hammer_axis_xy", "Float64", 2, 1, s->hammer_axis_xy, NULL, 0, 0},
   };
   vtk_array points[] = {
@@ -528,6 +529,9 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
     for (size_t i = 0; i < sizeof fields / sizeof fields[0] && rc == 0; i++)
       rc = read_array(&f, fd, fields[i].name, fields[i].type, fields[i].components, 1,
                       fields[i].out, err);
+    /* the rim came later: snapshots without it have a sharp-edged hammer */
+    if (rc == 0 && find_array(fd, "hammer_rim"))
+      rc = read_array(&f, fd, "hammer_rim", "Float64", 1, 1, &r.hammer_rim, err);
     r.hammer_present = hammer_present;
   }
   if (rc == 0) {

@@ -590,6 +590,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   rotate_body_z(s->hammer_quat, out->hammer_axis);
   out->hammer_radius = 0.5 * s->hammer_diameter;
   out->hammer_height = s->hammer_height;
+  out->hammer_rim = fmax(0.0, fmin(s->hammer_rim, fmin(out->hammer_radius, 0.5 * out->hammer_height)));
   out->hammer_rgba[0] = 96, out->hammer_rgba[1] = 104, out->hammer_rgba[2] = 116, out->hammer_rgba[3] = 255;
 
   out->container_radius = container_r;

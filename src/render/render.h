@@ -96,6 +96,7 @@ typedef struct crater_draw_list {
   int hammer;
   double hammer_center[3], hammer_axis[3]; /* axis: unit, body z in the world */
   double hammer_radius, hammer_height;
+  double hammer_rim; /* radius of the rounded edge, the clump's pebble radius (0: sharp) */
   uint8_t hammer_rgba[4];
 
   /* container: platen disc at z = 0 and a faint outline of the wall */

@@ -47,7 +47,10 @@ struct crater_renderer {
   GLuint sphere_vao, sphere_vbo;
   size_t sphere_vbo_bytes;
   GLuint mesh_vao, mesh_vbo;
-  GLint cylinder_first, cylinder_count, disc_first, disc_count, outline_first, outline_count;
+  GLuint hammer_vao, hammer_vbo; /* the hammer, in metres, made again when its shape changes */
+  GLint hammer_count;
+  double hammer_shape[3];        /* radius, height, rim of the mesh in hammer_vbo */
+  GLint disc_first, disc_count, outline_first, outline_count;
   GLuint empty_vao;
 
   crater_draw_list list;
@@ -213,22 +216,6 @@ static void build_geometry(crater_renderer *r) {
   crater_gl *gl = &r->gl;
   vertex_array v = {0};
   const double two_pi = 2.0 * 3.14159265358979323846;
-  r->cylinder_first = 0;
-  for (int i = 0; i < CYLINDER_SEGMENTS; i++) {
-    double a0 = two_pi * i / CYLINDER_SEGMENTS, a1 = two_pi * (i + 1) / CYLINDER_SEGMENTS;
-    double c0 = cos(a0), s0 = sin(a0), c1 = cos(a1), s1 = sin(a1);
-    /* side */
-    push_vertex(&v, c0, s0, -0.5, c0, s0, 0); push_vertex(&v, c1, s1, -0.5, c1, s1, 0);
-    push_vertex(&v, c1, s1, 0.5, c1, s1, 0);
-    push_vertex(&v, c0, s0, -0.5, c0, s0, 0); push_vertex(&v, c1, s1, 0.5, c1, s1, 0);
-    push_vertex(&v, c0, s0, 0.5, c0, s0, 0);
-    /* caps */
-    push_vertex(&v, 0, 0, 0.5, 0, 0, 1); push_vertex(&v, c0, s0, 0.5, 0, 0, 1);
-    push_vertex(&v, c1, s1, 0.5, 0, 0, 1);
-    push_vertex(&v, 0, 0, -0.5, 0, 0, -1); push_vertex(&v, c1, s1, -0.5, 0, 0, -1);
-    push_vertex(&v, c0, s0, -0.5, 0, 0, -1);
-  }
-  r->cylinder_count = (GLint)v.count;
   r->disc_first = (GLint)v.count;
   for (int i = 0; i < CYLINDER_SEGMENTS; i++) {
     double a0 = two_pi * i / CYLINDER_SEGMENTS, a1 = two_pi * (i + 1) / CYLINDER_SEGMENTS;
@@ -411,10 +398,10 @@ void crater_renderer_destroy(crater_renderer *r) {
     gl->DeleteFramebuffers(2, fbos);
     GLuint tex[3] = {r->scene_color, r->scene_depth, r->frame_color};
     gl->DeleteTextures(3, tex);
-    GLuint buffers[2] = {r->sphere_vbo, r->mesh_vbo};
-    gl->DeleteBuffers(2, buffers);
-    GLuint vaos[3] = {r->sphere_vao, r->mesh_vao, r->empty_vao};
-    gl->DeleteVertexArrays(3, vaos);
+    GLuint buffers[3] = {r->sphere_vbo, r->mesh_vbo, r->hammer_vbo};
+    gl->DeleteBuffers(3, buffers);
+    GLuint vaos[4] = {r->sphere_vao, r->mesh_vao, r->empty_vao, r->hammer_vao};
+    gl->DeleteVertexArrays(4, vaos);
     if (r->statistics_query) gl->DeleteQueries(1, &r->statistics_query);
   }
   if (r->ctx.destroy) r->ctx.destroy(r->ctx.impl);
@@ -427,7 +414,61 @@ const char *crater_renderer_gl_version(const crater_renderer *r) { return r->ver
 const char *crater_renderer_gl_renderer(const crater_renderer *r) { return r->renderer_name; }
 crater_render_profile crater_renderer_profile(const crater_renderer *r) { return r->profile; }
 
-/* model matrix of the hammer: centre, axis, radius, height */
+/* The hammer as the pebble clump's envelope: a cylinder of radius R and height h whose edges
+ * are rounded with the pebble radius (the clump's pebbles cannot fill a sharp edge, and a
+ * fragment resting there is outside the hammer), revolved from its profile, in metres about
+ * its centre. */
+static void build_hammer(crater_renderer *r, double R, double h, double rim) {
+  crater_gl *gl = &r->gl;
+  enum { ARC = 8, PROFILE = 2 * ARC + 4 };
+  double pr[PROFILE], pz[PROFILE], nr[PROFILE], nz[PROFILE];
+  int n = 0;
+  pr[n] = 0.0, pz[n] = -0.5 * h, nr[n] = 0.0, nz[n] = -1.0, n++;
+  for (int k = 0; k <= ARC; k++) { /* bottom rim: from the base to the side */
+    double t = -0.5 * 3.14159265358979323846 + 0.5 * 3.14159265358979323846 * k / ARC;
+    pr[n] = R - rim + rim * cos(t), pz[n] = -0.5 * h + rim + rim * sin(t), nr[n] = cos(t), nz[n] = sin(t), n++;
+  }
+  for (int k = 0; k <= ARC; k++) { /* top rim: from the side to the top */
+    double t = 0.5 * 3.14159265358979323846 * k / ARC;
+    pr[n] = R - rim + rim * cos(t), pz[n] = 0.5 * h - rim + rim * sin(t), nr[n] = cos(t), nz[n] = sin(t), n++;
+  }
+  pr[n] = 0.0, pz[n] = 0.5 * h, nr[n] = 0.0, nz[n] = 1.0, n++;
+  vertex_array v = {0};
+  const double two_pi = 2.0 * 3.14159265358979323846;
+  for (int i = 0; i < CYLINDER_SEGMENTS; i++) {
+    double a0 = two_pi * i / CYLINDER_SEGMENTS, a1 = two_pi * (i + 1) / CYLINDER_SEGMENTS;
+    double c0 = cos(a0), s0 = sin(a0), c1 = cos(a1), s1 = sin(a1);
+    for (int k = 0; k + 1 < n; k++) {
+      /* the faces are flat: their normal is the profile's, not the rim's end */
+      double n0r = nr[k], n0z = nz[k], n1r = nr[k + 1], n1z = nz[k + 1];
+      if (k == 0) n1r = 0.0, n1z = -1.0;
+      if (k + 2 == n) n0r = 0.0, n0z = 1.0;
+      push_vertex(&v, pr[k] * c0, pr[k] * s0, pz[k], n0r * c0, n0r * s0, n0z);
+      push_vertex(&v, pr[k] * c1, pr[k] * s1, pz[k], n0r * c1, n0r * s1, n0z);
+      push_vertex(&v, pr[k + 1] * c1, pr[k + 1] * s1, pz[k + 1], n1r * c1, n1r * s1, n1z);
+      push_vertex(&v, pr[k] * c0, pr[k] * s0, pz[k], n0r * c0, n0r * s0, n0z);
+      push_vertex(&v, pr[k + 1] * c1, pr[k + 1] * s1, pz[k + 1], n1r * c1, n1r * s1, n1z);
+      push_vertex(&v, pr[k + 1] * c0, pr[k + 1] * s0, pz[k + 1], n1r * c0, n1r * s0, n1z);
+    }
+  }
+  if (!r->hammer_vao) {
+    gl->GenVertexArrays(1, &r->hammer_vao);
+    gl->BindVertexArray(r->hammer_vao);
+    gl->GenBuffers(1, &r->hammer_vbo);
+    gl->BindBuffer(GL_ARRAY_BUFFER, r->hammer_vbo);
+    gl->EnableVertexAttribArray(0);
+    gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)0);
+    gl->EnableVertexAttribArray(1);
+    gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)(3 * sizeof(float)));
+  }
+  gl->BindBuffer(GL_ARRAY_BUFFER, r->hammer_vbo);
+  gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(v.count * sizeof(vertex)), v.data, GL_STATIC_DRAW);
+  r->hammer_count = (GLint)v.count;
+  r->hammer_shape[0] = R, r->hammer_shape[1] = h, r->hammer_shape[2] = rim;
+  crater_array_free(v);
+}
+
+/* model matrix of the hammer: centre and axis (the mesh is in metres) */
 static void cylinder_model(const crater_draw_list *l, float m[16]) {
   double z[3] = {l->hammer_axis[0], l->hammer_axis[1], l->hammer_axis[2]};
   double len = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
@@ -441,9 +482,9 @@ static void cylinder_model(const crater_draw_list *l, float m[16]) {
   double y[3] = {z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]};
   mat_identity(m);
   for (int k = 0; k < 3; k++) {
-    m[0 + k] = (float)(x[k] * l->hammer_radius);
-    m[4 + k] = (float)(y[k] * l->hammer_radius);
-    m[8 + k] = (float)(z[k] * l->hammer_height);
+    m[0 + k] = (float)x[k];
+    m[4 + k] = (float)y[k];
+    m[8 + k] = (float)z[k];
     m[12 + k] = (float)l->hammer_center[k];
   }
 }
@@ -531,6 +572,10 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
                       l->cut_normal[2] * l->cut_point[2]);
   }
   if (l->hammer) {
+    if (r->hammer_shape[0] != l->hammer_radius || r->hammer_shape[1] != l->hammer_height ||
+        r->hammer_shape[2] != l->hammer_rim || !r->hammer_vao)
+      build_hammer(r, l->hammer_radius, l->hammer_height, l->hammer_rim);
+    gl->BindVertexArray(r->hammer_vao);
     cylinder_model(l, model);
     gl->UniformMatrix4fv(r->mesh.model, 1, GL_FALSE, model);
     if (l->cut) gl->Enable(GL_CLIP_DISTANCE0);
@@ -538,8 +583,9 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
     gl->Uniform4f(r->mesh.color, l->hammer_rgba[0] / 255.0f, l->hammer_rgba[1] / 255.0f,
                   l->hammer_rgba[2] / 255.0f, 1.0f);
     gl->Uniform1i(r->mesh.lit, 2);
-    gl->DrawArrays(GL_TRIANGLES, r->cylinder_first, r->cylinder_count);
+    gl->DrawArrays(GL_TRIANGLES, 0, r->hammer_count);
     gl->Disable(GL_CLIP_DISTANCE0);
+    gl->BindVertexArray(r->mesh_vao);
   }
   if (l->container_radius > 0.0) {
     gl->Enable(GL_CLIP_DISTANCE0);

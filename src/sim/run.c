@@ -233,6 +233,7 @@ static void fill_snapshot(run *r) {
   memcpy(snap->hammer_quat, s->hammer.active ? s->hammer.q : (const double[4]){1, 0, 0, 0}, sizeof snap->hammer_quat);
   snap->hammer_diameter = r->scene->hammer_diameter;
   snap->hammer_height = r->scene->hammer_height;
+  snap->hammer_rim = r->model.hammer.pebble_radius;
   snap->hammer_axis_xy[0] = snap->hammer_axis_xy[1] = 0.0;
   for (int64_t i = 0; i < p->count; i++) {
     snap->id[i] = p->id[i];
