@@ -27,7 +27,7 @@
 
 typedef struct program {
   GLuint id;
-  GLint view, proj, model, light, ghost, color, lit, clip_plane;
+  GLint view, proj, model, light, ghost, color, lit, clip_plane, inside_push;
   GLint color_tex, depth_tex, texel, near_plane, far_plane, proj_scale, ao_radius, ao_strength,
       sky_top, sky_bottom, flip;
 } program;
@@ -194,7 +194,7 @@ static int build_program(crater_renderer *r, program *p, const char *vert, const
   }
 #define U(field, name) p->field = gl->GetUniformLocation(p->id, name)
   U(view, "u_view"); U(proj, "u_proj"); U(model, "u_model"); U(light, "u_light");
-  U(ghost, "u_ghost"); U(color, "u_color"); U(lit, "u_lit"); U(clip_plane, "u_clip_plane");
+  U(ghost, "u_ghost"); U(color, "u_color"); U(lit, "u_lit"); U(clip_plane, "u_clip_plane"); U(inside_push, "u_inside_push");
   U(color_tex, "u_color"); U(depth_tex, "u_depth"); U(texel, "u_texel"); U(near_plane, "u_near");
   U(far_plane, "u_far"); U(proj_scale, "u_proj_scale"); U(ao_radius, "u_ao_radius");
   U(ao_strength, "u_ao_strength"); U(sky_top, "u_sky_top"); U(sky_bottom, "u_sky_bottom");
@@ -583,6 +583,9 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
     gl->Uniform4f(r->mesh.color, l->hammer_rgba[0] / 255.0f, l->hammer_rgba[1] / 255.0f,
                   l->hammer_rgba[2] / 255.0f, 1.0f);
     gl->Uniform1i(r->mesh.lit, 2);
+    /* the clump's surface has dips between its pebbles, up to about a third of their radius
+     * deep, and contacts overlap: grains resting there would show through the cut's inside */
+    gl->Uniform1f(r->mesh.inside_push, (float)(0.5 * l->hammer_rim));
     gl->DrawArrays(GL_TRIANGLES, 0, r->hammer_count);
     gl->Disable(GL_CLIP_DISTANCE0);
     gl->BindVertexArray(r->mesh_vao);
