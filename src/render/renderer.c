@@ -212,6 +212,18 @@ static void push_vertex(vertex_array *a, double x, double y, double z, double nx
   crater_array_push(*a, v);
 }
 
+/* A vertex array and buffer for meshes of `vertex` (position, normal), both left bound. */
+static void mesh_buffers(crater_gl *gl, GLuint *vao, GLuint *vbo) {
+  gl->GenVertexArrays(1, vao);
+  gl->BindVertexArray(*vao);
+  gl->GenBuffers(1, vbo);
+  gl->BindBuffer(GL_ARRAY_BUFFER, *vbo);
+  gl->EnableVertexAttribArray(0);
+  gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)0);
+  gl->EnableVertexAttribArray(1);
+  gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)(3 * sizeof(float)));
+}
+
 static void build_geometry(crater_renderer *r) {
   crater_gl *gl = &r->gl;
   vertex_array v = {0};
@@ -239,15 +251,8 @@ static void build_geometry(crater_renderer *r) {
   }
   r->outline_count = (GLint)v.count - r->outline_first;
 
-  gl->GenVertexArrays(1, &r->mesh_vao);
-  gl->BindVertexArray(r->mesh_vao);
-  gl->GenBuffers(1, &r->mesh_vbo);
-  gl->BindBuffer(GL_ARRAY_BUFFER, r->mesh_vbo);
+  mesh_buffers(gl, &r->mesh_vao, &r->mesh_vbo);
   gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(v.count * sizeof(vertex)), v.data, GL_STATIC_DRAW);
-  gl->EnableVertexAttribArray(0);
-  gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)0);
-  gl->EnableVertexAttribArray(1);
-  gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)(3 * sizeof(float)));
   crater_array_free(v);
 
   gl->GenVertexArrays(1, &r->sphere_vao);
@@ -451,16 +456,8 @@ static void build_hammer(crater_renderer *r, double R, double h, double rim) {
       push_vertex(&v, pr[k + 1] * c0, pr[k + 1] * s0, pz[k + 1], n1r * c0, n1r * s0, n1z);
     }
   }
-  if (!r->hammer_vao) {
-    gl->GenVertexArrays(1, &r->hammer_vao);
-    gl->BindVertexArray(r->hammer_vao);
-    gl->GenBuffers(1, &r->hammer_vbo);
-    gl->BindBuffer(GL_ARRAY_BUFFER, r->hammer_vbo);
-    gl->EnableVertexAttribArray(0);
-    gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)0);
-    gl->EnableVertexAttribArray(1);
-    gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vertex), (void *)(3 * sizeof(float)));
-  }
+  if (!r->hammer_vao) mesh_buffers(gl, &r->hammer_vao, &r->hammer_vbo);
+  gl->BindVertexArray(r->hammer_vao);
   gl->BindBuffer(GL_ARRAY_BUFFER, r->hammer_vbo);
   gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(v.count * sizeof(vertex)), v.data, GL_STATIC_DRAW);
   r->hammer_count = (GLint)v.count;
