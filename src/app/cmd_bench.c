@@ -82,7 +82,10 @@ int cmd_bench(int argc, char **argv) {
   scene.particles_rh = 1.0;
   scene.container_diameter = 2.0 * 0.875 * sqrt((double)particles / 20000.0);
   scene.container_height = 8.0;
-  scene.settle_max_time = 2.1; /* the deck's 42,000 steps of 5e-5 s */
+  /* grains start spread over the 8 m column and need about 4 s to land and come to rest:
+   * settle to the ratio (the deck's 42,000 steps of 5e-5 s left a falling cloud here, 0.77
+   * contacts per grain), at most 10 s */
+  scene.settle_max_time = 10.0;
   scene.settle_ratio = 1e-3;
   for (int k = 0; k < nsets; k++)
     if (crater_scene_set(&scene, sets[k], &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
