@@ -54,9 +54,9 @@ typedef struct crater_hammer_model {
   int layers;                  /* pebble layers along the axis */
 } crater_hammer_model;
 
-/* Lays out the pebbles: `layers` equal layers (the count whose in-layer spacing is closest to
- * the layer spacing), each a sunflower (Vogel) spiral filling the disc so that the pebbles
- * touch the side and both faces of the cylinder. */
+/* Mass and inertia of the solid cylinder, and the pebbles: layers of rings that touch the
+ * side and both faces, with the smallest pebble radius (over layer counts) whose pebbles
+ * cover the whole cylinder but its rounded rim, so that no fragment fits inside (hammer.c). */
 void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diameter, double height,
                               double density, double damping);
 void crater_hammer_model_free(crater_hammer_model *h);
