@@ -7,8 +7,8 @@
  *   - when the run wrote a snapshot at every output step (output.snapshot_every equal to
  *     output.every) the snapshots are the frames: each one taken at an output step is drawn
  *     to frames/frame_N.png, N counting the output steps as the run numbered its frames; the
- *     extra snapshots taken at the end of a blow and of the run (which have no frame) are skipped, and movie.mp4 gets the run's own frame count and
- *     frame rate;
+ *     extra snapshots taken at the end of a blow and of the run (which have no frame) are
+ *     skipped, and movie.mp4 gets the run's own frame count and frame rate;
  *   - otherwise every snapshot is drawn, in order, to snapshot_frames/frame_K.png (the run's
  *     frames/ stay as they are) and movie.mp4 has one frame per snapshot, at a frame rate
  *     that keeps the run's playback speed (render.fps x every / snapshot_every, at least 1).
@@ -45,7 +45,7 @@ static void usage(FILE *out) {
           "  --all           draw every snapshot and rebuild DIR/movie.mp4 from them. This works\n"
           "                  from the snapshots, not from the simulation: when the run saved a\n"
           "                  snapshot at every output step (output.snapshot_every = output.every),\n"
-          "                  each is drawn to DIR/frames/frame_N.png (replacing the run's frame N)  \n"
+          "                  each is drawn to DIR/frames/frame_N.png (replacing the run's frame N)\n"
           "                  and the movie has the run's frames and frame rate; otherwise every\n"
           "                  snapshot is drawn to DIR/snapshot_frames/frame_K.png and the movie has\n"
           "                  one frame per snapshot, at a frame rate that keeps the run's playback\n"

@@ -73,7 +73,7 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
 static inline int32_t pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
 static inline int32_t pair_hi(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k]; }
 
-void crater_pair_plan(crater_state *state) {
+void crater_pair_plan_reset(crater_state *state) {
   state->pairs.plan_threads = 0; /* made again before the next force stage */
 }
 
@@ -95,11 +95,12 @@ static void make_plan(crater_state *state, int threads) {
   }
   /* the first pair of each range, and the pairs whose upper particle is in a later range */
   int64_t crossing = 0;
-  for (int t = 0, k = 0; t <= threads; t++) {
+  pr->cut_pair[0] = 0, pr->cut_pair[threads] = np;
+  for (int t = 1, k = 0; t < threads; t++) {
     while (k < np && pair_lo(pr, k) < pr->cut[t]) k++;
-    pr->cut_pair[t] = t == threads ? np : k;
+    pr->cut_pair[t] = k;
   }
-  for (int t = 0; t < threads; t++)
+  for (int t = 0; t + 1 < threads; t++) /* the last range has nothing after it */
     for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++) crossing += pair_hi(pr, k) >= pr->cut[t + 1];
   pr->crossing = crossing;
   size_t cap = (size_t)(crossing > 0 ? crossing : 1);
@@ -108,7 +109,7 @@ static void make_plan(crater_state *state, int threads) {
   pr->cross_e = crater_realloc(pr->cross_e, cap * 4 * sizeof(double));
   pr->cross_on = crater_realloc(pr->cross_on, cap);
   int64_t q = 0;
-  for (int t = 0; t < threads; t++)
+  for (int t = 0; t + 1 < threads; t++)
     for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++)
       if (pair_hi(pr, k) >= pr->cut[t + 1]) pr->cross[q++] = k;
   pr->plan_threads = threads;

@@ -18,29 +18,34 @@
 #include "engine/engine.h"
 #include "engine/internal.h"
 
-/* Ring radii and counts for n pebbles on a disc of centre radius disc: rings from the rim
- * inwards, a spacing s apart, each with about 2 pi rho / s pebbles, s chosen (by bisection)
- * so that the count is n; the outer ring takes what the rounding leaves. Returns the rings. */
+/* Rings of pebble centres on a disc of radius disc, from the rim inwards a spacing s apart,
+ * each with about 2 pi rho / s of them, and one at the centre. Returns the ring count and
+ * the pebble count. */
+static int rings_at(double s, double disc, double *rho, int *count, int max_rings, int *total) {
+  int rings = 0;
+  *total = 0;
+  for (double r = disc; r > 0.5 * s && rings < max_rings - 1; r -= s, rings++) {
+    rho[rings] = r;
+    count[rings] = (int)fmax(1.0, floor(2.0 * CRATER_PI * r / s + 0.5));
+    *total += count[rings];
+  }
+  rho[rings] = 0.0, count[rings] = 1, *total += 1;
+  return rings + 1;
+}
+
+/* Rings for n pebbles: the spacing found by bisection (the count falls as it grows), the
+ * outer ring taking what the rounding leaves. */
 static int disc_rings(int n, double disc, double *rho, int *count, int max_rings) {
   double lo = 1e-6 * (disc + 1.0), hi = 4.0 * disc + 1e-3;
-  int rings = 0;
+  int total;
   for (int pass = 0; pass < 80; pass++) {
-    double s = pass < 79 ? 0.5 * (lo + hi) : hi;
-    int total = 0;
-    rings = 0;
-    for (double r = disc; r > 0.5 * s && rings < max_rings - 1; r -= s, rings++) {
-      rho[rings] = r;
-      count[rings] = (int)fmax(1.0, floor(2.0 * CRATER_PI * r / s + 0.5));
-      total += count[rings];
-    }
-    rho[rings] = 0.0, count[rings] = 1, total += 1, rings++;
-    if (pass < 79) {
-      if (total > n) lo = s;
-      else hi = s;
-    } else {
-      count[0] += n - total;
-    }
+    double s = 0.5 * (lo + hi);
+    rings_at(s, disc, rho, count, max_rings, &total);
+    if (total > n) lo = s;
+    else hi = s;
   }
+  int rings = rings_at(hi, disc, rho, count, max_rings, &total);
+  count[0] += n - total;
   return rings;
 }
 
@@ -119,14 +124,16 @@ void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diamet
    * sharpest rim that still leave no hole. */
   int best = 1;
   double best_rp = INFINITY;
-  for (int layers = 1; layers <= pebbles && layers <= 16; layers++) {
-    double rp = 0.5 * height / layers;
-    for (; rp <= fmin(0.5 * height, R) + 1e-12; rp += 0.0025 * height) {
+  const double rp_max = fmin(0.5 * height, R) + 1e-12;
+  for (int layers = 1; layers <= pebbles && layers <= 16; layers++)
+    /* radii up from the layer's own (layers touching), only while they could beat the best */
+    for (double rp = 0.5 * height / layers; rp <= rp_max && rp < best_rp; rp += 0.0025 * height) {
       hammer_layout(h, pebbles, R, height, layers, rp);
-      if (hammer_covers(h, R, height)) break;
+      if (hammer_covers(h, R, height)) {
+        best_rp = rp, best = layers;
+        break;
+      }
     }
-    if (rp <= fmin(0.5 * height, R) + 1e-12 && rp < best_rp) best_rp = rp, best = layers;
-  }
   if (!isfinite(best_rp)) best_rp = fmin(0.5 * height, R); /* too few pebbles to cover: the biggest */
   hammer_layout(h, pebbles, R, height, best, best_rp);
 }

@@ -29,9 +29,9 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 #define CRATER_MIN_PARTICLES_PER_THREAD 4096
 int crater_threads_for(int64_t particles);
 /* Marks the force stage's plan out of date (forces.c): after every build of the pair list. */
-void crater_pair_plan(crater_state *state);
+void crater_pair_plan_reset(crater_state *state);
 
-/* Rebuilds the cell grid and the force plan of a loaded state (neighbor.c). */
+/* Rebuilds the cell grid of a loaded state and marks the force plan out of date (neighbor.c). */
 void crater_neighbor_restore(crater_state *state, const crater_model *model);
 
 /* Energy terms summed over blocks. */

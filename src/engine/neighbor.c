@@ -276,7 +276,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   }
   free(table.slots);
 
-  crater_pair_plan(state);
+  crater_pair_plan_reset(state);
   crater_siblings_scan(state, model);
   memcpy(p->x_build, p->x, (size_t)n * 3 * sizeof(double));
   if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
@@ -285,13 +285,13 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
 }
 
 /* After loading a state file: the cell grid as the last build binned it (from the positions
- * of that build), which the hammer's contact search reads, and the force plan made from it.
- * Both are functions of saved data, so a loaded state steps on exactly as the saved one
- * would have. */
+ * of that build), which the hammer's contact search reads; the force stage makes its plan
+ * from the saved pair list. Both are functions of saved data, so a loaded state steps on
+ * exactly as the saved one would have. */
 void crater_neighbor_restore(crater_state *state, const crater_model *model) {
   crater_siblings_scan(state, model);
   if (state->particles.count > 0) grid_bin(state, state->particles.x_build, 2.0 * state->max_radius + model->skin);
-  crater_pair_plan(state);
+  crater_pair_plan_reset(state);
 }
 
 void crater_neighbor_update(crater_state *state, const crater_model *model) {

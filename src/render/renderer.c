@@ -425,29 +425,25 @@ crater_render_profile crater_renderer_profile(const crater_renderer *r) { return
  * its centre. */
 static void build_hammer(crater_renderer *r, double R, double h, double rim) {
   crater_gl *gl = &r->gl;
+  /* the profile, from the bottom centre round the rim arcs (each a quarter circle of radius
+   * rim, ARC segments) to the top centre; the arcs' ends carry the faces' normals */
   enum { ARC = 8, PROFILE = 2 * ARC + 4 };
   double pr[PROFILE], pz[PROFILE], nr[PROFILE], nz[PROFILE];
   int n = 0;
   pr[n] = 0.0, pz[n] = -0.5 * h, nr[n] = 0.0, nz[n] = -1.0, n++;
-  for (int k = 0; k <= ARC; k++) { /* bottom rim: from the base to the side */
-    double t = -0.5 * 3.14159265358979323846 + 0.5 * 3.14159265358979323846 * k / ARC;
-    pr[n] = R - rim + rim * cos(t), pz[n] = -0.5 * h + rim + rim * sin(t), nr[n] = cos(t), nz[n] = sin(t), n++;
-  }
-  for (int k = 0; k <= ARC; k++) { /* top rim: from the side to the top */
-    double t = 0.5 * 3.14159265358979323846 * k / ARC;
-    pr[n] = R - rim + rim * cos(t), pz[n] = 0.5 * h - rim + rim * sin(t), nr[n] = cos(t), nz[n] = sin(t), n++;
+  for (int k = 0; k <= 2 * ARC + 1; k++) {
+    int top = k > ARC;
+    double t = 0.5 * CRATER_PI * ((double)(k - (top ? 1 : 0)) / ARC - 1.0);
+    double zc = top ? 0.5 * h - rim : -0.5 * h + rim;
+    pr[n] = R - rim + rim * cos(t), pz[n] = zc + rim * sin(t), nr[n] = cos(t), nz[n] = sin(t), n++;
   }
   pr[n] = 0.0, pz[n] = 0.5 * h, nr[n] = 0.0, nz[n] = 1.0, n++;
   vertex_array v = {0};
-  const double two_pi = 2.0 * 3.14159265358979323846;
   for (int i = 0; i < CYLINDER_SEGMENTS; i++) {
-    double a0 = two_pi * i / CYLINDER_SEGMENTS, a1 = two_pi * (i + 1) / CYLINDER_SEGMENTS;
+    double a0 = 2.0 * CRATER_PI * i / CYLINDER_SEGMENTS, a1 = 2.0 * CRATER_PI * (i + 1) / CYLINDER_SEGMENTS;
     double c0 = cos(a0), s0 = sin(a0), c1 = cos(a1), s1 = sin(a1);
     for (int k = 0; k + 1 < n; k++) {
-      /* the faces are flat: their normal is the profile's, not the rim's end */
       double n0r = nr[k], n0z = nz[k], n1r = nr[k + 1], n1z = nz[k + 1];
-      if (k == 0) n1r = 0.0, n1z = -1.0;
-      if (k + 2 == n) n0r = 0.0, n0z = 1.0;
       push_vertex(&v, pr[k] * c0, pr[k] * s0, pz[k], n0r * c0, n0r * s0, n0z);
       push_vertex(&v, pr[k] * c1, pr[k] * s1, pz[k], n0r * c1, n0r * s1, n0z);
       push_vertex(&v, pr[k + 1] * c1, pr[k + 1] * s1, pz[k + 1], n1r * c1, n1r * s1, n1z);
