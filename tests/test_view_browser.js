@@ -94,6 +94,22 @@ async function main() {
     check((await page.locator('#plot-depth circle').count()) === 1, 'crater depth plot has one blow');
     check((await page.locator('#plot-stress polyline').count()) === 1, 'stress plot drawn');
 
+    // steps changed faster than frames arrive: answers overlap (cached ones come back at
+    // once), and the page must still settle on the step asked for. An image's onload handler
+    // once lost this way left a request in flight for ever (a CI failure).
+    for (let round = 0; round < 20; round++) {
+      await page.evaluate(async (round) => {
+        const keys = ['ArrowLeft', 'ArrowLeft', 'ArrowRight', 'ArrowRight'];
+        for (let k = 0; k < 8; k++) {
+          document.dispatchEvent(new KeyboardEvent('keydown', { key: keys[k % 4] }));
+          await new Promise((r) => setTimeout(r, (round * 7 + k * 3) % 25));
+        }
+      }, round);
+      await frameReady(page);
+    }
+    check((await page.inputValue('#timeline')) === '2', 'back on the newest step after quick stepping');
+    check(await page.evaluate(() => window.craterView.debug().inFlight) === 0, 'no frame request left in flight');
+
     // drag to orbit
     const vp = await page.locator('#viewport').boundingBox();
     const az0 = await page.evaluate(() => window.craterView.state.az);

@@ -117,13 +117,21 @@ async function requestFrame() {
         seqShown = seq;
         const url = URL.createObjectURL(blob);
         const img = $('frame');
-        await new Promise((resolve) => { img.onload = resolve; img.onerror = resolve; img.src = url; });
-        if (shownUrl) URL.revokeObjectURL(shownUrl);
-        shownUrl = url;
-        shownKey = key;
-        setMessage('');
-        const info = r.headers.get('X-Crater-Step');
-        if (info) showInfo(JSON.parse(info));
+        img.src = url;
+        // decode() settles even when a newer frame replaces this one meanwhile (it then
+        // rejects); an onload handler would be overwritten by the newer frame's and never
+        // fire, leaving this request in flight for ever
+        try { await img.decode(); } catch (e) { /* replaced, or not a picture */ }
+        if (seqShown === seq) {
+          if (shownUrl) URL.revokeObjectURL(shownUrl);
+          shownUrl = url;
+          shownKey = key;
+          setMessage('');
+          const info = r.headers.get('X-Crater-Step');
+          if (info) showInfo(JSON.parse(info));
+        } else {
+          URL.revokeObjectURL(url);
+        }
       }
     } else if (r.status !== 204) {
       setMessage(`frame: ${r.status} ${(await r.text()).trim()}`);
