@@ -2,11 +2,12 @@
  * (a Verlet list), rebuilt only when some particle has moved more than half the skin.
  *
  * Contact history (tangential force, maximum overlap, a sibling pair's reference overlap)
- * lives beside the pair list. At a rebuild the pairs that have history are put in a hash
- * table keyed by their particle ids, and every new pair looks its history up there: history
- * follows the pair of particles, whatever their dense indices have become. Pairs keep the
- * lower id first, so a history's orientation never flips. Breakage captures the table before
- * it replaces grains, while the pair list's dense indices still name the right particles.
+ * lives beside the pair list. At a rebuild the pairs that have history are kept, grouped by
+ * their lower dense index, with the map from ids to those indices; every new pair maps its
+ * ids to the old indices and finds its history there: history follows the pair of particles,
+ * whatever their dense indices have become. Pairs keep the lower id first, so a history's
+ * orientation never flips. Breakage captures the history before it replaces grains, while
+ * the pair list's dense indices still name the right particles.
  *
  * Every so often the particles themselves are reordered by cell, so that neighbours sit
  * near each other in memory. The order of the pair list depends only on the dense order
@@ -23,47 +24,39 @@
 /* reorder the particles by cell at the first build and then every this many rebuilds */
 #define REORDER_EVERY 16
 
-/* ---- history table: open addressing on (id_a, id_b) ---- */
+/* ---- contact history of the last build, by the dense indices it had ----
+ * The pairs that have a history, grouped by their lower index then (a CSR over the old
+ * indices, in pair order within a group), and the id -> old index map of that moment. A pair
+ * of the new list finds its history by mapping its two ids to old indices and scanning the
+ * few old pairs of the lower one: no hashing, and the scans walk memory in about the order
+ * of the new list, which is the old one's unless particles were reordered. */
 typedef struct history_entry {
-  int64_t a, b; /* ids; a == -1 marks an empty slot */
+  int64_t other; /* the old index of the upper particle */
   double shear[3], dmax, offset;
 } history_entry;
 
 struct crater_history {
-  history_entry *slots;
-  uint64_t mask;
-  int64_t entries;
+  int64_t particles;    /* old particle count */
+  int64_t *start;       /* (particles + 1) */
+  history_entry *entry; /* (start[particles]) */
+  int64_t ids;          /* next_id then */
+  int64_t *old_index;   /* (ids): old index of each id, or -1 */
 };
 typedef struct crater_history history_table;
 
-static uint64_t hash_pair(int64_t a, int64_t b) {
-  uint64_t h = (uint64_t)a * 0x9e3779b97f4a7c15ull ^ ((uint64_t)b + 0x632be59bd9b4e019ull) * 0xbf58476d1ce4e5b9ull;
-  return h ^ (h >> 29);
+static void history_free(history_table *t) {
+  free(t->start), free(t->entry), free(t->old_index);
+  free(t);
 }
 
-static void history_init(history_table *t, int64_t entries) {
-  uint64_t size = 64;
-  while (size < (uint64_t)(2 * entries + 1)) size *= 2;
-  t->slots = crater_alloc(size * sizeof *t->slots);
-  for (uint64_t k = 0; k < size; k++) t->slots[k].a = -1;
-  t->mask = size - 1;
-}
-
-static void history_put(history_table *t, int64_t a, int64_t b, const double shear[3], double dmax,
-                        double offset) {
-  uint64_t k = hash_pair(a, b) & t->mask;
-  while (t->slots[k].a != -1) k = (k + 1) & t->mask;
-  history_entry *e = &t->slots[k];
-  e->a = a, e->b = b, e->dmax = dmax, e->offset = offset;
-  memcpy(e->shear, shear, sizeof e->shear);
-}
-
+/* the history of the pair of particles with ids a and b, or NULL */
 static const history_entry *history_get(const history_table *t, int64_t a, int64_t b) {
-  uint64_t k = hash_pair(a, b) & t->mask;
-  while (t->slots[k].a != -1) {
-    if (t->slots[k].a == a && t->slots[k].b == b) return &t->slots[k];
-    k = (k + 1) & t->mask;
-  }
+  if (a >= t->ids || b >= t->ids) return NULL;
+  int64_t oa = t->old_index[a], ob = t->old_index[b];
+  if (oa < 0 || ob < 0) return NULL;
+  int64_t lo = oa < ob ? oa : ob, hi = oa < ob ? ob : oa;
+  for (int64_t k = t->start[lo]; k < t->start[lo + 1]; k++)
+    if (t->entry[k].other == hi) return &t->entry[k];
   return NULL;
 }
 
@@ -158,14 +151,28 @@ static int has_history(const crater_pairs *pr, int64_t k) { return pr->dmax[k] >
 crater_history *crater_history_capture(const crater_state *state) {
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
+  const int64_t n = p->count;
   history_table *t = crater_alloc(sizeof *t);
-  int64_t active = 0;
-  for (int64_t k = 0; k < pr->count; k++) active += has_history(pr, k);
-  history_init(t, active);
-  t->entries = active;
+  t->particles = n;
+  t->start = crater_calloc((size_t)n + 2, sizeof(int64_t));
+  /* a counting sort by lower index (stable: pair order within a group) */
   for (int64_t k = 0; k < pr->count; k++)
-    if (has_history(pr, k))
-      history_put(t, p->id[pr->a[k]], p->id[pr->b[k]], &pr->shear[3 * k], pr->dmax[k], pr->offset[k]);
+    if (has_history(pr, k)) t->start[(pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]) + 2]++;
+  for (int64_t i = 0; i < n; i++) t->start[i + 2] += t->start[i + 1];
+  t->entry = crater_alloc(((size_t)t->start[n + 1] + 1) * sizeof *t->entry);
+  int64_t *fill = t->start + 1; /* fill[lo] runs from start[lo] to start[lo + 1] */
+  for (int64_t k = 0; k < pr->count; k++) {
+    if (!has_history(pr, k)) continue;
+    int64_t lo = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+    history_entry *e = &t->entry[fill[lo]++];
+    e->other = pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k];
+    memcpy(e->shear, &pr->shear[3 * k], sizeof e->shear);
+    e->dmax = pr->dmax[k];
+    e->offset = pr->offset[k];
+  }
+  t->ids = p->next_id;
+  t->old_index = crater_alloc(((size_t)p->next_id + 1) * sizeof(int64_t));
+  memcpy(t->old_index, p->index_of_id, (size_t)p->next_id * sizeof(int64_t));
   return t;
 }
 
@@ -181,9 +188,8 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   double skin = model->skin;
 
   /* 1. the history of the pairs that have one, by id (captured by the caller) */
-  history_table table = *history;
-  free(history);
-  int64_t active = table.entries;
+  const history_table *table = history;
+  int64_t active = history->start[history->particles];
 
   /* 2. bin, and now and then reorder the particles by cell for locality */
   double rmax = 0.0;
@@ -247,7 +253,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   /* 4. history back by id */
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int64_t k = 0; k < pr->count; k++) {
-    const history_entry *e = active ? history_get(&table, p->id[pr->a[k]], p->id[pr->b[k]]) : NULL;
+    const history_entry *e = active ? history_get(table, p->id[pr->a[k]], p->id[pr->b[k]]) : NULL;
     if (e) {
       memcpy(&pr->shear[3 * k], e->shear, 3 * sizeof(double));
       pr->dmax[k] = e->dmax;
@@ -263,7 +269,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
       int born_a = crater_born_at(p, a, state->time), born_b = crater_born_at(p, b, state->time);
       if (active && (born_a || born_b)) {
         int64_t ia = born_a ? p->parent[a] : p->id[a], ib = born_b ? p->parent[b] : p->id[b];
-        const history_entry *pe = ia != ib ? history_get(&table, ia < ib ? ia : ib, ia < ib ? ib : ia) : NULL;
+        const history_entry *pe = ia != ib ? history_get(table, ia < ib ? ia : ib, ia < ib ? ib : ia) : NULL;
         if (pe && pe->offset > 0.0) {
           /* no more than the fragment's own overlap: a reference above it would hold the
            * spring slack, and lowering it to the overlap does no work */
@@ -274,7 +280,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
     }
     pr->offset_drop[k] = 0.0;
   }
-  free(table.slots);
+  history_free(history);
 
   crater_pair_plan_reset(state);
   crater_siblings_scan(state, model);
