@@ -136,12 +136,14 @@ typedef struct pair_buffer {
   int64_t count, capacity;
 } pair_buffer;
 
-static void buffer_push(pair_buffer *buf, int32_t a, int32_t b) {
-  if (buf->count == buf->capacity) {
-    buf->capacity = buf->capacity ? 2 * buf->capacity : 4096;
-    buf->a = crater_realloc(buf->a, (size_t)buf->capacity * sizeof(int32_t));
-    buf->b = crater_realloc(buf->b, (size_t)buf->capacity * sizeof(int32_t));
-  }
+__attribute__((noinline)) static void buffer_grow(pair_buffer *buf) {
+  buf->capacity = buf->capacity ? 2 * buf->capacity : 4096;
+  buf->a = crater_realloc(buf->a, (size_t)buf->capacity * sizeof(int32_t));
+  buf->b = crater_realloc(buf->b, (size_t)buf->capacity * sizeof(int32_t));
+}
+
+static inline void buffer_push(pair_buffer *buf, int32_t a, int32_t b) {
+  if (__builtin_expect(buf->count == buf->capacity, 0)) buffer_grow(buf);
   buf->a[buf->count] = a;
   buf->b[buf->count++] = b;
 }

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# Engine speed during a blow against the bed benchmark, interleaved on this machine (issue 3:
+# a blow must not run slower per particle-step than `crater bench` by more than 15 %).
+# See tests/bench/README.md. Run with --help for the options.
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+
+crater="$repo/build/src/crater"
+scene="$repo/scenes/paper.yaml"
+beds="$repo/out/beds"
+rounds=3
+threads=2
+blow_time=0.3
+bench_steps=10000
+workdir="$repo/out/blow-vs-bench"
+
+usage() {
+  cat <<EOF
+usage: tests/bench/blow_vs_bench.sh [--rounds K] [--threads T] [--blow-time S]
+                                    [--bench-steps N] [--scene FILE] [--beds DIR]
+                                    [--crater PATH] [--workdir DIR]
+
+Alternates, K times, the bed benchmark (crater bench, its default 20,000-grain bed) and
+the first S seconds of blow 1 of SCENE from its settled bed (breakage as the scene says,
+no frames or movie), both on T threads, and prints each one's particle-steps per second,
+then the medians and their ratio (blow / bench). Interleaving matters on a shared machine:
+the same run varies by 20 % from minute to minute, so each bench sits beside a blow.
+
+  --rounds K       pairs of runs (default $rounds)
+  --threads T      OpenMP threads of both (default $threads)
+  --blow-time S    simulated seconds of the blow (default $blow_time: the impact and the
+                   breakage, when neighbour rebuilds are most frequent)
+  --bench-steps N  timed steps of each bench (default $bench_steps, about as many
+                   particle-steps as a tenth of the blow)
+  --scene FILE     the blow's scene (default scenes/paper.yaml)
+  --beds DIR       where the settled bed is kept (default out/beds; the first run
+                   settles it, which takes half an hour for the paper's bed)
+  --crater PATH    the crater binary (default build/src/crater)
+  --workdir DIR    run directories (default out/blow-vs-bench)
+EOF
+}
+
+die() { echo "blow_vs_bench.sh: $*" >&2; exit 1; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --rounds|--threads|--blow-time|--bench-steps|--scene|--beds|--crater|--workdir)
+      [ $# -ge 2 ] || { echo "blow_vs_bench.sh: $1 needs a value" >&2; exit 2; }
+      case "$1" in
+        --rounds) rounds=$2 ;; --threads) threads=$2 ;; --blow-time) blow_time=$2 ;;
+        --bench-steps) bench_steps=$2 ;; --scene) scene=$2 ;; --beds) beds=$2 ;;
+        --crater) crater=$2 ;; --workdir) workdir=$2 ;;
+      esac
+      shift 2 ;;
+    *) echo "blow_vs_bench.sh: unknown option '$1' (--help)" >&2; exit 2 ;;
+  esac
+done
+[ -x "$crater" ] || die "no crater binary at $crater (build first, or --crater)"
+command -v python3 >/dev/null || die "python3 is needed"
+mkdir -p "$workdir"
+
+field() { python3 -c 'import json, sys; print(json.loads(sys.argv[1])[sys.argv[2]])' "$1" "$2"; }
+
+bench_rates=() blow_rates=()
+for k in $(seq 1 "$rounds"); do
+  line=$("$crater" bench --threads "$threads" --steps "$bench_steps" --quiet | tail -n 1)
+  bench_rates+=("$(field "$line" particle_steps_per_s)")
+  run="$workdir/blow-$k"
+  rm -rf "$run"
+  "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="$blow_time" \
+    --threads "$threads" --no-render --quiet --beds "$beds" -o "$run"
+  blow_rates+=("$(python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); print(s["particle_steps_per_s"])' "$run/summary.json")")
+  echo "round $k: bench ${bench_rates[-1]}  blow ${blow_rates[-1]} particle-steps/s"
+done
+python3 - "${bench_rates[*]}" "${blow_rates[*]}" <<'EOF'
+import statistics, sys
+bench = [float(x) for x in sys.argv[1].split()]
+blow = [float(x) for x in sys.argv[2].split()]
+ratios = [b / a for a, b in zip(bench, blow)]
+print("median: bench %.4g  blow %.4g particle-steps/s; blow / bench %.3f (per round: %s)"
+      % (statistics.median(bench), statistics.median(blow), statistics.median(blow) / statistics.median(bench),
+         " ".join("%.3f" % r for r in ratios)))
+EOF
