@@ -38,6 +38,8 @@ typedef struct run_progress {
   double wall_settle;         /* wall seconds of settling (not part of any deterministic output) */
   double wall_run;
   int64_t particle_steps;
+  /* the impact stress over the current time-series interval: its integral and duration */
+  double stress_integral, stress_time;
 } run_progress;
 
 typedef struct run {
@@ -163,6 +165,10 @@ static int prepare_bed(run *r, crater_error *err) {
 
 /* ---------------------------------------------------------------- monitors */
 
+/* The impact stress at this step (SPEC §1.5). The time series reports its mean over each
+ * series interval, as a load cell sampled at that rate would: the contact force on a rigid
+ * hammer rings at the grain-contact frequency, and a sample taken every series_every would
+ * alias that ringing into the series and its peak. */
 static double impact_stress(const run *r) {
   if (!r->state.hammer.active) return 0.0;
   double R = 0.5 * r->model.hammer.diameter;
@@ -199,7 +205,9 @@ static int write_series_row(run *r, crater_error *err) {
     row.hammer_tilt = acos(cz > 1.0 ? 1.0 : cz < -1.0 ? -1.0 : cz) * 180.0 / CRATER_PI;
   }
   row.crater_depth = crater_depth_now(r);
-  row.hammer_stress = impact_stress(r);
+  row.hammer_stress = r->pr.stress_time > 0.0 ? r->pr.stress_integral / r->pr.stress_time : impact_stress(r);
+  r->pr.stress_integral = r->pr.stress_time = 0.0;
+  if (row.blow > 0 && r->pr.phase == PHASE_BLOW && row.hammer_stress > r->pr.peak_stress) r->pr.peak_stress = row.hammer_stress;
   row.n_particles = s->particles.count;
   row.n_fragments = count_fragments(s);
   row.energy = *e;
@@ -414,10 +422,8 @@ static int run_step(run *r, crater_error *err) {
     r->pr.blow_residual_pending = 0;
   }
   double t = s->time - r->pr.t0;
-  if (r->pr.phase == PHASE_BLOW) {
-    double stress = impact_stress(r);
-    if (stress > r->pr.peak_stress) r->pr.peak_stress = stress;
-  }
+  r->pr.stress_integral += impact_stress(r) * s->dt;
+  r->pr.stress_time += s->dt;
   while (t >= (double)r->pr.series_index * sc->output_series_every - 1e-12 * sc->output_series_every) {
     if (write_series_row(r, err)) return -1;
     r->pr.series_index++;
