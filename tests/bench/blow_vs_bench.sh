@@ -22,11 +22,13 @@ usage: tests/bench/blow_vs_bench.sh [--rounds K] [--threads T] [--blow-time S]
                                     [--bench-steps N] [--scene FILE] [--beds DIR]
                                     [--crater PATH] [--workdir DIR]
 
-Alternates, K times, the bed benchmark (crater bench, its default 20,000-grain bed) and
-the first S seconds of blow 1 of SCENE from its settled bed (breakage as the scene says,
-no frames or movie), both on T threads, and prints each one's particle-steps per second,
-then the medians and their ratio (blow / bench). Interleaving matters on a shared machine:
-the same run varies by 20 % from minute to minute, so each bench sits beside a blow.
+Alternates, K times, the first S seconds of blow 1 of SCENE from its settled bed (breakage
+as the scene says, no frames or movie), the bed benchmark (crater bench, its default
+20,000-grain bed) and the same benchmark on the blow's own bed (its packing as the blow
+began, from the blow's first snapshot, in the scene's container), all on T threads. Prints
+each one's particle-steps per second, then the medians and the ratios blow / bench.
+Interleaving matters on a shared machine: the same run varies by 20 % from minute to
+minute, so the benches sit beside each blow.
 
   --rounds K       pairs of runs (default $rounds)
   --threads T      OpenMP threads of both (default $threads)
@@ -63,23 +65,48 @@ mkdir -p "$workdir"
 
 field() { python3 -c 'import json, sys; print(json.loads(sys.argv[1])[sys.argv[2]])' "$1" "$2"; }
 
-bench_rates=() blow_rates=()
+# the blow's bed as crater bench reads it (x,y,z,r), from a blow's first snapshot
+bed_csv() {
+  python3 - "$1" "$2" "$repo/tests/tools" <<'EOF'
+import sys
+sys.path.insert(0, sys.argv[3])
+from breakage_map import read_vtp
+a = read_vtp(sys.argv[1])
+pts, r = a["Points"], a["radius"]
+with open(sys.argv[2], "w") as f:
+    f.write("x,y,z,r\n")
+    for i in range(len(r)):
+        f.write("%r,%r,%r,%r\n" % (pts[3 * i], pts[3 * i + 1], pts[3 * i + 2], r[i]))
+EOF
+}
+# the scene's container, for the bench on its bed
+container=$("$crater" check "$scene" | python3 -c '
+import re, sys
+block = re.search(r"^container:\n((?:  .*\n)+)", sys.stdin.read(), re.M).group(1)
+value = lambda key: re.search(r"^  %s: *(\S+)" % key, block, re.M).group(1)
+print("--set container.diameter=%s --set container.height=%s" % (value("diameter"), value("height")))')
+
+blow_rates=() bench_rates=() bed_rates=()
 for k in $(seq 1 "$rounds"); do
-  line=$("$crater" bench --threads "$threads" --steps "$bench_steps" --quiet | tail -n 1)
-  bench_rates+=("$(field "$line" particle_steps_per_s)")
   run="$workdir/blow-$k"
   rm -rf "$run"
   "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="$blow_time" \
     --threads "$threads" --no-render --quiet --beds "$beds" -o "$run"
-  blow_rates+=("$(python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); print(s["particle_steps_per_s"])' "$run/summary.json")")
-  echo "round $k: bench ${bench_rates[-1]}  blow ${blow_rates[-1]} particle-steps/s"
+  blow_rates+=("$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["particle_steps_per_s"])' "$run/summary.json")")
+  [ -f "$workdir/bed.csv" ] || bed_csv "$run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
+  line=$("$crater" bench --threads "$threads" --steps "$bench_steps" --quiet | tail -n 1)
+  bench_rates+=("$(field "$line" particle_steps_per_s)")
+  # shellcheck disable=SC2086
+  line=$("$crater" bench --threads "$threads" --steps "$((bench_steps / 4))" --packing "$workdir/bed.csv" $container \
+    --quiet | tail -n 1)
+  bed_rates+=("$(field "$line" particle_steps_per_s)")
+  echo "round $k: blow ${blow_rates[-1]}  bench ${bench_rates[-1]}  bench on the blow's bed ${bed_rates[-1]} particle-steps/s"
 done
-python3 - "${bench_rates[*]}" "${blow_rates[*]}" <<'EOF'
+python3 - "${blow_rates[*]}" "${bench_rates[*]}" "${bed_rates[*]}" <<'EOF'
 import statistics, sys
-bench = [float(x) for x in sys.argv[1].split()]
-blow = [float(x) for x in sys.argv[2].split()]
-ratios = [b / a for a, b in zip(bench, blow)]
-print("median: bench %.4g  blow %.4g particle-steps/s; blow / bench %.3f (per round: %s)"
-      % (statistics.median(bench), statistics.median(blow), statistics.median(blow) / statistics.median(bench),
-         " ".join("%.3f" % r for r in ratios)))
+blow, bench, bed = ([float(x) for x in a.split()] for a in sys.argv[1:4])
+m = statistics.median
+print("median particle-steps/s: blow %.4g, bench %.4g, bench on the blow's bed %.4g" % (m(blow), m(bench), m(bed)))
+print("blow / bench %.3f (per round: %s)" % (m(blow) / m(bench), " ".join("%.3f" % (b / a) for a, b in zip(bench, blow))))
+print("blow / bench on the blow's bed %.3f (per round: %s)" % (m(blow) / m(bed), " ".join("%.3f" % (b / a) for a, b in zip(bed, blow))))
 EOF
