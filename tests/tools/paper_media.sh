@@ -1,0 +1,37 @@
+#!/bin/sh
+# Makes the README's pictures of the paper's study (media/paper_*.png) from a finished study
+# folder: its plots copied, and two `crater render` pictures of the breakage run's last
+# snapshot (the bed in section, and the fragments alone).
+#
+# usage: tests/tools/paper_media.sh STUDY_DIR [CRATER]
+#   STUDY_DIR  a finished `crater study scenes/paper-study.yaml --vary tamping.drop_height=10
+#              --vary breakage.enabled=true,false ...` (see the README)
+#   CRATER     the crater binary (default: build/src/crater)
+# environment: MEDIA_DIR writes the pictures elsewhere (default: media/);
+#              CRATER_GL=osmesa|egl picks the OpenGL backend.
+set -eu
+root=$(cd "$(dirname "$0")/../.." && pwd)
+study=${1:?usage: tests/tools/paper_media.sh STUDY_DIR [CRATER]}
+crater=${2:-$root/build/src/crater}
+media=${MEDIA_DIR:-$root/media}
+broken=$study/tamping.drop_height-10_breakage.enabled-true
+[ -f "$study/study.csv" ] || { echo "paper_media: $study holds no finished study (no study.csv)" >&2; exit 1; }
+[ -f "$broken/summary.json" ] || { echo "paper_media: no finished breakage run in $broken" >&2; exit 1; }
+mkdir -p "$media"
+
+# 1. the study's figures, and the breakage run's PSD
+cp "$study/plots/crater_depth.png" "$media/paper_crater_depth.png"
+cp "$study/plots/br.png" "$media/paper_br.png"
+cp "$study/plots/impact_stress_0.png" "$media/paper_impact_stress.png"
+cp "$study/plots/hammer_displacement.png" "$media/paper_hammer_displacement.png"
+cp "$study/plots/tamping.drop_height-10_breakage.enabled-true/psd.png" "$media/paper_psd.png"
+
+# 2. the last snapshot, the camera on where the hammer's base ended (the last hammer_z), the
+#    hammer left out to bare the crater: in section through the axis, coloured by
+#    generation; then only the fragments, intact grains faint, looking down into the crater
+base=$(python3 -c 'import csv, sys; print("%.3f" % [float(r["hammer_z"]) for r in csv.DictReader(open(sys.argv[1])) if float(r["hammer_z"]) > 0][-1])' "$broken/timeseries.csv")
+"$crater" render "$broken" --size 960x540 --fov 9 --camera 0,8,12 --target "0,0,$base" --color generation \
+  --cut on --hammer off -o "$media/paper_section.png" --force
+"$crater" render "$broken" --size 960x540 --fov 14 --camera 30,35,8 --target "0,0,$base" --color generation \
+  --cut off --hammer off --show fragments -o "$media/paper_fragments.png" --force
+ls -l "$media"/paper_*
