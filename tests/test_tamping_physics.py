@@ -34,12 +34,10 @@ check(all(b6[k]["crater_depth"] > b2[k]["crater_depth"] for k in range(3)), "hig
 # the central 90 % of the hammer's momentum (its speed falling from 0.95 v0 to 0.05 v0), so the
 # momentum estimate of the mean stress is 0.9 M v0 / (T A). A peaked pulse has a peak above its
 # mean (pi/2 for a half sine). The series holds the stress averaged over each row's interval
-# (the peak is the highest such mean). Measured here: 1.4-1.7 at the third blow, 1.7-1.9 at
-# the second, 2.1-2.5 at the first, whose loose surface adds a long soft precursor and a slow
-# tail. The issue asks for a factor of two, which the compacted bed meets from the second
-# blow; the first blow's bound guards the measured behaviour. Independently of any duration,
-# the stress history must integrate to the hammer's momentum plus the impulse of its weight
-# (impulse-momentum).
+# (the peak is the highest such mean). Measured here: 1.4-1.7 at every blow (the bed settled
+# for the 2.5 s it once had, whose top layer was still loose, gave 2.1-2.5 at the first).
+# Independently of any duration, the stress history must integrate to the hammer's momentum
+# plus the impulse of its weight (impulse-momentum).
 M = 7800 * math.pi * 0.25 ** 2 * 0.2
 A = math.pi * 0.25 ** 2
 for H, blows_h in ((2, b2), (6, b6)):
@@ -61,10 +59,7 @@ for H, blows_h in ((2, b2), (6, b6)):
         print(f"H = {H} m, blow {b['blow']}: T = {T:.4f} s, estimate {estimate:.3g} Pa, peak {b['peak_stress']:.3g} Pa, "
               f"ratio {ratio:.2f}; impulse {impulse:.1f} N s, momentum + weight {expected:.1f} N s")
         check(abs(impulse - expected) < 0.08 * expected, f"H = {H} m blow {b['blow']}: stress history integrates to the momentum lost")
-        if b["blow"] == 1:
-            check(1.0 <= ratio <= 3.0, f"H = {H} m blow 1 (loose surface): peak between 1 and 3 times the momentum estimate")
-        else:
-            check(1.0 <= ratio <= 2.0, f"H = {H} m blow {b['blow']}: peak within a factor of two of the momentum estimate")
+        check(1.0 <= ratio <= 2.0, f"H = {H} m blow {b['blow']}: peak within a factor of two of the momentum estimate")
 
 # Energy balance over each blow: residual under 1 % of M g H.
 for b in b2 + b6:
