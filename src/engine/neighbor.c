@@ -49,7 +49,7 @@ static void history_free(history_table *t) {
   free(t);
 }
 
-/* the history of the pair of particles with ids a and b, or NULL */
+/* the history of the pair of particles with ids a and b (in either order), or NULL */
 static const history_entry *history_get(const history_table *t, int64_t a, int64_t b) {
   if (a >= t->ids || b >= t->ids) return NULL;
   int64_t oa = t->old_index[a], ob = t->old_index[b];
@@ -271,7 +271,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
       int born_a = crater_born_at(p, a, state->time), born_b = crater_born_at(p, b, state->time);
       if (active && (born_a || born_b)) {
         int64_t ia = born_a ? p->parent[a] : p->id[a], ib = born_b ? p->parent[b] : p->id[b];
-        const history_entry *pe = ia != ib ? history_get(table, ia < ib ? ia : ib, ia < ib ? ib : ia) : NULL;
+        const history_entry *pe = ia != ib ? history_get(table, ia, ib) : NULL; /* either order */
         if (pe && pe->offset > 0.0) {
           /* no more than the fragment's own overlap: a reference above it would hold the
            * spring slack, and lowering it to the overlap does no work */

@@ -207,7 +207,7 @@ static int write_series_row(run *r, crater_error *err) {
   row.crater_depth = crater_depth_now(r);
   row.hammer_stress = r->pr.stress_time > 0.0 ? r->pr.stress_integral / r->pr.stress_time : impact_stress(r);
   r->pr.stress_integral = r->pr.stress_time = 0.0;
-  if (row.blow > 0 && r->pr.phase == PHASE_BLOW && row.hammer_stress > r->pr.peak_stress) r->pr.peak_stress = row.hammer_stress;
+  if (r->pr.phase == PHASE_BLOW && row.hammer_stress > r->pr.peak_stress) r->pr.peak_stress = row.hammer_stress;
   row.n_particles = s->particles.count;
   row.n_fragments = count_fragments(s);
   row.energy = *e;

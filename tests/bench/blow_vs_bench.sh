@@ -92,7 +92,7 @@ for k in $(seq 1 "$rounds"); do
   rm -rf "$run"
   "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="$blow_time" \
     --threads "$threads" --no-render --quiet --beds "$beds" -o "$run"
-  blow_rates+=("$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["particle_steps_per_s"])' "$run/summary.json")")
+  blow_rates+=("$(field "$(cat "$run/summary.json")" particle_steps_per_s)")
   [ -f "$workdir/bed.csv" ] || bed_csv "$run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
   line=$("$crater" bench --threads "$threads" --steps "$bench_steps" --quiet | tail -n 1)
   bench_rates+=("$(field "$line" particle_steps_per_s)")
