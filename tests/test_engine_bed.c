@@ -1,5 +1,6 @@
-/* Many-particle properties of the engine: the cell-grid pair list equals brute force, the
- * energy balance of a settling bed closes, results are bit-identical at 1 and 2 threads,
+/* Many-particle properties of the engine: the cell-grid pair list equals brute force, local
+ * updates of it for a few fast grains miss no contact, the energy balance of a settling bed
+ * closes, results are bit-identical at 1 and 2 threads,
  * and a run continued from a saved state equals a run that never stopped. */
 #include <math.h>
 #include <omp.h>
@@ -8,6 +9,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "engine_fixture.h"
 #include "engine/engine.h"
 #include "scene/scene.h"
 
@@ -116,6 +118,123 @@ static int same_state(const crater_state *a, const crater_state *b) {
          memcmp(&a->energy, &b->energy, sizeof a->energy) == 0;
 }
 
+/* The Verlet list's promise, checked by brute force: every pair of grains closer than
+ * r_a + r_b + skin - d_a - d_b (d: how far each moved from its reference position) is listed,
+ * so no contact can begin unseen before the next update. Also: sorted by lower dense index
+ * (the force stage's plan needs it), lower id first, no pair twice. Returns the pairs missed. */
+static int64_t verlet_misses(const crater_state *s, const crater_model *model) {
+  const crater_particles *p = &s->particles;
+  const crater_pairs *pr = &s->pairs;
+  int64_t n = p->count, misses = 0;
+  unsigned char *listed = calloc((size_t)(n * n), 1);
+  for (int64_t k = 0; k < pr->count; k++) {
+    int32_t a = pr->a[k], b = pr->b[k], lo = a < b ? a : b, hi = a < b ? b : a;
+    CHECK(p->id[a] < p->id[b]);
+    if (k > 0) CHECK((pr->a[k - 1] < pr->b[k - 1] ? pr->a[k - 1] : pr->b[k - 1]) <= lo);
+    CHECK(!listed[lo * n + hi]);
+    listed[lo * n + hi] = 1;
+  }
+  double drift[4096];
+  CHECK(n <= 4096);
+  for (int64_t i = 0; i < n && i < 4096; i++) {
+    const double *x = &p->x[3 * i], *xb = &p->x_build[3 * i];
+    drift[i] = sqrt((x[0] - xb[0]) * (x[0] - xb[0]) + (x[1] - xb[1]) * (x[1] - xb[1]) + (x[2] - xb[2]) * (x[2] - xb[2]));
+    CHECK(drift[i] <= 0.5 * model->skin * (1 + 1e-9) + 3.0 * 3.0 * s->dt); /* the trigger, one step late at most */
+  }
+  for (int64_t i = 0; i < n && i < 4096; i++)
+    for (int64_t j = i + 1; j < n; j++) {
+      const double *xi = &p->x[3 * i], *xj = &p->x[3 * j];
+      double d = sqrt((xi[0] - xj[0]) * (xi[0] - xj[0]) + (xi[1] - xj[1]) * (xi[1] - xj[1]) + (xi[2] - xj[2]) * (xi[2] - xj[2]));
+      if (d < p->radius[i] + p->radius[j] + model->skin - drift[i] - drift[j] && !listed[i * n + j]) misses++;
+    }
+  free(listed);
+  return misses;
+}
+
+/* A bed at rest without gravity, and a few grains shot through it: most of the list's updates
+ * are local ones, for the grains that moved, and the list keeps its promise at every step,
+ * with the same results at 1 and 2 threads. */
+static void test_local_updates(void) {
+  crater_scene scene;
+  small_scene(&scene, 600);
+  crater_model model;
+  crater_state run[2];
+  for (int threads = 1; threads <= 2; threads++) {
+    crater_state *s = &run[threads - 1];
+    omp_set_num_threads(threads);
+    make_bed(s, &model, &scene);
+    model.gravity_vector[2] = 0.0;
+    crater_rng rng;
+    crater_rng_init(&rng, 3, 5);
+    /* most grains drift slowly, each at its own speed (so that some have moved almost as far
+     * as a local update allows when a fast one calls for it) */
+    for (int64_t i = 0; i < s->particles.count; i++)
+      for (int c = 0; c < 3; c++) s->particles.v[3 * i + c] = 0.02 * (2.0 * crater_rng_uniform(&rng) - 1.0);
+    for (int k = 0; k < 8; k++) {
+      int64_t i = (int64_t)(crater_rng_uniform(&rng) * (double)s->particles.count);
+      for (int c = 0; c < 3; c++) s->particles.v[3 * i + c] = 3.0 * (2.0 * crater_rng_uniform(&rng) - 1.0);
+    }
+    int64_t misses = 0, changed = 0, builds = s->profile.rebuilds;
+    for (int step = 0; step < 3000; step++) {
+      int64_t before = s->pairs.count, local = s->profile.local_updates, full = s->profile.rebuilds;
+      if (step == 2000) /* too many for a local update */
+        for (int k = 0; k < 200; k++) s->particles.v[3 * (3 * k) + 2] = 0.5;
+      crater_step(s, &model);
+      if (threads == 1) misses += verlet_misses(s, &model);
+      changed += s->profile.local_updates > local && s->profile.rebuilds == full && s->pairs.count != before;
+    }
+    printf("local updates at %d thread(s): %lld local, %lld full, %lld of them changed the pairs; %lld pairs missed\n",
+           threads, (long long)s->profile.local_updates, (long long)(s->profile.rebuilds - builds), (long long)changed,
+           (long long)misses);
+    CHECK(misses == 0);
+    CHECK(s->profile.local_updates > 20);
+    CHECK(changed > 5);
+    CHECK(s->profile.rebuilds - builds > 1); /* and full builds when too many moved */
+  }
+  CHECK(same_state(&run[0], &run[1]));
+  crater_state_free(&run[0]), crater_state_free(&run[1]);
+}
+
+/* The margin of a local update, by hand: grain j has moved 0.2 skin away from grain s (less
+ * than a local update's 0.25), s has moved 0.6 skin towards it and calls for an update, which
+ * leaves them 2r + 1.1 skin apart. Then j goes back to where it was: they are 2r + 0.9 skin
+ * apart, neither has moved from its reference, so the pair must be listed; a local update
+ * that searched only r_s + r_j + skin around s would have left it out. A pair in contact keeps
+ * its history when one of its grains is found again. */
+static void test_local_update_margin(void) {
+  crater_model model = fixture_model(1e5, 1.0, 0.0, 0.0, 0.0);
+  crater_state s;
+  crater_state_init(&s);
+  const double r = 0.01, skin = model.skin;
+  for (int k = 0; k < 200; k++) { /* bystanders, far away: a local update needs a bed around it */
+    double x[3] = {1.0 + 0.05 * k, 0.0, 0.0};
+    crater_particle_add(&s, &model, x, r);
+  }
+  double xj[3] = {0.0, 0.0, 0.0}, xs[3] = {2 * r + 1.5 * skin, 0.0, 0.0};
+  crater_particle_add(&s, &model, xj, r), crater_particle_add(&s, &model, xs, r);
+  /* and a pair in contact, with history, whose one grain moves on (it must keep the history) */
+  double xa[3] = {0.0, 0.5, 0.0}, xb[3] = {1.9 * r, 0.5, 0.0};
+  crater_particle_add(&s, &model, xa, r), crater_particle_add(&s, &model, xb, r);
+  crater_neighbor_build(&s, &model);
+  CHECK(s.pairs.count == 1);
+  s.pairs.dmax[0] = 0.1 * r, s.pairs.shear[0] = 1.5;
+  const int64_t *at = s.particles.index_of_id; /* dense indices, reordered by cell */
+  s.particles.x[3 * at[200]] = -0.2 * skin;
+  s.particles.x[3 * at[201]] = 2 * r + 0.9 * skin;
+  s.particles.x[3 * at[203] + 1] += 0.3 * skin;
+  s.max_drift2 = (0.6 * skin) * (0.6 * skin);
+  crater_neighbor_update(&s, &model);
+  CHECK(s.profile.local_updates == 1 && s.profile.rebuilds == 1);
+  s.particles.x[3 * at[200]] = 0.0;
+  CHECK(verlet_misses(&s, &model) == 0);
+  CHECK(s.pairs.count == 2);
+  int kept = 0;
+  for (int64_t k = 0; k < s.pairs.count; k++)
+    if (s.particles.id[s.pairs.a[k]] == 202) kept = s.pairs.dmax[k] == 0.1 * r && s.pairs.shear[3 * k] == 1.5;
+  CHECK(kept);
+  crater_state_free(&s);
+}
+
 static void test_threads_bit_identical(void) {
   crater_scene scene;
   small_scene(&scene, 800);
@@ -178,6 +297,8 @@ int main(void) {
   test_grid_equals_brute_force();
   test_energy_balance();
   test_threads_bit_identical();
+  test_local_updates();
+  test_local_update_margin();
   test_continue_from_saved_state();
   return check_exit("test_engine_bed");
 }

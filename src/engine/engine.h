@@ -209,7 +209,8 @@ typedef struct crater_profile {
   double neighbor, pairs, integrate, total; /* wall s of the step's stages, and of the step */
   double breakage;                          /* wall s in breakage checks and replacements */
   double outputs;                           /* wall s writing outputs (set by the run) */
-  int64_t rebuilds;
+  int64_t rebuilds;                         /* full pair-list builds */
+  int64_t local_updates;                    /* pair lists patched for a few moved grains (neighbor.c) */
 } crater_profile;
 
 /* A particle-pebble contact of the hammer, with its history. */

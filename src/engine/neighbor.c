@@ -21,7 +21,9 @@
 #include "engine/engine.h"
 #include "engine/internal.h"
 
-/* reorder the particles by cell at the first build and then every this many rebuilds */
+/* reorder the particles by cell at the first build, whenever the particle set changed
+ * (fragments are appended at the end, far in memory from their neighbours), and then every
+ * this many rebuilds */
 #define REORDER_EVERY 16
 
 /* ---- contact history of the last build, by the dense indices it had ----
@@ -201,7 +203,7 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
   double cell_size = 2.0 * rmax + skin;
   if (cell_size <= 0.0) cell_size = 1.0;
   grid_bin(state, p->x, cell_size);
-  if (state->profile.rebuilds % REORDER_EVERY == 0 && n > 1) {
+  if ((state->need_rebuild || state->profile.rebuilds % REORDER_EVERY == 0) && n > 1) {
     crater_particles_permute(state, g->cell_particles);
     grid_bin(state, p->x, cell_size);
   }
@@ -302,9 +304,219 @@ void crater_neighbor_restore(crater_state *state, const crater_model *model) {
   crater_pair_plan_reset(state);
 }
 
+/* ---- local updates ----
+ * Long after an impact, a rebuild is mostly called for by a handful of grains: fragments
+ * thrown up by the blow fly for the best part of a second, and each crosses half the skin in
+ * a few dozen steps. Rebuilding the whole list for them cost a tenth of a blow. Instead, when
+ * few grains have moved more than LOCAL_DRIFT skins, only their pairs are found again, and
+ * only they get a new reference position x_build.
+ *
+ * Why no contact is missed. Every grain stays within half the skin of its own x_build (the
+ * trigger). A pair left out by a full build was at least r_a + r_b + skin apart, and its two
+ * grains can close that by at most two half skins. A pair with a grain s of the moved set S
+ * left out by a local update was at least r_s + r_j + skin + LOCAL_DRIFT skin apart, and j
+ * was within LOCAL_DRIFT skin of its own reference (j is not in S): s can close the gap by
+ * half a skin from its new reference, j by half a skin from its reference plus what it had
+ * already moved from it. Pairs of two grains of S need only a full build's distance. The cell
+ * grid stays binned at the reference positions (the hammer's search and the next local update
+ * rely on it), so a moved grain that changed cells is binned again.
+ *
+ * The pair list stays sorted by lower dense index (the force stage's plan needs it): in each
+ * group the pairs that stay come first, in their order, then the group's new pairs by upper
+ * index. History follows a pair that stays in the list. All of it is serial and depends only
+ * on the state, so the list is the same for any number of threads. */
+#define LOCAL_DRIFT 0.25 /* skins: grains that moved more are found again */
+#define LOCAL_MAX_FRACTION 256 /* at most one grain in this many (and at least LOCAL_MIN) */
+#define LOCAL_MIN 64
+
+typedef struct local_pair {
+  int32_t lo, hi; /* dense indices, lo < hi */
+  int32_t a, b;   /* the same, lower id first */
+  int64_t old;    /* its index in the old list, or -1 */
+} local_pair;
+
+static int local_pair_cmp(const void *pa, const void *pb) {
+  const local_pair *x = pa, *y = pb;
+  if (x->lo != y->lo) return x->lo < y->lo ? -1 : 1;
+  return (x->hi > y->hi) - (x->hi < y->hi);
+}
+
+static local_pair make_local_pair(const crater_particles *p, int64_t i, int64_t j) {
+  local_pair q;
+  q.lo = (int32_t)(i < j ? i : j), q.hi = (int32_t)(i < j ? j : i);
+  int i_first = p->id[i] < p->id[j];
+  q.a = (int32_t)(i_first ? i : j), q.b = (int32_t)(i_first ? j : i);
+  q.old = -1;
+  return q;
+}
+
+static double drift2(const crater_particles *p, int64_t i) {
+  const double *x = &p->x[3 * i], *xb = &p->x_build[3 * i];
+  double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+
+static int64_t cell_index(const crater_grid *g, const double *x, int64_t c[3]) {
+  for (int k = 0; k < 3; k++) {
+    c[k] = (int64_t)((x[k] - g->origin[k]) * (1.0 / g->cell_size)); /* as grid_bin does */
+    if (x[k] < g->origin[k] || c[k] >= g->dims[k]) return -1;
+  }
+  return (c[2] * g->dims[1] + c[1]) * g->dims[0] + c[0];
+}
+
+/* The pairs of the moved grains (flag[i] set, listed in moved[]) as a full build at this moment
+ * would need them, sorted; *count_out of them. */
+static local_pair *local_search(const crater_state *state, const crater_model *model, const unsigned char *flag,
+                                const int64_t *moved, int64_t nmoved, int64_t *count_out) {
+  const crater_particles *p = &state->particles;
+  const crater_grid *g = &state->grid;
+  const double skin = model->skin, extra = LOCAL_DRIFT * skin;
+  local_pair *out = NULL;
+  int64_t count = 0, cap = 0;
+  for (int64_t m = 0; m < nmoved; m++) {
+    int64_t s = moved[m];
+    const double *xs = &p->x[3 * s];
+    double rs = p->radius[s];
+    /* binned positions lie within `extra` of the current ones */
+    double reach = rs + state->max_radius + skin + 2.0 * extra;
+    int64_t lo[3], hi[3];
+    int empty = g->ncells == 0;
+    for (int c = 0; c < 3 && !empty; c++) {
+      lo[c] = (int64_t)floor((xs[c] - reach - g->origin[c]) / g->cell_size);
+      hi[c] = (int64_t)floor((xs[c] + reach - g->origin[c]) / g->cell_size);
+      if (hi[c] < 0 || lo[c] >= g->dims[c]) empty = 1;
+      if (lo[c] < 0) lo[c] = 0;
+      if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
+    }
+    for (int64_t cz = empty ? 1 : lo[2]; !empty && cz <= hi[2]; cz++)
+      for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
+        int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
+        for (int64_t slot = g->cell_start[row + lo[0]]; slot < g->cell_start[row + hi[0] + 1]; slot++) {
+          int64_t j = g->cell_particles[slot];
+          if (flag[j]) continue; /* moved grains among themselves: below */
+          const double *xj = &p->x[3 * j];
+          double dx = xj[0] - xs[0], dy = xj[1] - xs[1], dz = xj[2] - xs[2];
+          double cut = rs + p->radius[j] + skin + extra;
+          if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+          if (count == cap) out = crater_realloc(out, (size_t)(cap = cap ? 2 * cap : 256) * sizeof *out);
+          out[count++] = make_local_pair(p, s, j);
+        }
+      }
+    for (int64_t m2 = m + 1; m2 < nmoved; m2++) {
+      int64_t j = moved[m2];
+      const double *xj = &p->x[3 * j];
+      double dx = xj[0] - xs[0], dy = xj[1] - xs[1], dz = xj[2] - xs[2];
+      double cut = rs + p->radius[j] + skin;
+      if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+      if (count == cap) out = crater_realloc(out, (size_t)(cap = cap ? 2 * cap : 256) * sizeof *out);
+      out[count++] = make_local_pair(p, s, j);
+    }
+  }
+  if (count > 1) qsort(out, (size_t)count, sizeof *out, local_pair_cmp);
+  *count_out = count;
+  return out;
+}
+
+/* Replaces the moved grains' pairs by `fresh` (sorted), keeping the list sorted by lower index. */
+static void local_merge(crater_pairs *pr, const unsigned char *flag, const local_pair *fresh, int64_t nfresh,
+                        int64_t kept) {
+  int64_t n = kept + nfresh, cap = pr->capacity > n ? pr->capacity : n;
+  int32_t *a = crater_alloc((size_t)cap * sizeof(int32_t)), *b = crater_alloc((size_t)cap * sizeof(int32_t));
+  double *shear = crater_alloc((size_t)cap * 3 * sizeof(double)), *dmax = crater_alloc((size_t)cap * sizeof(double));
+  double *offset = crater_alloc((size_t)cap * sizeof(double)), *drop = crater_alloc((size_t)cap * sizeof(double));
+  int64_t out = 0, f = 0;
+#define EMIT(A, B, K)                                                                 \
+  do {                                                                                \
+    int64_t k_ = (K);                                                                 \
+    a[out] = (A), b[out] = (B);                                                       \
+    if (k_ >= 0) {                                                                    \
+      memcpy(&shear[3 * out], &pr->shear[3 * k_], 3 * sizeof(double));                \
+      dmax[out] = pr->dmax[k_], offset[out] = pr->offset[k_], drop[out] = pr->offset_drop[k_]; \
+    } else {                                                                          \
+      shear[3 * out] = shear[3 * out + 1] = shear[3 * out + 2] = 0.0;                 \
+      dmax[out] = offset[out] = drop[out] = 0.0;                                      \
+    }                                                                                 \
+    out++;                                                                            \
+  } while (0)
+  for (int64_t k = 0; k < pr->count; k++) {
+    int32_t ka = pr->a[k], kb = pr->b[k];
+    if (flag[ka] || flag[kb]) continue;
+    int32_t lo = ka < kb ? ka : kb;
+    for (; f < nfresh && fresh[f].lo < lo; f++) EMIT(fresh[f].a, fresh[f].b, fresh[f].old);
+    EMIT(ka, kb, k);
+  }
+  for (; f < nfresh; f++) EMIT(fresh[f].a, fresh[f].b, fresh[f].old);
+#undef EMIT
+  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->offset), free(pr->offset_drop);
+  pr->a = a, pr->b = b, pr->shear = shear, pr->dmax = dmax, pr->offset = offset, pr->offset_drop = drop;
+  pr->capacity = cap;
+  pr->count = n;
+}
+
+/* 1 when done; 0 when too many grains moved for it to pay (then the caller rebuilds). */
+static int local_update(crater_state *state, const crater_model *model) {
+  crater_particles *p = &state->particles;
+  crater_pairs *pr = &state->pairs;
+  crater_grid *g = &state->grid;
+  const int64_t n = p->count;
+  const double limit = LOCAL_DRIFT * model->skin;
+  int64_t most = n / LOCAL_MAX_FRACTION > LOCAL_MIN ? n / LOCAL_MAX_FRACTION : LOCAL_MIN;
+  if (g->ncells == 0 || n < 2 * most) return 0;
+  int64_t *moved = crater_alloc((size_t)(most + 1) * sizeof(int64_t)), nmoved = 0;
+  for (int64_t i = 0; i < n && nmoved <= most; i++)
+    if (drift2(p, i) > limit * limit) moved[nmoved++] = i;
+  if (nmoved > most) {
+    free(moved);
+    return 0;
+  }
+  unsigned char *flag = crater_calloc((size_t)n, 1);
+  for (int64_t m = 0; m < nmoved; m++) flag[moved[m]] = 1;
+
+  /* the pairs the moved grains have now, and the ones they should have */
+  int64_t nold = 0, kept = 0, old_cap = 0;
+  local_pair *old = NULL;
+  for (int64_t k = 0; k < pr->count; k++) {
+    if (!flag[pr->a[k]] && !flag[pr->b[k]]) continue;
+    if (nold == old_cap) old = crater_realloc(old, (size_t)(old_cap = old_cap ? 2 * old_cap : 256) * sizeof *old);
+    old[nold] = make_local_pair(p, pr->a[k], pr->b[k]);
+    old[nold++].old = k;
+  }
+  kept = pr->count - nold;
+  if (nold > 1) qsort(old, (size_t)nold, sizeof *old, local_pair_cmp);
+  int64_t nfresh = 0;
+  local_pair *fresh = local_search(state, model, flag, moved, nmoved, &nfresh);
+  /* history for the pairs that stay */
+  int same = nfresh == nold;
+  for (int64_t f = 0, o = 0; f < nfresh; f++) {
+    while (o < nold && local_pair_cmp(&old[o], &fresh[f]) < 0) o++;
+    if (o < nold && local_pair_cmp(&old[o], &fresh[f]) == 0) fresh[f].old = old[o].old;
+    else same = 0;
+  }
+  if (!same) {
+    local_merge(pr, flag, fresh, nfresh, kept);
+    crater_pair_plan_reset(state);
+    crater_siblings_scan(state, model);
+  }
+  free(old), free(fresh);
+
+  /* new references; bin again if a moved grain left its cell */
+  int rebin = 0;
+  for (int64_t m = 0; m < nmoved; m++) {
+    int64_t i = moved[m], c[3];
+    memcpy(&p->x_build[3 * i], &p->x[3 * i], 3 * sizeof(double));
+    if (cell_index(g, &p->x[3 * i], c) != g->cell_of[i]) rebin = 1;
+  }
+  if (rebin) grid_bin(state, p->x_build, 2.0 * state->max_radius + model->skin);
+  free(moved), free(flag);
+  if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
+  state->profile.local_updates++;
+  return 1;
+}
+
 void crater_neighbor_update(crater_state *state, const crater_model *model) {
   double half = 0.5 * model->skin;
-  if (state->need_rebuild || state->max_drift2 > half * half) crater_neighbor_build(state, model);
+  if (state->need_rebuild) crater_neighbor_build(state, model);
+  else if (state->max_drift2 > half * half && !local_update(state, model)) crater_neighbor_build(state, model);
 }
 
 int64_t crater_pairs_brute_force(const crater_state *state, double skin, int32_t **a_out, int32_t **b_out) {
