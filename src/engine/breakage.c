@@ -130,6 +130,7 @@ void crater_siblings_update(crater_state *state, const crater_model *model) {
   crater_pairs *pr = &state->pairs;
   const crater_particles *p = &state->particles;
   int64_t live = 0;
+#pragma omp parallel for schedule(static) reduction(+ : live) num_threads(crater_threads_for(p->count))
   for (int64_t j = 0; j < pr->relaxing; j++) {
     int64_t k = pr->relax_pairs[j], a = pr->a[k], b = pr->b[k];
     int siblings = crater_siblings(p, a, b);

@@ -168,6 +168,13 @@ typedef struct crater_pairs {
    * from one range into a later one ("crossing"), computed first, their force stored */
   int plan_threads;
   int64_t *cut, *cut_pair; /* (plan_threads + 1) */
+  /* the cuts' balance: they are kept across plans for the same threads and particle count,
+   * and moved now and then so that each range takes the same time (results do not depend
+   * on where the cuts are) */
+  int cut_threads;
+  int64_t cut_particles;
+  double *range_seconds;   /* (cut_threads) wall time of each range since the cuts were set */
+  int64_t range_steps;     /* steps measured */
   int64_t crossing;
   int64_t *cross;          /* (crossing) pair indices, in pair order */
   double *cross_fm;        /* (crossing x 6) force on a, then n x force (torque on a or b: r * it) */

@@ -29,6 +29,8 @@
 
 /* particles per energy block, and the granularity of the cuts between threads */
 #define ENERGY_BLOCK 128
+/* the cuts are balanced again by measured time after this many steps */
+#define BALANCE_STEPS 200
 
 /* Force on a from b for pair k; returns 1 when in contact. */
 __attribute__((always_inline)) static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
@@ -77,21 +79,64 @@ void crater_pair_plan_reset(crater_state *state) {
   state->pairs.plan_threads = 0; /* made again before the next force stage */
 }
 
-/* The cuts for `threads` threads: particle ranges on block boundaries, about equal in pairs;
- * and the pairs across them. */
-static void make_plan(crater_state *state, int threads) {
-  const crater_particles *p = &state->particles;
-  crater_pairs *pr = &state->pairs;
-  const int64_t n = p->count, np = pr->count, B = ENERGY_BLOCK;
-  for (int64_t k = 1; k < np && threads > 1; k++)
-    if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
-  pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
-  pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
+/* Cuts for `threads` threads about equal in pairs. */
+static void cuts_by_pairs(crater_pairs *pr, int64_t n, int threads) {
+  const int64_t np = pr->count, B = ENERGY_BLOCK;
   pr->cut[0] = 0, pr->cut[threads] = n;
   for (int t = 1; t < threads; t++) {
     int64_t k = np * t / threads;
     int64_t at = np > 0 ? (int64_t)pair_lo(pr, k) / B * B : n * t / threads / B * B;
     pr->cut[t] = at < pr->cut[t - 1] ? pr->cut[t - 1] : at > n ? n : at;
+  }
+}
+
+/* Moves the cuts so that each range would have taken the same time: the time of each range
+ * spread evenly over its particles, the cuts where the running total reaches each share.
+ * Pairs are not all equally dear: at the bottom of a bed more of them are in contact, and on
+ * the paper's bed cut by pairs the lower of two ranges took 28 % longer than the upper. */
+static void cuts_by_time(crater_pairs *pr, int64_t n, int threads) {
+  const int64_t B = ENERGY_BLOCK;
+  double total = 0.0;
+  for (int t = 0; t < threads; t++) total += pr->range_seconds[t];
+  if (!(total > 0.0)) return;
+  int64_t old[CRATER_MAX_PLAN_THREADS + 1];
+  memcpy(old, pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
+  double before = 0.0; /* the time of the ranges before range t */
+  for (int c = 1, t = 0; c < threads; c++) {
+    double target = total * c / threads;
+    while (t < threads - 1 && before + pr->range_seconds[t] < target) before += pr->range_seconds[t++];
+    int64_t width = old[t + 1] - old[t];
+    double share = pr->range_seconds[t] > 0.0 ? (target - before) / pr->range_seconds[t] : 0.5;
+    if (share < 0.0) share = 0.0;
+    if (share > 1.0) share = 1.0;
+    /* half way there: the times of a few hundred steps on a shared machine are noisy */
+    double aim = (double)old[t] + share * (double)width;
+    int64_t at = (int64_t)(0.5 * (aim + (double)old[c])) / B * B;
+    pr->cut[c] = at < pr->cut[c - 1] ? pr->cut[c - 1] : at > n ? n : at;
+  }
+}
+
+/* The plan for `threads` threads: particle ranges on block boundaries, cut about equal in
+ * time (at first in pairs); and the pairs across them. */
+static void make_plan(crater_state *state, int threads) {
+  const crater_particles *p = &state->particles;
+  crater_pairs *pr = &state->pairs;
+  const int64_t n = p->count, np = pr->count;
+  for (int64_t k = 1; k < np && threads > 1; k++)
+    if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
+  if (threads > CRATER_MAX_PLAN_THREADS) threads = CRATER_MAX_PLAN_THREADS;
+  if (threads != pr->cut_threads || n != pr->cut_particles) {
+    pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
+    pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
+    pr->range_seconds = crater_realloc(pr->range_seconds, (size_t)threads * sizeof(double));
+    cuts_by_pairs(pr, n, threads);
+    pr->cut_threads = threads, pr->cut_particles = n;
+    memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
+    pr->range_steps = 0;
+  } else if (pr->range_steps >= BALANCE_STEPS) {
+    cuts_by_time(pr, n, threads);
+    memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
+    pr->range_steps = 0;
   }
   /* the first pair of each range, and the pairs whose upper particle is in a later range */
   int64_t crossing = 0;
@@ -231,8 +276,13 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
       int id = omp_get_thread_num(), nt = omp_get_num_threads();
       for (int t = id; t < threads; t += nt) run_incoming(pr, p, law, state->dt, offsets, sums, t);
 #pragma omp barrier
-      for (int t = id; t < threads; t += nt) run_range(pr, p, law, state->dt, offsets, sums, t);
+      for (int t = id; t < threads; t += nt) {
+        double start = omp_get_wtime();
+        run_range(pr, p, law, state->dt, offsets, sums, t);
+        pr->range_seconds[t] += omp_get_wtime() - start;
+      }
     }
+    if (++pr->range_steps >= BALANCE_STEPS) pr->plan_threads = 0; /* balance the cuts again */
   }
   double total[TERMS] = {0.0, 0.0, 0.0, 0.0};
   for (int64_t blk = 0; blk < blocks; blk++)

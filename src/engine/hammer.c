@@ -4,8 +4,9 @@
  * law. Contacts are found every step from the cell grid of the last pair-list build: a
  * particle is at most half a skin from where it was binned, so searching the cells within
  * pebble radius + largest particle radius + skin of each pebble finds every overlap. They are
- * found in pebble order and then grid order, and applied serially, so the hammer's force and
- * every particle's force are summed in an order that does not depend on threads.
+ * found in pebble order and then grid order (searched by several threads, a run of pebbles
+ * each), and applied serially, so the hammer's force and every particle's force are summed in
+ * an order that does not depend on threads.
  *
  * Motion: leapfrog for the centre of mass; the angular momentum (world frame) is advanced by
  * the torque, the angular velocity follows from the body-frame inertia, and the orientation
@@ -13,6 +14,8 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <omp.h>
 
 #include "engine/contact.h"
 #include "engine/engine.h"
@@ -312,6 +315,36 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
   for (int k = 0; k < 3; k++) h->t[k] += th[k];
 }
 
+typedef struct touch { int64_t particle; int pebble; } touch;
+typedef CRATER_ARRAY(touch) touch_list;
+
+/* The particles overlapping pebble k (centre px, radius rp), in grid order, appended to out. */
+static void find_touching(const crater_particles *p, const crater_grid *g, const double *px, double rp, double reach,
+                          int k, touch_list *out) {
+  int64_t lo[3], hi[3];
+  for (int c = 0; c < 3; c++) {
+    lo[c] = (int64_t)floor((px[c] - reach - g->origin[c]) / g->cell_size);
+    hi[c] = (int64_t)floor((px[c] + reach - g->origin[c]) / g->cell_size);
+    if (hi[c] < 0 || lo[c] >= g->dims[c]) return;
+    if (lo[c] < 0) lo[c] = 0;
+    if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
+  }
+  for (int64_t cz = lo[2]; cz <= hi[2]; cz++)
+    for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
+      int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
+      for (int64_t s = g->cell_start[row + lo[0]]; s < g->cell_start[row + hi[0] + 1]; s++) {
+        int64_t i = g->cell_particles[s];
+        const double *xi = &p->x[3 * i];
+        double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
+        double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        double sum = rp + p->radius[i];
+        if (dist2 >= sum * sum || dist2 == 0.0) continue;
+        touch hit = {i, k};
+        crater_array_push(*out, hit);
+      }
+    }
+}
+
 void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   crater_hammer *h = &state->hammer;
   const crater_hammer_model *hm = &model->hammer;
@@ -347,52 +380,48 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
     table[s].id = c->particle_id, table[s].pebble = c->pebble, table[s].index = (int32_t)k;
   }
 
+  /* the touching (pebble, particle) pairs in pebble order, then grid order: searched in
+   * parallel, each thread a run of pebbles, the runs joined in order; applied serially */
   double reach = hm->pebble_radius + state->max_radius + model->skin;
+  int threads = crater_threads_for(p->count);
+  if (threads > hm->pebbles) threads = hm->pebbles > 0 ? hm->pebbles : 1;
+  touch_list *found = crater_calloc((size_t)threads, sizeof *found);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int t = 0; t < threads; t++)
+    for (int k = hm->pebbles * t / threads; k < hm->pebbles * (t + 1) / threads && g->ncells > 0; k++)
+      find_touching(p, g, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, &found[t]);
   double before_z = 0.0;
-  for (int k = 0; k < hm->pebbles && g->ncells > 0; k++) {
-    const double *px = &h->pebble_x[3 * k];
-    int64_t lo[3], hi[3];
-    int empty = 0;
-    for (int c = 0; c < 3; c++) {
-      lo[c] = (int64_t)floor((px[c] - reach - g->origin[c]) / g->cell_size);
-      hi[c] = (int64_t)floor((px[c] + reach - g->origin[c]) / g->cell_size);
-      if (hi[c] < 0 || lo[c] >= g->dims[c]) empty = 1;
-      if (lo[c] < 0) lo[c] = 0;
-      if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
-    }
-    if (empty) continue;
-    for (int64_t cz = lo[2]; cz <= hi[2]; cz++)
-      for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
-        int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
-        for (int64_t s = g->cell_start[row + lo[0]]; s < g->cell_start[row + hi[0] + 1]; s++) {
-          int64_t i = g->cell_particles[s];
-          const double *xi = &p->x[3 * i];
-          double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
-          double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-          double sum = hm->pebble_radius + p->radius[i];
-          if (dist2 >= sum * sum || dist2 == 0.0) continue;
-          double dist = sqrt(dist2), inv = 1.0 / dist;
-          double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
-          double c[3] = {px[0] - hm->pebble_radius * n[0], px[1] - hm->pebble_radius * n[1],
-                         px[2] - hm->pebble_radius * n[2]};
-          crater_hammer_contact hc = {p->id[i], k, {0, 0, 0}, 0.0};
-          size_t t = slot_hash(hc.particle_id, k) & (size - 1);
-          while (table[t].id != -1) {
-            if (table[t].id == hc.particle_id && table[t].pebble == k) {
-              const crater_hammer_contact *old = &h->contacts_prev.data[table[t].index];
-              memcpy(hc.shear, old->shear, sizeof hc.shear);
-              hc.dmax = old->dmax;
-              break;
-            }
-            t = (t + 1) & (size - 1);
-          }
-          before_z = h->f[2];
-          apply_hammer_contact(state, i, n, sum - dist, c, hc.shear, &hc.dmax, &e, &model->hammer_law);
-          h->particle_force_z += h->f[2] - before_z;
-          crater_array_push(h->contacts, hc);
+  for (int t = 0; t < threads; t++) {
+    for (size_t m = 0; m < found[t].count; m++) {
+      int k = found[t].data[m].pebble;
+      int64_t i = found[t].data[m].particle;
+      const double *px = &h->pebble_x[3 * k], *xi = &p->x[3 * i];
+      double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
+      double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      double sum = hm->pebble_radius + p->radius[i];
+      double dist = sqrt(dist2), inv = 1.0 / dist;
+      double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
+      double c[3] = {px[0] - hm->pebble_radius * n[0], px[1] - hm->pebble_radius * n[1],
+                     px[2] - hm->pebble_radius * n[2]};
+      crater_hammer_contact hc = {p->id[i], k, {0, 0, 0}, 0.0};
+      size_t slot_at = slot_hash(hc.particle_id, k) & (size - 1);
+      while (table[slot_at].id != -1) {
+        if (table[slot_at].id == hc.particle_id && table[slot_at].pebble == k) {
+          const crater_hammer_contact *old = &h->contacts_prev.data[table[slot_at].index];
+          memcpy(hc.shear, old->shear, sizeof hc.shear);
+          hc.dmax = old->dmax;
+          break;
         }
+        slot_at = (slot_at + 1) & (size - 1);
       }
+      before_z = h->f[2];
+      apply_hammer_contact(state, i, n, sum - dist, c, hc.shear, &hc.dmax, &e, &model->hammer_law);
+      h->particle_force_z += h->f[2] - before_z;
+      crater_array_push(h->contacts, hc);
+    }
+    crater_array_free(found[t]);
   }
+  free(found);
 
   /* pebbles against the platen and the cylinder wall */
   crater_contact_energy ew = {0, 0, 0};
