@@ -15,12 +15,13 @@ threads=2
 blow_time=0.3
 bench_steps=10000
 workdir="$repo/out/blow-vs-bench"
+concurrent=0
 
 usage() {
   cat <<EOF
 usage: tests/bench/blow_vs_bench.sh [--rounds K] [--threads T] [--blow-time S]
                                     [--bench-steps N] [--scene FILE] [--beds DIR]
-                                    [--crater PATH] [--workdir DIR]
+                                    [--crater PATH] [--workdir DIR] [--concurrent]
 
 Alternates, K times, the first S seconds of blow 1 of SCENE from its settled bed (breakage
 as the scene says, no frames or movie), the bed benchmark (crater bench, its default
@@ -41,6 +42,12 @@ minute, so the benches sit beside each blow.
                    settles it, which takes half an hour for the paper's bed)
   --crater PATH    the crater binary (default build/src/crater)
   --workdir DIR    run directories (default out/blow-vs-bench)
+  --concurrent     instead: the blow on one thread and, on the other core at the same
+                   time, both benches one after the other on one thread each, for as long
+                   as the blow runs (only benches that finished while it ran count). Both
+                   then meet the same load from the rest of the machine, which moves rates
+                   by tens of per cent from minute to minute; the ratios are per blow
+                   against the median of its benches.
 EOF
 }
 
@@ -48,6 +55,7 @@ die() { echo "blow_vs_bench.sh: $*" >&2; exit 1; }
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
+    --concurrent) concurrent=1; shift ;;
     --rounds|--threads|--blow-time|--bench-steps|--scene|--beds|--crater|--workdir)
       [ $# -ge 2 ] || { echo "blow_vs_bench.sh: $1 needs a value" >&2; exit 2; }
       case "$1" in
@@ -85,6 +93,49 @@ import re, sys
 block = re.search(r"^container:\n((?:  .*\n)+)", sys.stdin.read(), re.M).group(1)
 value = lambda key: re.search(r"^  %s: *(\S+)" % key, block, re.M).group(1)
 print("--set container.diameter=%s --set container.height=%s" % (value("diameter"), value("height")))')
+
+median() { python3 -c 'import statistics, sys; print(statistics.median(float(x) for x in sys.argv[1:]))' "$@"; }
+
+if [ "$concurrent" = 1 ]; then
+  if [ ! -f "$workdir/bed.csv" ]; then # the blow's bed, from a blow cut short
+    rm -rf "$workdir/bed-run"
+    "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time=0.001 \
+      --threads 1 --no-render --quiet --beds "$beds" -o "$workdir/bed-run"
+    bed_csv "$workdir/bed-run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
+  fi
+  ratios_bench=() ratios_bed=()
+  for k in $(seq 1 "$rounds"); do
+    run="$workdir/blow-$k"
+    rm -rf "$run"
+    "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="$blow_time" \
+      --threads 1 --no-render --quiet --beds "$beds" -o "$run" &
+    blow_pid=$!
+    bench=() bed=()
+    while kill -0 "$blow_pid" 2>/dev/null; do
+      line=$("$crater" bench --threads 1 --steps "$((bench_steps / 4))" --quiet | tail -n 1)
+      kill -0 "$blow_pid" 2>/dev/null && bench+=("$(field "$line" particle_steps_per_s)")
+      # shellcheck disable=SC2086
+      line=$("$crater" bench --threads 1 --steps "$((bench_steps / 16))" --packing "$workdir/bed.csv" $container \
+        --quiet | tail -n 1)
+      kill -0 "$blow_pid" 2>/dev/null && bed+=("$(field "$line" particle_steps_per_s)")
+    done
+    wait "$blow_pid" || die "the blow failed (see $run)"
+    blow=$(field "$(cat "$run/summary.json")" particle_steps_per_s)
+    [ ${#bench[@]} -gt 0 ] && [ ${#bed[@]} -gt 0 ] || die "no bench finished during the blow (--blow-time longer)"
+    mb=$(median "${bench[@]}") md=$(median "${bed[@]}")
+    ratios_bench+=("$(python3 -c "print($blow / $mb)")") ratios_bed+=("$(python3 -c "print($blow / $md)")")
+    echo "round $k (one thread each, at the same time): blow $blow  bench $mb (median of ${#bench[@]})" \
+      " bench on the blow's bed $md (median of ${#bed[@]}) particle-steps/s"
+  done
+  python3 - "${ratios_bench[*]}" "${ratios_bed[*]}" <<'EOF'
+import statistics, sys
+bench, bed = ([float(x) for x in a.split()] for a in sys.argv[1:3])
+m = statistics.median
+print("blow / bench %.3f (per round: %s)" % (m(bench), " ".join("%.3f" % x for x in bench)))
+print("blow / bench on the blow's bed %.3f (per round: %s)" % (m(bed), " ".join("%.3f" % x for x in bed)))
+EOF
+  exit 0
+fi
 
 blow_rates=() bench_rates=() bed_rates=()
 for k in $(seq 1 "$rounds"); do
