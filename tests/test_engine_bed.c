@@ -175,11 +175,25 @@ static void test_local_updates(void) {
       for (int c = 0; c < 3; c++) s->particles.v[3 * i + c] = 3.0 * (2.0 * crater_rng_uniform(&rng) - 1.0);
     }
     int64_t misses = 0, changed = 0, builds = s->profile.rebuilds;
+    crater_state resumed;
+    crater_state_init(&resumed);
     for (int step = 0; step < 3000; step++) {
+      if (step == 1000 && threads == 2) { /* a state saved between local updates goes on the same */
+        crater_error err = {0};
+        CHECK(crater_state_save(s, "test_engine_bed_local.state", "", NULL, 0, &err) == 0);
+        CHECK(crater_state_load(&resumed, &model, "test_engine_bed_local.state", NULL, NULL, NULL, &err) == 0);
+        remove("test_engine_bed_local.state");
+        CHECK(s->profile.local_updates > 0);
+      }
       int64_t before = s->pairs.count, local = s->profile.local_updates, full = s->profile.rebuilds;
+      int going = step >= 1000 && threads == 2; /* the resumed copy steps beside */
       if (step == 2000) /* too many for a local update */
-        for (int k = 0; k < 200; k++) s->particles.v[3 * (3 * k) + 2] = 0.5;
+        for (int k = 0; k < 200; k++) {
+          s->particles.v[3 * (3 * k) + 2] = 0.5;
+          if (going) resumed.particles.v[3 * (3 * k) + 2] = 0.5;
+        }
       crater_step(s, &model);
+      if (going) crater_step(&resumed, &model);
       if (threads == 1) misses += verlet_misses(s, &model);
       changed += s->profile.local_updates > local && s->profile.rebuilds == full && s->pairs.count != before;
     }
@@ -190,6 +204,10 @@ static void test_local_updates(void) {
     CHECK(s->profile.local_updates > 20);
     CHECK(changed > 5);
     CHECK(s->profile.rebuilds - builds > 1); /* and full builds when too many moved */
+    if (threads == 2) {
+      CHECK(same_state(s, &resumed));
+      crater_state_free(&resumed);
+    }
   }
   CHECK(same_state(&run[0], &run[1]));
   crater_state_free(&run[0]), crater_state_free(&run[1]);

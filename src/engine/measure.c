@@ -1,5 +1,6 @@
 /* Measures computed on demand from the current state (not in the hot loop). */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "engine/contact.h"
@@ -64,6 +65,9 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
   if (stress) memset(stress, 0, (size_t)n * sizeof(double));
   if (criticality) memset(criticality, 0, (size_t)n * sizeof(double));
   crater_contact_energy e = {0, 0, 0};
+  /* each grain's sigma_lim once (a power law), not once per contact */
+  double *sigma = crater_alloc(((size_t)n + 1) * sizeof(double));
+  for (int64_t i = 0; i < n; i++) sigma[i] = crater_sigma_lim(st, 2 * p->radius[i]);
   for (int64_t k = 0; k < pr->count; k++) {
     int64_t a = pr->a[k], b = pr->b[k];
     double ra = p->radius[a], rb = p->radius[b];
@@ -80,12 +84,12 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
       if (stress) stress[a] += ra * fn, stress[b] += rb * fn;
       continue;
     }
-    add_measure(stress, criticality, a, ra, fn, p->strength[a] * crater_force_limit(st, 2 * ra, r_eff, st->e_particle_particle));
-    add_measure(stress, criticality, b, rb, fn, p->strength[b] * crater_force_limit(st, 2 * rb, r_eff, st->e_particle_particle));
+    add_measure(stress, criticality, a, ra, fn, p->strength[a] * crater_force_limit_at(sigma[a], r_eff, st->e_particle_particle));
+    add_measure(stress, criticality, b, rb, fn, p->strength[b] * crater_force_limit_at(sigma[b], r_eff, st->e_particle_particle));
   }
   for (int64_t i = 0; i < n; i++) {
     double r = p->radius[i];
-    double flim = p->strength[i] * crater_force_limit(st, 2 * r, r, st->e_particle_wall);
+    double flim = p->strength[i] * crater_force_limit_at(sigma[i], r, st->e_particle_wall);
     if (p->platen_dmax[i] > 0.0 && r - p->x[3 * i + 2] > 0.0) {
       double dmax = p->platen_dmax[i];
       add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e), flim);
@@ -110,9 +114,10 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
       double dmax = c->dmax;
       double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
       add_measure(stress, criticality, i, r, fn,
-                  p->strength[i] * crater_force_limit(st, 2 * r, r * rp / (r + rp), st->e_particle_hammer));
+                  p->strength[i] * crater_force_limit_at(sigma[i], r * rp / (r + rp), st->e_particle_hammer));
     }
   }
+  free(sigma);
   if (stress)
     for (int64_t i = 0; i < n; i++) {
       double r = p->radius[i];

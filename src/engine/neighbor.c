@@ -63,11 +63,15 @@ static const history_entry *history_get(const history_table *t, int64_t a, int64
 }
 
 /* ---- grid ---- */
-/* Bins positions xs (particles x 3) into the grid. */
-static void grid_bin(crater_state *state, const double *xs, double cell_size) {
-  crater_particles *p = &state->particles;
-  crater_grid *g = &state->grid;
-  int64_t n = p->count;
+/* The grid's shape for positions xs (n x 3): origin at their lowest corner, cells of at least
+ * cell_size (larger when a particle flung far away would make the grid huge). */
+typedef struct grid_shape {
+  double origin[3], cell_size;
+  int64_t dims[3];
+} grid_shape;
+
+static grid_shape shape_of(const double *xs, int64_t n, double cell_size) {
+  grid_shape sh;
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (int64_t i = 0; i < n; i++)
     for (int c = 0; c < 3; c++) {
@@ -76,18 +80,44 @@ static void grid_bin(crater_state *state, const double *xs, double cell_size) {
       if (xc > hi[c]) hi[c] = xc;
     }
   if (n == 0) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0.0;
-  /* a particle flung far away must not make the grid huge: grow the cells instead */
   for (;;) {
     int64_t cells = 1;
     for (int c = 0; c < 3; c++) {
-      g->dims[c] = (int64_t)floor((hi[c] - lo[c]) / cell_size) + 1;
-      cells *= g->dims[c];
+      sh.dims[c] = (int64_t)floor((hi[c] - lo[c]) / cell_size) + 1;
+      cells *= sh.dims[c];
     }
     if (cells <= 8 * n + 64) break;
     cell_size *= 1.5;
   }
-  memcpy(g->origin, lo, sizeof lo);
-  g->cell_size = cell_size;
+  memcpy(sh.origin, lo, sizeof lo);
+  sh.cell_size = cell_size;
+  return sh;
+}
+
+static int same_shape(const crater_grid *g, const grid_shape *sh) {
+  return memcmp(g->origin, sh->origin, sizeof sh->origin) == 0 && g->cell_size == sh->cell_size &&
+         memcmp(g->dims, sh->dims, sizeof sh->dims) == 0;
+}
+
+/* The cell of position x (positions on the upper faces go to the last cells). */
+static int64_t cell_of_point(const crater_grid *g, const double *x) {
+  double inv = 1.0 / g->cell_size;
+  int64_t c[3];
+  for (int k = 0; k < 3; k++) {
+    c[k] = (int64_t)((x[k] - g->origin[k]) * inv);
+    if (c[k] >= g->dims[k]) c[k] = g->dims[k] - 1;
+  }
+  return (c[2] * g->dims[1] + c[1]) * g->dims[0] + c[0];
+}
+
+/* Bins positions xs (particles x 3) into a grid of the given shape. */
+static void grid_bin_shaped(crater_state *state, const double *xs, const grid_shape *sh) {
+  crater_particles *p = &state->particles;
+  crater_grid *g = &state->grid;
+  int64_t n = p->count;
+  memcpy(g->origin, sh->origin, sizeof sh->origin);
+  memcpy(g->dims, sh->dims, sizeof sh->dims);
+  g->cell_size = sh->cell_size;
   g->ncells = g->dims[0] * g->dims[1] * g->dims[2];
   if (g->ncells + 1 > g->ncells_capacity) {
     g->ncells_capacity = 2 * (g->ncells + 1);
@@ -99,15 +129,8 @@ static void grid_bin(crater_state *state, const double *xs, double cell_size) {
     g->cell_of = crater_realloc(g->cell_of, (size_t)g->particles_capacity * sizeof(int64_t));
   }
   memset(g->cell_start, 0, (size_t)(g->ncells + 1) * sizeof(int64_t));
-  double inv = 1.0 / cell_size;
   for (int64_t i = 0; i < n; i++) {
-    int64_t ix = (int64_t)((xs[3 * i + 0] - lo[0]) * inv);
-    int64_t iy = (int64_t)((xs[3 * i + 1] - lo[1]) * inv);
-    int64_t iz = (int64_t)((xs[3 * i + 2] - lo[2]) * inv);
-    if (ix >= g->dims[0]) ix = g->dims[0] - 1;
-    if (iy >= g->dims[1]) iy = g->dims[1] - 1;
-    if (iz >= g->dims[2]) iz = g->dims[2] - 1;
-    int64_t cell = (iz * g->dims[1] + iy) * g->dims[0] + ix;
+    int64_t cell = cell_of_point(g, &xs[3 * i]);
     g->cell_of[i] = cell;
     g->cell_start[cell + 1]++;
   }
@@ -117,6 +140,11 @@ static void grid_bin(crater_state *state, const double *xs, double cell_size) {
   memcpy(fill, g->cell_start, (size_t)g->ncells * sizeof(int64_t));
   for (int64_t i = 0; i < n; i++) g->cell_particles[fill[g->cell_of[i]]++] = i;
   free(fill);
+}
+
+static void grid_bin(crater_state *state, const double *xs, double cell_size) {
+  grid_shape sh = shape_of(xs, state->particles.count, cell_size);
+  grid_bin_shaped(state, xs, &sh);
 }
 
 static void pairs_reserve(crater_pairs *pr, int64_t count) {
@@ -356,14 +384,6 @@ static double drift2(const crater_particles *p, int64_t i) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-static int64_t cell_index(const crater_grid *g, const double *x, int64_t c[3]) {
-  for (int k = 0; k < 3; k++) {
-    c[k] = (int64_t)((x[k] - g->origin[k]) * (1.0 / g->cell_size)); /* as grid_bin does */
-    if (x[k] < g->origin[k] || c[k] >= g->dims[k]) return -1;
-  }
-  return (c[2] * g->dims[1] + c[1]) * g->dims[0] + c[0];
-}
-
 /* The pairs of the moved grains (flag[i] set, listed in moved[]) as a full build at this moment
  * would need them, sorted; *count_out of them. */
 static local_pair *local_search(const crater_state *state, const crater_model *model, const unsigned char *flag,
@@ -499,14 +519,13 @@ static int local_update(crater_state *state, const crater_model *model) {
   }
   free(old), free(fresh);
 
-  /* new references; bin again if a moved grain left its cell */
-  int rebin = 0;
-  for (int64_t m = 0; m < nmoved; m++) {
-    int64_t i = moved[m], c[3];
-    memcpy(&p->x_build[3 * i], &p->x[3 * i], 3 * sizeof(double));
-    if (cell_index(g, &p->x[3 * i], c) != g->cell_of[i]) rebin = 1;
-  }
-  if (rebin) grid_bin(state, p->x_build, 2.0 * state->max_radius + model->skin);
+  /* new references; bin again unless the grid would come out the same (a state file holds
+   * the references, and a loaded state bins them: it must find this very grid) */
+  for (int64_t m = 0; m < nmoved; m++) memcpy(&p->x_build[3 * moved[m]], &p->x[3 * moved[m]], 3 * sizeof(double));
+  grid_shape sh = shape_of(p->x_build, n, 2.0 * state->max_radius + model->skin);
+  int rebin = !same_shape(g, &sh);
+  for (int64_t m = 0; m < nmoved && !rebin; m++) rebin = cell_of_point(g, &p->x_build[3 * moved[m]]) != g->cell_of[moved[m]];
+  if (rebin) grid_bin_shaped(state, p->x_build, &sh);
   free(moved), free(flag);
   if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
   state->profile.local_updates++;

@@ -70,9 +70,7 @@ double crater_sigma_lim(const crater_strength_model *s, double diameter) {
 }
 
 double crater_force_limit(const crater_strength_model *s, double diameter, double r_eff, double e_eff) {
-  double sigma = crater_sigma_lim(s, diameter);
-  double a = 3.0 * r_eff / (4.0 * e_eff);
-  return CRATER_PI * CRATER_PI * CRATER_PI * sigma * sigma * sigma * a * a;
+  return crater_force_limit_at(crater_sigma_lim(s, diameter), r_eff, e_eff);
 }
 
 void crater_model_free(crater_model *model) { crater_hammer_model_free(&model->hammer); }
