@@ -322,13 +322,7 @@ typedef CRATER_ARRAY(touch) touch_list;
 static void find_touching(const crater_particles *p, const crater_grid *g, const double *px, double rp, double reach,
                           int k, touch_list *out) {
   int64_t lo[3], hi[3];
-  for (int c = 0; c < 3; c++) {
-    lo[c] = (int64_t)floor((px[c] - reach - g->origin[c]) / g->cell_size);
-    hi[c] = (int64_t)floor((px[c] + reach - g->origin[c]) / g->cell_size);
-    if (hi[c] < 0 || lo[c] >= g->dims[c]) return;
-    if (lo[c] < 0) lo[c] = 0;
-    if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
-  }
+  if (!crater_grid_box(g, px, reach, lo, hi)) return;
   for (int64_t cz = lo[2]; cz <= hi[2]; cz++)
     for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
       int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
@@ -388,7 +382,7 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   touch_list *found = crater_calloc((size_t)threads, sizeof *found);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int t = 0; t < threads; t++)
-    for (int k = hm->pebbles * t / threads; k < hm->pebbles * (t + 1) / threads && g->ncells > 0; k++)
+    for (int k = hm->pebbles * t / threads; k < hm->pebbles * (t + 1) / threads; k++)
       find_touching(p, g, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, &found[t]);
   double before_z = 0.0;
   for (int t = 0; t < threads; t++) {

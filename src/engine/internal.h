@@ -35,6 +35,9 @@ void crater_pair_plan_reset(crater_state *state);
 
 /* Rebuilds the cell grid of a loaded state and marks the force plan out of date (neighbor.c). */
 void crater_neighbor_restore(crater_state *state, const crater_model *model);
+/* The cells lo..hi (inclusive) of the grid that hold every particle binned within `reach` of
+ * x; 0 when there are none. */
+int crater_grid_box(const crater_grid *g, const double x[3], double reach, int64_t lo[3], int64_t hi[3]);
 
 /* Energy terms summed over blocks. */
 enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,

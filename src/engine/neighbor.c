@@ -110,6 +110,18 @@ static int64_t cell_of_point(const crater_grid *g, const double *x) {
   return (c[2] * g->dims[1] + c[1]) * g->dims[0] + c[0];
 }
 
+int crater_grid_box(const crater_grid *g, const double x[3], double reach, int64_t lo[3], int64_t hi[3]) {
+  if (g->ncells == 0) return 0;
+  for (int c = 0; c < 3; c++) {
+    lo[c] = (int64_t)floor((x[c] - reach - g->origin[c]) / g->cell_size);
+    hi[c] = (int64_t)floor((x[c] + reach - g->origin[c]) / g->cell_size);
+    if (hi[c] < 0 || lo[c] >= g->dims[c]) return 0;
+    if (lo[c] < 0) lo[c] = 0;
+    if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
+  }
+  return 1;
+}
+
 /* Bins positions xs (particles x 3) into a grid of the given shape. */
 static void grid_bin_shaped(crater_state *state, const double *xs, const grid_shape *sh) {
   crater_particles *p = &state->particles;
@@ -400,28 +412,22 @@ static local_pair *local_search(const crater_state *state, const crater_model *m
     /* binned positions lie within `extra` of the current ones */
     double reach = rs + state->max_radius + skin + 2.0 * extra;
     int64_t lo[3], hi[3];
-    int empty = g->ncells == 0;
-    for (int c = 0; c < 3 && !empty; c++) {
-      lo[c] = (int64_t)floor((xs[c] - reach - g->origin[c]) / g->cell_size);
-      hi[c] = (int64_t)floor((xs[c] + reach - g->origin[c]) / g->cell_size);
-      if (hi[c] < 0 || lo[c] >= g->dims[c]) empty = 1;
-      if (lo[c] < 0) lo[c] = 0;
-      if (hi[c] >= g->dims[c]) hi[c] = g->dims[c] - 1;
-    }
-    for (int64_t cz = empty ? 1 : lo[2]; !empty && cz <= hi[2]; cz++)
-      for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
-        int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
-        for (int64_t slot = g->cell_start[row + lo[0]]; slot < g->cell_start[row + hi[0] + 1]; slot++) {
-          int64_t j = g->cell_particles[slot];
-          if (flag[j]) continue; /* moved grains among themselves: below */
-          const double *xj = &p->x[3 * j];
-          double dx = xj[0] - xs[0], dy = xj[1] - xs[1], dz = xj[2] - xs[2];
-          double cut = rs + p->radius[j] + skin + extra;
-          if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
-          if (count == cap) out = crater_realloc(out, (size_t)(cap = cap ? 2 * cap : 256) * sizeof *out);
-          out[count++] = make_local_pair(p, s, j);
+    if (crater_grid_box(g, xs, reach, lo, hi)) {
+      for (int64_t cz = lo[2]; cz <= hi[2]; cz++)
+        for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
+          int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
+          for (int64_t slot = g->cell_start[row + lo[0]]; slot < g->cell_start[row + hi[0] + 1]; slot++) {
+            int64_t j = g->cell_particles[slot];
+            if (flag[j]) continue; /* moved grains among themselves: below */
+            const double *xj = &p->x[3 * j];
+            double dx = xj[0] - xs[0], dy = xj[1] - xs[1], dz = xj[2] - xs[2];
+            double cut = rs + p->radius[j] + skin + extra;
+            if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+            if (count == cap) out = crater_realloc(out, (size_t)(cap = cap ? 2 * cap : 256) * sizeof *out);
+            out[count++] = make_local_pair(p, s, j);
+          }
         }
-      }
+    }
     for (int64_t m2 = m + 1; m2 < nmoved; m2++) {
       int64_t j = moved[m2];
       const double *xj = &p->x[3 * j];
