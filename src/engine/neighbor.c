@@ -373,6 +373,7 @@ typedef struct local_pair {
   int32_t lo, hi; /* dense indices, lo < hi */
   int32_t a, b;   /* the same, lower id first */
   int64_t old;    /* its index in the old list, or -1 */
+  double shear[3], dmax, offset, drop; /* its history (from the old list, or none) */
 } local_pair;
 
 static int local_pair_cmp(const void *pa, const void *pb) {
@@ -387,6 +388,7 @@ static local_pair make_local_pair(const crater_particles *p, int64_t i, int64_t 
   int i_first = p->id[i] < p->id[j];
   q.a = (int32_t)(i_first ? i : j), q.b = (int32_t)(i_first ? j : i);
   q.old = -1;
+  q.shear[0] = q.shear[1] = q.shear[2] = q.dmax = q.offset = q.drop = 0.0;
   return q;
 }
 
@@ -443,40 +445,36 @@ static local_pair *local_search(const crater_state *state, const crater_model *m
   return out;
 }
 
-/* Replaces the moved grains' pairs by `fresh` (sorted), keeping the list sorted by lower index. */
-static void local_merge(crater_pairs *pr, const unsigned char *flag, const local_pair *fresh, int64_t nfresh,
-                        int64_t kept) {
-  int64_t n = kept + nfresh, cap = pr->capacity > n ? pr->capacity : n;
-  int32_t *a = crater_alloc((size_t)cap * sizeof(int32_t)), *b = crater_alloc((size_t)cap * sizeof(int32_t));
-  double *shear = crater_alloc((size_t)cap * 3 * sizeof(double)), *dmax = crater_alloc((size_t)cap * sizeof(double));
-  double *offset = crater_alloc((size_t)cap * sizeof(double)), *drop = crater_alloc((size_t)cap * sizeof(double));
-  int64_t out = 0, f = 0;
-#define EMIT(A, B, K)                                                                 \
-  do {                                                                                \
-    int64_t k_ = (K);                                                                 \
-    a[out] = (A), b[out] = (B);                                                       \
-    if (k_ >= 0) {                                                                    \
-      memcpy(&shear[3 * out], &pr->shear[3 * k_], 3 * sizeof(double));                \
-      dmax[out] = pr->dmax[k_], offset[out] = pr->offset[k_], drop[out] = pr->offset_drop[k_]; \
-    } else {                                                                          \
-      shear[3 * out] = shear[3 * out + 1] = shear[3 * out + 2] = 0.0;                 \
-      dmax[out] = offset[out] = drop[out] = 0.0;                                      \
-    }                                                                                 \
-    out++;                                                                            \
-  } while (0)
-  for (int64_t k = 0; k < pr->count; k++) {
-    int32_t ka = pr->a[k], kb = pr->b[k];
-    if (flag[ka] || flag[kb]) continue;
-    int32_t lo = ka < kb ? ka : kb;
-    for (; f < nfresh && fresh[f].lo < lo; f++) EMIT(fresh[f].a, fresh[f].b, fresh[f].old);
-    EMIT(ka, kb, k);
+static void pair_move(crater_pairs *pr, int64_t to, int64_t from) {
+  pr->a[to] = pr->a[from], pr->b[to] = pr->b[from];
+  memcpy(&pr->shear[3 * to], &pr->shear[3 * from], 3 * sizeof(double));
+  pr->dmax[to] = pr->dmax[from], pr->offset[to] = pr->offset[from], pr->offset_drop[to] = pr->offset_drop[from];
+}
+
+static void pair_put(crater_pairs *pr, int64_t to, const local_pair *q) {
+  pr->a[to] = q->a, pr->b[to] = q->b;
+  memcpy(&pr->shear[3 * to], q->shear, 3 * sizeof(double));
+  pr->dmax[to] = q->dmax, pr->offset[to] = q->offset, pr->offset_drop[to] = q->drop;
+}
+
+/* Replaces the moved grains' pairs by `fresh` (sorted, history filled in), in place, keeping
+ * the list sorted by lower index: the pairs that stay close up, then from the back each
+ * fresh pair goes in after the pairs that stay of its group. */
+static void local_merge(crater_pairs *pr, const unsigned char *flag, const local_pair *fresh, int64_t nfresh) {
+  int64_t kept = 0;
+  for (int64_t k = 0; k < pr->count; k++)
+    if (!flag[pr->a[k]] && !flag[pr->b[k]]) {
+      if (kept != k) pair_move(pr, kept, k);
+      kept++;
+    }
+  pairs_reserve(pr, kept + nfresh);
+  int64_t out = kept + nfresh, k = kept, f = nfresh;
+  while (f > 0) { /* once the fresh pairs are in, the rest is in place */
+    int32_t lo = k > 0 ? (pr->a[k - 1] < pr->b[k - 1] ? pr->a[k - 1] : pr->b[k - 1]) : -1;
+    if (k > 0 && fresh[f - 1].lo < lo) pair_move(pr, --out, --k);
+    else pair_put(pr, --out, &fresh[--f]);
   }
-  for (; f < nfresh; f++) EMIT(fresh[f].a, fresh[f].b, fresh[f].old);
-#undef EMIT
-  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->offset), free(pr->offset_drop);
-  pr->a = a, pr->b = b, pr->shear = shear, pr->dmax = dmax, pr->offset = offset, pr->offset_drop = drop;
-  pr->capacity = cap;
-  pr->count = n;
+  pr->count = kept + nfresh;
 }
 
 /* 1 when done; 0 when too many grains moved for it to pay (then the caller rebuilds). */
@@ -499,7 +497,7 @@ static int local_update(crater_state *state, const crater_model *model) {
   for (int64_t m = 0; m < nmoved; m++) flag[moved[m]] = 1;
 
   /* the pairs the moved grains have now, and the ones they should have */
-  int64_t nold = 0, kept = 0, old_cap = 0;
+  int64_t nold = 0, old_cap = 0;
   local_pair *old = NULL;
   for (int64_t k = 0; k < pr->count; k++) {
     if (!flag[pr->a[k]] && !flag[pr->b[k]]) continue;
@@ -507,7 +505,6 @@ static int local_update(crater_state *state, const crater_model *model) {
     old[nold] = make_local_pair(p, pr->a[k], pr->b[k]);
     old[nold++].old = k;
   }
-  kept = pr->count - nold;
   if (nold > 1) qsort(old, (size_t)nold, sizeof *old, local_pair_cmp);
   int64_t nfresh = 0;
   local_pair *fresh = local_search(state, model, flag, moved, nmoved, &nfresh);
@@ -515,11 +512,16 @@ static int local_update(crater_state *state, const crater_model *model) {
   int same = nfresh == nold;
   for (int64_t f = 0, o = 0; f < nfresh; f++) {
     while (o < nold && local_pair_cmp(&old[o], &fresh[f]) < 0) o++;
-    if (o < nold && local_pair_cmp(&old[o], &fresh[f]) == 0) fresh[f].old = old[o].old;
-    else same = 0;
+    if (o < nold && local_pair_cmp(&old[o], &fresh[f]) == 0) {
+      int64_t k = old[o].old;
+      memcpy(fresh[f].shear, &pr->shear[3 * k], sizeof fresh[f].shear);
+      fresh[f].dmax = pr->dmax[k], fresh[f].offset = pr->offset[k], fresh[f].drop = pr->offset_drop[k];
+    } else {
+      same = 0;
+    }
   }
   if (!same) {
-    local_merge(pr, flag, fresh, nfresh, kept);
+    local_merge(pr, flag, fresh, nfresh);
     crater_pair_plan_reset(state);
     crater_siblings_scan(state, model);
   }
