@@ -99,7 +99,7 @@ static void cuts_by_time(crater_pairs *pr, int64_t n, int threads) {
   double total = 0.0;
   for (int t = 0; t < threads; t++) total += pr->range_seconds[t];
   if (!(total > 0.0)) return;
-  int64_t old[CRATER_MAX_PLAN_THREADS + 1];
+  int64_t *old = crater_alloc((size_t)(threads + 1) * sizeof(int64_t)); /* the cuts are rewritten in place */
   memcpy(old, pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
   double before = 0.0; /* the time of the ranges before range t */
   for (int c = 1, t = 0; c < threads; c++) {
@@ -114,6 +114,7 @@ static void cuts_by_time(crater_pairs *pr, int64_t n, int threads) {
     int64_t at = (int64_t)(0.5 * (aim + (double)old[c])) / B * B;
     pr->cut[c] = at < pr->cut[c - 1] ? pr->cut[c - 1] : at > n ? n : at;
   }
+  free(old);
 }
 
 /* The plan for `threads` threads: particle ranges on block boundaries, cut about equal in
@@ -124,7 +125,6 @@ static void make_plan(crater_state *state, int threads) {
   const int64_t n = p->count, np = pr->count;
   for (int64_t k = 1; k < np && threads > 1; k++)
     if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
-  if (threads > CRATER_MAX_PLAN_THREADS) threads = CRATER_MAX_PLAN_THREADS;
   if (threads != pr->cut_threads || n != pr->cut_particles) {
     pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
     pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));

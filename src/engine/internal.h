@@ -27,8 +27,6 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 
 /* Threads to use for a stage over this many particles. */
 #define CRATER_MIN_PARTICLES_PER_THREAD 4096
-/* most threads the force stage cuts the particles for */
-#define CRATER_MAX_PLAN_THREADS 256
 int crater_threads_for(int64_t particles);
 /* Marks the force stage's plan out of date (forces.c): after every build of the pair list. */
 void crater_pair_plan_reset(crater_state *state);
