@@ -94,34 +94,42 @@ block = re.search(r"^container:\n((?:  .*\n)+)", sys.stdin.read(), re.M).group(1
 value = lambda key: re.search(r"^  %s: *(\S+)" % key, block, re.M).group(1)
 print("--set container.diameter=%s --set container.height=%s" % (value("diameter"), value("height")))')
 
+# run_blow DIR THREADS [SECONDS]: blow 1 of the scene, cut at SECONDS (default --blow-time)
+run_blow() {
+  rm -rf "$1"
+  "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="${3:-$blow_time}" \
+    --threads "$2" --no-render --quiet --beds "$beds" -o "$1"
+}
+# bench_rate THREADS STEPS [BENCH OPTIONS]: the bench's particle-steps per second
+bench_rate() {
+  local line
+  line=$("$crater" bench --threads "$1" --steps "$2" "${@:3}" --quiet | tail -n 1)
+  field "$line" particle_steps_per_s
+}
+
 median() { python3 -c 'import statistics, sys; print(statistics.median(float(x) for x in sys.argv[1:]))' "$@"; }
 
 if [ "$concurrent" = 1 ]; then
   if [ ! -f "$workdir/bed.csv" ]; then # the blow's bed, from a blow cut short
-    rm -rf "$workdir/bed-run"
-    "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time=0.001 \
-      --threads 1 --no-render --quiet --beds "$beds" -o "$workdir/bed-run"
+    run_blow "$workdir/bed-run" 1 0.001
     bed_csv "$workdir/bed-run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
   fi
   ratios_bench=() ratios_bed=()
   for k in $(seq 1 "$rounds"); do
     run="$workdir/blow-$k"
-    rm -rf "$run"
-    "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="$blow_time" \
-      --threads 1 --no-render --quiet --beds "$beds" -o "$run" &
+    run_blow "$run" 1 &
     blow_pid=$!
     bench=() bed=()
     while kill -0 "$blow_pid" 2>/dev/null; do
-      line=$("$crater" bench --threads 1 --steps "$((bench_steps / 4))" --quiet | tail -n 1)
-      kill -0 "$blow_pid" 2>/dev/null && bench+=("$(field "$line" particle_steps_per_s)")
+      rate=$(bench_rate 1 "$((bench_steps / 4))")
+      kill -0 "$blow_pid" 2>/dev/null && bench+=("$rate")
       # shellcheck disable=SC2086
-      line=$("$crater" bench --threads 1 --steps "$((bench_steps / 16))" --packing "$workdir/bed.csv" $container \
-        --quiet | tail -n 1)
-      kill -0 "$blow_pid" 2>/dev/null && bed+=("$(field "$line" particle_steps_per_s)")
+      rate=$(bench_rate 1 "$((bench_steps / 16))" --packing "$workdir/bed.csv" $container)
+      kill -0 "$blow_pid" 2>/dev/null && bed+=("$rate")
     done
     wait "$blow_pid" || die "the blow failed (see $run)"
     blow=$(field "$(cat "$run/summary.json")" particle_steps_per_s)
-    [ ${#bench[@]} -gt 0 ] && [ ${#bed[@]} -gt 0 ] || die "no bench finished during the blow (--blow-time longer)"
+    if [ ${#bench[@]} -eq 0 ] || [ ${#bed[@]} -eq 0 ]; then die "no bench finished during the blow (--blow-time longer)"; fi
     mb=$(median "${bench[@]}") md=$(median "${bed[@]}")
     ratios_bench+=("$(python3 -c "print($blow / $mb)")") ratios_bed+=("$(python3 -c "print($blow / $md)")")
     echo "round $k (one thread each, at the same time): blow $blow  bench $mb (median of ${#bench[@]})" \
@@ -140,17 +148,12 @@ fi
 blow_rates=() bench_rates=() bed_rates=()
 for k in $(seq 1 "$rounds"); do
   run="$workdir/blow-$k"
-  rm -rf "$run"
-  "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="$blow_time" \
-    --threads "$threads" --no-render --quiet --beds "$beds" -o "$run"
+  run_blow "$run" "$threads"
   blow_rates+=("$(field "$(cat "$run/summary.json")" particle_steps_per_s)")
   [ -f "$workdir/bed.csv" ] || bed_csv "$run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
-  line=$("$crater" bench --threads "$threads" --steps "$bench_steps" --quiet | tail -n 1)
-  bench_rates+=("$(field "$line" particle_steps_per_s)")
+  bench_rates+=("$(bench_rate "$threads" "$bench_steps")")
   # shellcheck disable=SC2086
-  line=$("$crater" bench --threads "$threads" --steps "$((bench_steps / 4))" --packing "$workdir/bed.csv" $container \
-    --quiet | tail -n 1)
-  bed_rates+=("$(field "$line" particle_steps_per_s)")
+  bed_rates+=("$(bench_rate "$threads" "$((bench_steps / 4))" --packing "$workdir/bed.csv" $container)")
   echo "round $k: blow ${blow_rates[-1]}  bench ${bench_rates[-1]}  bench on the blow's bed ${bed_rates[-1]} particle-steps/s"
 done
 python3 - "${blow_rates[*]}" "${bench_rates[*]}" "${bed_rates[*]}" <<'EOF'
