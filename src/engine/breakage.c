@@ -26,6 +26,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <omp.h>
+
 #include "engine/contact.h"
 #include "engine/engine.h"
 #include "engine/internal.h"
@@ -96,25 +98,43 @@ static double relax_slack(const crater_model *model, double ra, double rb) {
   return st->relax_force * flim / model->particle_law.k_load;
 }
 
+/* The relaxing pairs in pair order: each thread counts its run of the list, then fills its
+ * share at the offset the counts before it give, so the list is the one-thread list. */
 void crater_siblings_scan(crater_state *state, const crater_model *model) {
   crater_pairs *pr = &state->pairs;
   const crater_particles *p = &state->particles;
+  const int64_t np = pr->count;
   pr->relaxing = 0;
-  if (model->strength.dispersal != DISPERSAL_RELAXED) return;
-  int64_t count = 0;
-  for (int64_t k = 0; k < pr->count; k++) count += relaxing_pair(p, pr, model, k, state->time);
-  if (count == 0) return;
-  pr->relax_pairs = crater_realloc(pr->relax_pairs, (size_t)count * sizeof(int64_t));
-  pr->relax_slack = crater_realloc(pr->relax_slack, (size_t)count * sizeof(double));
-  for (int64_t k = 0; k < pr->count; k++) {
-    if (!relaxing_pair(p, pr, model, k, state->time)) continue;
-    int64_t a = pr->a[k], b = pr->b[k];
-    /* siblings met for the first time start on the schedule (at birth: the birth overlap);
-     * a relaxing pair without a reference is always such a pair */
-    if (pr->offset[k] <= 0.0) pr->offset[k] = scheduled_overlap(model, p->radius[a], state->time - p->birth_time[a]);
-    pr->relax_slack[pr->relaxing] = relax_slack(model, p->radius[a], p->radius[b]);
-    pr->relax_pairs[pr->relaxing++] = k;
+  if (model->strength.dispersal != DISPERSAL_RELAXED || np == 0) return;
+  int threads = crater_threads_for(p->count);
+  int64_t *start = crater_calloc((size_t)threads + 1, sizeof(int64_t));
+#pragma omp parallel num_threads(threads)
+  {
+    int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    int64_t lo = np * t / nt, hi = np * (t + 1) / nt, count = 0;
+    for (int64_t k = lo; k < hi; k++) count += relaxing_pair(p, pr, model, k, state->time);
+    start[t + 1] = count;
+#pragma omp barrier
+#pragma omp single
+    {
+      for (int u = 0; u < nt; u++) start[u + 1] += start[u];
+      pr->relaxing = start[nt];
+      if (pr->relaxing > 0) {
+        pr->relax_pairs = crater_realloc(pr->relax_pairs, (size_t)pr->relaxing * sizeof(int64_t));
+        pr->relax_slack = crater_realloc(pr->relax_slack, (size_t)pr->relaxing * sizeof(double));
+      }
+    } /* (a barrier) */
+    for (int64_t k = lo, j = start[t]; k < hi && j < start[t + 1]; k++) {
+      if (!relaxing_pair(p, pr, model, k, state->time)) continue;
+      int64_t a = pr->a[k], b = pr->b[k];
+      /* siblings met for the first time start on the schedule (at birth: the birth overlap);
+       * a relaxing pair without a reference is always such a pair */
+      if (pr->offset[k] <= 0.0) pr->offset[k] = scheduled_overlap(model, p->radius[a], state->time - p->birth_time[a]);
+      pr->relax_slack[j] = relax_slack(model, p->radius[a], p->radius[b]);
+      pr->relax_pairs[j++] = k;
+    }
   }
+  free(start);
 }
 
 /* One step of relaxation. The reference follows the schedule down, but never so far below

@@ -41,7 +41,10 @@ void crater_integrate(crater_state *state, const crater_model *model) {
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   double *sums = state->block_sums;
 
-#pragma omp parallel for schedule(static) num_threads(crater_threads_for(n))
+  /* blocks are handed out as threads get free: the two cores of a shared machine do not
+   * always run at the same speed, and each block's sums have their own slot, so the results
+   * do not depend on which thread took it */
+#pragma omp parallel for schedule(dynamic, 1) num_threads(crater_threads_for(n))
   for (int64_t blk = 0; blk < blocks; blk++) {
     crater_contact_energy e = {0, 0, 0};
     double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0;
