@@ -19,7 +19,7 @@
  * force evaluation books as elastic energy plus hysteresis. Their sum is `injected`. In relaxed
  * dispersal a sibling pair's overlap is measured from a reference that shrinks from the birth
  * overlap to zero over relax_time, but no faster than the pair's push stays under a cap
- * (crater_siblings_update), so the siblings part gently and cannot crush their neighbours;
+ * (crater_siblings_update_range), so the siblings part gently and cannot crush their neighbours;
  * the work that shrinking does is booked by the pair stage. In raw dispersal the full overlap acts at once
  * and its loading work is part of the break's injection. */
 #include <math.h>
@@ -146,13 +146,14 @@ void crater_siblings_scan(crater_state *state, const crater_model *model) {
  * the grains around them. The reference only shrinks: pushed together, the pair resists with
  * the full stiffness. Its drop at fixed positions is work put into the pair's spring, which
  * the force stage books as injected energy. */
-void crater_siblings_update(crater_state *state, const crater_model *model) {
+int64_t crater_siblings_update_range(crater_state *state, const crater_model *model, int64_t first, int64_t last) {
   crater_pairs *pr = &state->pairs;
   const crater_particles *p = &state->particles;
   int64_t live = 0;
-#pragma omp parallel for schedule(static) reduction(+ : live) num_threads(crater_threads_for(p->count))
   for (int64_t j = 0; j < pr->relaxing; j++) {
     int64_t k = pr->relax_pairs[j], a = pr->a[k], b = pr->b[k];
+    int64_t hi = a > b ? a : b;
+    if (hi < first || hi >= last) continue;
     int siblings = crater_siblings(p, a, b);
     double age = state->time - p->birth_time[a];
     double overlap = crater_pair_overlap(p, a, b);
@@ -168,10 +169,16 @@ void crater_siblings_update(crater_state *state, const crater_model *model) {
     pr->offset_drop[k] = before - now;
     live += now > 0.0 || (siblings && age < model->strength.relax_time);
   }
-  if (live == 0) {
-    for (int64_t j = 0; j < pr->relaxing; j++) pr->offset_drop[pr->relax_pairs[j]] = 0.0;
-    pr->relaxing = 0;
-  }
+  return live;
+}
+
+/* When no pair stays live, the relaxation is over: the step that took the last references to
+ * zero has booked their drops, and later steps must see none. */
+void crater_siblings_finish(crater_state *state, int64_t live) {
+  crater_pairs *pr = &state->pairs;
+  if (live > 0) return;
+  for (int64_t j = 0; j < pr->relaxing; j++) pr->offset_drop[pr->relax_pairs[j]] = 0.0;
+  pr->relaxing = 0;
 }
 
 static double kinetic(const crater_particles *p, int64_t i) {

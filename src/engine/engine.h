@@ -174,6 +174,7 @@ typedef struct crater_pairs {
   int cut_threads;
   int64_t cut_particles;
   double *range_seconds;   /* (cut_threads) wall time of each range since the cuts were set */
+  int64_t *range_live;     /* (cut_threads) relaxing pairs that stay live, per range, this step */
   int64_t range_steps;     /* steps measured */
   int64_t crossing;
   int64_t *cross;          /* (crossing) pair indices, in pair order */
@@ -249,6 +250,9 @@ typedef struct crater_hammer {
   double elastic;          /* energy stored in its contacts at step n, J */
   void *lookup;            /* scratch: last step's contacts by (particle id, pebble), reused */
   size_t lookup_capacity;  /* slots */
+  void *found;             /* scratch: this step's touching (particle, pebble) pairs, a list per run of pebbles */
+  int found_parts;         /* runs searched this step (0: not searched yet) */
+  int found_capacity;      /* lists allocated */
 } crater_hammer;
 
 typedef struct crater_state {
@@ -370,10 +374,6 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
  * break of grain `id` (orientation from the seeded stream) and their radius. */
 void crater_fragment_offsets(const crater_model *model, int64_t id, double radius, double offsets[4][3],
                              double *fragment_radius);
-
-/* One step of the relaxing sibling pairs' reference overlaps (the step calls it before the
- * pair forces). */
-void crater_siblings_update(crater_state *state, const crater_model *model);
 
 /* ---------------------------------------------------------------- preparation (SPEC §1.4) */
 

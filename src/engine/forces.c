@@ -129,6 +129,7 @@ static void make_plan(crater_state *state, int threads) {
     pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
     pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
     pr->range_seconds = crater_realloc(pr->range_seconds, (size_t)threads * sizeof(double));
+    pr->range_live = crater_realloc(pr->range_live, (size_t)threads * sizeof(int64_t));
     cuts_by_pairs(pr, n, threads);
     pr->cut_threads = threads, pr->cut_particles = n;
     memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
@@ -263,18 +264,28 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
   if (pr->plan_threads != threads) make_plan(state, threads);
   threads = pr->plan_threads; /* one, if the list were ever out of order */
   /* only relaxing siblings have a reference overlap; without any, the loop skips the reads */
-  const double *offsets = pr->relaxing ? pr->offset : NULL;
+  const int relaxing = pr->relaxing > 0, hammer = state->hammer.active;
+  const double *offsets = relaxing ? pr->offset : NULL;
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;
+  if (hammer) crater_hammer_search_begin(state, model, threads);
   if (threads == 1) {
+    if (relaxing) pr->range_live[0] = crater_siblings_update_range(state, model, 0, p->count);
+    if (hammer) crater_hammer_search_part(state, model, 0);
     run_incoming(pr, p, law, state->dt, offsets, sums, 0);
     run_range(pr, p, law, state->dt, offsets, sums, 0);
   } else {
 #pragma omp parallel num_threads(threads)
     {
-      /* one range per thread; should the runtime give fewer threads, some take several */
+      /* one range per thread; should the runtime give fewer threads, some take several.
+       * A range's thread steps the references it reads: those of its own pairs and of the
+       * pairs coming in, the pairs whose upper particle it owns. */
       int id = omp_get_thread_num(), nt = omp_get_num_threads();
-      for (int t = id; t < threads; t += nt) run_incoming(pr, p, law, state->dt, offsets, sums, t);
+      for (int t = id; t < threads; t += nt) {
+        if (relaxing) pr->range_live[t] = crater_siblings_update_range(state, model, pr->cut[t], pr->cut[t + 1]);
+        if (hammer) crater_hammer_search_part(state, model, t);
+        run_incoming(pr, p, law, state->dt, offsets, sums, t);
+      }
 #pragma omp barrier
       for (int t = id; t < threads; t += nt) {
         double start = omp_get_wtime();
@@ -283,6 +294,11 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
       }
     }
     if (++pr->range_steps >= BALANCE_STEPS) pr->plan_threads = 0; /* balance the cuts again */
+  }
+  if (relaxing) {
+    int64_t live = 0;
+    for (int t = 0; t < threads; t++) live += pr->range_live[t];
+    crater_siblings_finish(state, live);
   }
   double total[TERMS] = {0.0, 0.0, 0.0, 0.0};
   for (int64_t blk = 0; blk < blocks; blk++)

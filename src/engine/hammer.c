@@ -339,12 +339,41 @@ static void find_touching(const crater_particles *p, const crater_grid *g, const
     }
 }
 
+void crater_hammer_search_begin(crater_state *state, const crater_model *model, int parts) {
+  crater_hammer *h = &state->hammer;
+  if (parts > model->hammer.pebbles) parts = model->hammer.pebbles > 0 ? model->hammer.pebbles : 1;
+  if (parts > h->found_capacity) {
+    h->found = crater_realloc(h->found, (size_t)parts * sizeof(touch_list));
+    memset((touch_list *)h->found + h->found_capacity, 0, (size_t)(parts - h->found_capacity) * sizeof(touch_list));
+    h->found_capacity = parts;
+  }
+  h->found_parts = parts;
+}
+
+/* Run `part` of the pebbles: those of [pebbles * part / parts, pebbles * (part + 1) / parts). */
+void crater_hammer_search_part(crater_state *state, const crater_model *model, int part) {
+  crater_hammer *h = &state->hammer;
+  const crater_hammer_model *hm = &model->hammer;
+  if (part >= h->found_parts) return; /* fewer runs than threads: more threads than pebbles */
+  touch_list *out = (touch_list *)h->found + part;
+  out->count = 0;
+  double reach = hm->pebble_radius + state->max_radius + model->skin;
+  for (int k = hm->pebbles * part / h->found_parts; k < hm->pebbles * (part + 1) / h->found_parts; k++)
+    find_touching(&state->particles, &state->grid, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, out);
+}
+
+void crater_hammer_search_free(crater_hammer *h) {
+  for (int t = 0; t < h->found_capacity; t++) crater_array_free(((touch_list *)h->found)[t]);
+  free(h->found);
+  h->found = NULL;
+  h->found_parts = h->found_capacity = 0;
+}
+
 void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   crater_hammer *h = &state->hammer;
   const crater_hammer_model *hm = &model->hammer;
   if (!h->active) return;
   const crater_particles *p = &state->particles;
-  const crater_grid *g = &state->grid;
   memset(h->f, 0, sizeof h->f);
   memset(h->t, 0, sizeof h->t);
   h->particle_force_z = 0.0;
@@ -374,16 +403,16 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
     table[s].id = c->particle_id, table[s].pebble = c->pebble, table[s].index = (int32_t)k;
   }
 
-  /* the touching (pebble, particle) pairs in pebble order, then grid order: searched in
-   * parallel, each thread a run of pebbles, the runs joined in order; applied serially */
-  double reach = hm->pebble_radius + state->max_radius + model->skin;
-  int threads = crater_threads_for(p->count);
-  if (threads > hm->pebbles) threads = hm->pebbles > 0 ? hm->pebbles : 1;
-  touch_list *found = crater_calloc((size_t)threads, sizeof *found);
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (int t = 0; t < threads; t++)
-    for (int k = hm->pebbles * t / threads; k < hm->pebbles * (t + 1) / threads; k++)
-      find_touching(p, g, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, &found[t]);
+  /* the touching (pebble, particle) pairs in pebble order, then grid order: searched in runs
+   * of pebbles (on the force stage's threads, or here), the runs joined in order; applied
+   * serially */
+  if (h->found_parts == 0) {
+    crater_hammer_search_begin(state, model, 1);
+    crater_hammer_search_part(state, model, 0);
+  }
+  touch_list *found = h->found;
+  const int threads = h->found_parts;
+  h->found_parts = 0;
   double before_z = 0.0;
   for (int t = 0; t < threads; t++) {
     for (size_t m = 0; m < found[t].count; m++) {
@@ -413,9 +442,7 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
       h->particle_force_z += h->f[2] - before_z;
       crater_array_push(h->contacts, hc);
     }
-    crater_array_free(found[t]);
   }
-  free(found);
 
   /* pebbles against the platen and the cylinder wall */
   crater_contact_energy ew = {0, 0, 0};

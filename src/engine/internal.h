@@ -28,6 +28,20 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 /* Threads to use for a stage over this many particles. */
 #define CRATER_MIN_PARTICLES_PER_THREAD 4096
 int crater_threads_for(int64_t particles);
+/* The force stage's parallel region also carries two small jobs of the step, range by range,
+ * so that a blow syncs its threads no more often per step than a bare bed does (each sync
+ * costs, and costs most on a loaded machine where a thread may wait for one descheduled):
+ * - one step of the relaxing siblings' reference overlaps, for the pairs whose upper particle
+ *   lies in [first, last), the range whose thread reads them (breakage.c); returns how many
+ *   stay live. Then, after all ranges, crater_siblings_finish with their sum.
+ * - the hammer's contact search in `parts` runs of pebbles: begun serially, then each part
+ *   on any thread (hammer.c); crater_hammer_contacts applies what they found. */
+int64_t crater_siblings_update_range(crater_state *state, const crater_model *model, int64_t first, int64_t last);
+void crater_siblings_finish(crater_state *state, int64_t live);
+void crater_hammer_search_begin(crater_state *state, const crater_model *model, int parts);
+void crater_hammer_search_part(crater_state *state, const crater_model *model, int part);
+void crater_hammer_search_free(crater_hammer *h);
+
 /* Marks the force stage's plan out of date (forces.c): after every build of the pair list. */
 void crater_pair_plan_reset(crater_state *state);
 

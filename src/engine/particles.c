@@ -137,13 +137,14 @@ void crater_state_free(crater_state *state) {
   for (int k = 0; k < nf; k++) free(*fields[k].data);
   free(state->particles.index_of_id);
   crater_pairs *pr = &state->pairs;
-  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->cut), free(pr->cut_pair), free(pr->range_seconds);
+  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->cut), free(pr->cut_pair), free(pr->range_seconds), free(pr->range_live);
   free(pr->cross), free(pr->cross_fm), free(pr->cross_e), free(pr->cross_on), free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs), free(pr->relax_slack);
   crater_grid *g = &state->grid;
   free(g->cell_start), free(g->cell_particles), free(g->cell_of);
   free(state->block_sums);
   crater_hammer *h = &state->hammer;
   free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax), free(h->lookup);
+  crater_hammer_search_free(h);
   crater_array_free(h->contacts);
   crater_array_free(h->contacts_prev);
   memset(state, 0, sizeof *state);

@@ -31,9 +31,8 @@ static void account_energy(crater_state *state) {
 void crater_step(crater_state *state, const crater_model *model) {
   double t0 = crater_wall_seconds();
   crater_neighbor_update(state, model);
-  if (state->pairs.relaxing) crater_siblings_update(state, model);
   double t1 = crater_wall_seconds();
-  crater_pair_forces(state, model);
+  crater_pair_forces(state, model); /* with the siblings' references and the hammer's search */
   crater_hammer_contacts(state, model);
   double t2 = crater_wall_seconds();
   crater_integrate(state, model);
