@@ -13,7 +13,7 @@ beds="$repo/out/beds"
 rounds=3
 threads=2
 blow_time=0.3
-bench_steps=10000
+bench_steps=0
 workdir="$repo/out/blow-vs-bench"
 concurrent=0
 
@@ -29,14 +29,19 @@ as the scene says, no frames or movie), the bed benchmark (crater bench, its def
 began, from the blow's first snapshot, in the scene's container), all on T threads. Prints
 each one's particle-steps per second, then the medians and the ratios blow / bench.
 Interleaving matters on a shared machine: the same run varies by 20 % from minute to
-minute, so the benches sit beside each blow.
+minute, so the benches sit beside each blow. Each bench does as many particle-steps as the
+blow did, so that both last about as long and meet the machine's load alike (a short bench
+beside a long blow would be judged by a sample where the blow gets the average), and the
+order alternates: blow first in odd rounds, last in even ones. Besides the medians, the
+pooled rates (all particle-steps over all seconds) are compared.
 
   --rounds K       pairs of runs (default $rounds)
   --threads T      OpenMP threads of both (default $threads)
   --blow-time S    simulated seconds of the blow (default $blow_time: the impact and the
                    breakage, when neighbour rebuilds are most frequent)
-  --bench-steps N  timed steps of each bench (default $bench_steps, about as many
-                   particle-steps as a tenth of the blow)
+  --bench-steps N  timed steps of the bench on the blow's bed (default: as many as the
+                   blow took); the 20,000-grain bench does as many particle-steps
+                   (--concurrent: N/4 and N/16 steps a bench, default N = 10000)
   --scene FILE     the blow's scene (default scenes/paper.yaml)
   --beds DIR       where the settled bed is kept (default out/beds; the first run
                    settles it, which takes half an hour for the paper's bed)
@@ -110,6 +115,7 @@ bench_rate() {
 median() { python3 -c 'import statistics, sys; print(statistics.median(float(x) for x in sys.argv[1:]))' "$@"; }
 
 if [ "$concurrent" = 1 ]; then
+  [ "$bench_steps" -gt 0 ] || bench_steps=10000
   if [ ! -f "$workdir/bed.csv" ]; then # the blow's bed, from a blow cut short
     run_blow "$workdir/bed-run" 1 0.001
     bed_csv "$workdir/bed-run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
@@ -145,22 +151,61 @@ EOF
   exit 0
 fi
 
-blow_rates=() bench_rates=() bed_rates=()
-for k in $(seq 1 "$rounds"); do
-  run="$workdir/blow-$k"
+# bench_json THREADS STEPS [BENCH OPTIONS]: the bench's JSON line
+bench_json() { "$crater" bench --threads "$1" --steps "$2" "${@:3}" --quiet | tail -n 1; }
+# particle_steps JSON: particles x steps of a bench's line
+particle_steps() { python3 -c 'import json, sys; j = json.loads(sys.argv[1]); print(j["particles"] * j["steps"])' "$1"; }
+
+runs="$workdir/runs.txt" # a line per run: kind, particle-steps, seconds
+: >"$runs"
+do_blow() { # the blow of round $1
+  local run="$workdir/blow-$1" summary
   run_blow "$run" "$threads"
-  blow_rates+=("$(field "$(cat "$run/summary.json")" particle_steps_per_s)")
+  summary=$(cat "$run/summary.json")
+  blow_rate=$(field "$summary" particle_steps_per_s)
+  blow_steps=$(field "$summary" steps)
+  local wall
+  wall=$(python3 -c 'import json, sys; print(json.loads(sys.argv[1])["wall_seconds"]["run"])' "$summary")
+  echo "blow $(python3 -c "print($blow_rate * $wall)") $wall" >>"$runs"
   [ -f "$workdir/bed.csv" ] || bed_csv "$run/snapshots/snapshot_000000.vtp" "$workdir/bed.csv"
-  bench_rates+=("$(bench_rate "$threads" "$bench_steps")")
+}
+do_benches() { # both benches, as many particle-steps as the last blow
+  local steps=$bench_steps line
+  [ "$steps" -gt 0 ] || steps=$blow_steps
   # shellcheck disable=SC2086
-  bed_rates+=("$(bench_rate "$threads" "$((bench_steps / 4))" --packing "$workdir/bed.csv" $container)")
-  echo "round $k: blow ${blow_rates[-1]}  bench ${bench_rates[-1]}  bench on the blow's bed ${bed_rates[-1]} particle-steps/s"
+  line=$(bench_json "$threads" "$steps" --packing "$workdir/bed.csv" $container)
+  bed_rate=$(field "$line" particle_steps_per_s)
+  local ps
+  ps=$(particle_steps "$line")
+  echo "bed $ps $(field "$line" seconds)" >>"$runs"
+  line=$(bench_json "$threads" "$(python3 -c "print(max(1, round($ps / 20000)))")")
+  bench_rate=$(field "$line" particle_steps_per_s)
+  echo "bench $(particle_steps "$line") $(field "$line" seconds)" >>"$runs"
+}
+for k in $(seq 1 "$rounds"); do
+  if [ $((k % 2)) = 1 ]; then
+    do_blow "$k"
+    do_benches
+  else
+    do_benches
+    do_blow "$k"
+  fi
+  echo "round $k ($(date -u +%H:%M:%S) UTC): blow $blow_rate  bench $bench_rate  bench on the blow's bed $bed_rate particle-steps/s"
 done
-python3 - "${blow_rates[*]}" "${bench_rates[*]}" "${bed_rates[*]}" <<'EOF'
+python3 - "$runs" <<'EOF'
 import statistics, sys
-blow, bench, bed = ([float(x) for x in a.split()] for a in sys.argv[1:4])
+rows = [line.split() for line in open(sys.argv[1])]
+kinds = ("blow", "bench", "bed")
+runs = {k: [(float(ps), float(s)) for kind, ps, s in rows if kind == k] for k in kinds}
+rate = {k: [ps / s for ps, s in runs[k]] for k in kinds}
+pooled = {k: sum(ps for ps, _ in runs[k]) / sum(s for _, s in runs[k]) for k in kinds}
 m = statistics.median
-print("median particle-steps/s: blow %.4g, bench %.4g, bench on the blow's bed %.4g" % (m(blow), m(bench), m(bed)))
-print("blow / bench %.3f (per round: %s)" % (m(blow) / m(bench), " ".join("%.3f" % (b / a) for a, b in zip(bench, blow))))
-print("blow / bench on the blow's bed %.3f (per round: %s)" % (m(blow) / m(bed), " ".join("%.3f" % (b / a) for a, b in zip(bed, blow))))
+print("median particle-steps/s: blow %.4g, bench %.4g, bench on the blow's bed %.4g"
+      % (m(rate["blow"]), m(rate["bench"]), m(rate["bed"])))
+print("pooled particle-steps/s: blow %.4g, bench %.4g, bench on the blow's bed %.4g"
+      % (pooled["blow"], pooled["bench"], pooled["bed"]))
+for k, name in (("bench", "bench"), ("bed", "bench on the blow's bed")):
+    per = [b / a for a, b in zip(rate[k], rate["blow"])]
+    print("blow / %s: median of rounds %.3f (per round: %s), pooled %.3f"
+          % (name, m(per), " ".join("%.3f" % x for x in per), pooled["blow"] / pooled[k]))
 EOF
