@@ -125,7 +125,7 @@ static void make_plan(crater_state *state, int threads) {
   const int64_t n = p->count, np = pr->count;
   for (int64_t k = 1; k < np && threads > 1; k++)
     if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
-  if (threads != pr->cut_threads || n != pr->cut_particles) {
+  if (threads != pr->cut_threads) {
     pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
     pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
     pr->range_seconds = crater_realloc(pr->range_seconds, (size_t)threads * sizeof(double));
@@ -134,6 +134,17 @@ static void make_plan(crater_state *state, int threads) {
     pr->cut_threads = threads, pr->cut_particles = n;
     memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
     pr->range_steps = 0;
+  } else if (n != pr->cut_particles) {
+    /* grains were added or removed (a break: the build after it sorts the fragments into
+     * place): the cuts stay where the measured times put them, within the new count. Cut
+     * again by pairs, they were off balance by up to 28 % for the 200 steps before the next
+     * balancing, and in a blow's breakage a break comes every 180 steps. */
+    for (int t = 1; t < threads; t++) {
+      int64_t at = pr->cut[t] < n ? pr->cut[t] : n / ENERGY_BLOCK * ENERGY_BLOCK;
+      pr->cut[t] = at < pr->cut[t - 1] ? pr->cut[t - 1] : at;
+    }
+    pr->cut[threads] = n;
+    pr->cut_particles = n;
   } else if (pr->range_steps >= BALANCE_STEPS) {
     cuts_by_time(pr, n, threads);
     memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
