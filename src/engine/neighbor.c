@@ -99,9 +99,9 @@ static int same_shape(const crater_grid *g, const grid_shape *sh) {
          memcmp(g->dims, sh->dims, sizeof sh->dims) == 0;
 }
 
-/* The cell of position x (positions on the upper faces go to the last cells). */
-static int64_t cell_of_point(const crater_grid *g, const double *x) {
-  double inv = 1.0 / g->cell_size;
+/* The cell of position x (positions on the upper faces go to the last cells); inv is
+ * 1 / g->cell_size, computed once by the caller: this runs for every particle at a build. */
+static inline int64_t cell_of_point(const crater_grid *g, double inv, const double *x) {
   int64_t c[3];
   for (int k = 0; k < 3; k++) {
     c[k] = (int64_t)((x[k] - g->origin[k]) * inv);
@@ -141,8 +141,9 @@ static void grid_bin_shaped(crater_state *state, const double *xs, const grid_sh
     g->cell_of = crater_realloc(g->cell_of, (size_t)g->particles_capacity * sizeof(int64_t));
   }
   memset(g->cell_start, 0, (size_t)(g->ncells + 1) * sizeof(int64_t));
+  const double inv = 1.0 / g->cell_size;
   for (int64_t i = 0; i < n; i++) {
-    int64_t cell = cell_of_point(g, &xs[3 * i]);
+    int64_t cell = cell_of_point(g, inv, &xs[3 * i]);
     g->cell_of[i] = cell;
     g->cell_start[cell + 1]++;
   }
@@ -532,7 +533,8 @@ static int local_update(crater_state *state, const crater_model *model) {
   for (int64_t m = 0; m < nmoved; m++) memcpy(&p->x_build[3 * moved[m]], &p->x[3 * moved[m]], 3 * sizeof(double));
   grid_shape sh = shape_of(p->x_build, n, 2.0 * state->max_radius + model->skin);
   int rebin = !same_shape(g, &sh);
-  for (int64_t m = 0; m < nmoved && !rebin; m++) rebin = cell_of_point(g, &p->x_build[3 * moved[m]]) != g->cell_of[moved[m]];
+  for (int64_t m = 0; m < nmoved && !rebin; m++)
+    rebin = cell_of_point(g, 1.0 / g->cell_size, &p->x_build[3 * moved[m]]) != g->cell_of[moved[m]];
   if (rebin) grid_bin_shaped(state, p->x_build, &sh);
   free(moved), free(flag);
   if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
