@@ -280,32 +280,26 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;
   if (hammer) crater_hammer_search_begin(state, model, threads);
-  if (threads == 1) {
-    if (relaxing) pr->range_live[0] = crater_siblings_update_range(state, model, 0, p->count);
-    if (hammer) crater_hammer_search_part(state, model, 0);
-    run_incoming(pr, p, law, state->dt, offsets, sums, 0);
-    run_range(pr, p, law, state->dt, offsets, sums, 0);
-  } else {
-#pragma omp parallel num_threads(threads)
-    {
-      /* one range per thread; should the runtime give fewer threads, some take several.
-       * A range's thread steps the references it reads: those of its own pairs and of the
-       * pairs coming in, the pairs whose upper particle it owns. */
-      int id = omp_get_thread_num(), nt = omp_get_num_threads();
-      for (int t = id; t < threads; t += nt) {
-        if (relaxing) pr->range_live[t] = crater_siblings_update_range(state, model, pr->cut[t], pr->cut[t + 1]);
-        if (hammer) crater_hammer_search_part(state, model, t);
-        run_incoming(pr, p, law, state->dt, offsets, sums, t);
-      }
-#pragma omp barrier
-      for (int t = id; t < threads; t += nt) {
-        double start = omp_get_wtime();
-        run_range(pr, p, law, state->dt, offsets, sums, t);
-        pr->range_seconds[t] += omp_get_wtime() - start;
-      }
+  /* one thread runs the same body without forking */
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    /* one range per thread; should the runtime give fewer threads, some take several.
+     * A range's thread steps the references it reads: those of its own pairs and of the
+     * pairs coming in, the pairs whose upper particle it owns. */
+    int id = omp_get_thread_num(), nt = omp_get_num_threads();
+    for (int t = id; t < threads; t += nt) {
+      if (relaxing) pr->range_live[t] = crater_siblings_update_range(state, model, pr->cut[t], pr->cut[t + 1]);
+      if (hammer) crater_hammer_search_part(state, model, t);
+      run_incoming(pr, p, law, state->dt, offsets, sums, t);
     }
-    if (++pr->range_steps >= BALANCE_STEPS) pr->plan_threads = 0; /* balance the cuts again */
+#pragma omp barrier
+    for (int t = id; t < threads; t += nt) {
+      double start = omp_get_wtime();
+      run_range(pr, p, law, state->dt, offsets, sums, t);
+      pr->range_seconds[t] += omp_get_wtime() - start;
+    }
   }
+  if (threads > 1 && ++pr->range_steps >= BALANCE_STEPS) pr->plan_threads = 0; /* balance the cuts again */
   if (relaxing) {
     int64_t live = 0;
     for (int t = 0; t < threads; t++) live += pr->range_live[t];
