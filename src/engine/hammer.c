@@ -411,10 +411,10 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
     crater_hammer_search_part(state, model, 0);
   }
   touch_list *found = h->found;
-  const int threads = h->found_parts;
+  const int parts = h->found_parts;
   h->found_parts = 0;
   double before_z = 0.0;
-  for (int t = 0; t < threads; t++) {
+  for (int t = 0; t < parts; t++) {
     for (size_t m = 0; m < found[t].count; m++) {
       int k = found[t].data[m].pebble;
       int64_t i = found[t].data[m].particle;

@@ -16,6 +16,7 @@ blow_time=0.3
 bench_steps=0
 workdir="$repo/out/blow-vs-bench"
 concurrent=0
+bench_particles=20000 # crater bench's own bed
 
 usage() {
   cat <<EOF
@@ -105,12 +106,10 @@ run_blow() {
   "$crater" run "$scene" --set tamping.blows=1 --set tamping.max_blow_time="${3:-$blow_time}" \
     --threads "$2" --no-render --quiet --beds "$beds" -o "$1"
 }
+# bench_json THREADS STEPS [BENCH OPTIONS]: the bench's JSON line
+bench_json() { "$crater" bench --threads "$1" --steps "$2" "${@:3}" --quiet | tail -n 1; }
 # bench_rate THREADS STEPS [BENCH OPTIONS]: the bench's particle-steps per second
-bench_rate() {
-  local line
-  line=$("$crater" bench --threads "$1" --steps "$2" "${@:3}" --quiet | tail -n 1)
-  field "$line" particle_steps_per_s
-}
+bench_rate() { field "$(bench_json "$@")" particle_steps_per_s; }
 
 median() { python3 -c 'import statistics, sys; print(statistics.median(float(x) for x in sys.argv[1:]))' "$@"; }
 
@@ -151,8 +150,6 @@ EOF
   exit 0
 fi
 
-# bench_json THREADS STEPS [BENCH OPTIONS]: the bench's JSON line
-bench_json() { "$crater" bench --threads "$1" --steps "$2" "${@:3}" --quiet | tail -n 1; }
 # particle_steps JSON: particles x steps of a bench's line
 particle_steps() { python3 -c 'import json, sys; j = json.loads(sys.argv[1]); print(j["particles"] * j["steps"])' "$1"; }
 
@@ -178,7 +175,7 @@ do_benches() { # both benches, as many particle-steps as the last blow
   local ps
   ps=$(particle_steps "$line")
   echo "bed $ps $(field "$line" seconds)" >>"$runs"
-  line=$(bench_json "$threads" "$(python3 -c "print(max(1, round($ps / 20000)))")")
+  line=$(bench_json "$threads" "$(python3 -c "print(max(1, round($ps / $bench_particles)))")")
   bench_rate=$(field "$line" particle_steps_per_s)
   echo "bench $(particle_steps "$line") $(field "$line" seconds)" >>"$runs"
 }
