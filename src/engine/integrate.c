@@ -50,10 +50,10 @@ void crater_integrate(crater_state *state, const crater_model *model) {
     double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0;
     int64_t end = (blk + 1) * CRATER_PARTICLE_BLOCK < n ? (blk + 1) * CRATER_PARTICLE_BLOCK : n;
     for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
-      double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i];
-      double f[3], t[3];
-      memcpy(f, &p->f[3 * i], sizeof f);
-      memcpy(t, &p->t[3 * i], sizeof t);
+      /* f and t are added to where they are: copies of the three in and out went through the
+       * stack, and a 16-byte load of three 8-byte stores missed store forwarding (a tenth
+       * of this loop's time) */
+      double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i], *f = &p->f[3 * i], *t = &p->t[3 * i];
       double r = p->radius[i];
       if (platen && x[2] < r) {
         static const double down[3] = {0.0, 0.0, -1.0};
@@ -75,8 +75,6 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       }
       double m = p->mass[i];
       f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];
-      memcpy(&p->f[3 * i], f, sizeof f);
-      memcpy(&p->t[3 * i], t, sizeof t);
 
       double inv_m = p->inv_mass[i], inv_i = p->inv_inertia[i];
       double inertia = 0.4 * m * r * r;
