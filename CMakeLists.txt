@@ -12,7 +12,9 @@ option(CRATER_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(CRATER_NATIVE "Tune for the build machine's CPU (-march=native)" OFF)
 
 # -ffp-contract=off: results must not depend on whether the compiler fuses multiply-adds.
-add_compile_options(-Wall -Wextra -pedantic -ffp-contract=off)
+# -fno-math-errno: sqrt becomes the one instruction, without a test and a call kept for errno
+# (nothing reads errno after maths; the results are the same bits).
+add_compile_options(-Wall -Wextra -pedantic -ffp-contract=off -fno-math-errno)
 set(CMAKE_C_FLAGS_RELEASE "-O2 -g")
 if(CRATER_NATIVE)
   add_compile_options(-march=native)
