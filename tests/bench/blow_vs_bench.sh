@@ -16,17 +16,17 @@ blow_time=0.3
 bench_steps=0
 workdir="$repo/out/blow-vs-bench"
 concurrent=0
-bench_particles=20000 # crater bench's own bed
+bench_particles=20000 # crater bench's own bed, by default
 
 usage() {
   cat <<EOF
 usage: tests/bench/blow_vs_bench.sh [--rounds K] [--threads T] [--blow-time S]
-                                    [--bench-steps N] [--scene FILE] [--beds DIR]
-                                    [--crater PATH] [--workdir DIR] [--concurrent]
+                                    [--bench-steps N] [--bench-particles N] [--scene FILE]
+                                    [--beds DIR] [--crater PATH] [--workdir DIR] [--concurrent]
 
 Alternates, K times, the first S seconds of blow 1 of SCENE from its settled bed (breakage
-as the scene says, no frames or movie), the bed benchmark (crater bench, its default
-20,000-grain bed) and the same benchmark on the blow's own bed (its packing as the blow
+as the scene says, no frames or movie), the bed benchmark (crater bench, by default
+its 20,000-grain bed) and the same benchmark on the blow's own bed (its packing as the blow
 began, from the blow's first snapshot, in the scene's container), all on T threads. Prints
 each one's particle-steps per second, then the medians and the ratios blow / bench.
 Interleaving matters on a shared machine: the same run varies by 20 % from minute to
@@ -41,8 +41,11 @@ pooled rates (all particle-steps over all seconds) are compared.
   --blow-time S    simulated seconds of the blow (default $blow_time: the impact and the
                    breakage, when neighbour rebuilds are most frequent)
   --bench-steps N  timed steps of the bench on the blow's bed (default: as many as the
-                   blow took); the 20,000-grain bench does as many particle-steps
+                   blow took); the bed benchmark does as many particle-steps
                    (--concurrent: N/4 and N/16 steps a bench, default N = 10000)
+  --bench-particles N
+                   grains of the bed benchmark (crater bench --particles, default
+                   $bench_particles; its first run settles and caches that bed)
   --scene FILE     the blow's scene (default scenes/paper.yaml)
   --beds DIR       where the settled bed is kept (default out/beds; the first run
                    settles it, which takes half an hour for the paper's bed)
@@ -62,11 +65,12 @@ while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --concurrent) concurrent=1; shift ;;
-    --rounds|--threads|--blow-time|--bench-steps|--scene|--beds|--crater|--workdir)
+    --rounds|--threads|--blow-time|--bench-steps|--bench-particles|--scene|--beds|--crater|--workdir)
       [ $# -ge 2 ] || { echo "blow_vs_bench.sh: $1 needs a value" >&2; exit 2; }
       case "$1" in
         --rounds) rounds=$2 ;; --threads) threads=$2 ;; --blow-time) blow_time=$2 ;;
-        --bench-steps) bench_steps=$2 ;; --scene) scene=$2 ;; --beds) beds=$2 ;;
+        --bench-steps) bench_steps=$2 ;; --bench-particles) bench_particles=$2 ;;
+        --scene) scene=$2 ;; --beds) beds=$2 ;;
         --crater) crater=$2 ;; --workdir) workdir=$2 ;;
       esac
       shift 2 ;;
@@ -126,7 +130,7 @@ if [ "$concurrent" = 1 ]; then
     blow_pid=$!
     bench=() bed=()
     while kill -0 "$blow_pid" 2>/dev/null; do
-      rate=$(bench_rate 1 "$((bench_steps / 4))")
+      rate=$(bench_rate 1 "$((bench_steps / 4))" --particles "$bench_particles")
       kill -0 "$blow_pid" 2>/dev/null && bench+=("$rate")
       # shellcheck disable=SC2086
       rate=$(bench_rate 1 "$((bench_steps / 16))" --packing "$workdir/bed.csv" $container)
@@ -175,7 +179,7 @@ do_benches() { # both benches, as many particle-steps as the last blow
   local ps
   ps=$(particle_steps "$line")
   echo "bed $ps $(field "$line" seconds)" >>"$runs"
-  line=$(bench_json "$threads" "$(python3 -c "print(max(1, round($ps / $bench_particles)))")")
+  line=$(bench_json "$threads" "$(python3 -c "print(max(1, round($ps / $bench_particles)))")" --particles "$bench_particles")
   bench_rate=$(field "$line" particle_steps_per_s)
   echo "bench $(particle_steps "$line") $(field "$line" seconds)" >>"$runs"
 }
