@@ -173,8 +173,9 @@ static void make_plan(crater_state *state, int threads) {
 }
 
 /* The first relaxing pair at or after pair k (relax_pairs is in pair order). Only those pairs
- * have a reference overlap, a percent or two of the list, so the loops find theirs by a cursor
- * instead of reading offset and offset_drop beside every pair. */
+ * have a reference overlap and a drop this step, a percent or two of the list, so the loops
+ * find theirs by a cursor instead of reading offset and offset_drop beside every pair (a pair
+ * that left the list keeps its last drop, which must not be booked again). */
 static int64_t relax_from(const crater_pairs *pr, int64_t k) {
   int64_t lo = 0, hi = pr->relaxing;
   while (lo < hi) {
@@ -190,13 +191,13 @@ static int64_t relax_from(const crater_pairs *pr, int64_t k) {
  * them later gives the sums the pair would have made in place). */
 __attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr, const crater_particles *p,
                                                                 const crater_contact_law *law, double dt,
-                                                                int relaxing, int64_t q) {
+                                                                int64_t q) {
   int64_t k = pr->cross[q];
   double *fm = &pr->cross_fm[6 * q], *eq = &pr->cross_e[4 * q];
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0, off = 0.0, drop = 0.0;
-  int64_t r = relaxing ? relax_from(pr, k) : 0;
-  if (relaxing && r < pr->relaxing && pr->relax_pairs[r] == k) off = pr->offset[k], drop = pr->offset_drop[k];
+  int64_t r = relax_from(pr, k);
+  if (r < pr->relaxing && pr->relax_pairs[r] == k) off = pr->offset[k], drop = pr->offset_drop[k];
   int touch = pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], &pr->dmax[k], off, drop, fm, fm + 3,
                            &e, &injected);
   eq[0] = e.elastic, eq[1] = e.hysteresis, eq[2] = e.friction, eq[3] = injected;
@@ -206,7 +207,7 @@ __attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr
 /* Phase 1 of range t: zero its particles and sums, then the pairs from earlier ranges into it,
  * in pair order: the first additions to its particles. */
 static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
-                         int relaxing, double *sums, int t) {
+                         double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, first = pr->cut[t], last = pr->cut[t + 1];
   if (last > first) {
     memset(&p->f[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
@@ -218,7 +219,7 @@ static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_con
     int32_t hi = pair_hi(pr, k);
     if (hi < first || hi >= last) continue;
     const double *fm = &pr->cross_fm[6 * q];
-    pr->cross_on[q] = (unsigned char)crossing_terms(pr, p, law, dt, relaxing, q);
+    pr->cross_on[q] = (unsigned char)crossing_terms(pr, p, law, dt, q);
     if (!pr->cross_on[q]) continue;
     double r = p->radius[hi], *f = &p->f[3 * hi], *tq = &p->t[3 * hi];
     if (hi == pr->b[k]) f[0] -= fm[0], f[1] -= fm[1], f[2] -= fm[2];
@@ -229,11 +230,11 @@ static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_con
 
 /* Phase 2 of range t: its pairs in order. */
 static void run_range(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
-                      int relaxing, double *sums, int t) {
-  const int64_t B = ENERGY_BLOCK, nrelax = relaxing ? pr->relaxing : 0;
+                      double *sums, int t) {
+  const int64_t B = ENERGY_BLOCK, nrelax = pr->relaxing;
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0;
-  int64_t blk = -1, q = 0, r = relaxing ? relax_from(pr, pr->cut_pair[t]) : 0;
+  int64_t blk = -1, q = 0, r = relax_from(pr, pr->cut_pair[t]);
   while (q < pr->crossing && pr->cross[q] < pr->cut_pair[t]) q++;
   int64_t next_cross = q < pr->crossing ? pr->cross[q] : INT64_MAX;
   int64_t next_relax = r < nrelax ? pr->relax_pairs[r] : INT64_MAX;
@@ -294,8 +295,6 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
   int threads = crater_threads_for(p->count);
   if (pr->plan_threads != threads) make_plan(state, threads);
   threads = pr->plan_threads; /* one, if the list were ever out of order */
-  /* only relaxing pairs have a reference overlap (and its drop this step): the pairs that
-   * left the list keep a stale drop, which must not be booked again */
   const int relaxing = pr->relaxing > 0, hammer = state->hammer.active;
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;
@@ -310,12 +309,12 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
     for (int t = id; t < threads; t += nt) {
       if (relaxing) pr->range_live[t] = crater_siblings_update_range(state, model, pr->cut[t], pr->cut[t + 1]);
       if (hammer) crater_hammer_search_part(state, model, t);
-      run_incoming(pr, p, law, state->dt, relaxing, sums, t);
+      run_incoming(pr, p, law, state->dt, sums, t);
     }
 #pragma omp barrier
     for (int t = id; t < threads; t += nt) {
       double start = omp_get_wtime();
-      run_range(pr, p, law, state->dt, relaxing, sums, t);
+      run_range(pr, p, law, state->dt, sums, t);
       pr->range_seconds[t] += omp_get_wtime() - start;
     }
   }

@@ -533,8 +533,8 @@ static int local_update(crater_state *state, const crater_model *model) {
   for (int64_t m = 0; m < nmoved; m++) memcpy(&p->x_build[3 * moved[m]], &p->x[3 * moved[m]], 3 * sizeof(double));
   grid_shape sh = shape_of(p->x_build, n, 2.0 * state->max_radius + model->skin);
   int rebin = !same_shape(g, &sh);
-  for (int64_t m = 0; m < nmoved && !rebin; m++)
-    rebin = cell_of_point(g, 1.0 / g->cell_size, &p->x_build[3 * moved[m]]) != g->cell_of[moved[m]];
+  const double inv = 1.0 / g->cell_size;
+  for (int64_t m = 0; m < nmoved && !rebin; m++) rebin = cell_of_point(g, inv, &p->x_build[3 * moved[m]]) != g->cell_of[moved[m]];
   if (rebin) grid_bin_shaped(state, p->x_build, &sh);
   free(moved), free(flag);
   if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
