@@ -93,7 +93,7 @@ static void test_free_fall(void) {
   crater_particle_add(&s, &model, x, 0.04);
   s.dt = 1e-4;
   crater_neighbor_build(&s, &model);
-  double z_bottom = crater_hammer_place(&s, &model, 0, 0, 3.0);
+  double z_bottom = crater_hammer_place(&s, &model, 0, 0, 0.0, 3.0);
   CHECK_NEAR(z_bottom, 0.0, 1e-8); /* nothing under it: it stands on the platen */
   /* lift it: start 20 m up */
   s.hammer.x[2] += 20;
@@ -131,7 +131,7 @@ static void test_strike_free_bed(void) {
       }
   s.dt = crater_stable_dt(&s, &model);
   crater_neighbor_build(&s, &model);
-  crater_hammer_place(&s, &model, 0.0, 0.0, 5.0);
+  crater_hammer_place(&s, &model, 0.0, 0.0, 0.0, 5.0);
   double d01 = pebble_distance(&s, 0, 1), d0last = pebble_distance(&s, 0, 87), d5_60 = pebble_distance(&s, 5, 60);
   double M = model.hammer.mass;
   double P0[3] = {M * s.hammer.v[0], M * s.hammer.v[1], M * s.hammer.v[2]};

@@ -16,12 +16,29 @@
  * Energy. A break changes the books in three ways, each measured from the state: the kinetic
  * energy of the new velocities, the elastic energy the parent's contacts held (released),
  * and the loading work of the fragments' first overlaps with their neighbours, which the next
- * force evaluation books as elastic energy plus hysteresis. Their sum is `injected`. In relaxed
- * dispersal a sibling pair's overlap is measured from a reference that shrinks from the birth
- * overlap to zero over relax_time, but no faster than the pair's push stays under a cap
- * (crater_siblings_update_range), so the siblings part gently and cannot crush their neighbours;
- * the work that shrinking does is booked by the pair stage. In raw dispersal the full overlap acts at once
- * and its loading work is part of the break's injection. */
+ * force evaluation books as elastic energy plus hysteresis. Their sum is `injected`.
+ *
+ * Dispersal. The four fragments fill their parent's sphere only by overlapping (each pair by
+ * 0.656 r_f at birth); how that overlap is let go is the model's choice:
+ *   raw:     the full overlap force acts at once (about 20 F_lim for the defaults): the
+ *            fragments fly apart and crush their neighbours, which break in turn;
+ *   relaxed: a sibling pair's overlap is measured from a reference that shrinks from the birth
+ *            overlap to zero over relax_time, but no faster than the pair's push stays under
+ *            relax_force F_lim (crater_siblings_update_range). Free siblings part; siblings held
+ *            by a load above that small cap (2 %) stay overlapped, and their lenses are solid
+ *            volume the break destroyed;
+ *   bulking: the same reference, capped at bulk_force F_lim, a cap chosen so that siblings
+ *            push their way apart under the loads of a bed (so the fragments take up more room
+ *            than their parent, as crushed grains do) while no neighbour can break from one
+ *            break's push alone: three siblings push a fragment with at most 2.45 times the cap
+ *            (the tetrahedron's geometry), and the weakest contact a fragment can make holds
+ *            0.32 F_lim of a fragment pair (a first-generation fragment against a grain at the
+ *            comminution limit, where the fragment itself breaks first; the default sizes and
+ *            strengths), so caps below 0.13 are safe: the default is 0.1. Each sibling pair puts
+ *            in at most cap F_lim times its birth
+ *            overlap, the bound on a break's injection (6 pairs).
+ * The work the shrinking references do is booked by the pair stage; in raw dispersal the full
+ * overlap's loading work is part of the break's injection. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -86,7 +103,7 @@ static int sibling_scheduled(const crater_particles *p, const crater_model *mode
 
 static int relaxing_pair(const crater_particles *p, const crater_pairs *pr, const crater_model *model, int64_t k,
                          double t) {
-  return model->strength.dispersal == DISPERSAL_RELAXED &&
+  return model->strength.dispersal != DISPERSAL_RAW &&
          (pr->offset[k] > 0.0 || sibling_scheduled(p, model, pr->a[k], pr->b[k], t));
 }
 
@@ -105,7 +122,7 @@ void crater_siblings_scan(crater_state *state, const crater_model *model) {
   const crater_particles *p = &state->particles;
   const int64_t np = pr->count;
   pr->relaxing = 0;
-  if (model->strength.dispersal != DISPERSAL_RELAXED || np == 0) return;
+  if (model->strength.dispersal == DISPERSAL_RAW || np == 0) return;
   int threads = crater_threads_for(p->count);
   int64_t *start = crater_calloc((size_t)threads + 1, sizeof(int64_t));
 #pragma omp parallel num_threads(threads)
@@ -188,6 +205,12 @@ static double kinetic(const crater_particles *p, int64_t i) {
          0.5 * inertia * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
 }
 
+/* Elastic energy of a rolling spring: |M|^2 / (2 k_s R^2); 0 without rolling resistance. */
+static double rolling_elastic(const crater_contact_law *law, const double roll[3], double r_eff) {
+  if (law->roll_friction <= 0.0 || law->k_shear <= 0.0) return 0.0;
+  return (roll[0] * roll[0] + roll[1] * roll[1] + roll[2] * roll[2]) * law->half_compliance_shear / (r_eff * r_eff);
+}
+
 /* Elastic energy stored in the contacts of each flagged grain (pairs, walls, hammer). */
 static double flagged_elastic(const crater_state *state, const crater_model *model, const unsigned char *flag) {
   const crater_particles *p = &state->particles;
@@ -204,7 +227,8 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
     double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
     const double *s = &pr->shear[3 * k];
     total += fn * fn * model->particle_law.half_compliance_unload +
-             (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->particle_law.half_compliance_shear;
+             (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->particle_law.half_compliance_shear +
+             rolling_elastic(&model->particle_law, &pr->roll[3 * k], p->radius[a] * p->radius[b] / (p->radius[a] + p->radius[b]));
   }
   for (int64_t i = 0; i < p->count; i++) {
     if (!flag[i]) continue;
@@ -214,7 +238,8 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
       double fn = crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e);
       const double *s = &p->platen_shear[3 * i];
       total += fn * fn * model->wall_law.half_compliance_unload +
-               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear;
+               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear +
+               rolling_elastic(&model->wall_law, &p->platen_roll[3 * i], r);
     }
     double rho = hypot(p->x[3 * i], p->x[3 * i + 1]), overlap = r - (model->container_radius - rho);
     if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0) {
@@ -222,7 +247,8 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
       double fn = crater_normal_force(&model->wall_law, overlap, &dmax, &e);
       const double *s = &p->cylinder_shear[3 * i];
       total += fn * fn * model->wall_law.half_compliance_unload +
-               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear;
+               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear +
+               rolling_elastic(&model->wall_law, &p->cylinder_roll[3 * i], r);
     }
   }
   const crater_hammer *h = &state->hammer;
@@ -237,7 +263,9 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
       double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
       total += fn * fn * model->hammer_law.half_compliance_unload +
                (c->shear[0] * c->shear[0] + c->shear[1] * c->shear[1] + c->shear[2] * c->shear[2]) *
-                   model->hammer_law.half_compliance_shear;
+                   model->hammer_law.half_compliance_shear +
+               rolling_elastic(&model->hammer_law, c->roll,
+                               p->radius[i] * model->hammer.pebble_radius / (p->radius[i] + model->hammer.pebble_radius));
     }
   return total;
 }

@@ -6,6 +6,11 @@
  *               force is min(k_load*delta, k_unload*(delta - delta0)), never tensile.
  *   tangential: incremental linear spring k_s, rotated into the current contact plane,
  *               capped at mu*F_n (rescaled to the cap when sliding).
+ *   rolling:    (optional, mu_r > 0) PFC's rolling-resistance linear model: an incremental
+ *               spring on the relative rolling rotation of the two bodies, of stiffness
+ *               k_r = k_s R^2 (R = r_a r_b / (r_a + r_b), r for a wall), its moment capped at
+ *               mu_r R F_n. It stands for the grains' departure from spheres, which lets a
+ *               packing carry loads that perfect spheres roll away from.
  *
  * Energy. The elastic energy stored in a contact is F_n^2/(2 k_unload) + |F_s|^2/(2 k_s): what
  * unloading would give back. When dmax grows the loading line has put in 1/2 k_load delta^2
@@ -40,10 +45,13 @@ __attribute__((always_inline)) static inline double crater_normal_force(const cr
 
 /* Tangential force on the body, from the contact-point velocity of the other body relative
  * to it (vrel), over one step dt. shear holds the force of the previous step (history).
- * Returns the elastic energy the tangential spring stores. */
+ * Returns the elastic energy the tangential spring stores; *slip gets the work sliding
+ * dissipated (0 when it sticks). The rolling spring is the same algebra, moments for forces
+ * and angular velocities for velocities (crater_rolling_moment). */
 __attribute__((always_inline)) static inline double crater_tangential_force(const crater_contact_law *law, const double n[3],
                                            const double vrel[3], double dt, double normal_force,
-                                           double shear[3], crater_contact_energy *e) {
+                                           double shear[3], double *slip) {
+  *slip = 0.0;
   if (law->k_shear <= 0.0) {
     shear[0] = shear[1] = shear[2] = 0.0;
     return 0.0;
@@ -73,26 +81,60 @@ __attribute__((always_inline)) static inline double crater_tangential_force(cons
     double old2 = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
     double new2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
     double work = 0.5 * ((old[0] + s[0]) * du[0] + (old[1] + s[1]) * du[1] + (old[2] + s[2]) * du[2]);
-    e->friction += work - (new2 - old2) * law->half_compliance_shear;
+    *slip = work - (new2 - old2) * law->half_compliance_shear;
   }
   shear[0] = s[0], shear[1] = s[1], shear[2] = s[2];
   return (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * law->half_compliance_shear;
 }
 
+/* Rolling moment on the body (history in roll), from the angular velocity of the other body
+ * relative to it (wrel, the twist about n left out) over one step dt, for a contact of
+ * effective radius r_eff carrying normal force fn. Returns the elastic energy the rolling
+ * spring stores; *slip gets the work dissipated when it rolls at the cap. */
+__attribute__((always_inline)) static inline double crater_rolling_moment(const crater_contact_law *law, const double n[3],
+                                                                          const double wrel[3], double r_eff, double dt,
+                                                                          double fn, double roll[3], double *slip) {
+  crater_contact_law spring;
+  spring.k_shear = law->k_shear * r_eff * r_eff;
+  spring.friction = law->roll_friction * r_eff;
+  spring.half_compliance_shear = spring.k_shear > 0.0 ? 0.5 / spring.k_shear : 0.0;
+  return crater_tangential_force(&spring, n, wrel, dt, fn, roll, slip);
+}
+
 /* A full contact: n is the unit normal from the body towards the other, overlap > 0.
- * Writes the force on the body; returns the normal force magnitude. Each energy term of e
- * gets at most one addition per contact, so a contact's terms computed apart (into a zeroed
- * e) and added later give the same sums (forces.c relies on it). */
+ * Writes the force on the body; returns the normal force magnitude. With rolling resistance
+ * (roll not NULL) it also writes the rolling moment on the body into moment, from wrel (the
+ * other body's angular velocity relative to the body's) and r_eff. Each energy term of e gets
+ * at most one addition per contact, so a contact's terms computed apart (into a zeroed e)
+ * and added later give the same sums (forces.c relies on it). */
 __attribute__((always_inline)) static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
                                           double overlap, const double vrel[3], double dt,
                                           double shear[3], double *dmax, double force[3],
                                           crater_contact_energy *e) {
-  double fn = crater_normal_force(law, overlap, dmax, e);
-  double tangential = crater_tangential_force(law, n, vrel, dt, fn, shear, e);
+  double fn = crater_normal_force(law, overlap, dmax, e), slip;
+  double tangential = crater_tangential_force(law, n, vrel, dt, fn, shear, &slip);
   e->elastic += fn * fn * law->half_compliance_unload + tangential;
+  e->friction += slip;
   force[0] = shear[0] - fn * n[0];
   force[1] = shear[1] - fn * n[1];
   force[2] = shear[2] - fn * n[2];
+  return fn;
+}
+
+/* crater_contact_force with rolling resistance: also the rolling moment on the body. */
+__attribute__((always_inline)) static inline double crater_contact_force_rolling(
+    const crater_contact_law *law, const double n[3], double overlap, const double vrel[3], const double wrel[3],
+    double r_eff, double dt, double shear[3], double roll[3], double *dmax, double force[3], double moment[3],
+    crater_contact_energy *e) {
+  double fn = crater_normal_force(law, overlap, dmax, e), slip, roll_slip;
+  double tangential = crater_tangential_force(law, n, vrel, dt, fn, shear, &slip);
+  double rolling = crater_rolling_moment(law, n, wrel, r_eff, dt, fn, roll, &roll_slip);
+  e->elastic += fn * fn * law->half_compliance_unload + (tangential + rolling);
+  e->friction += slip + roll_slip;
+  force[0] = shear[0] - fn * n[0];
+  force[1] = shear[1] - fn * n[1];
+  force[2] = shear[2] - fn * n[2];
+  moment[0] = roll[0], moment[1] = roll[1], moment[2] = roll[2];
   return fn;
 }
 

@@ -35,6 +35,7 @@ typedef struct crater_contact_law {
   double friction;  /* mu */
   double half_compliance_unload; /* 1 / (2 k_unload), for the stored energy */
   double half_compliance_shear;  /* 1 / (2 k_shear), 0 without a shear spring */
+  double roll_friction;  /* mu_r of the rolling resistance (0: none); k_r = k_shear R^2 */
 } crater_contact_law;
 
 crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_shear, double friction);
@@ -72,9 +73,10 @@ typedef struct crater_strength_model {
   double e_particle_wall;         /* E' of a grain-wall contact */
   double e_particle_hammer;       /* E' of a grain-hammer contact */
   int scatter;                    /* per-grain Weibull strength factor from the seeded stream */
-  int dispersal;                  /* DISPERSAL_RELAXED or DISPERSAL_RAW (scene/keys.h) */
+  int dispersal;                  /* DISPERSAL_RELAXED, DISPERSAL_RAW or DISPERSAL_BULKING (scene/keys.h) */
   double relax_time;              /* s, decay of the siblings' reference overlap (relaxed) */
-  double relax_force;             /* cap on a relaxing sibling pair's push, fraction of its F_lim */
+  double relax_force;             /* cap on a relaxing sibling pair's push, fraction of its F_lim
+                                   * (breakage.relax_force, or breakage.bulk_force when bulking) */
   uint64_t seed;
 } crater_strength_model;
 
@@ -131,6 +133,8 @@ typedef struct crater_particles {
   double *platen_dmax;     /* (count) */
   double *cylinder_shear;  /* (count x 3) */
   double *cylinder_dmax;   /* (count) */
+  double *platen_roll;     /* (count x 3) rolling moment on the particle (rolling resistance only) */
+  double *cylinder_roll;   /* (count x 3) */
 
   /* lineage and outputs (cold) */
   int64_t *id;          /* (count) stable id */
@@ -155,6 +159,7 @@ typedef struct crater_pairs {
   int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
   double *shear;        /* (count x 3) tangential force on a, N (history) */
   double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
+  double *roll;         /* (count x 3) rolling moment on a, N m (history; rolling resistance only) */
   /* relaxed dispersal: the reference overlap a pair subtracts from its overlap (sibling
    * fragments, and fragments that took one over from their parent; history: it only ever
    * shrinks, see breakage.c), and how much it shrank at this step; 0 for every other pair */
@@ -227,6 +232,7 @@ typedef struct crater_hammer_contact {
   int32_t pebble;
   double shear[3];  /* tangential force on the particle, N */
   double dmax;      /* m */
+  double roll[3];   /* rolling moment on the particle, N m */
 } crater_hammer_contact;
 
 typedef CRATER_ARRAY(crater_hammer_contact) crater_hammer_contact_list;
@@ -329,10 +335,13 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model);
 
 /* ---------------------------------------------------------------- the hammer */
 
-/* Places the hammer, axis vertical, centred on (x, y), at the lowest height at which it
- * overlaps no particle, moving down at speed v0, and books the energy this puts in.
- * Returns the height of its bottom face. */
-double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double v0);
+/* Places the hammer, axis vertical, centred on (x, y), `gap` above the lowest height at which
+ * it overlaps no particle under its footprint, moving down at speed v0, and books the energy
+ * this puts in. Returns the height of its bottom face. */
+double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
+                           double v0);
+/* The distance from the hammer's axis of the grain in its deepest contact (m), -1 without one. */
+double crater_hammer_contact_radius(const crater_state *state, const crater_model *model);
 /* Takes the hammer out (between blows), booking the energy that leaves with it. */
 void crater_hammer_remove(crater_state *state, const crater_model *model);
 /* Recomputes the pebbles' world positions from the hammer's pose. */
@@ -355,6 +364,17 @@ typedef struct crater_contact_stats {
 
 void crater_contact_stats_compute(const crater_state *state, const crater_model *model,
                                   crater_contact_stats *out);
+
+/* The lens volume of every pair of overlapping sibling fragments over the volume of all
+ * fragments: 0 when fragments have parted, about 0.4 for four fragments just born. */
+double crater_sibling_overlap(const crater_state *state);
+
+/* The bed's surface height (m): the mean over columns of 4 grain radii square, away from the
+ * wall, of the highest grain top in each; and its bulk porosity 1 - V_grains / (pi R^2 height). */
+void crater_bed_surface(const crater_state *state, const crater_model *model, double *height, double *porosity);
+
+/* The largest grain speed |v| (m/s). */
+double crater_max_speed(const crater_state *state);
 
 /* Per-particle mean stress p (Pa, compression positive: p = (1/(3V)) sum_c r_c F_n,c, the
  * trace of (1/V) sum_c f_c (x) (x_c - x_p) with f_c the force the grain exerts at its contact

@@ -27,15 +27,18 @@
 #include "engine/engine.h"
 #include "engine/internal.h"
 
+/* a crossing pair's stored force on a, n x force, and rolling moment on a */
+#define CROSS_FM 9
 /* particles per energy block, and the granularity of the cuts between threads */
 #define ENERGY_BLOCK 128
 /* the cuts are balanced again by measured time after this many steps */
 #define BALANCE_STEPS 200
 
-/* Force on a from b for pair k; returns 1 when in contact. */
+/* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
+ * rolling moment on a into mroll. Returns 1 when in contact. */
 __attribute__((always_inline)) static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
-                               int64_t ia, int64_t ib, double *shear, double *dmax, double offset,
-                               double offset_drop, double force[3], double moment[3],
+                               int64_t ia, int64_t ib, double *shear, double *roll, double *dmax, double offset,
+                               double offset_drop, double force[3], double moment[3], double mroll[3],
                                crater_contact_energy *e, double *injected) {
   const double *xa = &p->x[3 * ia], *xb = &p->x[3 * ib];
   double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
@@ -46,6 +49,7 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
     if (*dmax != 0.0) { /* the pair separated: its history ends */
       *dmax = 0.0;
       shear[0] = shear[1] = shear[2] = 0.0;
+      if (roll) roll[0] = roll[1] = roll[2] = 0.0;
     }
     return 0;
   }
@@ -57,6 +61,7 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
   if (overlap <= 0.0) {
     *dmax = 0.0;
     shear[0] = shear[1] = shear[2] = 0.0;
+    if (roll) roll[0] = roll[1] = roll[2] = 0.0;
     return 0;
   }
   /* contact-point velocity of b relative to a: v_b + w_b x (-r_b n) - v_a - w_a x (r_a n) */
@@ -65,7 +70,14 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
   double spin[3];
   crater_cross(wsum, n, spin);
   double vrel[3] = {vb[0] - va[0] - spin[0], vb[1] - va[1] - spin[1], vb[2] - va[2] - spin[2]};
-  double fn = crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+  double fn;
+  if (roll) {
+    double wrel[3] = {wb[0] - wa[0], wb[1] - wa[1], wb[2] - wa[2]};
+    fn = crater_contact_force_rolling(law, n, overlap, vrel, wrel, ra * rb / reach, dt, shear, roll, dmax, force,
+                                      mroll, e);
+  } else {
+    fn = crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+  }
   /* the reference shrank by offset_drop at fixed positions: work put into the spring */
   *injected += fn * offset_drop;
   crater_cross(n, force, moment);
@@ -162,7 +174,7 @@ static void make_plan(crater_state *state, int threads) {
   pr->crossing = crossing;
   size_t cap = (size_t)(crossing > 0 ? crossing : 1);
   pr->cross = crater_realloc(pr->cross, cap * sizeof(int64_t));
-  pr->cross_fm = crater_realloc(pr->cross_fm, cap * 6 * sizeof(double));
+  pr->cross_fm = crater_realloc(pr->cross_fm, cap * CROSS_FM * sizeof(double));
   pr->cross_e = crater_realloc(pr->cross_e, cap * 4 * sizeof(double));
   pr->cross_on = crater_realloc(pr->cross_on, cap);
   int64_t q = 0;
@@ -193,13 +205,14 @@ __attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr
                                                                 const crater_contact_law *law, double dt,
                                                                 int64_t q) {
   int64_t k = pr->cross[q];
-  double *fm = &pr->cross_fm[6 * q], *eq = &pr->cross_e[4 * q];
+  double *fm = &pr->cross_fm[CROSS_FM * q], *eq = &pr->cross_e[4 * q];
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0, off = 0.0, drop = 0.0;
   int64_t r = relax_from(pr, k);
   if (r < pr->relaxing && pr->relax_pairs[r] == k) off = pr->offset[k], drop = pr->offset_drop[k];
-  int touch = pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], &pr->dmax[k], off, drop, fm, fm + 3,
-                           &e, &injected);
+  double *roll = law->roll_friction > 0.0 ? &pr->roll[3 * k] : NULL;
+  int touch = pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm,
+                           fm + 3, fm + 6, &e, &injected);
   eq[0] = e.elastic, eq[1] = e.hysteresis, eq[2] = e.friction, eq[3] = injected;
   return touch;
 }
@@ -218,13 +231,17 @@ static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_con
     int64_t k = pr->cross[q];
     int32_t hi = pair_hi(pr, k);
     if (hi < first || hi >= last) continue;
-    const double *fm = &pr->cross_fm[6 * q];
+    const double *fm = &pr->cross_fm[CROSS_FM * q];
     pr->cross_on[q] = (unsigned char)crossing_terms(pr, p, law, dt, q);
     if (!pr->cross_on[q]) continue;
     double r = p->radius[hi], *f = &p->f[3 * hi], *tq = &p->t[3 * hi];
     if (hi == pr->b[k]) f[0] -= fm[0], f[1] -= fm[1], f[2] -= fm[2];
     else f[0] += fm[0], f[1] += fm[1], f[2] += fm[2];
     tq[0] += r * fm[3], tq[1] += r * fm[4], tq[2] += r * fm[5];
+    if (law->roll_friction > 0.0) { /* the moment on a; b gets its opposite */
+      double sign = hi == pr->b[k] ? -1.0 : 1.0;
+      tq[0] += sign * fm[6], tq[1] += sign * fm[7], tq[2] += sign * fm[8];
+    }
   }
 }
 
@@ -232,6 +249,7 @@ static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_con
 static void run_range(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
                       double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, nrelax = pr->relaxing;
+  const int rolling = law->roll_friction > 0.0;
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0;
   int64_t blk = -1, q = 0, r = relax_from(pr, pr->cut_pair[t]);
@@ -258,7 +276,7 @@ static void run_range(crater_pairs *pr, crater_particles *p, const crater_contac
     double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
     double ra = p->radius[ia], rb = p->radius[ib];
     if (__builtin_expect(k == next_cross, 0)) { /* into a later range: our side */
-      const double *fm = &pr->cross_fm[6 * q], *eq = &pr->cross_e[4 * q];
+      const double *fm = &pr->cross_fm[CROSS_FM * q], *eq = &pr->cross_e[4 * q];
       int on = pr->cross_on[q++];
       next_cross = q < pr->crossing ? pr->cross[q] : INT64_MAX;
       e.elastic += eq[0], e.hysteresis += eq[1], e.friction += eq[2], injected += eq[3];
@@ -266,19 +284,26 @@ static void run_range(crater_pairs *pr, crater_particles *p, const crater_contac
       if (ia < ib) {
         fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
         ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
+        if (rolling) ta[0] += fm[6], ta[1] += fm[7], ta[2] += fm[8];
       } else {
         fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
         tb[0] += rb * fm[3], tb[1] += rb * fm[4], tb[2] += rb * fm[5];
+        if (rolling) tb[0] -= fm[6], tb[1] -= fm[7], tb[2] -= fm[8];
       }
       continue;
     }
-    double fm[6];
-    if (!pair_contact(p, law, dt, ia, ib, &pr->shear[3 * k], &pr->dmax[k], off, drop, fm, fm + 3, &e, &injected))
+    double fm[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    if (!pair_contact(p, law, dt, ia, ib, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off,
+                      drop, fm, fm + 3, fm + 6, &e, &injected))
       continue;
     fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
     fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
     ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
     tb[0] += rb * fm[3], tb[1] += rb * fm[4], tb[2] += rb * fm[5];
+    if (rolling) {
+      ta[0] += fm[6], ta[1] += fm[7], ta[2] += fm[8];
+      tb[0] -= fm[6], tb[1] -= fm[7], tb[2] -= fm[8];
+    }
   }
   if (blk >= 0) {
     double *sb = &sums[4 * blk];

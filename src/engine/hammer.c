@@ -235,31 +235,22 @@ static double clearing_height(const crater_state *state, const crater_hammer_mod
   return best;
 }
 
-double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double v0) {
+double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
+                           double v0) {
   crater_hammer *h = &state->hammer;
   const crater_hammer_model *hm = &model->hammer;
   const crater_particles *p = &state->particles;
   crater_hammer_remove(state, model);
   hammer_alloc(state, hm);
-  /* lowest centre height with no pebble overlapping a particle of the bed. A particle in
-   * flight (no contact at all: a grain thrown up by the last blow) is not the surface, and
-   * placing the hammer on it would drop the hammer from wherever the grain happens to be;
-   * it counts only if the hammer standing on the bed would overlap it. */
-  unsigned char *bed = crater_calloc((size_t)(p->count > 0 ? p->count : 1), 1);
-  for (int64_t k = 0; k < state->pairs.count; k++)
-    if (state->pairs.dmax[k] > 0.0) bed[state->pairs.a[k]] = bed[state->pairs.b[k]] = 1;
-  for (int64_t i = 0; i < p->count; i++)
-    if (p->platen_dmax[i] > 0.0 || p->cylinder_dmax[i] > 0.0) bed[i] = 1;
+  /* the lowest centre height at which no pebble overlaps a grain under the hammer's footprint
+   * (the run lifts the hammer and lets the bed come to rest first, so every grain is part of
+   * the bed: none lies on the hammer's top face, none is in flight), then the gap above it */
   double zc = 0.5 * hm->height; /* at least standing on the platen */
-  for (int pass = 0; pass < 2; pass++)
-    for (int64_t i = 0; i < p->count; i++) {
-      if (bed[i] != (pass == 0)) continue;
-      if (pass == 1 && p->x[3 * i + 2] - p->radius[i] >= zc + 0.5 * hm->height) continue;
-      double need = clearing_height(state, hm, i, x, y);
-      if (need > zc) zc = need;
-    }
-  free(bed);
-  zc += 1e-9; /* just clear, so the first step starts without overlap */
+  for (int64_t i = 0; i < p->count; i++) {
+    double need = clearing_height(state, hm, i, x, y);
+    if (need > zc) zc = need;
+  }
+  zc += gap > 1e-9 ? gap : 1e-9; /* clear, so the first step starts without overlap */
   h->x[0] = x, h->x[1] = y, h->x[2] = zc;
   h->q[0] = 1.0, h->q[1] = h->q[2] = h->q[3] = 0.0;
   /* leapfrog keeps v at half steps: v(-1/2) = v(0) - a dt/2 makes the free flight exact */
@@ -277,6 +268,22 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
   return zc - 0.5 * hm->height;
 }
 
+double crater_hammer_contact_radius(const crater_state *state, const crater_model *model) {
+  const crater_hammer *h = &state->hammer;
+  const crater_particles *p = &state->particles;
+  double best = -1.0, rho = -1.0;
+  if (!h->active) return rho;
+  for (size_t k = 0; k < h->contacts.count; k++) {
+    const crater_hammer_contact *c = &h->contacts.data[k];
+    int64_t i = p->index_of_id[c->particle_id];
+    double overlap = crater_pebble_overlap(state, model, c->pebble, i);
+    if (overlap <= best) continue;
+    best = overlap;
+    rho = hypot(p->x[3 * i] - h->x[0], p->x[3 * i + 1] - h->x[1]);
+  }
+  return rho;
+}
+
 /* ---- contacts ---- */
 
 typedef struct slot { int64_t id; int32_t pebble; int32_t index; } slot;
@@ -288,9 +295,9 @@ static uint64_t slot_hash(int64_t id, int32_t pebble) {
 
 /* Contact of particle i with a moving rigid surface point: n from the particle towards the
  * hammer, c the contact point. Adds the force to the particle and its reaction to the hammer. */
-static void apply_hammer_contact(crater_state *state, int64_t i, const double n[3],
-                                 double overlap, const double c[3], double *shear, double *dmax,
-                                 crater_contact_energy *e, const crater_contact_law *law) {
+static void apply_hammer_contact(crater_state *state, int64_t i, const double n[3], double overlap,
+                                 const double c[3], double pebble_radius, double *shear, double *roll,
+                                 double *dmax, crater_contact_energy *e, const crater_contact_law *law) {
   crater_particles *p = &state->particles;
   crater_hammer *h = &state->hammer;
   double r = p->radius[i];
@@ -301,8 +308,14 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
   crater_cross(w, rn, vp);
   double vrel[3];
   for (int k = 0; k < 3; k++) vrel[k] = (h->v[k] + vh[k]) - (v[k] + vp[k]);
-  double force[3], moment[3], th[3];
-  crater_contact_force(law, n, overlap, vrel, state->dt, shear, dmax, force, e);
+  double force[3], moment[3], th[3], rolling[3] = {0, 0, 0};
+  if (law->roll_friction > 0.0) {
+    double wrel[3] = {h->w[0] - w[0], h->w[1] - w[1], h->w[2] - w[2]};
+    crater_contact_force_rolling(law, n, overlap, vrel, wrel, r * pebble_radius / (r + pebble_radius), state->dt,
+                                 shear, roll, dmax, force, rolling, e);
+  } else {
+    crater_contact_force(law, n, overlap, vrel, state->dt, shear, dmax, force, e);
+  }
   crater_cross(n, force, moment);
   double *f = &p->f[3 * i], *t = &p->t[3 * i];
   for (int k = 0; k < 3; k++) {
@@ -310,6 +323,8 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
     t[k] += r * moment[k];
     h->f[k] -= force[k];
   }
+  if (law->roll_friction > 0.0)
+    for (int k = 0; k < 3; k++) t[k] += rolling[k], h->t[k] -= rolling[k];
   double reaction[3] = {-force[0], -force[1], -force[2]};
   crater_cross(arm_h, reaction, th);
   for (int k = 0; k < 3; k++) h->t[k] += th[k];
@@ -426,19 +441,21 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
       double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
       double c[3] = {px[0] - hm->pebble_radius * n[0], px[1] - hm->pebble_radius * n[1],
                      px[2] - hm->pebble_radius * n[2]};
-      crater_hammer_contact hc = {p->id[i], k, {0, 0, 0}, 0.0};
+      crater_hammer_contact hc = {p->id[i], k, {0, 0, 0}, 0.0, {0, 0, 0}};
       size_t slot_at = slot_hash(hc.particle_id, k) & (size - 1);
       while (table[slot_at].id != -1) {
         if (table[slot_at].id == hc.particle_id && table[slot_at].pebble == k) {
           const crater_hammer_contact *old = &h->contacts_prev.data[table[slot_at].index];
           memcpy(hc.shear, old->shear, sizeof hc.shear);
+          memcpy(hc.roll, old->roll, sizeof hc.roll);
           hc.dmax = old->dmax;
           break;
         }
         slot_at = (slot_at + 1) & (size - 1);
       }
       before_z = h->f[2];
-      apply_hammer_contact(state, i, n, sum - dist, c, hc.shear, &hc.dmax, &e, &model->hammer_law);
+      apply_hammer_contact(state, i, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
+                           &model->hammer_law);
       h->particle_force_z += h->f[2] - before_z;
       crater_array_push(h->contacts, hc);
     }

@@ -13,21 +13,27 @@
 #include "engine/engine.h"
 #include "engine/internal.h"
 
-/* Contact with a static wall: n from the particle to the wall, overlap > 0. */
+/* Contact with a static wall: n from the particle to the wall, overlap > 0; roll is the
+ * rolling moment's history, NULL without rolling resistance. */
 __attribute__((always_inline)) static inline void wall_contact(const crater_contact_law *law, const double n[3], double overlap,
                                 double r, const double v[3], const double w[3], double dt,
-                                double *shear, double *dmax, double f[3], double t[3],
+                                double *shear, double *roll, double *dmax, double f[3], double t[3],
                                 crater_contact_energy *e) {
   double rn[3] = {r * n[0], r * n[1], r * n[2]}, spin[3];
   crater_cross(w, rn, spin);
   double vrel[3] = {-v[0] - spin[0], -v[1] - spin[1], -v[2] - spin[2]};
-  double force[3], moment[3];
-  crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+  double force[3], moment[3], rolling[3] = {0, 0, 0};
+  if (roll) {
+    double wrel[3] = {-w[0], -w[1], -w[2]};
+    crater_contact_force_rolling(law, n, overlap, vrel, wrel, r, dt, shear, roll, dmax, force, rolling, e);
+  } else {
+    crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+  }
   crater_cross(n, force, moment);
   f[0] += force[0], f[1] += force[1], f[2] += force[2];
   t[0] += r * moment[0], t[1] += r * moment[1], t[2] += r * moment[2];
+  if (roll) t[0] += rolling[0], t[1] += rolling[1], t[2] += rolling[2];
 }
-
 
 void crater_integrate(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;
@@ -36,6 +42,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
   const double *g = model->gravity_vector;
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
+  const int rolling = model->wall_law.roll_friction > 0.0;
   const int64_t blocks = (n + CRATER_PARTICLE_BLOCK - 1) / CRATER_PARTICLE_BLOCK;
   enum { TERMS = 7 };
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
@@ -58,20 +65,22 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       if (platen && x[2] < r) {
         static const double down[3] = {0.0, 0.0, -1.0};
         wall_contact(&model->wall_law, down, r - x[2], r, v, w, dt, &p->platen_shear[3 * i],
-                     &p->platen_dmax[i], f, t, &e);
+                     rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, &e);
       } else if (p->platen_dmax[i] != 0.0) {
         p->platen_dmax[i] = 0.0;
         memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
+        memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
       }
       double rho2 = x[0] * x[0] + x[1] * x[1];
       if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) {
         double rho = sqrt(rho2);
         double out[3] = {x[0] / rho, x[1] / rho, 0.0};
         wall_contact(&model->wall_law, out, r - (R - rho), r, v, w, dt, &p->cylinder_shear[3 * i],
-                     &p->cylinder_dmax[i], f, t, &e);
+                     rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, &e);
       } else if (p->cylinder_dmax[i] != 0.0) {
         p->cylinder_dmax[i] = 0.0;
         memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
+        memset(&p->cylinder_roll[3 * i], 0, 3 * sizeof(double));
       }
       double m = p->mass[i];
       f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];

@@ -47,6 +47,76 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   out->contacts_per_particle = p->count ? 2.0 * (double)contacts / (double)p->count : 0.0;
 }
 
+/* the lens two spheres of radii a and b share at centre distance d < a + b */
+static double lens_volume(double a, double b, double d) {
+  if (d >= a + b) return 0.0;
+  double small = a < b ? a : b, large = a < b ? b : a;
+  if (d <= large - small) return 4.0 / 3.0 * CRATER_PI * small * small * small;
+  double s = a + b - d;
+  return CRATER_PI * s * s * (d * d + 2.0 * d * (a + b) - 3.0 * (a - b) * (a - b)) / (12.0 * d);
+}
+
+double crater_sibling_overlap(const crater_state *state) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  double lens = 0.0, fragments = 0.0;
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    if (!crater_siblings(p, a, b)) continue;
+    const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
+    double d = sqrt((xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
+                    (xb[2] - xa[2]) * (xb[2] - xa[2]));
+    lens += lens_volume(p->radius[a], p->radius[b], d);
+  }
+  for (int64_t i = 0; i < p->count; i++)
+    if (p->generation[i] > 0) fragments += 4.0 / 3.0 * CRATER_PI * p->radius[i] * p->radius[i] * p->radius[i];
+  return fragments > 0.0 ? lens / fragments : 0.0;
+}
+
+void crater_bed_surface(const crater_state *state, const crater_model *model, double *height, double *porosity) {
+  const crater_particles *p = &state->particles;
+  const double R = model->container_radius, cell = 4.0 * state->max_radius;
+  const int64_t side = cell > 0.0 ? (int64_t)ceil(2.0 * R / cell) : 0;
+  *height = *porosity = 0.0;
+  if (p->count == 0 || side <= 0 || side > 4096) return;
+  double *top = crater_alloc((size_t)(side * side) * sizeof(double)), solid = 0.0;
+  for (int64_t c = 0; c < side * side; c++) top[c] = -INFINITY;
+  for (int64_t i = 0; i < p->count; i++) {
+    const double *x = &p->x[3 * i];
+    double r = p->radius[i];
+    solid += 4.0 / 3.0 * CRATER_PI * r * r * r;
+    int64_t cx = (int64_t)floor((x[0] + R) / cell), cy = (int64_t)floor((x[1] + R) / cell);
+    if (cx < 0 || cy < 0 || cx >= side || cy >= side) continue;
+    double z = x[2] + r;
+    if (z > top[cy * side + cx]) top[cy * side + cx] = z;
+  }
+  /* the cells whose every point is at least one cell from the wall */
+  double sum = 0.0;
+  int64_t cells = 0;
+  for (int64_t cy = 0; cy < side; cy++)
+    for (int64_t cx = 0; cx < side; cx++) {
+      double fx = fmax(fabs(-R + cx * cell), fabs(-R + (cx + 1) * cell));
+      double fy = fmax(fabs(-R + cy * cell), fabs(-R + (cy + 1) * cell));
+      if (fx * fx + fy * fy > (R - cell) * (R - cell) || !isfinite(top[cy * side + cx])) continue;
+      sum += top[cy * side + cx], cells++;
+    }
+  free(top);
+  if (cells == 0) return;
+  *height = sum / (double)cells;
+  *porosity = 1.0 - solid / (CRATER_PI * R * R * *height);
+}
+
+double crater_max_speed(const crater_state *state) {
+  const crater_particles *p = &state->particles;
+  double max2 = 0.0;
+  for (int64_t i = 0; i < p->count; i++) {
+    const double *v = &p->v[3 * i];
+    double s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if (s2 > max2) max2 = s2;
+  }
+  return sqrt(max2);
+}
+
 /* flim is the grain's own limit: the closed form times its strength factor */
 static void add_measure(double *stress, double *criticality, int64_t i, double r, double fn, double flim) {
   if (stress) stress[i] += r * fn;

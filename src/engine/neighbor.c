@@ -34,7 +34,7 @@
  * of the new list, which is the old one's unless particles were reordered. */
 typedef struct history_entry {
   int64_t other; /* the old index of the upper particle */
-  double shear[3], dmax, offset;
+  double shear[3], roll[3], dmax, offset;
 } history_entry;
 
 struct crater_history {
@@ -167,6 +167,7 @@ static void pairs_reserve(crater_pairs *pr, int64_t count) {
     pr->a = crater_realloc(pr->a, (size_t)cap * sizeof(int32_t));
     pr->b = crater_realloc(pr->b, (size_t)cap * sizeof(int32_t));
     pr->shear = crater_realloc(pr->shear, (size_t)cap * 3 * sizeof(double));
+    pr->roll = crater_realloc(pr->roll, (size_t)cap * 3 * sizeof(double));
     pr->dmax = crater_realloc(pr->dmax, (size_t)cap * sizeof(double));
     pr->offset = crater_realloc(pr->offset, (size_t)cap * sizeof(double));
     pr->offset_drop = crater_realloc(pr->offset_drop, (size_t)cap * sizeof(double));
@@ -212,6 +213,7 @@ crater_history *crater_history_capture(const crater_state *state) {
     history_entry *e = &t->entry[fill[lo]++];
     e->other = pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k];
     memcpy(e->shear, &pr->shear[3 * k], sizeof e->shear);
+    memcpy(e->roll, &pr->roll[3 * k], sizeof e->roll);
     e->dmax = pr->dmax[k];
     e->offset = pr->offset[k];
   }
@@ -301,10 +303,12 @@ void crater_neighbor_build_with(crater_state *state, const crater_model *model, 
     const history_entry *e = active ? history_get(table, p->id[pr->a[k]], p->id[pr->b[k]]) : NULL;
     if (e) {
       memcpy(&pr->shear[3 * k], e->shear, 3 * sizeof(double));
+      memcpy(&pr->roll[3 * k], e->roll, 3 * sizeof(double));
       pr->dmax[k] = e->dmax;
       pr->offset[k] = e->offset;
     } else {
       pr->shear[3 * k] = pr->shear[3 * k + 1] = pr->shear[3 * k + 2] = 0.0;
+      pr->roll[3 * k] = pr->roll[3 * k + 1] = pr->roll[3 * k + 2] = 0.0;
       pr->dmax[k] = pr->offset[k] = 0.0;
       /* a fragment born at this instant takes over its parent's reference overlap with the
        * other particle (a fragment lies inside its parent, so it overlaps no more than the
@@ -374,7 +378,7 @@ typedef struct local_pair {
   int32_t lo, hi; /* dense indices, lo < hi */
   int32_t a, b;   /* the same, lower id first */
   int64_t old;    /* its index in the old list, or -1 */
-  double shear[3], dmax, offset, drop; /* its history (from the old list, or none) */
+  double shear[3], roll[3], dmax, offset, drop; /* its history (from the old list, or none) */
 } local_pair;
 
 static int local_pair_cmp(const void *pa, const void *pb) {
@@ -390,6 +394,7 @@ static local_pair make_local_pair(const crater_particles *p, int64_t i, int64_t 
   q.a = (int32_t)(i_first ? i : j), q.b = (int32_t)(i_first ? j : i);
   q.old = -1;
   q.shear[0] = q.shear[1] = q.shear[2] = q.dmax = q.offset = q.drop = 0.0;
+  q.roll[0] = q.roll[1] = q.roll[2] = 0.0;
   return q;
 }
 
@@ -449,12 +454,14 @@ static local_pair *local_search(const crater_state *state, const crater_model *m
 static void pair_move(crater_pairs *pr, int64_t to, int64_t from) {
   pr->a[to] = pr->a[from], pr->b[to] = pr->b[from];
   memcpy(&pr->shear[3 * to], &pr->shear[3 * from], 3 * sizeof(double));
+  memcpy(&pr->roll[3 * to], &pr->roll[3 * from], 3 * sizeof(double));
   pr->dmax[to] = pr->dmax[from], pr->offset[to] = pr->offset[from], pr->offset_drop[to] = pr->offset_drop[from];
 }
 
 static void pair_put(crater_pairs *pr, int64_t to, const local_pair *q) {
   pr->a[to] = q->a, pr->b[to] = q->b;
   memcpy(&pr->shear[3 * to], q->shear, 3 * sizeof(double));
+  memcpy(&pr->roll[3 * to], q->roll, 3 * sizeof(double));
   pr->dmax[to] = q->dmax, pr->offset[to] = q->offset, pr->offset_drop[to] = q->drop;
 }
 
@@ -516,6 +523,7 @@ static int local_update(crater_state *state, const crater_model *model) {
     if (o < nold && local_pair_cmp(&old[o], &fresh[f]) == 0) {
       int64_t k = old[o].old;
       memcpy(fresh[f].shear, &pr->shear[3 * k], sizeof fresh[f].shear);
+      memcpy(fresh[f].roll, &pr->roll[3 * k], sizeof fresh[f].roll);
       fresh[f].dmax = pr->dmax[k], fresh[f].offset = pr->offset[k], fresh[f].drop = pr->offset_drop[k];
     } else {
       same = 0;

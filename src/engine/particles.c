@@ -16,6 +16,7 @@ crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_sh
   law.friction = friction;
   law.half_compliance_unload = 0.5 / law.k_unload;
   law.half_compliance_shear = k_shear > 0.0 ? 0.5 / k_shear : 0.0;
+  law.roll_friction = 0.0;
   return law;
 }
 
@@ -31,6 +32,9 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
                                             s->container_friction);
   model->hammer_law = crater_contact_law_make(s->hammer_kn, s->particles_rh, s->hammer_ks,
                                               s->hammer_friction);
+  /* rolling resistance, one coefficient for every contact type, as R_h */
+  model->particle_law.roll_friction = model->wall_law.roll_friction = model->hammer_law.roll_friction =
+      s->particles_rolling_friction;
   model->density = s->particles_density;
   model->damping = s->particles_damping;
   model->safety = s->time_safety;
@@ -47,7 +51,8 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   st->scatter = s->breakage_scatter;
   st->dispersal = s->breakage_dispersal;
   st->relax_time = s->breakage_relax_time;
-  st->relax_force = s->breakage_relax_force;
+  /* both capped modes share the mechanism; each has its own cap */
+  st->relax_force = s->breakage_dispersal == DISPERSAL_BULKING ? s->breakage_bulk_force : s->breakage_relax_force;
   st->seed = (uint64_t)s->seed;
   st->e_particle_particle = crater_effective_modulus(s->particles_young, s->particles_poisson, s->particles_young,
                                                      s->particles_poisson);
@@ -104,6 +109,8 @@ int crater_particle_fields(crater_particles *p, crater_field *out, int max) {
       {"platen_dmax", (void **)&p->platen_dmax, d},
       {"cylinder_shear", (void **)&p->cylinder_shear, 3 * d},
       {"cylinder_dmax", (void **)&p->cylinder_dmax, d},
+      {"platen_roll", (void **)&p->platen_roll, 3 * d},
+      {"cylinder_roll", (void **)&p->cylinder_roll, 3 * d},
       {"id", (void **)&p->id, sizeof(int64_t)},
       {"parent", (void **)&p->parent, sizeof(int64_t)},
       {"generation", (void **)&p->generation, sizeof(int32_t)},
@@ -137,7 +144,7 @@ void crater_state_free(crater_state *state) {
   for (int k = 0; k < nf; k++) free(*fields[k].data);
   free(state->particles.index_of_id);
   crater_pairs *pr = &state->pairs;
-  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->cut), free(pr->cut_pair), free(pr->range_seconds), free(pr->range_live);
+  free(pr->a), free(pr->b), free(pr->shear), free(pr->dmax), free(pr->roll), free(pr->cut), free(pr->cut_pair), free(pr->range_seconds), free(pr->range_live);
   free(pr->cross), free(pr->cross_fm), free(pr->cross_e), free(pr->cross_on), free(pr->offset), free(pr->offset_drop), free(pr->relax_pairs), free(pr->relax_slack);
   crater_grid *g = &state->grid;
   free(g->cell_start), free(g->cell_particles), free(g->cell_of);

@@ -12,7 +12,7 @@
 #include "engine/internal.h"
 
 #define STATE_MAGIC "CRATERST"
-#define STATE_VERSION 3u
+#define STATE_VERSION 4u
 
 typedef struct hammer_scalars {
   int64_t active, pebbles, contacts;
@@ -121,6 +121,7 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   put_block(&w, pr->a, (size_t)pr->count * sizeof(int32_t));
   put_block(&w, pr->b, (size_t)pr->count * sizeof(int32_t));
   put_block(&w, pr->shear, (size_t)pr->count * 3 * sizeof(double));
+  put_block(&w, pr->roll, (size_t)pr->count * 3 * sizeof(double));
   put_block(&w, pr->dmax, (size_t)pr->count * sizeof(double));
   put_block(&w, pr->offset, (size_t)pr->count * sizeof(double));
   const crater_hammer *h = &state->hammer;
@@ -165,9 +166,10 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   memcpy(&stored, data + size - 8, 8);
   uint32_t version;
   memcpy(&version, data + 8, 4);
-  /* version 2 lacks only the sibling reference overlaps (zero in every bed and in every run
-   * before them), so cached beds stay usable */
-  if (hash != stored || (version != STATE_VERSION && version != 2u)) {
+  /* version 2 lacks the sibling reference overlaps (zero in every bed and in every run before
+   * them), versions 2 and 3 the rolling moments (zero without rolling resistance), so cached
+   * beds and checkpoints of those versions stay usable */
+  if (hash != stored || version < 2u || version > STATE_VERSION) {
     free(data);
     return crater_fail(err, 1, "%s: %s", path, hash != stored ? "damaged (checksum mismatch)" : "written by another version of crater");
   }
@@ -197,6 +199,10 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   crater_field fields[32];
   int nf = crater_particle_fields(p, fields, 32);
   for (int k = 0; k < nf; k++) {
+    if (version < 4u && strstr(fields[k].name, "_roll")) {
+      memset(*fields[k].data, 0, (size_t)p->count * fields[k].element_size);
+      continue;
+    }
     const char *name = get_block(&r, &n);
     if (!name || n != strlen(fields[k].name) || memcmp(name, fields[k].name, n) != 0) goto bad;
     get_exact(&r, *fields[k].data, (size_t)p->count * fields[k].element_size);
@@ -212,6 +218,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   pr->a = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
   pr->b = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
   pr->shear = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
+  pr->roll = crater_calloc((size_t)pr->capacity * 3, sizeof(double));
   pr->dmax = crater_alloc((size_t)pr->capacity * sizeof(double));
   pr->offset = crater_alloc((size_t)pr->capacity * sizeof(double));
   pr->offset_drop = crater_calloc((size_t)pr->capacity, sizeof(double));
@@ -219,6 +226,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   get_exact(&r, pr->a, (size_t)np * sizeof(int32_t));
   get_exact(&r, pr->b, (size_t)np * sizeof(int32_t));
   get_exact(&r, pr->shear, (size_t)np * 3 * sizeof(double));
+  if (version >= 4u) get_exact(&r, pr->roll, (size_t)np * 3 * sizeof(double));
   get_exact(&r, pr->dmax, (size_t)np * sizeof(double));
   if (version >= 3u) get_exact(&r, pr->offset, (size_t)np * sizeof(double));
   else memset(pr->offset, 0, (size_t)np * sizeof(double));
@@ -243,7 +251,21 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
     h->particle_force_z = hs.particle_force_z, h->elastic = hs.elastic;
     crater_array_reserve(h->contacts, (size_t)hs.contacts + 1);
     h->contacts.count = (size_t)hs.contacts;
-    get_exact(&r, h->contacts.data, (size_t)hs.contacts * sizeof(crater_hammer_contact));
+    if (version >= 4u) {
+      get_exact(&r, h->contacts.data, (size_t)hs.contacts * sizeof(crater_hammer_contact));
+    } else { /* before the rolling moment */
+      typedef struct { int64_t particle_id; int32_t pebble; double shear[3], dmax; } contact_v3;
+      const unsigned char *old = get_block(&r, &n);
+      if (!old || n != (size_t)hs.contacts * sizeof(contact_v3)) goto bad;
+      for (int64_t k = 0; k < hs.contacts; k++) {
+        contact_v3 c;
+        memcpy(&c, old + (size_t)k * sizeof c, sizeof c);
+        crater_hammer_contact *to = &h->contacts.data[k];
+        memset(to, 0, sizeof *to);
+        to->particle_id = c.particle_id, to->pebble = c.pebble, to->dmax = c.dmax;
+        memcpy(to->shear, c.shear, sizeof to->shear);
+      }
+    }
     get_exact(&r, h->wall_shear, (size_t)hs.pebbles * 6 * sizeof(double));
     get_exact(&r, h->wall_dmax, (size_t)hs.pebbles * 2 * sizeof(double));
     crater_hammer_update_pebbles(state, model);

@@ -31,6 +31,7 @@
   KEY(particles_ks,              "particles.ks",               REAL, 5e6,    "",          0, 1e15, "N/m", "particle-particle shear stiffness k_s") \
   KEY(particles_rh,              "particles.rh",               REAL, 0.5,    "",          1e-6, 1, "", "hysteresis ratio R_h = k_load/k_unload (1 = elastic); all contact types") \
   KEY(particles_friction,        "particles.friction",         REAL, 0.5,    "",          0, 100, "", "particle-particle friction coefficient") \
+  KEY(particles_rolling_friction,"particles.rolling_friction", REAL, 0,      "",          0, 10, "", "(crater) rolling resistance mu_r (0: none): moment capped at mu_r R F_n, stiffness k_s R^2; all contact types") \
   KEY(particles_damping,         "particles.damping",          REAL, 0.7,    "",          0, 0.999, "", "local damping coefficient alpha") \
   KEY(particles_young,           "particles.young",            REAL, 70e9,   "",          1, 1e15, "Pa", "grain Young's modulus (breakage criterion only)") \
   KEY(particles_poisson,         "particles.poisson",          REAL, 0.3,    "",          -1, 0.5, "", "grain Poisson's ratio (breakage criterion only)") \
@@ -43,7 +44,7 @@
   KEY(hammer_kn,                 "hammer.kn",                  REAL, 5e6,    "",          1e-6, 1e15, "N/m", "hammer-particle mean normal stiffness k_m") \
   KEY(hammer_ks,                 "hammer.ks",                  REAL, 5e6,    "",          0, 1e15, "N/m", "hammer-particle shear stiffness") \
   KEY(hammer_friction,           "hammer.friction",            REAL, 0.5,    "",          0, 100, "", "hammer-particle friction coefficient") \
-  KEY(hammer_guided,             "hammer.guided",              BOOL, 0,      "",          0, 1, "", "(crater) true: the hammer only moves vertically, as if guided by the crane; false: a free 6-DOF rigid body") \
+  KEY(hammer_guided,             "hammer.guided",              BOOL, 1,      "",          0, 1, "", "(crater) true: the hammer only moves vertically, as if guided by the crane; false: a free 6-DOF rigid body") \
   KEY(hammer_damping,            "hammer.damping",             REAL, 0.0,    "",          0, 0.999, "", "local damping of the hammer") \
   KEY(hammer_young,              "hammer.young",               REAL, 200e9,  "",          1, 1e15, "Pa", "hammer Young's modulus (breakage criterion)") \
   KEY(hammer_poisson,            "hammer.poisson",             REAL, 0.3,    "",          -1, 0.5, "", "hammer Poisson's ratio (breakage criterion)") \
@@ -52,6 +53,8 @@
   KEY(tamping_rest_speed,        "tamping.rest_speed",         REAL, 0.01,   "",          0, 1e3, "m/s", "hammer at rest below this speed") \
   KEY(tamping_rest_time,         "tamping.rest_time",          REAL, 0.02,   "",          0, 1e3, "s", "for this long") \
   KEY(tamping_max_blow_time,     "tamping.max_blow_time",      REAL, 1.5,    "",          1e-6, 1e4, "s", "a blow ends after this at the latest") \
+  KEY(tamping_gap,               "tamping.gap",                REAL, 0.002,  "",          0, 10, "m", "(crater) the hammer is placed this far above the highest grain under its footprint") \
+  KEY(tamping_lift_time,         "tamping.lift_time",          REAL, 0.5,    "",          0, 1e4, "s", "(crater) between blows, with the hammer lifted, the bed settles until every grain is slower than rest_speed for rest_time, or this long at most") \
   KEY(breakage_enabled,          "breakage.enabled",           BOOL, 1,      "",          0, 1, "", "particles break into fragments") \
   KEY(breakage_sigma_lim0,       "breakage.sigma_lim0",        REAL, 3e9,    "",          1, 1e15, "Pa", "limit strength at d0") \
   KEY(breakage_d0,               "breakage.d0",                REAL, 0.002,  "",          1e-9, 100, "m", "reference diameter of the size effect") \
@@ -59,8 +62,9 @@
   KEY(breakage_scatter,          "breakage.scatter",           BOOL, 0,      "",          0, 1, "", "(crater) per-particle Weibull strength scatter from the seeded stream") \
   KEY(breakage_interval,         "breakage.interval",          REAL, 0.003,  "",          1e-9, 1e6, "s", "simulated time between breakage checks") \
   KEY(breakage_min_diameter,     "breakage.min_diameter",      REAL, 0.015,  "",          1e-9, 100, "m", "comminution limit: no fragment is smaller") \
-  KEY(breakage_dispersal,        "breakage.dispersal",         ENUM, 0,      "relaxed",   0, 0, "", "relaxed or raw") \
+  KEY(breakage_dispersal,        "breakage.dispersal",         ENUM, 0,      "relaxed",   0, 0, "", "relaxed, raw or bulking: how the overlapping fragments of a break are let apart") \
   KEY(breakage_relax_time,       "breakage.relax_time",        REAL, 0.003,  "",          0, 1e3, "s", "decay time of sibling overlap (relaxed)") \
+  KEY(breakage_bulk_force,       "breakage.bulk_force",        REAL, 0.1,    "",          0, 1, "", "(crater) most a sibling pair pushes while bulking, as a fraction of its F_lim") \
   KEY(breakage_relax_force,      "breakage.relax_force",       REAL, 0.02,    "",          0, 1, "", "(crater) most a sibling pair pushes while relaxing, as a fraction of its F_lim") \
   KEY(breakage_measure_diameter, "breakage.measure.diameter",  REAL, 0.7,    "",          1e-6, 1e4, "m", "PSD/Br measurement cylinder diameter") \
   KEY(breakage_measure_height,   "breakage.measure.height",    REAL, 0.5,    "",          1e-6, 1e4, "m", "PSD/Br measurement cylinder height") \
@@ -87,11 +91,11 @@
   KEY(render_camera_distance,    "render.camera.distance",     REAL, 6,      "",          1e-3, 1e5, "m", "camera distance from the target")
 
 /* Choices of the ENUM keys, in value order (the first is the default). */
-#define CRATER_ENUM_breakage_dispersal "relaxed", "raw"
+#define CRATER_ENUM_breakage_dispersal "relaxed", "raw", "bulking"
 #define CRATER_ENUM_render_color "generation", "stress", "criticality", "speed", "displacement"
 #define CRATER_ENUM_render_show "all", "fragments"
 
-enum { DISPERSAL_RELAXED = 0, DISPERSAL_RAW = 1 };
+enum { DISPERSAL_RELAXED = 0, DISPERSAL_RAW = 1, DISPERSAL_BULKING = 2 };
 enum { COLOR_GENERATION = 0, COLOR_STRESS, COLOR_CRITICALITY, COLOR_SPEED, COLOR_DISPLACEMENT };
 enum { SHOW_ALL = 0, SHOW_FRAGMENTS = 1 };
 

@@ -16,7 +16,7 @@ static const char *const SERIES_HEADER =
     "breakage_energy,hammer_work,dt,hammer_x,hammer_y,hammer_tilt\n";
 static const char *const BLOWS_HEADER =
     "blow,drop_height,crater_depth,crater_increment,peak_stress,n_broken,br,duration,impact_velocity,"
-    "drop_energy,energy_residual\n";
+    "drop_energy,energy_residual,start_height,first_contact_radius,sibling_overlap\n";
 static const char *const PSD_HEADER = "blow,diameter,fraction_passing\n";
 
 /* Unlinks the files of `folder` that `ours` picks. */
@@ -183,7 +183,10 @@ int crater_outputs_blow_row(crater_outputs *o, const crater_blow_row *row, crate
   put_number(fp, row->duration, 0);
   put_number(fp, row->impact_velocity, 0);
   put_number(fp, row->drop_energy, 0);
-  put_number(fp, row->energy_residual, 1);
+  put_number(fp, row->energy_residual, 0);
+  put_number(fp, row->start_height, 0);
+  put_number(fp, row->first_contact_radius, 0);
+  put_number(fp, row->sibling_overlap, 1);
   if (ferror(fp)) return crater_fail(err, 1, "%s/blows.csv.partial: write failed", o->dir);
   return 0;
 }
@@ -339,6 +342,7 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
           crater_fmt_double(b1, o->final_br));
   fprintf(fp, "  \"steps\": %lld,\n  \"threads\": %d,\n  \"bed_reused\": %s,\n  \"bed\": \"%s\",\n",
           (long long)o->run_steps, omp_get_max_threads(), o->bed_reused ? "true" : "false", o->bed_path);
+  fprintf(fp, "  \"bed_height\": %.6g,\n  \"bed_porosity\": %.6g,\n", o->bed_height, o->bed_porosity);
   fprintf(fp, "  \"wall_seconds\": {\"settle\": %.3f, \"run\": %.3f, \"movie\": %.3f, \"total\": %.3f},\n",
           o->wall_settle, o->wall_run, t_movie, wall_total);
   fprintf(fp, "  \"particle_steps_per_s\": %.6g,\n", rate);

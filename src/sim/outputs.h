@@ -24,6 +24,9 @@ typedef struct crater_blow_row {
   double drop_height, crater_depth, crater_increment, peak_stress;
   int64_t n_broken;
   double br, duration, impact_velocity, drop_energy, energy_residual;
+  double start_height;         /* the hammer's bottom at placement over its bottom at the last blow's end, m */
+  double first_contact_radius; /* distance from the axis of the grain first struck, m (-1: none) */
+  double sibling_overlap;      /* siblings' remaining lens volume over their parents' volume */
 } crater_blow_row;
 
 typedef struct crater_outputs {
@@ -40,6 +43,7 @@ typedef struct crater_outputs {
   int64_t run_steps, final_particles, broken_total;
   int64_t particle_steps;       /* sum over the run's steps of the particles stepped */
   double final_br;
+  double bed_height, bed_porosity; /* the settled bed's surface height (m) and bulk porosity */
   crater_profile profile;
 } crater_outputs;
 

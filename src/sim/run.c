@@ -15,7 +15,9 @@
 #include "sim/outputs.h"
 #include "sim/psd.h"
 
-enum { PHASE_BLOW_START = 0, PHASE_BLOW = 1, PHASE_DURATION = 2, PHASE_DONE = 3 };
+/* The run's phases. A blow: placed (BLOW_START), then falling, striking and settling (BLOW);
+ * between blows the hammer is lifted and the bed comes to rest (LIFTED). */
+enum { PHASE_BLOW_START = 0, PHASE_BLOW = 1, PHASE_DURATION = 2, PHASE_DONE = 3, PHASE_LIFTED = 4 };
 
 /* Everything of the run loop that must survive a checkpoint (the physics is in the state). */
 typedef struct run_progress {
@@ -23,10 +25,15 @@ typedef struct run_progress {
   double t0;                  /* state time at the start of the run phase: t = 0 in the outputs */
   double z_ref;               /* hammer bottom at the first placement */
   double prev_crater_depth;
+  double prev_rest_bottom;    /* the hammer's bottom at the end of the last blow (z_ref before blow 1) */
   int64_t series_index;       /* the next time-series row is due at t >= index * series_every */
   int64_t output_index;       /* the next output step is due at t >= index * every */
   int64_t run_steps;          /* steps of the run phase */
   double blow_start, rest_since, peak_stress, blow_residual_start;
+  double rest_bottom;         /* the hammer's bottom when its speed fell below rest_speed */
+  double place_bottom;        /* the hammer's bottom when it was placed for this blow */
+  double first_contact_radius; /* from the axis, of the blow's first contact; -1 before it */
+  double lift_start;          /* state time the hammer was lifted */
   int64_t blow_residual_pending; /* the blow's energy baseline is read after its first step */
   int64_t n_broken_blow, n_broken_total;
   int64_t bytes_timeseries, bytes_blows, bytes_psd;
@@ -35,6 +42,7 @@ typedef struct run_progress {
   double psd_s0, psd_d_max;   /* initial PSD integral in the measurement region; d_M */
   double psd_z_top;           /* top of the measurement region: the untamped surface */
   double br;                  /* relative breakage after the last blow */
+  double bed_height, bed_porosity; /* of the settled bed, before the first blow */
   double wall_settle;         /* wall seconds of settling (not part of any deterministic output) */
   double wall_run;
   int64_t particle_steps;
@@ -84,7 +92,8 @@ char *crater_bed_key(const crater_scene *scene) {
   static const char *const keys[] = {
       "seed", "gravity", "container.diameter", "container.height", "container.kn", "container.ks",
       "container.friction", "particles.count", "particles.file", "particles.radius", "particles.density",
-      "particles.kn", "particles.ks", "particles.rh", "particles.friction", "particles.damping",
+      "particles.kn", "particles.ks", "particles.rh", "particles.friction", "particles.rolling_friction",
+      "particles.damping",
       "settle.ratio", "settle.max_time", "time.safety"};
   size_t cap = 4096, len = 0;
   char *text = crater_alloc(cap);
@@ -263,7 +272,8 @@ static void fill_snapshot(run *r) {
  * output.settle_every: the frames and snapshots of a long blow are mostly of a bed at rest. */
 static int output_step_due(const run *r) {
   const crater_scene *sc = r->scene;
-  if (r->pr.phase != PHASE_BLOW || r->state.time - r->pr.blow_start <= sc->output_impact_time) return 1;
+  if (r->pr.phase == PHASE_DURATION || (r->pr.phase == PHASE_BLOW && r->state.time - r->pr.blow_start <= sc->output_impact_time))
+    return 1;
   int64_t per_settle = (int64_t)llround(sc->output_settle_every / sc->output_every);
   return per_settle <= 1 || r->pr.output_index % per_settle == 0;
 }
@@ -376,11 +386,23 @@ static int finish_blow(run *r, crater_error *err) {
   row.impact_velocity = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
   row.drop_energy = r->model.hammer.mass * r->model.gravity * sc->tamping_drop_height;
   row.energy_residual = crater_energy_residual(&r->state.energy) - r->pr.blow_residual_start;
+  row.start_height = r->pr.place_bottom - r->pr.prev_rest_bottom;
+  row.first_contact_radius = r->pr.first_contact_radius;
+  row.sibling_overlap = crater_sibling_overlap(&r->state);
   if (crater_outputs_blow_row(&r->out, &row, err)) return -1;
   r->pr.prev_crater_depth = depth;
+  r->pr.prev_rest_bottom = crater_hammer_bottom_z(&r->state, &r->model);
   /* a snapshot at the end of every blow */
   if (output_step(r, 1, err)) return -1;
-  r->pr.phase = r->pr.blow < sc->tamping_blows ? PHASE_BLOW_START : PHASE_DONE;
+  if (r->pr.blow < sc->tamping_blows) {
+    /* the crane lifts the hammer: the grains on its top face fall back, the bed comes to rest */
+    crater_hammer_remove(&r->state, &r->model);
+    r->pr.phase = PHASE_LIFTED;
+    r->pr.lift_start = r->state.time;
+    r->pr.rest_since = -1.0;
+  } else {
+    r->pr.phase = PHASE_DONE;
+  }
   return checkpoint(r, err);
 }
 
@@ -388,9 +410,13 @@ static int start_blow(run *r) {
   const crater_scene *sc = r->scene;
   r->pr.blow++;
   double v0 = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
-  double bottom = crater_hammer_place(&r->state, &r->model, 0.0, 0.0, v0);
+  double bottom = crater_hammer_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0);
+  r->pr.place_bottom = bottom;
+  r->pr.first_contact_radius = -1.0;
   if (r->pr.blow == 1) {
-    r->pr.z_ref = bottom;
+    /* the reference is the untamped surface under the hammer, not the gap above it */
+    r->pr.z_ref = bottom - sc->tamping_gap;
+    r->pr.prev_rest_bottom = r->pr.z_ref;
     /* the measurement region's top is the untamped surface; its initial PSD is F_0 */
     r->pr.psd_z_top = bottom;
     double dmax = 0.0;
@@ -408,6 +434,10 @@ static int start_blow(run *r) {
   r->pr.phase = PHASE_BLOW;
   return 0;
 }
+
+/* With the hammer lifted, the bed's largest grain speed is read every this many steps (a pass
+ * over the grains; rest_time spans many of them). */
+enum { BED_REST_CHECK_EVERY = 20 };
 
 /* One step of the run phase with its monitors. Returns 1 when the phase is over. */
 static int run_step(run *r, crater_error *err) {
@@ -442,14 +472,32 @@ static int run_step(run *r, crater_error *err) {
     r->pr.break_index++;
   }
   if (r->pr.phase == PHASE_BLOW) {
-    double speed = crater_hammer_speed(s);
-    if (speed < sc->tamping_rest_speed) {
-      if (r->pr.rest_since < 0) r->pr.rest_since = s->time;
-    } else {
+    if (r->pr.first_contact_radius < 0.0 && s->hammer.contacts.count > 0)
+      r->pr.first_contact_radius = crater_hammer_contact_radius(s, &r->model);
+    /* at rest: slower than rest_speed for rest_time, and no deeper than when it slowed down
+     * by more than rest_speed * rest_time (the crater no longer deepens) */
+    double speed = crater_hammer_speed(s), bottom = crater_hammer_bottom_z(s, &r->model);
+    int slow = speed < sc->tamping_rest_speed &&
+               (r->pr.rest_since < 0 || r->pr.rest_bottom - bottom <= sc->tamping_rest_speed * sc->tamping_rest_time);
+    if (!slow) {
       r->pr.rest_since = -1.0;
+    } else if (r->pr.rest_since < 0) {
+      r->pr.rest_since = s->time;
+      r->pr.rest_bottom = bottom;
     }
     int at_rest = r->pr.rest_since >= 0 && s->time - r->pr.rest_since >= sc->tamping_rest_time;
     if (at_rest || s->time - r->pr.blow_start >= sc->tamping_max_blow_time) return 1;
+  } else if (r->pr.phase == PHASE_LIFTED) {
+    /* the bed is at rest when every grain stays slower than rest_speed for rest_time */
+    if (r->pr.run_steps % BED_REST_CHECK_EVERY == 0) {
+      if (crater_max_speed(s) < sc->tamping_rest_speed) {
+        if (r->pr.rest_since < 0) r->pr.rest_since = s->time;
+      } else {
+        r->pr.rest_since = -1.0;
+      }
+    }
+    int at_rest = r->pr.rest_since >= 0 && s->time - r->pr.rest_since >= sc->tamping_rest_time;
+    if (at_rest || s->time - r->pr.lift_start >= sc->tamping_lift_time) return 1;
   } else if (r->pr.phase == PHASE_DURATION) {
     if (t >= sc->time_duration) return 1;
   }
@@ -471,6 +519,8 @@ static int run_loop(run *r, crater_error *err) {
     if (over) {
       if (r->pr.phase == PHASE_BLOW) {
         if (finish_blow(r, err)) return -1;
+      } else if (r->pr.phase == PHASE_LIFTED) {
+        r->pr.phase = PHASE_BLOW_START;
       } else {
         r->pr.phase = PHASE_DONE;
       }
@@ -499,6 +549,7 @@ static int begin_run_phase(run *r) {
   r->pr.t0 = s->time;
   r->pr.rest_since = -1.0;
   r->pr.phase = r->scene->tamping_blows > 0 ? PHASE_BLOW_START : PHASE_DURATION;
+  crater_bed_surface(s, &r->model, &r->pr.bed_height, &r->pr.bed_porosity);
   crater_energy_reset(s, &r->model);
   return 0;
 }
@@ -561,6 +612,8 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   r.out.final_crater_depth = r.pr.prev_crater_depth;
   r.out.broken_total = r.pr.n_broken_total;
   r.out.final_br = r.pr.br;
+  r.out.bed_height = r.pr.bed_height;
+  r.out.bed_porosity = r.pr.bed_porosity;
   r.out.final_residual = crater_energy_residual(&r.state.energy);
   r.out.final_input = crater_energy_input(&r.state.energy);
   r.out.dt = r.state.dt;
