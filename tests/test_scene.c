@@ -53,6 +53,7 @@ static void test_defaults_match_spec(void) {
   CHECK(s->tamping_rest_speed == 0.01);
   CHECK(s->tamping_rest_time == 0.02);
   CHECK(s->tamping_max_blow_time == 1.5);
+  CHECK(s->hammer_guided == 1); /* a crane-guided tamper: vertical motion only */
   CHECK(s->breakage_enabled == 1);
   CHECK(s->breakage_sigma_lim0 == 3e9);
   CHECK(s->breakage_d0 == 0.002);
@@ -333,7 +334,7 @@ static void test_markdown(void) {
   fclose(fp);
   CHECK_STR_CONTAINS(text, "| key | default | unit | range | meaning |\n| --- |");
   CHECK_STR_CONTAINS(text, "| `particles.rh` | 0.5 |  | [1e-06, 1] |");
-  CHECK_STR_CONTAINS(text, "| `breakage.dispersal` | relaxed |  | relaxed, raw |");
+  CHECK_STR_CONTAINS(text, "| `breakage.dispersal` | relaxed |  | relaxed, raw, bulking |");
   CHECK_STR_CONTAINS(text, "| `render.camera.distance` | 6 | m |");
   CHECK_STR_CONTAINS(text, "| `particles.count` | 73318 |  | [1, 100000000] |");
   CHECK_STR_CONTAINS(text, "| `name` | file stem |");
@@ -341,7 +342,7 @@ static void test_markdown(void) {
   CHECK_STR_CONTAINS(text, "| `output.frames` | true |  | true, false |");
   int rows = 0;
   for (char *p = text; (p = strstr(p, "\n| `")); p++) rows++;
-  CHECK(rows == 72); /* one row per key of keys.h: 64 of SPEC §2 and 8 marked (crater) */
+  CHECK(rows == 76); /* one row per key of keys.h: 64 of the published table and 12 marked (crater) */
 }
 
 int main(void) {

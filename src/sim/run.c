@@ -94,7 +94,7 @@ char *crater_bed_key(const crater_scene *scene) {
       "container.friction", "particles.count", "particles.file", "particles.radius", "particles.density",
       "particles.kn", "particles.ks", "particles.rh", "particles.friction", "particles.rolling_friction",
       "particles.damping",
-      "settle.ratio", "settle.max_time", "time.safety"};
+      "settle.damping", "settle.ratio", "settle.max_time", "time.safety"};
   size_t cap = 4096, len = 0;
   char *text = crater_alloc(cap);
   text[0] = 0;
@@ -139,6 +139,7 @@ static int prepare_bed(run *r, crater_error *err) {
   /* the bed is settled without a hammer, whatever this scene's blows */
   crater_model bed_model = r->model;
   memset(&bed_model.hammer, 0, sizeof bed_model.hammer);
+  if (sc->settle_damping >= 0.0) bed_model.damping = sc->settle_damping;
   char *tag = NULL;
   int reused = 0;
   if (crater_file_exists(path)) {
