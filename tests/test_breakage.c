@@ -166,6 +166,40 @@ static void test_dispersal(void) {
   CHECK(fabs(residual[1]) < 0.15 * injected[1]);
 }
 
+/* Bulking: the siblings' lens volume at birth against the lens formula worked out here
+ * (equal spheres of radius rf at distance d share pi (4 rf + d) (2 rf - d)^2 / 12; six pairs
+ * over the four fragments, whose volume is the parent's), and after a break at rest the
+ * fragments part until no lens is left, while what they take from the push stays under the
+ * bound 6 F_cap delta_b with F_cap = bulk_force F_lim. */
+static void test_bulking(void) {
+  double r = 0.04, rf = r / cbrt(4.0), a = r - rf, d = a * sqrt(8.0 / 3.0), delta_b = 2 * rf - d;
+  double lens = PI * (4 * rf + d) * (2 * rf - d) * (2 * rf - d) / 12.0;
+  double birth_fraction = 6 * lens / (4.0 / 3.0 * PI * r * r * r);
+  double sigma = 3e9 * pow(2 * rf / 0.002, -0.3), e_pp = 1.0 / (2 * (1 - 0.09) / 70e9);
+  double flim = pow(PI, 3) * pow(sigma, 3) * pow(3 * (0.5 * rf) / (4 * e_pp), 2);
+  double bound = 6 * 0.1 * flim * delta_b; /* bulk_force 0.1, the default */
+  crater_model m = breakage_model(DISPERSAL_BULKING);
+  CHECK(m.strength.relax_force == 0.1);
+  crater_state s;
+  pressed_pair(&s, &m, 1e-5);
+  crater_energy_reset(&s, &m);
+  crater_step(&s, &m);
+  s.particles.strength[0] = 1e-12;
+  CHECK(crater_breakage_check(&s, &m, NULL) == 1);
+  CHECK_REL(crater_sibling_overlap(&s), birth_fraction, 1e-9);
+  double ke = 0;
+  for (int i = 0; i < 20000; i++) {
+    crater_step(&s, &m);
+    if (s.energy.kinetic > ke) ke = s.energy.kinetic;
+  }
+  printf("bulking: lens fraction at birth %.4f, after %.3g; KE max %.4g J, injected %.4g J (bound %.4g J)\n",
+         birth_fraction, crater_sibling_overlap(&s), ke, s.energy.injected, bound);
+  CHECK(crater_sibling_overlap(&s) < 1e-6);
+  CHECK(ke <= bound);
+  CHECK(s.energy.injected <= bound);
+  crater_state_free(&s);
+}
+
 /* Cadence: a grain loaded slowly past F_lim breaks at the first check after the crossing. */
 static void test_cadence(void) {
   crater_model m = breakage_model(DISPERSAL_RELAXED);
@@ -266,6 +300,7 @@ int main(void) {
   test_force_limit();
   test_split();
   test_dispersal();
+  test_bulking();
   test_cadence();
   test_comminution_limit();
   test_relative_breakage();
