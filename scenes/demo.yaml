@@ -2,17 +2,16 @@
 # in a smaller container, about 3,500 grains, three blows from 10 m. It runs start to finish in
 # a few minutes on 2 cores and writes a movie, frames, snapshots and time series to out/demo.
 #
-# The hammer is guided (vertical motion only): a free hammer tips in its own crater (on the
-# paper's 3.5 m bed without breakage it tumbled past 30 degrees by the fourth blow).
+# The hammer is guided (vertical motion only, the default): a free hammer (hammer.guided: false)
+# tips in its own crater. Between blows it is lifted, the bed comes to rest, and it is set down
+# again 2 mm above the crater floor.
 container:
   diameter: 1.6
   height: 2.0
 particles:
   count: 3500
 settle:
-  max_time: 2.5
-hammer:
-  guided: true
+  max_time: 4.0   # meets settle.ratio (1e-4) at about 2.8 s
 tamping:
   drop_height: 10.0
   blows: 3

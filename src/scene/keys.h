@@ -36,7 +36,7 @@
   KEY(particles_young,           "particles.young",            REAL, 70e9,   "",          1, 1e15, "Pa", "grain Young's modulus (breakage criterion only)") \
   KEY(particles_poisson,         "particles.poisson",          REAL, 0.3,    "",          -1, 0.5, "", "grain Poisson's ratio (breakage criterion only)") \
   KEY(settle_ratio,              "settle.ratio",               REAL, 1e-4,   "",          0, 1, "", "settled when mean unbalanced force / mean contact force falls below this") \
-  KEY(settle_damping,            "settle.damping",             REAL, -1,     "",          -1, 0.999, "", "(crater) local damping while the bed settles; -1: particles.damping") \
+  KEY(settle_damping,            "settle.damping",             REAL, 0.1,    "",          -1, 0.999, "", "(crater) local damping while the bed settles (-1: particles.damping); at 0.7 a bed creeps and never meets settle.ratio") \
   KEY(settle_max_time,           "settle.max_time",            REAL, 5.0,    "",          0, 1e6, "s", "settling time limit; 0 skips settling") \
   KEY(hammer_diameter,           "hammer.diameter",            REAL, 0.5,    "",          1e-3, 1e3, "m", "hammer cylinder diameter") \
   KEY(hammer_height,             "hammer.height",              REAL, 0.2,    "",          1e-3, 1e3, "m", "hammer cylinder height") \
