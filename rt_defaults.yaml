@@ -26,6 +26,7 @@ particles:
   poisson: 0.3                          # grain Poisson's ratio (breakage criterion only)
 settle:
   ratio: 0.0001                         # settled when mean unbalanced force / mean contact force falls below this
+  damping: 0.1                          # (crater) local damping while the bed settles (-1: particles.damping); at 0.7 a bed creeps and never meets settle.ratio
   max_time: 5                           # s: settling time limit; 0 skips settling
 hammer:
   diameter: 0.5                         # m: hammer cylinder diameter
@@ -55,7 +56,7 @@ breakage:
   scatter: false                        # (crater) per-particle Weibull strength scatter from the seeded stream
   interval: 0.003                       # s: simulated time between breakage checks
   min_diameter: 0.015                   # m: comminution limit: no fragment is smaller
-  dispersal: relaxed                    # relaxed, raw or bulking: how the overlapping fragments of a break are let apart
+  dispersal: bulking                    # bulking, relaxed or raw: how the overlapping fragments of a break are let apart
   relax_time: 0.003                     # s: decay time of sibling overlap (relaxed)
   bulk_force: 0.1                       # (crater) most a sibling pair pushes while bulking, as a fraction of its F_lim
   relax_force: 0.02                     # (crater) most a sibling pair pushes while relaxing, as a fraction of its F_lim

@@ -4,7 +4,7 @@
 # 10 m, 10 blows. It shows which model choices set the sign and size of the breakage effect:
 #
 #   crater study scenes/sensitivity.yaml --vary breakage.enabled=true,false -j 2
-#   crater study scenes/sensitivity.yaml --vary breakage.dispersal=relaxed,raw -j 2
+#   crater study scenes/sensitivity.yaml --vary breakage.dispersal=bulking,relaxed,raw -j 2
 #   crater study scenes/sensitivity.yaml --vary breakage.bulk_force=0.05,0.1,0.2 -j 2
 #   crater study scenes/sensitivity.yaml --vary particles.kn=2.5e6 ... (the series reading)
 name: sensitivity

@@ -1,5 +1,5 @@
 """Breakage stays where the hammer loads the bed (SPEC §9: "breakage concentrates under the
-impact point"), with SPEC's dispersal defaults (relaxed, relax_time 3 ms).
+impact point"), with the default dispersal (bulking: push capped at 0.1 F_lim, relax_time 3 ms).
 
 One 10 m blow on scenes/small.yaml (2,000 grains, 1.2 m across, 1.1 m deep) with breakage on
 and a guided hammer. Expected from the physics, not from an earlier run:

@@ -60,7 +60,7 @@ static void test_defaults_match_spec(void) {
   CHECK(s->breakage_m == 10);
   CHECK(s->breakage_interval == 0.003);
   CHECK(s->breakage_min_diameter == 0.015);
-  CHECK(s->breakage_dispersal == DISPERSAL_RELAXED);
+  CHECK(s->breakage_dispersal == DISPERSAL_BULKING); /* fragments that take up more room than their parent */
   CHECK(s->breakage_relax_time == 0.003);
   CHECK(s->breakage_measure_diameter == 0.7);
   CHECK(s->breakage_measure_height == 0.5);
@@ -334,7 +334,7 @@ static void test_markdown(void) {
   fclose(fp);
   CHECK_STR_CONTAINS(text, "| key | default | unit | range | meaning |\n| --- |");
   CHECK_STR_CONTAINS(text, "| `particles.rh` | 0.5 |  | [1e-06, 1] |");
-  CHECK_STR_CONTAINS(text, "| `breakage.dispersal` | relaxed |  | relaxed, raw, bulking |");
+  CHECK_STR_CONTAINS(text, "| `breakage.dispersal` | bulking |  | bulking, relaxed, raw |");
   CHECK_STR_CONTAINS(text, "| `render.camera.distance` | 6 | m |");
   CHECK_STR_CONTAINS(text, "| `particles.count` | 73318 |  | [1, 100000000] |");
   CHECK_STR_CONTAINS(text, "| `name` | file stem |");
@@ -342,7 +342,7 @@ static void test_markdown(void) {
   CHECK_STR_CONTAINS(text, "| `output.frames` | true |  | true, false |");
   int rows = 0;
   for (char *p = text; (p = strstr(p, "\n| `")); p++) rows++;
-  CHECK(rows == 76); /* one row per key of keys.h: 64 of the published table and 12 marked (crater) */
+  CHECK(rows == 77); /* one row per key of keys.h: 64 of the published table and 13 marked (crater) */
 }
 
 int main(void) {

@@ -63,7 +63,7 @@
   KEY(breakage_scatter,          "breakage.scatter",           BOOL, 0,      "",          0, 1, "", "(crater) per-particle Weibull strength scatter from the seeded stream") \
   KEY(breakage_interval,         "breakage.interval",          REAL, 0.003,  "",          1e-9, 1e6, "s", "simulated time between breakage checks") \
   KEY(breakage_min_diameter,     "breakage.min_diameter",      REAL, 0.015,  "",          1e-9, 100, "m", "comminution limit: no fragment is smaller") \
-  KEY(breakage_dispersal,        "breakage.dispersal",         ENUM, 0,      "relaxed",   0, 0, "", "relaxed, raw or bulking: how the overlapping fragments of a break are let apart") \
+  KEY(breakage_dispersal,        "breakage.dispersal",         ENUM, 0,      "bulking",   0, 0, "", "bulking, relaxed or raw: how the overlapping fragments of a break are let apart") \
   KEY(breakage_relax_time,       "breakage.relax_time",        REAL, 0.003,  "",          0, 1e3, "s", "decay time of sibling overlap (relaxed)") \
   KEY(breakage_bulk_force,       "breakage.bulk_force",        REAL, 0.1,    "",          0, 1, "", "(crater) most a sibling pair pushes while bulking, as a fraction of its F_lim") \
   KEY(breakage_relax_force,      "breakage.relax_force",       REAL, 0.02,    "",          0, 1, "", "(crater) most a sibling pair pushes while relaxing, as a fraction of its F_lim") \
@@ -92,11 +92,11 @@
   KEY(render_camera_distance,    "render.camera.distance",     REAL, 6,      "",          1e-3, 1e5, "m", "camera distance from the target")
 
 /* Choices of the ENUM keys, in value order (the first is the default). */
-#define CRATER_ENUM_breakage_dispersal "relaxed", "raw", "bulking"
+#define CRATER_ENUM_breakage_dispersal "bulking", "relaxed", "raw"
 #define CRATER_ENUM_render_color "generation", "stress", "criticality", "speed", "displacement"
 #define CRATER_ENUM_render_show "all", "fragments"
 
-enum { DISPERSAL_RELAXED = 0, DISPERSAL_RAW = 1, DISPERSAL_BULKING = 2 };
+enum { DISPERSAL_BULKING = 0, DISPERSAL_RELAXED = 1, DISPERSAL_RAW = 2 };
 enum { COLOR_GENERATION = 0, COLOR_STRESS, COLOR_CRITICALITY, COLOR_SPEED, COLOR_DISPLACEMENT };
 enum { SHOW_ALL = 0, SHOW_FRAGMENTS = 1 };
 
