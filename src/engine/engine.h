@@ -373,8 +373,9 @@ double crater_sibling_overlap(const crater_state *state);
  * wall, of the highest grain top in each; and its bulk porosity 1 - V_grains / (pi R^2 height). */
 void crater_bed_surface(const crater_state *state, const crater_model *model, double *height, double *porosity);
 
-/* The largest grain speed |v| (m/s). */
-double crater_max_speed(const crater_state *state);
+/* The largest speed |v| (m/s) of the grains whose centres lie within `radius` of the vertical
+ * line through (x, y). */
+double crater_max_speed(const crater_state *state, double x, double y, double radius);
 
 /* Per-particle mean stress p (Pa, compression positive: p = (1/(3V)) sum_c r_c F_n,c, the
  * trace of (1/V) sum_c f_c (x) (x_c - x_p) with f_c the force the grain exerts at its contact

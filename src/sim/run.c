@@ -489,9 +489,12 @@ static int run_step(run *r, crater_error *err) {
     int at_rest = r->pr.rest_since >= 0 && s->time - r->pr.rest_since >= sc->tamping_rest_time;
     if (at_rest || s->time - r->pr.blow_start >= sc->tamping_max_blow_time) return 1;
   } else if (r->pr.phase == PHASE_LIFTED) {
-    /* the bed is at rest when every grain stays slower than rest_speed for rest_time */
+    /* the bed is at rest when every grain under the hammer's footprint (and a grain diameter
+     * beyond) stays slower than rest_speed for rest_time: grains thrown out of the crater
+     * bounce about the surface for a second and more, and they are not where the hammer lands */
     if (r->pr.run_steps % BED_REST_CHECK_EVERY == 0) {
-      if (crater_max_speed(s) < sc->tamping_rest_speed) {
+      double reach = 0.5 * r->model.hammer.diameter + 2.0 * s->max_radius;
+      if (crater_max_speed(s, 0.0, 0.0, reach) < sc->tamping_rest_speed) {
         if (r->pr.rest_since < 0) r->pr.rest_since = s->time;
       } else {
         r->pr.rest_since = -1.0;
