@@ -18,6 +18,9 @@ tamping:
   # the impact is over in 50 ms; after 0.3 s the hammer only creeps (about 1 cm more by
   # 0.6 s), and fragments at the walls hold the time step at 3.6e-6 s
   max_blow_time: 0.3
+  # between blows the crushed zone under the lifted hammer keeps expanding for longer than
+  # tamping.lift_time's 0.5 s; the demo sets the hammer down again after 0.2 s
+  lift_time: 0.2
 output:
   every: 0.01
   snapshot_every: 0.05
