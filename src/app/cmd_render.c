@@ -1,20 +1,17 @@
-/* crater render DIR [--step K | --all] [view flags] [-o FILE]: draw saved snapshots again,
+/* crater render DIR [--step N | --all] [view flags] [-o FILE]: draw saved snapshots again,
  * with another colour, cut or camera, without simulating anything (SPEC §3).
  *
- * The view starts from DIR/scene.yaml's render.* keys; the flags override them. --step K
- * draws snapshots/snapshot_K.vtp (default: the last) to one PNG. --all draws every snapshot
- * and rebuilds the movie:
- *   - when the run wrote a snapshot at every output step (output.snapshot_every equal to
- *     output.every) the snapshots are the frames: each one taken at an output step is drawn
- *     to frames/frame_N.png, N counting the output steps as the run numbered its frames; the
- *     extra snapshots taken at the end of a blow and of the run (which have no frame) are
- *     skipped, and movie.mp4 gets the run's own frame count and frame rate;
+ * The view starts from DIR/scene.yaml's render.* keys; the flags override them. Output steps
+ * have one numbering (sim/run.c): step N is frames/frame_N.png and, when it saved one,
+ * snapshots/snapshot_N.vtp. --step N draws the snapshot of step N (default: the last) to one
+ * PNG. --all draws every snapshot and rebuilds the movie, in one colour range for the whole
+ * movie unless --range says otherwise:
+ *   - when every output step saved a snapshot (output.snapshot_every equal to output.every)
+ *     the snapshots are the frames: snapshot N is drawn to frames/frame_N.png and movie.mp4
+ *     gets the run's own frame count and frame rate;
  *   - otherwise every snapshot is drawn, in order, to snapshot_frames/frame_K.png (the run's
  *     frames/ stay as they are) and movie.mp4 has one frame per snapshot, at a frame rate
- *     that keeps the run's playback speed (render.fps x every / snapshot_every, at least 1).
- * A snapshot is "at an output step" when its time has reached step x output.every, the very
- * test the run makes (sim/run.c); the end-of-blow and end-of-run snapshots carry the number
- * of the next step, not reached yet. */
+ *     that keeps the run's playback speed (render.fps x every / snapshot_every, at least 1). */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
@@ -33,15 +30,18 @@
 
 static void usage(FILE *out) {
   fprintf(out,
-          "usage: crater render DIR [--step K | --all] [--color MODE] [--cut on|off]\n"
+          "usage: crater render DIR [--step N | --all] [--color MODE] [--cut on|off]\n"
           "                     [--cut-angle DEG] [--show all|fragments] [--camera AZ,EL,DIST]\n"
           "                     [--fov DEG] [--target X,Y,Z] [--hammer on|off] [--size WxH]\n"
-          "                     [--range LO,HI] [--no-overlay] [--fps N] [-o FILE] [--force]\n"
+          "                     [--range LO,HI|frame] [--no-overlay] [--fps N] [-o FILE] [--force]\n"
           "                     [--quiet]\n\n"
-          "Draws the snapshots a run saved (DIR/snapshots/snapshot_K.vtp) again, with another\n"
+          "Draws the snapshots a run saved (DIR/snapshots/snapshot_N.vtp) again, with another\n"
           "colour, cut or camera, without simulating anything. The view starts from the render.*\n"
           "keys of DIR/scene.yaml; the flags override them.\n\n"
-          "  --step K        draw snapshot K, 0 = the first (default: the last) to one PNG\n"
+          "  --step N        draw the snapshot of output step N (default: the last) to one PNG.\n"
+          "                  Output steps are numbered once for the whole run: step N is\n"
+          "                  frames/frame_N.png and, when it saved one, snapshots/snapshot_N.vtp\n"
+          "                  (the viewer's step N too)\n"
           "  --all           draw every snapshot and rebuild DIR/movie.mp4 from them. This works\n"
           "                  from the snapshots, not from the simulation: when the run saved a\n"
           "                  snapshot at every output step (output.snapshot_every = output.every),\n"
@@ -63,7 +63,10 @@ static void usage(FILE *out) {
           "  --hammer on|off draw the hammer (default on); off bares the crater beneath it\n"
           "  --size WxH      frame size in pixels (even for --all)\n"
           "  --range LO,HI   colour-map range in SI units (Pa, m/s, m; criticality 0..1);\n"
-          "                  default: automatic per frame\n"
+          "                  default: automatic (0 to the 99th percentile of the drawn grains,\n"
+          "                  rounded up); with --all one range for the whole movie, the widest\n"
+          "                  of the frames' automatic ranges\n"
+          "  --range frame   with --all: an automatic range for each frame on its own\n"
           "  --no-overlay    no text and no colour bar\n"
           "  --fps N         frame rate of the rebuilt movie (--all)\n"
           "  -o FILE         --step: the PNG (default DIR/render_K.png); --all: the movie\n"
@@ -129,31 +132,59 @@ static int is_dir(const char *path) {
   return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
-/* Snapshots in DIR: the DataSet entries of snapshots/snapshots.pvd (what the run lists once
- * each file is complete), else the files snapshot_000000.vtp, ... that exist in a row. */
-static int64_t count_snapshots(const char *dir) {
+/* The snapshots in DIR, by output step: the snapshot_N.vtp files snapshots/snapshots.pvd lists
+ * (what the run lists once each file is complete), else the files snapshot_000000.vtp, ...
+ * that exist in a row. Returns the count; *steps is malloc'd. */
+static int64_t list_snapshots(const char *dir, int64_t **steps) {
   char path[4400];
   snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", dir);
-  FILE *fp = fopen(path, "rb");
-  int64_t n = 0;
-  if (fp) {
-    char line[4096];
-    int found_collection = 0;
-    while (fgets(line, sizeof line, fp)) {
-      if (strstr(line, "<Collection")) found_collection = 1;
-      for (const char *p = strstr(line, "<DataSet"); p; p = strstr(p + 8, "<DataSet")) n++;
-    }
-    fclose(fp);
-    if (found_collection) return n;
+  *steps = NULL;
+  char *text = crater_file_exists(path) ? crater_read_file(path, NULL) : NULL;
+  if (text && strstr(text, "<Collection")) {
+    double *times = NULL;
+    int64_t n = crater_pvd_parse_snapshots(text, steps, &times);
+    free(times);
+    free(text);
+    return n;
   }
-  for (n = 0;; n++) {
-    snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)n);
-    if (!crater_file_exists(path)) return n;
+  free(text);
+  CRATER_ARRAY(int64_t) found = {0};
+  for (int64_t k = 0;; k++) {
+    snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)k);
+    if (!crater_file_exists(path)) break;
+    crater_array_push(found, k);
   }
+  *steps = found.data;
+  return (int64_t)found.count;
 }
 
-static void snapshot_path(char *out, size_t size, const char *dir, int64_t k) {
-  snprintf(out, size, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)k);
+/* Position of output step `step` in steps[0..n), or -1. */
+static int64_t find_step(const int64_t *steps, int64_t n, int64_t step) {
+  for (int64_t k = 0; k < n; k++)
+    if (steps[k] == step) return k;
+  return -1;
+}
+
+/* "step 62 has no snapshot (the run has 23, at steps 0, 5, ..., 131); the nearest are 60 and 65" */
+static void explain_missing_step(const char *dir, const int64_t *steps, int64_t n, int64_t step) {
+  fprintf(stderr, "crater render: %s: output step %lld has no snapshot (%lld snapshots, at steps %lld", dir,
+          (long long)step, (long long)n, (long long)steps[0]);
+  for (int64_t k = 1; k < n && k < 8; k++) fprintf(stderr, ", %lld", (long long)steps[k]);
+  if (n > 8) fprintf(stderr, ", ..., %lld", (long long)steps[n - 1]);
+  fprintf(stderr, ")");
+  int64_t below = -1, above = -1;
+  for (int64_t k = 0; k < n; k++) {
+    if (steps[k] < step && steps[k] > below) below = steps[k];
+    if (steps[k] > step && (above < 0 || steps[k] < above)) above = steps[k];
+  }
+  if (below >= 0 && above >= 0) fprintf(stderr, "; the nearest are %lld and %lld", (long long)below, (long long)above);
+  else if (below >= 0) fprintf(stderr, "; the last is %lld", (long long)below);
+  else fprintf(stderr, "; the first is %lld", (long long)above);
+  fprintf(stderr, "\n");
+}
+
+static void snapshot_path(char *out, size_t size, const char *dir, int64_t step) {
+  snprintf(out, size, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)step);
 }
 
 #ifdef CRATER_HAVE_RENDER
@@ -204,12 +235,15 @@ static void job_free(render_job *job) {
 static int exit_code(const crater_error *err) { return err->code == 2 ? 2 : 1; }
 #endif
 
-int cmd_render(int argc, char **argv) {
+/* the output steps of the run's snapshots, in order (freed by cmd_render) */
+static int64_t *snapshot_steps;
+
+static int render_command(int argc, char **argv) {
   const char *dir = NULL, *out_file = NULL, *v;
   int64_t step = -1, fps = 0;
   int all = 0, force = 0, quiet = 0, bad = 0;
   /* overrides: -1 = from the scene */
-  int color = -1, cut = -1, show = -1, overlay = 1, hammer = 1;
+  int color = -1, cut = -1, show = -1, overlay = 1, hammer = 1, range_per_frame = 0;
   double fov = 0.0;
   double cut_angle = NAN, camera[3] = {0, 0, 0}, range[2] = {0, 0};
   int camera_set[3] = {0, 0, 0}, range_set[2] = {0, 0}, target_set[3] = {0, 0, 0};
@@ -254,7 +288,12 @@ int cmd_render(int argc, char **argv) {
         return fprintf(stderr, "crater render: --size: expected WIDTHxHEIGHT in pixels (e.g. 960x540), got \"%s\"\n", v), 2;
       if (cli_int("render", "--size width", w, 16, 8192, &width) || cli_int("render", "--size height", h, 16, 8192, &height)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--range", &bad))) {
-      if (bad || real_list("--range", v, 2, range, range_set, 0)) return 2;
+      if (bad) return 2;
+      if (!strcmp(v, "frame")) {
+        range_per_frame = 1;
+        continue;
+      }
+      if (real_list("--range", v, 2, range, range_set, 0)) return 2;
       if (!(range[1] > range[0])) return fprintf(stderr, "crater render: --range: LO must be below HI (got \"%s\")\n", v), 2;
     } else if ((v = flag_value(argc, argv, &i, "--fps", &bad))) {
       if (bad || cli_int("render", "--fps", v, 1, 240, &fps)) return 2;
@@ -273,6 +312,7 @@ int cmd_render(int argc, char **argv) {
   if (!dir) return fprintf(stderr, "crater render: which run directory? (crater render --help)\n"), 2;
   if (all && step >= 0) return fprintf(stderr, "crater render: --step and --all exclude each other\n"), 2;
   if (!all && fps) return fprintf(stderr, "crater render: --fps is for --all (the movie)\n"), 2;
+  if (!all && range_per_frame) return fprintf(stderr, "crater render: --range frame is for --all (the movie)\n"), 2;
 
   /* the run directory */
   if (!is_dir(dir)) {
@@ -293,7 +333,7 @@ int cmd_render(int argc, char **argv) {
   snprintf(snaps_dir, sizeof snaps_dir, "%s/snapshots", dir);
   if (!have_scene && !is_dir(snaps_dir))
     return fprintf(stderr, "crater render: %s has no snapshots (and no scene.yaml: not a crater run directory)\n", dir), 2;
-  int64_t n = count_snapshots(dir);
+  int64_t n = list_snapshots(dir, &snapshot_steps);
   if (n == 0) {
     fprintf(stderr, "crater render: %s has no snapshots", dir);
     if (have_scene && !scene.output_snapshots) fprintf(stderr, " (the run had output.snapshots: false)");
@@ -301,8 +341,8 @@ int cmd_render(int argc, char **argv) {
     return 2;
   }
   if (!all) {
-    if (step < 0) step = n - 1;
-    if (step >= n) return fprintf(stderr, "crater render: step %lld out of range 0..%lld\n", (long long)step, (long long)(n - 1)), 2;
+    if (step < 0) step = snapshot_steps[n - 1];
+    if (find_step(snapshot_steps, n, step) < 0) return explain_missing_step(dir, snapshot_steps, n, step), 2;
   }
   if (!have_scene && !quiet) fprintf(stderr, "crater render: %s has no scene.yaml; the render.* keys are at their defaults\n", dir);
 
@@ -361,18 +401,22 @@ int cmd_render(int argc, char **argv) {
       fprintf(stderr, "crater render: %s\n", err.msg);
       rc = exit_code(&err);
     } else if (!quiet) {
-      fprintf(stderr, "crater render: snapshot %lld of %lld (t = %.4f s, blow %d) -> %s\n", (long long)step,
-              (long long)n, job.snap.time, job.snap.blow, target);
+      fprintf(stderr, "crater render: output step %lld (snapshot %lld of %lld, t = %.4f s, blow %d) -> %s\n",
+              (long long)step, (long long)find_step(snapshot_steps, n, step) + 1, (long long)n, job.snap.time,
+              job.snap.blow, target);
     }
     job_free(&job);
     return rc;
   }
 
-  /* --all */
-  double every = scene.output_every;
-  int64_t per_snapshot = (int64_t)llround(scene.output_snapshot_every / every);
+  /* --all. The snapshots are the run's frames again when every output step has one (they
+   * are then numbered 0, 1, 2, ... with no gap): snapshot N is redrawn to frames/frame_N.png
+   * and the movie keeps the run's frame rate. Otherwise each snapshot is one frame of
+   * snapshot_frames/, in order, at a rate that keeps the run's playback speed. */
+  int as_frames = 1;
+  for (int64_t k = 0; k < n; k++) as_frames &= snapshot_steps[k] == k;
+  int64_t per_snapshot = (int64_t)llround(scene.output_snapshot_every / scene.output_every);
   if (per_snapshot < 1) per_snapshot = 1;
-  int as_frames = per_snapshot == 1;
   int movie_fps = (int)scene.render_fps;
   if (!as_frames) movie_fps = (int)fmax(1.0, floor((double)scene.render_fps / (double)per_snapshot + 0.5));
   if (fps) movie_fps = (int)fps;
@@ -381,29 +425,43 @@ int cmd_render(int argc, char **argv) {
   snprintf(frames_dir, sizeof frames_dir, "%s/%s", dir, as_frames ? "frames" : "snapshot_frames");
   if (write_frames && crater_mkdir_p(frames_dir, &err)) {
     fprintf(stderr, "crater render: %s\n", err.msg);
+    job_free(&job);
     return 1;
+  }
+  cli_progress progress;
+  cli_progress_init(&progress, quiet);
+  /* one colour range for the whole movie: the widest of the frames' automatic ranges, found
+   * from the draw lists alone (no GL), so a grain's colour means the same value in every
+   * frame */
+  int movie_range = !range_per_frame && !range_set[0] && job.view.color != COLOR_GENERATION &&
+                    job.view.color != COLOR_CRITICALITY;
+  if (movie_range) {
+    crater_draw_list list;
+    memset(&list, 0, sizeof list);
+    crater_view probe = job.view;
+    probe.aspect = (double)job.width / (double)job.height;
+    double lo = INFINITY, hi = -INFINITY;
+    for (int64_t k = 0; k < n && !rc; k++) {
+      cli_progress_print(&progress, "colour range: snapshot %lld of %lld", (long long)k + 1, (long long)n);
+      if (load(&job, snapshot_steps[k], &err) || crater_draw_list_build(&job.snap, &probe, &list, &err)) {
+        rc = exit_code(&err);
+        break;
+      }
+      lo = fmin(lo, list.bar.min);
+      hi = fmax(hi, list.bar.max);
+    }
+    crater_draw_list_free(&list);
+    if (!rc && hi > lo) job.view.range_min = lo, job.view.range_max = hi;
   }
   /* the movie is built beside the target and only replaces it when complete */
   char movie_tmp[4500];
   snprintf(movie_tmp, sizeof movie_tmp, "%s.partial.mp4", target);
-  cli_progress progress;
-  cli_progress_init(&progress, quiet);
   crater_movie *movie = NULL;
-  int64_t frames = 0, skipped = 0;
+  int64_t frames = 0;
   double t0 = crater_wall_seconds();
   for (int64_t k = 0; k < n && !rc; k++) {
     cli_progress_print(&progress, "snapshot %lld of %lld", (long long)k + 1, (long long)n);
-    if (load(&job, k, &err)) {
-      rc = exit_code(&err);
-      break;
-    }
-    /* at an output step: the run's own test (sim/run.c) */
-    int at_step = job.snap.time >= (double)job.snap.step * every - 1e-12 * every;
-    if (as_frames && !at_step) {
-      skipped++;
-      continue;
-    }
-    if (draw(&job, &err)) {
+    if (load(&job, snapshot_steps[k], &err) || draw(&job, &err)) {
       rc = exit_code(&err);
       break;
     }
@@ -417,7 +475,7 @@ int cmd_render(int argc, char **argv) {
     }
     if (write_frames) {
       char frame[4500];
-      snprintf(frame, sizeof frame, "%s/frame_%06lld.png", frames_dir, (long long)(as_frames ? frames : k));
+      snprintf(frame, sizeof frame, "%s/frame_%06lld.png", frames_dir, (long long)k);
       if (crater_png_write(frame, &job.image, 0, 0, &err)) {
         rc = 1;
         break;
@@ -438,14 +496,13 @@ int cmd_render(int argc, char **argv) {
     }
     if (rc) unlink(movie_tmp);
   }
-  if (!rc && frames == 0) {
-    fprintf(stderr, "crater render: none of the %lld snapshots of %s is at an output step\n", (long long)n, dir);
-    rc = 2;
-  } else if (rc) {
+  if (rc) {
     fprintf(stderr, "crater render: %s\n", err.msg);
   } else if (!quiet) {
     fprintf(stderr, "crater render: %lld frames from %lld snapshots", (long long)frames, (long long)n);
-    if (skipped) fprintf(stderr, " (%lld taken at the end of a blow or of the run have no frame)", (long long)skipped);
+    if (job.view.range_max > job.view.range_min)
+      fprintf(stderr, ", colours %s %g to %g", movie_range ? "over the movie's range" : "from", job.view.range_min,
+              job.view.range_max);
     fprintf(stderr, " in %.1f s -> %s at %d fps", crater_wall_seconds() - t0, target, movie_fps);
     if (write_frames) fprintf(stderr, ", frames in %s", frames_dir);
     fprintf(stderr, "\n");
@@ -453,4 +510,11 @@ int cmd_render(int argc, char **argv) {
   job_free(&job);
   return rc;
 #endif
+}
+
+int cmd_render(int argc, char **argv) {
+  int rc = render_command(argc, argv);
+  free(snapshot_steps);
+  snapshot_steps = NULL;
+  return rc;
 }

@@ -86,5 +86,10 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err);
  * the .pvd's folder). */
 int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
                      crater_error *err);
+/* The snapshots a run's .pvd lists, in order: for each DataSet whose file is snapshot_N.vtp,
+ * N (the output step) in steps[k] and its time in times[k]. Other DataSets (the hammer, the
+ * container) and a DataSet cut short at the end of the text are left out. Returns the count;
+ * *steps and *times are malloc'd (free them; NULL when the count is 0). */
+int64_t crater_pvd_parse_snapshots(const char *text, int64_t **steps, double **times);
 
 #endif

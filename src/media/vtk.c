@@ -590,3 +590,23 @@ int crater_pvd_write(const char *path, int n, const char *const *files, const do
   fprintf(fp, "  </Collection>\n</VTKFile>\n");
   return crater_afile_commit(&file, err);
 }
+
+int64_t crater_pvd_parse_snapshots(const char *text, int64_t **steps_out, double **times_out) {
+  CRATER_ARRAY(int64_t) steps = {0};
+  CRATER_ARRAY(double) times = {0};
+  for (const char *p = strstr(text, "<DataSet"); p; p = strstr(p + 8, "<DataSet")) {
+    const char *end = strchr(p, '>');
+    if (!end) break; /* cut short: the rest is not there yet */
+    const char *t = strstr(p, "timestep=\"");
+    const char *f = strstr(p, "file=\"");
+    if (!t || t > end || !f || f > end) continue;
+    long long number;
+    char tail[8];
+    if (sscanf(f + 6, "snapshot_%lld%7[^\"]", &number, tail) != 2 || strcmp(tail, ".vtp") || number < 0) continue;
+    crater_array_push(steps, (int64_t)number);
+    crater_array_push(times, strtod(t + 10, NULL));
+  }
+  *steps_out = steps.data;
+  *times_out = times.data;
+  return (int64_t)steps.count;
+}

@@ -202,21 +202,20 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
   return 0;
 }
 
-int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t index, const double *times,
-                            crater_error *err) {
+int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
+                            const double *times, crater_error *err) {
   char path[4400];
-  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)index);
+  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)steps[n - 1]);
   if (crater_vtp_write(path, s, err)) return -1;
   /* the index lists every snapshot so far, so it is valid at any moment of the run */
-  int n = (int)index + 1;
   char **names = crater_alloc((size_t)n * sizeof(char *));
-  for (int k = 0; k < n; k++) {
+  for (int64_t k = 0; k < n; k++) {
     names[k] = crater_alloc(32);
-    snprintf(names[k], 32, "snapshot_%06d.vtp", k);
+    snprintf(names[k], 32, "snapshot_%06lld.vtp", (long long)steps[k]);
   }
   snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", o->dir);
-  int rc = crater_pvd_write(path, n, (const char *const *)names, times, err);
-  for (int k = 0; k < n; k++) free(names[k]);
+  int rc = crater_pvd_write(path, (int)n, (const char *const *)names, times, err);
+  for (int64_t k = 0; k < n; k++) free(names[k]);
   free(names);
   return rc;
 }

@@ -56,8 +56,10 @@ int crater_outputs_blow_row(crater_outputs *o, const crater_blow_row *row, crate
 /* psd rows: blow, diameter, fraction passing */
 int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *diameter, const double *passing,
                             crater_error *err);
-int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t index, const double *times,
-                            crater_error *err);
+/* Writes snapshot s as snapshots/snapshot_N.vtp, N = steps[n - 1] (its output step), and the
+ * .pvd index of the n snapshots so far (steps[k] at times[k]). */
+int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
+                            const double *times, crater_error *err);
 int crater_outputs_frame(crater_outputs *o, const crater_image *frame, int64_t index, crater_error *err);
 /* Flushes the partial files and records their lengths (for a checkpoint). */
 int crater_outputs_flush(crater_outputs *o, crater_error *err);

@@ -38,6 +38,12 @@ typedef struct run_progress {
   int64_t n_broken_blow, n_broken_total;
   int64_t bytes_timeseries, bytes_blows, bytes_psd;
   int64_t snapshots, frames;
+  /* output steps taken: the next one's number, shared by its frame, its snapshot and the VTP
+   * `step` field (see take_output_step) */
+  int64_t output_steps;
+  int64_t last_output_state_step; /* state step of the last output step (-1: none yet) */
+  int32_t last_output_snapshot;   /* whether that output step saved a snapshot */
+  int32_t pad_;
   int64_t break_index;        /* the next breakage check is due at t >= index * interval */
   double psd_s0, psd_d_max;   /* initial PSD integral in the measurement region; d_M */
   double psd_z_top;           /* top of the measurement region: the untamped surface */
@@ -58,6 +64,7 @@ typedef struct run {
   run_progress pr;
   crater_outputs out;
   double *snapshot_times;     /* (snapshots) */
+  int64_t *snapshot_steps;    /* (snapshots) the output step of each snapshot */
   int64_t snapshot_capacity;
   double last_checkpoint_wall, start_wall, phase_wall_start;
   int64_t phase_steps_start, phase_particle_steps_start;
@@ -228,7 +235,18 @@ static int write_series_row(run *r, crater_error *err) {
 
 /* ---------------------------------------------------------------- output steps */
 
-static void fill_snapshot(run *r) {
+/* Relative breakage of the state as it is now (SPEC §1.7): what a frame or snapshot drawn
+ * mid-blow shows, not the figure of the last finished blow. */
+static double br_now(const run *r) {
+  const crater_scene *sc = r->scene;
+  if (!sc->breakage_enabled || r->pr.blow < 1) return r->pr.br;
+  crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+  double bp = crater_br_potential(sc->breakage_min_diameter, r->pr.psd_d_max, sc->breakage_fractal_dimension, r->pr.psd_s0);
+  double bt = crater_psd_integral(&r->state, &region, r->pr.psd_d_max) - r->pr.psd_s0;
+  return bp > 0.0 ? bt / bp : 0.0;
+}
+
+static void fill_snapshot(run *r, int64_t output_step_number) {
   const crater_state *s = &r->state;
   const crater_particles *p = &s->particles;
   crater_snapshot *snap = &r->snap;
@@ -236,13 +254,13 @@ static void fill_snapshot(run *r) {
     crater_snapshot_free(snap);
     crater_snapshot_alloc(snap, p->count);
   }
-  snap->step = r->pr.output_index;
+  snap->step = output_step_number;
   snap->time = s->time - r->pr.t0;
   snap->blow = r->pr.blow;
   snap->blows = (int)r->scene->tamping_blows;
   snap->drop_height = r->scene->tamping_drop_height;
   snap->crater_depth = crater_depth_now(r);
-  snap->br = r->pr.br;
+  snap->br = br_now(r);
   snap->n_fragments = count_fragments(s);
   snap->container_diameter = r->scene->container_diameter;
   snap->container_height = r->scene->container_height;
@@ -279,23 +297,44 @@ static int output_step_due(const run *r) {
   return per_settle <= 1 || r->pr.output_index % per_settle == 0;
 }
 
+/* One numbering of output steps: step N is frames/frame_N.png and, when it saves one,
+ * snapshots/snapshot_N.vtp, whose `step` field is N; `crater render --step N` and the viewer
+ * use the same N. The numbers advance whether or not frames are drawn, so a --no-render run
+ * numbers its snapshots as a rendered one does. The end of a blow and of the run are output
+ * steps of their own (a snapshot and a frame), unless the state was output at that very step
+ * already: then that output step gains the snapshot if it had none, and nothing is written
+ * twice. */
 static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
   const crater_scene *sc = r->scene;
   if (!force_snapshot && !output_step_due(r)) return 0;
   int64_t per_snapshot = (int64_t)llround(sc->output_snapshot_every / sc->output_every);
   if (per_snapshot < 1) per_snapshot = 1;
   int want_snapshot = sc->output_snapshots && (force_snapshot || r->pr.output_index % per_snapshot == 0);
-  int want_frame = r->opt->render && (sc->output_frames || sc->output_movie) && !force_snapshot;
+  int want_frame = r->opt->render && (sc->output_frames || sc->output_movie);
+  int64_t number = r->pr.output_steps;
+  if (force_snapshot && r->pr.output_steps > 0 && r->pr.last_output_state_step == r->state.step) {
+    if (!want_snapshot || r->pr.last_output_snapshot) return 0;
+    number = r->pr.output_steps - 1; /* the step just taken: its frame is drawn already */
+    want_frame = 0;
+  } else {
+    r->pr.output_steps++;
+    r->pr.last_output_state_step = r->state.step;
+    r->pr.last_output_snapshot = 0;
+  }
   if (!want_snapshot && !want_frame) return 0;
-  fill_snapshot(r);
+  fill_snapshot(r, number);
   if (want_snapshot) {
     if (r->pr.snapshots + 1 > r->snapshot_capacity) {
       r->snapshot_capacity = 2 * (r->pr.snapshots + 16);
       r->snapshot_times = crater_realloc(r->snapshot_times, (size_t)r->snapshot_capacity * sizeof(double));
+      r->snapshot_steps = crater_realloc(r->snapshot_steps, (size_t)r->snapshot_capacity * sizeof(int64_t));
     }
     r->snapshot_times[r->pr.snapshots] = r->snap.time;
-    if (crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots, r->snapshot_times, err)) return -1;
+    r->snapshot_steps[r->pr.snapshots] = number;
+    if (crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots + 1, r->snapshot_steps, r->snapshot_times, err))
+      return -1;
     r->pr.snapshots++;
+    r->pr.last_output_snapshot = 1;
   }
   if (want_frame) {
     if (!r->have_frame) {
@@ -303,7 +342,7 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
       r->have_frame = 1;
     }
     if (r->opt->render(r->opt->render_user, &r->snap, &r->frame, err)) return -1;
-    if (crater_outputs_frame(&r->out, &r->frame, r->pr.frames, err)) return -1;
+    if (crater_outputs_frame(&r->out, &r->frame, number, err)) return -1;
     r->pr.frames++;
   }
   return 0;
@@ -324,10 +363,14 @@ static int checkpoint(run *r, crater_error *err) {
   r->pr.bytes_timeseries = r->out.bytes_timeseries;
   r->pr.bytes_blows = r->out.bytes_blows;
   r->pr.bytes_psd = r->out.bytes_psd;
-  size_t extra_size = sizeof r->pr + (size_t)r->pr.snapshots * sizeof(double);
+  size_t times_size = (size_t)r->pr.snapshots * sizeof(double), steps_size = (size_t)r->pr.snapshots * sizeof(int64_t);
+  size_t extra_size = sizeof r->pr + times_size + steps_size;
   char *extra = crater_alloc(extra_size);
   memcpy(extra, &r->pr, sizeof r->pr);
-  if (r->pr.snapshots) memcpy(extra + sizeof r->pr, r->snapshot_times, (size_t)r->pr.snapshots * sizeof(double));
+  if (r->pr.snapshots) {
+    memcpy(extra + sizeof r->pr, r->snapshot_times, times_size);
+    memcpy(extra + sizeof r->pr + times_size, r->snapshot_steps, steps_size);
+  }
   char path[4096 + 32];
   snprintf(path, sizeof path, "%s/checkpoint.state", r->opt->out_dir);
   int rc = crater_state_save(&r->state, path, "checkpoint", extra, extra_size, err);
@@ -552,6 +595,7 @@ static int begin_run_phase(run *r) {
   r->pr.wall_settle = wall_settle;
   r->pr.t0 = s->time;
   r->pr.rest_since = -1.0;
+  r->pr.last_output_state_step = -1;
   r->pr.phase = r->scene->tamping_blows > 0 ? PHASE_BLOW_START : PHASE_DURATION;
   crater_bed_surface(s, &r->model, &r->pr.bed_height, &r->pr.bed_porosity);
   crater_energy_reset(s, &r->model);
@@ -589,7 +633,8 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
       goto done;
     }
     if (crater_state_load(&r.state, &r.model, path, NULL, &extra, &extra_size, err)) goto done;
-    if (extra_size < sizeof r.pr) {
+    if (extra_size < sizeof r.pr ||
+        extra_size != sizeof r.pr + (size_t)((run_progress *)extra)->snapshots * (sizeof(double) + sizeof(int64_t))) {
       free(extra);
       crater_fail(err, 1, "%s: checkpoint has no run progress", path);
       goto done;
@@ -597,7 +642,10 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
     memcpy(&r.pr, extra, sizeof r.pr);
     r.snapshot_capacity = r.pr.snapshots + 16;
     r.snapshot_times = crater_alloc((size_t)r.snapshot_capacity * sizeof(double));
+    r.snapshot_steps = crater_alloc((size_t)r.snapshot_capacity * sizeof(int64_t));
     memcpy(r.snapshot_times, (char *)extra + sizeof r.pr, (size_t)r.pr.snapshots * sizeof(double));
+    memcpy(r.snapshot_steps, (char *)extra + sizeof r.pr + (size_t)r.pr.snapshots * sizeof(double),
+           (size_t)r.pr.snapshots * sizeof(int64_t));
     free(extra);
     if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, err)) goto done;
   } else {
@@ -638,5 +686,6 @@ done:
   crater_snapshot_free(&r.snap);
   if (r.have_frame) crater_image_free(&r.frame);
   free(r.snapshot_times);
+  free(r.snapshot_steps);
   return rc;
 }

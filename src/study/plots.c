@@ -186,9 +186,23 @@ static void draw_panel(const crater_plot_panel *p, int single) {
   pllsty(1);
   plbox(xopt, p->xtick, 0, "bcnstv", 0, 0);
   if (p->log_x) {
+    /* the mantissas 1, 2, 5 when they give at least four labels; a narrower axis (a PSD of
+     * fragments of one size or two) gets more of them, down to every 1..9 */
+    static const int mantissas[3][9] = {{1, 2, 5}, {1, 2, 3, 5, 7}, {1, 2, 3, 4, 5, 6, 7, 8, 9}};
+    static const int counts[3] = {3, 5, 9};
+    int set = 0;
+    for (; set < 2; set++) {
+      int labels = 0;
+      for (int e = (int)floor(x0) - 1; e <= (int)ceil(x1); e++)
+        for (int k = 0; k < counts[set]; k++) {
+          double at = (log10(mantissas[set][k]) + e - x0) / (x1 - x0);
+          labels += at >= -1e-9 && at <= 1 + 1e-9;
+        }
+      if (labels >= 4) break;
+    }
     for (int e = (int)floor(x0) - 1; e <= (int)ceil(x1); e++)
-      for (int m = 1; m <= 5; m += m == 1 ? 1 : 3) {
-        double v = m * pow(10.0, e), at = (log10(v) - x0) / (x1 - x0);
+      for (int k = 0; k < counts[set]; k++) {
+        double v = mantissas[set][k] * pow(10.0, e), at = (log10(v) - x0) / (x1 - x0);
         if (at < -1e-9 || at > 1 + 1e-9) continue;
         char text[32];
         snprintf(text, sizeof text, "%g", v);
@@ -405,7 +419,7 @@ int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *ti
     crater_plot_panel_init(p);
     snprintf(titles[b - 1], 256, "%s%sblow %d", title ? title : "", title && title[0] ? ": " : "", b);
     p->title = titles[b - 1];
-    p->xlabel = "Time since impact (ms)";
+    p->xlabel = "Time since release (ms)";
     p->ylabel = "Impact stress (MPa)";
     p->xmin = 0;
     p->xmax = peak > 0 ? fmax(1.0, 1.4 * t_last) : NAN;

@@ -102,24 +102,10 @@ void viewer_run_close(viewer_run *run) {
   for (int k = 0; k < VIEWER_SNAPSHOT_CACHE; k++)
     if (run->cache[k]) snapshot_unref(run->cache[k]);
   free(run->times);
+  free(run->numbers);
   pthread_mutex_destroy(&run->lock);
   pthread_mutex_destroy(&run->load_lock);
   memset(run, 0, sizeof *run);
-}
-
-/* the timestep="..." values of the .pvd's DataSet elements, in order */
-static int64_t parse_pvd(const char *text, double **times_out) {
-  CRATER_ARRAY(double) times = {0};
-  for (const char *p = strstr(text, "<DataSet"); p; p = strstr(p + 8, "<DataSet")) {
-    const char *end = strchr(p, '>');
-    if (!end) break; /* cut short: the rest is not there yet */
-    const char *t = strstr(p, "timestep=\"");
-    double value = 0.0;
-    if (t && t < end) value = strtod(t + 10, NULL);
-    crater_array_push(times, value);
-  }
-  *times_out = times.data;
-  return (int64_t)times.count;
 }
 
 int64_t viewer_run_refresh(viewer_run *run) {
@@ -133,23 +119,40 @@ int64_t viewer_run_refresh(viewer_run *run) {
     pthread_mutex_unlock(&run->lock);
     char *text = read_file(path, MAX_INDEX_BYTES, NULL);
     double *times = NULL;
-    int64_t n = text ? parse_pvd(text, &times) : 0;
+    int64_t *numbers = NULL;
+    int64_t n = text ? crater_pvd_parse_snapshots(text, &numbers, &times) : 0;
     free(text);
     pthread_mutex_lock(&run->lock);
     if (text) {
       free(run->times);
+      free(run->numbers);
       run->times = times;
+      run->numbers = numbers;
       run->steps = n;
       run->pvd_mtime = st.st_mtime;
       run->pvd_mtime_ns = st.st_mtim.tv_nsec;
       run->pvd_size = st.st_size;
     } else {
       free(times);
+      free(numbers);
     }
     steps = run->steps;
   }
   pthread_mutex_unlock(&run->lock);
   return steps;
+}
+
+int64_t viewer_run_next_step(viewer_run *run, int64_t step) {
+  viewer_run_refresh(run);
+  int64_t next = -1;
+  pthread_mutex_lock(&run->lock);
+  for (int64_t k = 0; k < run->steps; k++)
+    if (run->numbers[k] > step) {
+      next = run->numbers[k];
+      break;
+    }
+  pthread_mutex_unlock(&run->lock);
+  return next;
 }
 
 void viewer_run_steps_json(viewer_run *run, vbuf *out) {
@@ -166,6 +169,8 @@ void viewer_run_steps_json(viewer_run *run, vbuf *out) {
     if (i) VSTR(out, ",");
     vbuf_number(out, run->times[i]);
   }
+  VSTR(out, "],\"steps\":[");
+  for (int64_t i = 0; i < run->steps; i++) vbuf_printf(out, i ? ",%lld" : "%lld", (long long)run->numbers[i]);
   VSTR(out, "]}");
   pthread_mutex_unlock(&run->lock);
 }
@@ -314,8 +319,16 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
                                               int *aborted, crater_error *err) {
   if (aborted) *aborted = 0;
   int64_t steps = viewer_run_refresh(run);
-  if (index < 0 || index >= steps)
-    return crater_fail(err, 2, "no step %lld (the run has %lld)", (long long)index, (long long)steps), NULL;
+  pthread_mutex_lock(&run->lock);
+  int listed = 0;
+  for (int64_t k = steps - 1; k >= 0 && !listed; k--) listed = run->numbers[k] == index;
+  int64_t first = steps ? run->numbers[0] : 0, last = steps ? run->numbers[steps - 1] : 0;
+  pthread_mutex_unlock(&run->lock);
+  if (!listed) {
+    if (!steps) return crater_fail(err, 2, "no step %lld (the run has no snapshots yet)", (long long)index), NULL;
+    return crater_fail(err, 2, "no step %lld (the run's %lld snapshots are at output steps %lld..%lld)",
+                       (long long)index, (long long)steps, (long long)first, (long long)last), NULL;
+  }
   char path[4300];
   snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", run->dir, (long long)index);
   struct stat st;

@@ -12,7 +12,9 @@
  * Routes (GET or HEAD; anything else is 405, an unknown route 404, a bad parameter 400 with a
  * one-line message):
  *   /  /app.js  /style.css   the page, embedded in the binary
- *   /api/steps               {"run", "finished", "count", "times": [s per step]}
+ *   /api/steps               {"run", "finished", "count", "times": [s per step], "steps": [N per
+ *                            step]}: the output steps that saved a snapshot (step N is
+ *                            frames/frame_N.png and snapshots/snapshot_N.vtp), ascending
  *   /api/series              {"blows": [{blow, crater_depth, peak_stress, br}],
  *                             "stress": {"t": [s], "v": [Pa]}} (impact stress, peaks kept)
  *   /api/info?step=K         {step, output_step, time, blow, blows, drop_height, crater_depth,

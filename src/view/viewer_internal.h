@@ -31,7 +31,7 @@ void vbuf_free(vbuf *b);
 #define VIEWER_SNAPSHOT_CACHE 6
 
 typedef struct viewer_snapshot {
-  int64_t index;           /* step: snapshots/snapshot_%06d.vtp */
+  int64_t index;           /* output step N: snapshots/snapshot_%06d.vtp */
   time_t mtime;
   off_t size;
   long mtime_ns;
@@ -48,8 +48,9 @@ typedef struct viewer_run {
   time_t pvd_mtime;
   long pvd_mtime_ns;
   off_t pvd_size;
-  int64_t steps;
+  int64_t steps;           /* snapshots listed */
   double *times;           /* (steps) */
+  int64_t *numbers;        /* (steps) the output step of each, ascending */
   /* decoded snapshots */
   viewer_snapshot *cache[VIEWER_SNAPSHOT_CACHE];
   uint64_t clock;
@@ -60,11 +61,13 @@ int viewer_run_open(viewer_run *run, const char *dir, crater_error *err);
 void viewer_run_close(viewer_run *run);
 /* Re-reads the step list if the index changed; the step count after it. */
 int64_t viewer_run_refresh(viewer_run *run);
-/* JSON of the step list: {"run":..., "finished":..., "steps":[t0, t1, ...]} */
+/* The first listed output step after `step`, or -1. */
+int64_t viewer_run_next_step(viewer_run *run, int64_t step);
+/* JSON of the step list: {"run":..., "finished":..., "count": n, "times":[t...], "steps":[N...]} */
 void viewer_run_steps_json(viewer_run *run, vbuf *out);
 /* JSON of the plots: blows (crater depth per blow) and impact stress vs time */
 void viewer_run_series_json(viewer_run *run, vbuf *out);
-/* A decoded snapshot of step `index`, shared: release it with viewer_snapshot_release.
+/* A decoded snapshot of output step `index` (one the list holds), shared: release it with viewer_snapshot_release.
  * NULL with a message (code 2: no such step; 1: unreadable file). */
 viewer_snapshot *viewer_run_snapshot(viewer_run *run, int64_t index, crater_error *err);
 /* The same, but when the step is not in the cache, abort_load(ctx) is asked just before

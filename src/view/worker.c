@@ -188,7 +188,7 @@ static void *prefetch_main(void *arg) {
     w->prefetch_step = -1;
     pthread_mutex_unlock(&w->lock);
     crater_error err = {0};
-    viewer_snapshot *s = step < viewer_run_refresh(w->run) ? viewer_run_snapshot(w->run, step, &err) : NULL;
+    viewer_snapshot *s = step >= 0 ? viewer_run_snapshot(w->run, step, &err) : NULL;
     viewer_snapshot_release(w->run, s);
     pthread_mutex_lock(&w->lock);
   }
@@ -354,8 +354,9 @@ int viewer_worker_frame(viewer_worker *w, const viewer_request *req, vbuf *png, 
     return err.code == 2 ? 404 : 500;
   }
   viewer_snapshot_info_json(snap, info);
+  int64_t next = viewer_run_next_step(w->run, req->step);
   pthread_mutex_lock(&w->lock);
-  w->prefetch_step = req->step + 1;
+  w->prefetch_step = next;
   pthread_cond_signal(&w->prefetch_wake);
   pthread_mutex_unlock(&w->lock);
   char key[512];

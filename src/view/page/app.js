@@ -55,7 +55,7 @@ function withUnit(x, unit, digits = 3) {
 function viewParams() {
   const size = requestSize();
   const p = new URLSearchParams({
-    step: state.step, w: size.w, h: size.h, color: state.color,
+    step: outputStep(state.step), w: size.w, h: size.h, color: state.color,
     show: state.show === 'fragments' ? 'fragments' : 'all',
     cut: state.cut ? 1 : 0, cut_angle: state.cutAngle,
     az: state.az.toFixed(2), el: state.el.toFixed(2), dist: state.dist.toFixed(3),
@@ -169,12 +169,19 @@ function showInfo(info) {
   drawPlots();
 }
 
+// the timeline runs over the snapshots; requests and labels use the run's output step
+// numbers (frames/frame_N.png, snapshots/snapshot_N.vtp, crater render --step N)
+function outputStep(position) {
+  return state.numbers && position < state.numbers.length ? state.numbers[position] : position;
+}
+
 function updateTimeline() {
   const t = $('timeline');
   t.max = Math.max(0, state.count - 1);
   t.value = state.step;
   const time = state.times[state.step];
-  $('step-label').textContent = state.count ? `step ${state.step} / ${state.count - 1}  t = ${fmt(time, 4)} s` : 'no steps yet';
+  $('step-label').textContent = state.count
+    ? `step ${outputStep(state.step)} / ${outputStep(state.count - 1)}  t = ${fmt(time, 4)} s` : 'no steps yet';
   const s = $('status');
   s.textContent = state.finished ? 'finished' : 'live';
   s.classList.toggle('live', !state.finished);
@@ -199,6 +206,7 @@ async function pollSteps() {
       const wasFinished = state.finished;
       state.count = s.count;
       state.times = s.times;
+      state.numbers = s.steps;
       state.finished = s.finished;
       $('run-name').textContent = s.run;
       document.title = `crater view: ${s.run}`;
