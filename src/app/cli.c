@@ -55,8 +55,17 @@ void cli_set_threads(int64_t threads) {
   if (threads > 0) omp_set_num_threads((int)threads);
 }
 
+double cli_progress_interval(void) {
+  const char *text = getenv("CRATER_PROGRESS_EVERY");
+  char *end = NULL;
+  double v = text ? strtod(text, &end) : NAN;
+  return text && end != text && !*end && v >= 0.0 && isfinite(v) ? v : 30.0;
+}
+
 void cli_progress_init(cli_progress *p, int quiet) {
-  p->enabled = !quiet && isatty(STDERR_FILENO);
+  p->enabled = !quiet;
+  p->terminal = isatty(STDERR_FILENO);
+  p->interval = cli_progress_interval();
   p->last_print = 0;
   p->printed = 0;
 }
@@ -64,18 +73,30 @@ void cli_progress_init(cli_progress *p, int quiet) {
 void cli_progress_print(cli_progress *p, const char *fmt, ...) {
   if (!p->enabled) return;
   double now = crater_wall_seconds();
-  if (p->printed && now - p->last_print < 0.25) return;
+  if (p->printed && now - p->last_print < (p->terminal ? 0.25 : p->interval)) return;
   p->last_print = now;
   p->printed = 1;
   va_list ap;
   va_start(ap, fmt);
-  fputs("\r\033[K", stderr);
+  if (p->terminal) fputs("\r\033[K", stderr);
   vfprintf(stderr, fmt, ap);
+  if (!p->terminal) fputc('\n', stderr);
   va_end(ap);
   fflush(stderr);
 }
 
+void cli_progress_warn(cli_progress *p, const char *fmt, ...) {
+  if (p->terminal && p->printed) fputs("\r\033[K", stderr);
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fputc('\n', stderr);
+  fflush(stderr);
+  p->last_print = 0; /* the progress line comes back at once on a terminal */
+}
+
 void cli_progress_done(cli_progress *p) {
-  if (p->enabled && p->printed) fputs("\r\033[K", stderr);
+  if (p->enabled && p->terminal && p->printed) fputs("\r\033[K", stderr);
   p->printed = 0;
 }

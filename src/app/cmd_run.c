@@ -31,7 +31,9 @@ static void usage(FILE *out) {
           "  --beds DIR      cache of settled beds (default: beds/ beside DIR)\n"
           "  --checkpoint-every S  wall seconds between checkpoints (default 600; one is\n"
           "                  also written at the end of every blow)\n"
-          "  --quiet         no progress line\n\n"
+          "  --quiet         no progress line (warnings are still printed)\n\n"
+          "Progress goes to stderr: on a terminal one line rewritten in place; otherwise (a log\n"
+          "file, CI) a plain line every CRATER_PROGRESS_EVERY wall seconds (default 30).\n\n"
           "exit status: 0 success, 1 runtime failure, 2 bad input or usage\n");
 }
 
@@ -47,6 +49,10 @@ typedef struct run_ui {
 
 static void on_progress(void *user, const crater_run_status *s) {
   run_ui *ui = user;
+  if (!strcmp(s->phase, "warning")) {
+    cli_progress_warn(&ui->progress, "crater run: warning: %s", s->message);
+    return;
+  }
   if (!strcmp(s->phase, "settling")) {
     cli_progress_print(&ui->progress, "settling %lld grains: t = %.3f s, unbalanced/contact force %.2e, %.3g particle-steps/s",
                        (long long)s->particles, s->time, s->settle_ratio, s->particle_steps_per_s);
@@ -60,8 +66,8 @@ static void on_progress(void *user, const crater_run_status *s) {
   char eta[64] = "?";
   if (isfinite(left)) snprintf(eta, sizeof eta, "%.0f min %02.0f s", floor(left / 60), fmod(left, 60));
   if (s->blows > 0)
-    cli_progress_print(&ui->progress, "blow %d of %d: t = %.4f s, %.3g particle-steps/s, about %s left", s->blow,
-                       s->blows, s->time, s->particle_steps_per_s, eta);
+    cli_progress_print(&ui->progress, "blow %d of %d: t = %.4f s, crater depth %.3f m, %.3g particle-steps/s, about %s left",
+                       s->blow, s->blows, s->time, s->crater_depth, s->particle_steps_per_s, eta);
   else
     cli_progress_print(&ui->progress, "t = %.4f s, %.3g particle-steps/s, about %s left", s->time,
                        s->particle_steps_per_s, eta);

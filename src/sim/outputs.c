@@ -348,9 +348,22 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"disk_bytes\": %.0f,\n  \"disk_bytes_per_blow\": %.0f,\n", disk, disk / (double)blows);
   fprintf(fp,
           "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
-          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld}\n}\n",
+          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld},\n",
           o->profile.neighbor, o->profile.pairs, o->profile.integrate, o->profile.breakage, o->profile.outputs,
           (long long)o->profile.rebuilds, (long long)o->profile.local_updates);
+  /* last, so that none of its names comes before the figures above for a reader that looks
+   * a name up by its first occurrence */
+  const crater_settle_report *st = &o->settle;
+  fprintf(fp, "  \"settling\": {\"ratio_reached\": %s, \"settle_ratio\": %s, \"settled_seconds\": %s, "
+              "\"settle_max_time\": %s, \"settle_met\": %s, \"skipped\": %s},\n",
+          st->unknown || st->skipped ? "null" : crater_fmt_double(b1, st->ratio), crater_fmt_double(b2, st->target),
+          st->unknown || st->skipped ? "null" : crater_fmt_double(b3, st->time), crater_fmt_double(b4, st->max_time),
+          st->unknown ? "null" : st->met ? "true" : "false", st->skipped ? "true" : "false");
+  fputs("  \"warnings\": [", fp);
+  if (!st->met)
+    fprintf(fp, "\"the bed did not settle: unbalanced/contact force %.3g after %.3g s, above settle.ratio %.3g\"",
+            st->ratio, st->time, st->target);
+  fputs("]\n}\n", fp);
   return crater_afile_commit(&af, err);
 }
 

@@ -29,6 +29,18 @@ typedef struct crater_blow_row {
   double sibling_overlap;      /* siblings' remaining lens volume over their parents' volume */
 } crater_blow_row;
 
+/* How the bed's settling ended (SPEC §1.4). */
+typedef struct crater_settle_report {
+  double ratio;                 /* mean unbalanced / mean contact force at the end (NaN: unknown) */
+  double target;                /* settle.ratio */
+  double time;                  /* simulated s of settling */
+  double max_time;              /* settle.max_time */
+  int32_t met;                  /* ratio < target (or settling skipped, or unknown) */
+  int32_t skipped;              /* settle.max_time 0 */
+  int32_t unknown;              /* a bed from before beds kept this report */
+  int32_t pad_;
+} crater_settle_report;
+
 typedef struct crater_outputs {
   char dir[4096];
   char frames_dir[4200];
@@ -44,6 +56,7 @@ typedef struct crater_outputs {
   int64_t particle_steps;       /* sum over the run's steps of the particles stepped */
   double final_br;
   double bed_height, bed_porosity; /* the settled bed's surface height (m) and bulk porosity */
+  crater_settle_report settle;
   crater_profile profile;
 } crater_outputs;
 

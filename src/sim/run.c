@@ -50,6 +50,7 @@ typedef struct run_progress {
   double br;                  /* relative breakage after the last blow */
   double bed_height, bed_porosity; /* of the settled bed, before the first blow */
   double wall_settle;         /* wall seconds of settling (not part of any deterministic output) */
+  crater_settle_report settle;/* how the bed settled (saved with the bed, so a reused bed tells too) */
   double wall_run;
   int64_t particle_steps;
   /* the impact stress over the current time-series interval: its integral and duration */
@@ -123,11 +124,51 @@ char *crater_bed_key(const crater_scene *scene) {
 static void settle_progress(void *user, const crater_state *s, double ratio) {
   run *r = user;
   if (!r->opt->progress) return;
-  crater_run_status st = {"settling", 0, (int)r->scene->tamping_blows, s->time, ratio, 0, 0, 0, s->particles.count};
+  crater_run_status st = {.phase = "settling", .blows = (int)r->scene->tamping_blows, .time = s->time,
+                          .settle_ratio = ratio, .particles = s->particles.count};
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
   st.particle_steps_per_s = wall > 0 ? (double)(s->step - r->phase_steps_start) * (double)s->particles.count / wall : 0;
   st.fraction_done = r->scene->settle_max_time > 0 ? s->time / r->scene->settle_max_time : 1;
+  r->opt->progress(r->opt->progress_user, &st);
+}
+
+/* How settling ended (SPEC §1.4): the unbalanced/contact force ratio reached against
+ * settle.ratio. A bed that ran out of settle.max_time is used all the same, but the run says
+ * so: on the terminal, in summary.json and in a study's report. */
+static crater_settle_report settle_report(const crater_scene *sc, double ratio, double time) {
+  crater_settle_report rep;
+  memset(&rep, 0, sizeof rep);
+  rep.ratio = ratio;
+  rep.target = sc->settle_ratio;
+  rep.time = time;
+  rep.max_time = sc->settle_max_time;
+  rep.skipped = sc->settle_max_time <= 0.0;
+  rep.met = rep.skipped || ratio < sc->settle_ratio;
+  return rep;
+}
+
+/* a bed saved before beds kept their settling report */
+static crater_settle_report settle_report_unknown(const crater_scene *sc) {
+  crater_settle_report rep = settle_report(sc, NAN, NAN);
+  rep.met = 1;
+  rep.unknown = 1;
+  return rep;
+}
+
+static void report_settling(run *r) {
+  const crater_settle_report *rep = &r->pr.settle;
+  r->out.settle = *rep;
+  if (rep->met || !r->opt->progress) return;
+  char text[512];
+  snprintf(text, sizeof text,
+           "the bed did not settle: unbalanced/contact force %.3g after %.3g s of settling, above settle.ratio %.3g "
+           "(settle.max_time %.3g s ran out); it is used as it is",
+           rep->ratio, rep->time, rep->target, rep->max_time);
+  crater_run_status st;
+  memset(&st, 0, sizeof st);
+  st.phase = "warning";
+  st.message = text;
   r->opt->progress(r->opt->progress_user, &st);
 }
 
@@ -151,8 +192,14 @@ static int prepare_bed(run *r, crater_error *err) {
   int reused = 0;
   if (crater_file_exists(path)) {
     crater_error e2 = {0};
-    if (crater_state_load(&r->state, &bed_model, path, &tag, NULL, NULL, &e2) == 0 && tag && !strcmp(tag, key))
+    void *extra = NULL;
+    size_t extra_size = 0;
+    if (crater_state_load(&r->state, &bed_model, path, &tag, &extra, &extra_size, &e2) == 0 && tag && !strcmp(tag, key)) {
       reused = 1;
+      r->pr.settle = settle_report_unknown(sc);
+      if (extra && extra_size == sizeof r->pr.settle) memcpy(&r->pr.settle, extra, sizeof r->pr.settle);
+    }
+    free(extra);
     free(tag);
   }
   if (!reused) {
@@ -170,11 +217,16 @@ static int prepare_bed(run *r, crater_error *err) {
     r->state.dt = crater_stable_dt(&r->state, &bed_model);
     r->phase_wall_start = crater_wall_seconds();
     r->phase_steps_start = r->state.step;
-    crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time, settle_progress, r);
+    double time_before = r->state.time;
+    double ratio = crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time, settle_progress, r);
     r->pr.wall_settle = crater_wall_seconds() - r->phase_wall_start;
-    if (crater_mkdir_p(bed_dir, err) || crater_state_save(&r->state, path, key, NULL, 0, err)) return free(key), -1;
+    r->pr.settle = settle_report(sc, ratio, r->state.time - time_before);
+    if (crater_mkdir_p(bed_dir, err) ||
+        crater_state_save(&r->state, path, key, &r->pr.settle, sizeof r->pr.settle, err))
+      return free(key), -1;
   }
   free(key);
+  report_settling(r);
   r->out.bed_reused = reused;
   snprintf(r->out.bed_path, sizeof r->out.bed_path, "%s", path);
   return 0;
@@ -391,6 +443,7 @@ static void report(run *r, const char *phase) {
   st.blows = (int)sc->tamping_blows;
   st.time = r->state.time - r->pr.t0;
   st.particles = r->state.particles.count;
+  st.crater_depth = crater_depth_now(r);
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
   st.particle_steps_per_s = wall > 0 ? (double)(r->pr.particle_steps - r->phase_particle_steps_start) / wall : 0;
@@ -591,8 +644,10 @@ static int begin_run_phase(run *r) {
   /* displacement is measured from the bed as tamping starts */
   memcpy(s->particles.x_ref, s->particles.x, (size_t)s->particles.count * 3 * sizeof(double));
   double wall_settle = r->pr.wall_settle;
+  crater_settle_report settle = r->pr.settle;
   memset(&r->pr, 0, sizeof r->pr);
   r->pr.wall_settle = wall_settle;
+  r->pr.settle = settle;
   r->pr.t0 = s->time;
   r->pr.rest_since = -1.0;
   r->pr.last_output_state_step = -1;
@@ -640,6 +695,7 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
       goto done;
     }
     memcpy(&r.pr, extra, sizeof r.pr);
+    r.out.settle = r.pr.settle;
     r.snapshot_capacity = r.pr.snapshots + 16;
     r.snapshot_times = crater_alloc((size_t)r.snapshot_capacity * sizeof(double));
     r.snapshot_steps = crater_alloc((size_t)r.snapshot_capacity * sizeof(int64_t));
@@ -671,7 +727,7 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   r.out.dt = r.state.dt;
   r.out.profile = r.state.profile;
   if (opt->progress) {
-    crater_run_status st = {"movie", r.pr.blow, (int)sc->tamping_blows, 0, 0, 0, 1, 0, 0};
+    crater_run_status st = {.phase = "movie", .blow = r.pr.blow, .blows = (int)sc->tamping_blows, .fraction_done = 1};
     opt->progress(opt->progress_user, &st);
   }
   if (crater_outputs_finish(&r.out, r.opt->render != NULL, r.pr.frames, crater_wall_seconds() - r.start_wall, err)) goto done;

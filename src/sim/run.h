@@ -15,7 +15,8 @@
 #include "util/util.h"
 
 typedef struct crater_run_status {
-  const char *phase;        /* "settling", "blow", "running", "movie" */
+  const char *phase;        /* "settling", "blow", "running", "movie", or "warning" (message) */
+  const char *message;      /* "warning": one line, to show whatever the terminal */
   int blow, blows;
   double time;              /* simulated, since the start of tamping (settling: since start) */
   double settle_ratio;      /* settling: unbalanced / contact force */
@@ -23,6 +24,7 @@ typedef struct crater_run_status {
   double fraction_done;     /* 0..1, a rough estimate */
   double wall_seconds;
   int64_t particles;
+  double crater_depth;      /* m, the hammer's now ("blow") */
 } crater_run_status;
 
 typedef int (*crater_render_fn)(void *user, const crater_snapshot *snapshot, crater_image *frame,

@@ -427,7 +427,20 @@ int study_write_report(const study *st, crater_error *err) {
   fprintf(fp, "</table>\n");
 
   /* runs */
-  fprintf(fp, "<h2>Runs</h2>\n<table><tr><th>Run</th><th>Status</th><th>Blows</th><th>Crater depth (m)</th><th>Peak stress (MPa)</th>"
+  fprintf(fp, "<h2>Runs</h2>\n");
+  /* a bed that ran out of settle.max_time before it reached settle.ratio is used as it is;
+   * the report says so above the table, where it cannot be missed */
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    if (!r->loaded || !r->summary.present || r->summary.settle_met) continue;
+    char a1[32], a2[32];
+    fprintf(fp, "<p class=\"warning\"><strong>Warning:</strong> the bed of ");
+    html_text(fp, r->pretty);
+    fprintf(fp, " did not settle: unbalanced/contact force %s, above settle.ratio %s (settle.max_time ran out). "
+                "Its results come from a bed that was still moving.</p>\n",
+            study_num(a1, r->summary.settle_ratio_reached, 3), study_num(a2, r->summary.settle_ratio, 3));
+  }
+  fprintf(fp, "<table><table><tr><th>Run</th><th>Status</th><th>Blows</th><th>Crater depth (m)</th><th>Peak stress (MPa)</th>"
               "<th>Br</th><th>Particles</th><th>Wall time (s): settle / run / movie / total</th><th>Particle-steps/s</th>"
               "<th>Threads</th><th>Frame</th><th>Files</th></tr>\n");
   for (int i = 0; i < st->nruns; i++) {
@@ -438,7 +451,8 @@ int study_write_report(const study *st, crater_error *err) {
     html_text(fp, r->pretty);
     fprintf(fp, "<br><small><code>");
     html_text(fp, r->label);
-    fprintf(fp, "</code></small></td><td>%s</td>", status);
+    fprintf(fp, "</code></small></td><td>%s%s</td>", status,
+            r->loaded && r->summary.present && !r->summary.settle_met ? "<br><strong>bed not settled</strong>" : "");
     if (r->loaded) {
       const study_summary *s = &r->summary;
       fprintf(fp, "<td class=\"num\">%d</td><td class=\"num\">%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>", nblows(r),

@@ -405,10 +405,23 @@ static int run_position(const char *dir, int *blow, double *t) {
   return 0;
 }
 
+/* The study's progress: on a terminal one line rewritten in place; off a terminal (plain)
+ * a line every CRATER_PROGRESS_EVERY wall seconds (default 30), as crater run does. */
 typedef struct progress_line {
   int enabled, printed;
   double last;
+  int plain;
+  double interval;
 } progress_line;
+
+static progress_line progress_line_make(int quiet) {
+  progress_line p = {!quiet && isatty(STDERR_FILENO), 0, 0, !quiet && !isatty(STDERR_FILENO), 30.0};
+  const char *text = getenv("CRATER_PROGRESS_EVERY");
+  char *end = NULL;
+  double v = text ? strtod(text, &end) : NAN;
+  if (text && end != text && !*end && v >= 0.0 && isfinite(v)) p.interval = v;
+  return p;
+}
 
 static void progress_clear(progress_line *p) {
   if (p->enabled && p->printed) fputs("\r\033[K", stderr);
@@ -428,9 +441,9 @@ static void say(const study *st, progress_line *p, const char *fmt, ...) {
 }
 
 static void show_progress(const study *st, progress_line *p, int done, int total, double t0) {
-  if (!p->enabled) return;
+  if (!p->enabled && !p->plain) return;
   double now = crater_wall_seconds();
-  if (p->printed && now - p->last < 0.5) return;
+  if ((p->printed || p->plain) && now - p->last < (p->plain ? p->interval : 0.5)) return;
   p->last = now;
   char line[1024];
   int len = sfmt(line, sizeof line, "%d of %d runs done, %.0f s", done, total, now - t0);
@@ -446,7 +459,8 @@ static void show_progress(const study *st, progress_line *p, int done, int total
     else
       len += sfmt(line + len, sizeof line - (size_t)len, " | %s: starting", r->pretty);
   }
-  fprintf(stderr, "\r\033[K%.*s", 200, line);
+  if (p->plain) fprintf(stderr, "crater study: %s\n", line);
+  else fprintf(stderr, "\r\033[K%.*s", 200, line);
   fflush(stderr);
   p->printed = 1;
 }
@@ -496,7 +510,6 @@ static int settle_beds(study *st, progress_line *pl, crater_error *err) {
     arg_push(&args, "%d", threads);
     arg_push(&args, "--force");
     arg_push(&args, "--no-render");
-    arg_push(&args, "--quiet");
     say(st, pl, "preparing the settled bed for %s (log: %s)", r->pretty, log);
     double t0 = crater_wall_seconds();
     pid_t pid = spawn(st->opt->exe, &args, log, threads, err);
@@ -546,7 +559,7 @@ static int longer_first(const study_run *a, const study_run *b) {
 
 static int run_all(study *st, crater_error *err) {
   const crater_study_options *opt = st->opt;
-  progress_line pl = {!opt->quiet && isatty(STDERR_FILENO), 0, 0};
+  progress_line pl = progress_line_make(opt->quiet);
   int todo = 0, done = 0;
   for (int i = 0; i < st->nruns; i++) {
     if (st->runs[i].state == RUN_DONE) done++;
@@ -605,7 +618,6 @@ static int run_all(study *st, crater_error *err) {
       arg_push(&args, "--threads");
       arg_push(&args, "%d", threads);
       if (opt->no_render) arg_push(&args, "--no-render");
-      arg_push(&args, "--quiet");
       r->started = crater_wall_seconds();
       r->pid = spawn(opt->exe, &args, log, threads, err);
       args_free(&args);
@@ -699,6 +711,9 @@ static void load_summary(study_run *r, const char *dir) {
   s->steps = json_number(text, "steps");
   s->threads = json_number(text, "threads");
   s->bed_reused = json_number(text, "bed_reused") == 1;
+  s->settle_met = json_number(text, "settle_met") != 0; /* true, or absent/null: no warning */
+  s->settle_ratio_reached = json_number(text, "ratio_reached");
+  s->settle_ratio = json_number(text, "settle_ratio");
   free(text);
 }
 

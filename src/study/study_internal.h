@@ -15,6 +15,8 @@ typedef struct study_summary {    /* figures from summary.json */
   int present;
   double wall_total, wall_settle, wall_run, wall_movie, particle_steps_per_s, particles, steps, threads;
   int bed_reused;
+  int settle_met;                 /* 0: the bed did not reach settle.ratio */
+  double settle_ratio_reached, settle_ratio;
 } study_summary;
 
 typedef struct study_run {
