@@ -43,3 +43,32 @@ def workdir(name):
 def finish(name):
     print(f"{name}: {len(failures)} failed")
     sys.exit(1 if failures else 0)
+
+
+_VTK_TYPES = {"Float64": ("d", 8), "Float32": ("f", 4), "Int64": ("q", 8), "Int32": ("i", 4),
+              "UInt8": ("B", 1)}
+
+
+def read_vtp(path):
+    """The arrays of a .vtp crater wrote (appended, zlib blocks): {name: [values]} for the
+    FieldData, PointData, Points and the cells' arrays (standard library only)."""
+    import struct
+    import xml.etree.ElementTree as ET
+    import zlib
+    data = open(path, "rb").read()
+    start = data.index(b"<AppendedData")
+    base = data.index(b"_", start) + 1
+    root = ET.fromstring(data[:start] + b"</VTKFile>")
+    order = "<" if root.get("byte_order") == "LittleEndian" else ">"
+    out = {}
+    for array in root.iter("DataArray"):
+        code, size = _VTK_TYPES[array.get("type")]
+        at = base + int(array.get("offset"))
+        nblocks, _, _ = struct.unpack_from(order + "3Q", data, at)
+        sizes = struct.unpack_from(order + "%dQ" % nblocks, data, at + 24)
+        raw, at = bytearray(), at + 24 + 8 * nblocks
+        for s in sizes:
+            raw += zlib.decompress(data[at:at + s])
+            at += s
+        out[array.get("Name")] = list(struct.unpack(order + "%d%s" % (len(raw) // size, code), bytes(raw)))
+    return out

@@ -5,12 +5,16 @@ the first one's settled bed):
   A: snapshots every 0.05 s, frames every 0.01 s (the scene's own cadence);
   B: a snapshot at every output step (output.snapshot_every = output.every), and output steps
      that thin out to every 0.03 s once the blow is 0.045 s past its release.
-Checks: --step K to a PNG of the right size (the default view redraws the run's own frame,
-another colour differs from it), the default file name and its overwrite guard, --all (A: one
-movie frame per snapshot; B: the run's frames, the end-of-blow snapshots skipped), the usage
-errors (exit 2, with their messages), a runtime failure (exit 1) and --help. B's output steps
-are the ones worked out by hand from its cadence: t = 0, 0.01, 0.02, 0.03, 0.04, then 0.06 and
-0.09 (0.05, 0.07, 0.08 and 0.10 are not multiples of 0.03).
+Checks: one numbering of output steps (snapshot_N.vtp is the output step of frame_N.png, its
+`step` field says N, --step N draws it); --step N to a PNG of the right size (the default view
+redraws the run's own frame N, another colour differs from it), the default file name and its
+overwrite guard, --all (A: one movie frame per snapshot, in one colour range for the whole
+movie: the widest of the frames' own ranges, worked out here from the files; B: the run's
+frames), the usage errors (exit 2, with their messages), a runtime failure (exit 1) and --help.
+B's output steps are the ones worked out by hand from its cadence: t = 0, 0.01, 0.02, 0.03,
+0.04, then 0.06 and 0.09 (0.05, 0.07, 0.08 are not multiples of 0.03), and the end of the blow
+at t = 0.1 (max_blow_time), its own output step 7; the end of the run is the same state and
+writes nothing more.
 
 usage: test_render_cmd.py CRATER SOURCE_DIR
 """
@@ -58,6 +62,29 @@ def snapshots(run_dir):
     return sorted(f for f in os.listdir(os.path.join(run_dir, "snapshots")) if f.endswith(".vtp"))
 
 
+def snapshot_steps(run_dir):
+    return [int(f[len("snapshot_"):-len(".vtp")]) for f in snapshots(run_dir)]
+
+
+def nice_ceil(x):
+    """the renderer's automatic range end: the smallest of 1, 2, 2.5, 5 x 10^k >= x"""
+    import math
+    if not (x > 0) or math.isinf(x):
+        return 1.0
+    base = 10.0 ** math.floor(math.log10(x))
+    for f in (1.0, 2.0, 2.5, 5.0, 10.0):
+        if x / base <= f * (1 + 1e-12):
+            return f * base
+    return 10.0 * base
+
+
+def auto_stress_range(path):
+    """0 to the 99th percentile (the floor(0.99 (n - 1))-th smallest) of every grain's
+    stress, rounded up: the automatic range of a frame with no cut"""
+    values = sorted(ct.read_vtp(path)["stress"])
+    return nice_ceil(values[int(0.99 * (len(values) - 1))])
+
+
 def render(args, **kw):
     return ct.run(["render", "--quiet"] + args, check=False, **kw)
 
@@ -73,9 +100,21 @@ def main():
             "--set", "output.impact_time=0.045", "--set", "output.settle_every=0.03",
             "-o", b_dir, "--beds", beds, "--quiet"])
 
-    # ---- --step ----
+    # ---- one numbering: snapshot N is output step N, its frame is frame N ----
     n_a = len(snapshots(a_dir))
+    steps_a = snapshot_steps(a_dir)
     ct.check(n_a >= 3, f"run A saved {n_a} snapshots")
+    ct.check(steps_a == [0, 5, 10], f"A: snapshots at output steps 0, 5, 10 (every 0.05 s of output steps every 0.01 s; the end of the blow is step 10's state): {steps_a}")
+    for k in steps_a:
+        field = ct.read_vtp(os.path.join(a_dir, "snapshots", "snapshot_%06d.vtp" % k)).get("step")
+        ct.check(field == [k], f"A: snapshot_{k:06d}.vtp says step {k}: {field}")
+    pvd = open(os.path.join(a_dir, "snapshots", "snapshots.pvd")).read()
+    times = re.findall(r'timestep="([^"]+)"', pvd)
+    ct.check(len(times) == len(set(times)) == n_a, f"A: the .pvd lists each snapshot once, no time twice: {times}")
+    a_frames = sorted(os.listdir(os.path.join(a_dir, "frames")))
+    ct.check(a_frames == ["frame_%06d.png" % k for k in range(11)], f"A: frames 0-10, one per output step: {a_frames}")
+
+    # ---- --step ----
     frame0 = os.path.join(a_dir, "frames", "frame_000000.png")
     same = os.path.join(tmp, "same.png")
     x = os.path.join(tmp, "X.png")
@@ -91,15 +130,19 @@ def main():
     ct.check(png_size(x) == (320, 180), f"X.png is 320x180 (render.width/height): {png_size(x)}")
     ct.check(os.path.exists(x) and not same_image(x, frame0), "X.png (stress, no cut) differs from the generation frame")
     small = os.path.join(tmp, "small.png")
-    p = render([a_dir, "--step=1", "--size", "160x90", "--camera", ",40,3", "--show", "fragments",
+    frame5 = os.path.join(a_dir, "frames", "frame_000005.png")
+    five = os.path.join(tmp, "five.png")
+    p = render([a_dir, "--step", "5", "-o", five, "--force"])
+    ct.check(p.returncode == 0 and same_image(five, frame5), "--step 5 redraws the run's frame 5")
+    p = render([a_dir, "--step=5", "--size", "160x90", "--camera", ",40,3", "--show", "fragments",
                 "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "--fov", "20", "--target", "0,0,0.3", "--hammer", "off", "-o", small, "--force"])
     ct.check(p.returncode == 0 and png_size(small) == (160, 90), f"--size 160x90 and the other view flags: exit {p.returncode} {png_size(small)} {p.stderr.strip()}")
 
-    default = os.path.join(a_dir, f"render_{n_a - 1}.png")
+    default = os.path.join(a_dir, f"render_{steps_a[-1]}.png")
     if os.path.exists(default):
         os.unlink(default)
     p = render([a_dir])
-    ct.check(p.returncode == 0 and os.path.exists(default), f"no --step: the last snapshot to DIR/render_{n_a - 1}.png")
+    ct.check(p.returncode == 0 and os.path.exists(default), f"no --step: the last snapshot to DIR/render_{steps_a[-1]}.png")
     p = render([a_dir])
     ct.check(p.returncode == 2 and "exists" in p.stderr, f"an existing render_K.png is not overwritten: exit {p.returncode} {p.stderr.strip()}")
     p = render([a_dir, "-o", x])
@@ -122,10 +165,30 @@ def main():
              "A: the run's frames/ are left alone")
     ct.check(not any(f.endswith(".partial.mp4") for f in os.listdir(a_dir)), "A: no temporary movie left")
 
+    # ---- --all: one colour range for the whole movie ----
+    ranges = [auto_stress_range(os.path.join(a_dir, "snapshots", "snapshot_%06d.vtp" % k)) for k in steps_a]
+    movie_max = max(ranges)
+    ct.check(len(set(ranges)) > 1, f"A: the snapshots' own stress ranges differ: {ranges}")
+    p = render([a_dir, "--all", "--color", "stress", "--cut", "off", "-o", os.path.join(tmp, "a_one.mp4"), "--force"])
+    ct.check(p.returncode == 0, f"A: --all --cut off: exit {p.returncode} {p.stderr.strip()}")
+    one_range = [os.path.join(tmp, "one_%d.png" % k) for k in range(n_a)]
+    for k, f in enumerate(one_range):
+        shutil.copy(os.path.join(a_dir, "snapshot_frames", "frame_%06d.png" % k), f)
+    for k, step in enumerate(steps_a):
+        fixed = os.path.join(tmp, "fixed_%d.png" % k)
+        p = render([a_dir, "--step", str(step), "--color", "stress", "--cut", "off", "--range", f"0,{movie_max!r}", "-o", fixed, "--force"])
+        ct.check(p.returncode == 0 and same_image(one_range[k], fixed),
+                 f"A: --all frame {k} is drawn in 0..{movie_max:g} Pa, the widest of the frames' ranges")
+    p = render([a_dir, "--all", "--color", "stress", "--cut", "off", "--range", "frame", "-o", os.path.join(tmp, "a_each.mp4"), "--force"])
+    ct.check(p.returncode == 0, f"A: --all --range frame: exit {p.returncode} {p.stderr.strip()}")
+    k_narrow = ranges.index(min(ranges))
+    own = os.path.join(a_dir, "snapshot_frames", "frame_%06d.png" % k_narrow)
+    ct.check(not same_image(own, one_range[k_narrow]), "A: --range frame gives a frame its own range again")
+
     # ---- --all, a snapshot at every output step: the run's frames again ----
     run_frames = sorted(os.listdir(os.path.join(b_dir, "frames")))
-    ct.check(run_frames == ["frame_%06d.png" % k for k in range(7)],
-             f"B: 7 output steps, frames numbered 0-6: {run_frames}")
+    ct.check(run_frames == ["frame_%06d.png" % k for k in range(8)],
+             f"B: 8 output steps, frames numbered 0-7: {run_frames}")
     pvd = open(os.path.join(b_dir, "snapshots", "snapshots.pvd")).read()
     times = [float(t) for t in re.findall(r'timestep="([^"]+)"', pvd)]
     at_steps = [round(t / 0.01) for t in times if t < 0.0995]
@@ -133,7 +196,8 @@ def main():
              f"B: output steps at t/0.01 = 0-4, 6, 9 (settling cadence after 0.045 s): {at_steps} from {times}")
     n_b = len(snapshots(b_dir))
     orig_frames, orig_fps, _ = movie_frames(os.path.join(b_dir, "movie.mp4"))
-    ct.check(n_b > len(run_frames), f"B: {n_b} snapshots, {len(run_frames)} frames (end-of-blow and end-of-run extras)")
+    ct.check(snapshot_steps(b_dir) == list(range(8)), f"B: a snapshot at each of the 8 output steps: {snapshot_steps(b_dir)}")
+    ct.check(len(times) == len(set(times)) == n_b, f"B: no time twice in the .pvd: {times}")
     last = os.path.join(b_dir, "frames", run_frames[-1])
     keep = os.path.join(tmp, "b_last_generation.png")
     shutil.copy(last, keep)
@@ -159,7 +223,9 @@ def main():
     if not os.path.exists(fifo):
         os.mkfifo(fifo)
     bad = [
-        ([a_dir, "--step", "9"], f"step 9 out of range 0..{n_a - 1}"),
+        ([a_dir, "--step", "9"], "output step 9 has no snapshot (3 snapshots, at steps 0, 5, 10); the nearest are 5 and 10"),
+        ([a_dir, "--step", "11"], "the last is 10"),
+        ([a_dir, "--range", "frame"], "--range frame is for --all"),
         ([no_snaps], "has no snapshots"),
         ([empty], "has no snapshots"),
         ([os.path.join(tmp, "nowhere")], "no such directory"),
