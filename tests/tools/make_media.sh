@@ -39,7 +39,10 @@ fi
 picks=$(python3 - "$run" "$stress_blow" <<'EOF'
 import csv, math, re, sys
 run, blow = sys.argv[1], int(sys.argv[2])
-times = [float(t) for t in re.findall(r'timestep="([^"]+)"', open(run + "/snapshots/snapshots.pvd").read())]
+# (time, output step) of each snapshot: snapshot_N.vtp is output step N, what --step takes
+listed = [(float(t), int(n)) for t, n in re.findall(r'timestep="([^"]+)"[^>]*file="snapshot_(\d+)\.vtp"',
+                                                    open(run + "/snapshots/snapshots.pvd").read())]
+times = [t for t, _ in listed]
 rows = [(float(r["t"]), int(r["blow"]), float(r["hammer_stress"]), float(r["hammer_z"]))
         for r in csv.DictReader(open(run + "/timeseries.csv"))]
 best, best_stress, j = 0, -1.0, 0
@@ -47,15 +50,15 @@ for k, t in enumerate(times):
     while j + 1 < len(rows) and abs(rows[j + 1][0] - t) <= abs(rows[j][0] - t):
         j += 1
     if rows[j][1] == blow and rows[j][2] > best_stress:
-        best, best_stress = k, rows[j][2]
+        best, best_stress = listed[k][1], rows[j][2]
 base = [r[3] for r in rows if math.isfinite(r[3])][-1]
-print(len(times) - 1, best, "%.3f" % base)
+print(listed[-1][1], best, "%.3f" % base)
 EOF
 )
 # shellcheck disable=SC2086
 set -- $picks
 last=$1 impact=$2 base=$3
-echo "make_media: last snapshot $last, impact of blow $stress_blow at snapshot $impact, hammer base at $base m"
+echo "make_media: last output step $last, impact of blow $stress_blow at output step $impact, hammer base at $base m"
 
 # 3. the pictures, 960 x 540, the camera square to the cut face and a fixed field of view
 #    (the fitted one leaves the bed small in a 16:9 frame)
