@@ -328,7 +328,40 @@ static void collection(void) {
   CHECK(crater_pvd_write("vtk_empty.pvd", 0, NULL, NULL, &err) == 0);
 }
 
+/* The hammer and the container as surfaces, for vtk_reader_check.py (which checks the
+ * geometry with VTK): a hammer at (1, 2, 3) turned 90 degrees about +x, a 1.2 m x 1.5 m
+ * container; and the .pvd parts that put them beside the grains. */
+static void geometry(void) {
+  crater_error err = {0};
+  crater_snapshot s;
+  make_snapshot(&s, 3);
+  s.hammer_present = 1;
+  s.hammer_center[0] = 1, s.hammer_center[1] = 2, s.hammer_center[2] = 3;
+  s.hammer_quat[0] = sqrt(0.5), s.hammer_quat[1] = sqrt(0.5), s.hammer_quat[2] = 0, s.hammer_quat[3] = 0;
+  s.hammer_diameter = 0.5, s.hammer_height = 0.2;
+  s.container_diameter = 1.2, s.container_height = 1.5;
+  CHECK(crater_vtp_write_hammer("vtk_hammer.vtp", &s, &err) == 0);
+  CHECK(crater_vtp_write_container("vtk_container.vtp", &s, &err) == 0);
+  crater_snapshot_free(&s);
+  const char *files[] = {"snapshot_000007.vtp", "hammer_000007.vtp", "container.vtp"};
+  const double times[] = {0.5, 0.5, 0.5};
+  const int parts[] = {0, 1, 2};
+  CHECK(crater_pvd_write_parts("vtk_parts.pvd", 3, files, times, parts, &err) == 0);
+  size_t size = 0;
+  char *text = crater_read_file("vtk_parts.pvd", &size);
+  CHECK(text != NULL);
+  CHECK_STR_CONTAINS(text, "part=\"1\" file=\"hammer_000007.vtp\"");
+  CHECK_STR_CONTAINS(text, "part=\"2\" file=\"container.vtp\"");
+  int64_t *steps = NULL;
+  double *at = NULL;
+  /* only the grains are snapshots: the viewer and crater render list output step 7 once */
+  CHECK(crater_pvd_parse_snapshots(text, &steps, &at) == 1);
+  CHECK(steps && steps[0] == 7 && at[0] == 0.5);
+  free(steps), free(at), free(text);
+}
+
 int main(void) {
+  geometry();
   round_trip("vtk_5000", 5000, CRATER_VTP_COMPRESSED);
   round_trip("vtk_4096", 4096, CRATER_VTP_COMPRESSED);
   round_trip("vtk_0", 0, CRATER_VTP_COMPRESSED);

@@ -6,6 +6,7 @@ built on, and compares what it sees with the expectations written by tests/test_
 
 usage: vtk_reader_check.py CASE...
 """
+import math
 import os
 import struct
 import sys
@@ -81,9 +82,87 @@ def check_case(case):
         case, vtk.vtkVersion.GetVTKVersion(), count, len(expected)))
 
 
+def read_surface(path):
+    r = vtk.vtkXMLPolyDataReader()
+    r.SetFileName(path)
+    r.Update()
+    if r.GetErrorCode():
+        fail("%s: VTK cannot read it" % path)
+    out = r.GetOutput()
+    points = [out.GetPoint(i) for i in range(out.GetNumberOfPoints())]
+    polys = []
+    cells = out.GetPolys()
+    cells.InitTraversal()
+    ids = vtk.vtkIdList()
+    while cells.GetNextCell(ids):
+        polys.append([ids.GetId(k) for k in range(ids.GetNumberOfIds())])
+    return points, polys
+
+
+def sub(a, b):
+    return [a[k] - b[k] for k in range(3)]
+
+
+def dot(a, b):
+    return sum(a[k] * b[k] for k in range(3))
+
+
+def cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def normal(points, poly):
+    p0, p1, p2 = (points[i] for i in poly[:3])
+    return cross(sub(p1, p0), sub(p2, p0))
+
+
+def check_geometry():
+    """vtk_hammer.vtp and vtk_container.vtp of test_media_vtk.c: a hammer of diameter 0.5 and
+    height 0.2 centred at (1, 2, 3), turned 90 degrees about +x (its axis, body z, along world
+    -y); a container of diameter 1.2 and height 1.5 on the platen z = 0. Every point lies on
+    the cylinder (ring radius or a cap centre, at an end), there are 48 side quads and 48
+    triangles per cap, and every face looks outwards (the platen's looks up, into the bed)."""
+    points, polys = read_surface("vtk_hammer.vtp")
+    c, axis, R, H = (1.0, 2.0, 3.0), (0.0, -1.0, 0.0), 0.25, 0.2
+    if len(points) != 98 or len(polys) != 144:
+        fail("hammer: %d points, %d polygons, expected 98 and 144" % (len(points), len(polys)))
+    for p in points:
+        d = sub(p, c)
+        along = dot(d, axis)
+        radial = math.sqrt(max(0.0, dot(d, d) - along * along))
+        if abs(abs(along) - H / 2) > 1e-12 or min(abs(radial - R), radial) > 1e-12:
+            fail("hammer: point %r is not on the cylinder (along %g, radial %g)" % (p, along, radial))
+            break
+    for poly in polys:
+        centroid = [sum(points[i][k] for i in poly) / len(poly) for k in range(3)]
+        if dot(normal(points, poly), sub(centroid, c)) <= 0:
+            fail("hammer: polygon %r faces inwards" % poly)
+            break
+    points, polys = read_surface("vtk_container.vtp")
+    R, H = 0.6, 1.5
+    if len(points) != 98 or len(polys) != 96:
+        fail("container: %d points, %d polygons, expected 98 and 96" % (len(points), len(polys)))
+    for p in points:
+        radial = math.hypot(p[0], p[1])
+        if min(abs(p[2]), abs(p[2] - H)) > 1e-12 or min(abs(radial - R), radial) > 1e-12:
+            fail("container: point %r is not on the cylinder" % (p,))
+            break
+    for poly in polys:
+        n = normal(points, poly)
+        centroid = [sum(points[i][k] for i in poly) / len(poly) for k in range(3)]
+        out = n[2] if len(poly) == 3 else dot(n, [centroid[0], centroid[1], 0.0])
+        if out <= 0:
+            fail("container: polygon %r faces the wrong way" % poly)
+            break
+    print("vtk_hammer.vtp, vtk_container.vtp: read by VTK, on their cylinders, faces outwards")
+
+
 def main(argv):
     for case in argv[1:]:
-        check_case(case)
+        if case == "geometry":
+            check_geometry()
+        else:
+            check_case(case)
     return 1 if failures else 0
 
 

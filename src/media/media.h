@@ -86,6 +86,16 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err);
  * the .pvd's folder). */
 int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
                      crater_error *err);
+/* The same with a part number for each DataSet: the DataSets of one time with parts 0, 1, 2
+ * are read by ParaView as the blocks of one multiblock data set (grains, hammer, container). */
+int crater_pvd_write_parts(const char *path, int n, const char *const *files, const double *times, const int *parts,
+                           crater_error *err);
+/* The hammer and the container beside the grains, as closed (hammer) and open-topped
+ * (container: wall and platen) cylinder surfaces of 48 segments in VTK XML PolyData (inline
+ * ascii: a few kB): the hammer where snapshot s has it (world coordinates, its TimeValue s's
+ * time), the container as it stands for the whole run. */
+int crater_vtp_write_hammer(const char *path, const crater_snapshot *s, crater_error *err);
+int crater_vtp_write_container(const char *path, const crater_snapshot *s, crater_error *err);
 /* The snapshots a run's .pvd lists, in order: for each DataSet whose file is snapshot_N.vtp,
  * N (the output step) in steps[k] and its time in times[k]. Other DataSets (the hammer, the
  * container) and a DataSet cut short at the end of the text are left out. Returns the count;

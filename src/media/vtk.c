@@ -569,8 +569,8 @@ static void write_xml_attr_value(FILE *fp, const char *s) {
   }
 }
 
-int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
-                     crater_error *err) {
+int crater_pvd_write_parts(const char *path, int n, const char *const *files, const double *times, const int *parts,
+                           crater_error *err) {
   if (n < 0 || (n > 0 && (!files || !times)))
     return crater_fail(err, 2, "%s: invalid collection", path);
   crater_afile file;
@@ -582,13 +582,120 @@ int crater_pvd_write(const char *path, int n, const char *const *files, const do
           host_little_endian() ? "LittleEndian" : "BigEndian");
   for (int i = 0; i < n; i++) {
     char t[32];
-    fprintf(fp, "    <DataSet timestep=\"%s\" group=\"\" part=\"0\" file=\"",
-            crater_fmt_double(t, times[i]));
+    fprintf(fp, "    <DataSet timestep=\"%s\" group=\"\" part=\"%d\" file=\"", crater_fmt_double(t, times[i]),
+            parts ? parts[i] : 0);
     write_xml_attr_value(fp, files[i]);
     fprintf(fp, "\"/>\n");
   }
   fprintf(fp, "  </Collection>\n</VTKFile>\n");
   return crater_afile_commit(&file, err);
+}
+
+int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
+                     crater_error *err) {
+  return crater_pvd_write_parts(path, n, files, times, NULL, err);
+}
+
+/* ---- the hammer and the container as surfaces ---- */
+
+enum { vtk_ring_segments = 48 };
+
+/* A surface in VTK XML PolyData with inline ascii arrays: a few hundred points, so plain text
+ * costs nothing and any VTK reader takes it. */
+static int write_surface(const char *path, double time, int npoints, const double *points, int npolys,
+                         const int64_t *connectivity, const int64_t *offsets, crater_error *err) {
+  crater_afile file;
+  if (crater_afile_open(&file, path, err)) return -1;
+  FILE *fp = file.fp;
+  char b[32];
+  fprintf(fp,
+          "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" "
+          "header_type=\"UInt64\">\n  <PolyData>\n    <FieldData>\n"
+          "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">%s</DataArray>\n"
+          "    </FieldData>\n    <Piece NumberOfPoints=\"%d\" NumberOfPolys=\"%d\">\n      <Points>\n"
+          "        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+          host_little_endian() ? "LittleEndian" : "BigEndian", crater_fmt_double(b, time), npoints, npolys);
+  for (int i = 0; i < npoints; i++) {
+    char x[32], y[32], z[32];
+    fprintf(fp, "          %s %s %s\n", crater_fmt_double(x, points[3 * i]), crater_fmt_double(y, points[3 * i + 1]),
+            crater_fmt_double(z, points[3 * i + 2]));
+  }
+  fprintf(fp, "        </DataArray>\n      </Points>\n      <Polys>\n"
+              "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+  for (int k = 0; k < npolys; k++) {
+    fputs("         ", fp);
+    for (int64_t j = k ? offsets[k - 1] : 0; j < offsets[k]; j++) fprintf(fp, " %lld", (long long)connectivity[j]);
+    fputc('\n', fp);
+  }
+  fprintf(fp, "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+  for (int k = 0; k < npolys; k++) fprintf(fp, "%s%lld%s", k % 16 ? " " : "          ", (long long)offsets[k],
+                                           k % 16 == 15 || k == npolys - 1 ? "\n" : "");
+  fprintf(fp, "        </DataArray>\n      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
+  return crater_afile_commit(&file, err);
+}
+
+/* v rotated by the unit quaternion q = (w, x, y, z) */
+static void quat_rotate(const double q[4], const double v[3], double out[3]) {
+  double u[3] = {q[1], q[2], q[3]}, w = q[0];
+  double t[3] = {2 * (u[1] * v[2] - u[2] * v[1]), 2 * (u[2] * v[0] - u[0] * v[2]), 2 * (u[0] * v[1] - u[1] * v[0])};
+  out[0] = v[0] + w * t[0] + (u[1] * t[2] - u[2] * t[1]);
+  out[1] = v[1] + w * t[1] + (u[2] * t[0] - u[0] * t[2]);
+  out[2] = v[2] + w * t[2] + (u[0] * t[1] - u[1] * t[0]);
+}
+
+/* A cylinder of radius r from z0 to z1 in its own frame: a ring of points at each end and,
+ * with caps, their centres. Polygons face outwards: the side quads counter-clockwise seen from
+ * outside, the top cap up, the bottom cap (the platen's top face when it is the only cap) down
+ * or up as `bottom_up` says. */
+typedef struct surface {
+  double points[3 * (2 * vtk_ring_segments + 2)];
+  int64_t connectivity[4 * vtk_ring_segments + 6 * vtk_ring_segments];
+  int64_t offsets[3 * vtk_ring_segments];
+  int npoints, npolys, nconn;
+} surface;
+
+static void surface_poly(surface *s, int n, const int64_t *ids) {
+  for (int k = 0; k < n; k++) s->connectivity[s->nconn++] = ids[k];
+  s->offsets[s->npolys++] = s->nconn;
+}
+
+static void cylinder_surface(surface *s, double r, double z0, double z1, int side, int top, int bottom, int bottom_up) {
+  const int n = vtk_ring_segments;
+  memset(s, 0, sizeof *s);
+  for (int end = 0; end < 2; end++)
+    for (int i = 0; i < n; i++) {
+      double a = 2.0 * 3.14159265358979323846 * i / n;
+      double *p = s->points + 3 * (end * n + i);
+      p[0] = r * cos(a), p[1] = r * sin(a), p[2] = end ? z1 : z0;
+    }
+  int64_t bottom_c = 2 * n, top_c = 2 * n + 1;
+  s->points[3 * bottom_c + 2] = z0;
+  s->points[3 * top_c + 2] = z1;
+  s->npoints = 2 * n + 2;
+  for (int i = 0; i < n; i++) {
+    int64_t j = (i + 1) % n;
+    if (side) surface_poly(s, 4, (const int64_t[]){i, j, n + j, n + i});
+    if (top) surface_poly(s, 3, (const int64_t[]){top_c, n + i, n + j});
+    if (bottom) surface_poly(s, 3, bottom_up ? (const int64_t[]){bottom_c, i, j} : (const int64_t[]){bottom_c, j, i});
+  }
+}
+
+int crater_vtp_write_hammer(const char *path, const crater_snapshot *snap, crater_error *err) {
+  surface s;
+  double h = snap->hammer_height;
+  cylinder_surface(&s, 0.5 * snap->hammer_diameter, -0.5 * h, 0.5 * h, 1, 1, 1, 0);
+  for (int i = 0; i < s.npoints; i++) {
+    double world[3];
+    quat_rotate(snap->hammer_quat, s.points + 3 * i, world);
+    for (int c = 0; c < 3; c++) s.points[3 * i + c] = world[c] + snap->hammer_center[c];
+  }
+  return write_surface(path, snap->time, s.npoints, s.points, s.npolys, s.connectivity, s.offsets, err);
+}
+
+int crater_vtp_write_container(const char *path, const crater_snapshot *snap, crater_error *err) {
+  surface s;
+  cylinder_surface(&s, 0.5 * snap->container_diameter, 0.0, snap->container_height, 1, 0, 1, 1);
+  return write_surface(path, 0.0, s.npoints, s.points, s.npolys, s.connectivity, s.offsets, err);
 }
 
 int64_t crater_pvd_parse_snapshots(const char *text, int64_t **steps_out, double **times_out) {

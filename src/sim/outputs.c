@@ -202,21 +202,45 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
   return 0;
 }
 
+/* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
+ * 1: hammer_N.vtp, when the snapshot has one) and the container (part 2: container.vtp, one file
+ * for the whole run), so ParaView opens the three together. */
 int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
                             const double *times, crater_error *err) {
   char path[4400];
   snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)steps[n - 1]);
   if (crater_vtp_write(path, s, err)) return -1;
+  if (s->hammer_present) {
+    snprintf(path, sizeof path, "%s/snapshots/hammer_%06lld.vtp", o->dir, (long long)steps[n - 1]);
+    if (crater_vtp_write_hammer(path, s, err)) return -1;
+  }
+  snprintf(path, sizeof path, "%s/snapshots/container.vtp", o->dir);
+  if (!crater_file_exists(path) && crater_vtp_write_container(path, s, err)) return -1;
   /* the index lists every snapshot so far, so it is valid at any moment of the run */
-  char **names = crater_alloc((size_t)n * sizeof(char *));
+  char **names = crater_alloc((size_t)(3 * n) * sizeof(char *));
+  double *at = crater_alloc((size_t)(3 * n) * sizeof(double));
+  int *parts = crater_alloc((size_t)(3 * n) * sizeof(int));
+  int count = 0;
   for (int64_t k = 0; k < n; k++) {
-    names[k] = crater_alloc(32);
-    snprintf(names[k], 32, "snapshot_%06lld.vtp", (long long)steps[k]);
+    char hammer[32];
+    snprintf(hammer, sizeof hammer, "hammer_%06lld.vtp", (long long)steps[k]);
+    snprintf(path, sizeof path, "%s/snapshots/%s", o->dir, hammer);
+    int with_hammer = crater_file_exists(path);
+    for (int part = 0; part < 3; part++) {
+      if (part == 1 && !with_hammer) continue;
+      names[count] = crater_alloc(32);
+      if (part == 0) snprintf(names[count], 32, "snapshot_%06lld.vtp", (long long)steps[k]);
+      else if (part == 1) snprintf(names[count], 32, "%s", hammer);
+      else snprintf(names[count], 32, "container.vtp");
+      at[count] = times[k];
+      parts[count] = part;
+      count++;
+    }
   }
   snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", o->dir);
-  int rc = crater_pvd_write(path, (int)n, (const char *const *)names, times, err);
-  for (int64_t k = 0; k < n; k++) free(names[k]);
-  free(names);
+  int rc = crater_pvd_write_parts(path, count, (const char *const *)names, at, parts, err);
+  for (int k = 0; k < count; k++) free(names[k]);
+  free(names), free(at), free(parts);
   return rc;
 }
 
