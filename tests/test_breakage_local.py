@@ -27,7 +27,7 @@ run(["run", scene("small.yaml"), "-o", out, "--no-render", "--quiet", "--beds", 
      "--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.drop_height=10",
      "--set", "tamping.max_blow_time=0.3", "--set", "hammer.guided=true"])
 blow = rows(os.path.join(out, "blows.csv"))[0]
-snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.startswith("snapshot_") and f.endswith(".vtp"))
 a = read_vtp(os.path.join(out, "snapshots", snaps[-1]))
 n = len(a["radius"])
 ax, ay = a["hammer_axis_xy"]

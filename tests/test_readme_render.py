@@ -42,7 +42,7 @@ def main():
             "--set", "output.every=0.002", "--set", "output.snapshot_every=0.002",
             "--set", "output.impact_time=1", "--set", "settle.max_time=0.3",
             "-o", run_dir, "--beds", os.path.join(tmp, "beds"), "--no-render", "--quiet"])
-    steps = sorted(int(f[9:-4]) for f in os.listdir(os.path.join(run_dir, "snapshots")) if f.endswith(".vtp"))
+    steps = sorted(int(f[9:-4]) for f in os.listdir(os.path.join(run_dir, "snapshots")) if f.startswith("snapshot_"))
     ct.check(steps == list(range(len(steps))) and len(steps) >= 66,
              f"the small run has a snapshot at each output step 0..{len(steps) - 1}")
 

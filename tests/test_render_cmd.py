@@ -59,7 +59,7 @@ def same_image(a, b):
 
 
 def snapshots(run_dir):
-    return sorted(f for f in os.listdir(os.path.join(run_dir, "snapshots")) if f.endswith(".vtp"))
+    return sorted(f for f in os.listdir(os.path.join(run_dir, "snapshots")) if f.startswith("snapshot_") and f.endswith(".vtp"))
 
 
 def snapshot_steps(run_dir):
@@ -110,7 +110,13 @@ def main():
         ct.check(field == [k], f"A: snapshot_{k:06d}.vtp says step {k}: {field}")
     pvd = open(os.path.join(a_dir, "snapshots", "snapshots.pvd")).read()
     times = re.findall(r'timestep="([^"]+)"', pvd)
-    ct.check(len(times) == len(set(times)) == n_a, f"A: the .pvd lists each snapshot once, no time twice: {times}")
+    listed = re.findall(r'timestep="([^"]+)" group="" part="(\d)" file="([^"]+)"', pvd)
+    grains = [t for t, part, f in listed if part == "0"]
+    ct.check(len(grains) == len(set(grains)) == n_a, f"A: the .pvd lists each snapshot once, no time twice: {grains}")
+    want = [(t, part, f) for k, t in zip(steps_a, grains) for part, f in
+            (("0", "snapshot_%06d.vtp" % k), ("1", "hammer_%06d.vtp" % k), ("2", "container.vtp"))]
+    ct.check(listed == want, f"A: at each time the .pvd lists the grains, the hammer and the container (parts 0, 1, 2): {listed}")
+    ct.check(all(os.path.exists(os.path.join(a_dir, "snapshots", f)) for _, _, f in listed), "A: every file the .pvd lists exists")
     a_frames = sorted(os.listdir(os.path.join(a_dir, "frames")))
     ct.check(a_frames == ["frame_%06d.png" % k for k in range(11)], f"A: frames 0-10, one per output step: {a_frames}")
 
@@ -190,7 +196,7 @@ def main():
     ct.check(run_frames == ["frame_%06d.png" % k for k in range(8)],
              f"B: 8 output steps, frames numbered 0-7: {run_frames}")
     pvd = open(os.path.join(b_dir, "snapshots", "snapshots.pvd")).read()
-    times = [float(t) for t in re.findall(r'timestep="([^"]+)"', pvd)]
+    times = [float(t) for t in re.findall(r'timestep="([^"]+)" group="" part="0"', pvd)]
     at_steps = [round(t / 0.01) for t in times if t < 0.0995]
     ct.check(at_steps == [0, 1, 2, 3, 4, 6, 9],
              f"B: output steps at t/0.01 = 0-4, 6, 9 (settling cadence after 0.045 s): {at_steps} from {times}")
