@@ -18,6 +18,7 @@ static const char *const BLOWS_HEADER =
     "blow,drop_height,crater_depth,crater_increment,peak_stress,n_broken,br,duration,impact_velocity,"
     "drop_energy,energy_residual,start_height,first_contact_radius,sibling_overlap\n";
 static const char *const PSD_HEADER = "blow,diameter,fraction_passing\n";
+static const char *const PROFILES_HEADER = "blow,profile,position,porosity,coordination,particles\n";
 
 /* Unlinks the files of `folder` that `ours` picks. */
 static void sweep(const char *folder, int (*ours)(const char *name)) {
@@ -47,7 +48,8 @@ static int is_stale_temporary(const char *n) {
 /* Removes the files a run writes (only those: anything else in the folder stays). */
 static void remove_run_files(const char *dir) {
   static const char *const files[] = {"timeseries.csv", "timeseries.csv.partial", "blows.csv", "blows.csv.partial",
-                                      "psd.csv", "psd.csv.partial", "summary.json", "movie.mp4",
+                                      "psd.csv", "psd.csv.partial", "profiles.csv", "profiles.csv.partial",
+                                      "summary.json", "movie.mp4",
                                       "checkpoint.state", "scene.yaml"};
   char path[4400];
   for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
@@ -134,6 +136,7 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
   if (!(o->timeseries = open_partial(o, "timeseries.csv", SERIES_HEADER, resume, err))) return -1;
   if (!(o->blows = open_partial(o, "blows.csv", BLOWS_HEADER, resume, err))) return -1;
   if (!(o->psd = open_partial(o, "psd.csv", PSD_HEADER, resume, err))) return -1;
+  if (!(o->profiles = open_partial(o, "profiles.csv", PROFILES_HEADER, resume, err))) return -1;
   return 0;
 }
 
@@ -205,6 +208,17 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
 /* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
  * 1: hammer_N.vtp, when the snapshot has one) and the container (part 2: container.vtp, one file
  * for the whole run), so ParaView opens the three together. */
+int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile, double position, double porosity,
+                               double coordination, int64_t particles, crater_error *err) {
+  fprintf(o->profiles, "%d,%s,", blow, profile);
+  put_number(o->profiles, position, 0);
+  put_number(o->profiles, porosity, 0);
+  put_number(o->profiles, coordination, 0);
+  fprintf(o->profiles, "%lld\n", (long long)particles);
+  if (ferror(o->profiles)) return crater_fail(err, 1, "%s/profiles.csv.partial: write failed", o->dir);
+  return 0;
+}
+
 int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
                             const double *times, crater_error *err) {
   char path[4400];
@@ -259,6 +273,7 @@ static int flush_one(FILE *fp, int64_t *bytes, const char *dir, const char *name
 int crater_outputs_flush(crater_outputs *o, crater_error *err) {
   if (flush_one(o->timeseries, &o->bytes_timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
   if (flush_one(o->blows, &o->bytes_blows, o->dir, "blows.csv.partial", err)) return -1;
+  if (flush_one(o->profiles, &o->bytes_profiles, o->dir, "profiles.csv.partial", err)) return -1;
   return flush_one(o->psd, &o->bytes_psd, o->dir, "psd.csv.partial", err);
 }
 
@@ -269,8 +284,10 @@ static int truncate_one(FILE *fp, int64_t bytes, const char *dir, const char *na
   return 0;
 }
 
-int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, crater_error *err) {
+int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, int64_t profiles,
+                            crater_error *err) {
   if (truncate_one(o->timeseries, timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
+  if (truncate_one(o->profiles, profiles, o->dir, "profiles.csv.partial", err)) return -1;
   if (truncate_one(o->blows, blows, o->dir, "blows.csv.partial", err)) return -1;
   return truncate_one(o->psd, psd, o->dir, "psd.csv.partial", err);
 }
@@ -334,14 +351,15 @@ static long long tree_bytes(const char *path) {
 
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err) {
   if (promote(o, &o->timeseries, "timeseries.csv", err) || promote(o, &o->blows, "blows.csv", err) ||
-      promote(o, &o->psd, "psd.csv", err))
+      promote(o, &o->psd, "psd.csv", err) || promote(o, &o->profiles, "profiles.csv", err))
     return -1;
   double t_movie = crater_wall_seconds();
   if (rendered && o->scene->output_movie && frames > 0 && encode_movie(o, frames, err)) return -1;
   t_movie = crater_wall_seconds() - t_movie;
   char path[4400];
   /* disk used by the run's outputs (the bed cache and checkpoints aside), per blow */
-  const char *parts[] = {"frames", "snapshots", "movie.mp4", "timeseries.csv", "blows.csv", "psd.csv", "scene.yaml"};
+  const char *parts[] = {"frames", "snapshots", "movie.mp4", "timeseries.csv", "blows.csv", "psd.csv", "profiles.csv",
+                         "scene.yaml"};
   double disk = 0.0;
   for (size_t k = 0; k < sizeof parts / sizeof parts[0]; k++) {
     snprintf(path, sizeof path, "%s/%s", o->dir, parts[k]);
@@ -395,5 +413,6 @@ void crater_outputs_close(crater_outputs *o) {
   if (o->timeseries) fclose(o->timeseries);
   if (o->blows) fclose(o->blows);
   if (o->psd) fclose(o->psd);
-  o->timeseries = o->blows = o->psd = NULL;
+  if (o->profiles) fclose(o->profiles);
+  o->timeseries = o->blows = o->psd = o->profiles = NULL;
 }

@@ -46,8 +46,8 @@ typedef struct crater_outputs {
   char frames_dir[4200];
   int frames_are_temporary;     /* output.frames off but a movie wanted */
   const crater_scene *scene;
-  FILE *timeseries, *blows, *psd;
-  int64_t bytes_timeseries, bytes_blows, bytes_psd;
+  FILE *timeseries, *blows, *psd, *profiles;
+  int64_t bytes_timeseries, bytes_blows, bytes_psd, bytes_profiles;
   /* for summary.json */
   int bed_reused;
   char bed_path[4300];
@@ -71,13 +71,17 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
                             crater_error *err);
 /* Writes snapshot s as snapshots/snapshot_N.vtp, N = steps[n - 1] (its output step), and the
  * .pvd index of the n snapshots so far (steps[k] at times[k]). */
+/* profiles rows: blow, profile ("depth" or "radius"), position (m), porosity, coordination, particles */
+int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile, double position, double porosity,
+                               double coordination, int64_t particles, crater_error *err);
 int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
                             const double *times, crater_error *err);
 int crater_outputs_frame(crater_outputs *o, const crater_image *frame, int64_t index, crater_error *err);
 /* Flushes the partial files and records their lengths (for a checkpoint). */
 int crater_outputs_flush(crater_outputs *o, crater_error *err);
 /* After a resume: cut the partial files back to a checkpoint's lengths. */
-int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, crater_error *err);
+int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, int64_t profiles,
+                            crater_error *err);
 /* Moves the CSV files into place, encodes the movie from the frames, writes summary.json. */
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err);
 void crater_outputs_close(crater_outputs *o);

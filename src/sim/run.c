@@ -13,6 +13,7 @@
 
 #include "engine/engine.h"
 #include "sim/outputs.h"
+#include "sim/profiles.h"
 #include "sim/psd.h"
 
 /* The run's phases. A blow: placed (BLOW_START), then falling, striking and settling (BLOW);
@@ -36,7 +37,7 @@ typedef struct run_progress {
   double lift_start;          /* state time the hammer was lifted */
   int64_t blow_residual_pending; /* the blow's energy baseline is read after its first step */
   int64_t n_broken_blow, n_broken_total;
-  int64_t bytes_timeseries, bytes_blows, bytes_psd;
+  int64_t bytes_timeseries, bytes_blows, bytes_psd, bytes_profiles;
   int64_t snapshots, frames;
   /* output steps taken: the next one's number, shared by its frame, its snapshot and the VTP
    * `step` field (see take_output_step) */
@@ -415,6 +416,7 @@ static int checkpoint(run *r, crater_error *err) {
   r->pr.bytes_timeseries = r->out.bytes_timeseries;
   r->pr.bytes_blows = r->out.bytes_blows;
   r->pr.bytes_psd = r->out.bytes_psd;
+  r->pr.bytes_profiles = r->out.bytes_profiles;
   size_t times_size = (size_t)r->pr.snapshots * sizeof(double), steps_size = (size_t)r->pr.snapshots * sizeof(int64_t);
   size_t extra_size = sizeof r->pr + times_size + steps_size;
   char *extra = crater_alloc(extra_size);
@@ -457,6 +459,41 @@ static void report(run *r, const char *phase) {
   r->opt->progress(r->opt->progress_user, &st);
 }
 
+/* Porosity and coordination number of the bed (profiles.csv) before the first blow (blow 0)
+ * and after each: against depth below the untamped surface, in layers one original grain
+ * diameter thick inside the hammer's radius, from the crater's floor down to the platen; and
+ * against the radius, in rings one diameter wide across the container, over the
+ * breakage.measure.height of bed just under the crater's floor. */
+static int write_profiles(run *r, int blow, crater_error *err) {
+  const crater_scene *sc = r->scene;
+  double dz = r->pr.psd_d_max, floor_z = crater_hammer_bottom_z(&r->state, &r->model);
+  if (!(dz > 0.0) || !r->state.hammer.active) return 0;
+  enum { MAX_BINS = 1024 };
+  crater_bin bins[MAX_BINS];
+  double position[MAX_BINS];
+  int depth_bins = 0, n = 0;
+  for (int k = 0; n < MAX_BINS / 2 && r->pr.z_ref - (k + 1) * dz >= 0.0; k++) {
+    double top = r->pr.z_ref - k * dz;
+    if (top > floor_z + 1e-12) continue; /* the hammer is there */
+    bins[n] = (crater_bin){0.0, 0.5 * sc->hammer_diameter, top - dz, top};
+    position[n++] = (k + 0.5) * dz;
+  }
+  depth_bins = n;
+  double z1 = floor_z, z0 = fmax(0.0, floor_z - sc->breakage_measure_height);
+  for (int k = 0; n < MAX_BINS && (k + 1) * dz <= 0.5 * sc->container_diameter + 1e-12; k++) {
+    bins[n] = (crater_bin){k * dz, (k + 1) * dz, z0, z1};
+    position[n++] = (k + 0.5) * dz;
+  }
+  crater_bin_measure measure[MAX_BINS];
+  const double axis[2] = {0.0, 0.0};
+  crater_bin_measures(&r->state, axis, n, bins, measure);
+  for (int b = 0; b < n; b++)
+    if (crater_outputs_profile_row(&r->out, blow, b < depth_bins ? "depth" : "radius", position[b], measure[b].porosity,
+                                   measure[b].coordination, measure[b].particles, err))
+      return -1;
+  return 0;
+}
+
 static int finish_blow(run *r, crater_error *err) {
   const crater_scene *sc = r->scene;
   double depth = r->pr.z_ref - crater_hammer_bottom_z(&r->state, &r->model);
@@ -487,6 +524,7 @@ static int finish_blow(run *r, crater_error *err) {
   row.first_contact_radius = r->pr.first_contact_radius;
   row.sibling_overlap = crater_sibling_overlap(&r->state);
   if (crater_outputs_blow_row(&r->out, &row, err)) return -1;
+  if (write_profiles(r, r->pr.blow, err)) return -1;
   r->pr.prev_crater_depth = depth;
   r->pr.prev_rest_bottom = crater_hammer_bottom_z(&r->state, &r->model);
   /* a snapshot at the end of every blow */
@@ -613,7 +651,10 @@ static int run_loop(run *r, crater_error *err) {
   int64_t since_report = 0;
   r->phase_particle_steps_start = r->pr.particle_steps;
   while (r->pr.phase != PHASE_DONE) {
-    if (r->pr.phase == PHASE_BLOW_START) start_blow(r);
+    if (r->pr.phase == PHASE_BLOW_START) {
+      start_blow(r);
+      if (r->pr.blow == 1 && write_profiles(r, 0, err)) return -1; /* the bed before tamping: blow 0 */
+    }
     int over = run_step(r, err);
     if (over < 0) return -1;
     if (over) {
@@ -703,7 +744,7 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
     memcpy(r.snapshot_steps, (char *)extra + sizeof r.pr + (size_t)r.pr.snapshots * sizeof(double),
            (size_t)r.pr.snapshots * sizeof(int64_t));
     free(extra);
-    if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, err)) goto done;
+    if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, r.pr.bytes_profiles, err)) goto done;
   } else {
     if (prepare_bed(&r, err)) goto done;
     begin_run_phase(&r);

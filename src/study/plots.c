@@ -581,6 +581,87 @@ int crater_plot_br(const crater_plot_run *runs, int n, const crater_br_fit *fits
   return rc;
 }
 
+int crater_plot_profiles(const char *profiles_csv, const char *title, const char *stem, crater_error *err) {
+  FILE *fp = fopen(profiles_csv, "r");
+  if (!fp) return 1;
+  char line[512];
+  if (!fgets(line, sizeof line, fp)) return fclose(fp), 1;
+  /* (blow, kind) lines: kind 0 depth, 1 radius */
+  typedef struct series {
+    int blow, kind;
+    CRATER_ARRAY(double) x, porosity, coordination;
+  } series;
+  CRATER_ARRAY(series) all = {0};
+  while (fgets(line, sizeof line, fp)) {
+    int blow;
+    char kind[16];
+    double x, phi, z;
+    if (sscanf(line, "%d,%15[a-z],%lf,%lf,%lf", &blow, kind, &x, &phi, &z) != 5) continue;
+    int k = !strcmp(kind, "radius");
+    if (!all.count || all.data[all.count - 1].blow != blow || all.data[all.count - 1].kind != k) {
+      series fresh;
+      memset(&fresh, 0, sizeof fresh);
+      fresh.blow = blow, fresh.kind = k;
+      crater_array_push(all, fresh);
+    }
+    series *cur = &all.data[all.count - 1];
+    crater_array_push(cur->x, x);
+    crater_array_push(cur->porosity, phi);
+    crater_array_push(cur->coordination, z);
+  }
+  fclose(fp);
+  if (!all.count) {
+    crater_array_free(all);
+    return 1;
+  }
+  char(*labels)[32] = crater_calloc(all.count, 32);
+  int counts[4] = {0, 0, 0, 0};
+  crater_plot_line *per_panel[4];
+  for (int p = 0; p < 4; p++) per_panel[p] = crater_calloc(all.count, sizeof(crater_plot_line));
+  for (size_t k = 0; k < all.count; k++) {
+    series *sr = &all.data[k];
+    if (sr->blow == 0) snprintf(labels[k], 32, "before tamping");
+    else snprintf(labels[k], 32, "after blow %d", sr->blow);
+    for (int measure = 0; measure < 2; measure++) {
+      int panel = 2 * sr->kind + measure;
+      crater_plot_line *ln = &per_panel[panel][counts[panel]++];
+      ln->label = labels[k];
+      ln->n = (int)sr->x.count;
+      ln->x = sr->x.data;
+      ln->y = measure ? sr->coordination.data : sr->porosity.data;
+      ln->color = sr->blow;
+      ln->markers = ln->n < 30;
+    }
+  }
+  char titles[4][320];
+  static const char *const what[4] = {"porosity under the hammer", "coordination under the hammer",
+                                      "porosity across the bed", "coordination across the bed"};
+  crater_plot_panel panels[4];
+  for (int p = 0; p < 4; p++) {
+    crater_plot_panel_init(&panels[p]);
+    snprintf(titles[p], sizeof titles[p], "%s%s%s", title && title[0] ? title : "", title && title[0] ? ": " : "", what[p]);
+    panels[p].title = titles[p];
+    panels[p].xlabel = p < 2 ? "Depth below the untamped surface (m)" : "Distance from the hammer axis (m)";
+    panels[p].ylabel = p % 2 ? "Mean coordination number" : "Porosity";
+    panels[p].xmin = 0;
+    panels[p].legend = p == 0 ? 1 : 0;
+    panels[p].nlines = counts[p];
+    panels[p].lines = per_panel[p];
+    if (!counts[p]) panels[p].note = "no bins";
+  }
+  crater_plot_figure fig = {1200, 900, 2, 4, panels};
+  int rc = crater_plot_write(&fig, stem, err);
+  for (size_t k = 0; k < all.count; k++) {
+    crater_array_free(all.data[k].x);
+    crater_array_free(all.data[k].porosity);
+    crater_array_free(all.data[k].coordination);
+  }
+  crater_array_free(all);
+  for (int p = 0; p < 4; p++) free(per_panel[p]);
+  free(labels);
+  return rc;
+}
+
 int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
   crater_table series, blows, psd;
   char path[4400];
@@ -606,6 +687,8 @@ int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *la
   if (!rc) rc = crater_plot_crater_depth(&run, 1, label, STEM("crater_depth"), err);
   if (!rc && crater_plot_psd(&run, label, STEM("psd"), err) < 0) rc = -1;
   if (!rc) rc = crater_plot_br(&run, 1, &fit, label, STEM("br"), err);
+  snprintf(path, sizeof path, "%s/profiles.csv", run_dir);
+  if (!rc && crater_plot_profiles(path, label, STEM("profiles"), err) < 0) rc = -1;
 #undef STEM
   if (!rc) {
     crater_afile af;

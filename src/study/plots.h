@@ -89,6 +89,10 @@ int crater_plot_psd(const crater_plot_run *run, const char *title, const char *s
 int crater_plot_br(const crater_plot_run *runs, int n, const crater_br_fit *fits, const char *title,
                    const char *stem, crater_error *err);
 
+/* Porosity and mean coordination number against depth under the hammer and against the
+ * distance from its axis, one line per blow (blow 0: before tamping), from a run's
+ * profiles.csv. Returns 1 without writing anything when the file is missing or empty. */
+int crater_plot_profiles(const char *profiles_csv, const char *title, const char *stem, crater_error *err);
 /* Every figure of one finished run directory (RUN/timeseries.csv, blows.csv, psd.csv) into
  * OUT_DIR: hammer_displacement, impact_stress, crater_depth, psd (when there are PSD rows),
  * br, each .png and .svg, and br_fit.csv. */
