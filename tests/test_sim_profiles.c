@@ -14,6 +14,29 @@
 
 static const double PI = 3.14159265358979323846;
 
+/* area shared by a disc of radius a at distance d and a disc of radius R (the two circular
+ * segments' areas, written out here independently of the code under test) */
+static double lens(double a, double R, double d) {
+  if (d >= a + R) return 0;
+  if (d <= fabs(R - a)) return PI * fmin(a, R) * fmin(a, R);
+  double x = (d * d + a * a - R * R) / (2 * d); /* the chord's distance from a's centre */
+  double seg_a = a * a * acos(x / a) - x * sqrt(a * a - x * x);
+  double y = d - x;
+  double seg_R = R * R * acos(y / R) - y * sqrt(R * R - y * y);
+  return seg_a + seg_R;
+}
+
+/* midpoint rule over 400000 slices: the reference for a sphere the ring's walls cut */
+static double reference_volume(const double c[3], double r, const crater_bin *b) {
+  double u0 = fmax(b->z0 - c[2], -r), u1 = fmin(b->z1 - c[2], r), d = hypot(c[0], c[1]), v = 0;
+  const int n = 400000;
+  for (int k = 0; k < n; k++) {
+    double u = u0 + (k + 0.5) * (u1 - u0) / n, a = sqrt(fmax(0, r * r - u * u));
+    v += (lens(a, b->r1, d) - (b->r0 > 0 ? lens(a, b->r0, d) : 0)) * (u1 - u0) / n;
+  }
+  return v;
+}
+
 static void one_sphere(void) {
   const double axis[2] = {0, 0}, r = 0.04;
   double c[3] = {0.01, -0.02, 0.5};
@@ -38,6 +61,10 @@ static void one_sphere(void) {
   double vi = crater_sphere_bin_volume(off, r, axis, &inner), vo = crater_sphere_bin_volume(off, r, axis, &outer);
   CHECK(vi > 0.2 * segment && vo > 0.2 * segment);
   CHECK_NEAR(vi + vo, segment, 1e-9 * segment);
+  CHECK_NEAR(vi, reference_volume(off, r, &inner), 1e-6 * vi);
+  crater_bin thin_ring = {0.02, 0.045, 0.4, 0.6}; /* both walls cut it */
+  double vt = crater_sphere_bin_volume(off, r, axis, &thin_ring);
+  CHECK_NEAR(vt, reference_volume(off, r, &thin_ring), 1e-6 * vt);
   /* a wall through the centre of a sphere far from the axis is nearly a plane and cuts it
    * nearly in half: off by at most the sphere's cross-section times the wall's sagitta over
    * it, pi r^2 * r^2 / (2R) */

@@ -29,7 +29,7 @@ typedef struct crater_bin_measure {
 
 /* Volume of the sphere (centre c, radius r) inside the bin around the vertical axis through
  * axis_xy: exact where the sphere's cut is a sphere segment, else integrated over z (Gauss
- * quadrature between the heights where the cut changes shape; relative error below 1e-9). */
+ * quadrature between the heights where the cut changes shape; relative error below 1e-6). */
 double crater_sphere_bin_volume(const double c[3], double r, const double axis_xy[2], const crater_bin *bin);
 
 /* Measures every bin over the state's particles. */
