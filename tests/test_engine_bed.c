@@ -319,7 +319,46 @@ static void test_continue_from_saved_state(void) {
   crater_state_free(&straight), crater_state_free(&saved);
 }
 
+/* particles.psd: uniform. Every radius lies in [radius_min, radius]; the mass passing at the
+ * middle diameter is 1/2, as a grading linear in diameter has it (20,000 grains: the
+ * estimate's standard deviation is 0.004, measured over 100 seeds, so 0.02 is five of them);
+ * a quarter of the way, 1/4. The sites are the monodisperse bed's, exactly: the radii come
+ * from a stream of their own. */
+static void test_graded_bed(void) {
+  crater_scene scene;
+  crater_scene_defaults(&scene);
+  scene.container_diameter = 3.5;
+  scene.particles_count = 20000;
+  crater_state mono, graded;
+  crater_model model;
+  make_bed(&mono, &model, &scene);
+  crater_model_free(&model);
+  scene.particles_psd = PSD_UNIFORM;
+  scene.particles_radius_min = 0.02;
+  make_bed(&graded, &model, &scene);
+  CHECK(graded.particles.count == 20000 && mono.particles.count == 20000);
+  double r_lo = INFINITY, r_hi = 0, total = 0, half = 0, quarter = 0;
+  int same_sites = 1;
+  for (int64_t i = 0; i < graded.particles.count; i++) {
+    double r = graded.particles.radius[i], m = graded.particles.mass[i];
+    r_lo = fmin(r_lo, r), r_hi = fmax(r_hi, r);
+    total += m;
+    if (2 * r < 0.06) half += m;
+    if (2 * r < 0.05) quarter += m;
+    for (int c = 0; c < 3; c++) same_sites &= graded.particles.x[3 * i + c] == mono.particles.x[3 * i + c];
+    CHECK(mono.particles.radius[i] == 0.04);
+  }
+  CHECK(r_lo >= 0.02 && r_hi <= 0.04 && r_lo < 0.0201 && r_hi > 0.0399);
+  CHECK_NEAR(half / total, 0.5, 0.02);
+  CHECK_NEAR(quarter / total, 0.25, 0.02);
+  CHECK(same_sites);
+  crater_state_free(&mono);
+  crater_state_free(&graded);
+  crater_model_free(&model);
+}
+
 int main(void) {
+  test_graded_bed();
   /* small beds: lower the grain so that two threads really share the work */
   crater_engine_set_thread_grain(64);
   test_grid_equals_brute_force();

@@ -6,6 +6,14 @@
 #include "engine/engine.h"
 #include "engine/internal.h"
 
+/* A radius of the uniform grading: mass passing F(d) = (d - d_min) / (d_max - d_min), so by
+ * number the density of diameters is proportional to F'(d) / d^3 = 1/d^3, and the inverse of
+ * its distribution function gives d = (d_min^-2 - u (d_min^-2 - d_max^-2))^(-1/2). */
+static double graded_radius(crater_rng *rng, double r_min, double r_max) {
+  double u = crater_rng_uniform(rng), a = 1.0 / (r_min * r_min), b = 1.0 / (r_max * r_max);
+  return 1.0 / sqrt(a - u * (a - b));
+}
+
 int crater_bed_generate(crater_state *state, const crater_model *model, const crater_scene *scene,
                         crater_error *err) {
   double r = scene->particles_radius;
@@ -21,8 +29,13 @@ int crater_bed_generate(crater_state *state, const crater_model *model, const cr
   if (per_layer == 0)
     return crater_fail(err, 2, "container.diameter %g m is too small for particles of radius %g m",
                        scene->container_diameter, r);
-  crater_rng rng;
+  crater_rng rng, sizes;
   crater_rng_init(&rng, (uint64_t)scene->seed, RNG_STREAM_PACKING);
+  /* a graded bed draws its radii from a stream of their own, so its positions are the
+   * monodisperse bed's; the sites are spaced for the largest grain */
+  int graded = scene->particles_psd == PSD_UNIFORM;
+  double r_min = scene->particles_radius_min > 0.0 ? scene->particles_radius_min : 0.5 * r;
+  crater_rng_init(&sizes, (uint64_t)scene->seed, RNG_STREAM_GRADING);
   int64_t target = scene->particles_count;
   crater_particles_reserve(&state->particles, target);
   for (int64_t layer = 0; state->particles.count < target; layer++) {
@@ -35,7 +48,7 @@ int crater_bed_generate(crater_state *state, const crater_model *model, const cr
         pos[0] = x + jitter * (2.0 * crater_rng_uniform(&rng) - 1.0);
         pos[1] = y + jitter * (2.0 * crater_rng_uniform(&rng) - 1.0);
         pos[2] = z + jitter * (2.0 * crater_rng_uniform(&rng) - 1.0);
-        int64_t i = crater_particle_add(state, model, pos, r);
+        int64_t i = crater_particle_add(state, model, pos, graded ? graded_radius(&sizes, r_min, r) : r);
         for (int c = 0; c < 3; c++) state->particles.v[3 * i + c] = 0.25 * (2.0 * crater_rng_uniform(&rng) - 1.0);
       }
   }

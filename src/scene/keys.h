@@ -26,6 +26,8 @@
   KEY(particles_count,           "particles.count",            INT,  73318,  "",          1, 100000000, "", "number of spheres generated (ignored with particles.file)") \
   KEY(particles_file,            "particles.file",             PATH, 0,      "",          0, 0, "", "CSV x,y,z,r[,vx,vy,vz,wx,wy,wz] to start from instead of generating a packing") \
   KEY(particles_radius,          "particles.radius",           REAL, 0.04,   "",          1e-6, 100, "m", "sphere radius of generated grains") \
+  KEY(particles_psd,             "particles.psd",              ENUM, 0,      "mono",      0, 0, "", "(crater) grading of generated grains: mono (every radius particles.radius) or uniform (mass passing linear in diameter, from 2 radius_min to 2 radius)") \
+  KEY(particles_radius_min,      "particles.radius_min",       REAL, 0,      "",          0, 100, "m", "(crater) smallest radius of a graded bed (particles.psd: uniform); 0: half of particles.radius") \
   KEY(particles_density,         "particles.density",          REAL, 2600,   "",          1e-3, 1e6, "kg/m^3", "grain density") \
   KEY(particles_kn,              "particles.kn",               REAL, 5e6,    "",          1e-6, 1e15, "N/m", "particle-particle mean normal stiffness k_m") \
   KEY(particles_ks,              "particles.ks",               REAL, 5e6,    "",          0, 1e15, "N/m", "particle-particle shear stiffness k_s") \
@@ -93,9 +95,11 @@
 
 /* Choices of the ENUM keys, in value order (the first is the default). */
 #define CRATER_ENUM_breakage_dispersal "bulking", "relaxed", "raw"
+#define CRATER_ENUM_particles_psd "mono", "uniform"
 #define CRATER_ENUM_render_color "generation", "stress", "criticality", "speed", "displacement"
 #define CRATER_ENUM_render_show "all", "fragments"
 
+enum { PSD_MONO = 0, PSD_UNIFORM = 1 };
 enum { DISPERSAL_BULKING = 0, DISPERSAL_RELAXED = 1, DISPERSAL_RAW = 2 };
 enum { COLOR_GENERATION = 0, COLOR_STRESS, COLOR_CRITICALITY, COLOR_SPEED, COLOR_DISPLACEMENT };
 enum { SHOW_ALL = 0, SHOW_FRAGMENTS = 1 };

@@ -447,6 +447,9 @@ int crater_scene_validate(const crater_scene *s, crater_error *err) {
                          "(container.diameter %s)",
                          where, crater_fmt_double(a, s->particles_radius),
                          crater_fmt_double(b, s->container_diameter));
+    if (s->particles_psd == PSD_UNIFORM && s->particles_radius_min > s->particles_radius)
+      return crater_fail(err, 2, "%sparticles.radius_min: %s is larger than particles.radius %s", where,
+                         crater_fmt_double(a, s->particles_radius_min), crater_fmt_double(b, s->particles_radius));
     if (s->breakage_enabled && s->breakage_min_diameter >= d)
       return crater_fail(err, 2,
                          "%sbreakage.min_diameter: %s must be smaller than the grain diameter "

@@ -28,21 +28,27 @@ int crater_psd(const crater_state *state, const crater_region *region, int max, 
       total += list[n++].m;
     }
   qsort(list, (size_t)n, sizeof *list, cmp_sized);
-  int out = 0;
+  /* one point per distinct diameter (fragments of one generation share theirs), kept in place
+   * at the front of list */
+  int64_t points = 0;
   double below = 0.0;
   for (int64_t k = 0; k < n; k++) {
     below += list[k].m;
-    /* one point per distinct diameter (fragments of one generation share theirs) */
     int last_of_size = k + 1 == n || list[k + 1].d > list[k].d * (1.0 + 1e-9);
     if (!last_of_size) continue;
-    if (out < max) {
-      diameter[out] = list[k].d;
-      passing[out] = below / total;
-    }
-    out++;
+    list[points].d = list[k].d;
+    list[points++].m = below / total;
+  }
+  /* a graded bed has a size per grain: then max of the points, evenly spread over them, the
+   * smallest and the largest (100 %) among them */
+  int out = points <= max ? (int)points : max;
+  for (int k = 0; k < out; k++) {
+    int64_t at = points <= max ? k : (out > 1 ? (int64_t)k * (points - 1) / (out - 1) : points - 1);
+    diameter[k] = list[at].d;
+    passing[k] = list[at].m;
   }
   free(list);
-  return out < max ? out : max;
+  return out;
 }
 
 double crater_psd_integral(const crater_state *state, const crater_region *region, double d_max) {

@@ -13,7 +13,8 @@ typedef struct crater_region {
 } crater_region;
 
 /* Mass fractions passing at each distinct diameter of the grains whose centres lie in the
- * region, ascending. Returns the number of diameters (at most max). */
+ * region, ascending. Returns the number of diameters (at most max: when there are more, as in
+ * a graded bed, max of them evenly spread, the smallest and the largest among them). */
 int crater_psd(const crater_state *state, const crater_region *region, int max, double *diameter, double *passing);
 
 /* S = integral of F(d) d(ln d) from d_m to d_M = sum_i w_i ln(d_M / d_i) over the grains in the

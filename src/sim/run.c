@@ -115,6 +115,14 @@ char *crater_bed_key(const crater_scene *scene) {
     if (!strcmp(keys[k], "particles.file") && scene->particles_file[0])
       n += snprintf(line + n, sizeof line - (size_t)n, "particles.file.fnv64: %016llx\n",
                     (unsigned long long)file_hash(scene->particles_file));
+    /* a graded bed's keys only when it is graded: monodisperse beds keep their keys (and the
+     * beds already cached for them) */
+    if (!strcmp(keys[k], "particles.radius") && scene->particles_psd != PSD_MONO) {
+      char psd[64], r_min[64];
+      crater_scene_value_text(scene, "particles.psd", psd, sizeof psd);
+      crater_scene_value_text(scene, "particles.radius_min", r_min, sizeof r_min);
+      n += snprintf(line + n, sizeof line - (size_t)n, "particles.psd: %s\nparticles.radius_min: %s\n", psd, r_min);
+    }
     while (len + (size_t)n + 1 > cap) text = crater_realloc(text, cap *= 2);
     memcpy(text + len, line, (size_t)n + 1);
     len += (size_t)n;
@@ -494,6 +502,18 @@ static int write_profiles(run *r, int blow, crater_error *err) {
   return 0;
 }
 
+/* The PSD of the measurement cylinder as tamping starts (blow 0 of psd.csv): the grading Br
+ * is measured against, monodisperse or graded. */
+static int write_initial_psd(run *r, crater_error *err) {
+  const crater_scene *sc = r->scene;
+  if (!sc->breakage_enabled) return 0;
+  crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+  enum { MAX_SIZES = 256 };
+  double diameter[MAX_SIZES], passing[MAX_SIZES];
+  int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
+  return crater_outputs_psd_rows(&r->out, 0, n, diameter, passing, err);
+}
+
 static int finish_blow(run *r, crater_error *err) {
   const crater_scene *sc = r->scene;
   double depth = r->pr.z_ref - crater_hammer_bottom_z(&r->state, &r->model);
@@ -653,7 +673,8 @@ static int run_loop(run *r, crater_error *err) {
   while (r->pr.phase != PHASE_DONE) {
     if (r->pr.phase == PHASE_BLOW_START) {
       start_blow(r);
-      if (r->pr.blow == 1 && write_profiles(r, 0, err)) return -1; /* the bed before tamping: blow 0 */
+      /* the bed before tamping: blow 0 of profiles.csv and psd.csv (F_0, the initial grading) */
+      if (r->pr.blow == 1 && (write_profiles(r, 0, err) || write_initial_psd(r, err))) return -1;
     }
     int over = run_step(r, err);
     if (over < 0) return -1;

@@ -29,7 +29,7 @@ char *crater_strdup(const char *s);
  * Every consumer gets its own stream from (seed, stream id), so adding a consumer never
  * shifts another's numbers. */
 typedef struct crater_rng { uint64_t s[4]; } crater_rng;
-enum { RNG_STREAM_PACKING = 1, RNG_STREAM_BREAKAGE = 2, RNG_STREAM_STRENGTH = 3 };
+enum { RNG_STREAM_PACKING = 1, RNG_STREAM_BREAKAGE = 2, RNG_STREAM_STRENGTH = 3, RNG_STREAM_GRADING = 4 };
 void crater_rng_init(crater_rng *rng, uint64_t seed, uint64_t stream);
 uint64_t crater_rng_next(crater_rng *rng);
 double crater_rng_uniform(crater_rng *rng);       /* [0, 1) with 53 random bits */
