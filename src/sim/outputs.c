@@ -18,6 +18,7 @@ static const char *const BLOWS_HEADER =
     "blow,drop_height,crater_depth,crater_increment,peak_stress,n_broken,br,duration,impact_velocity,"
     "drop_energy,energy_residual,start_height,first_contact_radius,sibling_overlap\n";
 static const char *const PSD_HEADER = "blow,diameter,fraction_passing\n";
+static const char *const PROFILES_HEADER = "blow,profile,position,porosity,coordination,particles\n";
 
 /* Unlinks the files of `folder` that `ours` picks. */
 static void sweep(const char *folder, int (*ours)(const char *name)) {
@@ -47,7 +48,8 @@ static int is_stale_temporary(const char *n) {
 /* Removes the files a run writes (only those: anything else in the folder stays). */
 static void remove_run_files(const char *dir) {
   static const char *const files[] = {"timeseries.csv", "timeseries.csv.partial", "blows.csv", "blows.csv.partial",
-                                      "psd.csv", "psd.csv.partial", "summary.json", "movie.mp4",
+                                      "psd.csv", "psd.csv.partial", "profiles.csv", "profiles.csv.partial",
+                                      "summary.json", "movie.mp4",
                                       "checkpoint.state", "scene.yaml"};
   char path[4400];
   for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
@@ -134,6 +136,7 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
   if (!(o->timeseries = open_partial(o, "timeseries.csv", SERIES_HEADER, resume, err))) return -1;
   if (!(o->blows = open_partial(o, "blows.csv", BLOWS_HEADER, resume, err))) return -1;
   if (!(o->psd = open_partial(o, "psd.csv", PSD_HEADER, resume, err))) return -1;
+  if (!(o->profiles = open_partial(o, "profiles.csv", PROFILES_HEADER, resume, err))) return -1;
   return 0;
 }
 
@@ -202,22 +205,56 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
   return 0;
 }
 
-int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t index, const double *times,
-                            crater_error *err) {
+/* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
+ * 1: hammer_N.vtp, when the snapshot has one) and the container (part 2: container.vtp, one file
+ * for the whole run), so ParaView opens the three together. */
+int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile, double position, double porosity,
+                               double coordination, int64_t particles, crater_error *err) {
+  fprintf(o->profiles, "%d,%s,", blow, profile);
+  put_number(o->profiles, position, 0);
+  put_number(o->profiles, porosity, 0);
+  put_number(o->profiles, coordination, 0);
+  fprintf(o->profiles, "%lld\n", (long long)particles);
+  if (ferror(o->profiles)) return crater_fail(err, 1, "%s/profiles.csv.partial: write failed", o->dir);
+  return 0;
+}
+
+int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
+                            const double *times, crater_error *err) {
   char path[4400];
-  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)index);
+  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)steps[n - 1]);
   if (crater_vtp_write(path, s, err)) return -1;
+  if (s->hammer_present) {
+    snprintf(path, sizeof path, "%s/snapshots/hammer_%06lld.vtp", o->dir, (long long)steps[n - 1]);
+    if (crater_vtp_write_hammer(path, s, err)) return -1;
+  }
+  snprintf(path, sizeof path, "%s/snapshots/container.vtp", o->dir);
+  if (!crater_file_exists(path) && crater_vtp_write_container(path, s, err)) return -1;
   /* the index lists every snapshot so far, so it is valid at any moment of the run */
-  int n = (int)index + 1;
-  char **names = crater_alloc((size_t)n * sizeof(char *));
-  for (int k = 0; k < n; k++) {
-    names[k] = crater_alloc(32);
-    snprintf(names[k], 32, "snapshot_%06d.vtp", k);
+  char **names = crater_alloc((size_t)(3 * n) * sizeof(char *));
+  double *at = crater_alloc((size_t)(3 * n) * sizeof(double));
+  int *parts = crater_alloc((size_t)(3 * n) * sizeof(int));
+  int count = 0;
+  for (int64_t k = 0; k < n; k++) {
+    char hammer[32];
+    snprintf(hammer, sizeof hammer, "hammer_%06lld.vtp", (long long)steps[k]);
+    snprintf(path, sizeof path, "%s/snapshots/%s", o->dir, hammer);
+    int with_hammer = crater_file_exists(path);
+    for (int part = 0; part < 3; part++) {
+      if (part == 1 && !with_hammer) continue;
+      names[count] = crater_alloc(32);
+      if (part == 0) snprintf(names[count], 32, "snapshot_%06lld.vtp", (long long)steps[k]);
+      else if (part == 1) snprintf(names[count], 32, "%s", hammer);
+      else snprintf(names[count], 32, "container.vtp");
+      at[count] = times[k];
+      parts[count] = part;
+      count++;
+    }
   }
   snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", o->dir);
-  int rc = crater_pvd_write(path, n, (const char *const *)names, times, err);
-  for (int k = 0; k < n; k++) free(names[k]);
-  free(names);
+  int rc = crater_pvd_write_parts(path, count, (const char *const *)names, at, parts, err);
+  for (int k = 0; k < count; k++) free(names[k]);
+  free(names), free(at), free(parts);
   return rc;
 }
 
@@ -236,6 +273,7 @@ static int flush_one(FILE *fp, int64_t *bytes, const char *dir, const char *name
 int crater_outputs_flush(crater_outputs *o, crater_error *err) {
   if (flush_one(o->timeseries, &o->bytes_timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
   if (flush_one(o->blows, &o->bytes_blows, o->dir, "blows.csv.partial", err)) return -1;
+  if (flush_one(o->profiles, &o->bytes_profiles, o->dir, "profiles.csv.partial", err)) return -1;
   return flush_one(o->psd, &o->bytes_psd, o->dir, "psd.csv.partial", err);
 }
 
@@ -246,8 +284,10 @@ static int truncate_one(FILE *fp, int64_t bytes, const char *dir, const char *na
   return 0;
 }
 
-int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, crater_error *err) {
+int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, int64_t profiles,
+                            crater_error *err) {
   if (truncate_one(o->timeseries, timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
+  if (truncate_one(o->profiles, profiles, o->dir, "profiles.csv.partial", err)) return -1;
   if (truncate_one(o->blows, blows, o->dir, "blows.csv.partial", err)) return -1;
   return truncate_one(o->psd, psd, o->dir, "psd.csv.partial", err);
 }
@@ -311,14 +351,15 @@ static long long tree_bytes(const char *path) {
 
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err) {
   if (promote(o, &o->timeseries, "timeseries.csv", err) || promote(o, &o->blows, "blows.csv", err) ||
-      promote(o, &o->psd, "psd.csv", err))
+      promote(o, &o->psd, "psd.csv", err) || promote(o, &o->profiles, "profiles.csv", err))
     return -1;
   double t_movie = crater_wall_seconds();
   if (rendered && o->scene->output_movie && frames > 0 && encode_movie(o, frames, err)) return -1;
   t_movie = crater_wall_seconds() - t_movie;
   char path[4400];
   /* disk used by the run's outputs (the bed cache and checkpoints aside), per blow */
-  const char *parts[] = {"frames", "snapshots", "movie.mp4", "timeseries.csv", "blows.csv", "psd.csv", "scene.yaml"};
+  const char *parts[] = {"frames", "snapshots", "movie.mp4", "timeseries.csv", "blows.csv", "psd.csv", "profiles.csv",
+                         "scene.yaml"};
   double disk = 0.0;
   for (size_t k = 0; k < sizeof parts / sizeof parts[0]; k++) {
     snprintf(path, sizeof path, "%s/%s", o->dir, parts[k]);
@@ -349,9 +390,22 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"disk_bytes\": %.0f,\n  \"disk_bytes_per_blow\": %.0f,\n", disk, disk / (double)blows);
   fprintf(fp,
           "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
-          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld}\n}\n",
+          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld},\n",
           o->profile.neighbor, o->profile.pairs, o->profile.integrate, o->profile.breakage, o->profile.outputs,
           (long long)o->profile.rebuilds, (long long)o->profile.local_updates);
+  /* last, so that none of its names comes before the figures above for a reader that looks
+   * a name up by its first occurrence */
+  const crater_settle_report *st = &o->settle;
+  fprintf(fp, "  \"settling\": {\"ratio_reached\": %s, \"settle_ratio\": %s, \"settled_seconds\": %s, "
+              "\"settle_max_time\": %s, \"settle_met\": %s, \"skipped\": %s},\n",
+          st->unknown || st->skipped ? "null" : crater_fmt_double(b1, st->ratio), crater_fmt_double(b2, st->target),
+          st->unknown || st->skipped ? "null" : crater_fmt_double(b3, st->time), crater_fmt_double(b4, st->max_time),
+          st->unknown ? "null" : st->met ? "true" : "false", st->skipped ? "true" : "false");
+  fputs("  \"warnings\": [", fp);
+  if (!st->met)
+    fprintf(fp, "\"the bed did not settle: unbalanced/contact force %.3g after %.3g s, above settle.ratio %.3g\"",
+            st->ratio, st->time, st->target);
+  fputs("]\n}\n", fp);
   return crater_afile_commit(&af, err);
 }
 
@@ -359,5 +413,6 @@ void crater_outputs_close(crater_outputs *o) {
   if (o->timeseries) fclose(o->timeseries);
   if (o->blows) fclose(o->blows);
   if (o->psd) fclose(o->psd);
-  o->timeseries = o->blows = o->psd = NULL;
+  if (o->profiles) fclose(o->profiles);
+  o->timeseries = o->blows = o->psd = o->profiles = NULL;
 }

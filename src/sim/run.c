@@ -13,6 +13,7 @@
 
 #include "engine/engine.h"
 #include "sim/outputs.h"
+#include "sim/profiles.h"
 #include "sim/psd.h"
 
 /* The run's phases. A blow: placed (BLOW_START), then falling, striking and settling (BLOW);
@@ -36,14 +37,21 @@ typedef struct run_progress {
   double lift_start;          /* state time the hammer was lifted */
   int64_t blow_residual_pending; /* the blow's energy baseline is read after its first step */
   int64_t n_broken_blow, n_broken_total;
-  int64_t bytes_timeseries, bytes_blows, bytes_psd;
+  int64_t bytes_timeseries, bytes_blows, bytes_psd, bytes_profiles;
   int64_t snapshots, frames;
+  /* output steps taken: the next one's number, shared by its frame, its snapshot and the VTP
+   * `step` field (see take_output_step) */
+  int64_t output_steps;
+  int64_t last_output_state_step; /* state step of the last output step (-1: none yet) */
+  int32_t last_output_snapshot;   /* whether that output step saved a snapshot */
+  int32_t pad_;
   int64_t break_index;        /* the next breakage check is due at t >= index * interval */
   double psd_s0, psd_d_max;   /* initial PSD integral in the measurement region; d_M */
   double psd_z_top;           /* top of the measurement region: the untamped surface */
   double br;                  /* relative breakage after the last blow */
   double bed_height, bed_porosity; /* of the settled bed, before the first blow */
   double wall_settle;         /* wall seconds of settling (not part of any deterministic output) */
+  crater_settle_report settle;/* how the bed settled (saved with the bed, so a reused bed tells too) */
   double wall_run;
   int64_t particle_steps;
   /* the impact stress over the current time-series interval: its integral and duration */
@@ -58,6 +66,7 @@ typedef struct run {
   run_progress pr;
   crater_outputs out;
   double *snapshot_times;     /* (snapshots) */
+  int64_t *snapshot_steps;    /* (snapshots) the output step of each snapshot */
   int64_t snapshot_capacity;
   double last_checkpoint_wall, start_wall, phase_wall_start;
   int64_t phase_steps_start, phase_particle_steps_start;
@@ -106,6 +115,14 @@ char *crater_bed_key(const crater_scene *scene) {
     if (!strcmp(keys[k], "particles.file") && scene->particles_file[0])
       n += snprintf(line + n, sizeof line - (size_t)n, "particles.file.fnv64: %016llx\n",
                     (unsigned long long)file_hash(scene->particles_file));
+    /* a graded bed's keys only when it is graded: monodisperse beds keep their keys (and the
+     * beds already cached for them) */
+    if (!strcmp(keys[k], "particles.radius") && scene->particles_psd != PSD_MONO) {
+      char psd[64], r_min[64];
+      crater_scene_value_text(scene, "particles.psd", psd, sizeof psd);
+      crater_scene_value_text(scene, "particles.radius_min", r_min, sizeof r_min);
+      n += snprintf(line + n, sizeof line - (size_t)n, "particles.psd: %s\nparticles.radius_min: %s\n", psd, r_min);
+    }
     while (len + (size_t)n + 1 > cap) text = crater_realloc(text, cap *= 2);
     memcpy(text + len, line, (size_t)n + 1);
     len += (size_t)n;
@@ -116,11 +133,51 @@ char *crater_bed_key(const crater_scene *scene) {
 static void settle_progress(void *user, const crater_state *s, double ratio) {
   run *r = user;
   if (!r->opt->progress) return;
-  crater_run_status st = {"settling", 0, (int)r->scene->tamping_blows, s->time, ratio, 0, 0, 0, s->particles.count};
+  crater_run_status st = {.phase = "settling", .blows = (int)r->scene->tamping_blows, .time = s->time,
+                          .settle_ratio = ratio, .particles = s->particles.count};
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
   st.particle_steps_per_s = wall > 0 ? (double)(s->step - r->phase_steps_start) * (double)s->particles.count / wall : 0;
   st.fraction_done = r->scene->settle_max_time > 0 ? s->time / r->scene->settle_max_time : 1;
+  r->opt->progress(r->opt->progress_user, &st);
+}
+
+/* How settling ended (SPEC §1.4): the unbalanced/contact force ratio reached against
+ * settle.ratio. A bed that ran out of settle.max_time is used all the same, but the run says
+ * so: on the terminal, in summary.json and in a study's report. */
+static crater_settle_report settle_report(const crater_scene *sc, double ratio, double time) {
+  crater_settle_report rep;
+  memset(&rep, 0, sizeof rep);
+  rep.ratio = ratio;
+  rep.target = sc->settle_ratio;
+  rep.time = time;
+  rep.max_time = sc->settle_max_time;
+  rep.skipped = sc->settle_max_time <= 0.0;
+  rep.met = rep.skipped || ratio < sc->settle_ratio;
+  return rep;
+}
+
+/* a bed saved before beds kept their settling report */
+static crater_settle_report settle_report_unknown(const crater_scene *sc) {
+  crater_settle_report rep = settle_report(sc, NAN, NAN);
+  rep.met = 1;
+  rep.unknown = 1;
+  return rep;
+}
+
+static void report_settling(run *r) {
+  const crater_settle_report *rep = &r->pr.settle;
+  r->out.settle = *rep;
+  if (rep->met || !r->opt->progress) return;
+  char text[512];
+  snprintf(text, sizeof text,
+           "the bed did not settle: unbalanced/contact force %.3g after %.3g s of settling, above settle.ratio %.3g "
+           "(settle.max_time %.3g s ran out); it is used as it is",
+           rep->ratio, rep->time, rep->target, rep->max_time);
+  crater_run_status st;
+  memset(&st, 0, sizeof st);
+  st.phase = "warning";
+  st.message = text;
   r->opt->progress(r->opt->progress_user, &st);
 }
 
@@ -144,8 +201,14 @@ static int prepare_bed(run *r, crater_error *err) {
   int reused = 0;
   if (crater_file_exists(path)) {
     crater_error e2 = {0};
-    if (crater_state_load(&r->state, &bed_model, path, &tag, NULL, NULL, &e2) == 0 && tag && !strcmp(tag, key))
+    void *extra = NULL;
+    size_t extra_size = 0;
+    if (crater_state_load(&r->state, &bed_model, path, &tag, &extra, &extra_size, &e2) == 0 && tag && !strcmp(tag, key)) {
       reused = 1;
+      r->pr.settle = settle_report_unknown(sc);
+      if (extra && extra_size == sizeof r->pr.settle) memcpy(&r->pr.settle, extra, sizeof r->pr.settle);
+    }
+    free(extra);
     free(tag);
   }
   if (!reused) {
@@ -163,11 +226,16 @@ static int prepare_bed(run *r, crater_error *err) {
     r->state.dt = crater_stable_dt(&r->state, &bed_model);
     r->phase_wall_start = crater_wall_seconds();
     r->phase_steps_start = r->state.step;
-    crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time, settle_progress, r);
+    double time_before = r->state.time;
+    double ratio = crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time, settle_progress, r);
     r->pr.wall_settle = crater_wall_seconds() - r->phase_wall_start;
-    if (crater_mkdir_p(bed_dir, err) || crater_state_save(&r->state, path, key, NULL, 0, err)) return free(key), -1;
+    r->pr.settle = settle_report(sc, ratio, r->state.time - time_before);
+    if (crater_mkdir_p(bed_dir, err) ||
+        crater_state_save(&r->state, path, key, &r->pr.settle, sizeof r->pr.settle, err))
+      return free(key), -1;
   }
   free(key);
+  report_settling(r);
   r->out.bed_reused = reused;
   snprintf(r->out.bed_path, sizeof r->out.bed_path, "%s", path);
   return 0;
@@ -228,7 +296,18 @@ static int write_series_row(run *r, crater_error *err) {
 
 /* ---------------------------------------------------------------- output steps */
 
-static void fill_snapshot(run *r) {
+/* Relative breakage of the state as it is now (SPEC §1.7): what a frame or snapshot drawn
+ * mid-blow shows, not the figure of the last finished blow. */
+static double br_now(const run *r) {
+  const crater_scene *sc = r->scene;
+  if (!sc->breakage_enabled || r->pr.blow < 1) return r->pr.br;
+  crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+  double bp = crater_br_potential(sc->breakage_min_diameter, r->pr.psd_d_max, sc->breakage_fractal_dimension, r->pr.psd_s0);
+  double bt = crater_psd_integral(&r->state, &region, r->pr.psd_d_max) - r->pr.psd_s0;
+  return bp > 0.0 ? bt / bp : 0.0;
+}
+
+static void fill_snapshot(run *r, int64_t output_step_number) {
   const crater_state *s = &r->state;
   const crater_particles *p = &s->particles;
   crater_snapshot *snap = &r->snap;
@@ -236,13 +315,13 @@ static void fill_snapshot(run *r) {
     crater_snapshot_free(snap);
     crater_snapshot_alloc(snap, p->count);
   }
-  snap->step = r->pr.output_index;
+  snap->step = output_step_number;
   snap->time = s->time - r->pr.t0;
   snap->blow = r->pr.blow;
   snap->blows = (int)r->scene->tamping_blows;
   snap->drop_height = r->scene->tamping_drop_height;
   snap->crater_depth = crater_depth_now(r);
-  snap->br = r->pr.br;
+  snap->br = br_now(r);
   snap->n_fragments = count_fragments(s);
   snap->container_diameter = r->scene->container_diameter;
   snap->container_height = r->scene->container_height;
@@ -279,23 +358,44 @@ static int output_step_due(const run *r) {
   return per_settle <= 1 || r->pr.output_index % per_settle == 0;
 }
 
+/* One numbering of output steps: step N is frames/frame_N.png and, when it saves one,
+ * snapshots/snapshot_N.vtp, whose `step` field is N; `crater render --step N` and the viewer
+ * use the same N. The numbers advance whether or not frames are drawn, so a --no-render run
+ * numbers its snapshots as a rendered one does. The end of a blow and of the run are output
+ * steps of their own (a snapshot and a frame), unless the state was output at that very step
+ * already: then that output step gains the snapshot if it had none, and nothing is written
+ * twice. */
 static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
   const crater_scene *sc = r->scene;
   if (!force_snapshot && !output_step_due(r)) return 0;
   int64_t per_snapshot = (int64_t)llround(sc->output_snapshot_every / sc->output_every);
   if (per_snapshot < 1) per_snapshot = 1;
   int want_snapshot = sc->output_snapshots && (force_snapshot || r->pr.output_index % per_snapshot == 0);
-  int want_frame = r->opt->render && (sc->output_frames || sc->output_movie) && !force_snapshot;
+  int want_frame = r->opt->render && (sc->output_frames || sc->output_movie);
+  int64_t number = r->pr.output_steps;
+  if (force_snapshot && r->pr.output_steps > 0 && r->pr.last_output_state_step == r->state.step) {
+    if (!want_snapshot || r->pr.last_output_snapshot) return 0;
+    number = r->pr.output_steps - 1; /* the step just taken: its frame is drawn already */
+    want_frame = 0;
+  } else {
+    r->pr.output_steps++;
+    r->pr.last_output_state_step = r->state.step;
+    r->pr.last_output_snapshot = 0;
+  }
   if (!want_snapshot && !want_frame) return 0;
-  fill_snapshot(r);
+  fill_snapshot(r, number);
   if (want_snapshot) {
     if (r->pr.snapshots + 1 > r->snapshot_capacity) {
       r->snapshot_capacity = 2 * (r->pr.snapshots + 16);
       r->snapshot_times = crater_realloc(r->snapshot_times, (size_t)r->snapshot_capacity * sizeof(double));
+      r->snapshot_steps = crater_realloc(r->snapshot_steps, (size_t)r->snapshot_capacity * sizeof(int64_t));
     }
     r->snapshot_times[r->pr.snapshots] = r->snap.time;
-    if (crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots, r->snapshot_times, err)) return -1;
+    r->snapshot_steps[r->pr.snapshots] = number;
+    if (crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots + 1, r->snapshot_steps, r->snapshot_times, err))
+      return -1;
     r->pr.snapshots++;
+    r->pr.last_output_snapshot = 1;
   }
   if (want_frame) {
     if (!r->have_frame) {
@@ -303,7 +403,7 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
       r->have_frame = 1;
     }
     if (r->opt->render(r->opt->render_user, &r->snap, &r->frame, err)) return -1;
-    if (crater_outputs_frame(&r->out, &r->frame, r->pr.frames, err)) return -1;
+    if (crater_outputs_frame(&r->out, &r->frame, number, err)) return -1;
     r->pr.frames++;
   }
   return 0;
@@ -324,10 +424,15 @@ static int checkpoint(run *r, crater_error *err) {
   r->pr.bytes_timeseries = r->out.bytes_timeseries;
   r->pr.bytes_blows = r->out.bytes_blows;
   r->pr.bytes_psd = r->out.bytes_psd;
-  size_t extra_size = sizeof r->pr + (size_t)r->pr.snapshots * sizeof(double);
+  r->pr.bytes_profiles = r->out.bytes_profiles;
+  size_t times_size = (size_t)r->pr.snapshots * sizeof(double), steps_size = (size_t)r->pr.snapshots * sizeof(int64_t);
+  size_t extra_size = sizeof r->pr + times_size + steps_size;
   char *extra = crater_alloc(extra_size);
   memcpy(extra, &r->pr, sizeof r->pr);
-  if (r->pr.snapshots) memcpy(extra + sizeof r->pr, r->snapshot_times, (size_t)r->pr.snapshots * sizeof(double));
+  if (r->pr.snapshots) {
+    memcpy(extra + sizeof r->pr, r->snapshot_times, times_size);
+    memcpy(extra + sizeof r->pr + times_size, r->snapshot_steps, steps_size);
+  }
   char path[4096 + 32];
   snprintf(path, sizeof path, "%s/checkpoint.state", r->opt->out_dir);
   int rc = crater_state_save(&r->state, path, "checkpoint", extra, extra_size, err);
@@ -348,6 +453,7 @@ static void report(run *r, const char *phase) {
   st.blows = (int)sc->tamping_blows;
   st.time = r->state.time - r->pr.t0;
   st.particles = r->state.particles.count;
+  st.crater_depth = crater_depth_now(r);
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
   st.particle_steps_per_s = wall > 0 ? (double)(r->pr.particle_steps - r->phase_particle_steps_start) / wall : 0;
@@ -359,6 +465,53 @@ static void report(run *r, const char *phase) {
     st.fraction_done = sc->time_duration > 0 ? st.time / sc->time_duration : 1;
   }
   r->opt->progress(r->opt->progress_user, &st);
+}
+
+/* Porosity and coordination number of the bed (profiles.csv) before the first blow (blow 0)
+ * and after each: against depth below the untamped surface, in layers one original grain
+ * diameter thick inside the hammer's radius, from the crater's floor down to the platen; and
+ * against the radius, in rings one diameter wide across the container, over the
+ * breakage.measure.height of bed just under the crater's floor. */
+static int write_profiles(run *r, int blow, crater_error *err) {
+  const crater_scene *sc = r->scene;
+  double dz = r->pr.psd_d_max, floor_z = crater_hammer_bottom_z(&r->state, &r->model);
+  if (!(dz > 0.0) || !r->state.hammer.active) return 0;
+  enum { MAX_BINS = 1024 };
+  crater_bin bins[MAX_BINS];
+  double position[MAX_BINS];
+  int depth_bins = 0, n = 0;
+  for (int k = 0; n < MAX_BINS / 2 && r->pr.z_ref - (k + 1) * dz >= 0.0; k++) {
+    double top = r->pr.z_ref - k * dz;
+    if (top > floor_z + 1e-12) continue; /* the hammer is there */
+    bins[n] = (crater_bin){0.0, 0.5 * sc->hammer_diameter, top - dz, top};
+    position[n++] = (k + 0.5) * dz;
+  }
+  depth_bins = n;
+  double z1 = floor_z, z0 = fmax(0.0, floor_z - sc->breakage_measure_height);
+  for (int k = 0; n < MAX_BINS && (k + 1) * dz <= 0.5 * sc->container_diameter + 1e-12; k++) {
+    bins[n] = (crater_bin){k * dz, (k + 1) * dz, z0, z1};
+    position[n++] = (k + 0.5) * dz;
+  }
+  crater_bin_measure measure[MAX_BINS];
+  const double axis[2] = {0.0, 0.0};
+  crater_bin_measures(&r->state, axis, n, bins, measure);
+  for (int b = 0; b < n; b++)
+    if (crater_outputs_profile_row(&r->out, blow, b < depth_bins ? "depth" : "radius", position[b], measure[b].porosity,
+                                   measure[b].coordination, measure[b].particles, err))
+      return -1;
+  return 0;
+}
+
+/* The PSD of the measurement cylinder as tamping starts (blow 0 of psd.csv): the grading Br
+ * is measured against, monodisperse or graded. */
+static int write_initial_psd(run *r, crater_error *err) {
+  const crater_scene *sc = r->scene;
+  if (!sc->breakage_enabled) return 0;
+  crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+  enum { MAX_SIZES = 256 };
+  double diameter[MAX_SIZES], passing[MAX_SIZES];
+  int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
+  return crater_outputs_psd_rows(&r->out, 0, n, diameter, passing, err);
 }
 
 static int finish_blow(run *r, crater_error *err) {
@@ -391,6 +544,7 @@ static int finish_blow(run *r, crater_error *err) {
   row.first_contact_radius = r->pr.first_contact_radius;
   row.sibling_overlap = crater_sibling_overlap(&r->state);
   if (crater_outputs_blow_row(&r->out, &row, err)) return -1;
+  if (write_profiles(r, r->pr.blow, err)) return -1;
   r->pr.prev_crater_depth = depth;
   r->pr.prev_rest_bottom = crater_hammer_bottom_z(&r->state, &r->model);
   /* a snapshot at the end of every blow */
@@ -517,7 +671,11 @@ static int run_loop(run *r, crater_error *err) {
   int64_t since_report = 0;
   r->phase_particle_steps_start = r->pr.particle_steps;
   while (r->pr.phase != PHASE_DONE) {
-    if (r->pr.phase == PHASE_BLOW_START) start_blow(r);
+    if (r->pr.phase == PHASE_BLOW_START) {
+      start_blow(r);
+      /* the bed before tamping: blow 0 of profiles.csv and psd.csv (F_0, the initial grading) */
+      if (r->pr.blow == 1 && (write_profiles(r, 0, err) || write_initial_psd(r, err))) return -1;
+    }
     int over = run_step(r, err);
     if (over < 0) return -1;
     if (over) {
@@ -548,10 +706,13 @@ static int begin_run_phase(run *r) {
   /* displacement is measured from the bed as tamping starts */
   memcpy(s->particles.x_ref, s->particles.x, (size_t)s->particles.count * 3 * sizeof(double));
   double wall_settle = r->pr.wall_settle;
+  crater_settle_report settle = r->pr.settle;
   memset(&r->pr, 0, sizeof r->pr);
   r->pr.wall_settle = wall_settle;
+  r->pr.settle = settle;
   r->pr.t0 = s->time;
   r->pr.rest_since = -1.0;
+  r->pr.last_output_state_step = -1;
   r->pr.phase = r->scene->tamping_blows > 0 ? PHASE_BLOW_START : PHASE_DURATION;
   crater_bed_surface(s, &r->model, &r->pr.bed_height, &r->pr.bed_porosity);
   crater_energy_reset(s, &r->model);
@@ -589,17 +750,22 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
       goto done;
     }
     if (crater_state_load(&r.state, &r.model, path, NULL, &extra, &extra_size, err)) goto done;
-    if (extra_size < sizeof r.pr) {
+    if (extra_size < sizeof r.pr ||
+        extra_size != sizeof r.pr + (size_t)((run_progress *)extra)->snapshots * (sizeof(double) + sizeof(int64_t))) {
       free(extra);
       crater_fail(err, 1, "%s: checkpoint has no run progress", path);
       goto done;
     }
     memcpy(&r.pr, extra, sizeof r.pr);
+    r.out.settle = r.pr.settle;
     r.snapshot_capacity = r.pr.snapshots + 16;
     r.snapshot_times = crater_alloc((size_t)r.snapshot_capacity * sizeof(double));
+    r.snapshot_steps = crater_alloc((size_t)r.snapshot_capacity * sizeof(int64_t));
     memcpy(r.snapshot_times, (char *)extra + sizeof r.pr, (size_t)r.pr.snapshots * sizeof(double));
+    memcpy(r.snapshot_steps, (char *)extra + sizeof r.pr + (size_t)r.pr.snapshots * sizeof(double),
+           (size_t)r.pr.snapshots * sizeof(int64_t));
     free(extra);
-    if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, err)) goto done;
+    if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, r.pr.bytes_profiles, err)) goto done;
   } else {
     if (prepare_bed(&r, err)) goto done;
     begin_run_phase(&r);
@@ -623,7 +789,7 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   r.out.dt = r.state.dt;
   r.out.profile = r.state.profile;
   if (opt->progress) {
-    crater_run_status st = {"movie", r.pr.blow, (int)sc->tamping_blows, 0, 0, 0, 1, 0, 0};
+    crater_run_status st = {.phase = "movie", .blow = r.pr.blow, .blows = (int)sc->tamping_blows, .fraction_done = 1};
     opt->progress(opt->progress_user, &st);
   }
   if (crater_outputs_finish(&r.out, r.opt->render != NULL, r.pr.frames, crater_wall_seconds() - r.start_wall, err)) goto done;
@@ -638,5 +804,6 @@ done:
   crater_snapshot_free(&r.snap);
   if (r.have_frame) crater_image_free(&r.frame);
   free(r.snapshot_times);
+  free(r.snapshot_steps);
   return rc;
 }
