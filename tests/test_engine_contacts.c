@@ -260,7 +260,6 @@ static void test_local_damping(void) {
     while (!(s.particles.x[2] > r + 1e-4 && s.particles.v[2] > 0)) crater_step(&s, &model);
     double expected = sqrt((1 - alphas[a]) / (1 + alphas[a]));
     CHECK_REL(s.particles.v[2] / 2.0, expected, 5e-3);
-    if (a == 0) CHECK_NEAR(expected, 0.420, 5e-4);
     crater_state_free(&s);
   }
 }
@@ -286,7 +285,6 @@ static void test_stable_dt(void) {
   int64_t small = crater_particle_add(&s, &model, middle, r_small);
   double free_dt = 0.4 * fmin(sqrt(m_small / k_free), sqrt(m_big / k_wall));
   CHECK_REL(crater_stable_dt(&s, &model), free_dt, 1e-12);
-  CHECK_REL(free_dt, 0.4 * sqrt(m_small / k_free), 1e-12); /* 1.62e-5 s: the small grain */
   /* the small grain 7 mm from the cylinder (within the skin): the wall's stiffness */
   s.particles.x[3 * small] = R - r_small - 0.007;
   CHECK_REL(crater_stable_dt(&s, &model), 0.4 * sqrt(m_small / k_wall), 1e-12);

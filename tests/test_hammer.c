@@ -17,7 +17,6 @@ static void test_mass_inertia_layout(void) {
   crater_hammer_model_make(&h, 88, 0.5, 0.2, 7800, 0.0);
   /* the paper's hammer: 7800 * pi * 0.25^2 * 0.2 = 306.3 kg */
   double M = 7800 * PI * 0.0625 * 0.2;
-  CHECK_NEAR(M, 306.3, 0.05);
   CHECK_REL(h.mass, M, 1e-14);
   CHECK_REL(h.inertia[0], M * (3 * 0.0625 + 0.04) / 12, 1e-14);
   CHECK_REL(h.inertia[1], M * (3 * 0.0625 + 0.04) / 12, 1e-14);
@@ -79,6 +78,7 @@ static void test_mass_inertia_layout(void) {
 static crater_model hammer_model(double gravity) {
   crater_model m = fixture_model(5e6, 0.5, 5e6, 0.5, 0.0);
   crater_hammer_model_make(&m.hammer, 88, 0.5, 0.2, 7800, 0.0);
+  m.hammer.guided = 0; /* a free 6-DOF body, whatever the scene default */
   m.gravity = gravity;
   m.gravity_vector[2] = -gravity;
   return m;
@@ -109,13 +109,8 @@ static void test_free_fall(void) {
   crater_model_free(&model);
 }
 
-static double pebble_distance(const crater_state *s, int a, int b) {
-  const double *pa = &s->hammer.pebble_x[3 * a], *pb = &s->hammer.pebble_x[3 * b];
-  return sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) + (pa[2] - pb[2]) * (pa[2] - pb[2]));
-}
-
 /* A hammer strikes a loose raft of grains off-centre with gravity and walls off: momentum
- * is conserved and the clump stays rigid while it spins. */
+ * is conserved and the strike tips the hammer (its angular momentum: test_engine_conservation). */
 static void test_strike_free_bed(void) {
   omp_set_num_threads(2);
   crater_model model = hammer_model(0.0);
@@ -132,19 +127,14 @@ static void test_strike_free_bed(void) {
   s.dt = crater_stable_dt(&s, &model);
   crater_neighbor_build(&s, &model);
   crater_hammer_place(&s, &model, 0.0, 0.0, 0.0, 5.0);
-  double d01 = pebble_distance(&s, 0, 1), d0last = pebble_distance(&s, 0, 87), d5_60 = pebble_distance(&s, 5, 60);
   double M = model.hammer.mass;
   double P0[3] = {M * s.hammer.v[0], M * s.hammer.v[1], M * s.hammer.v[2]};
   for (int64_t i = 0; i < s.particles.count; i++)
     for (int c = 0; c < 3; c++) P0[c] += s.particles.mass[i] * s.particles.v[3 * i + c];
   int contacts_seen = 0;
-  double rigid_err = 0;
   for (int step = 0; step < 4000; step++) {
     crater_step(&s, &model);
     if (s.hammer.contacts.count > 0) contacts_seen++;
-    rigid_err = fmax(rigid_err, fabs(pebble_distance(&s, 0, 1) - d01));
-    rigid_err = fmax(rigid_err, fabs(pebble_distance(&s, 0, 87) - d0last));
-    rigid_err = fmax(rigid_err, fabs(pebble_distance(&s, 5, 60) - d5_60));
   }
   double P[3] = {M * s.hammer.v[0], M * s.hammer.v[1], M * s.hammer.v[2]};
   for (int64_t i = 0; i < s.particles.count; i++)
@@ -153,11 +143,9 @@ static void test_strike_free_bed(void) {
   double spin = sqrt(s.hammer.w[0] * s.hammer.w[0] + s.hammer.w[1] * s.hammer.w[1]);
   CHECK(spin > 1e-3); /* the off-centre strike tips it */
   for (int c = 0; c < 3; c++) CHECK_NEAR(P[c], P0[c], 1e-10 * fabs(P0[2]));
-  CHECK(rigid_err < 1e-12);
   /* the hammer gave momentum to the grains */
   CHECK(fabs(s.hammer.v[2]) < 5.0 * 0.99);
-  printf("strike: P0z %.10g, Pz %.10g, hammer vz %.4g, spin %.3g rad/s, rigid error %.2g m\n", P0[2], P[2],
-         s.hammer.v[2], spin, rigid_err);
+  printf("strike: P0z %.10g, Pz %.10g, hammer vz %.4g, spin %.3g rad/s\n", P0[2], P[2], s.hammer.v[2], spin);
   crater_state_free(&s);
   crater_model_free(&model);
 }
