@@ -64,9 +64,14 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
     if (roll) roll[0] = roll[1] = roll[2] = 0.0;
     return 0;
   }
-  /* contact-point velocity of b relative to a: v_b + w_b x (-r_b n) - v_a - w_a x (r_a n) */
+  /* One contact point for both grains, on the line of centres at s r_a from a and s r_b from
+   * b, s = dist / (r_a + r_b): the two moments then balance the forces' couple, and the total
+   * angular momentum is conserved (test_engine_conservation). Arms of the full radii would
+   * put the points an overlap apart and leak delta n x F_s per contact.
+   * contact-point velocity of b relative to a: v_b + w_b x (-s r_b n) - v_a - w_a x (s r_a n) */
   const double *va = &p->v[3 * ia], *vb = &p->v[3 * ib], *wa = &p->w[3 * ia], *wb = &p->w[3 * ib];
-  double wsum[3] = {ra * wa[0] + rb * wb[0], ra * wa[1] + rb * wb[1], ra * wa[2] + rb * wb[2]};
+  double s = dist / reach, sa = s * ra, sb = s * rb;
+  double wsum[3] = {sa * wa[0] + sb * wb[0], sa * wa[1] + sb * wb[1], sa * wa[2] + sb * wb[2]};
   double spin[3];
   crater_cross(wsum, n, spin);
   double vrel[3] = {vb[0] - va[0] - spin[0], vb[1] - va[1] - spin[1], vb[2] - va[2] - spin[2]};
@@ -80,7 +85,8 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
   }
   /* the reference shrank by offset_drop at fixed positions: work put into the spring */
   *injected += fn * offset_drop;
-  crater_cross(n, force, moment);
+  double sn[3] = {s * n[0], s * n[1], s * n[2]};
+  crater_cross(sn, force, moment); /* the moment on a is r_a times it, on b r_b times it */
   return 1;
 }
 

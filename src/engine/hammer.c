@@ -300,27 +300,29 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
                                  double *dmax, crater_contact_energy *e, const crater_contact_law *law) {
   crater_particles *p = &state->particles;
   crater_hammer *h = &state->hammer;
-  double r = p->radius[i];
   const double *v = &p->v[3 * i], *w = &p->w[3 * i];
   double arm_h[3] = {c[0] - h->x[0], c[1] - h->x[1], c[2] - h->x[2]}, vh[3], vp[3];
   crater_cross(h->w, arm_h, vh);
-  double rn[3] = {r * n[0], r * n[1], r * n[2]};
+  /* the particle's arm reaches the hammer's contact point, so that moment and reaction balance */
+  const double *xi = &p->x[3 * i];
+  double rn[3] = {c[0] - xi[0], c[1] - xi[1], c[2] - xi[2]};
   crater_cross(w, rn, vp);
   double vrel[3];
   for (int k = 0; k < 3; k++) vrel[k] = (h->v[k] + vh[k]) - (v[k] + vp[k]);
   double force[3], moment[3], th[3], rolling[3] = {0, 0, 0};
   if (law->roll_friction > 0.0) {
     double wrel[3] = {h->w[0] - w[0], h->w[1] - w[1], h->w[2] - w[2]};
+    double r = p->radius[i];
     crater_contact_force_rolling(law, n, overlap, vrel, wrel, r * pebble_radius / (r + pebble_radius), state->dt,
                                  shear, roll, dmax, force, rolling, e);
   } else {
     crater_contact_force(law, n, overlap, vrel, state->dt, shear, dmax, force, e);
   }
-  crater_cross(n, force, moment);
+  crater_cross(rn, force, moment);
   double *f = &p->f[3 * i], *t = &p->t[3 * i];
   for (int k = 0; k < 3; k++) {
     f[k] += force[k];
-    t[k] += r * moment[k];
+    t[k] += moment[k];
     h->f[k] -= force[k];
   }
   if (law->roll_friction > 0.0)
@@ -439,8 +441,9 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
       double sum = hm->pebble_radius + p->radius[i];
       double dist = sqrt(dist2), inv = 1.0 / dist;
       double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
-      double c[3] = {px[0] - hm->pebble_radius * n[0], px[1] - hm->pebble_radius * n[1],
-                     px[2] - hm->pebble_radius * n[2]};
+      /* the contact point divides the line of centres in the ratio of the radii */
+      double arm = hm->pebble_radius * dist / sum;
+      double c[3] = {px[0] - arm * n[0], px[1] - arm * n[1], px[2] - arm * n[2]};
       crater_hammer_contact hc = {p->id[i], k, {0, 0, 0}, 0.0, {0, 0, 0}};
       size_t slot_at = slot_hash(hc.particle_id, k) & (size - 1);
       while (table[slot_at].id != -1) {
