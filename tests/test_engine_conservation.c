@@ -159,10 +159,198 @@ static void test_angular_momentum_hammer(void) {
   crater_model_free(&model);
 }
 
+/* ---------------------------------------------------------------- energy */
+
+/* An elastic, frictionless, undamped bed: grains dropped into the container, bouncing off
+ * each other, the platen and the cylinder. Nothing dissipates, so kinetic + potential +
+ * spring energy is a constant of the motion; leapfrog keeps it to O(dt^2). The test sums it
+ * from positions and velocities: at step n, x(n) and v(n) = (v(n-1/2) + v(n+1/2))/2,
+ * 1/2 m v^2 + 1/2 I w^2 - m g.x, and 1/2 k (delta - delta_ref)^2 over every overlapping pair
+ * (delta_ref: a relaxing sibling pair's reference overlap, zero otherwise) and every wall
+ * contact, k = k_m (R_h = 1). */
+static crater_model elastic_model(void) {
+  crater_scene sc;
+  crater_scene_defaults(&sc);
+  sc.tamping_blows = 0;
+  sc.container_diameter = 0.6;
+  sc.breakage_dispersal = DISPERSAL_RELAXED; /* set here: the scene default may change */
+  crater_model m;
+  crater_model_from_scene(&m, &sc);
+  m.particle_law = crater_contact_law_make(5e6, 1.0, 0.0, 0.0);
+  m.wall_law = crater_contact_law_make(2e7, 1.0, 0.0, 0.0);
+  m.hammer_law = m.particle_law;
+  m.damping = 0.0;
+  return m;
+}
+
+/* x(n), v(n-1/2), w(n-1/2) at the start of the step, by particle id (a step may reorder the
+ * dense arrays when it rebuilds the pair list) */
+typedef struct energy_probe {
+  double *x, *v, *w; /* (ids x 3) */
+  int64_t capacity;
+} energy_probe;
+
+static void probe_before(energy_probe *e, const crater_state *s) {
+  int64_t n = s->particles.next_id;
+  if (n > e->capacity) {
+    e->capacity = 2 * n;
+    e->x = realloc(e->x, (size_t)e->capacity * 3 * sizeof(double));
+    e->v = realloc(e->v, (size_t)e->capacity * 3 * sizeof(double));
+    e->w = realloc(e->w, (size_t)e->capacity * 3 * sizeof(double));
+  }
+  for (int64_t i = 0; i < s->particles.count; i++) {
+    int64_t id = s->particles.id[i];
+    memcpy(&e->x[3 * id], &s->particles.x[3 * i], 3 * sizeof(double));
+    memcpy(&e->v[3 * id], &s->particles.v[3 * i], 3 * sizeof(double));
+    memcpy(&e->w[3 * id], &s->particles.w[3 * i], 3 * sizeof(double));
+  }
+}
+
+static double spring_energy(double k, double overlap) { return overlap > 0 ? 0.5 * k * overlap * overlap : 0.0; }
+
+/* The energy at the step just taken, from the probe (x(n), the half-step velocities before)
+ * and the state (the half-step velocities after). */
+static double bed_energy(const energy_probe *e, const crater_state *s, const crater_model *m) {
+  const crater_particles *p = &s->particles;
+  const double *g = m->gravity_vector;
+  double total = 0;
+  for (int64_t i = 0; i < p->count; i++) {
+    int64_t id = p->id[i];
+    const double *x = &e->x[3 * id];
+    double r = p->radius[i], mass = p->mass[i], I = 0.4 * mass * r * r;
+    for (int c = 0; c < 3; c++) {
+      double v = 0.5 * (e->v[3 * id + c] + p->v[3 * i + c]), w = 0.5 * (e->w[3 * id + c] + p->w[3 * i + c]);
+      total += 0.5 * mass * v * v + 0.5 * I * w * w - mass * g[c] * x[c];
+    }
+    total += spring_energy(m->wall_law.k_load, r - x[2]);
+    total += spring_energy(m->wall_law.k_load, r - (m->container_radius - hypot(x[0], x[1])));
+  }
+  /* pairs: the list's (unlisted_contacts checks that none within reach is missing), with a
+   * sibling pair's reference overlap */
+  for (int64_t k = 0; k < s->pairs.count; k++) {
+    int32_t a = s->pairs.a[k], b = s->pairs.b[k];
+    const double *xa = &e->x[3 * p->id[a]], *xb = &e->x[3 * p->id[b]];
+    double d = sqrt(pow(xb[0] - xa[0], 2) + pow(xb[1] - xa[1], 2) + pow(xb[2] - xa[2], 2));
+    total += spring_energy(m->particle_law.k_load, p->radius[a] + p->radius[b] - d - s->pairs.offset[k]);
+  }
+  return total;
+}
+
+/* Pairs within reach that the list leaves out (it must leave out none, or bed_energy would
+ * miss their springs). */
+static int64_t unlisted_contacts(const energy_probe *e, const crater_state *s) {
+  const crater_particles *p = &s->particles;
+  int64_t n = p->count, missing = 0;
+  unsigned char *listed = calloc((size_t)(n * n), 1);
+  for (int64_t k = 0; k < s->pairs.count; k++) listed[s->pairs.a[k] * n + s->pairs.b[k]] = listed[s->pairs.b[k] * n + s->pairs.a[k]] = 1;
+  for (int64_t i = 0; i < n; i++)
+    for (int64_t j = i + 1; j < n; j++) {
+      const double *xa = &e->x[3 * p->id[i]], *xb = &e->x[3 * p->id[j]];
+      double d = sqrt(pow(xb[0] - xa[0], 2) + pow(xb[1] - xa[1], 2) + pow(xb[2] - xa[2], 2));
+      missing += d < p->radius[i] + p->radius[j] && !listed[i * n + j];
+    }
+  free(listed);
+  return missing;
+}
+
+typedef struct bed_run {
+  double drift;      /* largest |E(n) - E(0)|, J */
+  double scale;      /* largest kinetic energy reached, J */
+  double injected;   /* reported by the engine, J */
+  double closure;    /* largest |E(n) - injected(n) - E(0)| after the breaks, J */
+  int64_t broken, contacts, missing;
+} bed_run;
+
+/* Grains dropped into the container for `duration`; with `breaks`, three grains in contact
+ * are made weak at 0.2 s, as the bed lands, and break at once. */
+static bed_run elastic_bed(double safety, int breaks, double duration) {
+  crater_model m = elastic_model();
+  crater_state s;
+  crater_state_init(&s);
+  crater_rng rng;
+  crater_rng_init(&rng, 5, 0);
+  for (int iz = 0; iz < 6; iz++)
+    for (int ix = -2; ix <= 2; ix++)
+      for (int iy = -2; iy <= 2; iy++) {
+        if (ix * ix + iy * iy > 5) continue;
+        double x[3] = {0.1 * ix + 0.01 * crater_rng_uniform(&rng), 0.1 * iy + 0.01 * crater_rng_uniform(&rng),
+                       0.05 + 0.1 * iz};
+        int64_t i = crater_particle_add(&s, &m, x, 0.035 + 0.01 * crater_rng_uniform(&rng));
+        for (int c = 0; c < 3; c++) s.particles.v[3 * i + c] = crater_rng_uniform(&rng) - 0.5;
+      }
+  m.safety = safety;
+  s.dt = crater_stable_dt(&s, &m);
+  crater_neighbor_build(&s, &m);
+  energy_probe e = {0};
+  bed_run out = {0};
+  double E0 = 0;
+  int broke = 0;
+  for (int64_t step = 0; s.time < duration; step++) {
+    probe_before(&e, &s);
+    crater_step(&s, &m);
+    double E = bed_energy(&e, &s, &m);
+    if (step == 0) E0 = E;
+    double ke = 0;
+    for (int64_t i = 0; i < s.particles.count; i++)
+      for (int c = 0; c < 3; c++) ke += 0.5 * s.particles.mass[i] * pow(s.particles.v[3 * i + c], 2);
+    if (ke > out.scale) out.scale = ke;
+    if (!broke && fabs(E - E0) > out.drift) out.drift = fabs(E - E0);
+    if (broke && fabs(E - s.energy.injected - E0) > out.closure) out.closure = fabs(E - s.energy.injected - E0);
+    if (step % 200 == 0) out.missing += unlisted_contacts(&e, &s);
+    for (int64_t k = 0; k < s.pairs.count; k++) out.contacts += s.pairs.dmax[k] > 0;
+    if (breaks && !broke && s.time >= 0.2) {
+      /* three grains that touch others, made weak: they break at this check */
+      int weak = 0;
+      for (int64_t k = 0; k < s.pairs.count && weak < 3; k++)
+        if (s.pairs.dmax[k] > 0 && s.particles.strength[s.pairs.a[k]] == 1.0 && s.particles.strength[s.pairs.b[k]] == 1.0)
+          s.particles.strength[s.pairs.a[k]] = 1e-9, weak++;
+      out.broken = crater_breakage_check(&s, &m, NULL);
+      broke = 1;
+    }
+  }
+  out.injected = s.energy.injected;
+  free(e.x), free(e.v), free(e.w);
+  crater_state_free(&s);
+  crater_model_free(&m);
+  return out;
+}
+
+static void test_elastic_bed_energy(void) {
+  bed_run coarse = elastic_bed(0.2, 0, 0.3), fine = elastic_bed(0.1, 0, 0.3);
+  double ratio = coarse.drift / fine.drift;
+  printf("elastic bed: energy drift %.4g J at safety 0.2, %.4g J at 0.1 (ratio %.2f), of a kinetic energy up to %.4g J; "
+         "%lld contact-steps, %lld contacts the list missed\n",
+         coarse.drift, fine.drift, ratio, coarse.scale, (long long)coarse.contacts, (long long)(coarse.missing + fine.missing));
+  CHECK(coarse.contacts > 10000);
+  CHECK(coarse.missing == 0 && fine.missing == 0);
+  CHECK(coarse.drift < 1e-2 * coarse.scale); /* bounded */
+  CHECK(ratio > 3.0 && ratio < 5.3);         /* second order: 4 per halving */
+}
+
+/* After breaks the energy the test sums moves by what the engine reports injected (the
+ * fragments' kinetic energy, the contacts they release and load, the work of the siblings'
+ * shrinking references): energy - injected stays E(0), to 1e-3 of the injected energy on top
+ * of the integrator's own O(dt^2) drift, measured on the same bed without the breaks. The
+ * fragments are light and the siblings' springs stiff, so the integrator's error after the
+ * breaks is larger than before them; it falls as dt^2 (0.47 % of the injected energy at
+ * safety 0.1, 0.1 % at 0.05 when this was written), so the books are right and the time step
+ * is a fine one. */
+static void test_energy_after_breaks(void) {
+  bed_run whole = elastic_bed(0.05, 0, 0.3), b = elastic_bed(0.05, 1, 0.3);
+  printf("elastic bed with %lld breaks: injected %.4g J (reported), energy - injected drifts by %.4g J (%.2g of the "
+         "injected); the same bed unbroken drifts by %.4g J\n",
+         (long long)b.broken, b.injected, b.closure, b.closure / fabs(b.injected), whole.drift);
+  CHECK(b.broken >= 2); /* of the three made weak: a contact may have opened by the check */
+  CHECK(fabs(b.injected) > 1.0);
+  CHECK(b.closure <= 1e-3 * fabs(b.injected) + whole.drift);
+}
+
 int main(void) {
   crater_engine_set_thread_grain(16);
   omp_set_num_threads(1);
   test_angular_momentum_grains();
   test_angular_momentum_hammer();
+  test_elastic_bed_energy();
+  test_energy_after_breaks();
   return check_exit("test_engine_conservation");
 }
