@@ -345,6 +345,248 @@ static void test_energy_after_breaks(void) {
   CHECK(b.closure <= 1e-3 * fabs(b.injected) + whole.drift);
 }
 
+/* ---------------------------------------------------------------- walls */
+
+/* A grain thrown radially at the cylinder wall, no gravity, no platen. The hysteretic
+ * spring's half cycles: loading with k_load to delta_max = v0 sqrt(m / k_load) in
+ * (pi/2) sqrt(m / k_load), unloading with k_unload in (pi/2) sqrt(m / k_unload); it leaves
+ * radially at sqrt(R_h) v0 with no sideways speed and no spin. The thrown direction is off
+ * the axes, so the wall's normal is computed, not read off x or y. */
+static void test_cylinder_bounce(void) {
+  const double rhs[] = {1.0, 0.5};
+  for (int a = 0; a < 2; a++) {
+    double k = 1e8, rh = rhs[a], r = 0.04, R = 0.5, v0 = 2.0, angle = 0.7;
+    crater_model model = fixture_model(k, rh, k, 0.5, 0.0);
+    model.walls = CRATER_WALL_CYLINDER;
+    model.container_radius = R;
+    crater_state s;
+    crater_state_init(&s);
+    double out[2] = {cos(angle), sin(angle)}, start = R - r - 1e-4;
+    double x[3] = {start * out[0], start * out[1], 0.3};
+    crater_particle_add(&s, &model, x, r);
+    s.particles.v[0] = v0 * out[0], s.particles.v[1] = v0 * out[1];
+    double m = s.particles.mass[0];
+    crater_contact_law law = crater_contact_law_make(k, rh, k, 0.5);
+    s.dt = 0.005 * sqrt(m / law.k_unload);
+    double t_in = -1, t_out = -1, deepest = 0;
+    for (int i = 0; i < 1000000 && t_out < 0; i++) {
+      crater_step(&s, &model);
+      double overlap = r - (R - hypot(s.particles.x[0], s.particles.x[1]));
+      if (overlap > deepest) deepest = overlap;
+      if (t_in < 0 && s.particles.cylinder_dmax[0] > 0) t_in = s.time - s.dt;
+      if (t_in >= 0 && s.particles.cylinder_dmax[0] == 0) t_out = s.time - s.dt;
+    }
+    double radial = s.particles.v[0] * out[0] + s.particles.v[1] * out[1];
+    double sideways = -s.particles.v[0] * out[1] + s.particles.v[1] * out[0];
+    /* the force ends at delta0 = delta_max (1 - R_h); the grain then flies free at sqrt(R_h) v0
+     * until it leaves the wall, when the contact's history ends */
+    double delta_max = v0 * sqrt(m / law.k_load), delta0 = delta_max * (1 - rh);
+    double duration = 0.5 * PI * (sqrt(m / law.k_load) + sqrt(m / law.k_unload)) + delta0 / (sqrt(rh) * v0);
+    printf("cylinder bounce, R_h %.1f: out at %.6g m/s (sqrt(R_h) v0 = %.6g), contact %.6g s (%.6g), depth %.6g m (%.6g)\n",
+           rh, -radial, sqrt(rh) * v0, t_out - t_in, duration, deepest, v0 * sqrt(m / law.k_load));
+    CHECK_REL(-radial, sqrt(rh) * v0, 1e-3);
+    CHECK_NEAR(sideways, 0.0, 1e-12);
+    CHECK_NEAR(norm3(s.particles.w), 0.0, 1e-9);
+    CHECK_NEAR(s.particles.v[2], 0.0, 1e-15);
+    CHECK_NEAR(t_out - t_in, duration, 2 * s.dt);
+    CHECK_REL(deepest, v0 * sqrt(m / law.k_load), 1e-3);
+    crater_state_free(&s);
+  }
+}
+
+/* ---------------------------------------------------------------- state files */
+
+typedef struct blob {
+  unsigned char *data;
+  size_t size;
+} blob;
+
+static blob read_blob(const char *path) {
+  blob b = {0, 0};
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return b;
+  fseek(fp, 0, SEEK_END);
+  b.size = (size_t)ftell(fp);
+  fseek(fp, 0, SEEK_SET);
+  b.data = malloc(b.size);
+  if (fread(b.data, 1, b.size, fp) != b.size) b.size = 0;
+  fclose(fp);
+  return b;
+}
+
+/* FNV-1a 64 of the bytes before the last 8, written into those 8: the file's checksum. */
+static void write_blob(const char *path, blob b) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (size_t i = 0; i + 8 < b.size; i++) h = (h ^ b.data[i]) * 0x100000001b3ull;
+  memcpy(b.data + b.size - 8, &h, 8);
+  FILE *fp = fopen(path, "wb");
+  fwrite(b.data, 1, b.size, fp);
+  fclose(fp);
+}
+
+static int same_particles(const crater_state *a, const crater_state *b) {
+  int64_t n = a->particles.count;
+  return n == b->particles.count &&
+         memcmp(a->particles.x, b->particles.x, (size_t)n * 3 * sizeof(double)) == 0 &&
+         memcmp(a->particles.v, b->particles.v, (size_t)n * 3 * sizeof(double)) == 0 &&
+         memcmp(a->particles.w, b->particles.w, (size_t)n * 3 * sizeof(double)) == 0;
+}
+
+/* The layout, written down here from the format's definition: "CRATERST", a u32 version,
+ * blocks of (u64 length, bytes), an FNV-1a 64 checksum. Version 3 added, after the pairs'
+ * a, b, shear and dmax, their reference overlaps; version 2 files (every cached bed before
+ * relaxed dispersal) lack that block and must still load, with the references zero, and go
+ * on exactly as the version 3 file of the same state. */
+static void test_state_versions(void) {
+  crater_scene scene;
+  crater_scene_defaults(&scene);
+  scene.container_diameter = 0.6;
+  scene.particles_count = 300;
+  crater_model model;
+  crater_model_from_scene(&model, &scene);
+  crater_state straight;
+  crater_state_init(&straight);
+  crater_error err = {0};
+  CHECK(crater_bed_generate(&straight, &model, &scene, &err) == 0);
+  for (int i = 0; i < 500; i++) crater_step(&straight, &model);
+  const char *v3 = "test_conservation_v3.state", *v2 = "test_conservation_v2.state";
+  CHECK(crater_state_save(&straight, v3, "tag", NULL, 0, &err) == 0);
+  int64_t saved_pairs = straight.pairs.count;
+  for (int i = 0; i < 500; i++) crater_step(&straight, &model);
+
+  /* the blocks, the reference overlaps (8 bytes a pair) fifth from the end */
+  blob b = read_blob(v3);
+  CHECK(b.size > 20 && memcmp(b.data, "CRATERST", 8) == 0);
+  uint32_t version;
+  memcpy(&version, b.data + 8, 4);
+  CHECK(version == 3);
+  size_t starts[256], nblocks = 0, pos = 12;
+  while (pos + 8 < b.size && nblocks < 256) {
+    uint64_t len;
+    memcpy(&len, b.data + pos, 8);
+    starts[nblocks++] = pos;
+    pos += 8 + len;
+  }
+  CHECK(pos + 8 == b.size); /* the blocks tile the file up to the checksum */
+  size_t at = starts[nblocks - 5], end = starts[nblocks - 4];
+  uint64_t len;
+  memcpy(&len, b.data + at, 8);
+  CHECK(len == 8 * (uint64_t)saved_pairs); /* one double a pair, when saved */
+  blob old = {malloc(b.size), 0};
+  memcpy(old.data, b.data, at);
+  memcpy(old.data + at, b.data + end, b.size - end);
+  old.size = b.size - (end - at);
+  uint32_t two = 2;
+  memcpy(old.data + 8, &two, 4);
+  write_blob(v2, old);
+
+  crater_state resumed;
+  crater_state_init(&resumed);
+  CHECK(crater_state_load(&resumed, &model, v2, NULL, NULL, NULL, &err) == 0);
+  for (int i = 0; i < 500; i++) crater_step(&resumed, &model);
+  CHECK(same_particles(&straight, &resumed));
+  crater_state_free(&resumed);
+
+  /* a version this crater does not know, checksum right: refused, saying why */
+  uint32_t unknown = 99;
+  memcpy(b.data + 8, &unknown, 4);
+  write_blob(v2, b);
+  crater_state bad;
+  crater_state_init(&bad);
+  err.msg[0] = 0;
+  CHECK(crater_state_load(&bad, &model, v2, NULL, NULL, NULL, &err) != 0);
+  CHECK_STR_CONTAINS(err.msg, "written by another version of crater");
+  CHECK_STR_CONTAINS(err.msg, v2);
+  /* not a state file at all */
+  memcpy(b.data, "CRATERSX", 8);
+  write_blob(v2, b);
+  err.msg[0] = 0;
+  CHECK(crater_state_load(&bad, &model, v2, NULL, NULL, NULL, &err) != 0);
+  CHECK_STR_CONTAINS(err.msg, "not a crater state file");
+  crater_state_free(&bad);
+  printf("state files: version 2 (%zu bytes) continued as version 3 (%zu bytes) does; version 99 and a foreign magic refused\n",
+         old.size, b.size);
+  free(b.data), free(old.data);
+  remove(v2), remove(v3);
+  crater_state_free(&straight);
+  crater_model_free(&model);
+}
+
+/* ---------------------------------------------------------------- strength */
+
+/* A grain pressed onto the platen by a heavy, unbreakable sphere above it, under a gravity
+ * that grows slowly (quasi-static, damped). SPEC 1.6: F_lim = pi^3 sigma_lim^3
+ * (3 r' / (4 E'))^2, sigma_lim = sigma_lim0 (d / d0)^(-3/m); at the platen r' = r and
+ * E' = ((1 - nu^2)/E + (1 - nu_w^2)/E_w)^-1. The platen carries both weights and its
+ * F_lim is the lowest of the grain's (the sphere above, of radius R, makes r' = rR/(r+R) and
+ * E' that of two grains, so F_lim there is 1.8 times higher), so the grain's criticality is
+ * F_platen / F_lim with F_platen = k_load delta from its overlap with the platen, and it
+ * breaks at the first check at which that reaches 1. */
+static void test_squeezed_grain(void) {
+  crater_scene sc;
+  crater_scene_defaults(&sc);
+  sc.tamping_blows = 0;
+  crater_model m;
+  crater_model_from_scene(&m, &sc);
+  m.walls = CRATER_WALL_PLATEN;
+  m.damping = 0.7;
+  crater_state s;
+  crater_state_init(&s);
+  double r = 0.04, R = 0.2;
+  double xg[3] = {0, 0, r}, xs[3] = {0, 0, 2 * r + R};
+  int64_t grain = crater_particle_add(&s, &m, xg, r);
+  int64_t sphere = crater_particle_add(&s, &m, xs, R);
+  int64_t grain_id = s.particles.id[grain], sphere_id = s.particles.id[sphere];
+  s.particles.strength[sphere] = 1e6; /* the upper platen does not break */
+  s.dt = crater_stable_dt(&s, &m);
+  crater_neighbor_build(&s, &m);
+  /* F_lim from the formula with the scene's defaults, written out */
+  double d = 2 * r, sigma = 3e9 * pow(d / 0.002, -3.0 / 10.0);
+  double e_wall = 1.0 / ((1 - 0.3 * 0.3) / 70e9 + (1 - 0.3 * 0.3) / 200e9);
+  double e_pair = 1.0 / (2 * (1 - 0.3 * 0.3) / 70e9), r_pair = r * R / (r + R);
+  double flim = pow(PI, 3) * pow(sigma, 3) * pow(3 * r / (4 * e_wall), 2);
+  double flim_pair = pow(PI, 3) * pow(sigma, 3) * pow(3 * r_pair / (4 * e_pair), 2);
+  double k_load = m.wall_law.k_load;
+  double weight = s.particles.mass[grain] + s.particles.mass[sphere];
+  double ramp = 2 * flim / weight / 0.2; /* gravity reaches twice the breaking value in 0.2 s */
+  double interval = 0.003, worst = 0, f_at_break = -1, f_before = -1;
+  int checks = 0, broken = 0;
+  for (int i = 0; i < 2000000 && !broken; i++) {
+    m.gravity_vector[2] = -ramp * s.time;
+    crater_step(&s, &m);
+    if (s.time < (checks + 1) * interval) continue;
+    checks++;
+    int64_t gi = s.particles.index_of_id[grain_id];
+    double f = k_load * (r - s.particles.x[3 * gi + 2]); /* on the loading line: the load only grows */
+    double crit[2];
+    crater_particle_measures(&s, &m, NULL, crit);
+    double c = crit[gi];
+    if (fabs(c - f / flim) > worst) worst = fabs(c - f / flim);
+    int64_t *ids = NULL;
+    int64_t n = crater_breakage_check(&s, &m, &ids);
+    if (n) {
+      broken = 1;
+      f_at_break = f;
+      CHECK(n == 1 && ids[0] == grain_id);
+    } else {
+      f_before = f;
+    }
+    free(ids);
+  }
+  printf("squeezed grain: F_lim %.6g N (at the sphere above %.6g N), broke at F %.6g N after %.6g N at the check "
+         "before; criticality - F/F_lim at most %.2g\n",
+         flim, flim_pair, f_at_break, f_before, worst);
+  CHECK(broken);
+  CHECK(f_at_break >= flim);
+  CHECK(f_before < flim);
+  CHECK(f_at_break < flim * 1.05); /* a slow ramp: the check after the crossing */
+  CHECK(worst < 1e-9);
+  CHECK(s.particles.index_of_id[sphere_id] >= 0); /* the sphere above stays whole */
+  CHECK(flim_pair > 1.5 * flim);
+  crater_state_free(&s);
+  crater_model_free(&m);
+}
+
 int main(void) {
   crater_engine_set_thread_grain(16);
   omp_set_num_threads(1);
@@ -352,5 +594,8 @@ int main(void) {
   test_angular_momentum_hammer();
   test_elastic_bed_energy();
   test_energy_after_breaks();
+  test_cylinder_bounce();
+  test_state_versions();
+  test_squeezed_grain();
   return check_exit("test_engine_conservation");
 }
