@@ -1,6 +1,6 @@
 /* Many-particle properties of the engine: the cell-grid pair list equals brute force, local
  * updates of it for a few fast grains miss no contact, the energy balance of a settling bed
- * closes, results are bit-identical at 1 and 2 threads,
+ * closes (an elastic bed's energy, summed independently: test_engine_conservation), results are bit-identical at 1 and 2 threads,
  * and a run continued from a saved state equals a run that never stopped. */
 #include <math.h>
 #include <omp.h>
@@ -78,6 +78,11 @@ static void test_grid_equals_brute_force(void) {
   int32_t *ba, *bb;
   int64_t nb = crater_pairs_brute_force(&s, model.skin, &ba, &bb);
   CHECK(nb == s.pairs.count);
+  if (nb == s.pairs.count) {
+    int64_t *g = pair_ids(&s, nb, s.pairs.a, s.pairs.b), *f = pair_ids(&s, nb, ba, bb);
+    CHECK(memcmp(g, f, (size_t)(2 * nb) * sizeof(int64_t)) == 0);
+    free(g), free(f);
+  }
   free(ba), free(bb);
   crater_state_free(&s);
 }
@@ -99,8 +104,8 @@ static void test_energy_balance(void) {
          input, e->kinetic, e->elastic, e->damping, e->hysteresis, e->friction, residual, 100 * residual / input);
   CHECK(input > 0);
   CHECK(e->damping > 0 && e->hysteresis > 0 && e->friction > 0);
-  CHECK(fabs(residual) < 0.01 * input);
-  /* the same with an elastic law and no damping: nothing but friction dissipates */
+  /* the README's claim: under 0.01 % of the energy put in (0.0032 % measured here) */
+  CHECK(fabs(residual) < 1e-4 * input);
   crater_state_free(&s);
 }
 
