@@ -1,5 +1,5 @@
 /* A minimal test harness: CHECK macros count failures, print where they happened, and
- * check_exit() turns the count into the exit status ctest reads. */
+ * check_exit() turns the count into the exit status ctest reads (a test with no check fails). */
 #ifndef CRATER_TEST_CHECK_H
 #define CRATER_TEST_CHECK_H
 
@@ -54,8 +54,13 @@ static int check_count = 0;
     }                                                                                 \
   } while (0)
 
+/* A test that ran no check tested nothing: it fails. */
 static inline int check_exit(const char *name) {
   printf("%s: %d checks, %d failed\n", name, check_count, check_failures);
+  if (check_count == 0) {
+    fprintf(stderr, "%s: no check ran\n", name);
+    return 1;
+  }
   return check_failures ? 1 : 0;
 }
 

@@ -8,6 +8,7 @@ import tempfile
 CRATER = sys.argv[1] if len(sys.argv) > 1 else "crater"
 SOURCE = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..")
 failures = []
+checks = []
 
 
 def scene(name):
@@ -29,6 +30,7 @@ def rows(path):
 
 
 def check(cond, what):
+    checks.append(what)
     print(("ok   " if cond else "FAIL ") + what)
     if not cond:
         failures.append(what)
@@ -41,5 +43,9 @@ def workdir(name):
 
 
 def finish(name):
-    print(f"{name}: {len(failures)} failed")
-    sys.exit(1 if failures else 0)
+    """Exit status for ctest: 1 when a check failed or when none ran (a test that checks
+    nothing passes nothing)."""
+    print(f"{name}: {len(checks)} checks, {len(failures)} failed")
+    if not checks:
+        print(f"{name}: no check ran")
+    sys.exit(1 if failures or not checks else 0)

@@ -1,14 +1,42 @@
 """Determinism at the command line (SPEC §5): the same scene at 1 and 2 threads gives
-byte-identical CSVs and snapshots; a run killed with SIGKILL and resumed gives the same bytes
-as a run that was never interrupted; the settled bed is reused by a second run."""
+byte-identical CSVs and snapshots, and the 2-thread run really split its force stage between
+the threads at every step; a run killed with SIGKILL and resumed gives the same bytes as a run
+that was never interrupted, and the checkpoint it resumed from is read here to make sure it
+was taken in the middle of a blow (with breakage: with fragments' reference overlaps still
+relaxing); the settled bed is reused by a second run."""
 import filecmp
 import json
 import os
 import signal
+import struct
 import subprocess
 import time
 
 import sys
+
+
+def read_checkpoint(path):
+    """The parts of a state file this test needs, read from the format itself (statefile.c:
+    "CRATERST", u32 version, blocks of u64 length + bytes, FNV-1a 64 checksum; the blocks are
+    tag, run progress, scalars, (name, array) per particle field, index_of_id, the pairs' a,
+    b, shear, dmax and reference overlaps, then four hammer blocks). The run progress starts
+    with the run's phase (1: inside a blow) and the blow's number."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:8] != b"CRATERST":
+        return None
+    pos, blocks = 12, []
+    while pos + 8 < len(data):
+        (n,) = struct.unpack_from("<Q", data, pos)
+        blocks.append(data[pos + 8:pos + 8 + n])
+        pos += 8 + n
+    phase, blow = struct.unpack_from("<ii", blocks[1], 0)
+    names = [i for i, b in enumerate(blocks) if b == b"generation"]
+    generations = struct.unpack("<%di" % (len(blocks[names[0] + 1]) // 4), blocks[names[0] + 1]) if names else ()
+    offsets = struct.unpack("<%dd" % (len(blocks[-5]) // 8), blocks[-5])
+    return {"phase": phase, "blow": blow, "fragments": sum(1 for g in generations if g > 0),
+            "relaxing": sum(1 for o in offsets if o > 0)}
+
 
 from cratertest import CRATER, check, finish, run, scene, workdir
 
@@ -29,7 +57,14 @@ if with_breakage:
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--threads", "1"] + common, env)
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t2"), "--threads", "2"] + common, env)
 with open(os.path.join(work, "t2", "summary.json")) as f:
-    check(json.load(f)["bed_reused"] is True, "the second run reuses the settled bed")
+    summary2 = json.load(f)
+with open(os.path.join(work, "t1", "summary.json")) as f:
+    summary1 = json.load(f)
+check(summary2["bed_reused"] is True, "the second run reuses the settled bed")
+check(summary2["threads"] == 2 and summary2["profile_seconds"]["split_steps"] == summary2["steps"] > 0,
+      f"2 threads split the force stage at every one of the {summary2['steps']} steps "
+      f"({summary2['profile_seconds']['split_steps']})")
+check(summary1["profile_seconds"]["split_steps"] == 0, "1 thread never splits it")
 for name in ["timeseries.csv", "blows.csv", "psd.csv", "scene.yaml"]:
     check(filecmp.cmp(os.path.join(work, "t1", name), os.path.join(work, "t2", name), shallow=False),
           f"{name}: 1 and 2 threads byte-identical")
@@ -42,17 +77,35 @@ check(all(filecmp.cmp(os.path.join(work, "t1", "snapshots", s), os.path.join(wor
 killed = os.path.join(work, "killed")
 p = subprocess.Popen([CRATER, "run", scene("tiny.yaml"), "-o", killed, "--threads", "2", "--checkpoint-every", "0.3"] + common,
                      env=dict(os.environ, **env), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-deadline = time.time() + 60
-partial = os.path.join(killed, "timeseries.csv.partial")
-# wait until the run is well into its blows and has checkpointed at least once mid-run
+deadline = time.time() + 300
+checkpoint = os.path.join(killed, "checkpoint.state")
+seen = None
+# Stop the run (SIGSTOP) now and then and read its checkpoint: once it was taken inside a blow
+# (with breakage: while fragments relax), kill the run there. A stopped process writes
+# nothing, and a checkpoint is renamed into place whole, so what is read is what --resume reads.
+last_mtime = 0
 while time.time() < deadline and p.poll() is None:
-    if os.path.exists(partial) and os.path.getsize(partial) > 40000:
-        break
     time.sleep(0.05)
-time.sleep(0.4)
+    try:
+        mtime = os.stat(checkpoint).st_mtime_ns
+    except FileNotFoundError:
+        continue
+    if mtime == last_mtime:
+        continue
+    p.send_signal(signal.SIGSTOP)
+    last_mtime = os.stat(checkpoint).st_mtime_ns
+    seen = read_checkpoint(checkpoint)
+    if seen and seen["phase"] == 1 and (not with_breakage or seen["relaxing"] > 0):
+        break
+    p.send_signal(signal.SIGCONT)
 was_running = p.poll() is None
 p.send_signal(signal.SIGKILL)
 p.wait()
+print("resuming from", seen)
+check(seen is not None and seen["phase"] == 1, f"the checkpoint resumed from was taken inside a blow: {seen}")
+if with_breakage:
+    check(seen is not None and seen["fragments"] > 0 and seen["relaxing"] > 0,
+          f"... with fragments whose reference overlaps still relax: {seen}")
 check(was_running, "the run was killed while still running")
 check(not os.path.exists(os.path.join(killed, "timeseries.csv")), "a killed run leaves no complete-looking timeseries.csv")
 check(not os.path.exists(os.path.join(killed, "summary.json")), "a killed run leaves no summary.json")

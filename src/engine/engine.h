@@ -224,6 +224,7 @@ typedef struct crater_profile {
   double outputs;                           /* wall s writing outputs (set by the run) */
   int64_t rebuilds;                         /* full pair-list builds */
   int64_t local_updates;                    /* pair lists patched for a few moved grains (neighbor.c) */
+  int64_t split_steps;                      /* steps whose pair forces were split between threads */
 } crater_profile;
 
 /* A particle-pebble contact of the hammer, with its history. */

@@ -326,6 +326,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model) {
   int threads = crater_threads_for(p->count);
   if (pr->plan_threads != threads) make_plan(state, threads);
   threads = pr->plan_threads; /* one, if the list were ever out of order */
+  if (threads > 1) state->profile.split_steps++;
   const int relaxing = pr->relaxing > 0, hammer = state->hammer.active;
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;

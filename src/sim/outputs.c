@@ -349,9 +349,9 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"disk_bytes\": %.0f,\n  \"disk_bytes_per_blow\": %.0f,\n", disk, disk / (double)blows);
   fprintf(fp,
           "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
-          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld}\n}\n",
+          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld, \"split_steps\": %lld}\n}\n",
           o->profile.neighbor, o->profile.pairs, o->profile.integrate, o->profile.breakage, o->profile.outputs,
-          (long long)o->profile.rebuilds, (long long)o->profile.local_updates);
+          (long long)o->profile.rebuilds, (long long)o->profile.local_updates, (long long)o->profile.split_steps);
   return crater_afile_commit(&af, err);
 }
 
