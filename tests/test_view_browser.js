@@ -89,8 +89,11 @@ async function main() {
     check((await page.textContent('#status')) === 'finished', 'status says finished');
     check((await page.getAttribute('#timeline', 'max')) === '2', 'timeline has 3 steps');
     check((await page.inputValue('#timeline')) === '2', 'the newest step is shown first');
-    check(/blow|before/.test(await page.textContent('#info-blow')) || /\d/.test(await page.textContent('#info-blow')), 'blow shown');
-    check((await page.textContent('#info-depth')).includes('m'), 'crater depth shown');
+    // the fixture's step k = 2: blow 1 + k/2 = 2 of 4, dropped from 2 m, crater depth 0.02 (k + 1) m
+    const blowText = await page.textContent('#info-blow');
+    check(blowText === '2 of 4 (drop 2 m)', `blow shown: "${blowText}"`);
+    const depthText = await page.textContent('#info-depth');
+    check(depthText === '0.06 m', `crater depth shown: "${depthText}"`);
     check((await page.locator('#plot-depth circle').count()) === 1, 'crater depth plot has one blow');
     check((await page.locator('#plot-stress polyline').count()) === 1, 'stress plot drawn');
 

@@ -3,14 +3,14 @@
 # -j 2 (two runs at a time, 1 thread each), repeated and interleaved; prints the medians and
 # their ratio. Not registered with ctest: timings on shared cores are noisy. Run it on a quiet
 # machine:
-#   tests/test_study_speedup.sh build/src/crater [REPEATS] [--set K=V ...]
+#   tests/bench/study_speedup.sh build/src/crater [REPEATS] [--set K=V ...]
 # Every repeat uses --force on one study folder, so the settled bed is reused and only the
 # runs and the gathering are timed.
 set -euo pipefail
 crater=${1:?usage: $0 CRATER [REPEATS] [--set K=V ...]}
 repeats=${2:-3}
 shift $(( $# >= 2 ? 2 : 1 ))
-here=$(cd "$(dirname "$0")/.." && pwd)
+here=$(cd "$(dirname "$0")/../.." && pwd)
 out=$(mktemp -d)
 # kept when a study fails, so that its logs can be read
 trap 'status=$?; if [ $status = 0 ]; then rm -rf "$out"; else echo "logs: $out/study/logs" >&2; fi' EXIT
