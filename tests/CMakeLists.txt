@@ -24,3 +24,8 @@ file(GLOB module_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(f ${module_tests})
   include(${f})
 endforeach()
+
+# The registered tests are exactly those of tests/expected_tests.txt.
+add_test(NAME test_expected_list
+         COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND} -DBUILD=${CMAKE_BINARY_DIR}
+                 -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/expected_tests.txt -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expected_tests.cmake)

@@ -25,24 +25,19 @@ if(TARGET test_media_vtk AND Python3_Interpreter_FOUND)
                        FIXTURES_REQUIRED media_vtk_files)
 endif()
 
-# Optional third reader: VTK itself (what ParaView is built on), when an interpreter here has
-# the vtk module (Debian's python3-vtk9 installs it for /usr/bin/python3).
+# Third reader: VTK itself (what ParaView is built on), through Debian's python3-vtk9 (which
+# installs the vtk module for /usr/bin/python3; .ci/install-deps installs it). Always
+# registered: without the module the check exits 77, which ctest shows as skipped and
+# .ci/run counts as a failure.
 if(TARGET test_media_vtk)
-  set(media_vtk_python "")
-  foreach(py ${Python3_EXECUTABLE} /usr/bin/python3)
-    if(NOT media_vtk_python AND EXISTS ${py})
-      execute_process(COMMAND ${py} -c "import vtk" RESULT_VARIABLE no_vtk OUTPUT_QUIET ERROR_QUIET)
-      if(no_vtk EQUAL 0)
-        set(media_vtk_python ${py})
-      endif()
-    endif()
-  endforeach()
-  if(media_vtk_python)
-    add_test(NAME test_media_vtk_reader
-             COMMAND ${media_vtk_python} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_reader_check.py
-                     vtk_5000 vtk_4096 vtk_0 vtk_ovito_5000 vtk_ovito_1 vtk_ovito_0)
-    set_tests_properties(test_media_vtk_reader PROPERTIES
-                         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                         FIXTURES_REQUIRED media_vtk_files SKIP_RETURN_CODE 77)
+  set(media_vtk_python ${Python3_EXECUTABLE})
+  if(EXISTS /usr/bin/python3)
+    set(media_vtk_python /usr/bin/python3)
   endif()
+  add_test(NAME test_media_vtk_reader
+           COMMAND ${media_vtk_python} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_reader_check.py
+                   vtk_5000 vtk_4096 vtk_0 vtk_ovito_5000 vtk_ovito_1 vtk_ovito_0)
+  set_tests_properties(test_media_vtk_reader PROPERTIES
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       FIXTURES_REQUIRED media_vtk_files SKIP_RETURN_CODE 77)
 endif()

@@ -7,9 +7,11 @@ and a guided hammer. Expected from the physics, not from an earlier run:
     contact energy rather than adding it, so the particle count stays well below what a
     cascade reaches (a push capped at F_lim instead of 2 % of it took a 2,000-grain bed to
     100,880 particles in 0.18 s);
-  - the fragments lie under the hammer: their mass-weighted distance from the axis is within
-    the hammer's radius (0.25 m) plus two grain diameters, and almost none (under 2 % of them:
-    a few are thrown) lie in the outer ring of the bed, beyond 0.45 m of its 0.6 m radius;
+  - the fragments lie under the hammer: at least 95 % of their mass lies within the hammer's
+    radius (0.25 m) plus two grain diameters (0.41 m) of its axis, where fragments spread
+    evenly over the bed (radius 0.6 m) would put (0.41 / 0.6)^2 = 47 % of it, and almost none
+    (under 2 % of them: a few are thrown) lie in the outer ring beyond 0.45 m, which holds
+    1 - (0.45 / 0.6)^2 = 44 % of the bed's area;
   - the energy balance closes to 1 % of M g H with the breakage energy booked.
 The positions come from the run's last snapshot, decoded by tests/tools/breakage_map.py."""
 import math
@@ -31,7 +33,7 @@ snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswi
 a = read_vtp(os.path.join(out, "snapshots", snaps[-1]))
 n = len(a["radius"])
 ax, ay = a["hammer_axis_xy"]
-frag_mass = frag_moment = 0.0
+frag_mass = frag_moment = near_mass = 0.0
 outer = 0
 for i in range(n):
     if a["generation"][i] == 0:
@@ -41,13 +43,16 @@ for i in range(n):
     m = a["radius"][i] ** 3
     frag_mass += m
     frag_moment += m * d
+    near_mass += m * (d <= 0.25 + 2 * 0.08)
     outer += d > 0.45
 print(f"{int(blow['n_broken'])} breaks, {n} particles of 2000, fragment mass-weighted distance from the axis "
       f"{frag_moment / frag_mass if frag_mass else float('nan'):.3f} m, {outer} fragments beyond 0.45 m, "
       f"energy residual {blow['energy_residual']:.3g} J of {blow['drop_energy']:.4g} J")
 check(blow["n_broken"] > 0, "the 10 m blow breaks grains")
 check(n < 3 * 2000, "no cascade: fewer than 3x the grains after the blow")
-check(frag_mass > 0 and frag_moment / frag_mass < 0.25 + 0.16, "fragments lie under the hammer")
+near_share = near_mass / frag_mass if frag_mass else 0.0
+print(f"{100 * near_share:.1f} % of the fragment mass within 0.41 m of the axis (an even spread: 47 %)")
+check(near_share >= 0.95, "fragments lie under the hammer: 95 % of their mass within 0.41 m of the axis")
 nfrag = sum(1 for g in a["generation"] if g > 0)
 check(outer < 0.02 * nfrag, "under 2 % of the fragments in the outer ring of the bed")
 check(abs(blow["energy_residual"]) < 0.01 * blow["drop_energy"], "energy balance closes to 1 % of M g H")

@@ -159,6 +159,7 @@ static void test_continuous_modes(void) {
   CHECK(crater_draw_list_build(&s, &v, &l, &err) == 0);
   CHECK_NEAR(l.bar.max, 2000.0, 0.0);
   k0 = find_sphere(&l, s.position + 9);
+  CHECK(k0 >= 0);
   if (k0 >= 0) CHECK(memcmp(l.spheres[k0].rgba, hi, 3) == 0);
   v.range_min = v.range_max = 0.0;
 
@@ -172,8 +173,10 @@ static void test_continuous_modes(void) {
   crater_colormap(CRATER_MAP_INFERNO, 1.0, hi);
   crater_colormap(CRATER_MAP_INFERNO, l.bar.map_low, lo);
   k5 = find_sphere(&l, s.position + 15);
+  CHECK(k5 >= 0); /* drawn: a missing sphere fails here, not silently below */
   if (k5 >= 0) CHECK(memcmp(l.spheres[k5].rgba, hi, 3) == 0);
   k0 = find_sphere(&l, s.position + 0);
+  CHECK(k0 >= 0);
   if (k0 >= 0) CHECK(memcmp(l.spheres[k0].rgba, lo, 3) == 0);
 
   /* speed: |v| up to 5 m/s */

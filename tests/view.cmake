@@ -19,9 +19,16 @@ endif()
 # the page in a real browser: Node + playwright-core (tests/view/node_modules, `npm ci` there)
 # driving /usr/bin/chromium; skipped (77) when either is missing. The golden screenshot is
 # tests/view/golden.png: see tests/view/README.md to regenerate it.
-add_test(NAME test_view_browser_fixture
-         COMMAND test_view_fixture ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run --steps 3 --count 1500)
-set_tests_properties(test_view_browser_fixture PROPERTIES FIXTURES_SETUP view_browser_run LABELS view)
+# The run it shows is written at build time (a fixture, not a test of its own), again whenever
+# the fixture tool changes.
+set(view_browser_stamp ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run.stamp)
+add_custom_command(OUTPUT ${view_browser_stamp}
+                   COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run
+                   COMMAND test_view_fixture ${CMAKE_CURRENT_BINARY_DIR}/view_browser/run --steps 3 --count 1500
+                   COMMAND ${CMAKE_COMMAND} -E touch ${view_browser_stamp}
+                   DEPENDS test_view_fixture
+                   COMMENT "Writing the viewer's browser-test run")
+add_custom_target(view_browser_run ALL DEPENDS ${view_browser_stamp})
 find_program(CRATER_NODE node)
 if(CRATER_NODE)
   add_test(NAME test_view_browser
@@ -33,7 +40,7 @@ else()
 endif()
 # RUN_SERIAL: alone it takes ~11 s; beside the simulation tests on 2 cores the page once waited
 # over 60 s for the frame after a drag (an open problem of the viewer under load, reported)
-set_tests_properties(test_view_browser PROPERTIES FIXTURES_REQUIRED view_browser_run SKIP_RETURN_CODE 77
+set_tests_properties(test_view_browser PROPERTIES SKIP_RETURN_CODE 77
                      TIMEOUT 240 LABELS view RUN_SERIAL TRUE)
 add_dependencies(test_view_fixture crater)
 

@@ -1,0 +1,26 @@
+# Compares the tests ctest registers (ctest -N in the build folder) with the list in
+# tests/expected_tests.txt, so that a test left unregistered (a missing dependency at
+# configure time, a guard that quietly drops it) fails instead of vanishing.
+# usage: cmake -DCTEST=... -DBUILD=... -DEXPECTED=... -P expected_tests.cmake
+execute_process(COMMAND ${CTEST} -N WORKING_DIRECTORY ${BUILD} OUTPUT_VARIABLE listing RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "ctest -N failed in ${BUILD}")
+endif()
+string(REGEX MATCHALL "Test +#[0-9]+: [A-Za-z0-9_]+" lines "${listing}")
+set(registered "")
+foreach(line ${lines})
+  string(REGEX REPLACE "Test +#[0-9]+: " "" name "${line}")
+  list(APPEND registered ${name})
+endforeach()
+file(STRINGS ${EXPECTED} expected REGEX "^[^#]")
+list(SORT registered)
+list(SORT expected)
+set(missing ${expected})
+list(REMOVE_ITEM missing ${registered})
+set(extra ${registered})
+list(REMOVE_ITEM extra ${expected})
+if(missing OR extra)
+  message(FATAL_ERROR "registered tests differ from ${EXPECTED}:\n  not registered: ${missing}\n  not listed: ${extra}")
+endif()
+list(LENGTH registered n)
+message(STATUS "all ${n} expected tests registered")
