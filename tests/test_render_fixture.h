@@ -2,11 +2,14 @@
  *
  * Goldens live in tests/golden/render_*.png (see tests/golden/README.md). A pixel differs when
  * one of its channels moves by more than RENDER_THRESHOLD; a picture matches when at most
- * RENDER_FRACTION of its pixels differ. llvmpipe changes a few pixels by a unit or two
- * between CPU vector widths (TOOLCHAIN.md); the tolerance absorbs that and still fails on a
- * shifted sphere or a wrong colour. On a mismatch the rendered picture and a diff image
- * (red = differing pixel) are left in the test's build folder. With CRATER_UPDATE_GOLDEN=1
- * the goldens are rewritten instead. */
+ * RENDER_FRACTION of its pixels differ AND no 8-connected region of differing pixels is larger
+ * than RENDER_REGION pixels. llvmpipe changes a few scattered pixels by a unit or two between
+ * CPU vector widths (TOOLCHAIN.md); the threshold and the share absorb that, while the region
+ * bound fails on any lost, added or shifted object bigger than a few pixels: the smallest
+ * fragment of the fixture covers about 30 (test_render_golden removes one and sees the
+ * comparison fail). On a mismatch the rendered picture and a diff image (red = differing
+ * pixel) are left in the test's build folder. With CRATER_UPDATE_GOLDEN=1 (exactly "1") the
+ * goldens are rewritten instead. */
 #ifndef CRATER_TEST_RENDER_FIXTURE_H
 #define CRATER_TEST_RENDER_FIXTURE_H
 
@@ -22,6 +25,7 @@
 #define RENDER_HEIGHT 180
 #define RENDER_THRESHOLD 12
 #define RENDER_FRACTION 0.003
+#define RENDER_REGION 8
 #define RENDER_SEED 7
 
 /* ~300 grains of r = 5 cm in a 1 m container, 0.45 m deep, fragments of generations 1-3 */
@@ -30,9 +34,15 @@ static inline void render_fixture_snapshot(crater_snapshot *s) {
   crater_render_demo_snapshot(s, 300, 0.05, 1.0, 0.45, RENDER_SEED);
 }
 
+/* only "1" rewrites: "true", "yes", "false" or a typo leave the goldens alone */
 static inline int render_update_golden(void) {
   const char *u = getenv("CRATER_UPDATE_GOLDEN");
-  return u && *u && strcmp(u, "0") != 0;
+  return u && strcmp(u, "1") == 0;
+}
+
+/* the golden criterion */
+static inline int render_images_match(const crater_imgdiff_result *r) {
+  return r->fraction <= RENDER_FRACTION && r->largest_region <= RENDER_REGION;
 }
 
 /* compares img with tests/golden/NAME.png; returns 1 on a match */
@@ -62,10 +72,10 @@ static inline int render_check_golden(const char *name, const crater_image *img)
   if (crater_imgdiff(img, &expected, RENDER_THRESHOLD, &r, &diff, &err) != 0) {
     fprintf(stderr, "%s: %s\n", name, err.msg);
   } else {
-    match = r.fraction <= RENDER_FRACTION;
-    printf("%s: %lld of %lld pixels differ by more than %d (max difference %d)%s\n", name,
+    match = render_images_match(&r);
+    printf("%s: %lld of %lld pixels differ by more than %d (max difference %d), largest region %lld px%s\n", name,
            (long long)r.differing, (long long)r.pixels, RENDER_THRESHOLD, r.max_difference,
-           match ? "" : ": MISMATCH");
+           (long long)r.largest_region, match ? "" : ": MISMATCH");
   }
   if (!match) {
     crater_error e2 = {0};

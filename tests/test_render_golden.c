@@ -98,6 +98,55 @@ int main(void) {
   v.overlay = 1;
   render_case(r, &s, "render_speed_overlay", v, &img);
 
+  /* one small fragment lost: the golden comparison must fail, though the share of differing
+   * pixels alone (RENDER_FRACTION) would let it through. Every fragment of the fragments-only
+   * view is moved out of sight in turn; the one whose loss changes the number of pixels
+   * nearest 30 (a small fragment's size on screen) is the case. */
+  {
+    crater_view f = crater_view_default();
+    f.overlay = 0, f.distance = 2.2, f.color = COLOR_GENERATION, f.show = SHOW_FRAGMENTS, f.cut = 0;
+    crater_image full = {0}, lost = {0};
+    crater_image_alloc(&full, RENDER_WIDTH, RENDER_HEIGHT);
+    crater_image_alloc(&lost, RENDER_WIDTH, RENDER_HEIGHT);
+    CHECK(crater_render_frame(r, &s, &f, &full, &err) == 0);
+    crater_image golden = {0};
+    char path[4096];
+    snprintf(path, sizeof path, "%s/golden/render_fragments.png", CRATER_TEST_DATA);
+    int have_golden = crater_png_read(path, &golden, &err) == 0;
+    CHECK(have_golden);
+    int64_t found = -1, best = INT64_MAX;
+    crater_imgdiff_result lost_vs_full = {0}, lost_vs_golden = {0};
+    for (int64_t i = 0; i < s.count && have_golden; i++) {
+      if (s.generation[i] == 0) continue;
+      double keep[3];
+      memcpy(keep, &s.position[3 * i], sizeof keep);
+      s.position[3 * i] = 100.0, s.position[3 * i + 1] = 100.0, s.position[3 * i + 2] = -100.0;
+      CHECK(crater_render_frame(r, &s, &f, &lost, &err) == 0);
+      memcpy(&s.position[3 * i], keep, sizeof keep);
+      crater_imgdiff_result d = {0};
+      crater_imgdiff(&lost, &full, RENDER_THRESHOLD, &d, NULL, &err);
+      if (d.differing > 0 && llabs(d.differing - 30) < best) best = llabs(d.differing - 30), found = i, lost_vs_full = d;
+    }
+    if (found >= 0) { /* render that case again, against the golden */
+      double keep[3];
+      memcpy(keep, &s.position[3 * found], sizeof keep);
+      s.position[3 * found] = 100.0, s.position[3 * found + 1] = 100.0, s.position[3 * found + 2] = -100.0;
+      CHECK(crater_render_frame(r, &s, &f, &lost, &err) == 0);
+      memcpy(&s.position[3 * found], keep, sizeof keep);
+      crater_imgdiff(&lost, &golden, RENDER_THRESHOLD, &lost_vs_golden, NULL, &err);
+    }
+    printf("one fragment (id %lld, r = %.3g m) lost: %lld pixels differ from the full picture, %lld from the golden "
+           "(largest region %lld px; a share of %.2g %%)\n",
+           found >= 0 ? (long long)s.id[found] : -1LL, found >= 0 ? s.radius[found] : 0.0, (long long)lost_vs_full.differing,
+           (long long)lost_vs_golden.differing, (long long)lost_vs_golden.largest_region, 100 * lost_vs_golden.fraction);
+    CHECK(found >= 0 && lost_vs_full.differing >= 15 && lost_vs_full.differing <= 60);
+    CHECK(lost_vs_golden.fraction <= RENDER_FRACTION); /* the share alone would pass it */
+    CHECK(!render_images_match(&lost_vs_golden));       /* the region bound does not */
+    crater_image_free(&golden);
+    crater_image_free(&full);
+    crater_image_free(&lost);
+  }
+
   /* the same frame twice: identical bytes */
   {
     crater_image again = {0};

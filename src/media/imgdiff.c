@@ -7,6 +7,35 @@
 
 #include "media/media.h"
 
+/* Size of the largest 8-connected region of set pixels, by flood fill with an explicit stack
+ * (a region can be the whole frame); clears the mask. */
+static int64_t largest_region(unsigned char *mask, int width, int height) {
+  int64_t n = (int64_t)width * height, best = 0;
+  int64_t *stack = NULL;
+  for (int64_t start = 0; start < n; start++) {
+    if (!mask[start]) continue;
+    if (!stack) stack = crater_alloc((size_t)n * sizeof(int64_t));
+    int64_t top = 0, size = 0;
+    stack[top++] = start;
+    mask[start] = 0;
+    while (top > 0) {
+      int64_t at = stack[--top];
+      size++;
+      int x = (int)(at % width), y = (int)(at / width);
+      for (int dy = -1; dy <= 1; dy++)
+        for (int dx = -1; dx <= 1; dx++) {
+          int nx = x + dx, ny = y + dy;
+          if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
+          int64_t next = (int64_t)ny * width + nx;
+          if (mask[next]) mask[next] = 0, stack[top++] = next;
+        }
+    }
+    if (size > best) best = size;
+  }
+  free(stack);
+  return best;
+}
+
 int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
                    crater_imgdiff_result *result, crater_image *diff, crater_error *err) {
   if (diff) diff->bgra = NULL;
@@ -19,6 +48,7 @@ int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
 
   crater_imgdiff_result r = {0};
   r.pixels = (int64_t)a->width * a->height;
+  unsigned char *mask = crater_calloc((size_t)(r.pixels > 0 ? r.pixels : 1), 1);
   for (int y = 0; y < a->height; y++) {
     const uint8_t *pa = crater_image_row(a, y);
     const uint8_t *pb = crater_image_row(b, y);
@@ -32,6 +62,7 @@ int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
       if (worst > r.max_difference) r.max_difference = worst;
       int differs = worst > threshold;
       r.differing += differs;
+      mask[(int64_t)y * a->width + x] = (unsigned char)differs;
       if (!pd) continue;
       if (differs) {
         pd[0] = 0, pd[1] = 0, pd[2] = 255;
@@ -46,6 +77,8 @@ int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
     }
   }
   r.fraction = r.pixels ? (double)r.differing / (double)r.pixels : 0.0;
+  r.largest_region = largest_region(mask, a->width, a->height);
+  free(mask);
   if (result) *result = r;
   return 0;
 }

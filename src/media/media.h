@@ -39,9 +39,11 @@ typedef struct crater_imgdiff_result {
   int64_t pixels, differing;  /* pixels compared; pixels whose max channel difference > threshold */
   double fraction;            /* differing / pixels */
   int max_difference;         /* largest channel difference seen (0..255) */
+  int64_t largest_region;     /* pixels in the largest 8-connected region of differing pixels */
 } crater_imgdiff_result;
 /* Compares two images of the same size; a pixel differs when any channel differs by more than
- * `threshold`. When diff is not NULL it receives an image showing where (a faded gray copy
+ * `threshold`. largest_region tells a lost or moved object (a blob of differing pixels) from
+ * the same number of isolated pixels that rasterisation rounding scatters over a frame. When diff is not NULL it receives an image showing where (a faded gray copy
  * of a with the differing pixels in red), allocated here: free it with crater_image_free
  * (on error diff->bgra is NULL). Different sizes fail with code 1. */
 int crater_imgdiff(const crater_image *a, const crater_image *b, int threshold,
