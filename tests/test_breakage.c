@@ -136,34 +136,51 @@ static void test_dispersal(void) {
   double sigma = 3e9 * pow(2 * rf / 0.002, -0.3), e_pp = 1.0 / (2 * (1 - 0.09) / 70e9);
   double flim = pow(PI, 3) * pow(sigma, 3) * pow(3 * (0.5 * rf) / (4 * e_pp), 2);
   double bound = 6 * 0.02 * flim * delta_b; /* relax_force 0.02, the default */
-  double ke[2], injected[2], residual[2];
-  for (int mode = 0; mode < 2; mode++) {
-    crater_model m = breakage_model(mode == 0 ? DISPERSAL_RELAXED : DISPERSAL_RAW);
-    crater_state s;
-    pressed_pair(&s, &m, 1e-5); /* a light touch: the neighbour takes almost nothing */
-    crater_energy_reset(&s, &m);
-    crater_step(&s, &m);
-    s.particles.strength[0] = 1e-12;
-    CHECK(crater_breakage_check(&s, &m, NULL) == 1);
-    ke[mode] = 0;
-    for (int i = 0; i < 20000; i++) {
+  /* at the default time step (safety 0.4) and at a quarter of it */
+  double ke[2][2], injected[2][2], residual[2][2];
+  const double safeties[2] = {0.4, 0.1};
+  for (int fine = 0; fine < 2; fine++)
+    for (int mode = 0; mode < 2; mode++) {
+      crater_model m = breakage_model(mode == 0 ? DISPERSAL_RELAXED : DISPERSAL_RAW);
+      m.safety = safeties[fine];
+      crater_state s;
+      pressed_pair(&s, &m, 1e-5); /* a light touch: the neighbour takes almost nothing */
+      crater_energy_reset(&s, &m);
       crater_step(&s, &m);
-      if (s.energy.kinetic > ke[mode]) ke[mode] = s.energy.kinetic;
+      s.particles.strength[0] = 1e-12;
+      CHECK(crater_breakage_check(&s, &m, NULL) == 1);
+      ke[fine][mode] = 0;
+      double t_end = s.time + 20000 * s.dt; /* the same simulated time at either step */
+      while (s.time < t_end) {
+        crater_step(&s, &m);
+        if (s.energy.kinetic > ke[fine][mode]) ke[fine][mode] = s.energy.kinetic;
+      }
+      injected[fine][mode] = s.energy.injected;
+      residual[fine][mode] = crater_energy_residual(&s.energy);
+      crater_state_free(&s);
     }
-    injected[mode] = s.energy.injected;
-    residual[mode] = crater_energy_residual(&s.energy);
-    crater_state_free(&s);
-  }
-  printf("dispersal: relaxed KE max %.4g J (bound %.4g J), injected %.4g J, residual %.3g J; raw KE max %.4g J, "
-         "injected %.4g J (6 x 1/2 k_load delta_b^2 = %.4g J), residual %.3g J\n",
-         ke[0], bound, injected[0], residual[0], ke[1], injected[1], raw_energy, residual[1]);
-  CHECK(ke[0] <= bound);
-  CHECK(injected[0] <= bound);
-  CHECK(ke[0] <= injected[0] + fabs(residual[0]));
-  CHECK(fabs(residual[0]) < 0.05 * injected[0]);
-  CHECK_REL(injected[1], raw_energy, 0.05); /* what raw puts in is the overlap's loading work */
-  CHECK(ke[1] > 10 * ke[0]);                 /* relaxed is far gentler than raw */
-  CHECK(fabs(residual[1]) < 0.15 * injected[1]);
+  for (int fine = 0; fine < 2; fine++)
+    printf("dispersal at safety %.1f: relaxed KE max %.4g J (bound %.4g J), injected %.4g J, residual %.3g J (%.2g); "
+           "raw KE max %.4g J, injected %.4g J (6 x 1/2 k_load delta_b^2 = %.4g J), residual %.3g J (%.2g)\n",
+           safeties[fine], ke[fine][0], bound, injected[fine][0], residual[fine][0], residual[fine][0] / injected[fine][0],
+           ke[fine][1], injected[fine][1], raw_energy, residual[fine][1], residual[fine][1] / injected[fine][1]);
+  CHECK(ke[0][0] <= bound);
+  CHECK(injected[0][0] <= bound);
+  CHECK(ke[0][0] <= injected[0][0] + fabs(residual[0][0]));
+  CHECK_REL(injected[0][1], raw_energy, 1e-3); /* what raw puts in is the overlap's loading work */
+  CHECK(ke[0][1] > 10 * ke[0][0]);               /* relaxed is far gentler than raw */
+  /* The books: what is left unaccounted is the integrator's error in the fragments' violent
+   * first steps, not a missing term, for it falls with dt. Raw: as dt^2 (16x for a quarter of
+   * dt; 12x asked), under 10 % of the injected energy at the default step (9.2 % when this
+   * was written) and 1 % at a quarter of it. Relaxed: the work of the shrinking reference is
+   * booked as this step's force times the drop, a one-sided rule, so it falls as dt (4x; 3x
+   * asked): under 1 % at the default step (0.8 %), 0.3 % at a quarter (0.16 %). */
+  CHECK(fabs(residual[1][1]) * 12 < fabs(residual[0][1]));
+  CHECK(fabs(residual[1][0]) * 3 < fabs(residual[0][0]));
+  CHECK(fabs(residual[0][0]) < 0.01 * injected[0][0]);
+  CHECK(fabs(residual[0][1]) < 0.1 * injected[0][1]);
+  CHECK(fabs(residual[1][0]) < 3e-3 * injected[1][0]);
+  CHECK(fabs(residual[1][1]) < 0.01 * injected[1][1]);
 }
 
 /* Bulking: the siblings' lens volume at birth against the lens formula worked out here
