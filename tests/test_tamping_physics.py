@@ -13,8 +13,9 @@ from cratertest import check, finish, rows, run, scene, workdir
 
 work = workdir("tamping-physics")
 beds = os.path.join(work, "beds")
+# every key the checks rely on is set here, whatever the scene defaults become
 common = ["--no-render", "--quiet", "--beds", beds, "--set", "tamping.blows=3", "--set", "tamping.max_blow_time=0.5",
-          "--set", "hammer.guided=true"]
+          "--set", "hammer.guided=true", "--set", "hammer.damping=0", "--set", "breakage.enabled=false"]
 run(["run", scene("small.yaml"), "-o", os.path.join(work, "h2"), "--set", "tamping.drop_height=2"] + common)
 run(["run", scene("small.yaml"), "-o", os.path.join(work, "h6"), "--set", "tamping.drop_height=6"] + common)
 b2 = rows(os.path.join(work, "h2", "blows.csv"))
@@ -30,36 +31,46 @@ check(all(depths[k + 1] > depths[k] for k in range(2)), "crater deepens with eve
 check(all(incs[k + 1] < incs[k] for k in range(2)), "increments shrink")
 check(all(b6[k]["crater_depth"] > b2[k]["crater_depth"] for k in range(3)), "higher drop, deeper crater at every blow")
 
-# Impact stress. Contact duration from the time series: the time over which the bed takes
-# the central 90 % of the hammer's momentum (its speed falling from 0.95 v0 to 0.05 v0), so the
-# momentum estimate of the mean stress is 0.9 M v0 / (T A). A peaked pulse has a peak above its
-# mean (pi/2 for a half sine). The series holds the stress averaged over each row's interval
-# (the peak is the highest such mean). Measured here: 1.4-1.7 at every blow (the bed settled
-# for the 2.5 s it once had, whose top layer was still loose, gave 2.1-2.5 at the first).
-# Independently of any duration, the stress history must integrate to the hammer's momentum
-# plus the impulse of its weight (impulse-momentum).
+# Impact stress. Impulse-momentum first, as an identity of the integrator: a row's
+# hammer_stress is the mean over the steps since the row before of the vertical force from the
+# grains over the base area A, and hammer_vz the velocity after the row's last step, so for a
+# guided, undamped hammer (both set above) sum over rows of stress A (t_i - t_i-1) equals
+# M (vz_b - vz_a) + M g (t_b - t_a) to rounding, from any row a to any later row b.
+#
+# Then the peak. Over the rows from the hammer's speed falling below 0.95 v0 to its falling
+# below 0.05 v0 (the central 90 % of its momentum taken by the bed), the mean stress is, by the
+# identity, (M (v_b - v_a) + M g T) / (T A). Bounds on the peak (the highest row) from the
+# shape of the pulse, not from earlier runs: it is at least that mean (a maximum is never
+# below its mean); and for a pulse that rises and falls without a second hump (a concave force
+# history: the bed stiffens as it compacts, then the hammer rebounds) the peak is at most twice
+# the mean of the whole pulse, and the central window, which leaves out the low tails, has the
+# higher mean, so at most twice the window's mean too. Row means over 0.5 ms smooth the chatter
+# of the grain contacts that would break concavity.
 M = 7800 * math.pi * 0.25 ** 2 * 0.2
 A = math.pi * 0.25 ** 2
+g = 9.8
 for H, blows_h in ((2, b2), (6, b6)):
     series = rows(os.path.join(work, "h%d" % H, "timeseries.csv"))
-    v0 = math.sqrt(2 * 9.8 * H)
-    dt_series = series[1]["t"] - series[0]["t"]
+    v0 = math.sqrt(2 * g * H)
     for b in blows_h:
         rs = [r for r in series if r["blow"] == b["blow"]]
-        t5 = next(r["t"] for r in rs if r["hammer_vz"] > -0.95 * v0)
-        t95 = next(r["t"] for r in rs if r["hammer_vz"] > -0.05 * v0)
-        T = t95 - t5
-        estimate = 0.9 * M * v0 / (T * A)
-        ratio = b["peak_stress"] / estimate
-        # impulse until the hammer is (nearly) stopped, against the momentum it lost plus its weight's impulse
-        t_start = rs[0]["t"]
-        impulse = sum(r["hammer_stress"] * A * dt_series for r in rs if r["t"] <= t95)
-        v_end = next(r["hammer_vz"] for r in rs if r["t"] >= t95)
-        expected = M * (v_end + v0) + M * 9.8 * (t95 - t_start)
-        print(f"H = {H} m, blow {b['blow']}: T = {T:.4f} s, estimate {estimate:.3g} Pa, peak {b['peak_stress']:.3g} Pa, "
-              f"ratio {ratio:.2f}; impulse {impulse:.1f} N s, momentum + weight {expected:.1f} N s")
-        check(abs(impulse - expected) < 0.08 * expected, f"H = {H} m blow {b['blow']}: stress history integrates to the momentum lost")
-        check(1.0 <= ratio <= 2.0, f"H = {H} m blow {b['blow']}: peak within a factor of two of the momentum estimate")
+        ia = next(i for i, r in enumerate(rs) if r["hammer_vz"] > -0.95 * v0)
+        ib = next(i for i, r in enumerate(rs) if r["hammer_vz"] > -0.05 * v0)
+        # the identity over the whole blow and over the window
+        for first, last in ((0, len(rs) - 1), (ia, ib)):
+            impulse = sum(rs[i]["hammer_stress"] * A * (rs[i]["t"] - rs[i - 1]["t"]) for i in range(first + 1, last + 1))
+            momentum = M * (rs[last]["hammer_vz"] - rs[first]["hammer_vz"]) + M * g * (rs[last]["t"] - rs[first]["t"])
+            print(f"H = {H} m, blow {b['blow']}, rows {first}..{last}: impulse {impulse:.6f} N s, "
+                  f"momentum change + weight {momentum:.6f} N s")
+            check(abs(impulse - momentum) <= 1e-6 * M * v0,
+                  f"H = {H} m blow {b['blow']}: stress history integrates to the momentum lost (rows {first}..{last})")
+        T = rs[ib]["t"] - rs[ia]["t"]
+        mean = (M * (rs[ib]["hammer_vz"] - rs[ia]["hammer_vz"]) + M * g * T) / (T * A)
+        peak = max(r["hammer_stress"] for r in rs[ia + 1:ib + 1])
+        print(f"H = {H} m, blow {b['blow']}: T = {T:.4f} s, mean {mean:.4g} Pa, peak in the window {peak:.4g} Pa "
+              f"(ratio {peak / mean:.2f}), blow's peak {b['peak_stress']:.4g} Pa")
+        check(b["peak_stress"] >= peak, f"H = {H} m blow {b['blow']}: blows.csv's peak is the highest row")
+        check(mean <= peak <= 2 * mean, f"H = {H} m blow {b['blow']}: peak between the mean and twice the mean")
 
 # Energy balance over each blow: residual under 1 % of M g H.
 for b in b2 + b6:
