@@ -27,7 +27,9 @@ work = workdir("breakage-local")
 out = os.path.join(work, "run")
 run(["run", scene("small.yaml"), "-o", out, "--no-render", "--quiet", "--beds", os.path.join(work, "beds"),
      "--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.drop_height=10",
-     "--set", "tamping.max_blow_time=0.3", "--set", "hammer.guided=true"])
+     "--set", "tamping.max_blow_time=0.3", "--set", "hammer.guided=true",
+     # SPEC's dispersal, set here so that a change of the defaults does not change this test
+     "--set", "breakage.dispersal=relaxed", "--set", "breakage.relax_time=0.003"])
 blow = rows(os.path.join(out, "blows.csv"))[0]
 snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
 a = read_vtp(os.path.join(out, "snapshots", snaps[-1]))
