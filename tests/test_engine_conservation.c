@@ -7,7 +7,7 @@
  *     summed here from positions and velocities) constant to O(dt^2), shown with two dt;
  *     and after breaks, that sum minus the injected energy the engine reports constant;
  *   - a bounce off the cylinder wall against its analytic answer;
- *   - state files: the previous format loads and continues, an unknown version and a
+ *   - state files: the two previous formats load and continue, an unknown version and a
  *     foreign file are refused with their messages;
  *   - a grain squeezed onto the platen breaks at the F_lim of SPEC's formula, computed here,
  *     with criticality F / F_lim. */
@@ -135,7 +135,7 @@ static void test_angular_momentum_hammer(void) {
       }
   s.dt = crater_stable_dt(&s, &model);
   crater_neighbor_build(&s, &model);
-  crater_hammer_place(&s, &model, 0.0, 0.0, 5.0);
+  crater_hammer_place(&s, &model, 0.0, 0.0, 0.0, 5.0);
   double q[4], L0[3], L[3];
   memcpy(q, s.hammer.q, sizeof q);
   total_angular_momentum(&s, &model, q, L0);
@@ -432,11 +432,56 @@ static int same_particles(const crater_state *a, const crater_state *b) {
          memcmp(a->particles.w, b->particles.w, (size_t)n * 3 * sizeof(double)) == 0;
 }
 
-/* The layout, written down here from the format's definition: "CRATERST", a u32 version,
- * blocks of (u64 length, bytes), an FNV-1a 64 checksum. Version 3 added, after the pairs'
- * a, b, shear and dmax, their reference overlaps; version 2 files (every cached bed before
- * relaxed dispersal) lack that block and must still load, with the references zero, and go
- * on exactly as the version 3 file of the same state. */
+/* A state file as its blocks: "CRATERST", a u32 version, blocks of (u64 length, bytes), an
+ * FNV-1a 64 checksum. */
+typedef struct blocks {
+  uint32_t version;
+  size_t count;
+  const unsigned char *at[256];
+  size_t len[256];
+} blocks;
+
+static int split_blocks(blob b, blocks *out) {
+  if (b.size < 20 || memcmp(b.data, "CRATERST", 8) != 0) return -1;
+  memcpy(&out->version, b.data + 8, 4);
+  size_t pos = 12;
+  out->count = 0;
+  while (pos + 8 < b.size && out->count < 256) {
+    uint64_t len;
+    memcpy(&len, b.data + pos, 8);
+    out->at[out->count] = b.data + pos + 8, out->len[out->count] = (size_t)len;
+    out->count++;
+    pos += 8 + (size_t)len;
+  }
+  return pos + 8 == b.size ? 0 : -1; /* the blocks tile the file up to the checksum */
+}
+
+/* Joins blocks (skipping those with keep[k] == 0) into a file of the given version. */
+static blob join_blocks(const blocks *bl, const unsigned char *keep, uint32_t version) {
+  size_t size = 12 + 8;
+  for (size_t k = 0; k < bl->count; k++)
+    if (keep[k]) size += 8 + bl->len[k];
+  blob out = {malloc(size), size};
+  memcpy(out.data, "CRATERST", 8);
+  memcpy(out.data + 8, &version, 4);
+  size_t pos = 12;
+  for (size_t k = 0; k < bl->count; k++) {
+    if (!keep[k]) continue;
+    uint64_t len = bl->len[k];
+    memcpy(out.data + pos, &len, 8);
+    memcpy(out.data + pos + 8, bl->at[k], bl->len[k]);
+    pos += 8 + bl->len[k];
+  }
+  return out;
+}
+
+/* The previous formats, written here from the format's history: version 4 (current) has, per
+ * particle field, a name block and an array block, the rolling moments among them (names
+ * ending in _roll), then index_of_id and the pairs' a, b, shear, roll, dmax and reference
+ * overlap, then four hammer blocks. Version 3 lacks every rolling block; version 2 (every
+ * cached bed before relaxed dispersal) also the reference overlaps. Both must still load, with
+ * the missing parts zero, and go on exactly as the current file of the same state does. An
+ * unknown version and a foreign file are refused with their messages. */
 static void test_state_versions(void) {
   crater_scene scene;
   crater_scene_defaults(&scene);
@@ -449,65 +494,62 @@ static void test_state_versions(void) {
   crater_error err = {0};
   CHECK(crater_bed_generate(&straight, &model, &scene, &err) == 0);
   for (int i = 0; i < 500; i++) crater_step(&straight, &model);
-  const char *v3 = "test_conservation_v3.state", *v2 = "test_conservation_v2.state";
-  CHECK(crater_state_save(&straight, v3, "tag", NULL, 0, &err) == 0);
+  const char *now = "test_conservation_now.state", *old = "test_conservation_old.state";
+  CHECK(crater_state_save(&straight, now, "tag", NULL, 0, &err) == 0);
   int64_t saved_pairs = straight.pairs.count;
   for (int i = 0; i < 500; i++) crater_step(&straight, &model);
 
-  /* the blocks, the reference overlaps (8 bytes a pair) fifth from the end */
-  blob b = read_blob(v3);
-  CHECK(b.size > 20 && memcmp(b.data, "CRATERST", 8) == 0);
-  uint32_t version;
-  memcpy(&version, b.data + 8, 4);
-  CHECK(version == 3);
-  size_t starts[256], nblocks = 0, pos = 12;
-  while (pos + 8 < b.size && nblocks < 256) {
-    uint64_t len;
-    memcpy(&len, b.data + pos, 8);
-    starts[nblocks++] = pos;
-    pos += 8 + len;
+  blob b = read_blob(now);
+  blocks bl = {0, 0, {0}, {0}};
+  CHECK(split_blocks(b, &bl) == 0);
+  CHECK(bl.version == 4);
+  size_t n = bl.count;
+  CHECK(n > 12 && bl.len[n - 5] == 8 * (size_t)saved_pairs && bl.len[n - 7] == 24 * (size_t)saved_pairs);
+  unsigned char keep3[256], keep2[256];
+  int dropped_fields = 0;
+  for (size_t k = 0; k < n; k++) keep3[k] = 1;
+  for (size_t k = 3; k + 1 < n - 11; k += 2) /* the (name, array) pairs of the particle fields */
+    if (bl.len[k] > 5 && memcmp(bl.at[k] + bl.len[k] - 5, "_roll", 5) == 0) keep3[k] = keep3[k + 1] = 0, dropped_fields++;
+  keep3[n - 7] = 0; /* the pairs' rolling moments */
+  memcpy(keep2, keep3, sizeof keep2);
+  keep2[n - 5] = 0; /* the reference overlaps */
+  CHECK(dropped_fields >= 2);
+  for (uint32_t version = 3; version >= 2; version--) {
+    blob older = join_blocks(&bl, version == 3 ? keep3 : keep2, version);
+    write_blob(old, older);
+    crater_state resumed;
+    crater_state_init(&resumed);
+    err.msg[0] = 0;
+    int rc = crater_state_load(&resumed, &model, old, NULL, NULL, NULL, &err);
+    if (rc) fprintf(stderr, "version %u: %s\n", version, err.msg);
+    CHECK(rc == 0);
+    for (int i = 0; i < 500 && rc == 0; i++) crater_step(&resumed, &model);
+    CHECK(rc == 0 && same_particles(&straight, &resumed));
+    printf("state files: version %u (%zu bytes, from the current %zu) loads and goes on as the current one does\n",
+           version, older.size, b.size);
+    crater_state_free(&resumed);
+    free(older.data);
   }
-  CHECK(pos + 8 == b.size); /* the blocks tile the file up to the checksum */
-  size_t at = starts[nblocks - 5], end = starts[nblocks - 4];
-  uint64_t len;
-  memcpy(&len, b.data + at, 8);
-  CHECK(len == 8 * (uint64_t)saved_pairs); /* one double a pair, when saved */
-  blob old = {malloc(b.size), 0};
-  memcpy(old.data, b.data, at);
-  memcpy(old.data + at, b.data + end, b.size - end);
-  old.size = b.size - (end - at);
-  uint32_t two = 2;
-  memcpy(old.data + 8, &two, 4);
-  write_blob(v2, old);
-
-  crater_state resumed;
-  crater_state_init(&resumed);
-  CHECK(crater_state_load(&resumed, &model, v2, NULL, NULL, NULL, &err) == 0);
-  for (int i = 0; i < 500; i++) crater_step(&resumed, &model);
-  CHECK(same_particles(&straight, &resumed));
-  crater_state_free(&resumed);
 
   /* a version this crater does not know, checksum right: refused, saying why */
   uint32_t unknown = 99;
   memcpy(b.data + 8, &unknown, 4);
-  write_blob(v2, b);
+  write_blob(old, b);
   crater_state bad;
   crater_state_init(&bad);
   err.msg[0] = 0;
-  CHECK(crater_state_load(&bad, &model, v2, NULL, NULL, NULL, &err) != 0);
+  CHECK(crater_state_load(&bad, &model, old, NULL, NULL, NULL, &err) != 0);
   CHECK_STR_CONTAINS(err.msg, "written by another version of crater");
-  CHECK_STR_CONTAINS(err.msg, v2);
+  CHECK_STR_CONTAINS(err.msg, old);
   /* not a state file at all */
   memcpy(b.data, "CRATERSX", 8);
-  write_blob(v2, b);
+  write_blob(old, b);
   err.msg[0] = 0;
-  CHECK(crater_state_load(&bad, &model, v2, NULL, NULL, NULL, &err) != 0);
+  CHECK(crater_state_load(&bad, &model, old, NULL, NULL, NULL, &err) != 0);
   CHECK_STR_CONTAINS(err.msg, "not a crater state file");
   crater_state_free(&bad);
-  printf("state files: version 2 (%zu bytes) continued as version 3 (%zu bytes) does; version 99 and a foreign magic refused\n",
-         old.size, b.size);
-  free(b.data), free(old.data);
-  remove(v2), remove(v3);
+  free(b.data);
+  remove(old), remove(now);
   crater_state_free(&straight);
   crater_model_free(&model);
 }
