@@ -1,4 +1,5 @@
+# Timeouts allow for a shared, loaded 2-core machine (alone these take 1-4 min).
 foreach(t test_tamping_physics test_tamping_determinism)
   add_test(NAME ${t} COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(${t} PROPERTIES TIMEOUT 600)
+  set_tests_properties(${t} PROPERTIES TIMEOUT 1500)
 endforeach()
