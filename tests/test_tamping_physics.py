@@ -53,7 +53,9 @@ for H, blows_h in ((2, b2), (6, b6)):
     series = rows(os.path.join(work, "h%d" % H, "timeseries.csv"))
     v0 = math.sqrt(2 * g * H)
     for b in blows_h:
-        rs = [r for r in series if r["blow"] == b["blow"]]
+        # the blow's rows while the hammer is in (after a blow the lifted hammer's rows keep
+        # the blow's number with hammer_z 0)
+        rs = [r for r in series if r["blow"] == b["blow"] and r["hammer_z"] != 0]
         ia = next(i for i, r in enumerate(rs) if r["hammer_vz"] > -0.95 * v0)
         ib = next(i for i, r in enumerate(rs) if r["hammer_vz"] > -0.05 * v0)
         # the identity over the whole blow and over the window
