@@ -1,6 +1,7 @@
 """Physics checks of the tamping sequence on a small bed (SPEC §1.5): the crater deepens with
-every blow by shrinking increments, a higher drop digs deeper, the peak impact stress agrees
-with the momentum estimate, and each blow's energy balance closes.
+every blow by shrinking increments, a higher drop digs deeper, the impact-stress history
+integrates to the hammer's momentum change (an identity of the integrator), and each blow's
+energy balance closes to the README's ~1e-4 of M g H.
 
 The hammer is guided (vertical motion only): in a bed this small (1.2 m across, 0.8 m deep) a
 free hammer sinks 40 % of its diameter into loose grains and tips by 20-70 degrees, and a
@@ -37,15 +38,12 @@ check(all(b6[k]["crater_depth"] > b2[k]["crater_depth"] for k in range(3)), "hig
 # guided, undamped hammer (both set above) sum over rows of stress A (t_i - t_i-1) equals
 # M (vz_b - vz_a) + M g (t_b - t_a) to rounding, from any row a to any later row b.
 #
-# Then the peak. Over the rows from the hammer's speed falling below 0.95 v0 to its falling
-# below 0.05 v0 (the central 90 % of its momentum taken by the bed), the mean stress is, by the
-# identity, (M (v_b - v_a) + M g T) / (T A). Bounds on the peak (the highest row) from the
-# shape of the pulse, not from earlier runs: it is at least that mean (a maximum is never
-# below its mean); and for a pulse that rises and falls without a second hump (a concave force
-# history: the bed stiffens as it compacts, then the hammer rebounds) the peak is at most twice
-# the mean of the whole pulse, and the central window, which leaves out the low tails, has the
-# higher mean, so at most twice the window's mean too. Row means over 0.5 ms smooth the chatter
-# of the grain contacts that would break concavity.
+# The peak is not held to a window: the old [1, 2] times the momentum estimate was set after
+# seeing the code's 1.4-1.7. Its lower end holds by construction (the highest row is never
+# below the rows' mean, and by the identity that mean is the momentum estimate); the upper end
+# is the bound of a concave pulse, and the first blow on the loose untamped surface is not
+# concave (2.07 measured at 2 m: the loose top layer, then the denser bed under it). What is
+# checked is that blows.csv's peak_stress is the highest row of its blow.
 M = 7800 * math.pi * 0.25 ** 2 * 0.2
 A = math.pi * 0.25 ** 2
 g = 9.8
@@ -54,8 +52,8 @@ for H, blows_h in ((2, b2), (6, b6)):
     v0 = math.sqrt(2 * g * H)
     for b in blows_h:
         # the blow's rows while the hammer is in (after a blow the lifted hammer's rows keep
-        # the blow's number with hammer_z 0)
-        rs = [r for r in series if r["blow"] == b["blow"] and r["hammer_z"] != 0]
+        # the blow's number, with hammer_z and hammer_vz nan)
+        rs = [r for r in series if r["blow"] == b["blow"] and math.isfinite(r["hammer_z"])]
         ia = next(i for i, r in enumerate(rs) if r["hammer_vz"] > -0.95 * v0)
         ib = next(i for i, r in enumerate(rs) if r["hammer_vz"] > -0.05 * v0)
         # the identity over the whole blow and over the window
@@ -68,15 +66,15 @@ for H, blows_h in ((2, b2), (6, b6)):
                   f"H = {H} m blow {b['blow']}: stress history integrates to the momentum lost (rows {first}..{last})")
         T = rs[ib]["t"] - rs[ia]["t"]
         mean = (M * (rs[ib]["hammer_vz"] - rs[ia]["hammer_vz"]) + M * g * T) / (T * A)
-        peak = max(r["hammer_stress"] for r in rs[ia + 1:ib + 1])
-        print(f"H = {H} m, blow {b['blow']}: T = {T:.4f} s, mean {mean:.4g} Pa, peak in the window {peak:.4g} Pa "
-              f"(ratio {peak / mean:.2f}), blow's peak {b['peak_stress']:.4g} Pa")
-        check(b["peak_stress"] >= peak, f"H = {H} m blow {b['blow']}: blows.csv's peak is the highest row")
-        check(mean <= peak <= 2 * mean, f"H = {H} m blow {b['blow']}: peak between the mean and twice the mean")
+        print(f"H = {H} m, blow {b['blow']}: T = {T:.4f} s, mean stress {mean:.4g} Pa, peak {b['peak_stress']:.4g} Pa "
+              f"(ratio {b['peak_stress'] / mean:.2f})")
+        check(abs(b["peak_stress"] - max(r["hammer_stress"] for r in rs)) <= 1e-12 * b["peak_stress"],
+              f"H = {H} m blow {b['blow']}: blows.csv's peak_stress is the highest row of the blow")
 
-# Energy balance over each blow: residual under 1 % of M g H.
+# Energy balance over each blow: the README's ~1e-4 of M g H, with a margin of 2 (1e-5 to 4e-5
+# at 2 m when this was written).
 for b in b2 + b6:
-    check(abs(b["energy_residual"]) < 0.01 * b["drop_energy"],
+    check(abs(b["energy_residual"]) < 2e-4 * b["drop_energy"],
           f"blow {b['blow']} at {b['drop_height']:g} m: energy residual {b['energy_residual']:.3g} J of M g H = {b['drop_energy']:.4g} J")
 check(abs(b2[0]["drop_energy"] - M * 9.8 * 2) < 1e-6 * M * 9.8 * 2, "drop energy is M g H")
 
