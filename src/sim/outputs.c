@@ -390,9 +390,9 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   fprintf(fp, "  \"disk_bytes\": %.0f,\n  \"disk_bytes_per_blow\": %.0f,\n", disk, disk / (double)blows);
   fprintf(fp,
           "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
-          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld},\n",
+          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld, \"split_steps\": %lld},\n",
           o->profile.neighbor, o->profile.pairs, o->profile.integrate, o->profile.breakage, o->profile.outputs,
-          (long long)o->profile.rebuilds, (long long)o->profile.local_updates);
+          (long long)o->profile.rebuilds, (long long)o->profile.local_updates, (long long)o->profile.split_steps);
   /* last, so that none of its names comes before the figures above for a reader that looks
    * a name up by its first occurrence */
   const crater_settle_report *st = &o->settle;
