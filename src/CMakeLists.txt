@@ -10,7 +10,7 @@ crater_module(util)
 target_link_libraries(crater_util PUBLIC m)
 
 crater_module(scene)
-target_link_libraries(crater_scene PUBLIC crater_util PkgConfig::FYAML)
+target_link_libraries(crater_scene PUBLIC crater_util PkgConfig::FYAML Threads::Threads)
 
 crater_module(engine)
 target_link_libraries(crater_engine PUBLIC crater_scene crater_util OpenMP::OpenMP_C m)

@@ -29,6 +29,85 @@ static void expect_load_error(const char *file, const char *text, const char *ex
   check_count++;
 }
 
+/* The same for bytes that a C string cannot hold (NUL bytes). */
+static void expect_bytes_error(const char *file, const char *bytes, size_t len, const char *expect) {
+  FILE *fp = fopen(file, "wb");
+  CHECK(fp != NULL);
+  if (!fp) return;
+  fwrite(bytes, 1, len, fp);
+  fclose(fp);
+  expect_load_error(file, NULL, expect);
+}
+
+/* Text libfyaml would read wrongly or not at all is refused before it is parsed. Each of
+ * these used to load as the default scene (exit 0), or never return ("%\xff"). */
+static void test_screened_input(void) {
+  /* "seed: 1\n" in UTF-16 LE with its byte order mark, as Windows editors save it */
+  static const char utf16[] = "\xff\xfes\0e\0e\0d\0:\0 \0001\0\n\0";
+  expect_bytes_error("utf16.yaml", utf16, sizeof utf16 - 1,
+                     "utf16.yaml:1: the text is UTF-16 (little-endian); save it as UTF-8");
+  static const char utf16be[] = "\xfe\xff\0s\0e";
+  expect_bytes_error("utf16be.yaml", utf16be, sizeof utf16be - 1,
+                     "utf16be.yaml:1: the text is UTF-16 (big-endian); save it as UTF-8");
+  static const char utf32[] = "\xff\xfe\0\0s\0\0\0";
+  expect_bytes_error("utf32.yaml", utf32, sizeof utf32 - 1,
+                     "utf32.yaml:1: the text is UTF-32 (little-endian); save it as UTF-8");
+  /* UTF-16 without a byte order mark shows as NUL bytes: "s\0" on line 1, column 2 */
+  static const char utf16_bare[] = "s\0e\0e\0d\0";
+  expect_bytes_error("utf16_bare.yaml", utf16_bare, sizeof utf16_bare - 1,
+                     "utf16_bare.yaml:1: NUL byte at column 2 (a scene is UTF-8 text; UTF-16 and "
+                     "UTF-32 are not read)");
+  static const char nul[] = "seed: 1\nname: a\0b\n";
+  expect_bytes_error("nul.yaml", nul, sizeof nul - 1,
+                     "nul.yaml:2: NUL byte at column 8 (a scene is UTF-8 text; UTF-16 and UTF-32 "
+                     "are not read)");
+  /* the input that made libfyaml 0.7.12 spin for ever: an invalid byte in a directive */
+  expect_load_error("spin.yaml", "seed: 1\n%\xff",
+                    "spin.yaml:2: invalid UTF-8 (byte 0xFF) at column 2; a scene is UTF-8 text");
+  expect_load_error("stray_ff.yaml", "seed: 1\nname: a\xff\n",
+                    "stray_ff.yaml:2: invalid UTF-8 (byte 0xFF) at column 8; a scene is UTF-8 text");
+  /* an overlong encoding of '/' and a lone UTF-16 surrogate are not UTF-8 either */
+  expect_load_error("overlong.yaml", "name: \xc0\xaf\n",
+                    "overlong.yaml:1: invalid UTF-8 (byte 0xC0) at column 7; a scene is UTF-8 text");
+  expect_load_error("surrogate.yaml", "name: \xed\xa0\x80\n",
+                    "surrogate.yaml:1: invalid UTF-8 (byte 0xED) at column 7; a scene is UTF-8 text");
+  expect_load_error("truncated_utf8.yaml", "name: \xc3",
+                    "truncated_utf8.yaml:1: invalid UTF-8 (byte 0xC3) at column 7; a scene is UTF-8 text");
+  expect_load_error("control.yaml", "seed: 1\x01\n",
+                    "control.yaml:1: control character 0x01 at column 8");
+  expect_load_error("yaml2.yaml", "%YAML 2.0\n---\nseed: 1\n",
+                    "yaml2.yaml:1: unsupported YAML directive \"%YAML 2.0\" (only %YAML 1.x and "
+                    "%TAG are read)");
+  expect_load_error("reserved.yaml", "seed: 1\n%FOO bar\n",
+                    "reserved.yaml:2: unsupported YAML directive \"%FOO bar\" (only %YAML 1.x and "
+                    "%TAG are read)");
+  expect_load_error("no_document.yaml", "# only a comment\n...\n",
+                    "no_document.yaml:2: no YAML document (a scene is a mapping of keys and sections)");
+
+  /* what must still load: UTF-8 with its byte order mark, %YAML 1.1 and 1.2, CRLF lines,
+   * a non-ASCII name, comments only */
+  static const struct { const char *file, *text; long seed; } good[] = {
+      {"bom.yaml", "\xef\xbb\xbfseed: 4\n", 4},
+      {"yaml11.yaml", "%YAML 1.1\n---\nseed: 5\n", 5},
+      {"yaml12_crlf.yaml", "%YAML 1.2 # the version\r\n---\r\nseed: 6\r\n", 6},
+      {"accented.yaml", "name: \"b\xc3\xa9ton\"\nseed: 7\n", 7},
+      {"comments.yaml", "# nothing\n\n   # else\n", 1}, /* the default seed */
+  };
+  for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+    FILE *fp = fopen(good[i].file, "wb");
+    CHECK(fp != NULL);
+    if (!fp) continue;
+    fputs(good[i].text, fp);
+    fclose(fp);
+    crater_error err = {0};
+    int rc = crater_scene_load(&scene, good[i].file, &err);
+    CHECK(rc == 0);
+    if (rc) fprintf(stderr, "%s: %s\n", good[i].file, err.msg);
+    else CHECK(scene.seed == good[i].seed);
+  }
+  CHECK(!strcmp(scene.name, "comments"));
+}
+
 /* Loads a valid file, then expects validation to fail with `expect`. */
 static void expect_validate_error(const char *file, const char *text, const char *expect) {
   FILE *fp = fopen(file, "w");
@@ -199,12 +278,18 @@ static void test_set_errors(void) {
                    "--set particles.file=/no/such.csv: /no/such.csv: cannot read: No such file or "
                    "directory");
   expect_set_error("seed=-1", "--set seed=-1: -1 is out of range [0, 4294967295]");
+  /* a --set value is one scalar: a second document, a directive or a bad byte is refused */
+  expect_set_error("seed=1\n--- 2", "--set seed=1?--- 2: a value is one YAML scalar, found a second document");
+  expect_set_error("seed=%YAML 2.0", "--set seed=%YAML 2.0: unsupported YAML directive \"%YAML 2.0\" "
+                   "(only %YAML 1.x and %TAG are read)");
+  expect_set_error("name=a\xff", "--set name=a?: invalid UTF-8 (byte 0xFF) at column 2; a scene is UTF-8 text");
   expect_set_error("particles.kn=[1", "--set particles.kn=[1: not a valid YAML value: flow sequence "
                    "without a closing bracket");
 }
 
 int main(void) {
   test_load_errors();
+  test_screened_input();
   test_validate_errors();
   test_set_errors();
   return check_exit("test_scene_errors");

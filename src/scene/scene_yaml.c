@@ -1,6 +1,16 @@
 /* Reading scene YAML with libfyaml: a scene file (crater_scene_load) and the value of a
  * --set override (crater_scene_set).
  *
+ * The bytes are screened before libfyaml sees them (screen_text): a scene is UTF-8 text
+ * with no NUL or control bytes and no directive but %YAML 1.x and %TAG. libfyaml 0.7.12
+ * does not reject these faithfully: it reads a UTF-16 file or one with a NUL byte as an
+ * empty scene, and it spins for ever on an unsupported directive holding an invalid UTF-8
+ * byte ("%\xff"). Its loop that skips an unsupported directive stops only at the end of
+ * the input (code -1) or a line break, but an invalid byte decodes as another negative
+ * code whose width is 0, so the reader never moves on. Screening removes every invalid
+ * byte, so no input reaches that loop with one; a watchdog bounds the time a parse may
+ * take in case another such loop exists.
+ *
  * libfyaml's own diagnostics are collected, never printed, so the first error comes back
  * as one "FILE:LINE: ..." message like every other scene error. Duplicate keys are let
  * through the parser and caught here, so the message can name the key and both lines.
@@ -8,12 +18,166 @@
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <libfyaml.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "scene/scene_private.h"
 
 #define PATH_MAX_KEY 256
+
+/* A scene file is a few kilobytes; anything past this is not a scene. */
+#define SCENE_FILE_MAX (1 << 20)
+/* Seconds a parse may take before the process gives up (a parse of the largest file takes
+ * milliseconds). */
+#define PARSE_SECONDS_MAX 10
+
+/* ---- screening the bytes ---- */
+
+/* Length of the valid UTF-8 sequence at s (at most n bytes), or 0 when it is invalid:
+ * truncated, overlong, a surrogate or past U+10FFFF. */
+static size_t utf8_sequence(const unsigned char *s, size_t n) {
+  unsigned c = s[0];
+  size_t len;
+  unsigned cp;
+  if (c < 0x80) return 1;
+  if (c >= 0xc2 && c <= 0xdf) len = 2, cp = c & 0x1f;
+  else if (c >= 0xe0 && c <= 0xef) len = 3, cp = c & 0x0f;
+  else if (c >= 0xf0 && c <= 0xf4) len = 4, cp = c & 0x07;
+  else return 0;
+  if (n < len) return 0;
+  for (size_t i = 1; i < len; i++) {
+    if ((s[i] & 0xc0) != 0x80) return 0;
+    cp = (cp << 6) | (s[i] & 0x3f);
+  }
+  if ((len == 3 && cp < 0x800) || (len == 4 && cp < 0x10000) || cp > 0x10ffff) return 0;
+  if (cp >= 0xd800 && cp <= 0xdfff) return 0;
+  return len;
+}
+
+/* 1 when the directive line (from its '%', without the line break) is %YAML 1.x or %TAG. */
+static int directive_supported(const char *line, size_t len) {
+  size_t i;
+  if (len >= 5 && !memcmp(line, "%TAG", 4) && (line[4] == ' ' || line[4] == '\t')) return 1;
+  if (len < 6 || memcmp(line, "%YAML", 5) || (line[5] != ' ' && line[5] != '\t')) return 0;
+  for (i = 5; i < len && (line[i] == ' ' || line[i] == '\t'); i++) continue;
+  if (len - i < 3 || line[i] != '1' || line[i + 1] != '.') return 0;
+  i += 2;
+  size_t digits = 0;
+  while (i < len && line[i] >= '0' && line[i] <= '9') i++, digits++;
+  if (digits == 0) return 0;
+  while (i < len && (line[i] == ' ' || line[i] == '\t')) i++;
+  return i == len || line[i] == '#';
+}
+
+/* Checks that text is something libfyaml reads faithfully; where names the source in
+ * messages ("FILE" for a file, with ":LINE" added; "--set K=V" for an override). */
+static int screen_text(const char *text, size_t len, const char *where, int is_file,
+                       crater_error *err) {
+  const unsigned char *u = (const unsigned char *)text;
+  /* byte order marks of UTF-32 first: FF FE 00 00 starts like UTF-16 LE */
+  static const struct { const char *bom; size_t len; const char *name; } boms[] = {
+      {"\x00\x00\xfe\xff", 4, "UTF-32 (big-endian)"},
+      {"\xff\xfe\x00\x00", 4, "UTF-32 (little-endian)"},
+      {"\xfe\xff", 2, "UTF-16 (big-endian)"},
+      {"\xff\xfe", 2, "UTF-16 (little-endian)"},
+  };
+  for (size_t b = 0; b < sizeof boms / sizeof boms[0]; b++)
+    if (len >= boms[b].len && !memcmp(text, boms[b].bom, boms[b].len))
+      return crater_fail(err, 2, "%s%s: the text is %s; save it as UTF-8", where,
+                         is_file ? ":1" : "", boms[b].name);
+  int line = 1;
+  size_t line_start = 0;
+  for (size_t i = 0; i < len;) {
+    unsigned c = u[i];
+    char at[64];
+    if (is_file) snprintf(at, sizeof at, ":%d", line);
+    else at[0] = 0;
+    int column = (int)(i - line_start) + 1;
+    if (c == 0)
+      return crater_fail(err, 2, "%s%s: NUL byte at column %d (a scene is UTF-8 text; "
+                         "UTF-16 and UTF-32 are not read)", where, at, column);
+    if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7f)
+      return crater_fail(err, 2, "%s%s: control character 0x%02X at column %d", where, at, c,
+                         column);
+    size_t n = utf8_sequence(u + i, len - i);
+    if (n == 0)
+      return crater_fail(err, 2, "%s%s: invalid UTF-8 (byte 0x%02X) at column %d; a scene "
+                         "is UTF-8 text", where, at, c, column);
+    /* a directive is checked once its whole line has been screened */
+    if (line_start < len && text[line_start] == '%' &&
+        (c == '\n' || i + n == len)) {
+      size_t end = c == '\n' ? i : len;
+      while (end > line_start && text[end - 1] == '\r') end--;
+      if (!directive_supported(text + line_start, end - line_start)) {
+        char shown[96];
+        scene_quote_for_message(text + line_start, end - line_start, shown, sizeof shown);
+        return crater_fail(err, 2, "%s%s: unsupported YAML directive %s (only %%YAML 1.x and "
+                           "%%TAG are read)", where, at, shown);
+      }
+    }
+    if (c == '\n') line++, line_start = i + 1;
+    i += n;
+  }
+  return 0;
+}
+
+/* ---- a time bound on parsing ---- */
+
+/* libfyaml cannot be interrupted, so a parse that does not finish ends the process with a
+ * message and status 2: a hang is worse than an exit. */
+typedef struct watchdog {
+  pthread_t thread;
+  pthread_mutex_t lock;
+  pthread_cond_t done_cond;
+  int done, started;
+  char what[CRATER_TEXT_MAX + 64];
+} watchdog;
+
+static void *watchdog_main(void *arg) {
+  watchdog *w = arg;
+  struct timespec deadline;
+  clock_gettime(CLOCK_REALTIME, &deadline);
+  deadline.tv_sec += PARSE_SECONDS_MAX;
+  pthread_mutex_lock(&w->lock);
+  int rc = 0;
+  while (!w->done && rc != ETIMEDOUT) rc = pthread_cond_timedwait(&w->done_cond, &w->lock, &deadline);
+  int expired = !w->done;
+  pthread_mutex_unlock(&w->lock);
+  if (expired) {
+    fprintf(stderr, "crater: %s: the YAML parser did not finish in %d s; giving up\n", w->what,
+            PARSE_SECONDS_MAX);
+    _exit(2);
+  }
+  return NULL;
+}
+
+static void watchdog_start(watchdog *w, const char *what) {
+  memset(w, 0, sizeof *w);
+  snprintf(w->what, sizeof w->what, "%s", what);
+#ifndef CRATER_FUZZING /* under a fuzzer, a hang is what is looked for */
+  pthread_mutex_init(&w->lock, NULL);
+  pthread_cond_init(&w->done_cond, NULL);
+  w->started = pthread_create(&w->thread, NULL, watchdog_main, w) == 0;
+  if (!w->started) {
+    pthread_cond_destroy(&w->done_cond);
+    pthread_mutex_destroy(&w->lock);
+  }
+#endif
+}
+
+static void watchdog_stop(watchdog *w) {
+  if (!w->started) return;
+  pthread_mutex_lock(&w->lock);
+  w->done = 1;
+  pthread_cond_signal(&w->done_cond);
+  pthread_mutex_unlock(&w->lock);
+  pthread_join(w->thread, NULL);
+  pthread_cond_destroy(&w->done_cond);
+  pthread_mutex_destroy(&w->lock);
+}
 
 /* A parser whose diagnostics are collected instead of written to stderr. */
 static struct fy_parser *quiet_parser(struct fy_diag **diag_out) {
@@ -216,7 +380,7 @@ static char *read_file(const char *path, size_t *len, crater_error *err) {
   for (;;) {
     size_t got = fread(buf + used, 1, cap - used, fp);
     used += got;
-    if (used < cap) break;
+    if (used < cap || used > SCENE_FILE_MAX) break;
     cap *= 2;
     buf = crater_realloc(buf, cap);
   }
@@ -228,8 +392,30 @@ static char *read_file(const char *path, size_t *len, crater_error *err) {
     crater_fail(err, 2, "%s: cannot read: %s", path, strerror(saved));
     return NULL;
   }
+  if (used > SCENE_FILE_MAX) {
+    free(buf);
+    crater_fail(err, 2, "%s: more than %d bytes: not a scene file", path, SCENE_FILE_MAX);
+    return NULL;
+  }
   *len = used;
   return buf;
+}
+
+/* 1 when text holds only blanks, line breaks and comments; otherwise 0 with *line the
+ * first line holding something else. */
+static int text_is_blank(const char *text, size_t len, int *line) {
+  int at = 1, in_comment = 0;
+  for (size_t i = 0; i < len; i++) {
+    char c = text[i];
+    if (c == '\n') at++, in_comment = 0;
+    else if (c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t' || text[i - 1] == '\n'))
+      in_comment = 1;
+    else if (!in_comment && c != ' ' && c != '\t' && c != '\r') {
+      *line = at;
+      return 0;
+    }
+  }
+  return 1;
 }
 
 static int yaml_error(crater_error *err, const char *file, struct fy_diag *diag, int fallback) {
@@ -248,6 +434,10 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
   size_t len = 0;
   char *text = read_file(path, &len, err);
   if (!text) return -1;
+  if (screen_text(text, len, path, 1, err) != 0) {
+    free(text);
+    return -1;
+  }
 
   struct fy_diag *diag = NULL;
   struct fy_parser *parser = quiet_parser(&diag);
@@ -261,14 +451,25 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
     status = crater_fail(err, 2, "%s: cannot read as YAML", path);
     goto done;
   }
+  watchdog dog;
+  watchdog_start(&dog, path);
   doc = fy_parse_load_document(parser);
-  if (first_error(diag)) {
+  if (doc && !first_error(diag)) extra = fy_parse_load_document(parser);
+  watchdog_stop(&dog);
+  if (first_error(diag) && !extra) {
     status = yaml_error(err, path, diag, 1);
     goto done;
   }
-  if (!doc) goto done; /* empty (or comments only): every key at its default */
+  if (!doc) {
+    /* empty (or comments only): every key at its default; anything else read as no
+     * document is not what its author meant */
+    int line = 0;
+    if (text_is_blank(text, len, &line)) goto done;
+    status = crater_fail(err, 2, "%s:%d: no YAML document (a scene is a mapping of keys and "
+                         "sections)", path, line);
+    goto done;
+  }
 
-  extra = fy_parse_load_document(parser);
   if (extra || first_error(diag)) {
     status = extra ? crater_fail(err, 2, "%s:%d: a scene file holds one YAML document, found a second",
                                  path, node_line(fy_document_root(extra), 1))
@@ -311,6 +512,13 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
            assignment);
   char where[PATH_MAX_KEY + CRATER_TEXT_MAX];
   snprintf(where, sizeof where, "--set %.*s", CRATER_TEXT_MAX, assignment);
+  /* the message stays one line of valid text whatever the value holds */
+  for (size_t i = 0; where[i];) {
+    unsigned char *u = (unsigned char *)where + i;
+    size_t n = utf8_sequence(u, strlen(where + i));
+    if (n == 0 || u[0] < 0x20 || u[0] == 0x7f) u[0] = '?', n = 1;
+    i += n;
+  }
 
   const scene_key *k = scene_key_find(assignment, key_len);
   if (!k) {
@@ -329,7 +537,7 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
   struct fy_parser *parser = quiet_parser(&diag);
   if (!parser) return crater_fail(err, 1, "%s: cannot start the YAML parser", where);
   int status = 0;
-  struct fy_document *doc = NULL;
+  struct fy_document *doc = NULL, *extra = NULL;
   size_t value_len = strlen(value_text);
   if (value_len == 0) {
     /* "key=" gives nothing, as "key:" does in a file */
@@ -337,11 +545,30 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
     status = scene_assign(scene, k, &nothing, where, "", err);
     goto done;
   }
+  if (screen_text(value_text, value_len, where, 0, err) != 0) {
+    status = -1;
+    goto done;
+  }
   if (fy_parser_set_string(parser, value_text, value_len) != 0) {
     status = crater_fail(err, 2, "%s: cannot read the value as YAML", where);
     goto done;
   }
+  watchdog dog;
+  watchdog_start(&dog, where);
   doc = fy_parse_load_document(parser);
+  if (doc && !first_error(diag)) extra = fy_parse_load_document(parser);
+  watchdog_stop(&dog);
+  if (extra) {
+    status = crater_fail(err, 2, "%s: a value is one YAML scalar, found a second document", where);
+    goto done;
+  }
+  if (!doc && !first_error(diag)) {
+    int line = 0;
+    if (!text_is_blank(value_text, value_len, &line)) {
+      status = crater_fail(err, 2, "%s: no YAML value found", where);
+      goto done;
+    }
+  }
   if (first_error(diag)) {
     struct fy_diag_error *e = first_error(diag);
     status = crater_fail(err, 2, "%s: not a valid YAML value: %s", where,
@@ -358,6 +585,7 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
   status = scene_assign(scene, k, &v, where, "", err);
 
 done:
+  if (extra) fy_parse_document_destroy(parser, extra);
   if (doc) fy_parse_document_destroy(parser, doc);
   quiet_parser_destroy(parser, diag);
   return status;
