@@ -457,7 +457,9 @@ int crater_scene_validate(const crater_scene *s, crater_error *err) {
     /* the packing is read here so that `crater check` reports a bad CSV before a run */
     crater_packing packing;
     if (crater_packing_read_csv(&packing, s->particles_file, err) != 0) return -1;
+    int rc = crater_packing_check(&packing, s, s->particles_file, err);
     crater_packing_free(&packing);
+    if (rc != 0) return -1;
   }
   return 0;
 }

@@ -78,8 +78,17 @@ typedef struct crater_packing {
   double *v;                    /* (count x 6): vx,vy,vz,wx,wy,wz; zeros when absent */
 } crater_packing;
 
-/* Reads a CSV packing; errors are "FILE:LINE: column C: what is wrong" with code 2. */
+/* Reads a CSV packing (a regular file; header names the columns in any order: x,y,z,r and
+ * optionally vx,vy,vz and wx,wy,wz, each group whole); errors are "FILE:LINE: column C: what is wrong" with code 2. */
 int crater_packing_read_csv(crater_packing *p, const char *path, crater_error *err);
 void crater_packing_free(crater_packing *p);
+
+/* Checks a packing read from path for sense against the scene's container: every radius in
+ * [max(1e-6 m, 1e-5 container.diameter), half the smaller of diameter and height), every
+ * grain inside the wall and above the platen (within 5 % of its radius) and at most 10
+ * container heights up, no two grains overlapping by more than 5 % of the smaller radius.
+ * Errors name the line, and for an overlap both grains (id = data row from 0). */
+int crater_packing_check(const crater_packing *p, const crater_scene *scene, const char *path,
+                         crater_error *err);
 
 #endif
