@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "engine/engine.h"
 #include "engine/internal.h"
@@ -147,13 +148,31 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   return crater_afile_commit(&af, err);
 }
 
+/* Whether the indices a loaded state holds point inside its arrays: pairs at particles,
+ * ids at slots, slots at particles. */
+static int indices_valid(const crater_state *state) {
+  const crater_particles *p = &state->particles;
+  for (int64_t k = 0; k < p->count; k++)
+    if (p->id[k] < 0 || p->id[k] >= p->next_id || p->index_of_id[p->id[k]] != k) return 0;
+  for (int64_t i = 0; i < p->next_id; i++)
+    if (p->index_of_id[i] < -1 || p->index_of_id[i] >= p->count) return 0;
+  const crater_pairs *pr = &state->pairs;
+  for (int64_t k = 0; k < pr->count; k++)
+    if (pr->a[k] < 0 || pr->a[k] >= p->count || pr->b[k] < 0 || pr->b[k] >= p->count) return 0;
+  return 1;
+}
+
 int crater_state_load(crater_state *state, const crater_model *model, const char *path,
                       char **tag_out, void **extra_out, size_t *extra_size, crater_error *err) {
   FILE *fp = fopen(path, "rb");
   if (!fp) return crater_fail(err, 1, "%s: cannot read: %s", path, strerror(errno));
-  fseek(fp, 0, SEEK_END);
-  long size = ftell(fp);
-  fseek(fp, 0, SEEK_SET);
+  /* a folder or a device where a state file should be: ftell would give nonsense sizes */
+  struct stat st;
+  if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode)) {
+    fclose(fp);
+    return crater_fail(err, 1, "%s: not a regular file (a state file was expected)", path);
+  }
+  long size = (long)st.st_size;
   unsigned char *data = crater_alloc(size > 0 ? (size_t)size : 1);
   size_t got = size > 0 ? fread(data, 1, (size_t)size, fp) : 0;
   fclose(fp);
@@ -190,6 +209,11 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   scalars s;
   get_exact(&r, &s, sizeof s);
   if (r.failed) goto bad;
+  /* every counted element takes bytes of the file: a count beyond its size is damage (the
+   * checksum catches accidents, not a forged file), and would ask for absurd memory */
+  if (s.particles < 0 || s.next_id < s.particles || s.pairs < 0 || (uint64_t)s.next_id > (uint64_t)size ||
+      (uint64_t)s.pairs > (uint64_t)size)
+    goto bad;
 
   crater_state_free(state);
   crater_state_init(state);
@@ -232,7 +256,10 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   else memset(pr->offset, 0, (size_t)np * sizeof(double));
   hammer_scalars hs;
   get_exact(&r, &hs, sizeof hs);
-  if (r.failed || hs.pebbles < 0 || hs.contacts < 0) goto bad;
+  if (r.failed || hs.pebbles < 0 || hs.contacts < 0 || (uint64_t)hs.contacts > (uint64_t)size ||
+      (uint64_t)hs.pebbles > (uint64_t)size)
+    goto bad;
+  if (!indices_valid(state)) goto bad;
   if (hs.pebbles > 0) {
     if (hs.pebbles != model->hammer.pebbles) {
       free(data);
@@ -268,6 +295,11 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
     }
     get_exact(&r, h->wall_shear, (size_t)hs.pebbles * 6 * sizeof(double));
     get_exact(&r, h->wall_dmax, (size_t)hs.pebbles * 2 * sizeof(double));
+    for (size_t k = 0; k < h->contacts.count && !r.failed; k++) {
+      const crater_hammer_contact *c = &h->contacts.data[k];
+      if (c->pebble < 0 || c->pebble >= hs.pebbles || c->particle_id < 0 || c->particle_id >= p->next_id) r.failed = 1;
+    }
+    if (r.failed) goto bad;
     crater_hammer_update_pebbles(state, model);
   } else {
     get_block(&r, &n), get_block(&r, &n), get_block(&r, &n);

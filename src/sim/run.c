@@ -1,13 +1,16 @@
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE /* flock */
 #include "sim/run.h"
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -319,6 +322,24 @@ static int output_step(run *r, int force_snapshot, crater_error *err) {
 
 /* ---------------------------------------------------------------- checkpoints */
 
+/* What a checkpoint belongs to: the hash of the resolved scene (the text of scene.yaml as
+ * this build writes it, without its comment lines, which name where the scene was read
+ * from), so that --resume refuses a scene.yaml edited since the run started and a
+ * checkpoint copied from another run. */
+static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
+  char *yaml = crater_scene_yaml_text(scene);
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (const char *line = yaml; *line;) {
+    const char *end = strchr(line, '\n');
+    size_t len = end ? (size_t)(end - line) + 1 : strlen(line);
+    if (line[0] != '#')
+      for (size_t i = 0; i < len; i++) h = (h ^ (unsigned char)line[i]) * 0x100000001b3ull;
+    line += len;
+  }
+  snprintf(out, n, "crater checkpoint\nscene.fnv64: %016llx\n", (unsigned long long)h);
+  free(yaml);
+}
+
 static int checkpoint(run *r, crater_error *err) {
   if (crater_outputs_flush(&r->out, err)) return -1;
   r->pr.bytes_timeseries = r->out.bytes_timeseries;
@@ -328,9 +349,10 @@ static int checkpoint(run *r, crater_error *err) {
   char *extra = crater_alloc(extra_size);
   memcpy(extra, &r->pr, sizeof r->pr);
   if (r->pr.snapshots) memcpy(extra + sizeof r->pr, r->snapshot_times, (size_t)r->pr.snapshots * sizeof(double));
-  char path[4096 + 32];
+  char path[4096 + 32], tag[128];
   snprintf(path, sizeof path, "%s/checkpoint.state", r->opt->out_dir);
-  int rc = crater_state_save(&r->state, path, "checkpoint", extra, extra_size, err);
+  checkpoint_tag(r->scene, tag, sizeof tag);
+  int rc = crater_state_save(&r->state, path, tag, extra, extra_size, err);
   free(extra);
   r->last_checkpoint_wall = crater_wall_seconds();
   return rc;
@@ -555,7 +577,117 @@ static int begin_run_phase(run *r) {
   return 0;
 }
 
+/* ---------------------------------------------------------------- run folder guards */
+
+/* One writer per run folder: an exclusive lock on the folder itself (not on a file in it,
+ * which --force could remove), held until the process ends, however it ends. Returns the
+ * descriptor holding the lock. */
+static int lock_run_folder(const char *dir, int create, crater_error *err) {
+  if (create && crater_mkdir_p(dir, err)) return -1;
+  int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT) return crater_fail(err, 2, "%s: no run to resume here (no such folder)", dir);
+    return crater_fail(err, 2, "%s: cannot open the run folder: %s", dir, strerror(errno));
+  }
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    int busy = errno == EWOULDBLOCK;
+    int saved = errno;
+    close(fd);
+    if (busy)
+      return crater_fail(err, 2, "%s: another crater run is writing this folder; wait for it to end "
+                         "or choose another folder with -o", dir);
+    return crater_fail(err, 2, "%s: cannot lock the run folder: %s", dir, strerror(saved));
+  }
+  return fd;
+}
+
+/* Before --resume touches any file: the checkpoint is a regular file of this run (same
+ * resolved scene, a progress record of this build) and every partial output is at least as
+ * long as the checkpoint recorded (extending a cut file would fill it with NUL bytes). */
+static int load_checkpoint(run *r, crater_error *err) {
+  const char *dir = r->opt->out_dir;
+  char path[4096 + 64];
+  snprintf(path, sizeof path, "%s/checkpoint.state", dir);
+  struct stat st;
+  if (stat(path, &st) != 0) {
+    char summary[4096 + 64];
+    snprintf(summary, sizeof summary, "%s/summary.json", dir);
+    if (crater_file_exists(summary))
+      return crater_fail(err, 2, "%s: the run is finished (summary.json is written): nothing to "
+                         "resume; use --force to run it again", dir);
+    return crater_fail(err, 2, "%s: no checkpoint to resume from", dir);
+  }
+  if (!S_ISREG(st.st_mode)) return crater_fail(err, 2, "%s: not a regular file", path);
+  char *tag = NULL;
+  void *extra = NULL;
+  size_t extra_size = 0;
+  if (crater_state_load(&r->state, &r->model, path, &tag, &extra, &extra_size, err)) return -1;
+  char want[128];
+  checkpoint_tag(r->scene, want, sizeof want);
+  int ours = tag && !strcmp(tag, want);
+  int is_checkpoint = tag && !strncmp(tag, want, strlen("crater checkpoint\n"));
+  free(tag);
+  if (!ours) {
+    free(extra);
+    if (is_checkpoint)
+      return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
+                         "changed since the run started, or the checkpoint comes from another run): "
+                         "restore the scene, or use --force to run it again", path, dir);
+    return crater_fail(err, 2, "%s: not the checkpoint of a run (a settled bed, or written by a crater "
+                       "that did not record the scene)", path);
+  }
+  run_progress pr;
+  if (!extra || extra_size < sizeof pr) {
+    free(extra);
+    return crater_fail(err, 2, "%s: written by another build of crater (no run progress it can read)", path);
+  }
+  memcpy(&pr, extra, sizeof pr);
+  if (pr.snapshots < 0 || (size_t)pr.snapshots > (extra_size - sizeof pr) / sizeof(double) ||
+      extra_size != sizeof pr + (size_t)pr.snapshots * sizeof(double)) {
+    free(extra);
+    return crater_fail(err, 2, "%s: written by another build of crater (run progress of %zu bytes)",
+                       path, extra_size);
+  }
+  const struct { const char *name; int64_t bytes; } partial[] = {
+      {"timeseries.csv.partial", pr.bytes_timeseries},
+      {"blows.csv.partial", pr.bytes_blows},
+      {"psd.csv.partial", pr.bytes_psd},
+  };
+  for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
+    char file[4096 + 64];
+    snprintf(file, sizeof file, "%s/%s", dir, partial[k].name);
+    struct stat fs;
+    char problem[128] = "";
+    if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
+    else if (!S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
+    else if ((int64_t)fs.st_size < partial[k].bytes)
+      snprintf(problem, sizeof problem, "only %lld bytes", (long long)fs.st_size);
+    if (problem[0]) {
+      free(extra);
+      return crater_fail(err, 2, "%s: %s, but the checkpoint records %lld bytes of it: cannot resume; "
+                         "use --force to run it again", file, problem, (long long)partial[k].bytes);
+    }
+  }
+  r->pr = pr;
+  r->snapshot_capacity = r->pr.snapshots + 16;
+  r->snapshot_times = crater_alloc((size_t)r->snapshot_capacity * sizeof(double));
+  if (r->pr.snapshots)
+    memcpy(r->snapshot_times, (char *)extra + sizeof pr, (size_t)r->pr.snapshots * sizeof(double));
+  free(extra);
+  return 0;
+}
+
+static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err);
+
 int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err) {
+  int lock = lock_run_folder(opt->out_dir, !opt->resume, err);
+  if (lock < 0) return -1;
+  int rc = run_in_folder(scene_in, opt, err);
+  close(lock);
+  return rc;
+}
+
+static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err) {
   run r;
   memset(&r, 0, sizeof r);
   r.opt = opt;
@@ -575,27 +707,9 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
   r.model.dt_at_rebuild = 1; /* fragments far from the walls step at their own stable dt */
   crater_state_init(&r.state);
   int rc = -1;
+  if (opt->resume && load_checkpoint(&r, err)) goto done;
   if (crater_outputs_open(&r.out, opt->out_dir, sc, opt->force, opt->resume, err)) goto done;
   if (opt->resume) {
-    char path[4096 + 32];
-    snprintf(path, sizeof path, "%s/checkpoint.state", opt->out_dir);
-    void *extra = NULL;
-    size_t extra_size = 0;
-    if (!crater_file_exists(path)) {
-      crater_fail(err, 2, "%s: no checkpoint to resume from", opt->out_dir);
-      goto done;
-    }
-    if (crater_state_load(&r.state, &r.model, path, NULL, &extra, &extra_size, err)) goto done;
-    if (extra_size < sizeof r.pr) {
-      free(extra);
-      crater_fail(err, 1, "%s: checkpoint has no run progress", path);
-      goto done;
-    }
-    memcpy(&r.pr, extra, sizeof r.pr);
-    r.snapshot_capacity = r.pr.snapshots + 16;
-    r.snapshot_times = crater_alloc((size_t)r.snapshot_capacity * sizeof(double));
-    memcpy(r.snapshot_times, (char *)extra + sizeof r.pr, (size_t)r.pr.snapshots * sizeof(double));
-    free(extra);
     if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, err)) goto done;
   } else {
     if (prepare_bed(&r, err)) goto done;
