@@ -9,6 +9,7 @@
 #include <plplot.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "scene/scene.h"
 
@@ -200,16 +201,39 @@ static void draw_panel(const crater_plot_panel *p, int single) {
   draw_legend(p);
 }
 
+/* Whether the file PLplot wrote is whole: a PNG ends with its IEND chunk, an SVG with its
+ * closing tag (PLplot reports no write error, so a full disk leaves a short file). */
+static int figure_complete(const char *path, const char *device) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return 0;
+  char tail[16] = {0};
+  long size = 0;
+  if (fseek(fp, 0, SEEK_END) == 0 && (size = ftell(fp)) >= (long)sizeof tail - 1 &&
+      fseek(fp, size - (long)(sizeof tail - 1), SEEK_SET) == 0)
+    size = (long)fread(tail, 1, sizeof tail - 1, fp);
+  else
+    size = 0;
+  int synced = fsync(fileno(fp)) == 0;
+  fclose(fp);
+  if (!synced || size != (long)sizeof tail - 1) return 0;
+  if (!strcmp(device, "svg")) return strstr(tail, "</svg>") != NULL;
+  return !memcmp(tail + sizeof tail - 1 - 8, "IEND\xae\x42\x60\x82", 8);
+}
+
+/* Draws into a temporary file beside path and renames it into place once it is whole, so a
+ * failed or interrupted plot never leaves a complete-looking figure. */
 static int draw_figure(const crater_plot_figure *fig, const char *device, const char *path, crater_error *err) {
+  char tmp[4200];
+  snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
   /* PLplot exits the process when it cannot open its file: find out first */
-  FILE *probe = fopen(path, "wb");
+  FILE *probe = fopen(tmp, "wb");
   if (!probe) return crater_fail(err, 1, "%s: cannot write: %s", path, strerror(errno));
   fclose(probe);
   int ncols = fig->ncols > 0 ? fig->ncols : 1;
   int nrows = (fig->npanels + ncols - 1) / ncols;
   if (nrows < 1) nrows = 1;
   plsdev(device);
-  plsfnam(path);
+  plsfnam(tmp);
   plspage(0, 0, fig->width > 0 ? fig->width : 1000, fig->height > 0 ? fig->height : 700, 0, 0);
   plscolbg(PALETTE[0][0], PALETTE[0][1], PALETTE[0][2]);
   int ncolors = (int)(sizeof PALETTE / sizeof PALETTE[0]);
@@ -222,6 +246,15 @@ static int draw_figure(const crater_plot_figure *fig, const char *device, const 
   for (int k = 0; k < fig->npanels; k++) draw_panel(&fig->panels[k], fig->npanels == 1);
   if (fig->npanels == 0) pladv(0);
   plend();
+  if (!figure_complete(tmp, device)) {
+    unlink(tmp);
+    return crater_fail(err, 1, "%s: write failed (the figure came out incomplete: is the disk full?)", path);
+  }
+  if (rename(tmp, path) != 0) {
+    int saved = errno;
+    unlink(tmp);
+    return crater_fail(err, 1, "%s: cannot write: %s", path, strerror(saved));
+  }
   return 0;
 }
 

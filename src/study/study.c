@@ -16,6 +16,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -340,8 +341,13 @@ static pid_t spawn(const char *exe, arg_list *args, const char *log, int threads
     return -1;
   }
   fflush(NULL);
+  pid_t parent = getpid();
   pid_t pid = fork();
   if (pid == 0) {
+    /* a study killed outright (SIGKILL gives it no chance to stop its runs) takes its runs
+     * down with it: each stops as if interrupted, resumable from its last checkpoint */
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127); /* the study died before the line above */
     dup2(fd, STDOUT_FILENO);
     dup2(fd, STDERR_FILENO);
     close(fd);
