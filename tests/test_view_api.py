@@ -329,6 +329,40 @@ check(time.monotonic() - t0 < 20, f"others were not held up by the slow client (
 slow.close()
 slow2.close()
 
+# ---- clients trickling a header line a second on every connection: each has 8 s to send
+#      its whole request, so the connections come free while the trickle goes on ----
+stop_trickle = threading.Event()
+
+
+def trickler():
+    try:
+        s = socket.create_connection(("127.0.0.1", PORT), timeout=5)
+        s.sendall(b"GET /api/steps HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+        for k in range(40):
+            if stop_trickle.wait(1.0):
+                break
+            s.sendall(b"X-Slow-%d: 1\r\n" % k)
+    except OSError:
+        pass  # refused (every connection taken) or shut down by the deadline: as intended
+
+
+trickle_end = time.monotonic() + 40  # how long the tricklers would hold on without the deadline
+tricklers = [threading.Thread(target=trickler) for _ in range(140)]
+for t in tricklers:
+    t.start()
+time.sleep(1.5)
+answered = False
+while not answered and time.monotonic() < trickle_end:
+    status, _, _ = get("/api/info?step=0")
+    answered = status == 200
+    if not answered:
+        time.sleep(0.5)
+check(answered, "answered while 140 clients trickle their headers (the deadline freed the connections)")
+stop_trickle.set()
+for t in tricklers:
+    t.join()
+alive("trickling clients")
+
 # ---- several clients at once ----
 results = []
 

@@ -283,7 +283,12 @@ typedef struct crater_state {
   double *block_sums;    /* (blocks x CRATER_BLOCK_TERMS) */
   int64_t block_capacity;
 
-  /* runtime warnings (the library never exits): NaN, runaway overlap */
+  /* the sanity checks of every step (crater_guard_check) */
+  int64_t outside;       /* first grain the last integrate found out of the container, or -1 */
+  double guard_dt_start; /* dt when the energy balance started (0: unknown, after a load) */
+
+  /* runtime warnings (the library never exits): NaN, runaway overlap, a failed sanity
+   * check (crater_guard_check) */
   char warning[256];
 } crater_state;
 
@@ -324,6 +329,13 @@ void crater_energy_reset(crater_state *state, const crater_model *model);
 
 /* Advances one step of state->dt. */
 void crater_step(crater_state *state, const crater_model *model);
+
+/* The sanity checks a run makes after every step, settling included: no grain out of the
+ * container, finite kinetic energy, the time step above 1e-4 of the stage's first, the
+ * energy residual within 5 % of the energy put in, kinetic energy within 1.5 times it.
+ * Returns 0 when all pass, else 1 with state->warning naming the check, the step and
+ * (where one is to blame) the grain. O(1) unless a check fails. */
+int crater_guard_check(crater_state *state, const crater_model *model);
 
 /* Stage entry points (the step calls them in order; tests call them one by one). */
 void crater_neighbor_update(crater_state *state, const crater_model *model);

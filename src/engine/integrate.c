@@ -44,7 +44,14 @@ void crater_integrate(crater_state *state, const crater_model *model) {
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
   const int rolling = model->wall_law.roll_friction > 0.0;
   const int64_t blocks = (n + CRATER_PARTICLE_BLOCK - 1) / CRATER_PARTICLE_BLOCK;
-  enum { TERMS = 7 };
+  enum { TERMS = 8 };
+  /* the region no grain leaves in a sound run (crater_guard_check reports the first that
+   * does): through the wall or the platen by more than a diameter of the largest grain, or
+   * a thousand container sizes up; NaN positions fail the same test */
+  const double out_margin = 2.0 * state->max_radius;
+  const double out_rho2 = cylinder ? (R + out_margin) * (R + out_margin) : INFINITY;
+  const double out_low = platen ? -out_margin : -INFINITY;
+  const double out_far = 1000.0 * (R + model->container_height + out_margin);
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   double *sums = state->block_sums;
 
@@ -54,7 +61,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(crater_threads_for(n))
   for (int64_t blk = 0; blk < blocks; blk++) {
     crater_contact_energy e = {0, 0, 0};
-    double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0;
+    double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0, outside = -1.0;
     int64_t end = (blk + 1) * CRATER_PARTICLE_BLOCK < n ? (blk + 1) * CRATER_PARTICLE_BLOCK : n;
     for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
       /* f and t are added to where they are: copies of the three in and out went through the
@@ -72,6 +79,9 @@ void crater_integrate(crater_state *state, const crater_model *model) {
         memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
       }
       double rho2 = x[0] * x[0] + x[1] * x[1];
+      if (!(rho2 <= out_rho2 && x[2] >= out_low && x[2] <= out_far && fabs(x[0]) <= out_far &&
+            fabs(x[1]) <= out_far) && outside < 0.0)
+        outside = (double)i;
       if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) {
         double rho = sqrt(rho2);
         double out[3] = {x[0] / rho, x[1] / rho, 0.0};
@@ -111,14 +121,16 @@ void crater_integrate(crater_state *state, const crater_model *model) {
     }
     double *s = &sums[TERMS * blk];
     s[0] = e.elastic, s[1] = e.hysteresis, s[2] = e.friction;
-    s[3] = kinetic, s[4] = potential, s[5] = damping, s[6] = drift2;
+    s[3] = kinetic, s[4] = potential, s[5] = damping, s[6] = drift2, s[7] = outside;
   }
 
   double total[TERMS] = {0};
   double drift2 = 0.0;
+  state->outside = -1;
   for (int64_t blk = 0; blk < blocks; blk++) {
     for (int k = 0; k < 6; k++) total[k] += sums[TERMS * blk + k];
     if (sums[TERMS * blk + 6] > drift2) drift2 = sums[TERMS * blk + 6];
+    if (state->outside < 0 && sums[TERMS * blk + 7] >= 0.0) state->outside = (int64_t)sums[TERMS * blk + 7];
   }
   state->max_drift2 = drift2;
   state->step_energy[TERM_ELASTIC] += total[0];

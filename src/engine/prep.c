@@ -68,6 +68,7 @@ double crater_bed_settle(crater_state *state, const crater_model *model, double 
   crater_energy_reset(state, model);
   while (state->time < t_end) {
     crater_step(state, model);
+    if (crater_guard_check(state, model)) break; /* the caller finds the warning */
     if (state->step % check_every != 0) continue;
     crater_contact_stats stats;
     crater_contact_stats_compute(state, model, &stats);

@@ -1,6 +1,7 @@
 /* The step: named stages in a fixed order, each timed into the profile. */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "engine/engine.h"
 #include "engine/internal.h"
@@ -20,12 +21,100 @@ static void account_energy(crater_state *state) {
     e->damping = e->hysteresis = e->friction = e->injected = e->hammer_work = 0.0;
     e->initial = e->kinetic + e->potential + e->elastic;
     state->energy_started = 1;
+    state->guard_dt_start = state->dt;
     return;
   }
   e->damping += s[TERM_DAMPING];
   e->hysteresis += s[TERM_HYSTERESIS];
   e->friction += s[TERM_FRICTION];
   e->injected += s[TERM_INJECTED];
+}
+
+/* ---- sanity checks ----
+ * Each is O(1) per step but the grain check, which rides on the integrate loop. Bounds are
+ * loose: a sound run stays orders of magnitude inside them, a blow-up leaves them within a
+ * few steps. */
+
+/* The energy balance may be off by this fraction of the energy put in. Sound runs stay
+ * below 1 % (leapfrog's measures close the balance exactly for linear springs; breakage
+ * and the hysteretic law leave a little). */
+#define GUARD_RESIDUAL 0.05
+/* Kinetic energy may not exceed the energy put in by this factor. */
+#define GUARD_KINETIC 1.5
+/* The time step may fall (fragments are lighter) to this fraction of the stage's first. */
+#define GUARD_DT 1e-4
+
+/* The fastest grain: the one a blow-up starts from, named in messages. */
+static int64_t fastest_grain(const crater_state *state) {
+  const crater_particles *p = &state->particles;
+  int64_t best = -1;
+  double best_v2 = -1.0;
+  for (int64_t i = 0; i < p->count; i++) {
+    const double *v = &p->v[3 * i];
+    double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if (!(v2 <= best_v2)) best = i, best_v2 = v2; /* NaN first */
+    if (isnan(v2)) break;
+  }
+  return best;
+}
+
+static void guard_fail(crater_state *state, const char *check, int64_t grain, const char *detail) {
+  const crater_particles *p = &state->particles;
+  char who[96] = "";
+  if (grain >= 0 && grain < p->count) {
+    const double *x = &p->x[3 * grain], *v = &p->v[3 * grain];
+    snprintf(who, sizeof who, ", grain %lld at (%.3g, %.3g, %.3g) m moving %.3g m/s", (long long)p->id[grain],
+             x[0], x[1], x[2], sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+  }
+  snprintf(state->warning, sizeof state->warning, "%s at step %lld (t = %.6g s)%s: %s", check,
+           (long long)state->step, state->time, who, detail);
+}
+
+int crater_guard_check(crater_state *state, const crater_model *model) {
+  /* the step's own NaN warning is restated below with the grain it started from */
+  if (!strncmp(state->warning, "non-finite kinetic energy", 25)) state->warning[0] = 0;
+  if (state->warning[0]) return 1;
+  const crater_energy *e = &state->energy;
+  char detail[160];
+  if (state->outside >= 0) {
+    const double *x = &state->particles.x[3 * state->outside];
+    double reach = model->container_radius + 2.0 * state->max_radius;
+    const char *where = x[2] < -2.0 * state->max_radius              ? "below the platen"
+                        : x[0] * x[0] + x[1] * x[1] > reach * reach ? "out through the wall"
+                                                                     : "far out of the container";
+    snprintf(detail, sizeof detail, "a grain went %s (the simulation is unstable: try a smaller time.safety "
+             "or particle stiffness)", where);
+    guard_fail(state, "grain left the container", state->outside, detail);
+    return 1;
+  }
+  if (!isfinite(e->kinetic)) {
+    guard_fail(state, "non-finite kinetic energy", fastest_grain(state), "the simulation blew up");
+    return 1;
+  }
+  if (state->guard_dt_start > 0.0 && !(state->dt >= GUARD_DT * state->guard_dt_start)) {
+    snprintf(detail, sizeof detail, "the time step %.3g s fell below %g of the %.3g s it started with", state->dt,
+             GUARD_DT, state->guard_dt_start);
+    guard_fail(state, "time step below its floor", -1, detail);
+    return 1;
+  }
+  /* the energy put in, with a floor of 1 % of the energy at the start (the balance starts
+   * at 0 put in), so round-off of the first steps is not a failure */
+  double input = crater_energy_input(e);
+  double scale = fmax(input, 0.01 * fabs(e->initial));
+  double residual = crater_energy_residual(e);
+  if (!(fabs(residual) <= GUARD_RESIDUAL * scale)) {
+    snprintf(detail, sizeof detail, "energy residual %.4g J is more than %g %% of the %.4g J put in", residual,
+             100.0 * GUARD_RESIDUAL, input);
+    guard_fail(state, "energy balance broken", fastest_grain(state), detail);
+    return 1;
+  }
+  if (!(e->kinetic <= GUARD_KINETIC * scale)) {
+    snprintf(detail, sizeof detail, "kinetic energy %.4g J exceeds the %.4g J of work done on the grains",
+             e->kinetic, input);
+    guard_fail(state, "kinetic energy above the work done", fastest_grain(state), detail);
+    return 1;
+  }
+  return 0;
 }
 
 void crater_step(crater_state *state, const crater_model *model) {

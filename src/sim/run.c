@@ -168,6 +168,11 @@ static int prepare_bed(run *r, crater_error *err) {
     r->phase_steps_start = r->state.step;
     crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time, settle_progress, r);
     r->pr.wall_settle = crater_wall_seconds() - r->phase_wall_start;
+    /* a bed that blew up while settling is not cached */
+    if (r->state.warning[0]) {
+      free(key);
+      return crater_fail(err, 1, "settling the bed failed: %s", r->state.warning);
+    }
     if (crater_mkdir_p(bed_dir, err) || crater_state_save(&r->state, path, key, NULL, 0, err)) return free(key), -1;
   }
   free(key);
@@ -469,6 +474,7 @@ static int run_step(run *r, crater_error *err) {
   crater_step(s, &r->model);
   r->pr.run_steps++;
   r->pr.particle_steps += s->particles.count;
+  crater_guard_check(s, &r->model);
   if (s->warning[0]) return crater_fail(err, 1, "the simulation failed: %s", s->warning);
   if (r->pr.blow_residual_pending) {
     r->pr.blow_residual_start = crater_energy_residual(&s->energy);

@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <time.h>
 
 #include "view/viewer.h"
 #include "view/viewer_internal.h"
@@ -27,6 +28,20 @@
 #define MAX_VALUE_CHARS 40
 #define MAX_CONNECTIONS 128
 #define CONNECTION_TIMEOUT_S 15
+/* A client has this long to send a whole request (line and headers), counted from the
+ * connection or from its last response. libmicrohttpd's timeout is an idle timeout, reset by
+ * every byte: 128 clients trickling a header line a second would hold every connection
+ * for ever. */
+#define REQUEST_DEADLINE_S 8.0
+
+/* A connection, as the deadline's reaper sees it. */
+typedef struct conn_slot {
+  int fd;
+  int busy;             /* a request is being answered: no deadline */
+  int reaped;
+  double since;         /* wall seconds: the connection opened or its last response ended */
+  struct conn_slot *prev, *next;
+} conn_slot;
 
 struct crater_viewer {
   viewer_run run;
@@ -36,6 +51,12 @@ struct crater_viewer {
   int loopback;
   int log;
   char url[128];
+  /* the request deadline */
+  pthread_mutex_t conns_lock;
+  pthread_cond_t reaper_wake;
+  conn_slot *conns;
+  pthread_t reaper;
+  int reaper_running, stopping;
 };
 
 crater_viewer_options crater_viewer_default_options(void) {
@@ -405,6 +426,78 @@ static enum MHD_Result route(crater_viewer *v, struct MHD_Connection *c, const c
                               "/api/frame, /api/pick, /api/series)", quote(url, q, sizeof q));
 }
 
+/* ---- the request deadline ---- */
+
+static conn_slot *slot_of(struct MHD_Connection *c) {
+  const union MHD_ConnectionInfo *info = MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+  return info ? info->socket_context : NULL;
+}
+
+static void set_busy(crater_viewer *v, struct MHD_Connection *c, int busy) {
+  conn_slot *slot = slot_of(c);
+  if (!slot) return;
+  pthread_mutex_lock(&v->conns_lock);
+  slot->busy = busy;
+  slot->since = crater_wall_seconds();
+  pthread_mutex_unlock(&v->conns_lock);
+}
+
+static void on_connection(void *cls, struct MHD_Connection *c, void **socket_context,
+                          enum MHD_ConnectionNotificationCode code) {
+  crater_viewer *v = cls;
+  pthread_mutex_lock(&v->conns_lock);
+  if (code == MHD_CONNECTION_NOTIFY_STARTED) {
+    const union MHD_ConnectionInfo *info = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+    conn_slot *slot = calloc(1, sizeof *slot);
+    if (slot && info) {
+      slot->fd = info->connect_fd;
+      slot->since = crater_wall_seconds();
+      slot->next = v->conns;
+      if (v->conns) v->conns->prev = slot;
+      v->conns = slot;
+    } else {
+      free(slot);
+      slot = NULL;
+    }
+    *socket_context = slot;
+  } else if (*socket_context) { /* closed: before libmicrohttpd closes the socket */
+    conn_slot *slot = *socket_context;
+    if (slot->prev) slot->prev->next = slot->next;
+    else v->conns = slot->next;
+    if (slot->next) slot->next->prev = slot->prev;
+    free(slot);
+    *socket_context = NULL;
+  }
+  pthread_mutex_unlock(&v->conns_lock);
+}
+
+static void on_completed(void *cls, struct MHD_Connection *c, void **state, enum MHD_RequestTerminationCode toe) {
+  (void)state;
+  (void)toe;
+  set_busy(cls, c, 0);
+}
+
+/* Once a second: shuts down the sockets of connections past their deadline, which ends
+ * them in their own threads as if the client had gone. */
+static void *reaper_main(void *arg) {
+  crater_viewer *v = arg;
+  pthread_mutex_lock(&v->conns_lock);
+  while (!v->stopping) {
+    struct timespec at;
+    clock_gettime(CLOCK_REALTIME, &at);
+    at.tv_sec += 1;
+    pthread_cond_timedwait(&v->reaper_wake, &v->conns_lock, &at);
+    double now = crater_wall_seconds();
+    for (conn_slot *slot = v->conns; slot; slot = slot->next)
+      if (!slot->busy && !slot->reaped && now - slot->since > REQUEST_DEADLINE_S) {
+        shutdown(slot->fd, SHUT_RDWR);
+        slot->reaped = 1;
+      }
+  }
+  pthread_mutex_unlock(&v->conns_lock);
+  return NULL;
+}
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url, const char *method,
                                   const char *version, const char *upload_data, size_t *upload_size,
                                   void **state) {
@@ -414,6 +507,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
   static int marker;
   if (!*state) {
     *state = &marker;
+    set_busy(v, c, 1);
     if (strcmp(method, "GET") && strcmp(method, "HEAD")) {
       struct MHD_Response *r = MHD_create_response_from_buffer(strlen("method not allowed: only GET\n"),
                                                                (void *)"method not allowed: only GET\n",
@@ -501,6 +595,8 @@ crater_viewer *crater_viewer_start(const crater_viewer_options *opt_in, crater_e
     free(v);
     return NULL;
   }
+  pthread_mutex_init(&v->conns_lock, NULL);
+  pthread_cond_init(&v->reaper_wake, NULL);
   unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_THREAD_PER_CONNECTION | MHD_USE_POLL |
                    MHD_USE_ERROR_LOG | (ipv6 ? MHD_USE_IPv6 : 0);
   v->daemon = MHD_start_daemon(flags, (uint16_t)opt.port, NULL, NULL, on_request, v,
@@ -509,6 +605,8 @@ crater_viewer *crater_viewer_start(const crater_viewer_options *opt_in, crater_e
                                MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)CONNECTION_TIMEOUT_S,
                                MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)32768,
                                MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,
+                               MHD_OPTION_NOTIFY_CONNECTION, on_connection, v,
+                               MHD_OPTION_NOTIFY_COMPLETED, on_completed, v,
                                MHD_OPTION_EXTERNAL_LOGGER, on_log, v, MHD_OPTION_END);
   if (!v->daemon) {
     crater_fail(err, 1, "cannot listen on %s port %d (in use? try --port 0 for any free port)", opt.bind, opt.port);
@@ -517,6 +615,7 @@ crater_viewer *crater_viewer_start(const crater_viewer_options *opt_in, crater_e
     free(v);
     return NULL;
   }
+  v->reaper_running = pthread_create(&v->reaper, NULL, reaper_main, v) == 0;
   const union MHD_DaemonInfo *info = MHD_get_daemon_info(v->daemon, MHD_DAEMON_INFO_BIND_PORT);
   v->port = info ? info->port : opt.port;
   snprintf(v->url, sizeof v->url, ipv6 ? "http://[%s]:%d/" : "http://%s:%d/", opt.bind, v->port);
@@ -528,7 +627,16 @@ const char *crater_viewer_url(const crater_viewer *v) { return v->url; }
 
 void crater_viewer_stop(crater_viewer *v) {
   if (!v) return;
+  if (v->reaper_running) {
+    pthread_mutex_lock(&v->conns_lock);
+    v->stopping = 1;
+    pthread_cond_signal(&v->reaper_wake);
+    pthread_mutex_unlock(&v->conns_lock);
+    pthread_join(v->reaper, NULL);
+  }
   MHD_stop_daemon(v->daemon);
+  pthread_cond_destroy(&v->reaper_wake);
+  pthread_mutex_destroy(&v->conns_lock);
   viewer_worker_stop(v->worker);
   viewer_run_close(&v->run);
   free(v);
