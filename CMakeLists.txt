@@ -19,6 +19,17 @@ set(CMAKE_C_FLAGS_RELEASE "-O2 -g")
 if(CRATER_NATIVE)
   add_compile_options(-march=native)
 endif()
+option(CRATER_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang: CC=clang-14)" OFF)
+if(CRATER_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CRATER_FUZZ needs clang (configure a separate build folder with CC=clang-14)")
+  endif()
+  # every library is instrumented for coverage and checked by ASan and UBSan; CRATER_FUZZING
+  # turns off the scene loader's watchdog, so that libFuzzer reports a hang itself
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -DCRATER_FUZZING)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(CRATER_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -49,5 +60,8 @@ add_subdirectory(src)
 
 enable_testing()
 add_subdirectory(tests)
+if(CRATER_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 install(DIRECTORY shaders/ DESTINATION ${CMAKE_INSTALL_DATADIR}/crater/shaders)

@@ -1,0 +1,14 @@
+/* libFuzzer target: a VTK snapshot through crater_vtp_read. */
+#include <string.h>
+
+#include "fuzz_input.h"
+#include "media/media.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  crater_error err = {0};
+  crater_snapshot snap;
+  memset(&snap, 0, sizeof snap);
+  const char *path = fuzz_file(data, size, ".vtp");
+  if (crater_vtp_read(path, &snap, &err) == 0) crater_snapshot_free(&snap);
+  return 0;
+}
