@@ -278,6 +278,9 @@ static void test_set_errors(void) {
                    "--set particles.file=/no/such.csv: /no/such.csv: cannot read: No such file or "
                    "directory");
   expect_set_error("seed=-1", "--set seed=-1: -1 is out of range [0, 4294967295]");
+  /* leapfrog is unstable well before safety 2 (the probe that crashed the neighbour grid) */
+  expect_set_error("time.safety=2", "--set time.safety=2: 2 is out of range [1e-06, 0.8]");
+  expect_set_error("time.safety=1.5", "--set time.safety=1.5: 1.5 is out of range [1e-06, 0.8]");
   /* a --set value is one scalar: a second document, a directive or a bad byte is refused */
   expect_set_error("seed=1\n--- 2", "--set seed=1?--- 2: a value is one YAML scalar, found a second document");
   expect_set_error("seed=%YAML 2.0", "--set seed=%YAML 2.0: unsupported YAML directive \"%YAML 2.0\" "
