@@ -1,0 +1,28 @@
+# Compares the key table of DOC (between the keys:begin and keys:end markers) with the output
+# of `CRATER check --keys`, byte for byte. With -DUPDATE=1 it writes that output between the
+# markers instead:
+#   cmake -DCRATER=build/src/crater -DDOC=docs/scene-keys.md -DUPDATE=1 -P tests/tools/doc_keys.cmake
+execute_process(COMMAND ${CRATER} check --keys OUTPUT_VARIABLE keys RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "crater check --keys failed")
+endif()
+file(READ ${DOC} doc)
+string(FIND "${doc}" "<!-- keys:begin -->\n" begin)
+string(FIND "${doc}" "<!-- keys:end -->" end)
+if(begin EQUAL -1 OR end EQUAL -1)
+  message(FATAL_ERROR "${DOC} has no keys:begin/keys:end markers")
+endif()
+math(EXPR begin "${begin} + 20")
+math(EXPR len "${end} - ${begin}")
+string(SUBSTRING "${doc}" ${begin} ${len} table)
+if(UPDATE)
+  string(SUBSTRING "${doc}" 0 ${begin} head)
+  string(SUBSTRING "${doc}" ${end} -1 tail)
+  file(WRITE ${DOC} "${head}${keys}${tail}")
+  message(STATUS "${DOC}: key table written")
+  return()
+endif()
+if(NOT table STREQUAL keys)
+  message(FATAL_ERROR "${DOC}'s key table differs from `crater check --keys`: regenerate it with -DUPDATE=1")
+endif()
+message(STATUS "${DOC} key table matches (${len} bytes)")
