@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Side-by-side speed of crater and LAMMPS on the identical settled bed (SPEC §3, ../shared/bench).
+# Side-by-side speed of crater and LAMMPS on the identical settled bed (LAMMPS decks in tests/bench/lammps).
 # See tests/bench/README.md. Run with --help for the options.
 set -euo pipefail
 
@@ -15,7 +15,7 @@ np=1
 threads_list="1,2"
 crater="$repo/build/src/crater"
 workdir="$repo/out/lammps-bench"
-decks="$repo/../shared/bench"
+decks="$here/lammps"
 lmp=${LMP:-lmp}
 
 usage() {
@@ -36,7 +36,7 @@ machine, in one go, and prints particle-steps per second (medians) and their rat
      (thread counts interleaved), rate = particle_steps_per_s of the JSON line
 
   --particles N   20000 (cylinder radius 0.875 m, default) or 73318 (1.75 m, top
-                  boundary fs as in the shared README)
+                  boundary fs, as in.bed_settle documents)
   --steps S       timed steps per repeat, both codes (default $steps)
   --relax R       untimed steps before timing, both codes (default $relax)
   --repeats K     timed repeats per configuration; the median is reported (default $repeats)
@@ -46,7 +46,7 @@ machine, in one go, and prints particle-steps per second (medians) and their rat
   --crater PATH   crater binary (default build/src/crater of this checkout)
   --workdir DIR   decks, logs and the cached bed (default out/lammps-bench of this checkout);
                   delete bed<N>-s<NSETTLE>.* there to settle again
-  --decks DIR     the LAMMPS decks (default ../shared/bench beside this checkout)
+  --decks DIR     the LAMMPS decks (default tests/bench/lammps of this checkout)
   LMP=...         environment: the LAMMPS binary (default lmp)
 
 Only ratios measured in one session mean anything: the machine's speed and load vary.
