@@ -1,4 +1,4 @@
-# The README's demo: the paper's physics (SPEC §2 defaults: grains, contacts, hammer, breakage)
+# The README's demo: the paper's physics (crater's defaults: grains, contacts, hammer, breakage)
 # in a smaller container, about 3,500 grains, three blows from 10 m. It runs start to finish in
 # a few minutes on 2 cores and writes a movie, frames, snapshots and time series to out/demo.
 #

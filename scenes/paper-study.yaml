@@ -1,4 +1,4 @@
-# The published grid of the paper (SPEC §9): drop heights 2, 4, 6, 8, 10 m, each with and
+# The published grid of the paper (docs/paper-study.md): drop heights 2, 4, 6, 8, 10 m, each with and
 # without particle breakage, 10 blows, all ten runs from one settled bed of 73,318 grains.
 # A scene file cannot hold the varied keys, so the grid is given on the command line:
 #

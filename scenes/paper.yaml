@@ -1,4 +1,4 @@
-# The published model (SPEC §2 defaults, SPEC §9): 73,318 spheres of r = 0.04 m in a 3.5 m x 3.5 m
+# The published model (crater's defaults; docs/paper-study.md): 73,318 spheres of r = 0.04 m in a 3.5 m x 3.5 m
 # cylinder, the 0.5 m x 0.2 m, 306.3 kg hammer of 88 pebbles dropped 10 times from 10 m, with
 # particle breakage. Every key below is at its default; they are written out so the file reads
 # as the paper's parameter table.

@@ -5,7 +5,7 @@ container:
 particles:
   count: 2000
 settle:
-  max_time: 5.0   # SPEC's default: cut at 2.5 s, the top layer was still loose and blow 1 hit it
+  max_time: 5.0   # the key's default: cut at 2.5 s, the top layer was still loose and blow 1 hit it
 tamping:
   drop_height: 4.0
   blows: 3

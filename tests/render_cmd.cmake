@@ -1,4 +1,4 @@
-# crater render (SPEC §3): two tiny runs, then --step, --all, the errors and --help; needs
+# crater render: two tiny runs, then --step, --all, the errors and --help; needs
 # the renderer (OSMesa) and ffprobe.
 if(TARGET crater_render)
   find_program(PYTHON3 python3 REQUIRED)

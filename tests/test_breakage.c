@@ -1,4 +1,4 @@
-/* Particle breakage (SPEC §1.6, §1.7): the strength criterion, the split, dispersal and its
+/* Particle breakage (docs/model.md §8-§10): the strength criterion, the split, dispersal and its
  * energy, the cadence, the comminution limit and Einav's relative breakage. Expected values
  * come from the formulas. */
 #include <math.h>
@@ -132,7 +132,7 @@ static void test_dispersal(void) {
   double r = 0.04, rf = r / cbrt(4.0), a = r - rf, delta_b = 2 * rf - a * sqrt(8.0 / 3.0);
   crater_contact_law law = crater_contact_law_make(5e6, 0.5, 5e6, 0.5);
   double raw_energy = 6 * 0.5 * law.k_load * delta_b * delta_b;
-  /* SPEC's defaults: sigma_lim0 3 GPa at d0 2 mm, m 10; E' of two grains of E 70 GPa, nu 0.3 */
+  /* the paper's defaults: sigma_lim0 3 GPa at d0 2 mm, m 10; E' of two grains of E 70 GPa, nu 0.3 */
   double sigma = 3e9 * pow(2 * rf / 0.002, -0.3), e_pp = 1.0 / (2 * (1 - 0.09) / 70e9);
   double flim = pow(PI, 3) * pow(sigma, 3) * pow(3 * (0.5 * rf) / (4 * e_pp), 2);
   double bound = 6 * 0.02 * flim * delta_b; /* relax_force 0.02, the default */
@@ -265,7 +265,7 @@ static void test_comminution_limit(void) {
   crater_state_free(&s);
 }
 
-/* Einav's relative breakage: the SPEC's worked example. Monodisperse d_M = 0.08, d_m = 0.005,
+/* Einav's relative breakage: the worked example of docs/model.md §10. Monodisperse d_M = 0.08, d_m = 0.005,
  * alpha = 2.5 gives B_p = 1.5; with 10 % of the mass broken once (d = 0.0504) and 2 % twice
  * (d = 0.0317), B_t = 0.06469 and B_r = 0.04313. */
 static void test_relative_breakage(void) {
@@ -284,7 +284,7 @@ static void test_relative_breakage(void) {
   double bt = crater_psd_integral(&s, &region, 0.08);
   double br = bt / bp0;
   printf("Br example: B_p %.6g, B_t %.6g, B_r %.6g\n", bp0, bt, br);
-  CHECK_NEAR(bt, 0.06469, 1e-4); /* the SPEC rounds d to 0.0504 and 0.0317 */
+  CHECK_NEAR(bt, 0.06469, 1e-4); /* the example rounds d to 0.0504 and 0.0317 */
   CHECK_NEAR(br, 0.04313, 1e-4);
   double d[8], f[8];
   int n = crater_psd(&s, &region, 8, d, f);

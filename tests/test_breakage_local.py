@@ -1,4 +1,4 @@
-"""Breakage stays where the hammer loads the bed (SPEC §9: "breakage concentrates under the
+"""Breakage stays where the hammer loads the bed (the paper: "breakage concentrates under the
 impact point"), with the default dispersal (bulking: push capped at 0.1 F_lim, relax_time 3 ms).
 
 One 10 m blow on scenes/small.yaml (2,000 grains, 1.2 m across, 1.1 m deep) with breakage on

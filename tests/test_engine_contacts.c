@@ -1,4 +1,4 @@
-/* Analytic cases of the contact law and the integrator (SPEC §1.2, §1.3). Every expected
+/* Analytic cases of the contact law and the integrator (docs/model.md §2-§4). Every expected
  * value is computed here from the formulas, never from the code under test. */
 #include <math.h>
 #include <omp.h>
@@ -265,7 +265,7 @@ static void test_local_damping(void) {
   }
 }
 
-/* The stable time step (SPEC §1.3): safety * min_i sqrt(m_i / k_max,i), where a grain is held
+/* The stable time step (docs/model.md §4): safety * min_i sqrt(m_i / k_max,i), where a grain is held
  * to the wall's stiffness only when it is within the skin of a wall. The scene's defaults:
  * k_unload = 2 k_m / (1 + R_h) = 6.667e6 N/m between grains (and against the hammer's
  * pebbles), 1.333e8 N/m against a wall; density 2600; skin 0.2 x 0.04 m = 8 mm. */

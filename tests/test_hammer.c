@@ -1,4 +1,4 @@
-/* The hammer clump (SPEC §1.1): mass and inertia of the solid cylinder, ballistic free fall,
+/* The hammer clump (docs/model.md §1): mass and inertia of the solid cylinder, ballistic free fall,
  * a rigid clump, and momentum conservation when it strikes a free bed. */
 #include <math.h>
 #include <omp.h>

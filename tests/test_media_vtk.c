@@ -190,7 +190,7 @@ static void round_trip(const char *name, int64_t n, crater_vtp_layout layout) {
   if (rc) fprintf(stderr, "  %s\n", err.msg);
   if (rc == 0) {
     CHECK(same_snapshot(&s, &back));
-    /* and writing what was read gives the same bytes (SPEC §5: snapshots are bit-identical) */
+    /* and writing what was read gives the same bytes (snapshots are bit-identical, docs/model.md §13) */
     char again[256];
     snprintf(again, sizeof again, "%s_again.vtp", name);
     CHECK(crater_vtp_write_layout(again, &back, layout, &err) == 0);

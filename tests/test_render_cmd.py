@@ -1,4 +1,4 @@
-"""crater render (SPEC §3): re-render saved snapshots without re-simulating.
+"""crater render: re-render saved snapshots without re-simulating.
 
 Two tiny runs (one blow of 0.1 s on the 800-grain bed of scenes/tiny.yaml, the second reusing
 the first one's settled bed):

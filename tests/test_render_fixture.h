@@ -3,7 +3,7 @@
  * Goldens live in tests/golden/render_*.png (see tests/golden/README.md). A pixel differs when
  * one of its channels moves by more than RENDER_THRESHOLD; a picture matches when at most
  * RENDER_FRACTION of its pixels differ. llvmpipe changes a few pixels by a unit or two
- * between CPU vector widths (TOOLCHAIN.md); the tolerance absorbs that and still fails on a
+ * between CPU vector widths (SSE4.1 against AVX2); the tolerance absorbs that and still fails on a
  * shifted sphere or a wrong colour. On a mismatch the rendered picture and a diff image
  * (red = differing pixel) are left in the test's build folder. With CRATER_UPDATE_GOLDEN=1
  * the goldens are rewritten instead. */

@@ -1,5 +1,5 @@
-/* Scene module, good input: defaults against the SPEC §2 table (numbers typed in by hand
- * from the SPEC, not taken from keys.h), loading nested YAML, --set overrides, name and
+/* Scene module, good input: defaults against the paper's parameters (numbers typed in by hand
+ * from the paper's model, not taken from keys.h), loading nested YAML, --set overrides, name and
  * path resolution, validation, and the YAML round trip (write, load, compare). */
 #define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
@@ -69,7 +69,7 @@ static void test_defaults_match_spec(void) {
   CHECK(s->time_duration == 0);
   CHECK(s->output_every == 0.005);
   CHECK(s->output_series_every == 0.0005);
-  CHECK(s->output_snapshot_every == 0.25); /* crater: coarser than SPEC's 0.025, for disk */
+  CHECK(s->output_snapshot_every == 0.25); /* crater: coarser than the paper's 0.025, for disk */
   CHECK(s->output_impact_time == 0.25);     /* crater keys: the cadence thins out after impact */
   CHECK(s->output_settle_every == 0.05);
   CHECK(s->output_frames == 1);
@@ -83,7 +83,7 @@ static void test_defaults_match_spec(void) {
   CHECK(s->render_camera_azimuth == 30);
   CHECK(s->render_camera_elevation == 15);
   CHECK(s->render_camera_distance == 6);
-  /* keys beyond the SPEC */
+  /* keys marked (crater) */
   CHECK(s->breakage_scatter == 0);
   CHECK(s->render_show == SHOW_ALL);
   CHECK(s->render_cut_angle == 0);

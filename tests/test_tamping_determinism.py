@@ -1,4 +1,4 @@
-"""Determinism at the command line (SPEC §5): the same scene at 1 and 2 threads gives
+"""Determinism at the command line (docs/model.md §13): the same scene at 1 and 2 threads gives
 byte-identical CSVs and snapshots; a run killed with SIGKILL and resumed gives the same bytes
 as a run that was never interrupted; the settled bed is reused by a second run."""
 import filecmp

@@ -1,4 +1,4 @@
-"""Physics checks of the tamping sequence on a small bed (SPEC §1.5): the crater deepens with
+"""Physics checks of the tamping sequence on a small bed (docs/model.md §7): the crater deepens with
 every blow by shrinking increments, a higher drop digs deeper, the peak impact stress agrees
 with the momentum estimate, and each blow's energy balance closes.
 

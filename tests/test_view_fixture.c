@@ -1,5 +1,5 @@
 /* test_view_fixture: writes a synthetic run directory for crater view's tests and benchmark,
- * with the layout of `crater run` (SPEC §4) but made from crater_render_demo_snapshot, so it
+ * with the layout of `crater run` (docs/outputs.md) but made from crater_render_demo_snapshot, so it
  * is quick, deterministic and independent of the engine.
  *
  *   test_view_fixture DIR [--count N] [--steps K] [--first F] [--unfinished]

@@ -1,6 +1,6 @@
 #define _POSIX_C_SOURCE 200809L
-/* crater bench: the engine's speed on a standard settled bed (SPEC §3). By default the
- * LAMMPS deck's bed of ../shared/bench: 20,000 spheres r = 0.04 m, density 2600, in a cylinder
+/* crater bench: the engine's speed on a standard settled bed. By default the bed of the
+ * LAMMPS decks in tests/bench/lammps: 20,000 spheres r = 0.04 m, density 2600, in a cylinder
  * of radius 0.875 m (scaled with sqrt(N / 20000) to keep the bed's height), kn = ks = 5e6 N/m
  * between particles (a linear spring, R_h = 1, as in the deck) and 1e8 N/m at the walls,
  * friction 0.5, dt = 5e-5 s. The bed is settled once and cached; then a fixed number of

@@ -1,6 +1,6 @@
 /* crater imgdiff A.png B.png [--tolerance T] [--threshold N] [--diff OUT.png]
  * Exit 0 when the images match within tolerance, 1 when not (or their sizes differ),
- * 2 when a file cannot be read or the flags are wrong (SPEC §3). */
+ * 2 when a file cannot be read or the flags are wrong. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>

@@ -1,5 +1,5 @@
 /* crater render DIR [--step K | --all] [view flags] [-o FILE]: draw saved snapshots again,
- * with another colour, cut or camera, without simulating anything (SPEC §3).
+ * with another colour, cut or camera, without simulating anything.
  *
  * The view starts from DIR/scene.yaml's render.* keys; the flags override them. --step K
  * draws snapshots/snapshot_K.vtp (default: the last) to one PNG. --all draws every snapshot

@@ -1,4 +1,4 @@
-/* crater run: prepare (or reuse) the bed, run the blows, write every output (SPEC §3). */
+/* crater run: prepare (or reuse) the bed, run the blows, write every output. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>

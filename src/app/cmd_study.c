@@ -1,4 +1,4 @@
-/* crater study: every combination of the varied keys from one settled bed (SPEC §3). The
+/* crater study: every combination of the varied keys from one settled bed. The
  * work is in src/study; this file is the command line. */
 #define _POSIX_C_SOURCE 200809L
 #include <limits.h>
@@ -32,7 +32,7 @@ static void usage(FILE *out) {
           "  --force         replace another study (or this one's results) in DIR\n"
           "  --replot        redraw study.csv, plots and report.html even when nothing ran\n"
           "  --quiet         no progress\n\n"
-          "Each run's output goes to DIR/logs/RUN.log. The published grid (SPEC §9):\n"
+          "Each run's output goes to DIR/logs/RUN.log. The paper's grid (docs/paper-study.md):\n"
           "  crater study scenes/paper-study.yaml --vary tamping.drop_height=2,4,6,8,10 \\\n"
           "               --vary breakage.enabled=true,false -j 2\n\n"
           "exit status: 0 success, 1 runtime failure (a run failed or was interrupted), 2 bad input or usage\n");

@@ -1,5 +1,5 @@
 /* One function per subcommand; main.c dispatches. Each returns the exit status:
- * 0 success, 1 runtime failure, 2 bad input or usage (SPEC §3). */
+ * 0 success, 1 runtime failure, 2 bad input or usage. */
 #ifndef CRATER_COMMANDS_H
 #define CRATER_COMMANDS_H
 

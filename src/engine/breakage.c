@@ -1,4 +1,4 @@
-/* Particle breakage by fragment replacement (SPEC §1.6).
+/* Particle breakage by fragment replacement (docs/model.md §8, §9).
  *
  * The check reads every grain's criticality (max over its contacts of F_n / F_lim) from the
  * current state; grains at or past 1 that are above the comminution limit are queued and
@@ -9,9 +9,8 @@
  *
  * Momentum. Fragments move with the parent as a rigid body, v + w x offset; their spin is
  * set so that angular momentum is conserved exactly: I_f w_f = (I w - sum m_f o x (w x o)) / 4.
- * (Giving each fragment the parent's w, as SPEC §1.6 words it, would lose the part of the
- * spin's angular momentum that smaller fragments cannot hold; the issue asks for exact
- * conservation, which wins.)
+ * (Giving each fragment the parent's w would lose the part of the spin's angular momentum
+ * that smaller fragments cannot hold; angular momentum is to be conserved exactly.)
  *
  * Energy. A break changes the books in three ways, each measured from the state: the kinetic
  * energy of the new velocities, the elastic energy the parent's contacts held (released),

@@ -1,4 +1,4 @@
-/* Contact law of SPEC §1.2, shared by particle-particle, particle-wall and particle-hammer
+/* The contact law (docs/model.md §2), shared by particle-particle, particle-wall and particle-hammer
  * contacts. Two small pieces, each with its own coefficients:
  *
  *   normal:     hysteretic linear spring (Walton-Braun). Loading follows k_load*delta, unloading

@@ -1,4 +1,4 @@
-/* The DEM engine: static model, dynamic state, and the step (SPEC §1).
+/* The DEM engine: static model, dynamic state, and the step (docs/model.md, docs/architecture.md).
  *
  * Data flow of one time step (crater_step):
  *   1. neighbours: if any particle moved more than half the skin since the last build, or the
@@ -25,7 +25,7 @@
 
 /* ---------------------------------------------------------------- static model */
 
-/* One contact type's coefficients (SPEC §1.2): hysteretic linear normal spring and a
+/* One contact type's coefficients (docs/model.md §2): hysteretic linear normal spring and a
  * Coulomb-capped linear tangential spring. */
 typedef struct crater_contact_law {
   double k_load;    /* 2 R_h k_m / (1 + R_h), N/m */
@@ -40,7 +40,7 @@ typedef struct crater_contact_law {
 
 crater_contact_law crater_contact_law_make(double k_mean, double rh, double k_shear, double friction);
 
-/* The hammer (SPEC §1.1): a rigid clump of pebbles filling a solid cylinder, with the mass
+/* The hammer (docs/model.md §1): a rigid clump of pebbles filling a solid cylinder, with the mass
  * and inertia of the solid cylinder. Body frame: origin at the centre of mass, z along the
  * axis. */
 typedef struct crater_hammer_model {
@@ -62,7 +62,7 @@ void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diamet
                               double density, double damping);
 void crater_hammer_model_free(crater_hammer_model *h);
 
-/* Grain strength (SPEC §1.6): F_lim = pi^3 sigma_lim^3 (3 r' / (4 E'))^2 with
+/* Grain strength (docs/model.md §8): F_lim = pi^3 sigma_lim^3 (3 r' / (4 E'))^2 with
  * sigma_lim = sigma_lim0 (d / d0)^(-3/m). */
 typedef struct crater_strength_model {
   int enabled;                    /* breakage on */
@@ -198,7 +198,7 @@ typedef struct crater_grid {
   int64_t particles_capacity;
 } crater_grid;
 
-/* Energy bookkeeping (SPEC §1.3), J. The balance:
+/* Energy bookkeeping (docs/model.md §12), J. The balance:
  *   energy in  = E0 + work of gravity + injected,
  *   accounted  = kinetic + elastic + dissipated (damping + hysteresis + friction),
  *   residual   = energy in - accounted. */
@@ -307,7 +307,7 @@ int64_t crater_particle_add(crater_state *state, const crater_model *model, cons
 /* Removes by dense index (swap with the last), keeping the id map right. */
 void crater_particle_remove(crater_state *state, int64_t index);
 
-/* dt = safety * min_i sqrt(m_i / k_max,i) (SPEC §1.3), k_max,i the stiffest unloading stiffness
+/* dt = safety * min_i sqrt(m_i / k_max,i) (docs/model.md §4), k_max,i the stiffest unloading stiffness
  * grain i can meet before the pair list is next rebuilt: another grain's or the hammer's
  * always, a wall's only when i is within skin of it (between rebuilds no grain moves more
  * than half the skin). Recomputed when the particle set changes and, in a run, after every
@@ -378,12 +378,12 @@ double crater_max_speed(const crater_state *state);
 
 /* Per-particle mean stress p (Pa, compression positive: p = (1/(3V)) sum_c r_c F_n,c, the
  * trace of (1/V) sum_c f_c (x) (x_c - x_p) with f_c the force the grain exerts at its contact
- * point) and criticality (max over contacts of F_n / F_lim, SPEC §1.7), from the current
+ * point) and criticality (max over contacts of F_n / F_lim, docs/model.md §11), from the current
  * positions and contact history. Either output may be NULL. */
 void crater_particle_measures(const crater_state *state, const crater_model *model, double *stress,
                               double *criticality);
 
-/* ---------------------------------------------------------------- breakage (SPEC §1.6) */
+/* ---------------------------------------------------------------- breakage (docs/model.md §8) */
 
 /* Replaces every breakable grain whose criticality has reached 1 (F >= F_lim at any contact)
  * by 4 fragments, in id order, then rebuilds the pair list. Books the energy the breaks put
@@ -395,7 +395,7 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
 void crater_fragment_offsets(const crater_model *model, int64_t id, double radius, double offsets[4][3],
                              double *fragment_radius);
 
-/* ---------------------------------------------------------------- preparation (SPEC §1.4) */
+/* ---------------------------------------------------------------- preparation (docs/model.md §6) */
 
 /* Places scene->particles_count spheres without overlap on a jittered lattice filling a
  * taller column of the container, with a small seeded random velocity. */

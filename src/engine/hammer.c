@@ -1,4 +1,4 @@
-/* The hammer: a rigid clump of pebbles (SPEC §1.1, §1.5).
+/* The hammer: a rigid clump of pebbles (docs/model.md §1, §7).
  *
  * Pebbles never touch each other; each meets particles and walls through the hammer's contact
  * law. Contacts are found every step from the cell grid of the last pair-list build: a

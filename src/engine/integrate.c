@@ -1,4 +1,4 @@
-/* Per-particle stages: wall contacts, gravity, local damping, and the leapfrog update (SPEC §1.3):
+/* Per-particle stages: wall contacts, gravity, local damping, and the leapfrog update (docs/model.md §3):
  *   v(n+1/2) = v(n-1/2) + dt (F(n) + F_damp) / m,   x(n+1) = x(n) + dt v(n+1/2),
  * where F_damp,i = -alpha |F_i| sign(v_i(n-1/2)) for each degree of freedom (PFC's local
  * damping), the same for moments with omega.

@@ -91,7 +91,7 @@ void crater_siblings_scan(crater_state *state, const crater_model *model);
 /* World position of a body-frame point of the hammer. */
 void crater_quat_rotate(const double q[4], const double v[3], double out[3]);
 
-/* The force limit of SPEC §1.7 for a grain of strength sigma_lim (crater_force_limit without
+/* The force limit F_lim (docs/model.md §8) for a grain of strength sigma_lim (crater_force_limit without
  * the power law, for callers that computed sigma_lim once per grain). */
 static inline double crater_force_limit_at(double sigma, double r_eff, double e_eff) {
   double a = 3.0 * r_eff / (4.0 * e_eff);

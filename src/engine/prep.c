@@ -1,4 +1,4 @@
-/* Sample preparation (SPEC §1.4): spheres on a jittered simple-cubic lattice filling a column
+/* Sample preparation (docs/model.md §6): spheres on a jittered simple-cubic lattice filling a column
  * of the container from the platen up (taller than the final bed), each with a small random
  * velocity from the packing stream, then settled under gravity with local damping. */
 #include <math.h>

@@ -1,7 +1,7 @@
-/* Image comparison for visual regression tests (crater imgdiff, SPEC §3).
+/* Image comparison for visual regression tests (crater imgdiff).
  *
- * Rendered frames differ by a unit here and there between CPU instruction sets (llvmpipe,
- * TOOLCHAIN.md), so a pixel counts as different only when one of its channels moves by more
+ * Rendered frames differ by a unit here and there between CPU instruction sets (llvmpipe:
+ * forcing SSE4.1 instead of AVX2 changed a few pixels by 1), so a pixel counts as different only when one of its channels moves by more
  * than a threshold, and the caller decides how many such pixels it accepts. */
 #include <stdlib.h>
 

@@ -16,7 +16,7 @@ typedef CRATER_ARRAY(grain) grain_array;
 
 static void add_fragments(grain_array *out, const grain *g, crater_rng *rng, int depth_left,
                           double break_probability, int64_t *next_id, int64_t self_id) {
-  /* four children on a randomly rotated tetrahedron, as the engine does (SPEC 1.6) */
+  /* four children on a randomly rotated tetrahedron, as the engine does (docs/model.md §9) */
   static const double tet[4][3] = {{1, 1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, 1}};
   double rc = g->r * pow(4.0, -1.0 / 3.0), offset = g->r - rc;
   double a = 2 * PI * crater_rng_uniform(rng), b = acos(2 * crater_rng_uniform(rng) - 1), c = 2 * PI * crater_rng_uniform(rng);

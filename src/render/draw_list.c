@@ -1,7 +1,7 @@
 /* The CPU half of rendering: snapshot + view -> flat draw list (no GL types).
  *
  * Culling is where the time goes. Drawing every sphere of a 73k bed costs ~245 ms a frame on
- * llvmpipe (TOOLCHAIN.md), and most of those spheres are buried. The drawn spheres fill a
+ * llvmpipe (measured on 2 cores at 1280x720), and most of those spheres are buried. The drawn spheres fill a
  * coarse occupancy grid (cells one grain diameter wide; a cell is dense when the grain
  * volume centred in it and its 26 neighbours fills 35 % of them; cells the cut plane passes
  * through count as empty, so the cut face is a boundary like the free surface); "thick"

@@ -1,6 +1,7 @@
 /* The GL entry points the renderer uses, resolved at run time through the active backend
  * (OSMesaGetProcAddress or eglGetProcAddress) into a table. Two backends in one binary cannot
- * both own the gl* symbols (TOOLCHAIN.md), so nothing here calls a gl* symbol directly: the
+ * both own the gl* symbols (libOSMesa exports its own; EGL's go through glvnd's libOpenGL),
+ * so nothing here calls a gl* symbol directly: the
  * renderer calls gl->Clear(...), and libGL/libOpenGL are never linked. */
 #ifndef CRATER_RENDER_GL_API_H
 #define CRATER_RENDER_GL_API_H

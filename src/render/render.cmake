@@ -1,6 +1,6 @@
 # The renderer module (included from src/CMakeLists.txt). Only libOSMesa is linked: the EGL
 # backend opens libEGL at run time, and every GL entry point is resolved through the active
-# backend into a function table (see gl_api.h and TOOLCHAIN.md), so libGL/libOpenGL never
+# backend into a function table (see gl_api.h), so libGL/libOpenGL never
 # meet OSMesa in one binary.
 file(GLOB crater_render_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.c)
 add_library(crater_render STATIC ${crater_render_sources})

@@ -1,6 +1,6 @@
-/* The renderer: a snapshot in, a BGRA frame out (SPEC §2 render.*, §3 crater render).
+/* The renderer: a snapshot in, a BGRA frame out (the render.* keys, crater render).
  *
- * Rendering is two halves (STYLE.md). crater_draw_list_build() is the CPU half: it turns a
+ * Rendering is two halves (as in MuJoCo). crater_draw_list_build() is the CPU half: it turns a
  * snapshot and a view into a flat list of coloured spheres, a hammer, a container, a camera,
  * a colour bar and the overlay text, with no GL types, and is tested without a context.
  * crater_render_draw_list() is the GL half: it draws that list off-screen (OSMesa or EGL
@@ -40,7 +40,7 @@ typedef struct crater_view {
   int overlay;             /* 1: text and colour bar */
 } crater_view;
 
-/* Defaults: generation colours, cut on, camera 30/15/6 (SPEC §2), culling and overlay on. */
+/* Defaults: generation colours, cut on, camera 30/15/6 (the render.* defaults), culling and overlay on. */
 crater_view crater_view_default(void);
 /* The render.* keys of a scene. */
 crater_view crater_view_from_scene(const struct crater_scene *scene);

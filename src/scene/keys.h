@@ -1,12 +1,12 @@
 /* The scene format, one row per key: the parser, `crater check`, the defaults and the
- * README's key reference all come from this table (SPEC §2).
+ * key reference docs/scene-keys.md all come from this table.
  *
  * KEY(field, "yaml.path", type, numeric default, text default, min, max, "unit", "meaning")
  *   type: REAL (double), INT (int64), BOOL, TEXT (string), PATH (string, resolved against
  *   the scene file's folder), ENUM (int; the text default and CRATER_ENUM_<field> list the
  *   choices). min/max bound REAL and INT values (inclusive).
  *
- * Keys beyond the SPEC's table are marked "(crater)" in their meaning. */
+ * Keys that go beyond the paper's model are marked "(crater)" in their meaning. */
 #ifndef CRATER_SCENE_KEYS_H
 #define CRATER_SCENE_KEYS_H
 
@@ -74,7 +74,7 @@
   KEY(time_duration,             "time.duration",              REAL, 0,      "",          0, 1e6, "s", "with blows 0: simulated seconds to run after settling") \
   KEY(output_every,              "output.every",               REAL, 0.005,  "",          1e-9, 1e6, "s", "simulated time between output steps (frames, snapshots)") \
   KEY(output_series_every,       "output.series_every",        REAL, 0.0005, "",          1e-9, 1e6, "s", "simulated time between time-series rows") \
-  KEY(output_snapshot_every,     "output.snapshot_every",      REAL, 0.25,   "",          1e-9, 1e6, "s", "simulated time between snapshots (a multiple of output.every; SPEC says 0.025, 10x the disk)") \
+  KEY(output_snapshot_every,     "output.snapshot_every",      REAL, 0.25,   "",          1e-9, 1e6, "s", "simulated time between snapshots (a multiple of output.every)") \
   KEY(output_impact_time,        "output.impact_time",         REAL, 0.25,   "",          0, 1e6, "s", "(crater) time after each release with an output step every output.every") \
   KEY(output_settle_every,       "output.settle_every",        REAL, 0.05,   "",          1e-9, 1e6, "s", "(crater) time between output steps later in a blow, while the hammer settles (a multiple of output.every)") \
   KEY(output_frames,             "output.frames",              BOOL, 1,      "",          0, 1, "", "write frames/frame_NNNNNN.png") \

@@ -1,4 +1,4 @@
-/* Scene files (SPEC §2): YAML read with libfyaml, checked against the key table of
+/* Scene files (docs/scene-keys.md): YAML read with libfyaml, checked against the key table of
  * scene/keys.h, overridden by --set, printed back as YAML that loads to the same scene. */
 #ifndef CRATER_SCENE_H
 #define CRATER_SCENE_H
@@ -47,7 +47,7 @@ int crater_scene_write_yaml(const crater_scene *scene, FILE *out);
  * scenes. */
 char *crater_scene_yaml_text(const crater_scene *scene);
 
-/* The README's key reference, as a Markdown table. */
+/* The key reference (docs/scene-keys.md), as a Markdown table. */
 void crater_scene_write_markdown(FILE *out);
 
 /* Exact equality of every key (used by the bed cache and the run-directory guard). */

@@ -1,6 +1,6 @@
 #define _POSIX_C_SOURCE 200809L
 /* Writing scenes back out: the fully resolved YAML (`crater check`, a run's scene.yaml) and
- * the Markdown key reference for the README. Both walk the descriptor table, so a new key
+ * the Markdown key reference of docs/scene-keys.md. Both walk the descriptor table, so a new key
  * in keys.h appears in both without touching this file.
  *
  * Numbers go through crater_fmt_double, the shortest text that reads back to the same

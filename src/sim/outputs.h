@@ -1,4 +1,4 @@
-/* The files of a run directory (SPEC §4) and the guard that keeps other results safe. */
+/* The files of a run directory (docs/outputs.md) and the guard that keeps other results safe. */
 #ifndef CRATER_OUTPUTS_H
 #define CRATER_OUTPUTS_H
 
@@ -47,7 +47,7 @@ typedef struct crater_outputs {
   crater_profile profile;
 } crater_outputs;
 
-/* Checks the directory (SPEC §3: never overwrite another scene's results silently), creates
+/* Checks the directory (never overwrite another scene's results silently), creates
  * it, writes scene.yaml, and opens the partial CSV files. */
 int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *scene, int force, int resume,
                         crater_error *err);

@@ -1,4 +1,4 @@
-/* Measures of breakage in the measurement cylinder (SPEC §1.7): the particle size
+/* Measures of breakage in the measurement cylinder (docs/model.md §10): the particle size
  * distribution and Einav's relative breakage. */
 #ifndef CRATER_PSD_H
 #define CRATER_PSD_H

@@ -175,7 +175,7 @@ static int prepare_bed(run *r, crater_error *err) {
 
 /* ---------------------------------------------------------------- monitors */
 
-/* The impact stress at this step (SPEC §1.5). The time series reports its mean over each
+/* The impact stress at this step (docs/model.md §7). The time series reports its mean over each
  * series interval, as a load cell sampled at that rate would: the contact force on a rigid
  * hammer rings at the grain-contact frequency, and a sample taken every series_every would
  * alias that ringing into the series and its peak. */

@@ -1,4 +1,4 @@
-/* A run (SPEC §1.4, §1.5, §4): prepare or reuse the settled bed, run the blows (or
+/* A run (docs/model.md §6, §7; docs/outputs.md): prepare or reuse the settled bed, run the blows (or
  * time.duration without a hammer), and write every output below the run directory.
  *
  * Data flow of an output step: state -> crater_snapshot -> {snapshots/snapshot_N.vtp, the caller's

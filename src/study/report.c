@@ -1,6 +1,6 @@
 /* report.html: one page beside the study's files (images and movies are linked, not copied).
  *
- * The table of the paper's trends (SPEC §9) is worked out from the numbers of this study
+ * The table of the paper's trends (docs/paper-study.md) is worked out from the numbers of this study
  * only, and says "not measurable" with the reason whenever the study cannot tell (one drop
  * height, breakage never on, nothing broke, too few blows). */
 #define _POSIX_C_SOURCE 200809L
@@ -372,7 +372,7 @@ int study_write_report(const study *st, crater_error *err) {
   trend_concentration(st, &trends[5]);
   trend_br_height(st, &trends[6]);
   trend_br_log(st, &trends[7]);
-  fprintf(fp, "<h2>The paper's trends (SPEC §9), from this study's numbers</h2>\n<table><tr><th>Trend</th><th>Reproduced?</th><th>Evidence</th></tr>\n");
+  fprintf(fp, "<h2>The paper's trends, from this study's numbers</h2>\n<table><tr><th>Trend</th><th>Reproduced?</th><th>Evidence</th></tr>\n");
   for (int k = 0; k < 8; k++) {
     const char *cls = !strcmp(trends[k].verdict, "yes") ? "yes" : !strcmp(trends[k].verdict, "no") ? "no" : !strcmp(trends[k].verdict, "partly") ? "partly" : "nm";
     fprintf(fp, "<tr><td>%s</td><td class=\"%s\">%s</td><td>", trends[k].claim, cls, trends[k].verdict);

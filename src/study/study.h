@@ -1,4 +1,4 @@
-/* crater study (SPEC §3): every combination of the varied keys is one run directory below
+/* crater study: every combination of the varied keys is one run directory below
  * the study folder, all started from the same settled bed, N runs at a time, resumable; the
  * results are gathered into study.csv, plots and report.html.
  *
@@ -13,7 +13,7 @@
  *   base.yaml         the resolved scene before the varied keys are applied
  *   beds/             the settled beds the runs share (bed-HASH.state, see crater_bed_key)
  *   logs/RUN.log      each run's stdout and stderr
- *   RUN/              one run directory per combination (SPEC §4)
+ *   RUN/              one run directory per combination (docs/outputs.md)
  *   study.csv         every run's blows.csv rows, the varied keys as leading columns
  *   br_fit.csv        Br = a + b ln N per run
  *   plots/            the study figures, and plots/RUN/ with each run's own

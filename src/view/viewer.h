@@ -1,5 +1,5 @@
 /* crater view: a small HTTP server that lets a browser explore a run directory, finished or
- * still growing (SPEC §3 `crater view`).
+ * still growing.
  *
  * The server only reads DIR: the step list comes from snapshots/snapshots.pvd, each step is
  * the integer index of snapshots/snapshot_NNNNNN.vtp, and the plots come from blows.csv and
