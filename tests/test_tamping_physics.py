@@ -5,7 +5,7 @@ with the momentum estimate, and each blow's energy balance closes.
 The hammer is guided (vertical motion only): in a bed this small (1.2 m across, 0.8 m deep) a
 free hammer sinks 40 % of its diameter into loose grains and tips by 20-70 degrees, and a
 re-placed level hammer then rests on the high side of a tilted crater. The free 6-DOF hammer
-is checked in test_hammer and reported on the paper's bed in the README."""
+is checked in test_hammer and reported on the paper's bed in docs/paper-study.md."""
 import math
 import os
 

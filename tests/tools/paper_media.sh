@@ -5,7 +5,7 @@
 #
 # usage: tests/tools/paper_media.sh STUDY_DIR [CRATER]
 #   STUDY_DIR  a finished `crater study scenes/paper-study.yaml --vary tamping.drop_height=10
-#              --vary breakage.enabled=true,false ...` (see the README)
+#              --vary breakage.enabled=true,false ...` (see docs/paper-study.md)
 #   CRATER     the crater binary (default: build/src/crater)
 # environment: MEDIA_DIR writes the pictures elsewhere (default: media/);
 #              CRATER_GL=osmesa|egl picks the OpenGL backend.
