@@ -85,7 +85,7 @@ static void test_load_errors(void) {
                     "bad_range.yaml:5: particles.rh: 1.5 is out of range [1e-06, 1]");
   /* 5. not one of the choices */
   expect_load_error("bad_enum.yaml", "breakage:\n  enabled: true\n  interval: 0.003\n  dispersal: soft\n",
-                    "bad_enum.yaml:4: breakage.dispersal: \"soft\" is not one of relaxed, raw");
+                    "bad_enum.yaml:4: breakage.dispersal: \"soft\" is not one of bulking, relaxed, raw");
   /* 6. YAML syntax error, line from libfyaml */
   expect_load_error("bad_syntax.yaml", "seed: 2\ncontainer:\n  diameter: 3\n   height: 2\n",
                     "bad_syntax.yaml:4: YAML syntax error: invalid multiline plain key");
