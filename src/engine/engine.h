@@ -366,7 +366,7 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
                                   crater_contact_stats *out);
 
 /* The lens volume of every pair of overlapping sibling fragments over the volume of all
- * fragments: 0 when fragments have parted, about 0.4 for four fragments just born. */
+ * fragments: 0 when fragments have parted, 0.50 for four fragments just born. */
 double crater_sibling_overlap(const crater_state *state);
 
 /* The bed's surface height (m): the mean over columns of 4 grain radii square, away from the
