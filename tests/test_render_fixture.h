@@ -4,7 +4,7 @@
  * one of its channels moves by more than RENDER_THRESHOLD; a picture matches when at most
  * RENDER_FRACTION of its pixels differ AND no 8-connected region of differing pixels is larger
  * than RENDER_REGION pixels. llvmpipe changes a few scattered pixels by a unit or two between
- * CPU vector widths (TOOLCHAIN.md); the threshold and the share absorb that, while the region
+ * CPU vector widths (SSE4.1 against AVX2); the threshold and the share absorb that, while the region
  * bound fails on any lost, added or shifted object bigger than a few pixels: the smallest
  * fragment of the fixture covers about 30 (test_render_golden removes one and sees the
  * comparison fail). On a mismatch the rendered picture and a diff image (red = differing

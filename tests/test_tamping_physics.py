@@ -1,4 +1,4 @@
-"""Physics checks of the tamping sequence on a small bed (SPEC §1.5): the crater deepens with
+"""Physics checks of the tamping sequence on a small bed (docs/model.md §7): the crater deepens with
 every blow by shrinking increments, a higher drop digs deeper, the impact-stress history
 integrates to the hammer's momentum change (an identity of the integrator), and each blow's
 energy balance closes to the README's ~1e-4 of M g H.
@@ -6,7 +6,7 @@ energy balance closes to the README's ~1e-4 of M g H.
 The hammer is guided (vertical motion only): in a bed this small (1.2 m across, 0.8 m deep) a
 free hammer sinks 40 % of its diameter into loose grains and tips by 20-70 degrees, and a
 re-placed level hammer then rests on the high side of a tilted crater. The free 6-DOF hammer
-is checked in test_hammer and reported on the paper's bed in the README."""
+is checked in test_hammer and reported on the paper's bed in docs/paper-study.md."""
 import math
 import os
 

@@ -1,5 +1,5 @@
 /* crater render DIR [--step N | --all] [view flags] [-o FILE]: draw saved snapshots again,
- * with another colour, cut or camera, without simulating anything (SPEC §3).
+ * with another colour, cut or camera, without simulating anything.
  *
  * The view starts from DIR/scene.yaml's render.* keys; the flags override them. Output steps
  * have one numbering (sim/run.c): step N is frames/frame_N.png and, when it saved one,
