@@ -19,7 +19,7 @@
  *
  * Dispersal. The four fragments fill their parent's sphere only by overlapping (each pair by
  * 0.656 r at birth, r the parent's radius); how that overlap is let go is the model's choice:
- *   raw:     the full overlap force acts at once (about 20 F_lim for the defaults): the
+ *   raw:     the full overlap force acts at once (about 30 F_lim for the defaults): the
  *            fragments fly apart and crush their neighbours, which break in turn;
  *   relaxed: a sibling pair's overlap is measured from a reference that shrinks from the birth
  *            overlap to zero over relax_time, but no faster than the pair's push stays under
