@@ -1,5 +1,5 @@
 """Breakage stays where the hammer loads the bed (the paper: "breakage concentrates under the
-impact point"), with the default dispersal (bulking: push capped at 0.1 F_lim, relax_time 3 ms).
+impact point"), with relaxed dispersal (set explicitly; relax_time 3 ms).
 
 One 10 m blow on scenes/small.yaml (2,000 grains, 1.2 m across, 1.1 m deep) with breakage on
 and a guided hammer. Expected from the physics, not from an earlier run:
@@ -28,7 +28,7 @@ out = os.path.join(work, "run")
 run(["run", scene("small.yaml"), "-o", out, "--no-render", "--quiet", "--beds", os.path.join(work, "beds"),
      "--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.drop_height=10",
      "--set", "tamping.max_blow_time=0.3", "--set", "hammer.guided=true",
-     # SPEC's dispersal, set here so that a change of the defaults does not change this test
+     # relaxed dispersal, set here so that a change of the defaults does not change this test
      "--set", "breakage.dispersal=relaxed", "--set", "breakage.relax_time=0.003"])
 blow = rows(os.path.join(out, "blows.csv"))[0]
 snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.startswith("snapshot_") and f.endswith(".vtp"))

@@ -9,7 +9,7 @@
  *   - a bounce off the cylinder wall against its analytic answer;
  *   - state files: the two previous formats load and continue, an unknown version and a
  *     foreign file are refused with their messages;
- *   - a grain squeezed onto the platen breaks at the F_lim of SPEC's formula, computed here,
+ *   - a grain squeezed onto the platen breaks at the F_lim of the model's formula, computed here,
  *     with criticality F / F_lim. */
 #include <math.h>
 #include <omp.h>
@@ -42,7 +42,7 @@ static void quat_rotate(const double q[4], const double v[3], double out[3]) {
 
 /* Total angular momentum about the origin after a step: leapfrog holds x at n+1 and v, w at
  * n+1/2, and sum x(n+1) x m v(n+1/2) + I w(n+1/2) is what its kicks conserve exactly when
- * every contact's forces and moments balance. Grains: I = 2/5 m r^2 (SPEC 1.1). The hammer:
+ * every contact's forces and moments balance. Grains: I = 2/5 m r^2. The hammer:
  * x_cm x M v plus its spin I_world w, with I_world = R diag(I) R^T, R from the orientation the
  * spin was computed with (the one at the start of the step, q_prev). */
 static void total_angular_momentum(const crater_state *s, const crater_model *m, const double q_prev[4],
@@ -557,7 +557,7 @@ static void test_state_versions(void) {
 /* ---------------------------------------------------------------- strength */
 
 /* A grain pressed onto the platen by a heavy, unbreakable sphere above it, under a gravity
- * that grows slowly (quasi-static, damped). SPEC 1.6: F_lim = pi^3 sigma_lim^3
+ * that grows slowly (quasi-static, damped). F_lim = pi^3 sigma_lim^3
  * (3 r' / (4 E'))^2, sigma_lim = sigma_lim0 (d / d0)^(-3/m); at the platen r' = r and
  * E' = ((1 - nu^2)/E + (1 - nu_w^2)/E_w)^-1. The platen carries both weights and its
  * F_lim is the lowest of the grain's (the sphere above, of radius R, makes r' = rR/(r+R) and

@@ -1,7 +1,7 @@
 """Physics checks of the tamping sequence on a small bed (docs/model.md §7): the crater deepens with
 every blow by shrinking increments, a higher drop digs deeper, the impact-stress history
 integrates to the hammer's momentum change (an identity of the integrator), and each blow's
-energy balance closes to the README's ~1e-4 of M g H.
+energy balance closes to 2e-4 of M g H (docs/model.md's figure).
 
 The hammer is guided (vertical motion only): in a bed this small (1.2 m across, 0.8 m deep) a
 free hammer sinks 40 % of its diameter into loose grains and tips by 20-70 degrees, and a
@@ -71,7 +71,7 @@ for H, blows_h in ((2, b2), (6, b6)):
         check(abs(b["peak_stress"] - max(r["hammer_stress"] for r in rs)) <= 1e-12 * b["peak_stress"],
               f"H = {H} m blow {b['blow']}: blows.csv's peak_stress is the highest row of the blow")
 
-# Energy balance over each blow: the README's ~1e-4 of M g H, with a margin of 2 (1e-5 to 4e-5
+# Energy balance over each blow: docs/model.md's 2e-4 of M g H (a margin of 2 over 1e-4) (1e-5 to 4e-5
 # at 2 m when this was written).
 for b in b2 + b6:
     check(abs(b["energy_residual"]) < 2e-4 * b["drop_energy"],

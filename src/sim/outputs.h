@@ -29,7 +29,7 @@ typedef struct crater_blow_row {
   double sibling_overlap;      /* siblings' remaining lens volume over their parents' volume */
 } crater_blow_row;
 
-/* How the bed's settling ended (SPEC §1.4). */
+/* How the bed's settling ended. */
 typedef struct crater_settle_report {
   double ratio;                 /* mean unbalanced / mean contact force at the end (NaN: unknown) */
   double target;                /* settle.ratio */

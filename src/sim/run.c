@@ -145,7 +145,7 @@ static void settle_progress(void *user, const crater_state *s, double ratio) {
   r->opt->progress(r->opt->progress_user, &st);
 }
 
-/* How settling ended (SPEC §1.4): the unbalanced/contact force ratio reached against
+/* How settling ended: the unbalanced/contact force ratio reached against
  * settle.ratio. A bed that ran out of settle.max_time is used all the same, but the run says
  * so: on the terminal, in summary.json and in a study's report. */
 static crater_settle_report settle_report(const crater_scene *sc, double ratio, double time) {
@@ -304,7 +304,7 @@ static int write_series_row(run *r, crater_error *err) {
 
 /* ---------------------------------------------------------------- output steps */
 
-/* Relative breakage of the state as it is now (SPEC §1.7): what a frame or snapshot drawn
+/* Relative breakage of the state as it is now: what a frame or snapshot drawn
  * mid-blow shows, not the figure of the last finished blow. */
 static double br_now(const run *r) {
   const crater_scene *sc = r->scene;
