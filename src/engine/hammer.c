@@ -235,6 +235,30 @@ static double clearing_height(const crater_state *state, const crater_hammer_mod
   return best;
 }
 
+/* union-find root with path halving */
+static int64_t root_of(int64_t *up, int64_t i) {
+  while (up[i] != i) i = up[i] = up[up[i]];
+  return i;
+}
+
+/* 1 for each grain that a chain of contacts joins to the platen or the cylinder wall. */
+static unsigned char *supported_grains(const crater_state *state) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  const int64_t n = p->count, ground = n;
+  int64_t *up = crater_alloc((size_t)(n + 1) * sizeof(int64_t));
+  for (int64_t i = 0; i <= n; i++) up[i] = i;
+  for (int64_t k = 0; k < pr->count; k++)
+    if (pr->dmax[k] > 0.0) up[root_of(up, pr->a[k])] = root_of(up, pr->b[k]);
+  for (int64_t i = 0; i < n; i++)
+    if (p->platen_dmax[i] > 0.0 || p->cylinder_dmax[i] > 0.0) up[root_of(up, i)] = root_of(up, ground);
+  unsigned char *bed = crater_calloc((size_t)(n > 0 ? n : 1), 1);
+  int64_t g = root_of(up, ground);
+  for (int64_t i = 0; i < n; i++) bed[i] = root_of(up, i) == g;
+  free(up);
+  return bed;
+}
+
 double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
                            double v0) {
   crater_hammer *h = &state->hammer;
@@ -242,14 +266,24 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
   const crater_particles *p = &state->particles;
   crater_hammer_remove(state, model);
   hammer_alloc(state, hm);
-  /* the lowest centre height at which no pebble overlaps a grain under the hammer's footprint
-   * (the run lifts the hammer and lets the bed come to rest first, so every grain is part of
-   * the bed: none lies on the hammer's top face, none is in flight), then the gap above it */
+  /* the lowest centre height at which no pebble overlaps a grain of the bed under the
+   * hammer's footprint, then the gap above it. The run lifts the hammer and lets the bed come
+   * to rest first, so no grain lies on the hammer's top face; but a grain still in flight (no
+   * contact at all: one that fell off the lifted hammer, or was thrown out by the blow) is not
+   * the surface, and placing the hammer above it would drop the hammer from wherever the grain
+   * happens to be: it counts only if the hammer standing on the bed would overlap it. The same
+   * holds for a clump of fragments falling together, which touch each other but nothing that
+   * stands: the bed is what a chain of contacts joins to the platen or the wall. */
+  unsigned char *bed = supported_grains(state);
   double zc = 0.5 * hm->height; /* at least standing on the platen */
-  for (int64_t i = 0; i < p->count; i++) {
-    double need = clearing_height(state, hm, i, x, y);
-    if (need > zc) zc = need;
-  }
+  for (int pass = 0; pass < 2; pass++)
+    for (int64_t i = 0; i < p->count; i++) {
+      if (bed[i] != (pass == 0)) continue;
+      if (pass == 1 && p->x[3 * i + 2] - p->radius[i] >= zc + 0.5 * hm->height) continue;
+      double need = clearing_height(state, hm, i, x, y);
+      if (need > zc) zc = need;
+    }
+  free(bed);
   zc += gap > 1e-9 ? gap : 1e-9; /* clear, so the first step starts without overlap */
   h->x[0] = x, h->x[1] = y, h->x[2] = zc;
   h->q[0] = 1.0, h->q[1] = h->q[2] = h->q[3] = 0.0;
