@@ -276,13 +276,21 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
    * stands: the bed is what a chain of contacts joins to the platen or the wall. */
   unsigned char *bed = supported_grains(state);
   double zc = 0.5 * hm->height; /* at least standing on the platen */
-  for (int pass = 0; pass < 2; pass++)
+  for (int64_t i = 0; i < p->count; i++) {
+    if (!bed[i]) continue;
+    double need = clearing_height(state, hm, i, x, y);
+    if (need > zc) zc = need;
+  }
+  /* Raising the hammer over one grain in flight can bring its top face up to another, so
+   * the grains in flight are swept until none overlaps (each sweep raises zc or ends). */
+  for (int raised = 1; raised;) {
+    raised = 0;
     for (int64_t i = 0; i < p->count; i++) {
-      if (bed[i] != (pass == 0)) continue;
-      if (pass == 1 && p->x[3 * i + 2] - p->radius[i] >= zc + 0.5 * hm->height) continue;
+      if (bed[i] || p->x[3 * i + 2] - p->radius[i] >= zc + 0.5 * hm->height) continue;
       double need = clearing_height(state, hm, i, x, y);
-      if (need > zc) zc = need;
+      if (need > zc) zc = need, raised = 1;
     }
+  }
   free(bed);
   zc += gap > 1e-9 ? gap : 1e-9; /* clear, so the first step starts without overlap */
   h->x[0] = x, h->x[1] = y, h->x[2] = zc;

@@ -168,6 +168,16 @@ static crater_settle_report settle_report_unknown(const crater_scene *sc) {
   return rep;
 }
 
+/* A warning goes to the progress reporter: the terminal, or the log. */
+static void warn(run *r, const char *text) {
+  if (!r->opt->progress) return;
+  crater_run_status st;
+  memset(&st, 0, sizeof st);
+  st.phase = "warning";
+  st.message = text;
+  r->opt->progress(r->opt->progress_user, &st);
+}
+
 static void report_settling(run *r) {
   const crater_settle_report *rep = &r->pr.settle;
   r->out.settle = *rep;
@@ -177,11 +187,7 @@ static void report_settling(run *r) {
            "the bed did not settle: unbalanced/contact force %.3g after %.3g s of settling, above settle.ratio %.3g "
            "(settle.max_time %.3g s ran out); it is used as it is",
            rep->ratio, rep->time, rep->target, rep->max_time);
-  crater_run_status st;
-  memset(&st, 0, sizeof st);
-  st.phase = "warning";
-  st.message = text;
-  r->opt->progress(r->opt->progress_user, &st);
+  warn(r, text);
 }
 
 /* Reuses the settled bed when one with the same key exists, else builds and saves it. */
@@ -621,6 +627,12 @@ static int start_blow(run *r) {
  * over the grains; rest_time spans many of them). */
 enum { BED_REST_CHECK_EVERY = 20 };
 
+/* The radius about the axis in which the bed must be at rest before the hammer is set down:
+ * its footprint and a grain diameter beyond. */
+static double footprint_reach(const run *r) {
+  return 0.5 * r->model.hammer.diameter + 2.0 * r->state.max_radius;
+}
+
 /* One step of the run phase with its monitors. Returns 1 when the phase is over. */
 static int run_step(run *r, crater_error *err) {
   const crater_scene *sc = r->scene;
@@ -675,15 +687,23 @@ static int run_step(run *r, crater_error *err) {
      * beyond) stays slower than rest_speed for rest_time: grains thrown out of the crater
      * bounce about the surface for a second and more, and they are not where the hammer lands */
     if (r->pr.run_steps % BED_REST_CHECK_EVERY == 0) {
-      double reach = 0.5 * r->model.hammer.diameter + 2.0 * s->max_radius;
-      if (crater_max_speed(s, 0.0, 0.0, reach) < sc->tamping_rest_speed) {
+      if (crater_max_speed(s, 0.0, 0.0, footprint_reach(r)) < sc->tamping_rest_speed) {
         if (r->pr.rest_since < 0) r->pr.rest_since = s->time;
       } else {
         r->pr.rest_since = -1.0;
       }
     }
     int at_rest = r->pr.rest_since >= 0 && s->time - r->pr.rest_since >= sc->tamping_rest_time;
-    if (at_rest || s->time - r->pr.lift_start >= sc->tamping_lift_time) return 1;
+    if (at_rest) return 1;
+    if (s->time - r->pr.lift_start >= sc->tamping_lift_time) {
+      char text[256];
+      snprintf(text, sizeof text,
+               "blow %d: tamping.lift_time (%.3g s) ran out with grains under the footprint still moving at up to "
+               "%.3g m/s; the hammer is set down over them",
+               r->pr.blow + 1, sc->tamping_lift_time, crater_max_speed(s, 0.0, 0.0, footprint_reach(r)));
+      warn(r, text);
+      return 1;
+    }
   } else if (r->pr.phase == PHASE_DURATION) {
     if (t >= sc->time_duration) return 1;
   }
