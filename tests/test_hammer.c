@@ -1,5 +1,6 @@
 /* The hammer clump (docs/model.md §1): mass and inertia of the solid cylinder, ballistic free fall,
- * a rigid clump, and momentum conservation when it strikes a free bed. */
+ * a rigid clump, momentum conservation when it strikes a free bed, and where it is set down
+ * between blows. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -150,11 +151,67 @@ static void test_strike_free_bed(void) {
   crater_model_free(&model);
 }
 
+/* The least clearance between the hammer's pebbles and grain i (negative: they overlap). */
+static double clearance(const crater_state *s, const crater_model *m, int64_t i) {
+  const crater_particles *p = &s->particles;
+  double best = INFINITY;
+  for (int k = 0; k < m->hammer.pebbles; k++) {
+    const double *o = &m->hammer.pebble_offset[3 * k];
+    double dx = p->x[3 * i] - (s->hammer.x[0] + o[0]), dy = p->x[3 * i + 1] - (s->hammer.x[1] + o[1]);
+    double dz = p->x[3 * i + 2] - (s->hammer.x[2] + o[2]);
+    double c = sqrt(dx * dx + dy * dy + dz * dz) - m->hammer.pebble_radius - p->radius[i];
+    if (c < best) best = c;
+  }
+  return best;
+}
+
+/* Between blows (docs/model.md §7): a raft of grains on the platen is the bed; grains in
+ * flight where the hammer will stand are reported, and the hammer set down over them clears
+ * every one, however they are ordered; a grain above where its top face will be is not in
+ * its way. */
+static void test_footprint_in_flight(void) {
+  crater_model model = hammer_model(9.8);
+  model.walls = CRATER_WALL_PLATEN;
+  crater_state s;
+  crater_state_init(&s);
+  /* two grains in flight over the footprint, the higher one first (a single sweep in index
+   * order would clear the lower and leave the higher inside the hammer), and one far above */
+  double high[3] = {0.10, 0.0, 0.29}, low[3] = {-0.05, 0.05, 0.20}, far[3] = {0.0, -0.1, 0.9};
+  crater_particle_add(&s, &model, high, 0.02);
+  crater_particle_add(&s, &model, low, 0.02);
+  crater_particle_add(&s, &model, far, 0.02);
+  /* the raft: grains of 40 mm pressed 0.1 mm into the platen and into each other */
+  for (int ix = -5; ix <= 5; ix++)
+    for (int iy = -5; iy <= 5; iy++) {
+      double x[3] = {0.0799 * ix, 0.0799 * iy, 0.0399};
+      crater_particle_add(&s, &model, x, 0.04);
+    }
+  s.dt = 1e-6;
+  crater_neighbor_build(&s, &model);
+  crater_step(&s, &model); /* the contacts' histories start */
+  crater_footprint fp;
+  crater_hammer_footprint(&s, &model, 0.0, 0.0, &fp);
+  CHECK(fp.in_flight == 2);
+  /* the raft's tops are at 0.0799 m, and the hammer's bottom layer of pebbles stands on the
+   * grain at the middle, under the middle pebble's lowest point */
+  CHECK_NEAR(fp.floor, 0.0799, 1e-8); /* less what one step of 1 us moved it */
+  const int64_t *at = s.particles.index_of_id; /* the neighbour build sorts the grains */
+  double bottom = crater_hammer_place(&s, &model, 0.0, 0.0, 0.002, 0.0);
+  for (int64_t i = 0; i < s.particles.count; i++) CHECK(clearance(&s, &model, i) > 0.0);
+  /* no higher than the gap (2 mm, vertically) over the grain it clears last */
+  CHECK(fmin(clearance(&s, &model, at[0]), clearance(&s, &model, at[1])) <= 0.002 + 1e-12);
+  CHECK(bottom > 0.29 - 0.02 - model.hammer.pebble_radius); /* over the higher grain */
+  CHECK(s.particles.x[3 * at[2] + 2] - 0.02 > s.hammer.x[2] + 0.1); /* the far grain is above it */
+  crater_state_free(&s);
+  crater_model_free(&model);
+}
+
 int main(void) {
   crater_engine_set_thread_grain(16);
   omp_set_num_threads(1);
   test_mass_inertia_layout();
   test_free_fall();
   test_strike_free_bed();
+  test_footprint_in_flight();
   return check_exit("test_hammer");
 }

@@ -353,6 +353,14 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model);
  * this puts in. Returns the height of its bottom face. */
 double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
                            double v0);
+/* What the bed under the hammer's footprint looks like to a hammer about to be set down on
+ * it (the hammer's pose does not matter: it is lifted). */
+typedef struct crater_footprint {
+  double floor;         /* the height of its bottom face standing level on the bed (m) */
+  int64_t in_flight;    /* grains not joined to the bed that it would overlap standing there */
+} crater_footprint;
+void crater_hammer_footprint(const crater_state *state, const crater_model *model, double x, double y,
+                             crater_footprint *out);
 /* The distance from the hammer's axis of the grain in its deepest contact (m), -1 without one. */
 double crater_hammer_contact_radius(const crater_state *state, const crater_model *model);
 /* Takes the hammer out (between blows), booking the energy that leaves with it. */
@@ -385,10 +393,6 @@ double crater_sibling_overlap(const crater_state *state);
 /* The bed's surface height (m): the mean over columns of 4 grain radii square, away from the
  * wall, of the highest grain top in each; and its bulk porosity 1 - V_grains / (pi R^2 height). */
 void crater_bed_surface(const crater_state *state, const crater_model *model, double *height, double *porosity);
-
-/* The largest speed |v| (m/s) of the grains whose centres lie within `radius` of the vertical
- * line through (x, y). */
-double crater_max_speed(const crater_state *state, double x, double y, double radius);
 
 /* Per-particle mean stress p (Pa, compression positive: p = (1/(3V)) sum_c r_c F_n,c, the
  * trace of (1/V) sum_c f_c (x) (x_c - x_p) with f_c the force the grain exerts at its contact

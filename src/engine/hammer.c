@@ -259,6 +259,38 @@ static unsigned char *supported_grains(const crater_state *state) {
   return bed;
 }
 
+/* The centre height of the hammer standing level on the bed under its footprint: the lowest
+ * at which no pebble overlaps a grain of the bed, and at least standing on the platen. */
+static double bed_level(const crater_state *state, const crater_hammer_model *hm, const unsigned char *bed, double x,
+                        double y) {
+  double zc = 0.5 * hm->height;
+  for (int64_t i = 0; i < state->particles.count; i++) {
+    if (!bed[i]) continue;
+    double need = clearing_height(state, hm, i, x, y);
+    if (need > zc) zc = need;
+  }
+  return zc;
+}
+
+/* Whether grain i, not part of the bed, overlaps the hammer centred at height zc. */
+static int in_the_way(const crater_state *state, const crater_hammer_model *hm, int64_t i, double x, double y,
+                      double zc) {
+  const crater_particles *p = &state->particles;
+  return p->x[3 * i + 2] - p->radius[i] < zc + 0.5 * hm->height && clearing_height(state, hm, i, x, y) > zc;
+}
+
+void crater_hammer_footprint(const crater_state *state, const crater_model *model, double x, double y,
+                             crater_footprint *out) {
+  const crater_hammer_model *hm = &model->hammer;
+  unsigned char *bed = supported_grains(state);
+  double zc = bed_level(state, hm, bed, x, y);
+  out->floor = zc - 0.5 * hm->height;
+  out->in_flight = 0;
+  for (int64_t i = 0; i < state->particles.count; i++)
+    if (!bed[i] && in_the_way(state, hm, i, x, y, zc)) out->in_flight++;
+  free(bed);
+}
+
 double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
                            double v0) {
   crater_hammer *h = &state->hammer;
@@ -266,30 +298,18 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
   const crater_particles *p = &state->particles;
   crater_hammer_remove(state, model);
   hammer_alloc(state, hm);
-  /* the lowest centre height at which no pebble overlaps a grain of the bed under the
-   * hammer's footprint, then the gap above it. The run lifts the hammer and lets the bed come
-   * to rest first, so no grain lies on the hammer's top face; but a grain still in flight (no
-   * contact at all: one that fell off the lifted hammer, or was thrown out by the blow) is not
-   * the surface, and placing the hammer above it would drop the hammer from wherever the grain
-   * happens to be: it counts only if the hammer standing on the bed would overlap it. The same
-   * holds for a clump of fragments falling together, which touch each other but nothing that
-   * stands: the bed is what a chain of contacts joins to the platen or the wall. */
+  /* On the bed under the footprint, then the gap above it. The bed is what a chain of
+   * contacts joins to the platen or the wall: a grain still in flight (one that fell off the
+   * lifted hammer, or was thrown out by the blow, or a clump of fragments falling together)
+   * is not the surface. The run waits until none is in the way (crater_hammer_footprint);
+   * if lift_time ran out first, the hammer is raised over those in the way, and since raising
+   * it over one can bring its top face up to another, they are swept until none overlaps. */
   unsigned char *bed = supported_grains(state);
-  double zc = 0.5 * hm->height; /* at least standing on the platen */
-  for (int64_t i = 0; i < p->count; i++) {
-    if (!bed[i]) continue;
-    double need = clearing_height(state, hm, i, x, y);
-    if (need > zc) zc = need;
-  }
-  /* Raising the hammer over one grain in flight can bring its top face up to another, so
-   * the grains in flight are swept until none overlaps (each sweep raises zc or ends). */
+  double zc = bed_level(state, hm, bed, x, y);
   for (int raised = 1; raised;) {
     raised = 0;
-    for (int64_t i = 0; i < p->count; i++) {
-      if (bed[i] || p->x[3 * i + 2] - p->radius[i] >= zc + 0.5 * hm->height) continue;
-      double need = clearing_height(state, hm, i, x, y);
-      if (need > zc) zc = need, raised = 1;
-    }
+    for (int64_t i = 0; i < p->count; i++)
+      if (!bed[i] && in_the_way(state, hm, i, x, y, zc)) zc = clearing_height(state, hm, i, x, y), raised = 1;
   }
   free(bed);
   zc += gap > 1e-9 ? gap : 1e-9; /* clear, so the first step starts without overlap */

@@ -106,19 +106,6 @@ void crater_bed_surface(const crater_state *state, const crater_model *model, do
   *porosity = 1.0 - solid / (CRATER_PI * R * R * *height);
 }
 
-double crater_max_speed(const crater_state *state, double x, double y, double radius) {
-  const crater_particles *p = &state->particles;
-  double max2 = 0.0;
-  for (int64_t i = 0; i < p->count; i++) {
-    double dx = p->x[3 * i] - x, dy = p->x[3 * i + 1] - y;
-    if (dx * dx + dy * dy > radius * radius) continue;
-    const double *v = &p->v[3 * i];
-    double s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    if (s2 > max2) max2 = s2;
-  }
-  return sqrt(max2);
-}
-
 /* flim is the grain's own limit: the closed form times its strength factor */
 static void add_measure(double *stress, double *criticality, int64_t i, double r, double fn, double flim) {
   if (stress) stress[i] += r * fn;

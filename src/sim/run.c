@@ -623,15 +623,9 @@ static int start_blow(run *r) {
   return 0;
 }
 
-/* With the hammer lifted, the bed's largest grain speed is read every this many steps (a pass
- * over the grains; rest_time spans many of them). */
-enum { BED_REST_CHECK_EVERY = 20 };
-
-/* The radius about the axis in which the bed must be at rest before the hammer is set down:
- * its footprint and a grain diameter beyond. */
-static double footprint_reach(const run *r) {
-  return 0.5 * r->model.hammer.diameter + 2.0 * r->state.max_radius;
-}
+/* With the hammer lifted, the bed under its footprint is looked at every this many steps (a
+ * pass over the contacts and the grains; rest_time spans many of them). */
+enum { BED_REST_CHECK_EVERY = 100 };
 
 /* One step of the run phase with its monitors. Returns 1 when the phase is over. */
 static int run_step(run *r, crater_error *err) {
@@ -683,24 +677,34 @@ static int run_step(run *r, crater_error *err) {
     int at_rest = r->pr.rest_since >= 0 && s->time - r->pr.rest_since >= sc->tamping_rest_time;
     if (at_rest || s->time - r->pr.blow_start >= sc->tamping_max_blow_time) return 1;
   } else if (r->pr.phase == PHASE_LIFTED) {
-    /* the bed is at rest when every grain under the hammer's footprint (and a grain diameter
-     * beyond) stays slower than rest_speed for rest_time: grains thrown out of the crater
-     * bounce about the surface for a second and more, and they are not where the hammer lands */
+    /* The hammer is set down when the bed under its footprint is ready for it: no grain in
+     * flight (thrown out by the blow, or falling off the lifted hammer's top face) where it
+     * will stand, and the floor it will stand on no higher or lower by more than rest_speed *
+     * rest_time over rest_time, the blows' own rest rule. Single grains go on moving: thrown
+     * ones bounce about the surface for a second and more, and small fragments rattle in the
+     * crushed zone at 0.1 m/s a second after a blow; the floor they make has stopped. */
     if (r->pr.run_steps % BED_REST_CHECK_EVERY == 0) {
-      if (crater_max_speed(s, 0.0, 0.0, footprint_reach(r)) < sc->tamping_rest_speed) {
-        if (r->pr.rest_since < 0) r->pr.rest_since = s->time;
-      } else {
+      crater_footprint fp;
+      crater_hammer_footprint(s, &r->model, 0.0, 0.0, &fp);
+      int still = fp.in_flight == 0 && (r->pr.rest_since < 0 ||
+                                         fabs(fp.floor - r->pr.rest_bottom) <= sc->tamping_rest_speed * sc->tamping_rest_time);
+      if (!still) {
         r->pr.rest_since = -1.0;
+      } else if (r->pr.rest_since < 0) {
+        r->pr.rest_since = s->time;
+        r->pr.rest_bottom = fp.floor;
       }
     }
     int at_rest = r->pr.rest_since >= 0 && s->time - r->pr.rest_since >= sc->tamping_rest_time;
     if (at_rest) return 1;
     if (s->time - r->pr.lift_start >= sc->tamping_lift_time) {
-      char text[256];
+      crater_footprint fp;
+      crater_hammer_footprint(s, &r->model, 0.0, 0.0, &fp);
+      char text[320];
       snprintf(text, sizeof text,
-               "blow %d: tamping.lift_time (%.3g s) ran out with grains under the footprint still moving at up to "
-               "%.3g m/s; the hammer is set down over them",
-               r->pr.blow + 1, sc->tamping_lift_time, crater_max_speed(s, 0.0, 0.0, footprint_reach(r)));
+               "blow %d: tamping.lift_time (%.3g s) ran out before the bed under the footprint was at rest (%lld grains "
+               "in flight where the hammer stands); the hammer is set down over them",
+               r->pr.blow + 1, sc->tamping_lift_time, (long long)fp.in_flight);
       warn(r, text);
       return 1;
     }
