@@ -41,3 +41,13 @@ if(TARGET test_media_vtk)
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        FIXTURES_REQUIRED media_vtk_files SKIP_RETURN_CODE 77)
 endif()
+
+# The contact network files of a run, read by VTK, on a column of grains whose contact forces
+# are the weights above them (python3-vtk9; exits 77, skipped, without it).
+set(contacts_vtk_python ${PYTHON3})
+if(EXISTS /usr/bin/python3)
+  set(contacts_vtk_python /usr/bin/python3)
+endif()
+add_test(NAME test_contacts_vtk
+         COMMAND ${contacts_vtk_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_contacts_vtk.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_contacts_vtk PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

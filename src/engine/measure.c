@@ -196,3 +196,30 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
       stress[i] /= 3.0 * (4.0 / 3.0) * CRATER_PI * r * r * r;
     }
 }
+
+int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int32_t *a, int32_t *b,
+                             double *force, double *normal_force, double *overlap) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  crater_contact_energy e = {0, 0, 0};
+  int64_t n = 0;
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t ia = pr->a[k], ib = pr->b[k];
+    double geometric = crater_pair_overlap(p, ia, ib);
+    double elastic = geometric - pr->offset[k];
+    if (elastic <= 0.0) continue;
+    double dmax = pr->dmax[k]; /* a copy: the history is the engine's */
+    double fn = crater_normal_force(&model->particle_law, elastic, &dmax, &e);
+    const double *xa = &p->x[3 * ia], *xb = &p->x[3 * ib];
+    double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+    double dist = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(dist > 0.0)) continue;
+    /* the force on a, as forces.c writes it: shear - fn n, n from a towards b */
+    for (int c = 0; c < 3; c++) force[3 * n + c] = pr->shear[3 * k + c] - fn * d[c] / dist;
+    a[n] = (int32_t)ia, b[n] = (int32_t)ib;
+    normal_force[n] = fn;
+    overlap[n] = geometric;
+    n++;
+  }
+  return n;
+}

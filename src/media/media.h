@@ -98,6 +98,13 @@ int crater_pvd_write_parts(const char *path, int n, const char *const *files, co
  * time), the container as it stands for the whole run. */
 int crater_vtp_write_hammer(const char *path, const crater_snapshot *s, crater_error *err);
 int crater_vtp_write_container(const char *path, const crater_snapshot *s, crater_error *err);
+/* The contact network beside the grains (docs/outputs.md): snapshot s's contacts as VTK XML
+ * PolyData Lines, one cell per contact between the centres of its two grains, with CellData
+ * id_a, id_b, force (on a from b), normal_force and overlap; ParaView draws it with a Tube
+ * filter. crater_vtp_read_contacts reads one back into s (whose grains, read first, give the
+ * contacts' particle indices by id), replacing s's contacts; s's contacts are untouched on error. */
+int crater_vtp_write_contacts(const char *path, const crater_snapshot *s, crater_error *err);
+int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error *err);
 /* The snapshots a run's .pvd lists, in order: for each DataSet whose file is snapshot_N.vtp,
  * N (the output step) in steps[k] and its time in times[k]. Other DataSets (the hammer, the
  * container) and a DataSet cut short at the end of the text are left out. Returns the count;

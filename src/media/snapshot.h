@@ -39,10 +39,20 @@ typedef struct crater_snapshot {
   double *stress;          /* (count) mean stress p = tr(sigma)/3, Pa (compression > 0) */
   double *criticality;     /* (count) max over contacts of F/F_lim (0 when unbreakable) */
   double *displacement;    /* (count x 3) m, from the position at the start of tamping */
+
+  /* grain-grain contacts carrying a force (contact_count; 0 when not loaded) */
+  int64_t contact_count;
+  int64_t *contact_id;     /* (contact_count x 2) ids of the two grains, the lower first */
+  int64_t *contact_index;  /* (contact_count x 2) their indices in the particle arrays above */
+  double *contact_force;   /* (contact_count x 3) force on the first grain from the second, N */
+  double *contact_normal;  /* (contact_count) normal force |F_n|, N */
+  double *contact_overlap; /* (contact_count) r_a + r_b - distance, m */
 } crater_snapshot;
 
 /* Allocates the particle arrays for count particles (zeroed); frees them. */
 void crater_snapshot_alloc(crater_snapshot *s, int64_t count);
 void crater_snapshot_free(crater_snapshot *s);
+/* (Re)allocates the contact arrays for count contacts (zeroed), freeing earlier ones. */
+void crater_snapshot_alloc_contacts(crater_snapshot *s, int64_t count);
 
 #endif

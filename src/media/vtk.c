@@ -120,6 +120,11 @@ void crater_snapshot_round(crater_snapshot *s) {
   int64_t counts[] = {3 * s->count, s->count, s->count, 3 * s->count};
   for (int a = 0; a < 4; a++)
     for (int64_t i = 0; i < counts[a]; i++) arrays[a][i] = crater_snapshot_float(arrays[a][i]);
+  double *contact_arrays[] = {s->contact_force, s->contact_normal, s->contact_overlap};
+  int64_t contact_counts[] = {3 * s->contact_count, s->contact_count, s->contact_count};
+  for (int a = 0; a < 3; a++)
+    for (int64_t i = 0; contact_arrays[a] && i < contact_counts[a]; i++)
+      contact_arrays[a][i] = crater_snapshot_float(contact_arrays[a][i]);
 }
 
 static float *floats_of(const double *v, size_t n) {
@@ -552,6 +557,158 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
   }
   free(f.bytes);
   if (rc == 0) *s = r;
+  return rc;
+}
+
+/* ---- contacts: the force network as lines ---- */
+
+/* contacts_N.vtp: one Lines cell per contact between two points, the centres of its grains
+ * (2 points a contact, so a contact's cell k joins points 2k and 2k + 1 and the file stands
+ * alone); CellData id_a, id_b (Int64), force on a from b (Float32 x 3), normal_force and
+ * overlap (Float32). Same layout as the grains' file: appended, zlib-compressed. */
+int crater_vtp_write_contacts(const char *path, const crater_snapshot *s, crater_error *err) {
+  if (!s || s->contact_count < 0) return crater_fail(err, 2, "%s: invalid snapshot", path);
+  size_t n = (size_t)s->contact_count;
+  double *points = crater_alloc((6 * n + 1) * sizeof *points);
+  int64_t *id_a = crater_alloc((n + 1) * sizeof *id_a), *id_b = crater_alloc((n + 1) * sizeof *id_b);
+  int64_t *connectivity = crater_alloc((2 * n + 1) * sizeof *connectivity);
+  int64_t *offsets = crater_alloc((n + 1) * sizeof *offsets);
+  int rc = 0;
+  for (size_t k = 0; k < n && rc == 0; k++) {
+    for (int end = 0; end < 2; end++) {
+      int64_t i = s->contact_index[2 * k + end];
+      if (i < 0 || i >= s->count) {
+        rc = crater_fail(err, 2, "%s: contact %zu names grain index %lld of %lld", path, k, (long long)i,
+                         (long long)s->count);
+        break;
+      }
+      memcpy(points + 6 * k + 3 * end, s->position + 3 * i, 3 * sizeof(double));
+      connectivity[2 * k + end] = (int64_t)(2 * k) + end;
+    }
+    id_a[k] = s->contact_id[2 * k];
+    id_b[k] = s->contact_id[2 * k + 1];
+    offsets[k] = (int64_t)(2 * k + 2);
+  }
+  float *force = floats_of(s->contact_force, 3 * n), *normal = floats_of(s->contact_normal, n);
+  float *overlap = floats_of(s->contact_overlap, n);
+  vtk_array fields[] = {
+      {"TimeValue", "Float64", 1, 1, &s->time, NULL, 0, 0},
+      {"step", "Int64", 1, 1, &s->step, NULL, 0, 0},
+  };
+  vtk_array cells[] = {
+      {"id_a", "Int64", 1, (int64_t)n, id_a, NULL, 0, 0},
+      {"id_b", "Int64", 1, (int64_t)n, id_b, NULL, 0, 0},
+      {"force", "Float32", 3, (int64_t)n, force, NULL, 0, 0},
+      {"normal_force", "Float32", 1, (int64_t)n, normal, NULL, 0, 0},
+      {"overlap", "Float32", 1, (int64_t)n, overlap, NULL, 0, 0},
+      {"Points", "Float64", 3, (int64_t)(2 * n), points, NULL, 0, 0},
+      {"connectivity", "Int64", 1, (int64_t)(2 * n), connectivity, NULL, 0, 0},
+      {"offsets", "Int64", 1, (int64_t)n, offsets, NULL, 0, 0},
+  };
+  enum { nfields = sizeof fields / sizeof fields[0], ncells = sizeof cells / sizeof cells[0] };
+  enum { first_points = ncells - 3, first_lines = ncells - 2 };
+  vtk_array *all[nfields + ncells];
+  for (int i = 0; i < nfields; i++) all[i] = &fields[i];
+  for (int i = 0; i < ncells; i++) all[nfields + i] = &cells[i];
+  uint64_t offset = 0;
+  for (int i = 0; i < nfields + ncells && rc == 0; i++) {
+    rc = vtk_encode(all[i], CRATER_VTP_COMPRESSED, err);
+    all[i]->offset = offset;
+    offset += all[i]->encoded_size;
+  }
+  crater_afile file;
+  if (rc == 0) rc = crater_afile_open(&file, path, err);
+  if (rc == 0) {
+    FILE *fp = file.fp;
+    fprintf(fp,
+            "<?xml version=\"1.0\"?>\n"
+            "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\" "
+            "compressor=\"vtkZLibDataCompressor\">\n  <PolyData>\n    <FieldData>\n",
+            host_little_endian() ? "LittleEndian" : "BigEndian");
+    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1, CRATER_VTP_COMPRESSED);
+    fprintf(fp,
+            "    </FieldData>\n"
+            "    <Piece NumberOfPoints=\"%lld\" NumberOfVerts=\"0\" NumberOfLines=\"%lld\" "
+            "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+            "      <CellData Scalars=\"normal_force\" Vectors=\"force\">\n",
+            (long long)(2 * n), (long long)n);
+    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &cells[i], 0, CRATER_VTP_COMPRESSED);
+    fprintf(fp, "      </CellData>\n      <Points>\n");
+    write_array_tag(fp, "        ", &cells[first_points], 0, CRATER_VTP_COMPRESSED);
+    fprintf(fp, "      </Points>\n      <Lines>\n");
+    for (int i = first_lines; i < ncells; i++) write_array_tag(fp, "        ", &cells[i], 0, CRATER_VTP_COMPRESSED);
+    fprintf(fp, "      </Lines>\n    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _");
+    for (int i = 0; i < nfields + ncells; i++) fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
+    fprintf(fp, "\n  </AppendedData>\n</VTKFile>\n");
+    rc = crater_afile_commit(&file, err);
+  }
+  for (int i = 0; i < nfields + ncells; i++) free(all[i]->encoded);
+  free(points), free(id_a), free(id_b), free(connectivity), free(offsets);
+  free(force), free(normal), free(overlap);
+  return rc;
+}
+
+typedef struct id_index {
+  int64_t id, index;
+} id_index;
+
+static int compare_id(const void *x, const void *y) {
+  int64_t a = ((const id_index *)x)->id, b = ((const id_index *)y)->id;
+  return (a > b) - (a < b);
+}
+
+int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error *err) {
+  vtp_file f;
+  int rc = load_file(&f, path, err);
+  char value[64];
+  const char *piece = rc ? NULL : strstr((const char *)f.bytes, "<Piece");
+  long long count = -1;
+  if (rc == 0) {
+    const char *vtkfile = strstr((const char *)f.bytes, "<VTKFile");
+    if (vtkfile && vtkfile < f.xml_end && tag_attr(vtkfile, "compressor", value, sizeof value) == 0) f.compressed = 1;
+    if (piece && piece < f.xml_end && !tag_attr(piece, "NumberOfLines", value, sizeof value))
+      count = strtoll(value, NULL, 10);
+    if (count < 0 || (uint64_t)count > 64 * (uint64_t)f.size + 1024)
+      rc = crater_fail(err, 2, "%s: bad or missing NumberOfLines", path);
+  }
+  crater_snapshot c;
+  memset(&c, 0, sizeof c);
+  if (rc == 0) {
+    crater_snapshot_alloc_contacts(&c, (int64_t)count);
+    span cd = find_section(&f, "<CellData", "</CellData>");
+    int64_t *ids = crater_alloc(((size_t)count + 1) * sizeof *ids);
+    rc = read_array(&f, cd, "id_a", "Int64", 1, count, ids, err);
+    for (long long k = 0; rc == 0 && k < count; k++) c.contact_id[2 * k] = ids[k];
+    if (rc == 0) rc = read_array(&f, cd, "id_b", "Int64", 1, count, ids, err);
+    for (long long k = 0; rc == 0 && k < count; k++) c.contact_id[2 * k + 1] = ids[k];
+    free(ids);
+    if (rc == 0) rc = read_reals(&f, cd, "force", 3, count, c.contact_force, err);
+    if (rc == 0) rc = read_reals(&f, cd, "normal_force", 1, count, c.contact_normal, err);
+    if (rc == 0) rc = read_reals(&f, cd, "overlap", 1, count, c.contact_overlap, err);
+  }
+  /* the grains' indices in s, by id */
+  if (rc == 0) {
+    id_index *map = crater_alloc(((size_t)s->count + 1) * sizeof *map);
+    for (int64_t i = 0; i < s->count; i++) map[i].id = s->id[i], map[i].index = i;
+    qsort(map, (size_t)s->count, sizeof *map, compare_id);
+    for (int64_t k = 0; rc == 0 && k < 2 * c.contact_count; k++) {
+      id_index key = {c.contact_id[k], 0};
+      const id_index *hit = s->count ? bsearch(&key, map, (size_t)s->count, sizeof *map, compare_id) : NULL;
+      if (!hit) rc = crater_fail(err, 2, "%s: contact %lld names grain id %lld, which the snapshot does not hold", path,
+                                 (long long)(k / 2), (long long)c.contact_id[k]);
+      else c.contact_index[k] = hit->index;
+    }
+    free(map);
+  }
+  free(f.bytes);
+  if (rc == 0) {
+    s->contact_count = c.contact_count;
+    free(s->contact_id), free(s->contact_index), free(s->contact_force), free(s->contact_normal), free(s->contact_overlap);
+    s->contact_id = c.contact_id, s->contact_index = c.contact_index, s->contact_force = c.contact_force;
+    s->contact_normal = c.contact_normal, s->contact_overlap = c.contact_overlap;
+  } else {
+    crater_snapshot_free(&c);
+  }
   return rc;
 }
 

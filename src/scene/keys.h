@@ -79,6 +79,8 @@
   KEY(output_snapshot_every,     "output.snapshot_every",      REAL, 0.25,   "",          1e-9, 1e6, "s", "simulated time between snapshots (a multiple of output.every)") \
   KEY(output_impact_time,        "output.impact_time",         REAL, 0.25,   "",          0, 1e6, "s", "(crater) time after each release with an output step every output.every") \
   KEY(output_settle_every,       "output.settle_every",        REAL, 0.05,   "",          1e-9, 1e6, "s", "(crater) time between output steps later in a blow, while the hammer settles (a multiple of output.every)") \
+  KEY(output_impact_every,       "output.impact_every",        REAL, 0,      "",          0, 1e6, "s", "(crater) slow motion of each strike: from the blow's first hammer contact until the hammer first stops, an output step (with a snapshot) every this long, on top of the regular ones; 0: none") \
+  KEY(output_contacts,           "output.contacts",            BOOL, 1,      "",          0, 1, "", "(crater) write snapshots/contacts_NNNNNN.vtp (the contact network: grain ids, force, overlap) beside each snapshot") \
   KEY(output_frames,             "output.frames",              BOOL, 1,      "",          0, 1, "", "write frames/frame_NNNNNN.png") \
   KEY(output_movie,              "output.movie",               BOOL, 1,      "",          0, 1, "", "write movie.mp4") \
   KEY(output_snapshots,          "output.snapshots",           BOOL, 1,      "",          0, 1, "", "write VTK snapshots") \
@@ -87,6 +89,7 @@
   KEY(render_fps,                "render.fps",                 INT,  30,     "",          1, 240, "1/s", "movie frame rate") \
   KEY(render_color,              "render.color",               ENUM, 0,      "generation", 0, 0, "", "generation, stress, criticality, speed or displacement") \
   KEY(render_show,               "render.show",                ENUM, 0,      "all",       0, 0, "", "(crater) all, or fragments: intact grains drawn faint") \
+  KEY(render_chains,             "render.chains",              BOOL, 0,      "",          0, 1, "", "(crater) draw the force chains: a cylinder between the centres of every two grains in contact, width and colour by normal force, the grains faint") \
   KEY(render_cut,                "render.cut",                 BOOL, 1,      "",          0, 1, "", "cut away the near half through the hammer axis") \
   KEY(render_cut_angle,          "render.cut_angle",           REAL, 0,      "",          -360, 360, "deg", "(crater) rotation of the cut plane about the axis, from facing the camera") \
   KEY(render_camera_azimuth,     "render.camera.azimuth",      REAL, 30,     "",          -360, 360, "deg", "camera azimuth") \

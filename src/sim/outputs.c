@@ -206,8 +206,9 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
 }
 
 /* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
- * 1: hammer_N.vtp, when the snapshot has one) and the container (part 2: container.vtp, one file
- * for the whole run), so ParaView opens the three together. */
+ * 1: hammer_N.vtp, when the snapshot has one), the container (part 2: container.vtp, one file
+ * for the whole run) and the contact network (part 3: contacts_N.vtp, with output.contacts),
+ * so ParaView opens them together. */
 int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile, double position, double porosity,
                                double coordination, int64_t particles, crater_error *err) {
   fprintf(o->profiles, "%d,%s,", blow, profile);
@@ -228,24 +229,32 @@ int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t
     snprintf(path, sizeof path, "%s/snapshots/hammer_%06lld.vtp", o->dir, (long long)steps[n - 1]);
     if (crater_vtp_write_hammer(path, s, err)) return -1;
   }
+  if (o->scene->output_contacts) {
+    snprintf(path, sizeof path, "%s/snapshots/contacts_%06lld.vtp", o->dir, (long long)steps[n - 1]);
+    if (crater_vtp_write_contacts(path, s, err)) return -1;
+  }
   snprintf(path, sizeof path, "%s/snapshots/container.vtp", o->dir);
   if (!crater_file_exists(path) && crater_vtp_write_container(path, s, err)) return -1;
   /* the index lists every snapshot so far, so it is valid at any moment of the run */
-  char **names = crater_alloc((size_t)(3 * n) * sizeof(char *));
-  double *at = crater_alloc((size_t)(3 * n) * sizeof(double));
-  int *parts = crater_alloc((size_t)(3 * n) * sizeof(int));
+  char **names = crater_alloc((size_t)(4 * n) * sizeof(char *));
+  double *at = crater_alloc((size_t)(4 * n) * sizeof(double));
+  int *parts = crater_alloc((size_t)(4 * n) * sizeof(int));
   int count = 0;
   for (int64_t k = 0; k < n; k++) {
-    char hammer[32];
+    char hammer[32], contacts[32];
     snprintf(hammer, sizeof hammer, "hammer_%06lld.vtp", (long long)steps[k]);
     snprintf(path, sizeof path, "%s/snapshots/%s", o->dir, hammer);
     int with_hammer = crater_file_exists(path);
-    for (int part = 0; part < 3; part++) {
-      if (part == 1 && !with_hammer) continue;
+    snprintf(contacts, sizeof contacts, "contacts_%06lld.vtp", (long long)steps[k]);
+    snprintf(path, sizeof path, "%s/snapshots/%s", o->dir, contacts);
+    int with_contacts = crater_file_exists(path);
+    for (int part = 0; part < 4; part++) {
+      if ((part == 1 && !with_hammer) || (part == 3 && !with_contacts)) continue;
       names[count] = crater_alloc(32);
       if (part == 0) snprintf(names[count], 32, "snapshot_%06lld.vtp", (long long)steps[k]);
       else if (part == 1) snprintf(names[count], 32, "%s", hammer);
-      else snprintf(names[count], 32, "container.vtp");
+      else if (part == 2) snprintf(names[count], 32, "container.vtp");
+      else snprintf(names[count], 32, "%s", contacts);
       at[count] = times[k];
       parts[count] = part;
       count++;

@@ -321,6 +321,27 @@ static double br_now(const run *r) {
   return bp > 0.0 ? bt / bp : 0.0;
 }
 
+/* The contact network of the state (contacts_N.vtp, the force chains of a frame): read from
+ * the pair list, the snapshot's particle indices being the state's dense ones. */
+static void fill_contacts(run *r) {
+  const crater_state *s = &r->state;
+  crater_snapshot *snap = &r->snap;
+  size_t pairs = (size_t)s->pairs.count + 1;
+  int32_t *a = crater_alloc(pairs * sizeof *a), *b = crater_alloc(pairs * sizeof *b);
+  double *force = crater_alloc(3 * pairs * sizeof *force), *normal = crater_alloc(pairs * sizeof *normal);
+  double *overlap = crater_alloc(pairs * sizeof *overlap);
+  int64_t n = crater_pair_contacts(s, &r->model, a, b, force, normal, overlap);
+  crater_snapshot_alloc_contacts(snap, n);
+  for (int64_t k = 0; k < n; k++) {
+    snap->contact_index[2 * k] = a[k], snap->contact_index[2 * k + 1] = b[k];
+    snap->contact_id[2 * k] = s->particles.id[a[k]], snap->contact_id[2 * k + 1] = s->particles.id[b[k]];
+    memcpy(snap->contact_force + 3 * k, force + 3 * k, 3 * sizeof(double));
+    snap->contact_normal[k] = normal[k];
+    snap->contact_overlap[k] = overlap[k];
+  }
+  free(a), free(b), free(force), free(normal), free(overlap);
+}
+
 static void fill_snapshot(run *r, int64_t output_step_number) {
   const crater_state *s = &r->state;
   const crater_particles *p = &s->particles;
@@ -358,6 +379,7 @@ static void fill_snapshot(run *r, int64_t output_step_number) {
     }
   }
   crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
+  if (r->scene->output_contacts || r->scene->render_chains) fill_contacts(r);
   crater_snapshot_round(snap); /* what the file will hold, so the frame is what a re-render draws */
 }
 
