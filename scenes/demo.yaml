@@ -24,6 +24,10 @@ tamping:
 output:
   every: 0.01
   snapshot_every: 0.05
+  # slow motion of each strike: from the first contact until the hammer stops going down
+  # (about 50 ms), an output step each time the hammer has lost another 1/30 of its speed,
+  # so the crater forms over 30 frames, densest where the hammer decelerates hardest
+  impact_frames: 30
 render:
   width: 960
   height: 540

@@ -31,7 +31,8 @@
 static void usage(FILE *out) {
   fprintf(out,
           "usage: crater render DIR [--step N | --all] [--color MODE] [--cut on|off]\n"
-          "                     [--cut-angle DEG] [--show all|fragments] [--camera AZ,EL,DIST]\n"
+          "                     [--cut-angle DEG] [--show all|fragments] [--chains on|off]\n"
+          "                     [--camera AZ,EL,DIST]\n"
           "                     [--fov DEG] [--target X,Y,Z] [--hammer on|off] [--size WxH]\n"
           "                     [--range LO,HI|frame] [--no-overlay] [--fps N] [-o FILE] [--force]\n"
           "                     [--quiet]\n\n"
@@ -54,6 +55,9 @@ static void usage(FILE *out) {
           "  --cut on|off    cut away the near half of the bed through the hammer axis\n"
           "  --cut-angle DEG turn the cut plane about the axis (0: facing the camera)\n"
           "  --show WHAT     all, or fragments (intact grains drawn faint)\n"
+          "  --chains on|off force chains: a cylinder between the centres of every two grains in\n"
+          "                  contact, width and colour by normal force (--range then in N), the\n"
+          "                  grains faint; needs the run's contacts_N.vtp (output.contacts)\n"
           "  --camera AZ,EL,DIST  azimuth and elevation in degrees, distance in m; leave a field\n"
           "                  empty to keep it (e.g. --camera ,35,)\n"
           "  --fov DEG       vertical field of view; 0 (default) fits the bed in the frame, and\n"
@@ -207,6 +211,13 @@ static int load(render_job *job, int64_t k, crater_error *err) {
   job->have_snap = 0;
   if (crater_vtp_read(path, &job->snap, err)) return -1;
   job->have_snap = 1;
+  if (job->view.chains) {
+    snprintf(path, sizeof path, "%s/snapshots/contacts_%06lld.vtp", job->dir, (long long)k);
+    if (!crater_file_exists(path))
+      return crater_fail(err, 2, "%s: no such file: the run wrote no contacts for output step %lld (output.contacts "
+                         "off, or a run from before contacts were written); --chains needs them", path, (long long)k);
+    if (crater_vtp_read_contacts(path, &job->snap, err)) return -1;
+  }
   if (!job->hammer) job->snap.hammer_present = 0;
   return 0;
 }
@@ -243,7 +254,7 @@ static int render_command(int argc, char **argv) {
   int64_t step = -1, fps = 0;
   int all = 0, force = 0, quiet = 0, bad = 0;
   /* overrides: -1 = from the scene */
-  int color = -1, cut = -1, show = -1, overlay = 1, hammer = 1, range_per_frame = 0;
+  int color = -1, cut = -1, show = -1, chains = -1, overlay = 1, hammer = 1, range_per_frame = 0;
   double fov = 0.0;
   double cut_angle = NAN, camera[3] = {0, 0, 0}, range[2] = {0, 0};
   int camera_set[3] = {0, 0, 0}, range_set[2] = {0, 0}, target_set[3] = {0, 0, 0};
@@ -267,6 +278,8 @@ static int render_command(int argc, char **argv) {
       if (bad || cli_real("render", "--cut-angle", v, -360, 360, &cut_angle)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--cut", &bad))) {
       if (bad || pick("--cut", v, on_off, 2, &cut)) return 2;
+    } else if ((v = flag_value(argc, argv, &i, "--chains", &bad))) {
+      if (bad || pick("--chains", v, on_off, 2, &chains)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--hammer", &bad))) {
       if (bad || pick("--hammer", v, on_off, 2, &hammer)) return 2;
     } else if ((v = flag_value(argc, argv, &i, "--target", &bad))) {
@@ -369,7 +382,7 @@ static int render_command(int argc, char **argv) {
     return fprintf(stderr, "crater render: %s is not a regular file\n", target), 2;
 
 #ifndef CRATER_HAVE_RENDER
-  (void)cut_angle, (void)overlay, (void)fov, (void)hammer;
+  (void)cut_angle, (void)overlay, (void)fov, (void)hammer, (void)chains;
   fprintf(stderr, "crater render: this crater was built without the renderer (OSMesa)\n");
   return 1;
 #else
@@ -380,6 +393,7 @@ static int render_command(int argc, char **argv) {
   if (color >= 0) job.view.color = color;
   if (cut >= 0) job.view.cut = cut;
   if (show >= 0) job.view.show = show;
+  if (chains >= 0) job.view.chains = chains;
   if (!isnan(cut_angle)) job.view.cut_angle = cut_angle;
   if (camera_set[0]) job.view.azimuth = camera[0];
   if (camera_set[1]) job.view.elevation = camera[1];

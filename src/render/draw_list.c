@@ -30,6 +30,12 @@
 #define CULL_DEPTH 4
 /* alpha of the faint intact grains of show = fragments */
 #define GHOST_ALPHA 16
+/* force chains: contacts weaker than this fraction of the colour bar's top are not drawn (the
+ * weak network would hide the load path); a link's radius, in radii of its smaller grain,
+ * grows from CHAIN_MIN_WIDTH to CHAIN_MAX_WIDTH with the normal force up to the bar's top */
+#define CHAIN_MIN_FRACTION 0.05
+#define CHAIN_MIN_WIDTH 0.08
+#define CHAIN_MAX_WIDTH 0.6
 
 crater_view crater_view_default(void) {
   crater_view v;
@@ -58,11 +64,13 @@ crater_view crater_view_from_scene(const crater_scene *scene) {
   v.azimuth = scene->render_camera_azimuth;
   v.elevation = scene->render_camera_elevation;
   v.distance = scene->render_camera_distance;
+  v.chains = scene->render_chains;
   return v;
 }
 
 void crater_draw_list_free(crater_draw_list *list) {
   free(list->spheres);
+  free(list->bonds);
   free(list->scratch);
   free(list->grid);
   memset(list, 0, sizeof *list);
@@ -387,6 +395,66 @@ static void sort_front_to_back(crater_draw_list *l, int64_t first, int64_t count
   memcpy(l->spheres + first, sorted, (size_t)count * sizeof *sorted);
 }
 
+/* A contact is drawn when neither of its grains is cut away. */
+static int chain_drawn(const crater_snapshot *s, const uint8_t *included, int64_t k) {
+  int64_t a = s->contact_index[2 * k], b = s->contact_index[2 * k + 1];
+  return a >= 0 && b >= 0 && a < s->count && b < s->count && included[a] && included[b];
+}
+
+/* The colour bar of the force chains: normal force, 0 to the 99th percentile of the drawn
+ * contacts (rounded up), or the view's range. */
+static void chain_bar(const crater_snapshot *s, const crater_view *view, const uint8_t *included,
+                      crater_color_bar *bar) {
+  size_t nc = (size_t)(s->contact_count > 0 ? s->contact_count : 0);
+  double *values = crater_alloc((nc + 1) * sizeof *values);
+  size_t nv = 0;
+  for (int64_t k = 0; k < s->contact_count; k++)
+    if (chain_drawn(s, included, k)) values[nv++] = isfinite(s->contact_normal[k]) ? s->contact_normal[k] : 0.0;
+  bar->kind = CRATER_BAR_CONTINUOUS;
+  bar->map = CRATER_MAP_INFERNO;
+  bar->map_low = 0.15;
+  if (view->range_max > view->range_min) {
+    bar->min = view->range_min;
+    bar->max = view->range_max;
+  } else {
+    double p99 = nv ? select_kth(values, nv, (size_t)floor(0.99 * (double)(nv - 1))) : 0.0;
+    bar->min = 0.0;
+    bar->max = nice_ceil(p99);
+  }
+  free(values);
+  snprintf(bar->title, sizeof bar->title, "contact normal force");
+  bar_units(bar, "N", 0);
+}
+
+/* One cylinder per drawn contact of at least CHAIN_MIN_FRACTION of the bar's top, from centre
+ * to centre, width and colour by normal force. */
+static void put_chains(const crater_snapshot *s, const uint8_t *included, uint8_t lut[256][3], crater_draw_list *out) {
+  const crater_color_bar *bar = &out->bar;
+  double span = bar->max - bar->min;
+  if (s->contact_count > out->bond_capacity) {
+    out->bond_capacity = s->contact_count;
+    out->bonds = realloc(out->bonds, (size_t)out->bond_capacity * sizeof *out->bonds);
+    if (!out->bonds) abort();
+  }
+  for (int64_t k = 0; k < s->contact_count; k++) {
+    if (!chain_drawn(s, included, k)) continue;
+    double fn = s->contact_normal[k];
+    double t = span > 0.0 ? (fn - bar->min) / span : 0.0;
+    if (!(t >= CHAIN_MIN_FRACTION)) {
+      out->contacts_faint++;
+      continue;
+    }
+    if (t > 1.0) t = 1.0;
+    int64_t a = s->contact_index[2 * k], b = s->contact_index[2 * k + 1];
+    crater_draw_bond *d = &out->bonds[out->bond_count++];
+    for (int c = 0; c < 3; c++) d->start[c] = (float)s->position[3 * a + c], d->end[c] = (float)s->position[3 * b + c];
+    double r_small = fmin(s->radius[a], s->radius[b]);
+    d->radius = (float)(r_small * (CHAIN_MIN_WIDTH + (CHAIN_MAX_WIDTH - CHAIN_MIN_WIDTH) * t));
+    memcpy(d->rgba, lut[(int)lround(t * 255.0)], 3);
+    d->rgba[3] = 255;
+  }
+}
+
 int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
                            crater_draw_list *out, crater_error *err) {
   if (!s || !view || !out) return crater_fail(err, 2, "render: NULL snapshot, view or list");
@@ -466,7 +534,9 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   /* colour range from the drawn spheres: 0 to the 99th percentile, rounded up */
   crater_color_bar *bar = &out->bar;
   memset(bar, 0, sizeof *bar);
-  if (view->color == COLOR_GENERATION) {
+  if (view->chains) {
+    chain_bar(s, view, included, bar);
+  } else if (view->color == COLOR_GENERATION) {
     bar->kind = CRATER_BAR_CATEGORIES;
     int max_gen = 0;
     for (int64_t i = 0; i < s->count; i++) {
@@ -555,7 +625,7 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
     for (int64_t i = 0; i < s->count; i++) {
       if (!included[i]) continue;
       int g = s->generation ? s->generation[i] : 0;
-      int ghost = fragments_only && g == 0;
+      int ghost = view->chains || (fragments_only && g == 0);
       if (ghost != pass) continue;
       if (buried[i] && !(fragments_only && !ghost)) continue; /* fragments are never culled */
       uint8_t rgb[3];
@@ -583,6 +653,8 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   }
   out->ghosts = ghosts;
   if (view->sort) sort_front_to_back(out, 0, out->opaque_count);
+  out->bond_count = out->contacts_faint = 0;
+  if (view->chains) put_chains(s, included, lut, out);
 
   /* hammer */
   out->hammer = s->hammer_present && s->hammer_diameter > 0.0 && s->hammer_height > 0.0;
@@ -611,6 +683,11 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
   for (int64_t i = 0; i < out->count; i++) {
     const crater_draw_sphere *d = &out->spheres[i];
     EXTEND(d->center[0], d->center[1], d->center[2], d->radius);
+  }
+  for (int64_t k = 0; k < out->bond_count; k++) {
+    const crater_draw_bond *b = &out->bonds[k];
+    EXTEND(b->start[0], b->start[1], b->start[2], b->radius);
+    EXTEND(b->end[0], b->end[1], b->end[2], b->radius);
   }
   if (container_r > 0.0) {
     double cr = sqrt(container_r * container_r + 0.25 * s->container_height * s->container_height);

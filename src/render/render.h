@@ -38,6 +38,9 @@ typedef struct crater_view {
   int cull;                /* 1: skip spheres buried too deep to be seen (CPU culling) */
   int sort;                /* 1: opaque spheres front to back (early depth test; default) */
   int overlay;             /* 1: text and colour bar */
+  int chains;              /* 1: force chains: a cylinder per loaded contact (the snapshot's
+                              contacts), width and colour by normal force, the grains faint;
+                              the colour bar (and range_min/max) is then the normal force */
 } crater_view;
 
 /* Defaults: generation colours, cut on, camera 30/15/6 (the render.* defaults), culling and overlay on. */
@@ -51,6 +54,14 @@ typedef struct crater_draw_sphere {
   float radius;            /* m */
   uint8_t rgba[4];         /* sRGB colour, alpha 255 for opaque spheres */
 } crater_draw_sphere;
+
+/* A cylinder between two points (a force chain's link), with a round cross-section. */
+typedef struct crater_draw_bond {
+  float start[3];          /* m */
+  float radius;            /* m */
+  float end[3];            /* m */
+  uint8_t rgba[4];         /* sRGB colour, opaque */
+} crater_draw_bond;
 
 enum { CRATER_BAR_NONE = 0, CRATER_BAR_CONTINUOUS = 1, CRATER_BAR_CATEGORIES = 2 };
 enum { CRATER_MAP_VIRIDIS = 0, CRATER_MAP_INFERNO = 1, CRATER_MAP_CIVIDIS = 2 };
@@ -82,6 +93,11 @@ typedef struct crater_draw_list {
   int64_t cut_away;        /* centre on the near side of the cut plane */
   int64_t ghosts;          /* intact grains drawn faint (show = fragments) */
   int64_t culled;          /* buried: not visible from anywhere outside the bed */
+
+  /* force chains (view chains): one cylinder per contact drawn, opaque */
+  crater_draw_bond *bonds;
+  int64_t bond_count, bond_capacity;
+  int64_t contacts_faint;  /* contacts left out as too weak to draw (below CHAIN_MIN_FRACTION of the bar's top) */
 
   /* camera (right-handed, z up) */
   double eye[3], target[3], up[3];

@@ -24,6 +24,7 @@
 #define CYLINDER_SEGMENTS 64
 #define OUTLINE_SEGMENTS 96
 #define OUTLINE_VERTICALS 16
+#define BOND_SEGMENTS 12
 
 typedef struct program {
   GLuint id;
@@ -41,7 +42,7 @@ struct crater_renderer {
   char version[256], renderer_name[256];
   char shader_dir[4096];
 
-  program sphere, mesh, post;
+  program sphere, mesh, post, bond;
   GLuint scene_fbo, scene_color, scene_depth;
   GLuint frame_fbo, frame_color;
   GLuint sphere_vao, sphere_vbo;
@@ -52,6 +53,9 @@ struct crater_renderer {
   double hammer_shape[3];        /* radius, height, rim of the mesh in hammer_vbo */
   GLint disc_first, disc_count, outline_first, outline_count;
   GLuint empty_vao;
+  GLuint bond_vao, bond_mesh_vbo, bond_vbo; /* force chains: a unit cylinder side, and the instances */
+  size_t bond_vbo_bytes;
+  GLint bond_mesh_count;
 
   crater_draw_list list;
   crater_render_profile profile;
@@ -268,6 +272,34 @@ static void build_geometry(crater_renderer *r) {
   gl->VertexAttribDivisor(1, 1);
 
   gl->GenVertexArrays(1, &r->empty_vao);
+
+  /* force chains: the side of a unit cylinder (radius 1, z from 0 to 1), instanced */
+  vertex_array c = {0};
+  for (int i = 0; i < BOND_SEGMENTS; i++) {
+    double a0 = two_pi * i / BOND_SEGMENTS, a1 = two_pi * (i + 1) / BOND_SEGMENTS;
+    double c0 = cos(a0), s0 = sin(a0), c1 = cos(a1), s1 = sin(a1);
+    push_vertex(&c, c0, s0, 0, c0, s0, 0);
+    push_vertex(&c, c1, s1, 0, c1, s1, 0);
+    push_vertex(&c, c1, s1, 1, c1, s1, 0);
+    push_vertex(&c, c0, s0, 0, c0, s0, 0);
+    push_vertex(&c, c1, s1, 1, c1, s1, 0);
+    push_vertex(&c, c0, s0, 1, c0, s0, 0);
+  }
+  r->bond_mesh_count = (GLint)c.count;
+  mesh_buffers(gl, &r->bond_vao, &r->bond_mesh_vbo);
+  gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(c.count * sizeof(vertex)), c.data, GL_STATIC_DRAW);
+  crater_array_free(c);
+  gl->GenBuffers(1, &r->bond_vbo);
+  gl->BindBuffer(GL_ARRAY_BUFFER, r->bond_vbo);
+  gl->EnableVertexAttribArray(2);
+  gl->VertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, sizeof(crater_draw_bond), (void *)offsetof(crater_draw_bond, start));
+  gl->VertexAttribDivisor(2, 1);
+  gl->EnableVertexAttribArray(3);
+  gl->VertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, sizeof(crater_draw_bond), (void *)offsetof(crater_draw_bond, end));
+  gl->VertexAttribDivisor(3, 1);
+  gl->EnableVertexAttribArray(4);
+  gl->VertexAttribPointer(4, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(crater_draw_bond), (void *)offsetof(crater_draw_bond, rgba));
+  gl->VertexAttribDivisor(4, 1);
   gl->BindVertexArray(0);
 }
 
@@ -368,6 +400,7 @@ crater_renderer *crater_renderer_create(const crater_render_options *opt_in, cra
   if (build_program(r, &r->sphere, "sphere.vert", "sphere.frag", err) != 0) goto fail;
   if (build_program(r, &r->mesh, "mesh.vert", "mesh.frag", err) != 0) goto fail;
   if (build_program(r, &r->post, "post.vert", "post.frag", err) != 0) goto fail;
+  if (build_program(r, &r->bond, "bond.vert", "bond.frag", err) != 0) goto fail;
   build_geometry(r);
   if (build_framebuffers(r, err) != 0) goto fail;
   if (opt.statistics) {
@@ -399,6 +432,10 @@ void crater_renderer_destroy(crater_renderer *r) {
     if (r->sphere.id) gl->DeleteProgram(r->sphere.id);
     if (r->mesh.id) gl->DeleteProgram(r->mesh.id);
     if (r->post.id) gl->DeleteProgram(r->post.id);
+    if (r->bond.id) gl->DeleteProgram(r->bond.id);
+    GLuint bond_buffers[2] = {r->bond_mesh_vbo, r->bond_vbo};
+    gl->DeleteBuffers(2, bond_buffers);
+    gl->DeleteVertexArrays(1, &r->bond_vao);
     GLuint fbos[2] = {r->scene_fbo, r->frame_fbo};
     gl->DeleteFramebuffers(2, fbos);
     GLuint tex[3] = {r->scene_color, r->scene_depth, r->frame_color};
@@ -609,6 +646,25 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
     draw_spheres(r, l, view, proj, light, l->opaque_count, l->count - l->opaque_count, 1);
     gl->DepthMask(GL_TRUE);
     gl->Disable(GL_BLEND);
+  }
+
+  /* pass 2b: force chains, opaque (after the ghosts, so they show through the faint grains) */
+  if (l->bond_count > 0) {
+    size_t bond_bytes = (size_t)l->bond_count * sizeof(crater_draw_bond);
+    gl->BindBuffer(GL_ARRAY_BUFFER, r->bond_vbo);
+    if (bond_bytes > r->bond_vbo_bytes) {
+      size_t cap = r->bond_vbo_bytes ? r->bond_vbo_bytes : 65536;
+      while (cap < bond_bytes) cap *= 2;
+      gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)cap, NULL, GL_STREAM_DRAW);
+      r->bond_vbo_bytes = cap;
+    }
+    gl->BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bond_bytes, l->bonds);
+    gl->UseProgram(r->bond.id);
+    gl->UniformMatrix4fv(r->bond.view, 1, GL_FALSE, view);
+    gl->UniformMatrix4fv(r->bond.proj, 1, GL_FALSE, proj);
+    gl->Uniform3f(r->bond.light, light[0], light[1], light[2]);
+    gl->BindVertexArray(r->bond_vao);
+    gl->DrawArraysInstanced(GL_TRIANGLES, 0, r->bond_mesh_count, (GLsizei)l->bond_count);
   }
 
   /* pass 3: opaque spheres, front to back */

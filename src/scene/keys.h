@@ -80,6 +80,7 @@
   KEY(output_impact_time,        "output.impact_time",         REAL, 0.25,   "",          0, 1e6, "s", "(crater) time after each release with an output step every output.every") \
   KEY(output_settle_every,       "output.settle_every",        REAL, 0.05,   "",          1e-9, 1e6, "s", "(crater) time between output steps later in a blow, while the hammer settles (a multiple of output.every)") \
   KEY(output_impact_every,       "output.impact_every",        REAL, 0,      "",          0, 1e6, "s", "(crater) slow motion of each strike: from the blow's first hammer contact until the hammer first stops, an output step (with a snapshot) every this long, on top of the regular ones; 0: none") \
+  KEY(output_impact_frames,      "output.impact_frames",       INT,  0,      "",          0, 100000, "", "(crater) slow motion of each strike keyed to the hammer's deceleration: an output step (with a snapshot) each time the hammer has lost another 1/N of its speed at first contact, so the strike shows in at least N of them; 0: none") \
   KEY(output_contacts,           "output.contacts",            BOOL, 1,      "",          0, 1, "", "(crater) write snapshots/contacts_NNNNNN.vtp (the contact network: grain ids, force, overlap) beside each snapshot") \
   KEY(output_frames,             "output.frames",              BOOL, 1,      "",          0, 1, "", "write frames/frame_NNNNNN.png") \
   KEY(output_movie,              "output.movie",               BOOL, 1,      "",          0, 1, "", "write movie.mp4") \

@@ -59,6 +59,14 @@ typedef struct run_progress {
   int64_t particle_steps;
   /* the impact stress over the current time-series interval: its integral and duration */
   double stress_integral, stress_time;
+  /* the strike's slow motion (output.impact_every): the state time of the blow's first hammer
+   * contact (-1 before it), the next strike output step's index on its grid, and whether the
+   * hammer is still moving down since that contact */
+  double strike_start;
+  int64_t strike_index;
+  int32_t striking, pad2_;
+  double strike_speed;        /* the hammer's downward speed at that contact (output.impact_frames) */
+  int64_t strike_frames;      /* speed-keyed output steps of this strike so far */
 } run_progress;
 
 typedef struct run {
@@ -637,11 +645,52 @@ static int start_blow(run *r) {
     r->pr.psd_s0 = crater_psd_integral(&r->state, &region, dmax);
   }
   r->pr.blow_start = r->state.time;
+  r->pr.strike_start = -1.0;
+  r->pr.striking = 0;
   r->pr.rest_since = -1.0;
   r->pr.peak_stress = 0.0;
   r->pr.n_broken_blow = 0;
   r->pr.blow_residual_pending = 1;
   r->pr.phase = PHASE_BLOW;
+  return 0;
+}
+
+/* The strike in slow motion: from the blow's first hammer contact until the hammer first stops
+ * going down (the crater forms in between), output steps with a snapshot besides the regular
+ * ones: every output.impact_every on a grid of its own that starts at the contact, and (with
+ * output.impact_frames N) each time the hammer's downward speed falls below another k/N step
+ * down from its speed at the contact, so that a strike of any duration shows in N of them,
+ * densest where the hammer decelerates hardest; the last at the deepest point. Outputs only
+ * read the state, so the run's physics is the same with or without them. */
+static int strike_outputs(run *r, crater_error *err) {
+  const crater_scene *sc = r->scene;
+  const crater_state *s = &r->state;
+  double every = sc->output_impact_every;
+  int64_t frames = sc->output_impact_frames;
+  if ((!(every > 0.0) && frames <= 0) || r->pr.phase != PHASE_BLOW) return 0;
+  if (r->pr.strike_start < 0.0) {
+    if (s->hammer.contacts.count == 0) return 0;
+    r->pr.strike_start = s->time;
+    r->pr.strike_index = 0;
+    r->pr.strike_speed = -s->hammer.v[2];
+    r->pr.strike_frames = 0;
+    r->pr.striking = r->pr.strike_speed > 0.0;
+    if (r->pr.striking && output_step(r, 1, err)) return -1; /* the first contact */
+  }
+  if (!r->pr.striking) return 0;
+  int stopped = s->hammer.v[2] >= 0.0, due = stopped;
+  if (every > 0.0 && s->time - r->pr.strike_start >= (double)(r->pr.strike_index + 1) * every - 1e-12 * every) {
+    due = 1;
+    while (s->time - r->pr.strike_start >= (double)(r->pr.strike_index + 1) * every - 1e-12 * every) r->pr.strike_index++;
+  }
+  if (frames > 0) {
+    double lost = (r->pr.strike_speed + s->hammer.v[2]) / r->pr.strike_speed; /* fraction of the speed lost */
+    int64_t reached = (int64_t)floor(lost * (double)frames);
+    if (reached > frames) reached = frames;
+    if (reached > r->pr.strike_frames) due = 1, r->pr.strike_frames = reached;
+  }
+  if (due && output_step(r, 1, err)) return -1;
+  if (stopped) r->pr.striking = 0;
   return 0;
 }
 
@@ -679,6 +728,7 @@ static int run_step(run *r, crater_error *err) {
     if (output_step(r, 0, err)) return -1;
     r->pr.output_index++;
   }
+  if (strike_outputs(r, err)) return -1;
   if (sc->breakage_enabled &&
       t >= (double)r->pr.break_index * sc->breakage_interval - 1e-12 * sc->breakage_interval) {
     if (r->pr.break_index > 0) {

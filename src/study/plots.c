@@ -695,6 +695,32 @@ int crater_plot_profiles(const char *profiles_csv, const char *title, const char
   return rc;
 }
 
+/* "LABEL: 3 blows from 10 m, 3,500 grains of 8 cm, breakage on": the run and its defining
+ * values, from its scene.yaml (NULL: unreadable, the label alone) and its time series (the
+ * grain count as tamping began, which a packing file sets). */
+static void run_title(char *out, size_t n, const char *label, const crater_scene *scene, const crater_table *series) {
+  if (!scene) {
+    snprintf(out, n, "%s", label ? label : "");
+    return;
+  }
+  double grains = (double)scene->particles_count;
+  int cp = column(series, "n_particles");
+  if (cp >= 0 && series->nrows > 0) grains = crater_table_at(series, 0, cp);
+  char count[32];
+  long long g = (long long)llround(grains);
+  if (g >= 1000) snprintf(count, sizeof count, "%lld,%03lld", g / 1000, g % 1000);
+  else snprintf(count, sizeof count, "%lld", g);
+  char blows[96];
+  if (scene->tamping_blows > 0)
+    snprintf(blows, sizeof blows, "%lld blow%s from %g m, ", (long long)scene->tamping_blows,
+             scene->tamping_blows == 1 ? "" : "s", scene->tamping_drop_height);
+  else
+    blows[0] = 0;
+  snprintf(out, n, "%s%s%s%s grains of %g cm%s, breakage %s", label && label[0] ? label : "", label && label[0] ? ": " : "",
+           blows, count, 200.0 * scene->particles_radius, scene->particles_psd == PSD_UNIFORM ? " (graded)" : "",
+           scene->breakage_enabled ? "on" : "off");
+}
+
 int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
   crater_table series, blows, psd;
   char path[4400];
@@ -708,20 +734,24 @@ int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *la
   crater_scene scene;
   crater_error scene_err = {0};
   snprintf(path, sizeof path, "%s/scene.yaml", run_dir);
-  int breakage = crater_scene_load(&scene, path, &scene_err) == 0 ? scene.breakage_enabled : 1;
+  int scene_read = crater_scene_load(&scene, path, &scene_err) == 0;
+  int breakage = scene_read ? scene.breakage_enabled : 1;
+  /* the figures' title: which run, and the values that make it what it is */
+  char title[1024];
+  run_title(title, sizeof title, label, scene_read ? &scene : NULL, &series);
   crater_plot_run run = {label, 0, breakage, &series, &blows, &psd};
   crater_br_fit fit;
   crater_br_fit_blows(&blows, &fit);
   int rc = crater_mkdir_p(out_dir, err);
   char stem[4400];
 #define STEM(name) (snprintf(stem, sizeof stem, "%s/%s", out_dir, name), stem)
-  if (!rc) rc = crater_plot_hammer_displacement(&run, 1, label, STEM("hammer_displacement"), err);
-  if (!rc) rc = crater_plot_impact_stress(&run, 1, label, STEM("impact_stress"), err);
-  if (!rc) rc = crater_plot_crater_depth(&run, 1, label, STEM("crater_depth"), err);
-  if (!rc && crater_plot_psd(&run, label, STEM("psd"), err) < 0) rc = -1;
-  if (!rc) rc = crater_plot_br(&run, 1, &fit, label, STEM("br"), err);
+  if (!rc) rc = crater_plot_hammer_displacement(&run, 1, title, STEM("hammer_displacement"), err);
+  if (!rc) rc = crater_plot_impact_stress(&run, 1, title, STEM("impact_stress"), err);
+  if (!rc) rc = crater_plot_crater_depth(&run, 1, title, STEM("crater_depth"), err);
+  if (!rc && crater_plot_psd(&run, title, STEM("psd"), err) < 0) rc = -1;
+  if (!rc) rc = crater_plot_br(&run, 1, &fit, title, STEM("br"), err);
   snprintf(path, sizeof path, "%s/profiles.csv", run_dir);
-  if (!rc && crater_plot_profiles(path, label, STEM("profiles"), err) < 0) rc = -1;
+  if (!rc && crater_plot_profiles(path, title, STEM("profiles"), err) < 0) rc = -1;
 #undef STEM
   if (!rc) {
     crater_afile af;

@@ -857,8 +857,13 @@ static int write_plots(study *st, crater_error *err) {
   for (int i = 0; i < st->nruns; i++)
     if (st->runs[i].loaded) all[n++] = plot_run_of(&st->runs[i]);
   int rc = 0;
+  /* the study and what it varies: "paper-study: 10 runs varying tamping.drop_height, breakage.enabled" */
   char title[600];
-  sfmt(title, sizeof title, "%s", st->name);
+  sfmt(title, sizeof title, "%s: %d run%s", st->name, n, n == 1 ? "" : "s");
+  for (int a = 0; a < st->naxes; a++) {
+    size_t used = strlen(title);
+    snprintf(title + used, sizeof title - used, "%s%s", a ? ", " : " varying ", st->axes[a].key);
+  }
   sfmt(stem, sizeof stem, "%s/hammer_displacement", plots);
   if (!rc) rc = crater_plot_hammer_displacement(all, n, title, stem, err);
   sfmt(stem, sizeof stem, "%s/crater_depth", plots);
@@ -894,7 +899,9 @@ static int write_plots(study *st, crater_error *err) {
     if (!exists) break;
     if (!m) continue;
     sfmt(stem, sizeof stem, "%s/impact_stress_%d", plots, g);
-    rc = crater_plot_impact_stress(all, m, group_label, stem, err);
+    char group_title[1200];
+    sfmt(group_title, sizeof group_title, "%s: %s", st->name, group_label ? group_label : "");
+    rc = crater_plot_impact_stress(all, m, group_title, stem, err);
   }
   /* every run's own figures, its PSD among them */
   for (int i = 0; i < st->nruns && !rc; i++) {

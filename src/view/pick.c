@@ -43,6 +43,32 @@ void viewer_filter_snapshot(const crater_snapshot *in, int min_generation, crate
     if (in->displacement) memcpy(out->displacement + 3 * j, in->displacement + 3 * i, 3 * sizeof(double));
     j++;
   }
+  /* the contacts between kept grains, their indices renumbered (the output owns its arrays) */
+  out->contact_count = 0;
+  out->contact_id = out->contact_index = NULL;
+  out->contact_force = out->contact_normal = out->contact_overlap = NULL;
+  int64_t *new_index = crater_alloc(((size_t)in->count + 1) * sizeof *new_index);
+  j = 0;
+  for (int64_t i = 0; i < in->count; i++)
+    new_index[i] = (in->generation ? in->generation[i] : 0) >= min_generation ? j++ : -1;
+  int64_t contacts = 0;
+  for (int64_t k = 0; k < in->contact_count; k++) {
+    int64_t a = in->contact_index[2 * k], b = in->contact_index[2 * k + 1];
+    contacts += a >= 0 && b >= 0 && a < in->count && b < in->count && new_index[a] >= 0 && new_index[b] >= 0;
+  }
+  crater_snapshot_alloc_contacts(out, contacts);
+  int64_t c = 0;
+  for (int64_t k = 0; k < in->contact_count; k++) {
+    int64_t a = in->contact_index[2 * k], b = in->contact_index[2 * k + 1];
+    if (!(a >= 0 && b >= 0 && a < in->count && b < in->count && new_index[a] >= 0 && new_index[b] >= 0)) continue;
+    out->contact_index[2 * c] = new_index[a], out->contact_index[2 * c + 1] = new_index[b];
+    out->contact_id[2 * c] = in->contact_id[2 * k], out->contact_id[2 * c + 1] = in->contact_id[2 * k + 1];
+    memcpy(out->contact_force + 3 * c, in->contact_force + 3 * k, 3 * sizeof(double));
+    out->contact_normal[c] = in->contact_normal[k];
+    out->contact_overlap[c] = in->contact_overlap[k];
+    c++;
+  }
+  free(new_index);
 }
 
 static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }

@@ -361,6 +361,16 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
     crater_fail(err, 1, "step %lld: cannot read its snapshot: %s", (long long)index, load_err.msg);
     return NULL;
   }
+  /* the contact network beside it, when the run wrote one (the force chains) */
+  char contacts[4300];
+  snprintf(contacts, sizeof contacts, "%s/snapshots/contacts_%06lld.vtp", run->dir, (long long)index);
+  if (crater_file_exists(contacts) && crater_vtp_read_contacts(contacts, &s->snap, &load_err) != 0) {
+    pthread_mutex_unlock(&run->load_lock);
+    crater_snapshot_free(&s->snap);
+    free(s);
+    crater_fail(err, 1, "step %lld: cannot read its contacts: %s", (long long)index, load_err.msg);
+    return NULL;
+  }
   s->index = index;
   s->mtime = st.st_mtime;
   s->mtime_ns = st.st_mtim.tv_nsec;

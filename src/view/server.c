@@ -185,11 +185,11 @@ static int parse_view(params *p, viewer_request *r) {
   memset(r, 0, sizeof *r);
   r->view = crater_view_default();
   int64_t step = 0, w = 0, h = 0, mingen = 0, cid = 0;
-  int cut = 1, overlay = 1;
+  int cut = 1, overlay = 1, chains = 0;
   if (param_int(p, "step", 1, 0, INT32_MAX, &step) || param_int(p, "w", 1, 16, 2560, &w) ||
       param_int(p, "h", 1, 16, 1600, &h) || param_word(p, "color", COLOR_WORDS, &r->view.color) ||
       param_word(p, "show", SHOW_WORDS, &r->view.show) || param_word(p, "cut", ON_OFF_WORDS, &cut) ||
-      param_word(p, "overlay", ON_OFF_WORDS, &overlay) ||
+      param_word(p, "overlay", ON_OFF_WORDS, &overlay) || param_word(p, "chains", ON_OFF_WORDS, &chains) ||
       param_real(p, "cut_angle", 0, -360.0, 360.0, &r->view.cut_angle) ||
       param_real(p, "az", 0, -3600.0, 3600.0, &r->view.azimuth) ||
       param_real(p, "el", 0, -89.0, 89.0, &r->view.elevation) ||
@@ -204,6 +204,7 @@ static int parse_view(params *p, viewer_request *r) {
   r->client = (uint64_t)cid;
   r->view.cut = cut;
   r->view.overlay = overlay;
+  r->view.chains = chains;
   return 0;
 }
 
@@ -272,9 +273,9 @@ static int host_allowed(struct MHD_Connection *c, const crater_viewer *v) {
 static const char *const STEPS_KEYS[] = {NULL};
 static const char *const INFO_KEYS[] = {"step", NULL};
 static const char *const FRAME_KEYS[] = {"step", "w", "h", "color", "show", "cut", "cut_angle", "az", "el",
-                                         "dist", "mingen", "cid", "overlay", NULL};
+                                         "dist", "mingen", "cid", "overlay", "chains", NULL};
 static const char *const PICK_KEYS[] = {"step", "w", "h", "color", "show", "cut", "cut_angle", "az", "el",
-                                        "dist", "mingen", "cid", "overlay", "x", "y", NULL};
+                                        "dist", "mingen", "cid", "overlay", "chains", "x", "y", NULL};
 
 void viewer_snapshot_info_json(const viewer_snapshot *vs, vbuf *b) {
   const crater_snapshot *s = &vs->snap;

@@ -250,10 +250,10 @@ void viewer_worker_stop(viewer_worker *w) {
 
 static void request_key(const viewer_request *r, const viewer_snapshot *s, char *key, size_t n) {
   const crater_view *v = &r->view;
-  snprintf(key, n, "%lld/%lld.%ld.%lld/%dx%d/c%d/s%d/g%d/cut%d,%.17g/cam%.17g,%.17g,%.17g/o%d",
+  snprintf(key, n, "%lld/%lld.%ld.%lld/%dx%d/c%d/s%d/g%d/cut%d,%.17g/cam%.17g,%.17g,%.17g/o%d/f%d",
            (long long)r->step, (long long)s->mtime, s->mtime_ns, (long long)s->size, r->width, r->height,
            v->color, v->show, r->min_generation, v->cut, v->cut_angle, v->azimuth, v->elevation,
-           v->distance, v->overlay);
+           v->distance, v->overlay, v->chains);
 }
 
 static int cache_get(viewer_worker *w, const char *key, vbuf *png) {

@@ -18,6 +18,7 @@ const state = {
   show: 'all',
   mingen: 1,
   cut: true,
+  chains: false,
   cutAngle: 0,
   ...DEFAULT_CAMERA,
   playing: false,
@@ -61,6 +62,7 @@ function viewParams() {
     az: state.az.toFixed(2), el: state.el.toFixed(2), dist: state.dist.toFixed(3),
   });
   if (state.show === 'mingen') p.set('mingen', state.mingen);
+  if (state.chains) p.set('chains', 1);
   return p;
 }
 
@@ -395,6 +397,7 @@ function setPlaying(on) {
 function setupControls() {
   $('color').addEventListener('change', (e) => { state.color = e.target.value; requestFrame(); });
   $('cut').addEventListener('change', (e) => { state.cut = e.target.checked; clearPick(); requestFrame(); });
+  $('chains').addEventListener('change', (e) => { state.chains = e.target.checked; clearPick(); requestFrame(); });
   $('cut-angle').addEventListener('input', (e) => {
     state.cutAngle = +e.target.value;
     $('cut-angle-value').textContent = `${state.cutAngle}°`;
