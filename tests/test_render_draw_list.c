@@ -364,11 +364,69 @@ static void test_errors_and_scene(void) {
   crater_snapshot_free(&s);
 }
 
+/* Force chains: one cylinder per contact whose grains both survive the cut, from centre to
+ * centre, its width and colour growing with the normal force; contacts under 5 % of the bar's
+ * top left out; every grain a faint ghost. */
+static void test_chains(void) {
+  crater_snapshot s;
+  small_snapshot(&s);
+  /* 1-2, 2-3 and 1-3 behind the cut, 0-1 across it (0 is cut away), 3-5 too weak to draw */
+  const int64_t ends[5][2] = {{1, 2}, {2, 3}, {1, 3}, {0, 1}, {3, 5}};
+  const double normal[5] = {1000.0, 500.0, 250.0, 2000.0, 10.0};
+  crater_snapshot_alloc_contacts(&s, 5);
+  for (int k = 0; k < 5; k++) {
+    s.contact_index[2 * k] = ends[k][0], s.contact_index[2 * k + 1] = ends[k][1];
+    s.contact_id[2 * k] = s.id[ends[k][0]], s.contact_id[2 * k + 1] = s.id[ends[k][1]];
+    s.contact_normal[k] = normal[k];
+    s.contact_force[3 * k + 2] = -normal[k];
+  }
+  crater_view v = crater_view_default();
+  v.azimuth = 0.0;
+  v.cull = 0;
+  v.chains = 1;
+  v.range_min = 0.0, v.range_max = 1000.0;
+  crater_draw_list l = {0};
+  crater_error err = {0};
+  CHECK(crater_draw_list_build(&s, &v, &l, &err) == 0);
+  CHECK(l.bond_count == 3);
+  CHECK(l.contacts_faint == 1);
+  CHECK(l.opaque_count == 0 && l.count == 4 && l.ghosts == 4); /* every grain behind the cut, faint */
+  CHECK(l.bar.kind == CRATER_BAR_CONTINUOUS);
+  CHECK_STR_CONTAINS(l.bar.title, "normal force");
+  CHECK(!strcmp(l.bar.unit, "kN"));
+  if (l.bond_count == 3) {
+    /* in contact order: 1-2 at the bar's top, 2-3 at half, 1-3 at a quarter */
+    for (int c = 0; c < 3; c++) {
+      CHECK_NEAR(l.bonds[0].start[c], s.position[3 * 1 + c], 1e-6);
+      CHECK_NEAR(l.bonds[0].end[c], s.position[3 * 2 + c], 1e-6);
+    }
+    /* radius: (0.08 + 0.52 t) times the smaller grain's radius */
+    CHECK_NEAR(l.bonds[0].radius, 0.06 * 0.6, 1e-7);
+    CHECK_NEAR(l.bonds[1].radius, 0.07 * (0.08 + 0.52 * 0.5), 1e-7);
+    CHECK_NEAR(l.bonds[2].radius, 0.06 * (0.08 + 0.52 * 0.25), 1e-7);
+    uint8_t top[3], half[3];
+    crater_colormap(CRATER_MAP_INFERNO, l.bar.map_high, top);
+    crater_colormap(CRATER_MAP_INFERNO, l.bar.map_low + (l.bar.map_high - l.bar.map_low) * 128.0 / 255.0, half);
+    CHECK(memcmp(l.bonds[0].rgba, top, 3) == 0 && l.bonds[0].rgba[3] == 255);
+    CHECK(memcmp(l.bonds[1].rgba, half, 3) == 0);
+  }
+  /* without the cut, 0-1 is drawn too; the automatic range is then 0 to the 99th percentile
+   * of the drawn contacts' forces (of 10, 250, 500, 1000, 2000 N: the 4th, 1000 N) */
+  v.cut = 0;
+  v.range_min = v.range_max = 0.0;
+  CHECK(crater_draw_list_build(&s, &v, &l, &err) == 0);
+  CHECK(l.bond_count == 4);
+  CHECK_NEAR(l.bar.max, 1000.0, 1e-9);
+  crater_draw_list_free(&l);
+  crater_snapshot_free(&s);
+}
+
 int main(void) {
   test_cut_and_colours();
   test_continuous_modes();
   test_colormaps();
   test_culling();
   test_errors_and_scene();
+  test_chains();
   return check_exit("test_render_draw_list");
 }

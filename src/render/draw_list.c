@@ -412,7 +412,8 @@ static void chain_bar(const crater_snapshot *s, const crater_view *view, const u
     if (chain_drawn(s, included, k)) values[nv++] = isfinite(s->contact_normal[k]) ? s->contact_normal[k] : 0.0;
   bar->kind = CRATER_BAR_CONTINUOUS;
   bar->map = CRATER_MAP_INFERNO;
-  bar->map_low = 0.15;
+  bar->map_low = 0.1;
+  bar->map_high = 0.82;
   if (view->range_max > view->range_min) {
     bar->min = view->range_min;
     bar->max = view->range_max;
@@ -616,7 +617,10 @@ int crater_draw_list_build(const crater_snapshot *s, const crater_view *view,
 
   uint8_t lut[256][3];
   if (bar->kind == CRATER_BAR_CONTINUOUS)
-    for (int k = 0; k < 256; k++) crater_colormap(bar->map, bar->map_low + (1.0 - bar->map_low) * k / 255.0, lut[k]);
+    for (int k = 0; k < 256; k++) {
+      double top = bar->map_high > 0.0 ? bar->map_high : 1.0;
+      crater_colormap(bar->map, bar->map_low + (top - bar->map_low) * k / 255.0, lut[k]);
+    }
   double span = bar->max - bar->min;
 
   reserve_spheres(out, s->count);

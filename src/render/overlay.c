@@ -108,7 +108,7 @@ static void draw_continuous_bar(cairo_t *cr, const crater_draw_list *l, int widt
   int rows = (int)ceil(bar_h);
   for (int i = 0; i < rows; i++) {
     uint8_t rgb[3];
-    crater_colormap(b->map, b->map_low + (1.0 - b->map_low) * (1.0 - (i + 0.5) / rows), rgb);
+    crater_colormap(b->map, b->map_low + ((b->map_high > 0.0 ? b->map_high : 1.0) - b->map_low) * (1.0 - (i + 0.5) / rows), rgb);
     cairo_set_source_rgb(cr, rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0);
     cairo_rectangle(cr, bx, by + i * bar_h / rows, bar_w, bar_h / rows + 0.6);
     cairo_fill(cr);

@@ -72,6 +72,8 @@ typedef struct crater_color_bar {
   int map;                 /* CRATER_MAP_* (continuous) */
   double map_low;          /* the part of the map used: [map_low, 1] (inferno starts above
                               black, so zero-valued grains keep their shading) */
+  double map_high;         /* and its top, (map_low, 1]; 0 means 1 (the force chains stop short
+                              of inferno's pale yellow, which fades into the light background) */
   double min, max;         /* range in SI units (continuous) */
   double label_scale;      /* labels show value * label_scale in `unit` (e.g. 1e-3 for kPa) */
   char title[64];          /* e.g. "mean stress p" */
@@ -139,7 +141,7 @@ int crater_draw_list_build(const crater_snapshot *snap, const crater_view *view,
 void crater_draw_list_free(crater_draw_list *list);
 
 /* Colour maps, t in [0, 1] (clamped): sRGB bytes. A bar's value v maps to
- * t = map_low + (1 - map_low) * (v - min) / (max - min). */
+ * t = map_low + (map_high - map_low) * (v - min) / (max - min), map_high 0 standing for 1. */
 void crater_colormap(int map, double t, uint8_t rgb[3]);
 /* Generation palette (Okabe-Ito for fragments, a muted sand for originals). */
 void crater_generation_color(int generation, uint8_t rgb[3]);
