@@ -365,7 +365,7 @@ static void test_errors_and_scene(void) {
 }
 
 /* Force chains: one cylinder per contact whose grains both survive the cut, from centre to
- * centre, its width and colour growing with the normal force; contacts under 5 % of the bar's
+ * centre, its width and colour growing with the normal force; contacts under 15 % of the bar's
  * top left out; every grain a faint ghost. */
 static void test_chains(void) {
   crater_snapshot s;

@@ -33,7 +33,7 @@
 /* force chains: contacts weaker than this fraction of the colour bar's top are not drawn (the
  * weak network would hide the load path); a link's radius, in radii of its smaller grain,
  * grows from CHAIN_MIN_WIDTH to CHAIN_MAX_WIDTH with the normal force up to the bar's top */
-#define CHAIN_MIN_FRACTION 0.05
+#define CHAIN_MIN_FRACTION 0.15
 #define CHAIN_MIN_WIDTH 0.08
 #define CHAIN_MAX_WIDTH 0.6
 

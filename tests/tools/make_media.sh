@@ -78,6 +78,11 @@ view="--size $size --fov 18"
 "$crater" render "$run" --step "$last" --size $size --fov 11 --target "0,0,$base" --camera 25,25,5 \
   --color generation --cut off --show fragments -o "$media/fragments.png" --force
 # shellcheck disable=SC2086
+# force chains at the same step of the impact: the contact network by normal force, the load
+# path from the hammer's base into the bed
+"$crater" render "$run" --step "$impact" $view --camera 0,15,5 --chains on --cut on \
+  -o "$media/force_chains.png" --force
+# shellcheck disable=SC2086
 # displacement: 0-0.3 m (the automatic range is set by the few fragments thrown out of the
 # crater)
 "$crater" render "$run" --step "$last" $view --camera 0,15,5 --color displacement --range 0,0.3 --cut on \
