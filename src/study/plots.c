@@ -129,6 +129,40 @@ static void draw_line(const crater_plot_panel *p, const crater_plot_line *ln) {
   free(ys);
 }
 
+/* The panel's title above it; one too long for the panel (a run's title with its key values,
+ * in a figure of several panels) is split at its first ": " or else its last ", " that fits,
+ * onto two smaller lines. */
+static void draw_title(const char *title, int single) {
+  if (!title || !title[0]) return;
+  size_t fits = single ? 80 : 44; /* characters across a panel at the figure's character size */
+  size_t len = strlen(title);
+  if (len <= fits) {
+    plmtex("t", 2.0, 0.5, 0.5, title);
+    return;
+  }
+  const char *cut = strstr(title, ": ");
+  size_t skip = 2;
+  if (!cut || (size_t)(cut - title) > fits) {
+    cut = NULL;
+    for (const char *q = strstr(title, ", "); q && (size_t)(q - title) <= fits; q = strstr(q + 1, ", ")) cut = q;
+  }
+  if (!cut) {
+    plmtex("t", 2.0, 0.5, 0.5, title);
+    return;
+  }
+  char first[512];
+  size_t n = (size_t)(cut - title) < sizeof first - 1 ? (size_t)(cut - title) : sizeof first - 1;
+  memcpy(first, title, n);
+  first[n] = 0;
+  PLFLT def_mm, now_mm; /* plgchr: the default and the current character height */
+  plgchr(&def_mm, &now_mm);
+  double scale = def_mm > 0 ? now_mm / def_mm : 1.0;
+  plschr(0, 0.8 * scale);
+  plmtex("t", 2.9, 0.5, 0.5, first);
+  plmtex("t", 1.5, 0.5, 0.5, cut + skip);
+  plschr(0, scale);
+}
+
 static void draw_legend(const crater_plot_panel *p) {
   int n = 0;
   for (int l = 0; l < p->nlines; l++) n += p->lines[l].label && p->lines[l].label[0];
@@ -210,7 +244,8 @@ static void draw_panel(const crater_plot_panel *p, int single) {
         plmtex("b", 1.6, at, 0.5, text);
       }
   }
-  pllab(p->xlabel ? p->xlabel : "", p->ylabel ? p->ylabel : "", p->title ? p->title : "");
+  pllab(p->xlabel ? p->xlabel : "", p->ylabel ? p->ylabel : "", "");
+  draw_title(p->title, single);
   if (p->note && p->note[0]) plptex(0.5 * (x0 + x1), 0.5 * (y0 + y1), 1, 0, 0.5, p->note);
   draw_legend(p);
 }
@@ -450,7 +485,8 @@ int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *ti
     }
     crater_plot_panel *p = &panels[b - 1];
     crater_plot_panel_init(p);
-    snprintf(titles[b - 1], 256, "%s%sblow %d", title ? title : "", title && title[0] ? ": " : "", b);
+    /* the panel's own part first: a long title is split after its first ": " (draw_title) */
+    snprintf(titles[b - 1], 256, "blow %d%s%s", b, title && title[0] ? ", " : "", title ? title : "");
     p->title = titles[b - 1];
     p->xlabel = "Time since release (ms)";
     p->ylabel = "Impact stress (MPa)";
@@ -672,7 +708,7 @@ int crater_plot_profiles(const char *profiles_csv, const char *title, const char
   crater_plot_panel panels[4];
   for (int p = 0; p < 4; p++) {
     crater_plot_panel_init(&panels[p]);
-    snprintf(titles[p], sizeof titles[p], "%s%s%s", title && title[0] ? title : "", title && title[0] ? ": " : "", what[p]);
+    snprintf(titles[p], sizeof titles[p], "%s%s%s", what[p], title && title[0] ? ", " : "", title && title[0] ? title : "");
     panels[p].title = titles[p];
     panels[p].xlabel = p < 2 ? "Depth below the untamped surface (m)" : "Distance from the hammer axis (m)";
     panels[p].ylabel = p % 2 ? "Mean coordination number" : "Porosity";
