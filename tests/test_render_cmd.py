@@ -114,8 +114,9 @@ def main():
     grains = [t for t, part, f in listed if part == "0"]
     ct.check(len(grains) == len(set(grains)) == n_a, f"A: the .pvd lists each snapshot once, no time twice: {grains}")
     want = [(t, part, f) for k, t in zip(steps_a, grains) for part, f in
-            (("0", "snapshot_%06d.vtp" % k), ("1", "hammer_%06d.vtp" % k), ("2", "container.vtp"))]
-    ct.check(listed == want, f"A: at each time the .pvd lists the grains, the hammer and the container (parts 0, 1, 2): {listed}")
+            (("0", "snapshot_%06d.vtp" % k), ("1", "hammer_%06d.vtp" % k), ("2", "container.vtp"),
+             ("3", "contacts_%06d.vtp" % k))]
+    ct.check(listed == want, f"A: at each time the .pvd lists the grains, the hammer, the container and the contacts (parts 0-3): {listed}")
     ct.check(all(os.path.exists(os.path.join(a_dir, "snapshots", f)) for _, _, f in listed), "A: every file the .pvd lists exists")
     a_frames = sorted(os.listdir(os.path.join(a_dir, "frames")))
     ct.check(a_frames == ["frame_%06d.png" % k for k in range(11)], f"A: frames 0-10, one per output step: {a_frames}")
@@ -143,6 +144,19 @@ def main():
     p = render([a_dir, "--step=5", "--size", "160x90", "--camera", ",40,3", "--show", "fragments",
                 "--cut-angle", "45", "--range", "0,5000", "--no-overlay", "--fov", "20", "--target", "0,0,0.3", "--hammer", "off", "-o", small, "--force"])
     ct.check(p.returncode == 0 and png_size(small) == (160, 90), f"--size 160x90 and the other view flags: exit {p.returncode} {png_size(small)} {p.stderr.strip()}")
+
+    # force chains from the run's contacts_5.vtp: a picture of its own, and without the file a
+    # message that says what is missing
+    chains = os.path.join(tmp, "chains.png")
+    p = render([a_dir, "--step", "5", "--chains", "on", "-o", chains, "--force"])
+    ct.check(p.returncode == 0 and os.path.exists(chains) and not same_image(chains, frame5),
+             f"--step 5 --chains on draws a picture unlike frame 5: exit {p.returncode} {p.stderr.strip()}")
+    contacts5 = os.path.join(a_dir, "snapshots", "contacts_000005.vtp")
+    os.rename(contacts5, contacts5 + ".away")
+    p = render([a_dir, "--step", "5", "--chains", "on", "-o", chains, "--force"])
+    os.rename(contacts5 + ".away", contacts5)
+    ct.check(p.returncode == 2 and "contacts_000005.vtp" in p.stderr and "--chains needs them" in p.stderr,
+             f"--chains on without contacts_000005.vtp: exit 2 naming it: {p.returncode} {p.stderr.strip()}")
 
     default = os.path.join(a_dir, f"render_{steps_a[-1]}.png")
     if os.path.exists(default):
@@ -250,6 +264,7 @@ def main():
         ([a_dir, "--fov", "180"], "--fov"),
         ([a_dir, "--target", "0,,1"], "3 numbers"),
         ([a_dir, "--hammer", "no"], "not one of"),
+        ([a_dir, "--chains", "yes"], "not one of"),
         ([a_dir, "--fps", "10"], "--fps is for --all"),
         ([a_dir, "-o", fifo, "--force"], "not a regular file"),
         ([a_dir, a_dir], "one run directory"),
