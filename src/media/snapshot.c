@@ -17,6 +17,10 @@ void crater_snapshot_alloc(crater_snapshot *s, int64_t count) {
   s->stress = crater_calloc(n, sizeof *s->stress);
   s->criticality = crater_calloc(n, sizeof *s->criticality);
   s->displacement = crater_calloc(3 * n, sizeof *s->displacement);
+  /* no contacts until crater_snapshot_alloc_contacts (callers may pass a struct never zeroed) */
+  s->contact_count = 0;
+  s->contact_id = s->contact_index = NULL;
+  s->contact_force = s->contact_normal = s->contact_overlap = NULL;
 }
 
 void crater_snapshot_free(crater_snapshot *s) {

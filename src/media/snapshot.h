@@ -49,7 +49,8 @@ typedef struct crater_snapshot {
   double *contact_overlap; /* (contact_count) r_a + r_b - distance, m */
 } crater_snapshot;
 
-/* Allocates the particle arrays for count particles (zeroed); frees them. */
+/* Allocates the particle arrays for count particles (zeroed), with no contacts (the contact
+ * fields are set empty, not freed: free a used snapshot first); frees them. */
 void crater_snapshot_alloc(crater_snapshot *s, int64_t count);
 void crater_snapshot_free(crater_snapshot *s);
 /* (Re)allocates the contact arrays for count contacts (zeroed), freeing earlier ones. */
