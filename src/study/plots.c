@@ -129,6 +129,40 @@ static void draw_line(const crater_plot_panel *p, const crater_plot_line *ln) {
   free(ys);
 }
 
+/* The panel's title above it; one too long for the panel (a run's title with its key values,
+ * in a figure of several panels) is split at its first ": " or else its last ", " that fits,
+ * onto two smaller lines. */
+static void draw_title(const char *title, int single) {
+  if (!title || !title[0]) return;
+  size_t fits = single ? 80 : 44; /* characters across a panel at the figure's character size */
+  size_t len = strlen(title);
+  if (len <= fits) {
+    plmtex("t", 2.0, 0.5, 0.5, title);
+    return;
+  }
+  const char *cut = strstr(title, ": ");
+  size_t skip = 2;
+  if (!cut || (size_t)(cut - title) > fits) {
+    cut = NULL;
+    for (const char *q = strstr(title, ", "); q && (size_t)(q - title) <= fits; q = strstr(q + 1, ", ")) cut = q;
+  }
+  if (!cut) {
+    plmtex("t", 2.0, 0.5, 0.5, title);
+    return;
+  }
+  char first[512];
+  size_t n = (size_t)(cut - title) < sizeof first - 1 ? (size_t)(cut - title) : sizeof first - 1;
+  memcpy(first, title, n);
+  first[n] = 0;
+  PLFLT def_mm, now_mm; /* plgchr: the default and the current character height */
+  plgchr(&def_mm, &now_mm);
+  double scale = def_mm > 0 ? now_mm / def_mm : 1.0;
+  plschr(0, 0.8 * scale);
+  plmtex("t", 2.9, 0.5, 0.5, first);
+  plmtex("t", 1.5, 0.5, 0.5, cut + skip);
+  plschr(0, scale);
+}
+
 static void draw_legend(const crater_plot_panel *p) {
   int n = 0;
   for (int l = 0; l < p->nlines; l++) n += p->lines[l].label && p->lines[l].label[0];
@@ -210,7 +244,8 @@ static void draw_panel(const crater_plot_panel *p, int single) {
         plmtex("b", 1.6, at, 0.5, text);
       }
   }
-  pllab(p->xlabel ? p->xlabel : "", p->ylabel ? p->ylabel : "", p->title ? p->title : "");
+  pllab(p->xlabel ? p->xlabel : "", p->ylabel ? p->ylabel : "", "");
+  draw_title(p->title, single);
   if (p->note && p->note[0]) plptex(0.5 * (x0 + x1), 0.5 * (y0 + y1), 1, 0, 0.5, p->note);
   draw_legend(p);
 }
@@ -450,7 +485,8 @@ int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *ti
     }
     crater_plot_panel *p = &panels[b - 1];
     crater_plot_panel_init(p);
-    snprintf(titles[b - 1], 256, "%s%sblow %d", title ? title : "", title && title[0] ? ": " : "", b);
+    /* the panel's own part first: a long title is split after its first ": " (draw_title) */
+    snprintf(titles[b - 1], 256, "blow %d%s%s", b, title && title[0] ? ", " : "", title ? title : "");
     p->title = titles[b - 1];
     p->xlabel = "Time since release (ms)";
     p->ylabel = "Impact stress (MPa)";
@@ -672,7 +708,7 @@ int crater_plot_profiles(const char *profiles_csv, const char *title, const char
   crater_plot_panel panels[4];
   for (int p = 0; p < 4; p++) {
     crater_plot_panel_init(&panels[p]);
-    snprintf(titles[p], sizeof titles[p], "%s%s%s", title && title[0] ? title : "", title && title[0] ? ": " : "", what[p]);
+    snprintf(titles[p], sizeof titles[p], "%s%s%s", what[p], title && title[0] ? ", " : "", title && title[0] ? title : "");
     panels[p].title = titles[p];
     panels[p].xlabel = p < 2 ? "Depth below the untamped surface (m)" : "Distance from the hammer axis (m)";
     panels[p].ylabel = p % 2 ? "Mean coordination number" : "Porosity";
@@ -695,6 +731,32 @@ int crater_plot_profiles(const char *profiles_csv, const char *title, const char
   return rc;
 }
 
+/* "LABEL: 3 blows from 10 m, 3,500 grains of 8 cm, breakage on": the run and its defining
+ * values, from its scene.yaml (NULL: unreadable, the label alone) and its time series (the
+ * grain count as tamping began, which a packing file sets). */
+static void run_title(char *out, size_t n, const char *label, const crater_scene *scene, const crater_table *series) {
+  if (!scene) {
+    snprintf(out, n, "%s", label ? label : "");
+    return;
+  }
+  double grains = (double)scene->particles_count;
+  int cp = column(series, "n_particles");
+  if (cp >= 0 && series->nrows > 0) grains = crater_table_at(series, 0, cp);
+  char count[32];
+  long long g = (long long)llround(grains);
+  if (g >= 1000) snprintf(count, sizeof count, "%lld,%03lld", g / 1000, g % 1000);
+  else snprintf(count, sizeof count, "%lld", g);
+  char blows[96];
+  if (scene->tamping_blows > 0)
+    snprintf(blows, sizeof blows, "%lld blow%s from %g m, ", (long long)scene->tamping_blows,
+             scene->tamping_blows == 1 ? "" : "s", scene->tamping_drop_height);
+  else
+    blows[0] = 0;
+  snprintf(out, n, "%s%s%s%s grains of %g cm%s, breakage %s", label && label[0] ? label : "", label && label[0] ? ": " : "",
+           blows, count, 200.0 * scene->particles_radius, scene->particles_psd == PSD_UNIFORM ? " (graded)" : "",
+           scene->breakage_enabled ? "on" : "off");
+}
+
 int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
   crater_table series, blows, psd;
   char path[4400];
@@ -708,20 +770,24 @@ int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *la
   crater_scene scene;
   crater_error scene_err = {0};
   snprintf(path, sizeof path, "%s/scene.yaml", run_dir);
-  int breakage = crater_scene_load(&scene, path, &scene_err) == 0 ? scene.breakage_enabled : 1;
+  int scene_read = crater_scene_load(&scene, path, &scene_err) == 0;
+  int breakage = scene_read ? scene.breakage_enabled : 1;
+  /* the figures' title: which run, and the values that make it what it is */
+  char title[1024];
+  run_title(title, sizeof title, label, scene_read ? &scene : NULL, &series);
   crater_plot_run run = {label, 0, breakage, &series, &blows, &psd};
   crater_br_fit fit;
   crater_br_fit_blows(&blows, &fit);
   int rc = crater_mkdir_p(out_dir, err);
   char stem[4400];
 #define STEM(name) (snprintf(stem, sizeof stem, "%s/%s", out_dir, name), stem)
-  if (!rc) rc = crater_plot_hammer_displacement(&run, 1, label, STEM("hammer_displacement"), err);
-  if (!rc) rc = crater_plot_impact_stress(&run, 1, label, STEM("impact_stress"), err);
-  if (!rc) rc = crater_plot_crater_depth(&run, 1, label, STEM("crater_depth"), err);
-  if (!rc && crater_plot_psd(&run, label, STEM("psd"), err) < 0) rc = -1;
-  if (!rc) rc = crater_plot_br(&run, 1, &fit, label, STEM("br"), err);
+  if (!rc) rc = crater_plot_hammer_displacement(&run, 1, title, STEM("hammer_displacement"), err);
+  if (!rc) rc = crater_plot_impact_stress(&run, 1, title, STEM("impact_stress"), err);
+  if (!rc) rc = crater_plot_crater_depth(&run, 1, title, STEM("crater_depth"), err);
+  if (!rc && crater_plot_psd(&run, title, STEM("psd"), err) < 0) rc = -1;
+  if (!rc) rc = crater_plot_br(&run, 1, &fit, title, STEM("br"), err);
   snprintf(path, sizeof path, "%s/profiles.csv", run_dir);
-  if (!rc && crater_plot_profiles(path, label, STEM("profiles"), err) < 0) rc = -1;
+  if (!rc && crater_plot_profiles(path, title, STEM("profiles"), err) < 0) rc = -1;
 #undef STEM
   if (!rc) {
     crater_afile af;
