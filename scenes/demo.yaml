@@ -1,6 +1,6 @@
 # The README's demo: the paper's physics (crater's defaults: grains, contacts, hammer, breakage)
 # in a smaller container, about 3,500 grains, three blows from 10 m. It runs start to finish in
-# a few minutes on 2 cores and writes a movie, frames, snapshots and time series to out/demo.
+# about ten minutes on 2 cores and writes a movie, frames, snapshots and time series to out/demo.
 #
 # The hammer is guided (vertical motion only, the default): a free hammer (hammer.guided: false)
 # tips in its own crater. Between blows it is lifted, the bed comes to rest, and it is set down
@@ -15,12 +15,9 @@ settle:
 tamping:
   drop_height: 10.0
   blows: 3
-  # the impact is over in 50 ms; after 0.3 s the hammer only creeps (about 1 cm more by
-  # 0.6 s), and fragments at the walls hold the time step at 3.6e-6 s
+  # the strike is over in 25 ms; after 0.3 s the hammer only creeps (1.4 cm/s, slowing),
+  # and fragments at the walls hold the time step at 3.6e-6 s
   max_blow_time: 0.3
-  # between blows the crushed zone under the lifted hammer keeps expanding for longer than
-  # tamping.lift_time's 0.5 s; the demo sets the hammer down again after 0.2 s
-  lift_time: 0.2
 output:
   every: 0.01
   snapshot_every: 0.05

@@ -57,7 +57,7 @@
   KEY(tamping_rest_time,         "tamping.rest_time",          REAL, 0.02,   "",          0, 1e3, "s", "for this long") \
   KEY(tamping_max_blow_time,     "tamping.max_blow_time",      REAL, 1.5,    "",          1e-6, 1e4, "s", "a blow ends after this at the latest") \
   KEY(tamping_gap,               "tamping.gap",                REAL, 0.002,  "",          0, 10, "m", "(crater) the hammer is placed this far above the highest grain under its footprint") \
-  KEY(tamping_lift_time,         "tamping.lift_time",          REAL, 0.5,    "",          0, 1e4, "s", "(crater) between blows, with the hammer lifted, the bed settles until no grain is in flight where the hammer will stand and the floor under it has moved less than rest_speed * rest_time over rest_time, or this long at most") \
+  KEY(tamping_lift_time,         "tamping.lift_time",          REAL, 2.0,    "",          0, 1e4, "s", "(crater) between blows, with the hammer lifted, the bed settles until no grain is in flight where the hammer will stand and the floor under it has moved less than rest_speed * rest_time over rest_time, or this long at most") \
   KEY(breakage_enabled,          "breakage.enabled",           BOOL, 1,      "",          0, 1, "", "particles break into fragments") \
   KEY(breakage_sigma_lim0,       "breakage.sigma_lim0",        REAL, 3e9,    "",          1, 1e15, "Pa", "limit strength at d0") \
   KEY(breakage_d0,               "breakage.d0",                REAL, 0.002,  "",          1e-9, 100, "m", "reference diameter of the size effect") \
