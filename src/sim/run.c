@@ -80,6 +80,8 @@ typedef struct run {
   int64_t *snapshot_steps;    /* (snapshots) the output step of each snapshot */
   int64_t snapshot_capacity;
   double last_checkpoint_wall, start_wall, phase_wall_start;
+  char settling_path[4096 + 80]; /* where the settling bed's progress is saved, while it settles */
+  const char *settling_key;      /* and the bed's key it is saved under */
   int64_t phase_steps_start, phase_particle_steps_start;
   crater_snapshot snap;
   crater_image frame;
@@ -141,8 +143,32 @@ char *crater_bed_key(const crater_scene *scene) {
   return text;
 }
 
+/* A warning goes to the progress reporter: the terminal, or the log. */
+static void warn(run *r, const char *text) {
+  if (!r->opt->progress) return;
+  crater_run_status st;
+  memset(&st, 0, sizeof st);
+  st.phase = "warning";
+  st.message = text;
+  r->opt->progress(r->opt->progress_user, &st);
+}
+
+/* Settling a big bed takes an hour and more: its progress is saved beside the bed every
+ * checkpoint interval, so that an interrupted run (or study) goes on from there. */
+static void save_settling(run *r, const crater_state *s) {
+  if (!r->settling_path[0] || crater_wall_seconds() - r->last_checkpoint_wall < r->opt->checkpoint_wall_seconds) return;
+  crater_error e = {0};
+  if (crater_state_save(s, r->settling_path, r->settling_key, NULL, 0, &e)) {
+    char text[1100];
+    snprintf(text, sizeof text, "could not save the settling bed's progress: %s", e.msg);
+    warn(r, text);
+  }
+  r->last_checkpoint_wall = crater_wall_seconds();
+}
+
 static void settle_progress(void *user, const crater_state *s, double ratio) {
   run *r = user;
+  save_settling(r, s);
   if (!r->opt->progress) return;
   crater_run_status st = {.phase = "settling", .blows = (int)r->scene->tamping_blows, .time = s->time,
                           .settle_ratio = ratio, .particles = s->particles.count};
@@ -174,16 +200,6 @@ static crater_settle_report settle_report_unknown(const crater_scene *sc) {
   rep.met = 1;
   rep.unknown = 1;
   return rep;
-}
-
-/* A warning goes to the progress reporter: the terminal, or the log. */
-static void warn(run *r, const char *text) {
-  if (!r->opt->progress) return;
-  crater_run_status st;
-  memset(&st, 0, sizeof st);
-  st.phase = "warning";
-  st.message = text;
-  r->opt->progress(r->opt->progress_user, &st);
 }
 
 static void report_settling(run *r) {
@@ -228,7 +244,19 @@ static int prepare_bed(run *r, crater_error *err) {
     free(extra);
     free(tag);
   }
-  if (!reused) {
+  /* a settling interrupted earlier goes on from its last save */
+  char partial[4096 + 80];
+  snprintf(partial, sizeof partial, "%s.settling", path);
+  int resumed = 0;
+  if (!reused && crater_file_exists(partial)) {
+    crater_error e2 = {0};
+    char *ptag = NULL;
+    crater_state_free(&r->state);
+    crater_state_init(&r->state);
+    resumed = crater_state_load(&r->state, &bed_model, partial, &ptag, NULL, NULL, &e2) == 0 && ptag && !strcmp(ptag, key);
+    free(ptag);
+  }
+  if (!reused && !resumed) {
     crater_state_free(&r->state);
     crater_state_init(&r->state);
     if (sc->particles_file[0]) {
@@ -241,20 +269,29 @@ static int prepare_bed(run *r, crater_error *err) {
       return free(key), -1;
     }
     r->state.dt = crater_stable_dt(&r->state, &bed_model);
-    r->phase_wall_start = crater_wall_seconds();
+  }
+  if (!reused) {
+    /* a generated or read bed starts settling at t = 0; a resumed one has had state.time */
+    if (crater_mkdir_p(bed_dir, err)) return free(key), -1;
+    snprintf(r->settling_path, sizeof r->settling_path, "%s", partial);
+    r->settling_key = key;
+    r->phase_wall_start = r->last_checkpoint_wall = crater_wall_seconds();
     r->phase_steps_start = r->state.step;
-    double time_before = r->state.time;
-    double ratio = crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time, settle_progress, r);
+    double remaining = sc->settle_max_time - r->state.time;
+    double ratio = sc->settle_max_time > 0.0 ? crater_bed_settle(&r->state, &bed_model, sc->settle_ratio,
+                                                                 remaining > 0.0 ? remaining : 1e-300, settle_progress, r)
+                                             : INFINITY;
+    r->settling_path[0] = 0;
+    r->settling_key = NULL;
     r->pr.wall_settle = crater_wall_seconds() - r->phase_wall_start;
-    r->pr.settle = settle_report(sc, ratio, r->state.time - time_before);
+    r->pr.settle = settle_report(sc, ratio, r->state.time);
     /* a bed that blew up while settling is not cached */
     if (r->state.warning[0]) {
       free(key);
       return crater_fail(err, 1, "settling the bed failed: %s", r->state.warning);
     }
-    if (crater_mkdir_p(bed_dir, err) ||
-        crater_state_save(&r->state, path, key, &r->pr.settle, sizeof r->pr.settle, err))
-      return free(key), -1;
+    if (crater_state_save(&r->state, path, key, &r->pr.settle, sizeof r->pr.settle, err)) return free(key), -1;
+    remove(partial);
   }
   free(key);
   report_settling(r);
