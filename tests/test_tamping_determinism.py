@@ -3,7 +3,8 @@ byte-identical CSVs and snapshots, and the 2-thread run really split its force s
 the threads at every step; a run killed with SIGKILL and resumed gives the same bytes as a run
 that was never interrupted, and the checkpoint it resumed from is read here to make sure it
 was taken in the middle of a blow (with breakage: with fragments' reference overlaps still
-relaxing); the settled bed is reused by a second run."""
+relaxing); the settled bed is reused by a second run; a settling killed part-way goes on from its
+last save and gives the same bytes."""
 import filecmp
 import json
 import os
@@ -120,6 +121,28 @@ for name in ["timeseries.csv", "blows.csv", "psd.csv"]:
 snaps_k = sorted(os.listdir(os.path.join(killed, "snapshots")))
 check(snaps_k == snaps and all(filecmp.cmp(os.path.join(work, "t2", "snapshots", s), os.path.join(killed, "snapshots", s),
                                            shallow=False) for s in snaps), "snapshots of the resumed run byte-identical")
+
+if not with_breakage:
+    # settling killed part-way: a later run settles on from its last save (docs/model.md §6)
+    # and gives the same bytes as t1, whose bed settled in one go
+    beds_k = os.path.join(work, "beds-killed")
+    p = subprocess.Popen([CRATER, "run", scene("tiny.yaml"), "-o", os.path.join(work, "settle-killed"), "--threads", "1",
+                          "--checkpoint-every", "0.2"] + common[:2] + ["--beds", beds_k] + common[4:],
+                         env=dict(os.environ, **env), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline, partial = time.time() + 300, []
+    while time.time() < deadline and p.poll() is None and not partial:
+        time.sleep(0.02)
+        partial = [f for f in os.listdir(beds_k) if f.endswith(".settling")] if os.path.isdir(beds_k) else []
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    check(len(partial) == 1 and not any(f.endswith(".state") for f in os.listdir(beds_k)),
+          f"killed while settling, with its progress saved: {os.listdir(beds_k) if os.path.isdir(beds_k) else None}")
+    again = os.path.join(work, "settle-resumed")
+    run(["run", scene("tiny.yaml"), "-o", again, "--threads", "1"] + common[:2] + ["--beds", beds_k] + common[4:], env)
+    check(not any(f.endswith(".settling") for f in os.listdir(beds_k)), "the settled bed replaces its saved progress")
+    for name in ["timeseries.csv", "blows.csv", "psd.csv"]:
+        check(filecmp.cmp(os.path.join(work, "t1", name), os.path.join(again, name), shallow=False),
+              f"{name}: after a settling resumed, byte-identical to a bed settled in one go")
 
 # the guard: another scene into the same folder is refused with exit status 2
 g = run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1")] + common + ["--set", "tamping.drop_height=3"], check=False)
