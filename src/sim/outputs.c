@@ -1,6 +1,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "sim/outputs.h"
 
+#include "util/run_files.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -47,18 +49,17 @@ static int is_stale_temporary(const char *n) {
 
 /* Removes the files a run writes (only those: anything else in the folder stays). */
 static void remove_run_files(const char *dir) {
-  static const char *const files[] = {"timeseries.csv", "timeseries.csv.partial", "blows.csv", "blows.csv.partial",
-                                      "psd.csv", "psd.csv.partial", "profiles.csv", "profiles.csv.partial",
-                                      "summary.json", "movie.mp4",
-                                      "checkpoint.state", "scene.yaml"};
+  static const crater_run_file files[] = {CRATER_RUN_TIMESERIES, CRATER_RUN_BLOWS, CRATER_RUN_PSD, CRATER_RUN_PROFILES};
+  static const crater_run_file others[] = {CRATER_RUN_SUMMARY, CRATER_RUN_MOVIE, CRATER_RUN_CHECKPOINT, CRATER_RUN_SCENE};
   char path[4400];
   for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
-    snprintf(path, sizeof path, "%s/%s", dir, files[k]);
-    unlink(path);
+    unlink(crater_run_path(path, sizeof path, dir, files[k]));
+    unlink(crater_run_partial_path(path, sizeof path, dir, files[k]));
   }
-  static const char *const folders[] = {"frames", "snapshots", ".frames"};
+  for (size_t k = 0; k < sizeof others / sizeof others[0]; k++) unlink(crater_run_path(path, sizeof path, dir, others[k]));
+  static const crater_run_file folders[] = {CRATER_RUN_FRAMES, CRATER_RUN_SNAPSHOTS, CRATER_RUN_FRAMES_HIDDEN};
   for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
-    snprintf(path, sizeof path, "%s/%s", dir, folders[k]);
+    crater_run_path(path, sizeof path, dir, folders[k]);
     sweep(path, is_frame_or_snapshot);
     rmdir(path);
   }
@@ -67,17 +68,17 @@ static void remove_run_files(const char *dir) {
 /* A killed run can leave the temporaries of its atomic writes: a resumed run sweeps them away,
  * so the folder ends exactly as an uninterrupted run leaves it. */
 static void remove_stale_temporaries(const char *dir) {
-  static const char *const folders[] = {"", "/snapshots", "/frames", "/.frames"};
+  static const crater_run_file folders[] = {CRATER_RUN_SNAPSHOTS, CRATER_RUN_FRAMES, CRATER_RUN_FRAMES_HIDDEN};
+  sweep(dir, is_stale_temporary);
   for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
     char sub[4300];
-    snprintf(sub, sizeof sub, "%s%s", dir, folders[k]);
-    sweep(sub, is_stale_temporary);
+    sweep(crater_run_path(sub, sizeof sub, dir, folders[k]), is_stale_temporary);
   }
 }
 
-static FILE *open_partial(crater_outputs *o, const char *name, const char *header, int resume, crater_error *err) {
+static FILE *open_partial(crater_outputs *o, crater_run_file name, const char *header, int resume, crater_error *err) {
   char path[4400];
-  snprintf(path, sizeof path, "%s/%s.partial", o->dir, name);
+  crater_run_partial_path(path, sizeof path, o->dir, name);
   FILE *fp = fopen(path, resume ? "r+b" : "wb");
   if (!fp) {
     crater_fail(err, 1, "%s: cannot write: %s", path, strerror(errno));
@@ -93,7 +94,7 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
   snprintf(o->dir, sizeof o->dir, "%s", dir);
   o->scene = scene;
   char path[4400];
-  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
   char *mine = crater_scene_yaml_text(scene);
   if (!resume && crater_file_exists(path)) {
     char *theirs = crater_read_file(path, NULL);
@@ -121,9 +122,10 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
   if (crater_mkdir_p(dir, err)) return free(mine), -1;
   if (resume) remove_stale_temporaries(dir);
   o->frames_are_temporary = !scene->output_frames;
-  snprintf(o->frames_dir, sizeof o->frames_dir, "%s/%s", dir, o->frames_are_temporary ? ".frames" : "frames");
+  crater_run_path(o->frames_dir, sizeof o->frames_dir, dir,
+                  o->frames_are_temporary ? CRATER_RUN_FRAMES_HIDDEN : CRATER_RUN_FRAMES);
   char snaps[4400];
-  snprintf(snaps, sizeof snaps, "%s/snapshots", dir);
+  crater_run_path(snaps, sizeof snaps, dir, CRATER_RUN_SNAPSHOTS);
   if ((scene->output_frames || scene->output_movie) && crater_mkdir_p(o->frames_dir, err)) return free(mine), -1;
   if (scene->output_snapshots && crater_mkdir_p(snaps, err)) return free(mine), -1;
   if (!resume) {
@@ -133,10 +135,10 @@ int crater_outputs_open(crater_outputs *o, const char *dir, const crater_scene *
     if (crater_afile_commit(&af, err)) return free(mine), -1;
   }
   free(mine);
-  if (!(o->timeseries = open_partial(o, "timeseries.csv", SERIES_HEADER, resume, err))) return -1;
-  if (!(o->blows = open_partial(o, "blows.csv", BLOWS_HEADER, resume, err))) return -1;
-  if (!(o->psd = open_partial(o, "psd.csv", PSD_HEADER, resume, err))) return -1;
-  if (!(o->profiles = open_partial(o, "profiles.csv", PROFILES_HEADER, resume, err))) return -1;
+  if (!(o->timeseries = open_partial(o, CRATER_RUN_TIMESERIES, SERIES_HEADER, resume, err))) return -1;
+  if (!(o->blows = open_partial(o, CRATER_RUN_BLOWS, BLOWS_HEADER, resume, err))) return -1;
+  if (!(o->psd = open_partial(o, CRATER_RUN_PSD, PSD_HEADER, resume, err))) return -1;
+  if (!(o->profiles = open_partial(o, CRATER_RUN_PROFILES, PROFILES_HEADER, resume, err))) return -1;
   return 0;
 }
 
@@ -170,7 +172,7 @@ int crater_outputs_series_row(crater_outputs *o, const crater_series_row *row, c
   put_number(fp, row->hammer ? row->hammer_x : nan_if_none, 0);
   put_number(fp, row->hammer ? row->hammer_y : nan_if_none, 0);
   put_number(fp, row->hammer ? row->hammer_tilt : nan_if_none, 1);
-  if (ferror(fp)) return crater_fail(err, 1, "%s/timeseries.csv.partial: write failed", o->dir);
+  if (ferror(fp)) return crater_fail(err, 1, "%s/%s" CRATER_RUN_PARTIAL ": write failed", o->dir, crater_run_file_name(CRATER_RUN_TIMESERIES));
   return 0;
 }
 
@@ -190,7 +192,7 @@ int crater_outputs_blow_row(crater_outputs *o, const crater_blow_row *row, crate
   put_number(fp, row->start_height, 0);
   put_number(fp, row->first_contact_radius, 0);
   put_number(fp, row->sibling_overlap, 1);
-  if (ferror(fp)) return crater_fail(err, 1, "%s/blows.csv.partial: write failed", o->dir);
+  if (ferror(fp)) return crater_fail(err, 1, "%s/%s" CRATER_RUN_PARTIAL ": write failed", o->dir, crater_run_file_name(CRATER_RUN_BLOWS));
   return 0;
 }
 
@@ -201,7 +203,7 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
     put_number(o->psd, diameter[k], 0);
     put_number(o->psd, passing[k], 1);
   }
-  if (ferror(o->psd)) return crater_fail(err, 1, "%s/psd.csv.partial: write failed", o->dir);
+  if (ferror(o->psd)) return crater_fail(err, 1, "%s/%s" CRATER_RUN_PARTIAL ": write failed", o->dir, crater_run_file_name(CRATER_RUN_PSD));
   return 0;
 }
 
@@ -216,24 +218,24 @@ int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile,
   put_number(o->profiles, porosity, 0);
   put_number(o->profiles, coordination, 0);
   fprintf(o->profiles, "%lld\n", (long long)particles);
-  if (ferror(o->profiles)) return crater_fail(err, 1, "%s/profiles.csv.partial: write failed", o->dir);
+  if (ferror(o->profiles)) return crater_fail(err, 1, "%s/%s" CRATER_RUN_PARTIAL ": write failed", o->dir, crater_run_file_name(CRATER_RUN_PROFILES));
   return 0;
 }
 
 int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
                             const double *times, crater_error *err) {
   char path[4400];
-  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", o->dir, (long long)steps[n - 1]);
+  crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_SNAPSHOT, steps[n - 1]);
   if (crater_vtp_write(path, s, err)) return -1;
   if (s->hammer_present) {
-    snprintf(path, sizeof path, "%s/snapshots/hammer_%06lld.vtp", o->dir, (long long)steps[n - 1]);
+    crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, steps[n - 1]);
     if (crater_vtp_write_hammer(path, s, err)) return -1;
   }
   if (o->scene->output_contacts) {
-    snprintf(path, sizeof path, "%s/snapshots/contacts_%06lld.vtp", o->dir, (long long)steps[n - 1]);
+    crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_CONTACTS, steps[n - 1]);
     if (crater_vtp_write_contacts(path, s, err)) return -1;
   }
-  snprintf(path, sizeof path, "%s/snapshots/container.vtp", o->dir);
+  crater_run_path(path, sizeof path, o->dir, CRATER_RUN_CONTAINER);
   if (!crater_file_exists(path) && crater_vtp_write_container(path, s, err)) return -1;
   /* the index lists every snapshot so far, so it is valid at any moment of the run */
   char **names = crater_alloc((size_t)(4 * n) * sizeof(char *));
@@ -241,26 +243,22 @@ int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t
   int *parts = crater_alloc((size_t)(4 * n) * sizeof(int));
   int count = 0;
   for (int64_t k = 0; k < n; k++) {
-    char hammer[32], contacts[32];
-    snprintf(hammer, sizeof hammer, "hammer_%06lld.vtp", (long long)steps[k]);
-    snprintf(path, sizeof path, "%s/snapshots/%s", o->dir, hammer);
-    int with_hammer = crater_file_exists(path);
-    snprintf(contacts, sizeof contacts, "contacts_%06lld.vtp", (long long)steps[k]);
-    snprintf(path, sizeof path, "%s/snapshots/%s", o->dir, contacts);
-    int with_contacts = crater_file_exists(path);
+    int with_hammer = crater_file_exists(crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, steps[k]));
+    int with_contacts = crater_file_exists(crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_CONTACTS, steps[k]));
     for (int part = 0; part < 4; part++) {
       if ((part == 1 && !with_hammer) || (part == 3 && !with_contacts)) continue;
       names[count] = crater_alloc(32);
-      if (part == 0) snprintf(names[count], 32, "snapshot_%06lld.vtp", (long long)steps[k]);
-      else if (part == 1) snprintf(names[count], 32, "%s", hammer);
-      else if (part == 2) snprintf(names[count], 32, "container.vtp");
-      else snprintf(names[count], 32, "%s", contacts);
+      /* the .pvd names its parts relative to its own folder, snapshots/ */
+      if (part == 0) crater_run_step_name(names[count], 32, CRATER_STEP_SNAPSHOT, steps[k]);
+      else if (part == 1) crater_run_step_name(names[count], 32, CRATER_STEP_HAMMER, steps[k]);
+      else if (part == 2) snprintf(names[count], 32, "%s", strchr(crater_run_file_name(CRATER_RUN_CONTAINER), '/') + 1);
+      else crater_run_step_name(names[count], 32, CRATER_STEP_CONTACTS, steps[k]);
       at[count] = times[k];
       parts[count] = part;
       count++;
     }
   }
-  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", o->dir);
+  crater_run_path(path, sizeof path, o->dir, CRATER_RUN_SNAPSHOT_INDEX);
   int rc = crater_pvd_write_parts(path, count, (const char *const *)names, at, parts, err);
   for (int k = 0; k < count; k++) free(names[k]);
   free(names), free(at), free(parts);
@@ -269,42 +267,46 @@ int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t
 
 int crater_outputs_frame(crater_outputs *o, const crater_image *frame, int64_t index, crater_error *err) {
   char path[4400];
-  snprintf(path, sizeof path, "%s/frame_%06lld.png", o->frames_dir, (long long)index);
+  char name[64];
+  snprintf(path, sizeof path, "%s/%s", o->frames_dir, crater_run_step_name(name, sizeof name, CRATER_STEP_FRAME, index));
   return crater_png_write(path, frame, 0, 0, err);
 }
 
-static int flush_one(FILE *fp, int64_t *bytes, const char *dir, const char *name, crater_error *err) {
-  if (fflush(fp) != 0 || fsync(fileno(fp)) != 0) return crater_fail(err, 1, "%s/%s: write failed: %s", dir, name, strerror(errno));
+static int flush_one(FILE *fp, int64_t *bytes, const char *dir, crater_run_file name, crater_error *err) {
+  char path[4400];
+  if (fflush(fp) != 0 || fsync(fileno(fp)) != 0)
+    return crater_fail(err, 1, "%s: write failed: %s", crater_run_partial_path(path, sizeof path, dir, name), strerror(errno));
   *bytes = (int64_t)ftell(fp);
   return 0;
 }
 
 int crater_outputs_flush(crater_outputs *o, crater_error *err) {
-  if (flush_one(o->timeseries, &o->bytes_timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
-  if (flush_one(o->blows, &o->bytes_blows, o->dir, "blows.csv.partial", err)) return -1;
-  if (flush_one(o->profiles, &o->bytes_profiles, o->dir, "profiles.csv.partial", err)) return -1;
-  return flush_one(o->psd, &o->bytes_psd, o->dir, "psd.csv.partial", err);
+  if (flush_one(o->timeseries, &o->bytes_timeseries, o->dir, CRATER_RUN_TIMESERIES, err)) return -1;
+  if (flush_one(o->blows, &o->bytes_blows, o->dir, CRATER_RUN_BLOWS, err)) return -1;
+  if (flush_one(o->profiles, &o->bytes_profiles, o->dir, CRATER_RUN_PROFILES, err)) return -1;
+  return flush_one(o->psd, &o->bytes_psd, o->dir, CRATER_RUN_PSD, err);
 }
 
-static int truncate_one(FILE *fp, int64_t bytes, const char *dir, const char *name, crater_error *err) {
+static int truncate_one(FILE *fp, int64_t bytes, const char *dir, crater_run_file name, crater_error *err) {
+  char path[4400];
   fflush(fp);
   if (ftruncate(fileno(fp), (off_t)bytes) != 0 || fseek(fp, (long)bytes, SEEK_SET) != 0)
-    return crater_fail(err, 1, "%s/%s: cannot resume: %s", dir, name, strerror(errno));
+    return crater_fail(err, 1, "%s: cannot resume: %s", crater_run_partial_path(path, sizeof path, dir, name), strerror(errno));
   return 0;
 }
 
 int crater_outputs_truncate(crater_outputs *o, int64_t timeseries, int64_t blows, int64_t psd, int64_t profiles,
                             crater_error *err) {
-  if (truncate_one(o->timeseries, timeseries, o->dir, "timeseries.csv.partial", err)) return -1;
-  if (truncate_one(o->profiles, profiles, o->dir, "profiles.csv.partial", err)) return -1;
-  if (truncate_one(o->blows, blows, o->dir, "blows.csv.partial", err)) return -1;
-  return truncate_one(o->psd, psd, o->dir, "psd.csv.partial", err);
+  if (truncate_one(o->timeseries, timeseries, o->dir, CRATER_RUN_TIMESERIES, err)) return -1;
+  if (truncate_one(o->profiles, profiles, o->dir, CRATER_RUN_PROFILES, err)) return -1;
+  if (truncate_one(o->blows, blows, o->dir, CRATER_RUN_BLOWS, err)) return -1;
+  return truncate_one(o->psd, psd, o->dir, CRATER_RUN_PSD, err);
 }
 
-static int promote(crater_outputs *o, FILE **fp, const char *name, crater_error *err) {
+static int promote(crater_outputs *o, FILE **fp, crater_run_file name, crater_error *err) {
   char from[4400], to[4400];
-  snprintf(from, sizeof from, "%s/%s.partial", o->dir, name);
-  snprintf(to, sizeof to, "%s/%s", o->dir, name);
+  crater_run_partial_path(from, sizeof from, o->dir, name);
+  crater_run_path(to, sizeof to, o->dir, name);
   int bad = fflush(*fp) != 0 || fsync(fileno(*fp)) != 0;
   bad |= fclose(*fp) != 0;
   *fp = NULL;
@@ -315,12 +317,12 @@ static int promote(crater_outputs *o, FILE **fp, const char *name, crater_error 
 static int encode_movie(crater_outputs *o, int64_t frames, crater_error *err) {
   const crater_scene *sc = o->scene;
   char path[4400];
-  snprintf(path, sizeof path, "%s/movie.mp4", o->dir);
+  crater_run_path(path, sizeof path, o->dir, CRATER_RUN_MOVIE);
   crater_movie *m = crater_movie_open(path, (int)sc->render_width, (int)sc->render_height, (int)sc->render_fps, err);
   if (!m) return -1;
   for (int64_t k = 0; k < frames; k++) {
-    char frame_path[4400];
-    snprintf(frame_path, sizeof frame_path, "%s/frame_%06lld.png", o->frames_dir, (long long)k);
+    char frame_path[4400], name[64];
+    snprintf(frame_path, sizeof frame_path, "%s/%s", o->frames_dir, crater_run_step_name(name, sizeof name, CRATER_STEP_FRAME, k));
     crater_image img;
     if (crater_png_read(frame_path, &img, err)) {
       crater_movie_close(m, NULL);
@@ -359,23 +361,20 @@ static long long tree_bytes(const char *path) {
 }
 
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err) {
-  if (promote(o, &o->timeseries, "timeseries.csv", err) || promote(o, &o->blows, "blows.csv", err) ||
-      promote(o, &o->psd, "psd.csv", err) || promote(o, &o->profiles, "profiles.csv", err))
+  if (promote(o, &o->timeseries, CRATER_RUN_TIMESERIES, err) || promote(o, &o->blows, CRATER_RUN_BLOWS, err) ||
+      promote(o, &o->psd, CRATER_RUN_PSD, err) || promote(o, &o->profiles, CRATER_RUN_PROFILES, err))
     return -1;
   double t_movie = crater_wall_seconds();
   if (rendered && o->scene->output_movie && frames > 0 && encode_movie(o, frames, err)) return -1;
   t_movie = crater_wall_seconds() - t_movie;
   char path[4400];
   /* disk used by the run's outputs (the bed cache and checkpoints aside), per blow */
-  const char *parts[] = {"frames", "snapshots", "movie.mp4", "timeseries.csv", "blows.csv", "psd.csv", "profiles.csv",
-                         "scene.yaml"};
+  static const crater_run_file parts[] = {CRATER_RUN_FRAMES, CRATER_RUN_SNAPSHOTS, CRATER_RUN_MOVIE, CRATER_RUN_TIMESERIES,
+                                          CRATER_RUN_BLOWS, CRATER_RUN_PSD, CRATER_RUN_PROFILES, CRATER_RUN_SCENE};
   double disk = 0.0;
-  for (size_t k = 0; k < sizeof parts / sizeof parts[0]; k++) {
-    snprintf(path, sizeof path, "%s/%s", o->dir, parts[k]);
-    disk += (double)tree_bytes(path);
-  }
+  for (size_t k = 0; k < sizeof parts / sizeof parts[0]; k++) disk += (double)tree_bytes(crater_run_path(path, sizeof path, o->dir, parts[k]));
   int64_t blows = o->scene->tamping_blows > 0 ? o->scene->tamping_blows : 1;
-  snprintf(path, sizeof path, "%s/summary.json", o->dir);
+  crater_run_path(path, sizeof path, o->dir, CRATER_RUN_SUMMARY);
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
   FILE *fp = af.fp;
