@@ -21,7 +21,7 @@
 #define KEY_CHOICES_TEXT(f)
 #define KEY_CHOICES_PATH(f)
 #define KEY_CHOICES_ENUM(f) static const char *const choices_##f[] = {CRATER_ENUM_##f};
-#define KEY_DEFINE_CHOICES(f, path, type, dnum, dtext, lo, hi, unit, doc) KEY_CHOICES_##type(f)
+#define KEY_DEFINE_CHOICES(f, path, type, dnum, dtext, lo, hi, bed, unit, doc) KEY_CHOICES_##type(f)
 CRATER_SCENE_KEYS(KEY_DEFINE_CHOICES)
 
 #define KEY_CHOICE_LIST_REAL(f) NULL, 0
@@ -30,8 +30,8 @@ CRATER_SCENE_KEYS(KEY_DEFINE_CHOICES)
 #define KEY_CHOICE_LIST_TEXT(f) NULL, 0
 #define KEY_CHOICE_LIST_PATH(f) NULL, 0
 #define KEY_CHOICE_LIST_ENUM(f) choices_##f, (int)(sizeof choices_##f / sizeof choices_##f[0])
-#define KEY_DESCRIPTOR(f, path, type, dnum, dtext, lo, hi, unit, doc) \
-  {path, KEY_##type, dnum, dtext, lo, hi, unit, doc, offsetof(crater_scene, f), KEY_CHOICE_LIST_##type(f)},
+#define KEY_DESCRIPTOR(f, path, type, dnum, dtext, lo, hi, bed, unit, doc) \
+  {path, KEY_##type, dnum, dtext, lo, hi, unit, doc, offsetof(crater_scene, f), KEY_CHOICE_LIST_##type(f), bed},
 
 const scene_key scene_keys[] = {CRATER_SCENE_KEYS(KEY_DESCRIPTOR)};
 const int scene_key_count = (int)(sizeof scene_keys / sizeof scene_keys[0]);

@@ -16,7 +16,7 @@
 #define CRATER_FIELD_TEXT(f) char f[CRATER_TEXT_MAX];
 #define CRATER_FIELD_PATH(f) char f[CRATER_TEXT_MAX];
 #define CRATER_FIELD_ENUM(f) int f;
-#define CRATER_SCENE_FIELD(f, path, type, dnum, dtext, lo, hi, unit, doc) CRATER_FIELD_##type(f)
+#define CRATER_SCENE_FIELD(f, path, type, dnum, dtext, lo, hi, bed, unit, doc) CRATER_FIELD_##type(f)
 
 typedef struct crater_scene {
   CRATER_SCENE_KEYS(CRATER_SCENE_FIELD)
@@ -70,6 +70,10 @@ int crater_scene_resolve(crater_scene *scene, const char *path, int set_count,
 /* The value of one key as the YAML writer prints it (for reports and study folders);
  * -1 and "" for an unknown key. */
 int crater_scene_value_text(const crater_scene *scene, const char *key, char *out, size_t n);
+
+/* The text that identifies a settled bed: a line per key of keys.h's bed column, and a
+ * packing file's contents hash (malloc'd). Two scenes with the same text share a bed. */
+char *crater_scene_bed_key(const crater_scene *scene);
 
 /* ---- particles.file ---- */
 typedef struct crater_packing {

@@ -20,6 +20,7 @@ typedef struct scene_key {
   size_t offset;                /* of the field in crater_scene */
   const char *const *choices;   /* ENUM only */
   int choice_count;
+  int bed;                      /* keys.h's bed column: 0, BED(n) or BED_GRADED(n) */
 } scene_key;
 
 extern const scene_key scene_keys[];

@@ -18,6 +18,7 @@
 #include "sim/outputs.h"
 #include "sim/profiles.h"
 #include "sim/psd.h"
+#include "util/run_files.h"
 
 /* The run's phases. A blow: placed (BLOW_START), then falling, striking and settling (BLOW);
  * between blows the hammer is lifted and the bed comes to rest (LIFTED). */
@@ -93,54 +94,6 @@ void crater_run_options_default(crater_run_options *opt) {
 
 /* ---------------------------------------------------------------- bed cache */
 
-static uint64_t fnv_text(const char *s, uint64_t h) {
-  for (; *s; s++) h = (h ^ (unsigned char)*s) * 0x100000001b3ull;
-  return h;
-}
-
-static uint64_t file_hash(const char *path) {
-  FILE *fp = fopen(path, "rb");
-  uint64_t h = 0xcbf29ce484222325ull;
-  if (!fp) return 0;
-  int c;
-  while ((c = fgetc(fp)) != EOF) h = (h ^ (unsigned char)c) * 0x100000001b3ull;
-  fclose(fp);
-  return h;
-}
-
-char *crater_bed_key(const crater_scene *scene) {
-  static const char *const keys[] = {
-      "seed", "gravity", "container.diameter", "container.height", "container.kn", "container.ks",
-      "container.friction", "particles.count", "particles.file", "particles.radius", "particles.density",
-      "particles.kn", "particles.ks", "particles.rh", "particles.friction", "particles.rolling_friction",
-      "particles.damping",
-      "settle.damping", "settle.ratio", "settle.max_time", "time.safety"};
-  size_t cap = 4096, len = 0;
-  char *text = crater_alloc(cap);
-  text[0] = 0;
-  for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
-    char value[CRATER_TEXT_MAX + 64];
-    crater_scene_value_text(scene, keys[k], value, sizeof value);
-    char line[CRATER_TEXT_MAX + 256];
-    int n = snprintf(line, sizeof line, "%s: %s\n", keys[k], value);
-    if (!strcmp(keys[k], "particles.file") && scene->particles_file[0])
-      n += snprintf(line + n, sizeof line - (size_t)n, "particles.file.fnv64: %016llx\n",
-                    (unsigned long long)file_hash(scene->particles_file));
-    /* a graded bed's keys only when it is graded: monodisperse beds keep their keys (and the
-     * beds already cached for them) */
-    if (!strcmp(keys[k], "particles.radius") && scene->particles_psd != PSD_MONO) {
-      char psd[64], r_min[64];
-      crater_scene_value_text(scene, "particles.psd", psd, sizeof psd);
-      crater_scene_value_text(scene, "particles.radius_min", r_min, sizeof r_min);
-      n += snprintf(line + n, sizeof line - (size_t)n, "particles.psd: %s\nparticles.radius_min: %s\n", psd, r_min);
-    }
-    while (len + (size_t)n + 1 > cap) text = crater_realloc(text, cap *= 2);
-    memcpy(text + len, line, (size_t)n + 1);
-    len += (size_t)n;
-  }
-  return text;
-}
-
 static void settle_progress(void *user, const crater_state *s, double ratio) {
   run *r = user;
   if (!r->opt->progress) return;
@@ -206,10 +159,10 @@ static int prepare_bed(run *r, crater_error *err) {
   else {
     char parent[4096];
     crater_path_dirname(parent, sizeof parent, r->opt->out_dir);
-    crater_path_join(bed_dir, sizeof bed_dir, parent, "beds");
+    crater_path_join(bed_dir, sizeof bed_dir, parent, CRATER_BEDS_FOLDER);
   }
-  char *key = crater_bed_key(sc);
-  snprintf(path, sizeof path, "%s/bed-%016llx.state", bed_dir, (unsigned long long)fnv_text(key, 0xcbf29ce484222325ull));
+  char *key = crater_scene_bed_key(sc);
+  crater_bed_path(path, sizeof path, bed_dir, crater_text_fnv64(key));
   /* the bed is settled without a hammer, whatever this scene's blows */
   crater_model bed_model = r->model;
   memset(&bed_model.hammer, 0, sizeof bed_model.hammer);
@@ -496,7 +449,7 @@ static int checkpoint(run *r, crater_error *err) {
     memcpy(extra + sizeof r->pr + times_size, r->snapshot_steps, steps_size);
   }
   char path[4096 + 32], tag[128];
-  snprintf(path, sizeof path, "%s/checkpoint.state", r->opt->out_dir);
+  crater_run_path(path, sizeof path, r->opt->out_dir, CRATER_RUN_CHECKPOINT);
   checkpoint_tag(r->scene, tag, sizeof tag);
   int rc = crater_state_save(&r->state, path, tag, extra, extra_size, err);
   free(extra);
@@ -873,11 +826,11 @@ static int lock_run_folder(const char *dir, int create, crater_error *err) {
 static int load_checkpoint(run *r, crater_error *err) {
   const char *dir = r->opt->out_dir;
   char path[4096 + 64];
-  snprintf(path, sizeof path, "%s/checkpoint.state", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_CHECKPOINT);
   struct stat st;
   if (stat(path, &st) != 0) {
     char summary[4096 + 64];
-    snprintf(summary, sizeof summary, "%s/summary.json", dir);
+    crater_run_path(summary, sizeof summary, dir, CRATER_RUN_SUMMARY);
     if (crater_file_exists(summary))
       return crater_fail(err, 2, "%s: the run is finished (summary.json is written): nothing to "
                          "resume; use --force to run it again", dir);
@@ -915,15 +868,15 @@ static int load_checkpoint(run *r, crater_error *err) {
     return crater_fail(err, 2, "%s: written by another build of crater (run progress of %zu bytes)",
                        path, extra_size);
   }
-  const struct { const char *name; int64_t bytes; } partial[] = {
-      {"timeseries.csv.partial", pr.bytes_timeseries},
-      {"blows.csv.partial", pr.bytes_blows},
-      {"psd.csv.partial", pr.bytes_psd},
-      {"profiles.csv.partial", pr.bytes_profiles},
+  const struct { crater_run_file name; int64_t bytes; } partial[] = {
+      {CRATER_RUN_TIMESERIES, pr.bytes_timeseries},
+      {CRATER_RUN_BLOWS, pr.bytes_blows},
+      {CRATER_RUN_PSD, pr.bytes_psd},
+      {CRATER_RUN_PROFILES, pr.bytes_profiles},
   };
   for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
     char file[4096 + 64];
-    snprintf(file, sizeof file, "%s/%s", dir, partial[k].name);
+    crater_run_partial_path(file, sizeof file, dir, partial[k].name);
     struct stat fs;
     char problem[128] = "";
     if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
@@ -967,8 +920,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.start_wall = crater_wall_seconds();
   if (opt->resume) {
     char path[4096 + 32];
-    snprintf(path, sizeof path, "%s/scene.yaml", opt->out_dir);
-    if (!crater_file_exists(path)) return crater_fail(err, 2, "%s: no run to resume here (no scene.yaml)", opt->out_dir);
+    if (!crater_file_exists(crater_run_path(path, sizeof path, opt->out_dir, CRATER_RUN_SCENE))) return crater_fail(err, 2, "%s: no run to resume here (no scene.yaml)", opt->out_dir);
     if (crater_scene_load(&resumed, path, err) || crater_scene_validate(&resumed, err)) return -1;
     r.scene = &resumed;
   } else {
@@ -1012,8 +964,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   }
   if (crater_outputs_finish(&r.out, r.opt->render != NULL, r.pr.frames, crater_wall_seconds() - r.start_wall, err)) goto done;
   char path[4096 + 32];
-  snprintf(path, sizeof path, "%s/checkpoint.state", opt->out_dir);
-  unlink(path);
+  unlink(crater_run_path(path, sizeof path, opt->out_dir, CRATER_RUN_CHECKPOINT));
   rc = 0;
 done:
   crater_outputs_close(&r.out);

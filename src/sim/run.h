@@ -50,8 +50,5 @@ void crater_run_options_default(crater_run_options *opt);
  * may be NULL. Returns 0, or -1 with err (code 2: bad input or a guarded directory). */
 int crater_run(const crater_scene *scene, const crater_run_options *opt, crater_error *err);
 
-/* The text that identifies a settled bed: every key that shapes it, and the packing file's
- * contents hash. Two scenes with the same text share a bed. */
-char *crater_bed_key(const crater_scene *scene);
 
 #endif

@@ -122,7 +122,7 @@ static void safe_append(char *out, size_t n, const char *text) {
 }
 
 static const char *unit_of(const char *key) {
-#define UNIT_ROW(f, path, type, dnum, dtext, lo, hi, unit, doc) {path, unit},
+#define UNIT_ROW(f, path, type, dnum, dtext, lo, hi, bed, unit, doc) {path, unit},
   static const struct {
     const char *path, *unit;
   } units[] = {CRATER_SCENE_KEYS(UNIT_ROW)};
@@ -213,7 +213,7 @@ static int plan(study *st, crater_error *err) {
       return -1;
     }
     r->yaml = crater_scene_yaml_text(&rs);
-    r->bed_key = crater_bed_key(&rs);
+    r->bed_key = crater_scene_bed_key(&rs);
     r->breakage = rs.breakage_enabled;
     r->drop_height = rs.tamping_drop_height;
     r->blows = (int)rs.tamping_blows;

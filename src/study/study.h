@@ -11,7 +11,7 @@
  * Layout of the study folder DIR:
  *   study.yaml        what was varied and the run folders (the study's identity, with base.yaml)
  *   base.yaml         the resolved scene before the varied keys are applied
- *   beds/             the settled beds the runs share (bed-HASH.state, see crater_bed_key)
+ *   beds/             the settled beds the runs share (bed-HASH.state, see crater_scene_bed_key)
  *   logs/RUN.log      each run's stdout and stderr
  *   RUN/              one run directory per combination (docs/outputs.md)
  *   study.csv         every run's blows.csv rows, the varied keys as leading columns
