@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "scene/scene.h"
+#include "util/run_files.h"
 
 /* colour map 0: 0 page, 1 axes and text, 2 grid, then the line colours (Okabe-Ito, which
  * colour-blind readers can tell apart; the yellow is darkened to read on white) */
@@ -760,16 +761,16 @@ static void run_title(char *out, size_t n, const char *label, const crater_scene
 int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
   crater_table series, blows, psd;
   char path[4400];
-  snprintf(path, sizeof path, "%s/timeseries.csv", run_dir);
+  crater_run_path(path, sizeof path, run_dir, CRATER_RUN_TIMESERIES);
   if (crater_table_read(&series, path, err)) return -1;
-  snprintf(path, sizeof path, "%s/blows.csv", run_dir);
+  crater_run_path(path, sizeof path, run_dir, CRATER_RUN_BLOWS);
   if (crater_table_read(&blows, path, err)) return crater_table_free(&series), -1;
-  snprintf(path, sizeof path, "%s/psd.csv", run_dir);
+  crater_run_path(path, sizeof path, run_dir, CRATER_RUN_PSD);
   if (crater_table_read(&psd, path, err)) return crater_table_free(&series), crater_table_free(&blows), -1;
   /* solid lines for a run with breakage, dashed without, as in the study figures */
   crater_scene scene;
   crater_error scene_err = {0};
-  snprintf(path, sizeof path, "%s/scene.yaml", run_dir);
+  crater_run_path(path, sizeof path, run_dir, CRATER_RUN_SCENE);
   int scene_read = crater_scene_load(&scene, path, &scene_err) == 0;
   int breakage = scene_read ? scene.breakage_enabled : 1;
   /* the figures' title: which run, and the values that make it what it is */
@@ -786,12 +787,12 @@ int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *la
   if (!rc) rc = crater_plot_crater_depth(&run, 1, title, STEM("crater_depth"), err);
   if (!rc && crater_plot_psd(&run, title, STEM("psd"), err) < 0) rc = -1;
   if (!rc) rc = crater_plot_br(&run, 1, &fit, title, STEM("br"), err);
-  snprintf(path, sizeof path, "%s/profiles.csv", run_dir);
+  crater_run_path(path, sizeof path, run_dir, CRATER_RUN_PROFILES);
   if (!rc && crater_plot_profiles(path, title, STEM("profiles"), err) < 0) rc = -1;
 #undef STEM
   if (!rc) {
     crater_afile af;
-    snprintf(path, sizeof path, "%s/br_fit.csv", out_dir);
+    crater_study_path(path, sizeof path, out_dir, CRATER_STUDY_BR_FIT); /* the run's plots/ holds its own fit */
     rc = crater_afile_open(&af, path, err);
     if (!rc) {
       crater_br_fit_csv_header(af.fp);

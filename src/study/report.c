@@ -325,7 +325,7 @@ static void figure(FILE *fp, const char *stem, const char *caption, int wide) {
 
 int study_write_report(const study *st, crater_error *err) {
   char path[4400];
-  snprintf(path, sizeof path, "%s/report.html", st->dir);
+  crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_REPORT);
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
   FILE *fp = af.fp;
@@ -478,14 +478,14 @@ int study_write_report(const study *st, crater_error *err) {
       if (r->has_movie) {
         fprintf(fp, "<a href=\"");
         html_text(fp, r->label);
-        fprintf(fp, "/movie.mp4\">movie.mp4</a><br>");
+        fprintf(fp, "/%s\">%s</a><br>", crater_run_file_name(CRATER_RUN_MOVIE), crater_run_file_name(CRATER_RUN_MOVIE));
       }
-      static const char *const links[][2] = {{"blows.csv", "blows.csv"}, {"timeseries.csv", "timeseries.csv"},
-                                             {"psd.csv", "psd.csv"}, {"summary.json", "summary.json"}, {"scene.yaml", "scene.yaml"}};
+      static const crater_run_file links[] = {CRATER_RUN_BLOWS, CRATER_RUN_TIMESERIES, CRATER_RUN_PSD, CRATER_RUN_SUMMARY,
+                                              CRATER_RUN_SCENE};
       for (size_t k = 0; k < sizeof links / sizeof links[0]; k++) {
         fprintf(fp, "<a href=\"");
         html_text(fp, r->label);
-        fprintf(fp, "/%s\">%s</a> ", links[k][0], links[k][1]);
+        fprintf(fp, "/%s\">%s</a> ", crater_run_file_name(links[k]), crater_run_file_name(links[k]));
       }
       fprintf(fp, "<br>plots: ");
       static const char *const plots[] = {"hammer_displacement", "impact_stress", "crater_depth", "br"};

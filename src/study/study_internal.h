@@ -1,12 +1,15 @@
-/* What study.c (planning, running, gathering) and report.c (report.html) share. */
+/* What the study's files share: plan.c, pool.c, gather.c, report.c and study.c, which runs them. */
 #ifndef CRATER_STUDY_INTERNAL_H
 #define CRATER_STUDY_INTERNAL_H
 
+#include <stdarg.h>
+#include <stdio.h>
 #include <sys/types.h>
 
 #include "study/plots.h"
 #include "study/study.h"
 #include "study/table.h"
+#include "util/run_files.h"
 
 enum { RUN_FRESH = 0, RUN_DONE, RUN_RESUME, RUN_REDO }; /* what a run needs when the study starts */
 enum { RESULT_NOT_RUN = 0, RESULT_OK, RESULT_FAILED, RESULT_SKIPPED };
@@ -58,6 +61,33 @@ typedef struct study {
   int interrupted;
 } study;
 
+
+/* snprintf for paths and labels: the folders are bounded and a cut path only fails to open,
+ * so the compiler's truncation analysis (which cannot see those bounds) is not needed */
+static inline int sfmt(char *out, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static inline int sfmt(char *out, size_t n, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  int len = vsnprintf(out, n, fmt, ap);
+  va_end(ap);
+  /* what was written, so that appending calls stay inside the buffer */
+  return len < 0 ? 0 : (size_t)len >= n ? (int)(n ? n - 1 : 0) : len;
+}
+
+/* study.c */
+int study_path_exists(const char *dir, crater_run_file file); /* the run folder DIR holds it */
+/* plan.c */
+int study_plan(study *st, crater_error *err);   /* the runs of the grid, from the options */
+int study_guard(study *st, crater_error *err);  /* refuses another study's folder; writes base.yaml, study.yaml */
+void study_classify(study *st);                 /* each run's state: fresh, done, to resume, to redo */
+/* pool.c */
+int study_run_all(study *st, crater_error *err); /* settles the beds, runs every run not done */
+/* gather.c */
+void study_load_results(study *st);              /* the tables and summary of every finished run */
+int study_write_table(const study *st, crater_error *err); /* study.csv */
+int study_write_fits(const study *st, crater_error *err);  /* br_fit.csv */
+int study_write_plots(study *st, crater_error *err);       /* plots/ */
+int study_up_to_date(const study *st);           /* report.html newer than every run's summary */
 /* report.c */
 int study_write_report(const study *st, crater_error *err);
 /* the shortest text of a number for prose ("0.12") */

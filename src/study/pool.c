@@ -1,0 +1,406 @@
+/* crater study, the pool: settle the shared beds, then run N children (`crater run`) at a
+ * time, longest first, each with its log in logs/, a progress line for the whole study, and
+ * SIGINT/SIGTERM passed on so that every child leaves a checkpoint.
+ *
+ * The beds are settled before any run starts, one child per distinct bed (blows 0, duration
+ * 0, every output off), so that N runs never race to settle and save the same bed. */
+#define _POSIX_C_SOURCE 200809L
+#include "study/study.h"
+
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "scene/scene.h"
+#include "sim/run.h"
+#include "study/study_internal.h"
+#include "util/run_files.h"
+
+/* ---------------------------------------------------------------- children */
+
+static volatile sig_atomic_t stop_signal = 0;
+static void on_signal(int sig) { stop_signal = sig; }
+
+typedef CRATER_ARRAY(char *) arg_list;
+
+static void arg_push(arg_list *args, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void arg_push(arg_list *args, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  va_list again;
+  va_copy(again, ap);
+  int n = vsnprintf(NULL, 0, fmt, ap);
+  char *text = crater_alloc((size_t)(n > 0 ? n : 0) + 1);
+  vsnprintf(text, (size_t)(n > 0 ? n : 0) + 1, fmt, again);
+  va_end(again);
+  va_end(ap);
+  crater_array_push(*args, text);
+}
+
+static void args_free(arg_list *args) {
+  for (size_t k = 0; k < args->count; k++) free(args->data[k]);
+  crater_array_free(*args);
+}
+
+/* Starts `exe ARGS` with stdout and stderr appended to LOG; returns the pid or -1. */
+static pid_t spawn(const char *exe, arg_list *args, const char *log, int threads, crater_error *err) {
+  crater_array_push(*args, NULL);
+  int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+  if (fd < 0) {
+    crater_fail(err, 1, "%s: cannot write: %s", log, strerror(errno));
+    args->count--;
+    return -1;
+  }
+  fflush(NULL);
+  pid_t parent = getpid();
+  pid_t pid = fork();
+  if (pid == 0) {
+    /* a study killed outright (SIGKILL gives it no chance to stop its runs) takes its runs
+     * down with it: each stops as if interrupted, resumable from its last checkpoint */
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127); /* the study died before the line above */
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    close(fd);
+    int devnull = open("/dev/null", O_RDONLY);
+    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
+    char lp[32];
+    sfmt(lp, sizeof lp, "%d", threads);
+    setenv("LP_NUM_THREADS", lp, 0); /* llvmpipe's rasteriser shares the run's cores */
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    execv(exe, args->data);
+    fprintf(stderr, "crater study: cannot start %s: %s\n", exe, strerror(errno));
+    _exit(127);
+  }
+  close(fd);
+  args->count--;
+  if (pid < 0) crater_fail(err, 1, "cannot start a run: %s", strerror(errno));
+  return pid;
+}
+
+static void push_run_args(arg_list *args, const study *st, const study_run *r) {
+  const crater_study_options *opt = st->opt;
+  arg_push(args, "%s", opt->exe);
+  arg_push(args, "run");
+  if (opt->scene_path) arg_push(args, "%s", opt->scene_path);
+  for (int s = 0; s < r->nsets; s++) {
+    arg_push(args, "--set");
+    arg_push(args, "%s", r->sets[s]);
+  }
+}
+
+static int threads_per_run(const study *st, int concurrent) {
+  if (st->opt->threads > 0) return st->opt->threads;
+  long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  if (cores < 1) cores = 1;
+  int t = (int)(cores / (concurrent > 0 ? concurrent : 1));
+  return t < 1 ? 1 : t;
+}
+
+/* The last row of a run's partial time series: how far it is (for the progress line). */
+static int run_position(const char *dir, int *blow, double *t) {
+  char path[4400];
+  crater_run_partial_path(path, sizeof path, dir, CRATER_RUN_TIMESERIES);
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return -1;
+  char buf[4096];
+  fseek(fp, 0, SEEK_END);
+  long size = ftell(fp);
+  long from = size > (long)sizeof buf - 1 ? size - (long)sizeof buf + 1 : 0;
+  fseek(fp, from, SEEK_SET);
+  size_t n = fread(buf, 1, sizeof buf - 1, fp);
+  fclose(fp);
+  buf[n] = 0;
+  while (n && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) buf[--n] = 0;
+  char *line = strrchr(buf, '\n');
+  line = line ? line + 1 : buf;
+  char *end;
+  *t = strtod(line, &end);
+  if (end == line || *end != ',') return -1;
+  *blow = (int)strtol(end + 1, NULL, 10);
+  return 0;
+}
+
+/* The study's progress: on a terminal one line rewritten in place; off a terminal (plain)
+ * a line every CRATER_PROGRESS_EVERY wall seconds (default 30), as crater run does. */
+typedef struct progress_line {
+  int enabled, printed;
+  double last;
+  int plain;
+  double interval;
+} progress_line;
+
+static progress_line progress_line_make(int quiet) {
+  progress_line p = {!quiet && isatty(STDERR_FILENO), 0, 0, !quiet && !isatty(STDERR_FILENO), 30.0};
+  const char *text = getenv("CRATER_PROGRESS_EVERY");
+  char *end = NULL;
+  double v = text ? strtod(text, &end) : NAN;
+  if (text && end != text && !*end && v >= 0.0 && isfinite(v)) p.interval = v;
+  return p;
+}
+
+static void progress_clear(progress_line *p) {
+  if (p->enabled && p->printed) fputs("\r\033[K", stderr);
+  p->printed = 0;
+}
+
+static void say(const study *st, progress_line *p, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void say(const study *st, progress_line *p, const char *fmt, ...) {
+  if (st->opt->quiet) return;
+  progress_clear(p);
+  va_list ap;
+  va_start(ap, fmt);
+  fputs("crater study: ", stderr);
+  vfprintf(stderr, fmt, ap);
+  fputc('\n', stderr);
+  va_end(ap);
+}
+
+static void show_progress(const study *st, progress_line *p, int done, int total, double t0) {
+  if (!p->enabled && !p->plain) return;
+  double now = crater_wall_seconds();
+  if ((p->printed || p->plain) && now - p->last < (p->plain ? p->interval : 0.5)) return;
+  p->last = now;
+  char line[1024];
+  int len = sfmt(line, sizeof line, "%d of %d runs done, %.0f s", done, total, now - t0);
+  for (int i = 0; i < st->nruns && len < (int)sizeof line - 80; i++) {
+    const study_run *r = &st->runs[i];
+    if (r->pid <= 0) continue;
+    char dir[4400];
+    sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
+    int blow;
+    double t;
+    if (run_position(dir, &blow, &t) == 0)
+      len += sfmt(line + len, sizeof line - (size_t)len, " | %s: blow %d/%d, t = %.2f s", r->pretty, blow, r->blows, t);
+    else
+      len += sfmt(line + len, sizeof line - (size_t)len, " | %s: starting", r->pretty);
+  }
+  if (p->plain) fprintf(stderr, "crater study: %s\n", line);
+  else fprintf(stderr, "\r\033[K%.*s", 200, line);
+  fflush(stderr);
+  p->printed = 1;
+}
+
+/* Whether beds/ already holds the bed of this key, named as sim/run.c names it
+ * (bed-FNV1a64(key).state). Should that naming change, the answer is "no" and the bed is
+ * merely loaded once more by a settling child, which is slower but still right. */
+static int bed_exists(const char *beds, const char *key) {
+  char path[4500];
+  return crater_file_exists(crater_bed_path(path, sizeof path, beds, crater_text_fnv64(key)));
+}
+
+/* Settles every bed a fresh run needs, one child per distinct bed key. */
+static int settle_beds(study *st, progress_line *pl, crater_error *err) {
+  char beds[4400];
+  crater_study_path(beds, sizeof beds, st->dir, CRATER_STUDY_BEDS);
+  int nbeds = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    study_run *r = &st->runs[i];
+    if (r->state != RUN_FRESH && r->state != RUN_REDO) continue;
+    int seen = 0;
+    for (int j = 0; j < i; j++)
+      if ((st->runs[j].state == RUN_FRESH || st->runs[j].state == RUN_REDO) && !strcmp(st->runs[j].bed_key, r->bed_key))
+        seen = 1;
+    if (seen || bed_exists(beds, r->bed_key)) continue;
+    char dir[4400], log[4400];
+    sfmt(dir, sizeof dir, "%s/settle-%d", beds, nbeds);
+    sfmt(log, sizeof log, "%s/%s/settle-%d.log", st->dir, crater_study_file_name(CRATER_STUDY_LOGS), nbeds);
+    nbeds++;
+    arg_list args = {0};
+    push_run_args(&args, st, r);
+    static const char *const bed_only[] = {"tamping.blows=0", "time.duration=0", "output.frames=false",
+                                           "output.movie=false", "output.snapshots=false"};
+    for (size_t k = 0; k < sizeof bed_only / sizeof bed_only[0]; k++) {
+      arg_push(&args, "--set");
+      arg_push(&args, "%s", bed_only[k]);
+    }
+    int threads = threads_per_run(st, 1);
+    arg_push(&args, "-o");
+    arg_push(&args, "%s", dir);
+    arg_push(&args, "--beds");
+    arg_push(&args, "%s", beds);
+    arg_push(&args, "--threads");
+    arg_push(&args, "%d", threads);
+    arg_push(&args, "--force");
+    arg_push(&args, "--no-render");
+    say(st, pl, "preparing the settled bed for %s (log: %s)", r->pretty, log);
+    double t0 = crater_wall_seconds();
+    pid_t pid = spawn(st->opt->exe, &args, log, threads, err);
+    args_free(&args);
+    if (pid < 0) return -1;
+    int status = 0;
+    for (;;) {
+      pid_t w = waitpid(pid, &status, WNOHANG);
+      if (w == pid) break;
+      if (w < 0 && errno != EINTR) break;
+      if (stop_signal) {
+        kill(pid, SIGTERM);
+        waitpid(pid, &status, 0);
+        st->interrupted = 1;
+        return crater_fail(err, 1, "interrupted while settling the bed; run the same command again to go on");
+      }
+      if (pl->enabled && !st->opt->quiet) {
+        fprintf(stderr, "\r\033[Ksettling the bed: %.0f s", crater_wall_seconds() - t0);
+        fflush(stderr);
+        pl->printed = 1;
+      }
+      struct timespec ts = {0, 200000000};
+      nanosleep(&ts, NULL);
+    }
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+      return crater_fail(err, 1, "settling the bed failed (see %s)", log);
+    say(st, pl, "bed settled in %.1f s", crater_wall_seconds() - t0);
+    /* the settling run's own outputs are of no use: only the bed in beds/ stays */
+    static const crater_run_file files[] = {CRATER_RUN_SCENE, CRATER_RUN_TIMESERIES, CRATER_RUN_BLOWS, CRATER_RUN_PSD,
+                                            CRATER_RUN_SUMMARY, CRATER_RUN_CHECKPOINT};
+    for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
+      char path[4500];
+      unlink(crater_run_path(path, sizeof path, dir, files[k]));
+    }
+    rmdir(dir);
+  }
+  return 0;
+}
+
+/* 1 when run a is expected to take longer than run b */
+static int longer_first(const study_run *a, const study_run *b) {
+  if (a->breakage != b->breakage) return a->breakage > b->breakage;
+  if (a->blows != b->blows) return a->blows > b->blows;
+  return a->drop_height > b->drop_height;
+}
+
+int study_run_all(study *st, crater_error *err) {
+  const crater_study_options *opt = st->opt;
+  progress_line pl = progress_line_make(opt->quiet);
+  int todo = 0, done = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    if (st->runs[i].state == RUN_DONE) done++;
+    else todo++;
+  }
+  if (!todo) return 0;
+  if (done) say(st, &pl, "%d of %d runs finished already; running the other %d", done, st->nruns, todo);
+  struct sigaction sa, old_int, old_term;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  stop_signal = 0;
+  char logs[4400];
+  crater_study_path(logs, sizeof logs, st->dir, CRATER_STUDY_LOGS);
+  int rc = crater_mkdir_p(logs, err);
+  if (!rc) rc = settle_beds(st, &pl, err);
+  int jobs = opt->jobs > 0 ? opt->jobs : 1;
+  if (jobs > todo) jobs = todo;
+  int threads = threads_per_run(st, jobs);
+  double t0 = crater_wall_seconds();
+  /* the likely longest runs first (breakage on, then the higher drops), so that with N at a
+   * time the last run to finish is a short one: fragments multiply the particles and shrink dt */
+  int *order = crater_alloc((size_t)st->nruns * sizeof(int));
+  for (int i = 0; i < st->nruns; i++) order[i] = i;
+  for (int i = 1; i < st->nruns; i++) /* insertion sort: stable, and the grid is small */
+    for (int j = i; j > 0 && longer_first(&st->runs[order[j]], &st->runs[order[j - 1]]); j--) {
+      int swap = order[j];
+      order[j] = order[j - 1];
+      order[j - 1] = swap;
+    }
+  int next = 0, running = 0, failed = 0;
+  while (!rc) {
+    while (!stop_signal && running < jobs && next < st->nruns) {
+      study_run *r = &st->runs[order[next++]];
+      if (r->state == RUN_DONE) continue;
+      char dir[4400], log[4400], beds[4400];
+      sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
+      sfmt(log, sizeof log, "%s/%s/%s.log", st->dir, crater_study_file_name(CRATER_STUDY_LOGS), r->label);
+      crater_study_path(beds, sizeof beds, st->dir, CRATER_STUDY_BEDS);
+      arg_list args = {0};
+      if (r->state == RUN_RESUME) {
+        arg_push(&args, "%s", opt->exe);
+        arg_push(&args, "run");
+        arg_push(&args, "--resume");
+        arg_push(&args, "%s", dir);
+      } else {
+        push_run_args(&args, st, r);
+        arg_push(&args, "-o");
+        arg_push(&args, "%s", dir);
+        arg_push(&args, "--beds");
+        arg_push(&args, "%s", beds);
+        if (r->state == RUN_REDO) arg_push(&args, "--force");
+      }
+      arg_push(&args, "--threads");
+      arg_push(&args, "%d", threads);
+      if (opt->no_render) arg_push(&args, "--no-render");
+      r->started = crater_wall_seconds();
+      r->pid = spawn(opt->exe, &args, log, threads, err);
+      args_free(&args);
+      if (r->pid < 0) {
+        r->pid = 0;
+        r->result = RESULT_FAILED;
+        failed++;
+        continue;
+      }
+      running++;
+      say(st, &pl, "%s %s (%d thread%s)", r->state == RUN_RESUME ? "resuming" : "started", r->label, threads,
+          threads == 1 ? "" : "s");
+    }
+    if (!running) break;
+    int status = 0;
+    pid_t w = waitpid(-1, &status, WNOHANG);
+    if (w > 0) {
+      for (int i = 0; i < st->nruns; i++) {
+        study_run *r = &st->runs[i];
+        if (r->pid != w) continue;
+        r->pid = 0;
+        running--;
+        r->wall = crater_wall_seconds() - r->started;
+        r->exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+        char dir[4400];
+        sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
+        if (r->exit_code == 0 && study_path_exists(dir, CRATER_RUN_SUMMARY)) {
+          r->result = RESULT_OK;
+          done++;
+          say(st, &pl, "finished %s in %.1f s (%d of %d)", r->label, r->wall, done, st->nruns);
+        } else {
+          r->result = RESULT_FAILED;
+          failed++;
+          if (!stop_signal)
+            say(st, &pl, "FAILED %s (exit status %d; see %s/logs/%s.log)", r->label, r->exit_code, st->dir, r->label);
+        }
+      }
+      continue;
+    }
+    if (stop_signal) {
+      for (int i = 0; i < st->nruns; i++)
+        if (st->runs[i].pid > 0) kill(st->runs[i].pid, SIGTERM);
+      st->interrupted = 1;
+    }
+    if (!opt->quiet) show_progress(st, &pl, done, st->nruns, t0);
+    struct timespec ts = {0, 100000000};
+    nanosleep(&ts, NULL);
+  }
+  free(order);
+  progress_clear(&pl);
+  sigaction(SIGINT, &old_int, NULL);
+  sigaction(SIGTERM, &old_term, NULL);
+  if (rc) return rc;
+  if (st->interrupted)
+    return crater_fail(err, 1, "interrupted: %d of %d runs finished; run the same command again to resume the others", done,
+                       st->nruns);
+  if (failed) return crater_fail(err, 1, "%d of %d runs failed (their logs are in %s/logs)", failed, st->nruns, st->dir);
+  return 0;
+}
+
