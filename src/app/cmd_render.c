@@ -1,17 +1,9 @@
 /* crater render DIR [--step N | --all] [view flags] [-o FILE]: draw saved snapshots again,
  * with another colour, cut or camera, without simulating anything.
  *
- * The view starts from DIR/scene.yaml's render.* keys; the flags override them. Output steps
- * have one numbering (sim/run.c): step N is frames/frame_N.png and, when it saved one,
- * snapshots/snapshot_N.vtp. --step N draws the snapshot of step N (default: the last) to one
- * PNG. --all draws every snapshot and rebuilds the movie, in one colour range for the whole
- * movie unless --range says otherwise:
- *   - when every output step saved a snapshot (output.snapshot_every equal to output.every)
- *     the snapshots are the frames: snapshot N is drawn to frames/frame_N.png and movie.mp4
- *     gets the run's own frame count and frame rate;
- *   - otherwise every snapshot is drawn, in order, to snapshot_frames/frame_K.png (the run's
- *     frames/ stay as they are) and movie.mp4 has one frame per snapshot, at a frame rate
- *     that keeps the run's playback speed (render.fps x every / snapshot_every, at least 1). */
+ * This file is the command line: the flags, the run folder's checks, the view (DIR/scene.yaml's
+ * render.* keys, the flags over them) and where the result goes. The drawing itself, one step
+ * or every snapshot to a movie, is render/rerender.c. */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
@@ -25,8 +17,9 @@
 #include "app/commands.h"
 #include "scene/scene.h"
 #ifdef CRATER_HAVE_RENDER
-#include "render/render.h"
+#include "render/rerender.h"
 #endif
+#include "util/run_files.h"
 
 static void usage(FILE *out) {
   fprintf(out,
@@ -136,114 +129,10 @@ static int is_dir(const char *path) {
   return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
-/* The snapshots in DIR, by output step: the snapshot_N.vtp files snapshots/snapshots.pvd lists
- * (what the run lists once each file is complete), else the files snapshot_000000.vtp, ...
- * that exist in a row. Returns the count; *steps is malloc'd. */
-static int64_t list_snapshots(const char *dir, int64_t **steps) {
-  char path[4400];
-  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", dir);
-  *steps = NULL;
-  char *text = crater_file_exists(path) ? crater_read_file(path, NULL) : NULL;
-  if (text && strstr(text, "<Collection")) {
-    double *times = NULL;
-    int64_t n = crater_pvd_parse_snapshots(text, steps, &times);
-    free(times);
-    free(text);
-    return n;
-  }
-  free(text);
-  CRATER_ARRAY(int64_t) found = {0};
-  for (int64_t k = 0;; k++) {
-    snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)k);
-    if (!crater_file_exists(path)) break;
-    crater_array_push(found, k);
-  }
-  *steps = found.data;
-  return (int64_t)found.count;
-}
-
-/* Position of output step `step` in steps[0..n), or -1. */
-static int64_t find_step(const int64_t *steps, int64_t n, int64_t step) {
-  for (int64_t k = 0; k < n; k++)
-    if (steps[k] == step) return k;
-  return -1;
-}
-
-/* "step 62 has no snapshot (the run has 23, at steps 0, 5, ..., 131); the nearest are 60 and 65" */
-static void explain_missing_step(const char *dir, const int64_t *steps, int64_t n, int64_t step) {
-  fprintf(stderr, "crater render: %s: output step %lld has no snapshot (%lld snapshots, at steps %lld", dir,
-          (long long)step, (long long)n, (long long)steps[0]);
-  for (int64_t k = 1; k < n && k < 8; k++) fprintf(stderr, ", %lld", (long long)steps[k]);
-  if (n > 8) fprintf(stderr, ", ..., %lld", (long long)steps[n - 1]);
-  fprintf(stderr, ")");
-  int64_t below = -1, above = -1;
-  for (int64_t k = 0; k < n; k++) {
-    if (steps[k] < step && steps[k] > below) below = steps[k];
-    if (steps[k] > step && (above < 0 || steps[k] < above)) above = steps[k];
-  }
-  if (below >= 0 && above >= 0) fprintf(stderr, "; the nearest are %lld and %lld", (long long)below, (long long)above);
-  else if (below >= 0) fprintf(stderr, "; the last is %lld", (long long)below);
-  else fprintf(stderr, "; the first is %lld", (long long)above);
-  fprintf(stderr, "\n");
-}
-
-static void snapshot_path(char *out, size_t size, const char *dir, int64_t step) {
-  snprintf(out, size, "%s/snapshots/snapshot_%06lld.vtp", dir, (long long)step);
-}
-
 #ifdef CRATER_HAVE_RENDER
-typedef struct render_job {
-  const char *dir;
-  crater_view view;
-  int width, height;
-  crater_renderer *renderer;
-  crater_image image;
-  crater_snapshot snap;
-  int have_snap;
-  int hammer;              /* 0: leave the hammer out of the picture */
-} render_job;
-
-/* Loads snapshot k into job->snap. */
-static int load(render_job *job, int64_t k, crater_error *err) {
-  char path[4400];
-  snapshot_path(path, sizeof path, job->dir, k);
-  if (job->have_snap) crater_snapshot_free(&job->snap);
-  job->have_snap = 0;
-  if (crater_vtp_read(path, &job->snap, err)) return -1;
-  job->have_snap = 1;
-  if (job->view.chains) {
-    snprintf(path, sizeof path, "%s/snapshots/contacts_%06lld.vtp", job->dir, (long long)k);
-    if (!crater_file_exists(path))
-      return crater_fail(err, 2, "%s: no such file: the run wrote no contacts for output step %lld (output.contacts "
-                         "off, or a run from before contacts were written); --chains needs them", path, (long long)k);
-    if (crater_vtp_read_contacts(path, &job->snap, err)) return -1;
-  }
-  if (!job->hammer) job->snap.hammer_present = 0;
-  return 0;
-}
-
-static int draw(render_job *job, crater_error *err) {
-  if (!job->renderer) {
-    crater_render_options ro = crater_render_default_options();
-    ro.width = job->width;
-    ro.height = job->height;
-    job->renderer = crater_renderer_create(&ro, err);
-    if (!job->renderer) return -1;
-    if (crater_image_alloc(&job->image, job->width, job->height))
-      return crater_fail(err, 1, "out of memory for a %dx%d frame", job->width, job->height);
-  }
-  return crater_render_frame(job->renderer, &job->snap, &job->view, &job->image, err);
-}
-
-static void job_free(render_job *job) {
-  if (job->renderer) {
-    crater_renderer_destroy(job->renderer);
-    crater_image_free(&job->image);
-  }
-  if (job->have_snap) crater_snapshot_free(&job->snap);
-}
-
 static int exit_code(const crater_error *err) { return err->code == 2 ? 2 : 1; }
+
+static void print_progress(void *user, const char *text) { cli_progress_print(user, "%s", text); }
 #endif
 
 /* the output steps of the run's snapshots, in order (freed by cmd_render) */
@@ -335,7 +224,7 @@ static int render_command(int argc, char **argv) {
   char path[4400];
   crater_error err = {0};
   crater_scene scene;
-  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
   int have_scene = crater_file_exists(path);
   if (have_scene) {
     if (crater_scene_load(&scene, path, &err)) return fprintf(stderr, "crater render: %s\n", err.msg), 2;
@@ -343,10 +232,10 @@ static int render_command(int argc, char **argv) {
     crater_scene_defaults(&scene);
   }
   char snaps_dir[4400];
-  snprintf(snaps_dir, sizeof snaps_dir, "%s/snapshots", dir);
+  crater_run_path(snaps_dir, sizeof snaps_dir, dir, CRATER_RUN_SNAPSHOTS);
   if (!have_scene && !is_dir(snaps_dir))
     return fprintf(stderr, "crater render: %s has no snapshots (and no scene.yaml: not a crater run directory)\n", dir), 2;
-  int64_t n = list_snapshots(dir, &snapshot_steps);
+  int64_t n = crater_rerender_list(dir, &snapshot_steps);
   if (n == 0) {
     fprintf(stderr, "crater render: %s has no snapshots", dir);
     if (have_scene && !scene.output_snapshots) fprintf(stderr, " (the run had output.snapshots: false)");
@@ -355,7 +244,11 @@ static int render_command(int argc, char **argv) {
   }
   if (!all) {
     if (step < 0) step = snapshot_steps[n - 1];
-    if (find_step(snapshot_steps, n, step) < 0) return explain_missing_step(dir, snapshot_steps, n, step), 2;
+    if (crater_rerender_find(snapshot_steps, n, step) < 0) {
+      char why[1024];
+      crater_rerender_missing_text(why, sizeof why, snapshot_steps, n, step);
+      return fprintf(stderr, "crater render: %s: %s\n", dir, why), 2;
+    }
   }
   if (!have_scene && !quiet) fprintf(stderr, "crater render: %s has no scene.yaml; the render.* keys are at their defaults\n", dir);
 
@@ -369,8 +262,8 @@ static int render_command(int argc, char **argv) {
   /* where the result goes */
   char target[4400];
   if (out_file) snprintf(target, sizeof target, "%s", out_file);
-  else if (all) snprintf(target, sizeof target, "%s/movie.mp4", dir);
-  else snprintf(target, sizeof target, "%s/render_%lld.png", dir, (long long)step);
+  else if (all) crater_run_path(target, sizeof target, dir, CRATER_RUN_MOVIE);
+  else crater_run_step_path(target, sizeof target, dir, CRATER_STEP_RENDER, step);
   if (out_file && crater_file_exists(target) && !force)
     return fprintf(stderr, "crater render: %s exists (--force to overwrite it)\n", target), 2;
   if (!out_file && !all && crater_file_exists(target) && !force)
@@ -386,142 +279,63 @@ static int render_command(int argc, char **argv) {
   fprintf(stderr, "crater render: this crater was built without the renderer (OSMesa)\n");
   return 1;
 #else
-  render_job job;
-  memset(&job, 0, sizeof job);
-  job.dir = dir;
-  job.view = crater_view_from_scene(&scene);
-  if (color >= 0) job.view.color = color;
-  if (cut >= 0) job.view.cut = cut;
-  if (show >= 0) job.view.show = show;
-  if (chains >= 0) job.view.chains = chains;
-  if (!isnan(cut_angle)) job.view.cut_angle = cut_angle;
-  if (camera_set[0]) job.view.azimuth = camera[0];
-  if (camera_set[1]) job.view.elevation = camera[1];
-  if (camera_set[2]) job.view.distance = camera[2];
-  if (range_set[0]) job.view.range_min = range[0], job.view.range_max = range[1];
-  job.view.overlay = overlay;
-  job.view.fov_y = fov;
+  crater_view view = crater_view_from_scene(&scene);
+  if (color >= 0) view.color = color;
+  if (cut >= 0) view.cut = cut;
+  if (show >= 0) view.show = show;
+  if (chains >= 0) view.chains = chains;
+  if (!isnan(cut_angle)) view.cut_angle = cut_angle;
+  if (camera_set[0]) view.azimuth = camera[0];
+  if (camera_set[1]) view.elevation = camera[1];
+  if (camera_set[2]) view.distance = camera[2];
+  if (range_set[0]) view.range_min = range[0], view.range_max = range[1];
+  view.overlay = overlay;
+  view.fov_y = fov;
   if (target_set[0]) {
-    job.view.target_auto = 0;
-    memcpy(job.view.target, target_xyz, sizeof job.view.target);
+    view.target_auto = 0;
+    memcpy(view.target, target_xyz, sizeof view.target);
   }
-  job.hammer = hammer;
-  job.width = (int)width;
-  job.height = (int)height;
+  crater_rerender job;
+  crater_rerender_init(&job, dir, &view, (int)width, (int)height, hammer);
   int rc = 0;
 
   if (!all) {
-    if (load(&job, step, &err) || draw(&job, &err) || crater_png_write(target, &job.image, 0, 1, &err)) {
+    double time = 0.0;
+    int blow = 0;
+    if (crater_rerender_step(&job, step, target, &time, &blow, &err)) {
       fprintf(stderr, "crater render: %s\n", err.msg);
       rc = exit_code(&err);
     } else if (!quiet) {
       fprintf(stderr, "crater render: output step %lld (snapshot %lld of %lld, t = %.4f s, blow %d) -> %s\n",
-              (long long)step, (long long)find_step(snapshot_steps, n, step) + 1, (long long)n, job.snap.time,
-              job.snap.blow, target);
+              (long long)step, (long long)crater_rerender_find(snapshot_steps, n, step) + 1, (long long)n, time,
+              blow, target);
     }
-    job_free(&job);
+    crater_rerender_free(&job);
     return rc;
   }
 
-  /* --all. The snapshots are the run's frames again when every output step has one (they
-   * are then numbered 0, 1, 2, ... with no gap): snapshot N is redrawn to frames/frame_N.png
-   * and the movie keeps the run's frame rate. Otherwise each snapshot is one frame of
-   * snapshot_frames/, in order, at a rate that keeps the run's playback speed. */
-  int as_frames = 1;
-  for (int64_t k = 0; k < n; k++) as_frames &= snapshot_steps[k] == k;
-  int64_t per_snapshot = (int64_t)llround(scene.output_snapshot_every / scene.output_every);
-  if (per_snapshot < 1) per_snapshot = 1;
-  int movie_fps = (int)scene.render_fps;
-  if (!as_frames) movie_fps = (int)fmax(1.0, floor((double)scene.render_fps / (double)per_snapshot + 0.5));
-  if (fps) movie_fps = (int)fps;
-  char frames_dir[4400];
-  int write_frames = !as_frames || scene.output_frames;
-  snprintf(frames_dir, sizeof frames_dir, "%s/%s", dir, as_frames ? "frames" : "snapshot_frames");
-  if (write_frames && crater_mkdir_p(frames_dir, &err)) {
-    fprintf(stderr, "crater render: %s\n", err.msg);
-    job_free(&job);
-    return 1;
-  }
   cli_progress progress;
   cli_progress_init(&progress, quiet);
-  /* one colour range for the whole movie: the widest of the frames' automatic ranges, found
-   * from the draw lists alone (no GL), so a grain's colour means the same value in every
-   * frame */
-  int movie_range = !range_per_frame && !range_set[0] && job.view.color != COLOR_GENERATION &&
-                    job.view.color != COLOR_CRITICALITY;
-  if (movie_range) {
-    crater_draw_list list;
-    memset(&list, 0, sizeof list);
-    crater_view probe = job.view;
-    probe.aspect = (double)job.width / (double)job.height;
-    double lo = INFINITY, hi = -INFINITY;
-    for (int64_t k = 0; k < n && !rc; k++) {
-      cli_progress_print(&progress, "colour range: snapshot %lld of %lld", (long long)k + 1, (long long)n);
-      if (load(&job, snapshot_steps[k], &err) || crater_draw_list_build(&job.snap, &probe, &list, &err)) {
-        rc = exit_code(&err);
-        break;
-      }
-      lo = fmin(lo, list.bar.min);
-      hi = fmax(hi, list.bar.max);
-    }
-    crater_draw_list_free(&list);
-    if (!rc && hi > lo) job.view.range_min = lo, job.view.range_max = hi;
-  }
-  /* the movie is built beside the target and only replaces it when complete */
-  char movie_tmp[4500];
-  snprintf(movie_tmp, sizeof movie_tmp, "%s.partial.mp4", target);
-  crater_movie *movie = NULL;
-  int64_t frames = 0;
+  crater_rerender_movie movie = {.steps = snapshot_steps, .n = n, .target = target, .fps = (int)fps,
+                                 .per_frame_range = range_per_frame, .output_frames = scene.output_frames,
+                                 .output_every = scene.output_every, .snapshot_every = scene.output_snapshot_every,
+                                 .render_fps = (int)scene.render_fps, .progress = print_progress,
+                                 .progress_user = &progress};
   double t0 = crater_wall_seconds();
-  for (int64_t k = 0; k < n && !rc; k++) {
-    cli_progress_print(&progress, "snapshot %lld of %lld", (long long)k + 1, (long long)n);
-    if (load(&job, snapshot_steps[k], &err) || draw(&job, &err)) {
-      rc = exit_code(&err);
-      break;
-    }
-    if (!movie && !(movie = crater_movie_open(movie_tmp, job.width, job.height, movie_fps, &err))) {
-      rc = 1;
-      break;
-    }
-    if (crater_movie_add_frame(movie, &job.image, &err)) {
-      rc = 1;
-      break;
-    }
-    if (write_frames) {
-      char frame[4500];
-      snprintf(frame, sizeof frame, "%s/frame_%06lld.png", frames_dir, (long long)k);
-      if (crater_png_write(frame, &job.image, 0, 0, &err)) {
-        rc = 1;
-        break;
-      }
-    }
-    frames++;
-  }
+  if (crater_rerender_all(&job, &movie, &err)) rc = exit_code(&err);
   cli_progress_done(&progress);
-  if (movie) {
-    crater_error close_err = {0};
-    if (crater_movie_close(movie, rc ? NULL : &close_err) && !rc) {
-      err = close_err;
-      rc = 1;
-    }
-    if (!rc && rename(movie_tmp, target) != 0) {
-      crater_fail(&err, 1, "%s: cannot write: %s", target, strerror(errno));
-      rc = 1;
-    }
-    if (rc) unlink(movie_tmp);
-  }
   if (rc) {
     fprintf(stderr, "crater render: %s\n", err.msg);
   } else if (!quiet) {
-    fprintf(stderr, "crater render: %lld frames from %lld snapshots", (long long)frames, (long long)n);
+    fprintf(stderr, "crater render: %lld frames from %lld snapshots", (long long)movie.frames, (long long)n);
     if (job.view.range_max > job.view.range_min)
-      fprintf(stderr, ", colours %s %g to %g", movie_range ? "over the movie's range" : "from", job.view.range_min,
+      fprintf(stderr, ", colours %s %g to %g", movie.movie_range ? "over the movie's range" : "from", job.view.range_min,
               job.view.range_max);
-    fprintf(stderr, " in %.1f s -> %s at %d fps", crater_wall_seconds() - t0, target, movie_fps);
-    if (write_frames) fprintf(stderr, ", frames in %s", frames_dir);
+    fprintf(stderr, " in %.1f s -> %s at %d fps", crater_wall_seconds() - t0, target, movie.movie_fps);
+    if (movie.wrote_frames) fprintf(stderr, ", frames in %s", movie.frames_dir);
     fprintf(stderr, "\n");
   }
-  job_free(&job);
+  crater_rerender_free(&job);
   return rc;
 #endif
 }

@@ -10,6 +10,7 @@
 #include "scene/scene.h"
 #include "sim/run.h"
 #include "study/plots.h"
+#include "util/run_files.h"
 #ifdef CRATER_HAVE_RENDER
 #include "render/render.h"
 #endif
@@ -158,7 +159,7 @@ int cmd_run(int argc, char **argv) {
     const crater_scene *vs = &scene;
     if (resume_dir) {
       char path[4200];
-      snprintf(path, sizeof path, "%s/scene.yaml", dir);
+      crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
       if (crater_scene_load(&view_scene, path, &err)) return fprintf(stderr, "crater: %s\n", err.msg), 2;
       vs = &view_scene;
     }
@@ -184,10 +185,10 @@ int cmd_run(int argc, char **argv) {
   /* the run's own figures (hammer displacement, impact stress, crater depth, PSD, Br) */
   crater_scene done;
   char path[4200];
-  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
   if (crater_scene_load(&done, path, &err) == 0 && done.tamping_blows > 0) {
     char plots[4200];
-    snprintf(plots, sizeof plots, "%s/plots", dir);
+    crater_run_path(plots, sizeof plots, dir, CRATER_RUN_PLOTS);
     if (crater_plot_run_dir(dir, plots, done.name, &err)) {
       fprintf(stderr, "crater: the run finished, but its plots failed: %s\n", err.msg);
       return 1;

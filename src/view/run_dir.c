@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "util/run_files.h"
 #include "view/viewer_internal.h"
 
 #define MAX_INDEX_BYTES (64u << 20)
@@ -41,7 +42,7 @@ static char *read_file(const char *path, size_t limit, size_t *size_out) {
 
 static void scene_name(const char *dir, char *out, size_t n) {
   char path[4200];
-  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
   char *text = read_file(path, 1 << 20, NULL);
   out[0] = '\0';
   if (text) {
@@ -79,8 +80,8 @@ int viewer_run_open(viewer_run *run, const char *dir, crater_error *err) {
   if (stat(dir, &st) != 0) return crater_fail(err, 2, "%s: %s", dir, strerror(errno));
   if (!S_ISDIR(st.st_mode)) return crater_fail(err, 2, "%s: not a directory", dir);
   char probe[4200], probe2[4200];
-  snprintf(probe, sizeof probe, "%s/scene.yaml", dir);
-  snprintf(probe2, sizeof probe2, "%s/snapshots", dir);
+  crater_run_path(probe, sizeof probe, dir, CRATER_RUN_SCENE);
+  crater_run_path(probe2, sizeof probe2, dir, CRATER_RUN_SNAPSHOTS);
   if (!crater_file_exists(probe) && !crater_file_exists(probe2))
     return crater_fail(err, 2, "%s: not a crater run directory (no scene.yaml, no snapshots/)", dir);
   snprintf(run->dir, sizeof run->dir, "%s", dir);
@@ -110,7 +111,7 @@ void viewer_run_close(viewer_run *run) {
 
 int64_t viewer_run_refresh(viewer_run *run) {
   char path[4200];
-  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", run->dir);
+  crater_run_path(path, sizeof path, run->dir, CRATER_RUN_SNAPSHOT_INDEX);
   struct stat st;
   pthread_mutex_lock(&run->lock);
   int64_t steps = run->steps;
@@ -158,7 +159,7 @@ int64_t viewer_run_next_step(viewer_run *run, int64_t step) {
 void viewer_run_steps_json(viewer_run *run, vbuf *out) {
   viewer_run_refresh(run);
   char path[4200];
-  snprintf(path, sizeof path, "%s/summary.json", run->dir);
+  crater_run_path(path, sizeof path, run->dir, CRATER_RUN_SUMMARY);
   int finished = crater_file_exists(path);
   pthread_mutex_lock(&run->lock);
   VSTR(out, "{\"run\":");
@@ -184,14 +185,14 @@ typedef struct csv_table {
 } csv_table;
 
 /* the finished file, else the one being written (its last line may be incomplete) */
-static int csv_open(const viewer_run *run, const char *name, csv_table *t) {
+static int csv_open(const viewer_run *run, crater_run_file name, csv_table *t) {
   memset(t, 0, sizeof *t);
   char path[4300];
-  snprintf(path, sizeof path, "%s/%s", run->dir, name);
+  crater_run_path(path, sizeof path, run->dir, name);
   size_t size = 0;
   t->text = read_file(path, MAX_CSV_BYTES, &size);
   if (!t->text) {
-    snprintf(path, sizeof path, "%s/%s.partial", run->dir, name);
+    crater_run_partial_path(path, sizeof path, run->dir, name);
     t->text = read_file(path, MAX_CSV_BYTES, &size);
   }
   if (!t->text) return -1;
@@ -246,7 +247,7 @@ void viewer_run_series_json(viewer_run *run, vbuf *out) {
   csv_table t;
   double v[64];
   VSTR(out, "{\"blows\":[");
-  if (csv_open(run, "blows.csv", &t) == 0) {
+  if (csv_open(run, CRATER_RUN_BLOWS, &t) == 0) {
     int cb = csv_column(&t, "blow"), cd = csv_column(&t, "crater_depth"), cp = csv_column(&t, "peak_stress"),
         cr = csv_column(&t, "br");
     int first = 1;
@@ -266,7 +267,7 @@ void viewer_run_series_json(viewer_run *run, vbuf *out) {
   free(t.text);
   VSTR(out, "],\"stress\":{\"t\":[");
   vbuf tv = {0}, sv = {0};
-  if (csv_open(run, "timeseries.csv", &t) == 0) {
+  if (csv_open(run, CRATER_RUN_TIMESERIES, &t) == 0) {
     int ct = csv_column(&t, "t"), cs = csv_column(&t, "hammer_stress");
     CRATER_ARRAY(double) ts = {0};
     CRATER_ARRAY(double) ss = {0};
@@ -330,7 +331,7 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
                        (long long)index, (long long)steps, (long long)first, (long long)last), NULL;
   }
   char path[4300];
-  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", run->dir, (long long)index);
+  crater_run_step_path(path, sizeof path, run->dir, CRATER_STEP_SNAPSHOT, index);
   struct stat st;
   if (stat(path, &st) != 0 || !S_ISREG(st.st_mode))
     return crater_fail(err, 1, "step %lld: snapshot file missing", (long long)index), NULL;
@@ -363,7 +364,7 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
   }
   /* the contact network beside it, when the run wrote one (the force chains) */
   char contacts[4300];
-  snprintf(contacts, sizeof contacts, "%s/snapshots/contacts_%06lld.vtp", run->dir, (long long)index);
+  crater_run_step_path(contacts, sizeof contacts, run->dir, CRATER_STEP_CONTACTS, index);
   if (crater_file_exists(contacts) && crater_vtp_read_contacts(contacts, &s->snap, &load_err) != 0) {
     pthread_mutex_unlock(&run->load_lock);
     crater_snapshot_free(&s->snap);
