@@ -49,6 +49,8 @@ pkg_check_modules(EGL IMPORTED_TARGET egl)
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 # plots of `crater study` (packages libplplot-dev and plplot-driver-cairo)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+# summary.json (written by sim, read by study) and the viewer's JSON: json-c (libjson-c-dev)
+pkg_check_modules(JSONC REQUIRED IMPORTED_TARGET json-c)
 
 # Where the shaders are found: the source tree for a build-tree binary, and the installed
 # data directory for an installed one (src/render looks at both, plus $CRATER_SHADER_DIR).

@@ -19,11 +19,11 @@ crater_module(media)
 target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::AV PkgConfig::CAIRO)
 
 crater_module(sim)
-target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene crater_util)
+target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene crater_util PkgConfig::JSONC)
 target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_VERSION}")
 
 crater_module(study)
-target_link_libraries(crater_study PUBLIC crater_sim crater_scene crater_util PkgConfig::PLPLOT m)
+target_link_libraries(crater_study PUBLIC crater_sim crater_scene crater_util PkgConfig::PLPLOT PkgConfig::JSONC m)
 
 include(render/render.cmake OPTIONAL)
 if(TARGET crater_render)

@@ -4,6 +4,8 @@
 #include "util/run_files.h"
 
 #include <dirent.h>
+#include <json-c/json.h>
+#include <json-c/printbuf.h>
 #include <errno.h>
 #include <math.h>
 #include <omp.h>
@@ -360,6 +362,131 @@ static long long tree_bytes(const char *path) {
   return total;
 }
 
+/* ---------------------------------------------------------------- summary.json (json-c)
+ *
+ * The layout is the one summary.json always had: one member per line at the top, the nested
+ * objects and the warnings on one line each ({"settle": 1.2, "run": 3.4}). json-c writes the
+ * top level (JSON_C_TO_STRING_PRETTY | SPACED, slashes unescaped) and escapes every string;
+ * the one-line members get the serializer below. Numbers keep the text they always had (the
+ * shortest round-trip text of crater_fmt_double, %.6g, %.3f, %.0f): json_object_new_double_s
+ * stores the value with its text. A number that is not finite is null (it was written "nan"
+ * or "inf" before, which made the file unreadable as JSON). */
+#define SUMMARY_FLAGS (JSON_C_TO_STRING_PRETTY | JSON_C_TO_STRING_SPACED | JSON_C_TO_STRING_NOSLASHESCAPE)
+
+static int one_line(json_object *o, struct printbuf *pb, int level, int flags) {
+  (void)level;
+  flags &= ~JSON_C_TO_STRING_PRETTY;
+  int array = json_object_is_type(o, json_type_array);
+  printbuf_memappend(pb, array ? "[" : "{", 1);
+  if (array) {
+    for (size_t k = 0; k < json_object_array_length(o); k++) {
+      if (k) printbuf_strappend(pb, ", ");
+      const char *item = json_object_to_json_string_ext(json_object_array_get_idx(o, k), flags);
+      printbuf_memappend(pb, item, (int)strlen(item));
+    }
+  } else {
+    int first = 1;
+    json_object_object_foreach(o, key, value) {
+      if (!first) printbuf_strappend(pb, ", ");
+      first = 0;
+      json_object *name = json_object_new_string(key);
+      const char *quoted = json_object_to_json_string_ext(name, flags);
+      printbuf_memappend(pb, quoted, (int)strlen(quoted));
+      json_object_put(name);
+      printbuf_strappend(pb, ": ");
+      const char *text = value ? json_object_to_json_string_ext(value, flags) : "null";
+      printbuf_memappend(pb, text, (int)strlen(text));
+    }
+  }
+  return printbuf_memappend(pb, array ? "]" : "}", 1) < 0 ? -1 : 0;
+}
+
+static json_object *one_line_object(void) {
+  json_object *o = json_object_new_object();
+  json_object_set_serializer(o, one_line, NULL, NULL);
+  return o;
+}
+
+/* a number with its exact text; null when it is not finite (the text was "nan" or "inf", which
+ * no JSON reader takes) */
+static json_object *exact(double x) {
+  char buf[32];
+  if (!isfinite(x)) return NULL;
+  return json_object_new_double_s(x, crater_fmt_double(buf, x));
+}
+
+static json_object *formatted(double x, const char *format) {
+  char buf[64];
+  if (!isfinite(x)) return NULL;
+  snprintf(buf, sizeof buf, format, x);
+  return json_object_new_double_s(x, buf);
+}
+
+static void add(json_object *o, const char *key, json_object *value) { json_object_object_add(o, key, value); }
+
+static json_object *summary_json(const crater_outputs *o, double t_movie, double wall_total, double disk,
+                                 double disk_per_blow, double rate) {
+  const crater_scene *sc = o->scene;
+  json_object *j = json_object_new_object();
+  add(j, "name", json_object_new_string(sc->name));
+  add(j, "crater_version", json_object_new_string(CRATER_VERSION_STRING));
+  add(j, "particles", json_object_new_int64(o->final_particles));
+  add(j, "blows", json_object_new_int64(sc->tamping_blows));
+  add(j, "drop_height", exact(sc->tamping_drop_height));
+  add(j, "final_crater_depth", exact(o->final_crater_depth));
+  add(j, "energy_residual", exact(o->final_residual));
+  add(j, "energy_input", exact(o->final_input));
+  add(j, "dt", exact(o->dt));
+  add(j, "grains_broken", json_object_new_int64(o->broken_total));
+  add(j, "final_br", exact(o->final_br));
+  add(j, "steps", json_object_new_int64(o->run_steps));
+  add(j, "threads", json_object_new_int(omp_get_max_threads()));
+  add(j, "bed_reused", json_object_new_boolean(o->bed_reused));
+  add(j, "bed", json_object_new_string(o->bed_path));
+  add(j, "bed_height", formatted(o->bed_height, "%.6g"));
+  add(j, "bed_porosity", formatted(o->bed_porosity, "%.6g"));
+  json_object *wall = one_line_object();
+  add(wall, "settle", formatted(o->wall_settle, "%.3f"));
+  add(wall, "run", formatted(o->wall_run, "%.3f"));
+  add(wall, "movie", formatted(t_movie, "%.3f"));
+  add(wall, "total", formatted(wall_total, "%.3f"));
+  add(j, "wall_seconds", wall);
+  add(j, "particle_steps_per_s", formatted(rate, "%.6g"));
+  add(j, "disk_bytes", formatted(disk, "%.0f"));
+  add(j, "disk_bytes_per_blow", formatted(disk_per_blow, "%.0f"));
+  json_object *prof = one_line_object();
+  add(prof, "neighbor", formatted(o->profile.neighbor, "%.3f"));
+  add(prof, "forces", formatted(o->profile.pairs, "%.3f"));
+  add(prof, "integrate", formatted(o->profile.integrate, "%.3f"));
+  add(prof, "breakage", formatted(o->profile.breakage, "%.3f"));
+  add(prof, "outputs", formatted(o->profile.outputs, "%.3f"));
+  add(prof, "rebuilds", json_object_new_int64(o->profile.rebuilds));
+  add(prof, "local_updates", json_object_new_int64(o->profile.local_updates));
+  add(prof, "split_steps", json_object_new_int64(o->profile.split_steps));
+  add(j, "profile_seconds", prof);
+  /* last, so that none of its names comes before the figures above for a reader that looks
+   * a name up by its first occurrence */
+  const crater_settle_report *st = &o->settle;
+  json_object *settling = one_line_object();
+  add(settling, "ratio_reached", st->unknown || st->skipped ? NULL : exact(st->ratio));
+  add(settling, "settle_ratio", exact(st->target));
+  add(settling, "settled_seconds", st->unknown || st->skipped ? NULL : exact(st->time));
+  add(settling, "settle_max_time", exact(st->max_time));
+  add(settling, "settle_met", st->unknown ? NULL : json_object_new_boolean(st->met));
+  add(settling, "skipped", json_object_new_boolean(st->skipped));
+  add(j, "settling", settling);
+  json_object *warnings = json_object_new_array();
+  json_object_set_serializer(warnings, one_line, NULL, NULL);
+  if (!st->met) {
+    char text[256];
+    snprintf(text, sizeof text, "the bed did not settle: unbalanced/contact force %.3g after %.3g s, above settle.ratio %.3g",
+             st->ratio, st->time, st->target);
+    json_object_array_add(warnings, json_object_new_string(text));
+  }
+  add(j, "warnings", warnings);
+  return j;
+}
+
 int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, double wall_total, crater_error *err) {
   if (promote(o, &o->timeseries, CRATER_RUN_TIMESERIES, err) || promote(o, &o->blows, CRATER_RUN_BLOWS, err) ||
       promote(o, &o->psd, CRATER_RUN_PSD, err) || promote(o, &o->profiles, CRATER_RUN_PROFILES, err))
@@ -375,46 +502,19 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   for (size_t k = 0; k < sizeof parts / sizeof parts[0]; k++) disk += (double)tree_bytes(crater_run_path(path, sizeof path, o->dir, parts[k]));
   int64_t blows = o->scene->tamping_blows > 0 ? o->scene->tamping_blows : 1;
   crater_run_path(path, sizeof path, o->dir, CRATER_RUN_SUMMARY);
-  crater_afile af;
-  if (crater_afile_open(&af, path, err)) return -1;
-  FILE *fp = af.fp;
-  char b1[32], b2[32], b3[32], b4[32];
   /* the particles stepped, step by step: breakage grows the count during the run */
   double rate = o->wall_run > 0 ? (double)o->particle_steps / o->wall_run : 0;
-  fprintf(fp, "{\n  \"name\": \"%s\",\n  \"crater_version\": \"%s\",\n", o->scene->name, CRATER_VERSION_STRING);
-  fprintf(fp, "  \"particles\": %lld,\n  \"blows\": %lld,\n  \"drop_height\": %s,\n", (long long)o->final_particles,
-          (long long)o->scene->tamping_blows, crater_fmt_double(b1, o->scene->tamping_drop_height));
-  fprintf(fp, "  \"final_crater_depth\": %s,\n  \"energy_residual\": %s,\n  \"energy_input\": %s,\n  \"dt\": %s,\n",
-          crater_fmt_double(b1, o->final_crater_depth), crater_fmt_double(b2, o->final_residual),
-          crater_fmt_double(b3, o->final_input), crater_fmt_double(b4, o->dt));
-  fprintf(fp, "  \"grains_broken\": %lld,\n  \"final_br\": %s,\n", (long long)o->broken_total,
-          crater_fmt_double(b1, o->final_br));
-  fprintf(fp, "  \"steps\": %lld,\n  \"threads\": %d,\n  \"bed_reused\": %s,\n  \"bed\": \"%s\",\n",
-          (long long)o->run_steps, omp_get_max_threads(), o->bed_reused ? "true" : "false", o->bed_path);
-  fprintf(fp, "  \"bed_height\": %.6g,\n  \"bed_porosity\": %.6g,\n", o->bed_height, o->bed_porosity);
-  fprintf(fp, "  \"wall_seconds\": {\"settle\": %.3f, \"run\": %.3f, \"movie\": %.3f, \"total\": %.3f},\n",
-          o->wall_settle, o->wall_run, t_movie, wall_total);
-  fprintf(fp, "  \"particle_steps_per_s\": %.6g,\n", rate);
-  fprintf(fp, "  \"disk_bytes\": %.0f,\n  \"disk_bytes_per_blow\": %.0f,\n", disk, disk / (double)blows);
-  fprintf(fp,
-          "  \"profile_seconds\": {\"neighbor\": %.3f, \"forces\": %.3f, \"integrate\": %.3f, \"breakage\": %.3f, "
-          "\"outputs\": %.3f, \"rebuilds\": %lld, \"local_updates\": %lld, \"split_steps\": %lld},\n",
-          o->profile.neighbor, o->profile.pairs, o->profile.integrate, o->profile.breakage, o->profile.outputs,
-          (long long)o->profile.rebuilds, (long long)o->profile.local_updates, (long long)o->profile.split_steps);
-  /* last, so that none of its names comes before the figures above for a reader that looks
-   * a name up by its first occurrence */
-  const crater_settle_report *st = &o->settle;
-  fprintf(fp, "  \"settling\": {\"ratio_reached\": %s, \"settle_ratio\": %s, \"settled_seconds\": %s, "
-              "\"settle_max_time\": %s, \"settle_met\": %s, \"skipped\": %s},\n",
-          st->unknown || st->skipped ? "null" : crater_fmt_double(b1, st->ratio), crater_fmt_double(b2, st->target),
-          st->unknown || st->skipped ? "null" : crater_fmt_double(b3, st->time), crater_fmt_double(b4, st->max_time),
-          st->unknown ? "null" : st->met ? "true" : "false", st->skipped ? "true" : "false");
-  fputs("  \"warnings\": [", fp);
-  if (!st->met)
-    fprintf(fp, "\"the bed did not settle: unbalanced/contact force %.3g after %.3g s, above settle.ratio %.3g\"",
-            st->ratio, st->time, st->target);
-  fputs("]\n}\n", fp);
-  return crater_afile_commit(&af, err);
+  json_object *summary = summary_json(o, t_movie, wall_total, disk, disk / (double)blows, rate);
+  const char *text = json_object_to_json_string_ext(summary, SUMMARY_FLAGS);
+  crater_afile af;
+  int rc = crater_afile_open(&af, path, err);
+  if (!rc) {
+    fputs(text, af.fp);
+    fputc('\n', af.fp);
+    rc = crater_afile_commit(&af, err);
+  }
+  json_object_put(summary);
+  return rc;
 }
 
 void crater_outputs_close(crater_outputs *o) {

@@ -5,6 +5,7 @@
 
 
 #include <dirent.h>
+#include <json-c/json.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -27,19 +28,18 @@
 
 /* ---------------------------------------------------------------- gathering */
 
-static double json_number(const char *text, const char *key) {
-  char pattern[128];
-  sfmt(pattern, sizeof pattern, "\"%s\":", key);
-  const char *at = text ? strstr(text, pattern) : NULL;
-  if (!at) return NAN;
-  at += strlen(pattern);
-  while (*at == ' ') at++;
-  if (!strncmp(at, "true", 4)) return 1;
-  if (!strncmp(at, "false", 5)) return 0;
-  char *end;
-  double v = strtod(at, &end);
-  return end == at ? NAN : v;
+/* A number of summary.json by its path of member names (NULL-terminated): NaN when absent or
+ * null, 1 and 0 for true and false. */
+static double summary_number(json_object *summary, const char *const *path) {
+  json_object *at = summary;
+  for (; *path; path++)
+    if (!json_object_is_type(at, json_type_object) || !json_object_object_get_ex(at, *path, &at)) return NAN;
+  if (json_object_is_type(at, json_type_boolean)) return json_object_get_boolean(at) ? 1 : 0;
+  if (json_object_is_type(at, json_type_double) || json_object_is_type(at, json_type_int)) return json_object_get_double(at);
+  return NAN;
 }
+
+#define SUMMARY(...) summary_number(j, (const char *const[]){__VA_ARGS__, NULL})
 
 static void load_summary(study_run *r, const char *dir) {
   char path[4400];
@@ -49,20 +49,24 @@ static void load_summary(study_run *r, const char *dir) {
   memset(s, 0, sizeof *s);
   if (!text) return;
   s->present = 1;
-  s->wall_total = json_number(text, "total");
-  s->wall_settle = json_number(text, "settle");
-  s->wall_run = json_number(text, "run");
-  s->wall_movie = json_number(text, "movie");
-  s->particle_steps_per_s = json_number(text, "particle_steps_per_s");
-  s->particles = json_number(text, "particles");
-  s->steps = json_number(text, "steps");
-  s->threads = json_number(text, "threads");
-  s->bed_reused = json_number(text, "bed_reused") == 1;
-  s->settle_met = json_number(text, "settle_met") != 0; /* true, or absent/null: no warning */
-  s->settle_ratio_reached = json_number(text, "ratio_reached");
-  s->settle_ratio = json_number(text, "settle_ratio");
+  json_object *j = json_tokener_parse(text);
   free(text);
+  s->wall_total = SUMMARY("wall_seconds", "total");
+  s->wall_settle = SUMMARY("wall_seconds", "settle");
+  s->wall_run = SUMMARY("wall_seconds", "run");
+  s->wall_movie = SUMMARY("wall_seconds", "movie");
+  s->particle_steps_per_s = SUMMARY("particle_steps_per_s");
+  s->particles = SUMMARY("particles");
+  s->steps = SUMMARY("steps");
+  s->threads = SUMMARY("threads");
+  s->bed_reused = SUMMARY("bed_reused") == 1;
+  s->settle_met = SUMMARY("settling", "settle_met") != 0; /* true, or absent/null: no warning */
+  s->settle_ratio_reached = SUMMARY("settling", "ratio_reached");
+  s->settle_ratio = SUMMARY("settling", "settle_ratio");
+  json_object_put(j);
 }
+
+#undef SUMMARY
 
 /* a frame from the middle of the run (the first impact is long over, the crater is visible) */
 static void find_frame(study_run *r, const char *dir) {

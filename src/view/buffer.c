@@ -43,19 +43,18 @@ void vbuf_printf(vbuf *b, const char *fmt, ...) {
   b->len += (size_t)n;
 }
 
-void vbuf_number(vbuf *b, double x) {
-  if (!isfinite(x)) vbuf_append(b, "null", 4);
-  else vbuf_printf(b, "%.9g", x);
+json_object *vjson_number(double x) {
+  if (!isfinite(x)) return NULL;
+  char text[32];
+  snprintf(text, sizeof text, "%.9g", x);
+  return json_object_new_double_s(x, text);
 }
 
-void vbuf_string(vbuf *b, const char *s) {
-  vbuf_append(b, "\"", 1);
-  for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-    if (*p == '"' || *p == '\\') vbuf_printf(b, "\\%c", *p);
-    else if (*p < 0x20 || *p == 0x7f) vbuf_printf(b, "\\u%04x", *p);
-    else vbuf_append(b, p, 1);
-  }
-  vbuf_append(b, "\"", 1);
+void vbuf_json(vbuf *b, json_object *o) {
+  size_t len = 0;
+  const char *text = json_object_to_json_string_length(o, JSON_C_TO_STRING_PLAIN | JSON_C_TO_STRING_NOSLASHESCAPE, &len);
+  vbuf_append(b, text, len);
+  json_object_put(o);
 }
 
 void vbuf_free(vbuf *b) {

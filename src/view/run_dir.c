@@ -162,17 +162,15 @@ void viewer_run_steps_json(viewer_run *run, vbuf *out) {
   crater_run_path(path, sizeof path, run->dir, CRATER_RUN_SUMMARY);
   int finished = crater_file_exists(path);
   pthread_mutex_lock(&run->lock);
-  VSTR(out, "{\"run\":");
-  vbuf_string(out, run->name);
-  vbuf_printf(out, ",\"finished\":%s,\"count\":%lld,\"times\":[", finished ? "true" : "false",
-              (long long)run->steps);
-  for (int64_t i = 0; i < run->steps; i++) {
-    if (i) VSTR(out, ",");
-    vbuf_number(out, run->times[i]);
-  }
-  VSTR(out, "],\"steps\":[");
-  for (int64_t i = 0; i < run->steps; i++) vbuf_printf(out, i ? ",%lld" : "%lld", (long long)run->numbers[i]);
-  VSTR(out, "]}");
+  json_object *j = json_object_new_object(), *times = json_object_new_array(), *steps = json_object_new_array();
+  json_object_object_add(j, "run", json_object_new_string(run->name));
+  json_object_object_add(j, "finished", json_object_new_boolean(finished));
+  json_object_object_add(j, "count", json_object_new_int64(run->steps));
+  for (int64_t i = 0; i < run->steps; i++) json_object_array_add(times, vjson_number(run->times[i]));
+  for (int64_t i = 0; i < run->steps; i++) json_object_array_add(steps, json_object_new_int64(run->numbers[i]));
+  json_object_object_add(j, "times", times);
+  json_object_object_add(j, "steps", steps);
+  vbuf_json(out, j);
   pthread_mutex_unlock(&run->lock);
 }
 
@@ -246,27 +244,22 @@ static int csv_next(char **cursor, double *v, int ncolumns) {
 void viewer_run_series_json(viewer_run *run, vbuf *out) {
   csv_table t;
   double v[64];
-  VSTR(out, "{\"blows\":[");
+  json_object *j = json_object_new_object(), *blows = json_object_new_array();
   if (csv_open(run, CRATER_RUN_BLOWS, &t) == 0) {
     int cb = csv_column(&t, "blow"), cd = csv_column(&t, "crater_depth"), cp = csv_column(&t, "peak_stress"),
         cr = csv_column(&t, "br");
-    int first = 1;
     for (char *cur = t.rows; cb >= 0 && cd >= 0 && csv_next(&cur, v, t.ncolumns);) {
-      vbuf_printf(out, "%s{\"blow\":", first ? "" : ",");
-      vbuf_number(out, v[cb]);
-      VSTR(out, ",\"crater_depth\":");
-      vbuf_number(out, v[cd]);
-      VSTR(out, ",\"peak_stress\":");
-      vbuf_number(out, cp >= 0 ? v[cp] : NAN);
-      VSTR(out, ",\"br\":");
-      vbuf_number(out, cr >= 0 ? v[cr] : NAN);
-      VSTR(out, "}");
-      first = 0;
+      json_object *row = json_object_new_object();
+      json_object_object_add(row, "blow", vjson_number(v[cb]));
+      json_object_object_add(row, "crater_depth", vjson_number(v[cd]));
+      json_object_object_add(row, "peak_stress", vjson_number(cp >= 0 ? v[cp] : NAN));
+      json_object_object_add(row, "br", vjson_number(cr >= 0 ? v[cr] : NAN));
+      json_object_array_add(blows, row);
     }
   }
   free(t.text);
-  VSTR(out, "],\"stress\":{\"t\":[");
-  vbuf tv = {0}, sv = {0};
+  json_object_object_add(j, "blows", blows);
+  json_object *stress = json_object_new_object(), *tv = json_object_new_array(), *sv = json_object_new_array();
   if (csv_open(run, CRATER_RUN_TIMESERIES, &t) == 0) {
     int ct = csv_column(&t, "t"), cs = csv_column(&t, "hammer_stress");
     CRATER_ARRAY(double) ts = {0};
@@ -285,21 +278,18 @@ void viewer_run_series_json(viewer_run *run, vbuf *out) {
         if (ss.data[i] > ss.data[peak]) peak = i;
       size_t pick[2] = {lo, peak};
       for (int k = 0; k < (peak != lo ? 2 : 1); k++) {
-        if (tv.len) VSTR(&tv, ","), VSTR(&sv, ",");
-        vbuf_number(&tv, ts.data[pick[k]]);
-        vbuf_number(&sv, ss.data[pick[k]]);
+        json_object_array_add(tv, vjson_number(ts.data[pick[k]]));
+        json_object_array_add(sv, vjson_number(ss.data[pick[k]]));
       }
     }
     crater_array_free(ts);
     crater_array_free(ss);
   }
   free(t.text);
-  if (tv.len) vbuf_append(out, tv.data, tv.len);
-  VSTR(out, "],\"v\":[");
-  if (sv.len) vbuf_append(out, sv.data, sv.len);
-  VSTR(out, "]}}");
-  vbuf_free(&tv);
-  vbuf_free(&sv);
+  json_object_object_add(stress, "t", tv);
+  json_object_object_add(stress, "v", sv);
+  json_object_object_add(j, "stress", stress);
+  vbuf_json(out, j);
 }
 
 /* ---- snapshots ---- */

@@ -279,15 +279,18 @@ static const char *const PICK_KEYS[] = {"step", "w", "h", "color", "show", "cut"
 
 void viewer_snapshot_info_json(const viewer_snapshot *vs, vbuf *b) {
   const crater_snapshot *s = &vs->snap;
-  vbuf_printf(b, "{\"step\":%lld,\"output_step\":%lld,\"time\":", (long long)vs->index, (long long)s->step);
-  vbuf_number(b, s->time);
-  vbuf_printf(b, ",\"blow\":%d,\"blows\":%d,\"drop_height\":", s->blow, s->blows);
-  vbuf_number(b, s->drop_height);
-  VSTR(b, ",\"crater_depth\":");
-  vbuf_number(b, s->crater_depth);
-  VSTR(b, ",\"br\":");
-  vbuf_number(b, s->br);
-  vbuf_printf(b, ",\"particles\":%lld,\"fragments\":%lld}", (long long)s->count, (long long)s->n_fragments);
+  json_object *j = json_object_new_object();
+  json_object_object_add(j, "step", json_object_new_int64(vs->index));
+  json_object_object_add(j, "output_step", json_object_new_int64(s->step));
+  json_object_object_add(j, "time", vjson_number(s->time));
+  json_object_object_add(j, "blow", json_object_new_int(s->blow));
+  json_object_object_add(j, "blows", json_object_new_int(s->blows));
+  json_object_object_add(j, "drop_height", vjson_number(s->drop_height));
+  json_object_object_add(j, "crater_depth", vjson_number(s->crater_depth));
+  json_object_object_add(j, "br", vjson_number(s->br));
+  json_object_object_add(j, "particles", json_object_new_int64(s->count));
+  json_object_object_add(j, "fragments", json_object_new_int64(s->n_fragments));
+  vbuf_json(b, j);
 }
 
 static enum MHD_Result route_pick(crater_viewer *v, struct MHD_Connection *c, params *p) {
@@ -313,8 +316,10 @@ static enum MHD_Result route_pick(crater_viewer *v, struct MHD_Connection *c, pa
   crater_draw_list_free(&list);
   vbuf b = {0};
   if (rc == 0) {
-    vbuf_printf(&b, "{\"step\":%lld,\"hit\":%s", (long long)req.step,
-                pick.hit == 1 ? "\"particle\"" : pick.hit == 2 ? "\"hammer\"" : "null");
+    json_object *j = json_object_new_object();
+    json_object_object_add(j, "step", json_object_new_int64(req.step));
+    json_object_object_add(j, "hit", pick.hit == 1 ? json_object_new_string("particle")
+                                     : pick.hit == 2 ? json_object_new_string("hammer") : NULL);
     if (pick.hit == 1) {
       int64_t i = pick.index;
       double speed = s->velocity ? sqrt(s->velocity[3 * i] * s->velocity[3 * i] +
@@ -325,26 +330,20 @@ static enum MHD_Result route_pick(crater_viewer *v, struct MHD_Connection *c, pa
                                            s->displacement[3 * i + 1] * s->displacement[3 * i + 1] +
                                            s->displacement[3 * i + 2] * s->displacement[3 * i + 2])
                                     : NAN;
-      vbuf_printf(&b, ",\"id\":%lld,\"generation\":%d,\"parent\":%lld,\"ghost\":%s,\"diameter\":",
-                  (long long)(s->id ? s->id[i] : i), s->generation ? s->generation[i] : 0,
-                  (long long)(s->parent ? s->parent[i] : -1), pick.ghost ? "true" : "false");
-      vbuf_number(&b, 2.0 * s->radius[i]);
-      VSTR(&b, ",\"stress\":");
-      vbuf_number(&b, s->stress ? s->stress[i] : NAN);
-      VSTR(&b, ",\"criticality\":");
-      vbuf_number(&b, s->criticality ? s->criticality[i] : NAN);
-      VSTR(&b, ",\"speed\":");
-      vbuf_number(&b, speed);
-      VSTR(&b, ",\"displacement\":");
-      vbuf_number(&b, disp);
-      VSTR(&b, ",\"position\":[");
-      for (int k = 0; k < 3; k++) {
-        if (k) VSTR(&b, ",");
-        vbuf_number(&b, s->position[3 * i + k]);
-      }
-      VSTR(&b, "]");
+      json_object_object_add(j, "id", json_object_new_int64(s->id ? s->id[i] : i));
+      json_object_object_add(j, "generation", json_object_new_int(s->generation ? s->generation[i] : 0));
+      json_object_object_add(j, "parent", json_object_new_int64(s->parent ? s->parent[i] : -1));
+      json_object_object_add(j, "ghost", json_object_new_boolean(pick.ghost));
+      json_object_object_add(j, "diameter", vjson_number(2.0 * s->radius[i]));
+      json_object_object_add(j, "stress", vjson_number(s->stress ? s->stress[i] : NAN));
+      json_object_object_add(j, "criticality", vjson_number(s->criticality ? s->criticality[i] : NAN));
+      json_object_object_add(j, "speed", vjson_number(speed));
+      json_object_object_add(j, "displacement", vjson_number(disp));
+      json_object *position = json_object_new_array();
+      for (int k = 0; k < 3; k++) json_object_array_add(position, vjson_number(s->position[3 * i + k]));
+      json_object_object_add(j, "position", position);
     }
-    VSTR(&b, "}");
+    vbuf_json(&b, j);
   }
   if (filter) crater_snapshot_free(&filtered);
   viewer_snapshot_release(&v->run, vs);

@@ -14,5 +14,5 @@ add_custom_command(
   DEPENDS ${crater_view_page_files} ${CMAKE_CURRENT_SOURCE_DIR}/view/embed.cmake
   COMMENT "Embedding the crater view page" VERBATIM)
 target_sources(crater_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/view_page.c)
-target_link_libraries(crater_view PUBLIC crater_render crater_media crater_util PkgConfig::MHD PkgConfig::PNG
+target_link_libraries(crater_view PUBLIC crater_render crater_media crater_util PkgConfig::MHD PkgConfig::PNG PkgConfig::JSONC
                       Threads::Threads m)

@@ -3,6 +3,7 @@
 #ifndef CRATER_VIEWER_INTERNAL_H
 #define CRATER_VIEWER_INTERNAL_H
 
+#include <json-c/json.h>
 #include <pthread.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -19,10 +20,11 @@ typedef struct vbuf {
 } vbuf;
 void vbuf_append(vbuf *b, const void *bytes, size_t n);
 void vbuf_printf(vbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-/* a JSON number, or null when not finite */
-void vbuf_number(vbuf *b, double x);
-/* a JSON string with escapes */
-void vbuf_string(vbuf *b, const char *s);
+/* JSON bodies are built with json-c and written compact (no spaces), as the page reads them */
+/* a number with the text %.9g gives, or NULL (null) when not finite */
+json_object *vjson_number(double x);
+/* appends o's compact text and releases o */
+void vbuf_json(vbuf *b, json_object *o);
 void vbuf_free(vbuf *b);
 /* appends a string literal */
 #define VSTR(b, literal) vbuf_append((b), (literal), sizeof(literal) - 1)
