@@ -7,6 +7,7 @@ settled-bed cache entry that is a folder is an error naming it, not an allocatio
 import fcntl
 import os
 import shutil
+import struct
 
 from cratertest import check, finish, run, scene, workdir
 
@@ -30,6 +31,22 @@ def interrupted(name, extra=()):
 def listing(d):
     return sorted((f, os.path.getsize(os.path.join(d, f))) for f in os.listdir(d)
                   if os.path.isfile(os.path.join(d, f)))
+
+
+def retag(path, edit):
+    """Rewrites a checkpoint's tag (its first block) with edit(tag), the checksum made again:
+    the state file's layout is "CRATERST", u32 version, blocks of u64 length + bytes, then the
+    FNV-1a 64 of everything before it (engine/statefile.c)."""
+    data = open(path, "rb").read()
+    (n,) = struct.unpack_from("<Q", data, 12)
+    tag = edit(data[20:20 + n].decode())
+    body = data[:12] + struct.pack("<Q", len(tag)) + tag.encode() + data[20 + n:-8]
+    h = 0xcbf29ce484222325
+    for byte in body:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    with open(path, "wb") as f:
+        f.write(body + struct.pack("<Q", h))
+    return tag
 
 
 def refused(d, expect, what):
@@ -65,6 +82,19 @@ shutil.copy(os.path.join(beds, bed), os.path.join(a, "checkpoint.state"))
 refused(a, "not the checkpoint of a run", "bed file as checkpoint")
 shutil.copy(saved, os.path.join(a, "checkpoint.state"))
 
+# 2b. the checkpoint says how its run progress is laid out: a layout this build does not know
+# (as a newer crater would write) is refused by name, not read into the wrong fields
+tag = open(saved, "rb").read()[20:400]
+check(b"\nrun_progress: 1, " in tag and b"\ncrater: " in tag, f"the checkpoint's tag describes it: {tag[:120]!r}")
+retag(os.path.join(a, "checkpoint.state"), lambda t: t.replace("run_progress: 1,", "run_progress: 2,"))
+refused(a, "cannot read (version 1", "checkpoint of another run-progress version")
+# a checkpoint of the builds before that line (the scene's line only) is still read: the
+# resume of part 6 goes through one
+legacy = retag(os.path.join(a, "checkpoint.state"),
+               lambda t: "".join(line + "\n" for line in t.splitlines() if not line.startswith(("run_progress:", "crater:"))))
+check(legacy.count("\n") == 2, f"legacy tag: {legacy!r}")
+shutil.copy(os.path.join(a, "checkpoint.state"), saved)
+
 # 3. a partial output cut short: resuming would pad it with NUL bytes
 series = os.path.join(a, "timeseries.csv.partial")
 full = open(series, "rb").read()
@@ -90,7 +120,8 @@ check(r.returncode == 2 and "another crater run is writing" in r.stderr, f"secon
 check(os.path.exists(os.path.join(a, "checkpoint.state")), "--force did not wipe a locked folder")
 os.close(fd)
 
-# 6. everything restored: the resume goes through, and a second --resume says the run is done
+# 6. everything restored (with the legacy tag of 2b): the resume goes through, and a second
+# --resume says the run is done
 r = run(["run", "--resume", a, "--no-render", "--quiet"], check=False)
 check(r.returncode == 0, f"restored run resumes: {r.stderr.strip()}")
 check(os.path.exists(os.path.join(a, "summary.json")), "resumed run finishes")

@@ -416,11 +416,25 @@ static int output_step(run *r, int force_snapshot, crater_error *err) {
 
 /* ---------------------------------------------------------------- checkpoints */
 
-/* What a checkpoint belongs to: the hash of the resolved scene (the text of scene.yaml as
- * this build writes it, without its comment lines, which name where the scene was read
- * from), so that --resume refuses a scene.yaml edited since the run started and a
- * checkpoint copied from another run. */
-static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
+/* A checkpoint is the engine's state file (engine/statefile.c: magic, format version, checksum)
+ * with this tag and the run's progress as its extra block. The tag says, as text, what the file
+ * belongs to and how to read the rest:
+ *
+ *   crater checkpoint
+ *   scene.fnv64: 0123456789abcdef      the resolved scene (scene.yaml as this build writes it,
+ *                                       without its comment lines, which name where it was read)
+ *   run_progress: 1, 424 bytes          the layout of run_progress below, and its size
+ *   crater: 0.1.0                       the build that wrote it (for the messages)
+ *
+ * so that --resume refuses a scene.yaml edited since the run started, a checkpoint copied from
+ * another run, and progress it cannot read: a build whose run_progress differs bumps
+ * RUN_PROGRESS_VERSION, and an older or newer checkpoint is refused by name instead of being
+ * read into the wrong fields. Checkpoints written before the tag had its run_progress line hold
+ * version 1 (the layout did not change when the line came). */
+#define RUN_PROGRESS_VERSION 1
+#define CHECKPOINT_MAGIC_LINE "crater checkpoint\n"
+
+static uint64_t scene_hash(const crater_scene *scene) {
   char *yaml = crater_scene_yaml_text(scene);
   uint64_t h = 0xcbf29ce484222325ull;
   for (const char *line = yaml; *line;) {
@@ -430,8 +444,38 @@ static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
       for (size_t i = 0; i < len; i++) h = (h ^ (unsigned char)line[i]) * 0x100000001b3ull;
     line += len;
   }
-  snprintf(out, n, "crater checkpoint\nscene.fnv64: %016llx\n", (unsigned long long)h);
   free(yaml);
+  return h;
+}
+
+static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
+  snprintf(out, n, CHECKPOINT_MAGIC_LINE "scene.fnv64: %016llx\nrun_progress: %d, %zu bytes\ncrater: %s\n",
+           (unsigned long long)scene_hash(scene), RUN_PROGRESS_VERSION, sizeof(run_progress), CRATER_VERSION_STRING);
+}
+
+/* What a checkpoint's tag says; the fields it lacks stay at their defaults. */
+typedef struct checkpoint_header {
+  int is_checkpoint;          /* the first line is CHECKPOINT_MAGIC_LINE */
+  int has_scene;
+  unsigned long long scene;
+  int progress_version;       /* 1 when the tag has no run_progress line */
+  size_t progress_bytes;      /* 0: not stated */
+  char written_by[64];        /* "" when not stated */
+} checkpoint_header;
+
+static checkpoint_header checkpoint_header_read(const char *tag) {
+  checkpoint_header h = {0};
+  h.progress_version = 1;
+  if (!tag || strncmp(tag, CHECKPOINT_MAGIC_LINE, strlen(CHECKPOINT_MAGIC_LINE))) return h;
+  h.is_checkpoint = 1;
+  for (const char *line = tag; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+    int version;
+    size_t bytes;
+    if (sscanf(line, "scene.fnv64: %llx", &h.scene) == 1) h.has_scene = 1;
+    else if (sscanf(line, "run_progress: %d, %zu bytes", &version, &bytes) == 2) h.progress_version = version, h.progress_bytes = bytes;
+    else sscanf(line, "crater: %63[^\n]", h.written_by);
+  }
+  return h;
 }
 
 static int checkpoint(run *r, crater_error *err) {
@@ -448,7 +492,7 @@ static int checkpoint(run *r, crater_error *err) {
     memcpy(extra + sizeof r->pr, r->snapshot_times, times_size);
     memcpy(extra + sizeof r->pr + times_size, r->snapshot_steps, steps_size);
   }
-  char path[4096 + 32], tag[128];
+  char path[4096 + 32], tag[256];
   crater_run_path(path, sizeof path, r->opt->out_dir, CRATER_RUN_CHECKPOINT);
   checkpoint_tag(r->scene, tag, sizeof tag);
   int rc = crater_state_save(&r->state, path, tag, extra, extra_size, err);
@@ -841,19 +885,27 @@ static int load_checkpoint(run *r, crater_error *err) {
   void *extra = NULL;
   size_t extra_size = 0;
   if (crater_state_load(&r->state, &r->model, path, &tag, &extra, &extra_size, err)) return -1;
-  char want[128];
-  checkpoint_tag(r->scene, want, sizeof want);
-  int ours = tag && !strcmp(tag, want);
-  int is_checkpoint = tag && !strncmp(tag, want, strlen("crater checkpoint\n"));
+  checkpoint_header head = checkpoint_header_read(tag);
   free(tag);
-  if (!ours) {
+  if (!head.is_checkpoint || !head.has_scene) {
     free(extra);
-    if (is_checkpoint)
-      return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
-                         "changed since the run started, or the checkpoint comes from another run): "
-                         "restore the scene, or use --force to run it again", path, dir);
     return crater_fail(err, 2, "%s: not the checkpoint of a run (a settled bed, or written by a crater "
                        "that did not record the scene)", path);
+  }
+  if (head.scene != (unsigned long long)scene_hash(r->scene)) {
+    free(extra);
+    return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
+                       "changed since the run started, or the checkpoint comes from another run): "
+                       "restore the scene, or use --force to run it again", path, dir);
+  }
+  if (head.progress_version != RUN_PROGRESS_VERSION ||
+      (head.progress_bytes && head.progress_bytes != sizeof(run_progress))) {
+    free(extra);
+    return crater_fail(err, 2, "%s: written by crater %s, whose run progress (version %d, %zu bytes) this "
+                       "crater %s cannot read (version %d, %zu bytes): finish the run with the crater that "
+                       "started it, or use --force to run it again", path, head.written_by[0] ? head.written_by : "(older)",
+                       head.progress_version, head.progress_bytes, CRATER_VERSION_STRING, RUN_PROGRESS_VERSION,
+                       sizeof(run_progress));
   }
   run_progress pr;
   if (!extra || extra_size < sizeof pr) {
