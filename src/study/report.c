@@ -323,13 +323,8 @@ static void figure(FILE *fp, const char *stem, const char *caption, int wide) {
   fprintf(fp, " (<a href=\"%s.svg\">SVG</a>)</figcaption></figure>\n", stem);
 }
 
-int study_write_report(const study *st, crater_error *err) {
-  char path[4400];
-  crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_REPORT);
-  crater_afile af;
-  if (crater_afile_open(&af, path, err)) return -1;
-  FILE *fp = af.fp;
-  char a[32], b[32], c[32], d[32];
+/* the page's head, title and what the study varies */
+static void write_head(FILE *fp, const study *st) {
   fprintf(fp, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>crater study: ");
   html_text(fp, st->name);
   fprintf(fp, "</title>\n<style>\n"
@@ -353,15 +348,19 @@ int study_write_report(const study *st, crater_error *err) {
       html_text(fp, st->axes[k].values[v]);
     }
   }
-  fprintf(fp, ", all from one settled bed. Numbers: <a href=\"study.csv\">study.csv</a> (every blow of every run), "
-              "<a href=\"br_fit.csv\">br_fit.csv</a>; the scene: <a href=\"base.yaml\">base.yaml</a>.</p>\n");
+  const char *table = crater_study_file_name(CRATER_STUDY_TABLE), *fits = crater_study_file_name(CRATER_STUDY_BR_FIT),
+             *base = crater_study_file_name(CRATER_STUDY_BASE);
+  fprintf(fp, ", all from one settled bed. Numbers: <a href=\"%s\">%s</a> (every blow of every run), "
+              "<a href=\"%s\">%s</a>; the scene: <a href=\"%s\">%s</a>.</p>\n", table, table, fits, fits, base, base);
   if (st->opt->command_line) {
     fprintf(fp, "<p>Made with: <code>");
     html_text(fp, st->opt->command_line);
     fprintf(fp, "</code></p>\n");
   }
+}
 
-  /* trends */
+/* the paper's trends, each with its verdict from this study's numbers */
+static void write_trends(FILE *fp, const study *st) {
   trend trends[8];
   memset(trends, 0, sizeof trends);
   trend_depth_height(st, &trends[0]);
@@ -380,8 +379,9 @@ int study_write_report(const study *st, crater_error *err) {
     fprintf(fp, "</td></tr>\n");
   }
   fprintf(fp, "</table>\n");
+}
 
-  /* figures */
+static void write_figures(FILE *fp, const study *st) {
   fprintf(fp, "<h2>Figures</h2>\n");
   figure(fp, "plots/hammer_displacement", "Hammer displacement vs time, all blows (paper Fig 5); dashed: breakage off", 0);
   figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off", 0);
@@ -411,8 +411,10 @@ int study_write_report(const study *st, crater_error *err) {
     psd_shown++;
   }
   if (!psd_shown) fprintf(fp, "<p>No PSD figure (paper Fig 9): psd.csv has no rows in any run.</p>\n");
+}
 
-  /* Br fits */
+static void write_fits(FILE *fp, const study *st) {
+  char a[32], b[32], c[32], d[32];
   fprintf(fp, "<h2>Br = a + b ln N</h2>\n<table><tr><th>Run</th><th>a</th><th>b</th><th>R²</th><th>blows</th><th>Br after the last blow</th><th>note</th></tr>\n");
   for (int i = 0; i < st->nruns; i++) {
     const study_run *r = &st->runs[i];
@@ -425,8 +427,75 @@ int study_write_report(const study *st, crater_error *err) {
             !r->breakage ? "breakage off" : f->constant ? "Br constant: no breakage measured" : f->n < 3 ? "fewer than 3 blows" : "");
   }
   fprintf(fp, "</table>\n");
+}
 
-  /* runs */
+/* one row of the runs' table: its figures, a frame, its files, or where its log is */
+static void write_run_row(FILE *fp, const study_run *r) {
+  char a[32], b[32], c[32];
+  const char *status = r->loaded ? (r->result == RESULT_SKIPPED ? "finished earlier" : "finished")
+                                 : r->result == RESULT_FAILED ? "FAILED" : "not finished";
+  fprintf(fp, "<tr><td>");
+  html_text(fp, r->pretty);
+  fprintf(fp, "<br><small><code>");
+  html_text(fp, r->label);
+  fprintf(fp, "</code></small></td><td>%s%s</td>", status,
+          r->loaded && r->summary.present && !r->summary.settle_met ? "<br><strong>bed not settled</strong>" : "");
+  if (r->loaded) {
+    const study_summary *s = &r->summary;
+    fprintf(fp, "<td class=\"num\">%d</td><td class=\"num\">%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>", nblows(r),
+            study_num(a, last_value(r, "crater_depth"), 4), study_num(b, 1e-6 * max_value(r, "peak_stress"), 4),
+            study_num(c, last_value(r, "br"), 4));
+    fprintf(fp, "<td class=\"num\">%s</td>", study_num(a, s->particles, 8));
+    char w1[32], w2[32], w3[32], w4[32];
+    fprintf(fp, "<td class=\"num\">%s / %s / %s / %s%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>",
+            study_num(w1, s->wall_settle, 3), study_num(w2, s->wall_run, 3), study_num(w3, s->wall_movie, 3),
+            study_num(w4, s->wall_total, 3), s->bed_reused ? " (bed reused)" : "", study_num(b, s->particle_steps_per_s, 3),
+            study_num(c, s->threads, 3));
+    fprintf(fp, "<td>");
+    if (r->frame[0]) {
+      fprintf(fp, "<a href=\"");
+      html_text(fp, r->label);
+      fprintf(fp, "/%s\"><img class=\"frame\" src=\"", r->frame);
+      html_text(fp, r->label);
+      fprintf(fp, "/%s\" alt=\"a frame of the run\" loading=\"lazy\"></a>", r->frame);
+    } else {
+      fprintf(fp, "no frames (--no-render or output.frames off)");
+    }
+    fprintf(fp, "</td><td>");
+    if (r->has_movie) {
+      fprintf(fp, "<a href=\"");
+      html_text(fp, r->label);
+      fprintf(fp, "/%s\">%s</a><br>", crater_run_file_name(CRATER_RUN_MOVIE), crater_run_file_name(CRATER_RUN_MOVIE));
+    }
+    static const crater_run_file links[] = {CRATER_RUN_BLOWS, CRATER_RUN_TIMESERIES, CRATER_RUN_PSD, CRATER_RUN_SUMMARY,
+                                            CRATER_RUN_SCENE};
+    for (size_t k = 0; k < sizeof links / sizeof links[0]; k++) {
+      fprintf(fp, "<a href=\"");
+      html_text(fp, r->label);
+      fprintf(fp, "/%s\">%s</a> ", crater_run_file_name(links[k]), crater_run_file_name(links[k]));
+    }
+    fprintf(fp, "<br>plots: ");
+    static const char *const plots[] = {"hammer_displacement", "impact_stress", "crater_depth", "br"};
+    for (size_t k = 0; k < sizeof plots / sizeof plots[0]; k++) {
+      fprintf(fp, "<a href=\"plots/");
+      html_text(fp, r->label);
+      fprintf(fp, "/%s.png\">%s</a> ", plots[k], plots[k]);
+    }
+    if (r->psd.nrows) {
+      fprintf(fp, "<a href=\"plots/");
+      html_text(fp, r->label);
+      fprintf(fp, "/psd.png\">psd</a>");
+    }
+    fprintf(fp, "</td>");
+  } else {
+    fprintf(fp, "<td colspan=\"10\">see <a href=\"logs/");
+    html_text(fp, r->label);
+    fprintf(fp, ".log\">its log</a></td>");
+  }
+  fprintf(fp, "</tr>\n");
+}
+
+static void write_runs(FILE *fp, const study *st) {
   fprintf(fp, "<h2>Runs</h2>\n");
   /* a bed that ran out of settle.max_time before it reached settle.ratio is used as it is;
    * the report says so above the table, where it cannot be missed */
@@ -443,74 +512,26 @@ int study_write_report(const study *st, crater_error *err) {
   fprintf(fp, "<table><table><tr><th>Run</th><th>Status</th><th>Blows</th><th>Crater depth (m)</th><th>Peak stress (MPa)</th>"
               "<th>Br</th><th>Particles</th><th>Wall time (s): settle / run / movie / total</th><th>Particle-steps/s</th>"
               "<th>Threads</th><th>Frame</th><th>Files</th></tr>\n");
-  for (int i = 0; i < st->nruns; i++) {
-    const study_run *r = &st->runs[i];
-    const char *status = r->loaded ? (r->result == RESULT_SKIPPED ? "finished earlier" : "finished")
-                                   : r->result == RESULT_FAILED ? "FAILED" : "not finished";
-    fprintf(fp, "<tr><td>");
-    html_text(fp, r->pretty);
-    fprintf(fp, "<br><small><code>");
-    html_text(fp, r->label);
-    fprintf(fp, "</code></small></td><td>%s%s</td>", status,
-            r->loaded && r->summary.present && !r->summary.settle_met ? "<br><strong>bed not settled</strong>" : "");
-    if (r->loaded) {
-      const study_summary *s = &r->summary;
-      fprintf(fp, "<td class=\"num\">%d</td><td class=\"num\">%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>", nblows(r),
-              study_num(a, last_value(r, "crater_depth"), 4), study_num(b, 1e-6 * max_value(r, "peak_stress"), 4),
-              study_num(c, last_value(r, "br"), 4));
-      fprintf(fp, "<td class=\"num\">%s</td>", study_num(a, s->particles, 8));
-      char w1[32], w2[32], w3[32], w4[32];
-      fprintf(fp, "<td class=\"num\">%s / %s / %s / %s%s</td><td class=\"num\">%s</td><td class=\"num\">%s</td>",
-              study_num(w1, s->wall_settle, 3), study_num(w2, s->wall_run, 3), study_num(w3, s->wall_movie, 3),
-              study_num(w4, s->wall_total, 3), s->bed_reused ? " (bed reused)" : "", study_num(b, s->particle_steps_per_s, 3),
-              study_num(c, s->threads, 3));
-      fprintf(fp, "<td>");
-      if (r->frame[0]) {
-        fprintf(fp, "<a href=\"");
-        html_text(fp, r->label);
-        fprintf(fp, "/%s\"><img class=\"frame\" src=\"", r->frame);
-        html_text(fp, r->label);
-        fprintf(fp, "/%s\" alt=\"a frame of the run\" loading=\"lazy\"></a>", r->frame);
-      } else {
-        fprintf(fp, "no frames (--no-render or output.frames off)");
-      }
-      fprintf(fp, "</td><td>");
-      if (r->has_movie) {
-        fprintf(fp, "<a href=\"");
-        html_text(fp, r->label);
-        fprintf(fp, "/%s\">%s</a><br>", crater_run_file_name(CRATER_RUN_MOVIE), crater_run_file_name(CRATER_RUN_MOVIE));
-      }
-      static const crater_run_file links[] = {CRATER_RUN_BLOWS, CRATER_RUN_TIMESERIES, CRATER_RUN_PSD, CRATER_RUN_SUMMARY,
-                                              CRATER_RUN_SCENE};
-      for (size_t k = 0; k < sizeof links / sizeof links[0]; k++) {
-        fprintf(fp, "<a href=\"");
-        html_text(fp, r->label);
-        fprintf(fp, "/%s\">%s</a> ", crater_run_file_name(links[k]), crater_run_file_name(links[k]));
-      }
-      fprintf(fp, "<br>plots: ");
-      static const char *const plots[] = {"hammer_displacement", "impact_stress", "crater_depth", "br"};
-      for (size_t k = 0; k < sizeof plots / sizeof plots[0]; k++) {
-        fprintf(fp, "<a href=\"plots/");
-        html_text(fp, r->label);
-        fprintf(fp, "/%s.png\">%s</a> ", plots[k], plots[k]);
-      }
-      if (r->psd.nrows) {
-        fprintf(fp, "<a href=\"plots/");
-        html_text(fp, r->label);
-        fprintf(fp, "/psd.png\">psd</a>");
-      }
-      fprintf(fp, "</td>");
-    } else {
-      fprintf(fp, "<td colspan=\"10\">see <a href=\"logs/");
-      html_text(fp, r->label);
-      fprintf(fp, ".log\">its log</a></td>");
-    }
-    fprintf(fp, "</tr>\n");
-  }
+  for (int i = 0; i < st->nruns; i++) write_run_row(fp, &st->runs[i]);
   fprintf(fp, "</table>\n");
+}
 
+static void write_scene(FILE *fp, const study *st) {
   fprintf(fp, "<h2>Scene</h2>\n<p>The resolved scene every run starts from, before the varied keys are set:</p>\n<pre>");
   html_text(fp, st->base_yaml);
   fprintf(fp, "</pre>\n<p><small>Written by crater study. Wall times and rates are of the machine that ran each run.</small></p>\n</body></html>\n");
+}
+
+int study_write_report(const study *st, crater_error *err) {
+  char path[4400];
+  crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_REPORT);
+  crater_afile af;
+  if (crater_afile_open(&af, path, err)) return -1;
+  write_head(af.fp, st);
+  write_trends(af.fp, st);
+  write_figures(af.fp, st);
+  write_fits(af.fp, st);
+  write_runs(af.fp, st);
+  write_scene(af.fp, st);
   return crater_afile_commit(&af, err);
 }
