@@ -283,6 +283,77 @@ static int longer_first(const study_run *a, const study_run *b) {
   return a->drop_height > b->drop_height;
 }
 
+/* The likely longest runs first (breakage on, then the higher drops), so that with N at a
+ * time the last run to finish is a short one: fragments multiply the particles and shrink dt.
+ * Returns the run indices in that order (malloc'd). */
+static int *run_order(const study *st) {
+  int *order = crater_alloc((size_t)st->nruns * sizeof(int));
+  for (int i = 0; i < st->nruns; i++) order[i] = i;
+  for (int i = 1; i < st->nruns; i++) /* insertion sort: stable, and the grid is small */
+    for (int j = i; j > 0 && longer_first(&st->runs[order[j]], &st->runs[order[j - 1]]); j--) {
+      int swap = order[j];
+      order[j] = order[j - 1];
+      order[j - 1] = swap;
+    }
+  return order;
+}
+
+/* Starts run r's child (`crater run`, or `crater run --resume`); 0 when it runs. */
+static int start_run(const study *st, study_run *r, int threads, progress_line *pl, crater_error *err) {
+  const crater_study_options *opt = st->opt;
+  char dir[4400], log[4400], beds[4400];
+  sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
+  sfmt(log, sizeof log, "%s/%s/%s.log", st->dir, crater_study_file_name(CRATER_STUDY_LOGS), r->label);
+  crater_study_path(beds, sizeof beds, st->dir, CRATER_STUDY_BEDS);
+  arg_list args = {0};
+  if (r->state == RUN_RESUME) {
+    arg_push(&args, "%s", opt->exe);
+    arg_push(&args, "run");
+    arg_push(&args, "--resume");
+    arg_push(&args, "%s", dir);
+  } else {
+    push_run_args(&args, st, r);
+    arg_push(&args, "-o");
+    arg_push(&args, "%s", dir);
+    arg_push(&args, "--beds");
+    arg_push(&args, "%s", beds);
+    if (r->state == RUN_REDO) arg_push(&args, "--force");
+  }
+  arg_push(&args, "--threads");
+  arg_push(&args, "%d", threads);
+  if (opt->no_render) arg_push(&args, "--no-render");
+  r->started = crater_wall_seconds();
+  r->pid = spawn(opt->exe, &args, log, threads, err);
+  args_free(&args);
+  if (r->pid < 0) {
+    r->pid = 0;
+    r->result = RESULT_FAILED;
+    return -1;
+  }
+  say(st, pl, "%s %s (%d thread%s)", r->state == RUN_RESUME ? "resuming" : "started", r->label, threads,
+      threads == 1 ? "" : "s");
+  return 0;
+}
+
+/* The child w ended with status: its run's result. Returns 1 when it finished, 0 when it failed. */
+static int reap_run(const study *st, study_run *r, int status, int done, progress_line *pl) {
+  r->pid = 0;
+  r->wall = crater_wall_seconds() - r->started;
+  r->exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  char dir[4400];
+  sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
+  if (r->exit_code == 0 && study_path_exists(dir, CRATER_RUN_SUMMARY)) {
+    r->result = RESULT_OK;
+    say(st, pl, "finished %s in %.1f s (%d of %d)", r->label, r->wall, done + 1, st->nruns);
+    return 1;
+  }
+  r->result = RESULT_FAILED;
+  if (!stop_signal)
+    say(st, pl, "FAILED %s (exit status %d; see %s/%s/%s.log)", r->label, r->exit_code, st->dir,
+        crater_study_file_name(CRATER_STUDY_LOGS), r->label);
+  return 0;
+}
+
 int study_run_all(study *st, crater_error *err) {
   const crater_study_options *opt = st->opt;
   progress_line pl = progress_line_make(opt->quiet);
@@ -308,54 +379,14 @@ int study_run_all(study *st, crater_error *err) {
   if (jobs > todo) jobs = todo;
   int threads = threads_per_run(st, jobs);
   double t0 = crater_wall_seconds();
-  /* the likely longest runs first (breakage on, then the higher drops), so that with N at a
-   * time the last run to finish is a short one: fragments multiply the particles and shrink dt */
-  int *order = crater_alloc((size_t)st->nruns * sizeof(int));
-  for (int i = 0; i < st->nruns; i++) order[i] = i;
-  for (int i = 1; i < st->nruns; i++) /* insertion sort: stable, and the grid is small */
-    for (int j = i; j > 0 && longer_first(&st->runs[order[j]], &st->runs[order[j - 1]]); j--) {
-      int swap = order[j];
-      order[j] = order[j - 1];
-      order[j - 1] = swap;
-    }
+  int *order = run_order(st);
   int next = 0, running = 0, failed = 0;
   while (!rc) {
     while (!stop_signal && running < jobs && next < st->nruns) {
       study_run *r = &st->runs[order[next++]];
       if (r->state == RUN_DONE) continue;
-      char dir[4400], log[4400], beds[4400];
-      sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
-      sfmt(log, sizeof log, "%s/%s/%s.log", st->dir, crater_study_file_name(CRATER_STUDY_LOGS), r->label);
-      crater_study_path(beds, sizeof beds, st->dir, CRATER_STUDY_BEDS);
-      arg_list args = {0};
-      if (r->state == RUN_RESUME) {
-        arg_push(&args, "%s", opt->exe);
-        arg_push(&args, "run");
-        arg_push(&args, "--resume");
-        arg_push(&args, "%s", dir);
-      } else {
-        push_run_args(&args, st, r);
-        arg_push(&args, "-o");
-        arg_push(&args, "%s", dir);
-        arg_push(&args, "--beds");
-        arg_push(&args, "%s", beds);
-        if (r->state == RUN_REDO) arg_push(&args, "--force");
-      }
-      arg_push(&args, "--threads");
-      arg_push(&args, "%d", threads);
-      if (opt->no_render) arg_push(&args, "--no-render");
-      r->started = crater_wall_seconds();
-      r->pid = spawn(opt->exe, &args, log, threads, err);
-      args_free(&args);
-      if (r->pid < 0) {
-        r->pid = 0;
-        r->result = RESULT_FAILED;
-        failed++;
-        continue;
-      }
-      running++;
-      say(st, &pl, "%s %s (%d thread%s)", r->state == RUN_RESUME ? "resuming" : "started", r->label, threads,
-          threads == 1 ? "" : "s");
+      if (start_run(st, r, threads, &pl, err)) failed++;
+      else running++;
     }
     if (!running) break;
     int status = 0;
@@ -364,22 +395,9 @@ int study_run_all(study *st, crater_error *err) {
       for (int i = 0; i < st->nruns; i++) {
         study_run *r = &st->runs[i];
         if (r->pid != w) continue;
-        r->pid = 0;
         running--;
-        r->wall = crater_wall_seconds() - r->started;
-        r->exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-        char dir[4400];
-        sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
-        if (r->exit_code == 0 && study_path_exists(dir, CRATER_RUN_SUMMARY)) {
-          r->result = RESULT_OK;
-          done++;
-          say(st, &pl, "finished %s in %.1f s (%d of %d)", r->label, r->wall, done, st->nruns);
-        } else {
-          r->result = RESULT_FAILED;
-          failed++;
-          if (!stop_signal)
-            say(st, &pl, "FAILED %s (exit status %d; see %s/logs/%s.log)", r->label, r->exit_code, st->dir, r->label);
-        }
+        if (reap_run(st, r, status, done, &pl)) done++;
+        else failed++;
       }
       continue;
     }
