@@ -345,6 +345,41 @@ static void test_markdown(void) {
   CHECK(rows == 83); /* one row per key of keys.h: 64 of the published table and 19 marked (crater) */
 }
 
+/* The bed key names every cached bed (beds/bed-HASH.state): its text is held here, written
+ * out by hand from the keys that shape a settled bed, so that a change of keys.h's bed column
+ * (a key left out, a place moved) fails here instead of silently orphaning every cached bed.
+ * The text is the one sim/run.c wrote before keys.h marked the keys. */
+static void test_bed_key(void) {
+  static const char *const mono =
+      "seed: 1\ngravity: 9.8\ncontainer.diameter: 3.5\ncontainer.height: 3.5\ncontainer.kn: 100000000\n"
+      "container.ks: 100000000\ncontainer.friction: 0.5\nparticles.count: 73318\nparticles.file: \"\"\n"
+      "particles.radius: 0.04\nparticles.density: 2600\nparticles.kn: 5000000\nparticles.ks: 5000000\n"
+      "particles.rh: 0.5\nparticles.friction: 0.5\nparticles.rolling_friction: 0\nparticles.damping: 0.7\n"
+      "settle.damping: 0.1\nsettle.ratio: 0.0001\nsettle.max_time: 5\ntime.safety: 0.4\n";
+  crater_scene sc;
+  crater_scene_defaults(&sc);
+  char *key = crater_scene_bed_key(&sc);
+  CHECK(strcmp(key, mono) == 0);
+  free(key);
+  /* what does not shape the bed leaves the key alone; what does changes it */
+  sc.particles_young = 1e9;
+  sc.tamping_drop_height = 3;
+  key = crater_scene_bed_key(&sc);
+  CHECK(strcmp(key, mono) == 0);
+  free(key);
+  sc.settle_damping = 0.2;
+  key = crater_scene_bed_key(&sc);
+  CHECK_STR_CONTAINS(key, "\nsettle.damping: 0.2\nsettle.ratio: 0.0001\n");
+  free(key);
+  /* a graded bed adds its grading after particles.radius */
+  crater_scene_defaults(&sc);
+  sc.particles_psd = PSD_UNIFORM;
+  key = crater_scene_bed_key(&sc);
+  CHECK_STR_CONTAINS(key, "\nparticles.radius: 0.04\nparticles.psd: uniform\nparticles.radius_min: 0\nparticles.density: 2600\n");
+  CHECK(strlen(key) == strlen(mono) + strlen("particles.psd: uniform\nparticles.radius_min: 0\n"));
+  free(key);
+}
+
 int main(void) {
   test_defaults_match_spec();
   test_empty_file();
@@ -355,5 +390,6 @@ int main(void) {
   test_round_trip();
   test_yaml_shape();
   test_markdown();
+  test_bed_key();
   return check_exit("test_scene");
 }

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "util/run_files.h"
 #include "util/util.h"
 
 static void test_atomic_file_refuses_special_files(void) {
@@ -55,8 +56,29 @@ static void test_exact_numbers(void) {
   CHECK(strcmp(crater_fmt_double(buf, 0.1), "0.1") == 0); /* the shortest that reads back */
 }
 
+/* The run folder's names, as docs/outputs.md lists them: a rename here is a rename of every
+ * run's files, so the text is held here. */
+static void test_run_files(void) {
+  char path[256];
+  CHECK(strcmp(crater_run_path(path, sizeof path, "out/demo", CRATER_RUN_SUMMARY), "out/demo/summary.json") == 0);
+  CHECK(strcmp(crater_run_partial_path(path, sizeof path, "d", CRATER_RUN_BLOWS), "d/blows.csv.partial") == 0);
+  CHECK(strcmp(crater_run_path(path, sizeof path, "d", CRATER_RUN_SNAPSHOT_INDEX), "d/snapshots/snapshots.pvd") == 0);
+  CHECK(strcmp(crater_run_step_path(path, sizeof path, "d", CRATER_STEP_FRAME, 12), "d/frames/frame_000012.png") == 0);
+  CHECK(strcmp(crater_run_step_path(path, sizeof path, "d", CRATER_STEP_CONTACTS, 1234567), "d/snapshots/contacts_1234567.vtp") == 0);
+  CHECK(strcmp(crater_run_step_path(path, sizeof path, "d", CRATER_STEP_RENDER, 7), "d/render_7.png") == 0);
+  CHECK(crater_run_step_of("snapshot_000031.vtp", CRATER_STEP_SNAPSHOT) == 31);
+  CHECK(crater_run_step_of("snapshot_31.vtp", CRATER_STEP_SNAPSHOT) == -1);    /* not the run's spelling */
+  CHECK(crater_run_step_of("frame_000031.png.tmp.77", CRATER_STEP_FRAME) == -1); /* a killed write's temporary */
+  CHECK(crater_run_step_of("hammer_000031.vtp", CRATER_STEP_SNAPSHOT) == -1);
+  /* FNV-1a 64 of "a" (the published test vector) names the bed */
+  CHECK(crater_text_fnv64("a") == 0xaf63dc4c8601ec8cull);
+  CHECK(strcmp(crater_bed_path(path, sizeof path, "beds", 0xaf63dc4c8601ec8cull), "beds/bed-af63dc4c8601ec8c.state") == 0);
+  CHECK(strcmp(crater_study_path(path, sizeof path, "s", CRATER_STUDY_REPORT), "s/report.html") == 0);
+}
+
 int main(void) {
   test_atomic_file_refuses_special_files();
   test_exact_numbers();
+  test_run_files();
   return check_exit("test_util");
 }
