@@ -38,6 +38,7 @@
 #include <zlib.h>
 
 #include "media/media.h"
+#include "util/run_files.h"
 
 enum { vtk_block_size = 1 << 15 }; /* VTK's own default block size */
 /* doubles barely compress past level 1; the ids and cells shrink a lot at any level */
@@ -864,10 +865,15 @@ int64_t crater_pvd_parse_snapshots(const char *text, int64_t **steps_out, double
     const char *t = strstr(p, "timestep=\"");
     const char *f = strstr(p, "file=\"");
     if (!t || t > end || !f || f > end) continue;
-    long long number;
-    char tail[8];
-    if (sscanf(f + 6, "snapshot_%lld%7[^\"]", &number, tail) != 2 || strcmp(tail, ".vtp") || number < 0) continue;
-    crater_array_push(steps, (int64_t)number);
+    /* the grains' part: snapshot_N.vtp (util/run_files.h names it) */
+    char name[64];
+    size_t len = strcspn(f + 6, "\"");
+    if (len >= sizeof name) continue;
+    memcpy(name, f + 6, len);
+    name[len] = 0;
+    int64_t number = crater_run_step_of(name, CRATER_STEP_SNAPSHOT);
+    if (number < 0) continue;
+    crater_array_push(steps, number);
     crater_array_push(times, strtod(t + 10, NULL));
   }
   *steps_out = steps.data;

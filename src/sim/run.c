@@ -864,9 +864,56 @@ static int lock_run_folder(const char *dir, int create, crater_error *err) {
   return fd;
 }
 
+/* Whether the checkpoint's tag lets this build resume it: a checkpoint of a run (not a bed),
+ * of this scene, with run progress of this layout. */
+static int refuse_checkpoint_tag(const crater_scene *scene, const char *tag, const char *path, const char *dir,
+                                 crater_error *err) {
+  checkpoint_header head = checkpoint_header_read(tag);
+  if (!head.is_checkpoint || !head.has_scene)
+    return crater_fail(err, 2, "%s: not the checkpoint of a run (a settled bed, or written by a crater "
+                       "that did not record the scene)", path);
+  if (head.scene != (unsigned long long)scene_hash(scene))
+    return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
+                       "changed since the run started, or the checkpoint comes from another run): "
+                       "restore the scene, or use --force to run it again", path, dir);
+  if (head.progress_version != RUN_PROGRESS_VERSION ||
+      (head.progress_bytes && head.progress_bytes != sizeof(run_progress)))
+    return crater_fail(err, 2, "%s: written by crater %s, whose run progress (version %d, %zu bytes) this "
+                       "crater %s cannot read (version %d, %zu bytes): finish the run with the crater that "
+                       "started it, or use --force to run it again", path, head.written_by[0] ? head.written_by : "(older)",
+                       head.progress_version, head.progress_bytes, CRATER_VERSION_STRING, RUN_PROGRESS_VERSION,
+                       sizeof(run_progress));
+  return 0;
+}
+
+/* Every partial output is at least as long as the checkpoint recorded (extending a cut file
+ * would fill it with NUL bytes). */
+static int check_partial_outputs(const char *dir, const run_progress *pr, crater_error *err) {
+  const struct { crater_run_file name; int64_t bytes; } partial[] = {
+      {CRATER_RUN_TIMESERIES, pr->bytes_timeseries},
+      {CRATER_RUN_BLOWS, pr->bytes_blows},
+      {CRATER_RUN_PSD, pr->bytes_psd},
+      {CRATER_RUN_PROFILES, pr->bytes_profiles},
+  };
+  for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
+    char file[4096 + 64];
+    crater_run_partial_path(file, sizeof file, dir, partial[k].name);
+    struct stat fs;
+    char problem[128] = "";
+    if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
+    else if (!S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
+    else if ((int64_t)fs.st_size < partial[k].bytes)
+      snprintf(problem, sizeof problem, "only %lld bytes", (long long)fs.st_size);
+    if (problem[0])
+      return crater_fail(err, 2, "%s: %s, but the checkpoint records %lld bytes of it: cannot resume; "
+                         "use --force to run it again", file, problem, (long long)partial[k].bytes);
+  }
+  return 0;
+}
+
 /* Before --resume touches any file: the checkpoint is a regular file of this run (same
- * resolved scene, a progress record of this build) and every partial output is at least as
- * long as the checkpoint recorded (extending a cut file would fill it with NUL bytes). */
+ * resolved scene, a progress record of this build: refuse_checkpoint_tag) and every partial
+ * output is at least as long as it recorded (check_partial_outputs). */
 static int load_checkpoint(run *r, crater_error *err) {
   const char *dir = r->opt->out_dir;
   char path[4096 + 64];
@@ -885,28 +932,9 @@ static int load_checkpoint(run *r, crater_error *err) {
   void *extra = NULL;
   size_t extra_size = 0;
   if (crater_state_load(&r->state, &r->model, path, &tag, &extra, &extra_size, err)) return -1;
-  checkpoint_header head = checkpoint_header_read(tag);
+  int refused = refuse_checkpoint_tag(r->scene, tag, path, dir, err);
   free(tag);
-  if (!head.is_checkpoint || !head.has_scene) {
-    free(extra);
-    return crater_fail(err, 2, "%s: not the checkpoint of a run (a settled bed, or written by a crater "
-                       "that did not record the scene)", path);
-  }
-  if (head.scene != (unsigned long long)scene_hash(r->scene)) {
-    free(extra);
-    return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
-                       "changed since the run started, or the checkpoint comes from another run): "
-                       "restore the scene, or use --force to run it again", path, dir);
-  }
-  if (head.progress_version != RUN_PROGRESS_VERSION ||
-      (head.progress_bytes && head.progress_bytes != sizeof(run_progress))) {
-    free(extra);
-    return crater_fail(err, 2, "%s: written by crater %s, whose run progress (version %d, %zu bytes) this "
-                       "crater %s cannot read (version %d, %zu bytes): finish the run with the crater that "
-                       "started it, or use --force to run it again", path, head.written_by[0] ? head.written_by : "(older)",
-                       head.progress_version, head.progress_bytes, CRATER_VERSION_STRING, RUN_PROGRESS_VERSION,
-                       sizeof(run_progress));
-  }
+  if (refused) return free(extra), -1;
   run_progress pr;
   if (!extra || extra_size < sizeof pr) {
     free(extra);
@@ -920,27 +948,7 @@ static int load_checkpoint(run *r, crater_error *err) {
     return crater_fail(err, 2, "%s: written by another build of crater (run progress of %zu bytes)",
                        path, extra_size);
   }
-  const struct { crater_run_file name; int64_t bytes; } partial[] = {
-      {CRATER_RUN_TIMESERIES, pr.bytes_timeseries},
-      {CRATER_RUN_BLOWS, pr.bytes_blows},
-      {CRATER_RUN_PSD, pr.bytes_psd},
-      {CRATER_RUN_PROFILES, pr.bytes_profiles},
-  };
-  for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
-    char file[4096 + 64];
-    crater_run_partial_path(file, sizeof file, dir, partial[k].name);
-    struct stat fs;
-    char problem[128] = "";
-    if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
-    else if (!S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
-    else if ((int64_t)fs.st_size < partial[k].bytes)
-      snprintf(problem, sizeof problem, "only %lld bytes", (long long)fs.st_size);
-    if (problem[0]) {
-      free(extra);
-      return crater_fail(err, 2, "%s: %s, but the checkpoint records %lld bytes of it: cannot resume; "
-                         "use --force to run it again", file, problem, (long long)partial[k].bytes);
-    }
-  }
+  if (check_partial_outputs(dir, &pr, err)) return free(extra), -1;
   r->pr = pr;
   r->snapshot_capacity = r->pr.snapshots + 16;
   r->snapshot_times = crater_alloc((size_t)r->snapshot_capacity * sizeof(double));
