@@ -125,27 +125,20 @@ static void pretty_append(char *out, size_t n, const char *key, const char *valu
 
 /* ---------------------------------------------------------------- planning */
 
-int study_plan(study *st, crater_error *err) {
+/* The varied keys are scene keys, each varied once and not also set; *total is the grid's
+ * run count. */
+static int check_axes(study *st, crater_scene *scene, long *total_out, crater_error *err) {
   const crater_study_options *opt = st->opt;
-  st->naxes = opt->naxes;
-  st->axes = opt->axes;
-  st->breakage_axis = st->height_axis = -1;
-  if (opt->naxes < 1) return crater_fail(err, 2, "nothing to vary: give at least one --vary KEY=V1,V2,...");
-  if (opt->naxes > CRATER_STUDY_MAX_AXES) return crater_fail(err, 2, "at most %d --vary", CRATER_STUDY_MAX_AXES);
-  crater_scene scene;
-  if (crater_scene_resolve(&scene, opt->scene_path, opt->nsets, opt->sets, err)) return -1;
-  sfmt(st->name, sizeof st->name, "%s", scene.name);
-  st->base_yaml = crater_scene_yaml_text(&scene);
   long total = 1;
   for (int a = 0; a < st->naxes; a++) {
     const crater_study_axis *ax = &st->axes[a];
     char probe[64];
-    if (crater_scene_value_text(&scene, ax->key, probe, sizeof probe)) {
+    if (crater_scene_value_text(scene, ax->key, probe, sizeof probe)) {
       /* the scene module's message names the nearest key */
       char assignment[512];
       crater_error why = {0};
       sfmt(assignment, sizeof assignment, "%s=%s", ax->key, ax->values[0]);
-      crater_scene_set(&scene, assignment, &why);
+      crater_scene_set(scene, assignment, &why);
       const char *hint = strstr(why.msg, "unknown key");
       return crater_fail(err, 2, "--vary %s: %s", ax->key, hint ? hint : "no such scene key (crater check SCENE lists them)");
     }
@@ -160,67 +153,67 @@ int study_plan(study *st, crater_error *err) {
     total *= ax->nvalues;
     if (total > CRATER_STUDY_MAX_RUNS) return crater_fail(err, 2, "more than %d runs: vary fewer values", CRATER_STUDY_MAX_RUNS);
   }
-  st->nruns = (int)total;
-  st->runs = crater_calloc((size_t)total, sizeof(study_run));
-  int ngroups = 0;
-  char **group_names = crater_calloc((size_t)total, sizeof(char *));
-  for (int i = 0; i < st->nruns; i++) {
-    study_run *r = &st->runs[i];
-    r->nsets = opt->nsets + st->naxes;
-    r->sets = crater_calloc((size_t)r->nsets, sizeof(char *));
-    r->values = crater_calloc((size_t)st->naxes, sizeof(char *));
-    for (int s = 0; s < opt->nsets; s++) r->sets[s] = opt->sets[s];
-    /* mixed radix, the first axis slowest */
-    int rest = i;
-    int idx[CRATER_STUDY_MAX_AXES];
-    for (int a = st->naxes - 1; a >= 0; a--) {
-      idx[a] = rest % st->axes[a].nvalues;
-      rest /= st->axes[a].nvalues;
-    }
-    for (int a = 0; a < st->naxes; a++) {
-      size_t n = strlen(st->axes[a].key) + strlen(st->axes[a].values[idx[a]]) + 2;
-      char *set = crater_alloc(n);
-      sfmt(set, n, "%s=%s", st->axes[a].key, st->axes[a].values[idx[a]]);
-      r->sets[opt->nsets + a] = set;
-    }
-    crater_scene rs;
-    if (crater_scene_resolve(&rs, opt->scene_path, r->nsets, r->sets, err)) {
-      free(group_names);
-      return -1;
-    }
-    r->yaml = crater_scene_yaml_text(&rs);
-    r->bed_key = crater_scene_bed_key(&rs);
-    r->breakage = rs.breakage_enabled;
-    r->drop_height = rs.tamping_drop_height;
-    r->blows = (int)rs.tamping_blows;
-    char group[512] = "";
-    for (int a = 0; a < st->naxes; a++) {
-      char value[CRATER_TEXT_MAX];
-      crater_scene_value_text(&rs, st->axes[a].key, value, sizeof value);
-      r->values[a] = crater_strdup(value);
-      if (a) safe_append(r->label, sizeof r->label, "_");
-      safe_append(r->label, sizeof r->label, st->axes[a].key);
-      safe_append(r->label, sizeof r->label, "-");
-      safe_append(r->label, sizeof r->label, value);
-      pretty_append(r->pretty, sizeof r->pretty, st->axes[a].key, value);
-      if (a != st->breakage_axis) pretty_append(group, sizeof group, st->axes[a].key, value);
-    }
-    sfmt(r->group_pretty, sizeof r->group_pretty, "%s", group[0] ? group : "all runs");
-    r->group = -1;
-    for (int g = 0; g < ngroups; g++)
-      if (!strcmp(group_names[g], r->group_pretty)) r->group = g;
-    if (r->group < 0) {
-      group_names[ngroups] = r->group_pretty;
-      r->group = ngroups++;
-    }
-    for (int j = 0; j < i; j++)
-      if (!strcmp(st->runs[j].label, r->label)) {
-        free(group_names);
-        return crater_fail(err, 2, "--vary: two values give the same run (%s): each value must differ", r->label);
-      }
+  *total_out = total;
+  return 0;
+}
+
+/* Run i of the grid (mixed radix over the axes, the first axis slowest): its --set list, its
+ * resolved scene and bed key, its folder label, legend text and figure group. */
+static int plan_run(study *st, int i, char **group_names, int *ngroups, crater_error *err) {
+  const crater_study_options *opt = st->opt;
+  study_run *r = &st->runs[i];
+  r->nsets = opt->nsets + st->naxes;
+  r->sets = crater_calloc((size_t)r->nsets, sizeof(char *));
+  r->values = crater_calloc((size_t)st->naxes, sizeof(char *));
+  for (int s = 0; s < opt->nsets; s++) r->sets[s] = opt->sets[s];
+  /* mixed radix, the first axis slowest */
+  int rest = i;
+  int idx[CRATER_STUDY_MAX_AXES];
+  for (int a = st->naxes - 1; a >= 0; a--) {
+    idx[a] = rest % st->axes[a].nvalues;
+    rest /= st->axes[a].nvalues;
   }
-  free(group_names);
-  /* the identity of the study */
+  for (int a = 0; a < st->naxes; a++) {
+    size_t n = strlen(st->axes[a].key) + strlen(st->axes[a].values[idx[a]]) + 2;
+    char *set = crater_alloc(n);
+    sfmt(set, n, "%s=%s", st->axes[a].key, st->axes[a].values[idx[a]]);
+    r->sets[opt->nsets + a] = set;
+  }
+  crater_scene rs;
+  if (crater_scene_resolve(&rs, opt->scene_path, r->nsets, r->sets, err)) return -1;
+  r->yaml = crater_scene_yaml_text(&rs);
+  r->bed_key = crater_scene_bed_key(&rs);
+  r->breakage = rs.breakage_enabled;
+  r->drop_height = rs.tamping_drop_height;
+  r->blows = (int)rs.tamping_blows;
+  char group[512] = "";
+  for (int a = 0; a < st->naxes; a++) {
+    char value[CRATER_TEXT_MAX];
+    crater_scene_value_text(&rs, st->axes[a].key, value, sizeof value);
+    r->values[a] = crater_strdup(value);
+    if (a) safe_append(r->label, sizeof r->label, "_");
+    safe_append(r->label, sizeof r->label, st->axes[a].key);
+    safe_append(r->label, sizeof r->label, "-");
+    safe_append(r->label, sizeof r->label, value);
+    pretty_append(r->pretty, sizeof r->pretty, st->axes[a].key, value);
+    if (a != st->breakage_axis) pretty_append(group, sizeof group, st->axes[a].key, value);
+  }
+  sfmt(r->group_pretty, sizeof r->group_pretty, "%s", group[0] ? group : "all runs");
+  r->group = -1;
+  for (int g = 0; g < *ngroups; g++)
+    if (!strcmp(group_names[g], r->group_pretty)) r->group = g;
+  if (r->group < 0) {
+    group_names[*ngroups] = r->group_pretty;
+    r->group = (*ngroups)++;
+  }
+  for (int j = 0; j < i; j++)
+    if (!strcmp(st->runs[j].label, r->label))
+      return crater_fail(err, 2, "--vary: two values give the same run (%s): each value must differ", r->label);
+  return 0;
+}
+
+/* study.yaml: the study folder's identity, the varied keys and the run folders */
+static char *study_identity(const study *st) {
   char *text = NULL;
   size_t len = 0;
   FILE *mem = open_memstream(&text, &len);
@@ -235,7 +228,30 @@ int study_plan(study *st, crater_error *err) {
   fprintf(mem, "runs:\n");
   for (int i = 0; i < st->nruns; i++) fprintf(mem, "  - %s\n", st->runs[i].label);
   fclose(mem);
-  st->study_yaml = text;
+  return text;
+}
+
+int study_plan(study *st, crater_error *err) {
+  const crater_study_options *opt = st->opt;
+  st->naxes = opt->naxes;
+  st->axes = opt->axes;
+  st->breakage_axis = st->height_axis = -1;
+  if (opt->naxes < 1) return crater_fail(err, 2, "nothing to vary: give at least one --vary KEY=V1,V2,...");
+  if (opt->naxes > CRATER_STUDY_MAX_AXES) return crater_fail(err, 2, "at most %d --vary", CRATER_STUDY_MAX_AXES);
+  crater_scene scene;
+  if (crater_scene_resolve(&scene, opt->scene_path, opt->nsets, opt->sets, err)) return -1;
+  sfmt(st->name, sizeof st->name, "%s", scene.name);
+  st->base_yaml = crater_scene_yaml_text(&scene);
+  long total = 0;
+  if (check_axes(st, &scene, &total, err)) return -1;
+  st->nruns = (int)total;
+  st->runs = crater_calloc((size_t)total, sizeof(study_run));
+  int ngroups = 0, rc = 0;
+  char **group_names = crater_calloc((size_t)total, sizeof(char *));
+  for (int i = 0; i < st->nruns && !rc; i++) rc = plan_run(st, i, group_names, &ngroups, err);
+  free(group_names);
+  if (rc) return -1;
+  st->study_yaml = study_identity(st);
   return 0;
 }
 
