@@ -18,6 +18,7 @@
 #include "sim/outputs.h"
 #include "sim/profiles.h"
 #include "sim/psd.h"
+#include "util/run_files.h"
 
 /* The run's phases. A blow: placed (BLOW_START), then falling, striking and settling (BLOW);
  * between blows the hammer is lifted and the bed comes to rest (LIFTED). */
@@ -94,54 +95,6 @@ void crater_run_options_default(crater_run_options *opt) {
 }
 
 /* ---------------------------------------------------------------- bed cache */
-
-static uint64_t fnv_text(const char *s, uint64_t h) {
-  for (; *s; s++) h = (h ^ (unsigned char)*s) * 0x100000001b3ull;
-  return h;
-}
-
-static uint64_t file_hash(const char *path) {
-  FILE *fp = fopen(path, "rb");
-  uint64_t h = 0xcbf29ce484222325ull;
-  if (!fp) return 0;
-  int c;
-  while ((c = fgetc(fp)) != EOF) h = (h ^ (unsigned char)c) * 0x100000001b3ull;
-  fclose(fp);
-  return h;
-}
-
-char *crater_bed_key(const crater_scene *scene) {
-  static const char *const keys[] = {
-      "seed", "gravity", "container.diameter", "container.height", "container.kn", "container.ks",
-      "container.friction", "particles.count", "particles.file", "particles.radius", "particles.density",
-      "particles.kn", "particles.ks", "particles.rh", "particles.friction", "particles.rolling_friction",
-      "particles.damping",
-      "settle.damping", "settle.ratio", "settle.max_time", "time.safety"};
-  size_t cap = 4096, len = 0;
-  char *text = crater_alloc(cap);
-  text[0] = 0;
-  for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
-    char value[CRATER_TEXT_MAX + 64];
-    crater_scene_value_text(scene, keys[k], value, sizeof value);
-    char line[CRATER_TEXT_MAX + 256];
-    int n = snprintf(line, sizeof line, "%s: %s\n", keys[k], value);
-    if (!strcmp(keys[k], "particles.file") && scene->particles_file[0])
-      n += snprintf(line + n, sizeof line - (size_t)n, "particles.file.fnv64: %016llx\n",
-                    (unsigned long long)file_hash(scene->particles_file));
-    /* a graded bed's keys only when it is graded: monodisperse beds keep their keys (and the
-     * beds already cached for them) */
-    if (!strcmp(keys[k], "particles.radius") && scene->particles_psd != PSD_MONO) {
-      char psd[64], r_min[64];
-      crater_scene_value_text(scene, "particles.psd", psd, sizeof psd);
-      crater_scene_value_text(scene, "particles.radius_min", r_min, sizeof r_min);
-      n += snprintf(line + n, sizeof line - (size_t)n, "particles.psd: %s\nparticles.radius_min: %s\n", psd, r_min);
-    }
-    while (len + (size_t)n + 1 > cap) text = crater_realloc(text, cap *= 2);
-    memcpy(text + len, line, (size_t)n + 1);
-    len += (size_t)n;
-  }
-  return text;
-}
 
 /* A warning goes to the progress reporter: the terminal, or the log. */
 static void warn(run *r, const char *text) {
@@ -222,10 +175,10 @@ static int prepare_bed(run *r, crater_error *err) {
   else {
     char parent[4096];
     crater_path_dirname(parent, sizeof parent, r->opt->out_dir);
-    crater_path_join(bed_dir, sizeof bed_dir, parent, "beds");
+    crater_path_join(bed_dir, sizeof bed_dir, parent, CRATER_BEDS_FOLDER);
   }
-  char *key = crater_bed_key(sc);
-  snprintf(path, sizeof path, "%s/bed-%016llx.state", bed_dir, (unsigned long long)fnv_text(key, 0xcbf29ce484222325ull));
+  char *key = crater_scene_bed_key(sc);
+  crater_bed_path(path, sizeof path, bed_dir, crater_text_fnv64(key));
   /* the bed is settled without a hammer, whatever this scene's blows */
   crater_model bed_model = r->model;
   memset(&bed_model.hammer, 0, sizeof bed_model.hammer);
@@ -246,7 +199,7 @@ static int prepare_bed(run *r, crater_error *err) {
   }
   /* a settling interrupted earlier goes on from its last save */
   char partial[4096 + 80];
-  snprintf(partial, sizeof partial, "%s.settling", path);
+  crater_bed_settling_path(partial, sizeof partial, bed_dir, crater_text_fnv64(key));
   int resumed = 0;
   if (!reused && crater_file_exists(partial)) {
     crater_error e2 = {0};
@@ -500,11 +453,25 @@ static int output_step(run *r, int force_snapshot, crater_error *err) {
 
 /* ---------------------------------------------------------------- checkpoints */
 
-/* What a checkpoint belongs to: the hash of the resolved scene (the text of scene.yaml as
- * this build writes it, without its comment lines, which name where the scene was read
- * from), so that --resume refuses a scene.yaml edited since the run started and a
- * checkpoint copied from another run. */
-static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
+/* A checkpoint is the engine's state file (engine/statefile.c: magic, format version, checksum)
+ * with this tag and the run's progress as its extra block. The tag says, as text, what the file
+ * belongs to and how to read the rest:
+ *
+ *   crater checkpoint
+ *   scene.fnv64: 0123456789abcdef      the resolved scene (scene.yaml as this build writes it,
+ *                                       without its comment lines, which name where it was read)
+ *   run_progress: 1, 424 bytes          the layout of run_progress below, and its size
+ *   crater: 0.1.0                       the build that wrote it (for the messages)
+ *
+ * so that --resume refuses a scene.yaml edited since the run started, a checkpoint copied from
+ * another run, and progress it cannot read: a build whose run_progress differs bumps
+ * RUN_PROGRESS_VERSION, and an older or newer checkpoint is refused by name instead of being
+ * read into the wrong fields. Checkpoints written before the tag had its run_progress line hold
+ * version 1 (the layout did not change when the line came). */
+#define RUN_PROGRESS_VERSION 1
+#define CHECKPOINT_MAGIC_LINE "crater checkpoint\n"
+
+static uint64_t scene_hash(const crater_scene *scene) {
   char *yaml = crater_scene_yaml_text(scene);
   uint64_t h = 0xcbf29ce484222325ull;
   for (const char *line = yaml; *line;) {
@@ -514,8 +481,38 @@ static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
       for (size_t i = 0; i < len; i++) h = (h ^ (unsigned char)line[i]) * 0x100000001b3ull;
     line += len;
   }
-  snprintf(out, n, "crater checkpoint\nscene.fnv64: %016llx\n", (unsigned long long)h);
   free(yaml);
+  return h;
+}
+
+static void checkpoint_tag(const crater_scene *scene, char *out, size_t n) {
+  snprintf(out, n, CHECKPOINT_MAGIC_LINE "scene.fnv64: %016llx\nrun_progress: %d, %zu bytes\ncrater: %s\n",
+           (unsigned long long)scene_hash(scene), RUN_PROGRESS_VERSION, sizeof(run_progress), CRATER_VERSION_STRING);
+}
+
+/* What a checkpoint's tag says; the fields it lacks stay at their defaults. */
+typedef struct checkpoint_header {
+  int is_checkpoint;          /* the first line is CHECKPOINT_MAGIC_LINE */
+  int has_scene;
+  unsigned long long scene;
+  int progress_version;       /* 1 when the tag has no run_progress line */
+  size_t progress_bytes;      /* 0: not stated */
+  char written_by[64];        /* "" when not stated */
+} checkpoint_header;
+
+static checkpoint_header checkpoint_header_read(const char *tag) {
+  checkpoint_header h = {0};
+  h.progress_version = 1;
+  if (!tag || strncmp(tag, CHECKPOINT_MAGIC_LINE, strlen(CHECKPOINT_MAGIC_LINE))) return h;
+  h.is_checkpoint = 1;
+  for (const char *line = tag; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+    int version;
+    size_t bytes;
+    if (sscanf(line, "scene.fnv64: %llx", &h.scene) == 1) h.has_scene = 1;
+    else if (sscanf(line, "run_progress: %d, %zu bytes", &version, &bytes) == 2) h.progress_version = version, h.progress_bytes = bytes;
+    else sscanf(line, "crater: %63[^\n]", h.written_by);
+  }
+  return h;
 }
 
 static int checkpoint(run *r, crater_error *err) {
@@ -532,8 +529,8 @@ static int checkpoint(run *r, crater_error *err) {
     memcpy(extra + sizeof r->pr, r->snapshot_times, times_size);
     memcpy(extra + sizeof r->pr + times_size, r->snapshot_steps, steps_size);
   }
-  char path[4096 + 32], tag[128];
-  snprintf(path, sizeof path, "%s/checkpoint.state", r->opt->out_dir);
+  char path[4096 + 32], tag[256];
+  crater_run_path(path, sizeof path, r->opt->out_dir, CRATER_RUN_CHECKPOINT);
   checkpoint_tag(r->scene, tag, sizeof tag);
   int rc = crater_state_save(&r->state, path, tag, extra, extra_size, err);
   free(extra);
@@ -904,17 +901,64 @@ static int lock_run_folder(const char *dir, int create, crater_error *err) {
   return fd;
 }
 
+/* Whether the checkpoint's tag lets this build resume it: a checkpoint of a run (not a bed),
+ * of this scene, with run progress of this layout. */
+static int refuse_checkpoint_tag(const crater_scene *scene, const char *tag, const char *path, const char *dir,
+                                 crater_error *err) {
+  checkpoint_header head = checkpoint_header_read(tag);
+  if (!head.is_checkpoint || !head.has_scene)
+    return crater_fail(err, 2, "%s: not the checkpoint of a run (a settled bed, or written by a crater "
+                       "that did not record the scene)", path);
+  if (head.scene != (unsigned long long)scene_hash(scene))
+    return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
+                       "changed since the run started, or the checkpoint comes from another run): "
+                       "restore the scene, or use --force to run it again", path, dir);
+  if (head.progress_version != RUN_PROGRESS_VERSION ||
+      (head.progress_bytes && head.progress_bytes != sizeof(run_progress)))
+    return crater_fail(err, 2, "%s: written by crater %s, whose run progress (version %d, %zu bytes) this "
+                       "crater %s cannot read (version %d, %zu bytes): finish the run with the crater that "
+                       "started it, or use --force to run it again", path, head.written_by[0] ? head.written_by : "(older)",
+                       head.progress_version, head.progress_bytes, CRATER_VERSION_STRING, RUN_PROGRESS_VERSION,
+                       sizeof(run_progress));
+  return 0;
+}
+
+/* Every partial output is at least as long as the checkpoint recorded (extending a cut file
+ * would fill it with NUL bytes). */
+static int check_partial_outputs(const char *dir, const run_progress *pr, crater_error *err) {
+  const struct { crater_run_file name; int64_t bytes; } partial[] = {
+      {CRATER_RUN_TIMESERIES, pr->bytes_timeseries},
+      {CRATER_RUN_BLOWS, pr->bytes_blows},
+      {CRATER_RUN_PSD, pr->bytes_psd},
+      {CRATER_RUN_PROFILES, pr->bytes_profiles},
+  };
+  for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
+    char file[4096 + 64];
+    crater_run_partial_path(file, sizeof file, dir, partial[k].name);
+    struct stat fs;
+    char problem[128] = "";
+    if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
+    else if (!S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
+    else if ((int64_t)fs.st_size < partial[k].bytes)
+      snprintf(problem, sizeof problem, "only %lld bytes", (long long)fs.st_size);
+    if (problem[0])
+      return crater_fail(err, 2, "%s: %s, but the checkpoint records %lld bytes of it: cannot resume; "
+                         "use --force to run it again", file, problem, (long long)partial[k].bytes);
+  }
+  return 0;
+}
+
 /* Before --resume touches any file: the checkpoint is a regular file of this run (same
- * resolved scene, a progress record of this build) and every partial output is at least as
- * long as the checkpoint recorded (extending a cut file would fill it with NUL bytes). */
+ * resolved scene, a progress record of this build: refuse_checkpoint_tag) and every partial
+ * output is at least as long as it recorded (check_partial_outputs). */
 static int load_checkpoint(run *r, crater_error *err) {
   const char *dir = r->opt->out_dir;
   char path[4096 + 64];
-  snprintf(path, sizeof path, "%s/checkpoint.state", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_CHECKPOINT);
   struct stat st;
   if (stat(path, &st) != 0) {
     char summary[4096 + 64];
-    snprintf(summary, sizeof summary, "%s/summary.json", dir);
+    crater_run_path(summary, sizeof summary, dir, CRATER_RUN_SUMMARY);
     if (crater_file_exists(summary))
       return crater_fail(err, 2, "%s: the run is finished (summary.json is written): nothing to "
                          "resume; use --force to run it again", dir);
@@ -925,20 +969,9 @@ static int load_checkpoint(run *r, crater_error *err) {
   void *extra = NULL;
   size_t extra_size = 0;
   if (crater_state_load(&r->state, &r->model, path, &tag, &extra, &extra_size, err)) return -1;
-  char want[128];
-  checkpoint_tag(r->scene, want, sizeof want);
-  int ours = tag && !strcmp(tag, want);
-  int is_checkpoint = tag && !strncmp(tag, want, strlen("crater checkpoint\n"));
+  int refused = refuse_checkpoint_tag(r->scene, tag, path, dir, err);
   free(tag);
-  if (!ours) {
-    free(extra);
-    if (is_checkpoint)
-      return crater_fail(err, 2, "%s: written for another scene than %s/scene.yaml (scene.yaml was "
-                         "changed since the run started, or the checkpoint comes from another run): "
-                         "restore the scene, or use --force to run it again", path, dir);
-    return crater_fail(err, 2, "%s: not the checkpoint of a run (a settled bed, or written by a crater "
-                       "that did not record the scene)", path);
-  }
+  if (refused) return free(extra), -1;
   run_progress pr;
   if (!extra || extra_size < sizeof pr) {
     free(extra);
@@ -952,27 +985,7 @@ static int load_checkpoint(run *r, crater_error *err) {
     return crater_fail(err, 2, "%s: written by another build of crater (run progress of %zu bytes)",
                        path, extra_size);
   }
-  const struct { const char *name; int64_t bytes; } partial[] = {
-      {"timeseries.csv.partial", pr.bytes_timeseries},
-      {"blows.csv.partial", pr.bytes_blows},
-      {"psd.csv.partial", pr.bytes_psd},
-      {"profiles.csv.partial", pr.bytes_profiles},
-  };
-  for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
-    char file[4096 + 64];
-    snprintf(file, sizeof file, "%s/%s", dir, partial[k].name);
-    struct stat fs;
-    char problem[128] = "";
-    if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
-    else if (!S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
-    else if ((int64_t)fs.st_size < partial[k].bytes)
-      snprintf(problem, sizeof problem, "only %lld bytes", (long long)fs.st_size);
-    if (problem[0]) {
-      free(extra);
-      return crater_fail(err, 2, "%s: %s, but the checkpoint records %lld bytes of it: cannot resume; "
-                         "use --force to run it again", file, problem, (long long)partial[k].bytes);
-    }
-  }
+  if (check_partial_outputs(dir, &pr, err)) return free(extra), -1;
   r->pr = pr;
   r->snapshot_capacity = r->pr.snapshots + 16;
   r->snapshot_times = crater_alloc((size_t)r->snapshot_capacity * sizeof(double));
@@ -1004,8 +1017,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.start_wall = crater_wall_seconds();
   if (opt->resume) {
     char path[4096 + 32];
-    snprintf(path, sizeof path, "%s/scene.yaml", opt->out_dir);
-    if (!crater_file_exists(path)) return crater_fail(err, 2, "%s: no run to resume here (no scene.yaml)", opt->out_dir);
+    if (!crater_file_exists(crater_run_path(path, sizeof path, opt->out_dir, CRATER_RUN_SCENE))) return crater_fail(err, 2, "%s: no run to resume here (no scene.yaml)", opt->out_dir);
     if (crater_scene_load(&resumed, path, err) || crater_scene_validate(&resumed, err)) return -1;
     r.scene = &resumed;
   } else {
@@ -1049,8 +1061,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   }
   if (crater_outputs_finish(&r.out, r.opt->render != NULL, r.pr.frames, crater_wall_seconds() - r.start_wall, err)) goto done;
   char path[4096 + 32];
-  snprintf(path, sizeof path, "%s/checkpoint.state", opt->out_dir);
-  unlink(path);
+  unlink(crater_run_path(path, sizeof path, opt->out_dir, CRATER_RUN_CHECKPOINT));
   rc = 0;
 done:
   crater_outputs_close(&r.out);

@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "util/run_files.h"
 #include "view/viewer_internal.h"
 
 #define MAX_INDEX_BYTES (64u << 20)
@@ -41,7 +42,7 @@ static char *read_file(const char *path, size_t limit, size_t *size_out) {
 
 static void scene_name(const char *dir, char *out, size_t n) {
   char path[4200];
-  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
   char *text = read_file(path, 1 << 20, NULL);
   out[0] = '\0';
   if (text) {
@@ -79,8 +80,8 @@ int viewer_run_open(viewer_run *run, const char *dir, crater_error *err) {
   if (stat(dir, &st) != 0) return crater_fail(err, 2, "%s: %s", dir, strerror(errno));
   if (!S_ISDIR(st.st_mode)) return crater_fail(err, 2, "%s: not a directory", dir);
   char probe[4200], probe2[4200];
-  snprintf(probe, sizeof probe, "%s/scene.yaml", dir);
-  snprintf(probe2, sizeof probe2, "%s/snapshots", dir);
+  crater_run_path(probe, sizeof probe, dir, CRATER_RUN_SCENE);
+  crater_run_path(probe2, sizeof probe2, dir, CRATER_RUN_SNAPSHOTS);
   if (!crater_file_exists(probe) && !crater_file_exists(probe2))
     return crater_fail(err, 2, "%s: not a crater run directory (no scene.yaml, no snapshots/)", dir);
   snprintf(run->dir, sizeof run->dir, "%s", dir);
@@ -110,7 +111,7 @@ void viewer_run_close(viewer_run *run) {
 
 int64_t viewer_run_refresh(viewer_run *run) {
   char path[4200];
-  snprintf(path, sizeof path, "%s/snapshots/snapshots.pvd", run->dir);
+  crater_run_path(path, sizeof path, run->dir, CRATER_RUN_SNAPSHOT_INDEX);
   struct stat st;
   pthread_mutex_lock(&run->lock);
   int64_t steps = run->steps;
@@ -158,20 +159,18 @@ int64_t viewer_run_next_step(viewer_run *run, int64_t step) {
 void viewer_run_steps_json(viewer_run *run, vbuf *out) {
   viewer_run_refresh(run);
   char path[4200];
-  snprintf(path, sizeof path, "%s/summary.json", run->dir);
+  crater_run_path(path, sizeof path, run->dir, CRATER_RUN_SUMMARY);
   int finished = crater_file_exists(path);
   pthread_mutex_lock(&run->lock);
-  VSTR(out, "{\"run\":");
-  vbuf_string(out, run->name);
-  vbuf_printf(out, ",\"finished\":%s,\"count\":%lld,\"times\":[", finished ? "true" : "false",
-              (long long)run->steps);
-  for (int64_t i = 0; i < run->steps; i++) {
-    if (i) VSTR(out, ",");
-    vbuf_number(out, run->times[i]);
-  }
-  VSTR(out, "],\"steps\":[");
-  for (int64_t i = 0; i < run->steps; i++) vbuf_printf(out, i ? ",%lld" : "%lld", (long long)run->numbers[i]);
-  VSTR(out, "]}");
+  json_object *j = json_object_new_object(), *times = json_object_new_array(), *steps = json_object_new_array();
+  json_object_object_add(j, "run", json_object_new_string(run->name));
+  json_object_object_add(j, "finished", json_object_new_boolean(finished));
+  json_object_object_add(j, "count", json_object_new_int64(run->steps));
+  for (int64_t i = 0; i < run->steps; i++) json_object_array_add(times, vjson_number(run->times[i]));
+  for (int64_t i = 0; i < run->steps; i++) json_object_array_add(steps, json_object_new_int64(run->numbers[i]));
+  json_object_object_add(j, "times", times);
+  json_object_object_add(j, "steps", steps);
+  vbuf_json(out, j);
   pthread_mutex_unlock(&run->lock);
 }
 
@@ -184,14 +183,14 @@ typedef struct csv_table {
 } csv_table;
 
 /* the finished file, else the one being written (its last line may be incomplete) */
-static int csv_open(const viewer_run *run, const char *name, csv_table *t) {
+static int csv_open(const viewer_run *run, crater_run_file name, csv_table *t) {
   memset(t, 0, sizeof *t);
   char path[4300];
-  snprintf(path, sizeof path, "%s/%s", run->dir, name);
+  crater_run_path(path, sizeof path, run->dir, name);
   size_t size = 0;
   t->text = read_file(path, MAX_CSV_BYTES, &size);
   if (!t->text) {
-    snprintf(path, sizeof path, "%s/%s.partial", run->dir, name);
+    crater_run_partial_path(path, sizeof path, run->dir, name);
     t->text = read_file(path, MAX_CSV_BYTES, &size);
   }
   if (!t->text) return -1;
@@ -245,28 +244,23 @@ static int csv_next(char **cursor, double *v, int ncolumns) {
 void viewer_run_series_json(viewer_run *run, vbuf *out) {
   csv_table t;
   double v[64];
-  VSTR(out, "{\"blows\":[");
-  if (csv_open(run, "blows.csv", &t) == 0) {
+  json_object *j = json_object_new_object(), *blows = json_object_new_array();
+  if (csv_open(run, CRATER_RUN_BLOWS, &t) == 0) {
     int cb = csv_column(&t, "blow"), cd = csv_column(&t, "crater_depth"), cp = csv_column(&t, "peak_stress"),
         cr = csv_column(&t, "br");
-    int first = 1;
     for (char *cur = t.rows; cb >= 0 && cd >= 0 && csv_next(&cur, v, t.ncolumns);) {
-      vbuf_printf(out, "%s{\"blow\":", first ? "" : ",");
-      vbuf_number(out, v[cb]);
-      VSTR(out, ",\"crater_depth\":");
-      vbuf_number(out, v[cd]);
-      VSTR(out, ",\"peak_stress\":");
-      vbuf_number(out, cp >= 0 ? v[cp] : NAN);
-      VSTR(out, ",\"br\":");
-      vbuf_number(out, cr >= 0 ? v[cr] : NAN);
-      VSTR(out, "}");
-      first = 0;
+      json_object *row = json_object_new_object();
+      json_object_object_add(row, "blow", vjson_number(v[cb]));
+      json_object_object_add(row, "crater_depth", vjson_number(v[cd]));
+      json_object_object_add(row, "peak_stress", vjson_number(cp >= 0 ? v[cp] : NAN));
+      json_object_object_add(row, "br", vjson_number(cr >= 0 ? v[cr] : NAN));
+      json_object_array_add(blows, row);
     }
   }
   free(t.text);
-  VSTR(out, "],\"stress\":{\"t\":[");
-  vbuf tv = {0}, sv = {0};
-  if (csv_open(run, "timeseries.csv", &t) == 0) {
+  json_object_object_add(j, "blows", blows);
+  json_object *stress = json_object_new_object(), *tv = json_object_new_array(), *sv = json_object_new_array();
+  if (csv_open(run, CRATER_RUN_TIMESERIES, &t) == 0) {
     int ct = csv_column(&t, "t"), cs = csv_column(&t, "hammer_stress");
     CRATER_ARRAY(double) ts = {0};
     CRATER_ARRAY(double) ss = {0};
@@ -284,21 +278,18 @@ void viewer_run_series_json(viewer_run *run, vbuf *out) {
         if (ss.data[i] > ss.data[peak]) peak = i;
       size_t pick[2] = {lo, peak};
       for (int k = 0; k < (peak != lo ? 2 : 1); k++) {
-        if (tv.len) VSTR(&tv, ","), VSTR(&sv, ",");
-        vbuf_number(&tv, ts.data[pick[k]]);
-        vbuf_number(&sv, ss.data[pick[k]]);
+        json_object_array_add(tv, vjson_number(ts.data[pick[k]]));
+        json_object_array_add(sv, vjson_number(ss.data[pick[k]]));
       }
     }
     crater_array_free(ts);
     crater_array_free(ss);
   }
   free(t.text);
-  if (tv.len) vbuf_append(out, tv.data, tv.len);
-  VSTR(out, "],\"v\":[");
-  if (sv.len) vbuf_append(out, sv.data, sv.len);
-  VSTR(out, "]}}");
-  vbuf_free(&tv);
-  vbuf_free(&sv);
+  json_object_object_add(stress, "t", tv);
+  json_object_object_add(stress, "v", sv);
+  json_object_object_add(j, "stress", stress);
+  vbuf_json(out, j);
 }
 
 /* ---- snapshots ---- */
@@ -330,7 +321,7 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
                        (long long)index, (long long)steps, (long long)first, (long long)last), NULL;
   }
   char path[4300];
-  snprintf(path, sizeof path, "%s/snapshots/snapshot_%06lld.vtp", run->dir, (long long)index);
+  crater_run_step_path(path, sizeof path, run->dir, CRATER_STEP_SNAPSHOT, index);
   struct stat st;
   if (stat(path, &st) != 0 || !S_ISREG(st.st_mode))
     return crater_fail(err, 1, "step %lld: snapshot file missing", (long long)index), NULL;
@@ -363,7 +354,7 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
   }
   /* the contact network beside it, when the run wrote one (the force chains) */
   char contacts[4300];
-  snprintf(contacts, sizeof contacts, "%s/snapshots/contacts_%06lld.vtp", run->dir, (long long)index);
+  crater_run_step_path(contacts, sizeof contacts, run->dir, CRATER_STEP_CONTACTS, index);
   if (crater_file_exists(contacts) && crater_vtp_read_contacts(contacts, &s->snap, &load_err) != 0) {
     pthread_mutex_unlock(&run->load_lock);
     crater_snapshot_free(&s->snap);
