@@ -545,6 +545,18 @@ static void draw_spheres(crater_renderer *r, const crater_draw_list *l, const fl
   gl->DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, (GLsizei)count);
 }
 
+/* Uploads a frame's instances into vbo (left bound), growing it by doubling from 64 KiB. */
+static void stream_upload(crater_gl *gl, GLuint vbo, size_t *capacity, const void *data, size_t bytes) {
+  gl->BindBuffer(GL_ARRAY_BUFFER, vbo);
+  if (bytes > *capacity) {
+    size_t cap = *capacity ? *capacity : 65536;
+    while (cap < bytes) cap *= 2;
+    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)cap, NULL, GL_STREAM_DRAW);
+    *capacity = cap;
+  }
+  if (bytes) gl->BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, data);
+}
+
 int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crater_image *out,
                             crater_error *err) {
   crater_gl *gl = &r->gl;
@@ -564,15 +576,7 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
   light_direction(light);
 
   /* instances: one upload per frame */
-  size_t bytes = (size_t)l->count * sizeof(crater_draw_sphere);
-  gl->BindBuffer(GL_ARRAY_BUFFER, r->sphere_vbo);
-  if (bytes > r->sphere_vbo_bytes) {
-    size_t cap = r->sphere_vbo_bytes ? r->sphere_vbo_bytes : 65536;
-    while (cap < bytes) cap *= 2;
-    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)cap, NULL, GL_STREAM_DRAW);
-    r->sphere_vbo_bytes = cap;
-  }
-  if (bytes) gl->BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, l->spheres);
+  stream_upload(gl, r->sphere_vbo, &r->sphere_vbo_bytes, l->spheres, (size_t)l->count * sizeof(crater_draw_sphere));
 
   /* pass 1: opaque meshes (hammer, platen) */
   gl->BindFramebuffer(GL_FRAMEBUFFER, r->scene_fbo);
@@ -650,15 +654,7 @@ int crater_render_draw_list(crater_renderer *r, const crater_draw_list *l, crate
 
   /* pass 2b: force chains, opaque (after the ghosts, so they show through the faint grains) */
   if (l->bond_count > 0) {
-    size_t bond_bytes = (size_t)l->bond_count * sizeof(crater_draw_bond);
-    gl->BindBuffer(GL_ARRAY_BUFFER, r->bond_vbo);
-    if (bond_bytes > r->bond_vbo_bytes) {
-      size_t cap = r->bond_vbo_bytes ? r->bond_vbo_bytes : 65536;
-      while (cap < bond_bytes) cap *= 2;
-      gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)cap, NULL, GL_STREAM_DRAW);
-      r->bond_vbo_bytes = cap;
-    }
-    gl->BufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bond_bytes, l->bonds);
+    stream_upload(gl, r->bond_vbo, &r->bond_vbo_bytes, l->bonds, (size_t)l->bond_count * sizeof(crater_draw_bond));
     gl->UseProgram(r->bond.id);
     gl->UniformMatrix4fv(r->bond.view, 1, GL_FALSE, view);
     gl->UniformMatrix4fv(r->bond.proj, 1, GL_FALSE, proj);
