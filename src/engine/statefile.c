@@ -26,16 +26,9 @@ typedef struct writer {
   int failed;
 } writer;
 
-static void fnv(uint64_t *h, const void *data, size_t n) {
-  const unsigned char *c = data;
-  uint64_t x = *h;
-  for (size_t i = 0; i < n; i++) x = (x ^ c[i]) * 0x100000001b3ull;
-  *h = x;
-}
-
 static void put(writer *w, const void *data, size_t n) {
   if (n == 0) return;
-  fnv(&w->hash, data, n);
+  w->hash = crater_fnv64(w->hash, data, n);
   if (fwrite(data, 1, n, w->fp) != n) w->failed = 1;
 }
 
@@ -95,7 +88,7 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
                       const void *extra, size_t extra_size, crater_error *err) {
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
-  writer w = {af.fp, 0xcbf29ce484222325ull, 0};
+  writer w = {af.fp, CRATER_FNV64_BASIS, 0};
   uint32_t version = STATE_VERSION;
   put(&w, STATE_MAGIC, 8);
   put(&w, &version, sizeof version);
@@ -180,8 +173,8 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
     free(data);
     return crater_fail(err, 1, "%s: not a crater state file", path);
   }
-  uint64_t hash = 0xcbf29ce484222325ull, stored;
-  fnv(&hash, data, (size_t)size - 8);
+  uint64_t hash, stored;
+  hash = crater_fnv64(CRATER_FNV64_BASIS, data, (size_t)size - 8);
   memcpy(&stored, data + size - 8, 8);
   uint32_t version;
   memcpy(&version, data + 8, 4);

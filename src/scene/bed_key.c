@@ -5,6 +5,7 @@
  * prints the value. */
 #include "scene/scene.h"
 #include "scene/scene_private.h"
+#include "util/util.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,10 +13,10 @@
 
 static uint64_t file_fnv64(const char *path) {
   FILE *fp = fopen(path, "rb");
-  uint64_t h = 0xcbf29ce484222325ull;
   if (!fp) return 0;
-  int c;
-  while ((c = fgetc(fp)) != EOF) h = (h ^ (unsigned char)c) * 0x100000001b3ull;
+  uint64_t h = CRATER_FNV64_BASIS;
+  unsigned char buf[65536];
+  for (size_t n; (n = fread(buf, 1, sizeof buf, fp)) > 0;) h = crater_fnv64(h, buf, n);
   fclose(fp);
   return h;
 }

@@ -1,4 +1,5 @@
 #include "util/run_files.h"
+#include "util/util.h"
 
 #include <inttypes.h>
 #include <stdio.h>
@@ -76,11 +77,7 @@ int64_t crater_run_step_of(const char *name, crater_run_step_file f) {
   return strcmp(again, name) ? -1 : (int64_t)step;
 }
 
-uint64_t crater_text_fnv64(const char *text) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (; *text; text++) h = (h ^ (unsigned char)*text) * 0x100000001b3ull;
-  return h;
-}
+uint64_t crater_text_fnv64(const char *text) { return crater_fnv64(CRATER_FNV64_BASIS, text, strlen(text)); }
 
 char *crater_bed_path(char *out, size_t n, const char *beds_dir, uint64_t key_hash) {
   snprintf(out, n, "%s/bed-%016llx.state", beds_dir, (unsigned long long)key_hash);

@@ -83,6 +83,12 @@ double crater_rng_uniform(crater_rng *rng) {
   return (double)(crater_rng_next(rng) >> 11) * 0x1.0p-53;
 }
 
+uint64_t crater_fnv64(uint64_t h, const void *data, size_t n) {
+  const unsigned char *c = data;
+  for (size_t i = 0; i < n; i++) h = (h ^ c[i]) * 0x100000001b3ull;
+  return h;
+}
+
 double crater_wall_seconds(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);

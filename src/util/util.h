@@ -37,6 +37,11 @@ double crater_rng_uniform(crater_rng *rng);       /* [0, 1) with 53 random bits 
 /* ---- time ---- */
 double crater_wall_seconds(void);                 /* monotonic */
 
+/* FNV-1a 64 of n bytes, going on from h (CRATER_FNV64_BASIS to start): state-file checksums,
+ * the names of settled beds, the scene a checkpoint belongs to */
+#define CRATER_FNV64_BASIS 0xcbf29ce484222325ull
+uint64_t crater_fnv64(uint64_t h, const void *data, size_t n);
+
 /* ---- numbers that read back exactly: the shortest %.{15,16,17}g that round-trips ---- */
 char *crater_fmt_double(char buf[32], double x);
 
