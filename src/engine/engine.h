@@ -402,14 +402,15 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
                               double *criticality);
 
 /* The grain-grain contacts that carry a force now, for the force-chain outputs: for each, the
- * two grains' dense indices (a first: id[a] < id[b]), the force on a from b (N: the normal force
- * from the current positions and the contact's history, as crater_particle_measures computes it,
- * plus the tangential spring's force of the last step), its normal part |F_n| (N) and the
- * overlap r_a + r_b - |x_b - x_a| (m). Pairs whose overlap is within a relaxing sibling pair's
- * reference overlap push not at all and are left out. Reads the state only; every array must
- * hold state->pairs.count entries (x3 for force). Returns the number of contacts written. */
-int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int32_t *a, int32_t *b,
-                             double *force, double *normal_force, double *overlap);
+ * two grains' dense indices (index[2k] = a, index[2k + 1] = b, id[a] < id[b]), the force on a
+ * from b (N: the normal force from the current positions and the contact's history, as
+ * crater_particle_measures computes it, plus the tangential spring's force of the last step),
+ * its normal part |F_n| (N) and the overlap r_a + r_b - |x_b - x_a| (m). Pairs whose overlap is
+ * within a relaxing sibling pair's reference overlap push not at all and are left out. Reads
+ * the state only; the arrays must hold state->pairs.count contacts (x2 for index, x3 for
+ * force). Returns the number of contacts written. */
+int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int64_t *index, double *force,
+                             double *normal_force, double *overlap);
 
 /* ---------------------------------------------------------------- breakage (docs/model.md §8) */
 

@@ -115,6 +115,23 @@ static void add_measure(double *stress, double *criticality, int64_t i, double r
   }
 }
 
+/* Whether pair k pushes (its overlap beyond a relaxing sibling pair's reference is positive),
+ * and then its normal force *fn as the force stage computes it (from the positions and a copy
+ * of the pair's history); d = x_b - x_a and its length either way. */
+static int pair_pushes(const crater_particles *p, const crater_pairs *pr, const crater_contact_law *law, int64_t k,
+                       double *fn, double d[3], double *dist) {
+  int64_t a = pr->a[k], b = pr->b[k];
+  const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
+  d[0] = xb[0] - xa[0], d[1] = xb[1] - xa[1], d[2] = xb[2] - xa[2];
+  *dist = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  double overlap = p->radius[a] + p->radius[b] - *dist - pr->offset[k];
+  if (overlap <= 0.0) return 0;
+  double dmax = pr->dmax[k]; /* a copy: the history is the engine's */
+  crater_contact_energy e = {0, 0, 0};
+  *fn = crater_normal_force(law, overlap, &dmax, &e);
+  return 1;
+}
+
 void crater_particle_measures(const crater_state *state, const crater_model *model, double *stress,
                               double *criticality) {
   const crater_particles *p = &state->particles;
@@ -131,10 +148,8 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
     int64_t a = pr->a[k], b = pr->b[k];
     double ra = p->radius[a], rb = p->radius[b];
     /* relaxing siblings: the force (and so the stress) acts only past the reference overlap */
-    double overlap = crater_pair_overlap(p, a, b) - pr->offset[k];
-    if (overlap <= 0.0) continue;
-    double dmax = pr->dmax[k];
-    double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
+    double fn, d[3], dist;
+    if (!pair_pushes(p, pr, &model->particle_law, k, &fn, d, &dist)) continue;
     double r_eff = ra * rb / (ra + rb);
     /* siblings of one break overlap by construction: their mutual push is an artifact of the
      * replacement, not a load that crushes either of them, so it counts in their stress but
@@ -184,26 +199,19 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
     }
 }
 
-int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int32_t *a, int32_t *b,
-                             double *force, double *normal_force, double *overlap) {
+int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int64_t *index, double *force,
+                             double *normal_force, double *overlap) {
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
-  crater_contact_energy e = {0, 0, 0};
   int64_t n = 0;
   for (int64_t k = 0; k < pr->count; k++) {
     int64_t ia = pr->a[k], ib = pr->b[k];
-    double geometric = crater_pair_overlap(p, ia, ib);
-    double elastic = geometric - pr->offset[k];
-    if (elastic <= 0.0) continue;
-    double dmax = pr->dmax[k]; /* a copy: the history is the engine's */
-    double fn = crater_normal_force(&model->particle_law, elastic, &dmax, &e);
-    const double *xa = &p->x[3 * ia], *xb = &p->x[3 * ib];
-    double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-    double dist = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    if (!(dist > 0.0)) continue;
+    double fn, d[3], dist;
+    if (!pair_pushes(p, pr, &model->particle_law, k, &fn, d, &dist) || !(dist > 0.0)) continue;
+    double geometric = p->radius[ia] + p->radius[ib] - dist;
     /* the force on a, as forces.c writes it: shear - fn n, n from a towards b */
     for (int c = 0; c < 3; c++) force[3 * n + c] = pr->shear[3 * k + c] - fn * d[c] / dist;
-    a[n] = (int32_t)ia, b[n] = (int32_t)ib;
+    index[2 * n] = ia, index[2 * n + 1] = ib;
     normal_force[n] = fn;
     overlap[n] = geometric;
     n++;

@@ -230,10 +230,9 @@ static int prepare_bed(run *r, crater_error *err) {
     r->settling_key = key;
     r->phase_wall_start = r->last_checkpoint_wall = crater_wall_seconds();
     r->phase_steps_start = r->state.step;
-    double remaining = sc->settle_max_time - r->state.time;
-    double ratio = sc->settle_max_time > 0.0 ? crater_bed_settle(&r->state, &bed_model, sc->settle_ratio,
-                                                                 remaining > 0.0 ? remaining : 1e-300, settle_progress, r)
-                                             : INFINITY;
+    /* what is left of settle.max_time (none: skipped; crater_bed_settle then returns inf) */
+    double ratio = crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time - r->state.time,
+                                     settle_progress, r);
     r->settling_path[0] = 0;
     r->settling_key = NULL;
     r->pr.wall_settle = crater_wall_seconds() - r->phase_wall_start;
@@ -308,15 +307,34 @@ static int write_series_row(run *r, crater_error *err) {
 
 /* ---------------------------------------------------------------- output steps */
 
-/* Relative breakage of the state as it is now: what a frame or snapshot drawn
- * mid-blow shows, not the figure of the last finished blow. */
-static double br_now(const run *r) {
+/* The measurement cylinder of PSD and Br (breakage.measure_*): on the axis, from the untamped
+ * surface down. */
+static crater_region measure_region(const run *r) {
   const crater_scene *sc = r->scene;
-  if (!sc->breakage_enabled || r->pr.blow < 1) return r->pr.br;
-  crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+  return (crater_region){0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
+}
+
+/* Relative breakage Br of the state as it is now, against the grading as tamping started. */
+static double br_of_state(const run *r) {
+  const crater_scene *sc = r->scene;
+  crater_region region = measure_region(r);
   double bp = crater_br_potential(sc->breakage_min_diameter, r->pr.psd_d_max, sc->breakage_fractal_dimension, r->pr.psd_s0);
   double bt = crater_psd_integral(&r->state, &region, r->pr.psd_d_max) - r->pr.psd_s0;
   return bp > 0.0 ? bt / bp : 0.0;
+}
+
+/* Br for a frame or snapshot drawn mid-blow: the state's, not the last finished blow's. */
+static double br_now(const run *r) {
+  return r->scene->breakage_enabled && r->pr.blow >= 1 ? br_of_state(r) : r->pr.br;
+}
+
+/* psd.csv's rows of the measurement cylinder for a blow (0: as tamping starts, F_0). */
+static int write_psd(run *r, int blow, crater_error *err) {
+  crater_region region = measure_region(r);
+  enum { MAX_SIZES = 256 };
+  double diameter[MAX_SIZES], passing[MAX_SIZES];
+  int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
+  return crater_outputs_psd_rows(&r->out, blow, n, diameter, passing, err);
 }
 
 /* The contact network of the state (contacts_N.vtp, the force chains of a frame): read from
@@ -324,20 +342,10 @@ static double br_now(const run *r) {
 static void fill_contacts(run *r) {
   const crater_state *s = &r->state;
   crater_snapshot *snap = &r->snap;
-  size_t pairs = (size_t)s->pairs.count + 1;
-  int32_t *a = crater_alloc(pairs * sizeof *a), *b = crater_alloc(pairs * sizeof *b);
-  double *force = crater_alloc(3 * pairs * sizeof *force), *normal = crater_alloc(pairs * sizeof *normal);
-  double *overlap = crater_alloc(pairs * sizeof *overlap);
-  int64_t n = crater_pair_contacts(s, &r->model, a, b, force, normal, overlap);
-  crater_snapshot_alloc_contacts(snap, n);
-  for (int64_t k = 0; k < n; k++) {
-    snap->contact_index[2 * k] = a[k], snap->contact_index[2 * k + 1] = b[k];
-    snap->contact_id[2 * k] = s->particles.id[a[k]], snap->contact_id[2 * k + 1] = s->particles.id[b[k]];
-    memcpy(snap->contact_force + 3 * k, force + 3 * k, 3 * sizeof(double));
-    snap->contact_normal[k] = normal[k];
-    snap->contact_overlap[k] = overlap[k];
-  }
-  free(a), free(b), free(force), free(normal), free(overlap);
+  crater_snapshot_alloc_contacts(snap, s->pairs.count); /* room for every pair */
+  snap->contact_count = crater_pair_contacts(s, &r->model, snap->contact_index, snap->contact_force,
+                                             snap->contact_normal, snap->contact_overlap);
+  for (int64_t k = 0; k < 2 * snap->contact_count; k++) snap->contact_id[k] = s->particles.id[snap->contact_index[k]];
 }
 
 static void fill_snapshot(run *r, int64_t output_step_number) {
@@ -473,12 +481,11 @@ static int output_step(run *r, int force_snapshot, crater_error *err) {
 
 static uint64_t scene_hash(const crater_scene *scene) {
   char *yaml = crater_scene_yaml_text(scene);
-  uint64_t h = 0xcbf29ce484222325ull;
+  uint64_t h = CRATER_FNV64_BASIS;
   for (const char *line = yaml; *line;) {
     const char *end = strchr(line, '\n');
     size_t len = end ? (size_t)(end - line) + 1 : strlen(line);
-    if (line[0] != '#')
-      for (size_t i = 0; i < len; i++) h = (h ^ (unsigned char)line[i]) * 0x100000001b3ull;
+    if (line[0] != '#') h = crater_fnv64(h, line, len);
     line += len;
   }
   free(yaml);
@@ -602,13 +609,7 @@ static int write_profiles(run *r, int blow, crater_error *err) {
 /* The PSD of the measurement cylinder as tamping starts (blow 0 of psd.csv): the grading Br
  * is measured against, monodisperse or graded. */
 static int write_initial_psd(run *r, crater_error *err) {
-  const crater_scene *sc = r->scene;
-  if (!sc->breakage_enabled) return 0;
-  crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
-  enum { MAX_SIZES = 256 };
-  double diameter[MAX_SIZES], passing[MAX_SIZES];
-  int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
-  return crater_outputs_psd_rows(&r->out, 0, n, diameter, passing, err);
+  return r->scene->breakage_enabled ? write_psd(r, 0, err) : 0;
 }
 
 static int finish_blow(run *r, crater_error *err) {
@@ -623,14 +624,8 @@ static int finish_blow(run *r, crater_error *err) {
   row.peak_stress = r->pr.peak_stress;
   row.n_broken = r->pr.n_broken_blow;
   if (sc->breakage_enabled) {
-    crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
-    enum { MAX_SIZES = 256 };
-    double diameter[MAX_SIZES], passing[MAX_SIZES];
-    int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
-    if (crater_outputs_psd_rows(&r->out, r->pr.blow, n, diameter, passing, err)) return -1;
-    double bp = crater_br_potential(sc->breakage_min_diameter, r->pr.psd_d_max, sc->breakage_fractal_dimension, r->pr.psd_s0);
-    double bt = crater_psd_integral(&r->state, &region, r->pr.psd_d_max) - r->pr.psd_s0;
-    r->pr.br = bp > 0.0 ? bt / bp : 0.0;
+    if (write_psd(r, r->pr.blow, err)) return -1;
+    r->pr.br = br_of_state(r);
   }
   row.br = r->pr.br;
   row.duration = r->state.time - r->pr.blow_start;
@@ -675,7 +670,7 @@ static int start_blow(run *r) {
     for (int64_t i = 0; i < r->state.particles.count; i++)
       if (2.0 * r->state.particles.radius[i] > dmax) dmax = 2.0 * r->state.particles.radius[i];
     r->pr.psd_d_max = dmax;
-    crater_region region = {0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, bottom};
+    crater_region region = measure_region(r);
     r->pr.psd_s0 = crater_psd_integral(&r->state, &region, dmax);
   }
   r->pr.blow_start = r->state.time;
@@ -713,10 +708,8 @@ static int strike_outputs(run *r, crater_error *err) {
   }
   if (!r->pr.striking) return 0;
   int stopped = s->hammer.v[2] >= 0.0, due = stopped;
-  if (every > 0.0 && s->time - r->pr.strike_start >= (double)(r->pr.strike_index + 1) * every - 1e-12 * every) {
-    due = 1;
-    while (s->time - r->pr.strike_start >= (double)(r->pr.strike_index + 1) * every - 1e-12 * every) r->pr.strike_index++;
-  }
+  while (every > 0.0 && s->time - r->pr.strike_start >= (double)(r->pr.strike_index + 1) * every - 1e-12 * every)
+    r->pr.strike_index++, due = 1;
   if (frames > 0) {
     double lost = (r->pr.strike_speed + s->hammer.v[2]) / r->pr.strike_speed; /* fraction of the speed lost */
     int64_t reached = (int64_t)floor(lost * (double)frames);
