@@ -209,10 +209,6 @@ int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *di
   return 0;
 }
 
-/* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
- * 1: hammer_N.vtp, when the snapshot has one), the container (part 2: container.vtp, one file
- * for the whole run) and the contact network (part 3: contacts_N.vtp, with output.contacts),
- * so ParaView opens them together. */
 int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile, double position, double porosity,
                                double coordination, int64_t particles, crater_error *err) {
   fprintf(o->profiles, "%d,%s,", blow, profile);
@@ -224,6 +220,10 @@ int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile,
   return 0;
 }
 
+/* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
+ * 1: hammer_N.vtp, when the snapshot has one), the container (part 2: container.vtp, one file
+ * for the whole run) and the contact network (part 3: contacts_N.vtp, with output.contacts),
+ * so ParaView opens them together. */
 int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
                             const double *times, crater_error *err) {
   char path[4400];
@@ -424,6 +424,14 @@ static json_object *formatted(double x, const char *format) {
 
 static void add(json_object *o, const char *key, json_object *value) { json_object_object_add(o, key, value); }
 
+char *crater_settle_warning(const crater_settle_report *rep, char *out, size_t n) {
+  snprintf(out, n,
+           "the bed did not settle: unbalanced/contact force %.3g after %.3g s of settling, above settle.ratio %.3g "
+           "(settle.max_time %.3g s ran out); it is used as it is",
+           rep->ratio, rep->time, rep->target, rep->max_time);
+  return out;
+}
+
 static json_object *summary_json(const crater_outputs *o, double t_movie, double wall_total, double disk,
                                  double disk_per_blow, double rate) {
   const crater_scene *sc = o->scene;
@@ -478,10 +486,8 @@ static json_object *summary_json(const crater_outputs *o, double t_movie, double
   json_object *warnings = json_object_new_array();
   json_object_set_serializer(warnings, one_line, NULL, NULL);
   if (!st->met) {
-    char text[256];
-    snprintf(text, sizeof text, "the bed did not settle: unbalanced/contact force %.3g after %.3g s, above settle.ratio %.3g",
-             st->ratio, st->time, st->target);
-    json_object_array_add(warnings, json_object_new_string(text));
+    char text[512];
+    json_object_array_add(warnings, json_object_new_string(crater_settle_warning(st, text, sizeof text)));
   }
   add(j, "warnings", warnings);
   return j;

@@ -40,6 +40,8 @@ typedef struct crater_settle_report {
   int32_t unknown;              /* a bed from before beds kept this report */
   int32_t pad_;
 } crater_settle_report;
+/* The warning of a bed that did not settle, for the terminal and summary.json alike. */
+char *crater_settle_warning(const crater_settle_report *rep, char *out, size_t n);
 
 typedef struct crater_outputs {
   char dir[4096];

@@ -160,11 +160,7 @@ static void report_settling(run *r) {
   r->out.settle = *rep;
   if (rep->met || !r->opt->progress) return;
   char text[512];
-  snprintf(text, sizeof text,
-           "the bed did not settle: unbalanced/contact force %.3g after %.3g s of settling, above settle.ratio %.3g "
-           "(settle.max_time %.3g s ran out); it is used as it is",
-           rep->ratio, rep->time, rep->target, rep->max_time);
-  warn(r, text);
+  warn(r, crater_settle_warning(rep, text, sizeof text));
 }
 
 /* Reuses the settled bed when one with the same key exists, else builds and saves it. */
