@@ -13,7 +13,7 @@ crater_module(scene)
 target_link_libraries(crater_scene PUBLIC crater_util PkgConfig::FYAML Threads::Threads)
 
 crater_module(engine)
-target_link_libraries(crater_engine PUBLIC crater_scene crater_util OpenMP::OpenMP_C m)
+target_link_libraries(crater_engine PUBLIC crater_util OpenMP::OpenMP_C m)
 
 crater_module(media)
 target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::AV PkgConfig::CAIRO)

@@ -11,6 +11,7 @@
 #include "engine/engine.h"
 #include "engine_fixture.h"
 #include "scene/scene.h"
+#include "sim/model.h"
 #include "sim/psd.h"
 
 #define PI 3.14159265358979323846

@@ -12,6 +12,7 @@
 #include "engine_fixture.h"
 #include "engine/engine.h"
 #include "scene/scene.h"
+#include "sim/model.h"
 
 static void small_scene(crater_scene *scene, int64_t count) {
   crater_scene_defaults(scene);
@@ -23,7 +24,9 @@ static void make_bed(crater_state *s, crater_model *model, const crater_scene *s
   crater_model_from_scene(model, scene);
   crater_state_init(s);
   crater_error err = {0};
-  int rc = crater_bed_generate(s, model, scene, &err);
+  crater_lattice lattice;
+  crater_lattice_from_scene(&lattice, scene);
+  int rc = crater_bed_generate(s, model, &lattice, &err);
   CHECK(rc == 0);
 }
 

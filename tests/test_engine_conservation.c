@@ -22,6 +22,7 @@
 #include "engine/engine.h"
 #include "engine_fixture.h"
 #include "scene/scene.h"
+#include "sim/model.h"
 
 #define PI 3.14159265358979323846
 
@@ -492,7 +493,9 @@ static void test_state_versions(void) {
   crater_state straight;
   crater_state_init(&straight);
   crater_error err = {0};
-  CHECK(crater_bed_generate(&straight, &model, &scene, &err) == 0);
+  crater_lattice lattice;
+  crater_lattice_from_scene(&lattice, &scene);
+  CHECK(crater_bed_generate(&straight, &model, &lattice, &err) == 0);
   for (int i = 0; i < 500; i++) crater_step(&straight, &model);
   const char *now = "test_conservation_now.state", *old = "test_conservation_old.state";
   CHECK(crater_state_save(&straight, now, "tag", NULL, 0, &err) == 0);

@@ -8,6 +8,7 @@
 #include "engine/engine.h"
 #include "engine_fixture.h"
 #include "scene/scene.h"
+#include "sim/model.h"
 
 #define PI 3.14159265358979323846
 

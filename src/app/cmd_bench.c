@@ -15,6 +15,7 @@
 #include "app/commands.h"
 #include "engine/engine.h"
 #include "scene/scene.h"
+#include "sim/model.h"
 
 static void usage(FILE *out) {
   fprintf(out,
@@ -101,7 +102,8 @@ int cmd_bench(int argc, char **argv) {
   if (packing_path) {
     crater_packing packing;
     if (crater_packing_read_csv(&packing, packing_path, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
-    int rc = crater_bed_from_packing(&state, &model, &packing, &err);
+    crater_grains grains = crater_grains_of_packing(&packing);
+    int rc = crater_bed_from_grains(&state, &model, &grains, &err);
     crater_packing_free(&packing);
     if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
     state.dt = dt;
@@ -117,7 +119,9 @@ int cmd_bench(int argc, char **argv) {
     } else {
       crater_state_free(&state);
       crater_state_init(&state);
-      if (crater_bed_generate(&state, &model, &scene, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
+      crater_lattice lattice;
+      crater_lattice_from_scene(&lattice, &scene);
+      if (crater_bed_generate(&state, &model, &lattice, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
       state.dt = dt;
       double t0 = crater_wall_seconds();
       double ratio = crater_bed_settle(&state, &model, scene.settle_ratio, scene.settle_max_time, settle_progress, &progress);

@@ -102,7 +102,7 @@ static int sibling_scheduled(const crater_particles *p, const crater_model *mode
 
 static int relaxing_pair(const crater_particles *p, const crater_pairs *pr, const crater_model *model, int64_t k,
                          double t) {
-  return model->strength.dispersal != DISPERSAL_RAW &&
+  return model->strength.dispersal != CRATER_DISPERSAL_RAW &&
          (pr->offset[k] > 0.0 || sibling_scheduled(p, model, pr->a[k], pr->b[k], t));
 }
 
@@ -121,7 +121,7 @@ void crater_siblings_scan(crater_state *state, const crater_model *model) {
   const crater_particles *p = &state->particles;
   const int64_t np = pr->count;
   pr->relaxing = 0;
-  if (model->strength.dispersal == DISPERSAL_RAW || np == 0) return;
+  if (model->strength.dispersal == CRATER_DISPERSAL_RAW || np == 0) return;
   int threads = crater_threads_for(p->count);
   int64_t *start = crater_calloc((size_t)threads + 1, sizeof(int64_t));
 #pragma omp parallel num_threads(threads)

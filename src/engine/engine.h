@@ -20,7 +20,6 @@
 
 #include <stdint.h>
 
-#include "scene/scene.h"
 #include "util/util.h"
 
 /* ---------------------------------------------------------------- static model */
@@ -64,6 +63,11 @@ void crater_hammer_model_free(crater_hammer_model *h);
 
 /* Grain strength (docs/model.md §8): F_lim = pi^3 sigma_lim^3 (3 r' / (4 E'))^2 with
  * sigma_lim = sigma_lim0 (d / d0)^(-3/m). */
+/* How the overlapping fragments of a break are let apart (breakage.c): relaxed and bulking
+ * shrink a sibling pair's reference overlap under a push cap (relax_force), raw lets the
+ * whole overlap act at once. */
+typedef enum crater_dispersal { CRATER_DISPERSAL_BULKING, CRATER_DISPERSAL_RELAXED, CRATER_DISPERSAL_RAW } crater_dispersal;
+
 typedef struct crater_strength_model {
   int enabled;                    /* breakage on */
   double sigma_lim0, d0, weibull_m;
@@ -73,7 +77,7 @@ typedef struct crater_strength_model {
   double e_particle_wall;         /* E' of a grain-wall contact */
   double e_particle_hammer;       /* E' of a grain-hammer contact */
   int scatter;                    /* per-grain Weibull strength factor from the seeded stream */
-  int dispersal;                  /* DISPERSAL_RELAXED, DISPERSAL_RAW or DISPERSAL_BULKING (scene/keys.h) */
+  crater_dispersal dispersal;     /* how the overlapping fragments of a break are let apart */
   double relax_time;              /* s, decay of the siblings' reference overlap (relaxed) */
   double relax_force;             /* cap on a relaxing sibling pair's push, fraction of its F_lim
                                    * (breakage.relax_force, or breakage.bulk_force when bulking) */
@@ -107,7 +111,6 @@ typedef struct crater_model {
 
 enum { CRATER_WALL_PLATEN = 1, CRATER_WALL_CYLINDER = 2 };
 
-void crater_model_from_scene(crater_model *model, const crater_scene *scene);
 void crater_model_free(crater_model *model);
 
 /* ---------------------------------------------------------------- dynamic state */
@@ -426,13 +429,31 @@ void crater_fragment_offsets(const crater_model *model, int64_t id, double radiu
 
 /* ---------------------------------------------------------------- preparation (docs/model.md §6) */
 
-/* Places scene->particles_count spheres without overlap on a jittered lattice filling a
- * taller column of the container, with a small seeded random velocity. */
-int crater_bed_generate(crater_state *state, const crater_model *model, const crater_scene *scene,
+/* A generated bed: `count` grains of radius `radius`, or with `graded` of radii drawn from the
+ * uniform grading between radius_min and radius, on a lattice spaced for `radius`. */
+typedef struct crater_lattice {
+  int64_t count;
+  double radius, radius_min; /* m */
+  int graded;
+  uint64_t seed;             /* the packing and grading streams */
+} crater_lattice;
+
+/* Places lattice->count spheres without overlap on a jittered lattice filling a taller column
+ * of the container, with a small seeded random velocity. */
+int crater_bed_generate(crater_state *state, const crater_model *model, const crater_lattice *lattice,
                         crater_error *err);
-/* Loads particles.file. */
-int crater_bed_from_packing(crater_state *state, const crater_model *model,
-                            const crater_packing *packing, crater_error *err);
+
+/* Grains given one by one (a packing file): count of them, positions and radii in plain
+ * arrays, v (count x 6: velocity then spin) or NULL for grains at rest. */
+typedef struct crater_grains {
+  int64_t count;
+  const double *x, *y, *z, *r; /* (count) m */
+  const double *v;             /* (count x 6) m/s and rad/s, or NULL */
+} crater_grains;
+
+/* Adds the grains, at their positions and velocities. */
+int crater_bed_from_grains(crater_state *state, const crater_model *model, const crater_grains *grains,
+                           crater_error *err);
 
 typedef void (*crater_progress_fn)(void *user, const crater_state *state, double ratio);
 

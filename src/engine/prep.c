@@ -14,9 +14,9 @@ static double graded_radius(crater_rng *rng, double r_min, double r_max) {
   return 1.0 / sqrt(a - u * (a - b));
 }
 
-int crater_bed_generate(crater_state *state, const crater_model *model, const crater_scene *scene,
+int crater_bed_generate(crater_state *state, const crater_model *model, const crater_lattice *lattice,
                         crater_error *err) {
-  double r = scene->particles_radius;
+  double r = lattice->radius;
   double spacing = 2.25 * r;                  /* a loose lattice: 12.5 % gap between grains */
   double jitter = 0.5 * (spacing - 2.0 * r) * 0.95;
   double reach = model->container_radius - r - jitter * sqrt(2.0);
@@ -28,15 +28,15 @@ int crater_bed_generate(crater_state *state, const crater_model *model, const cr
       if (hypot((double)ix * spacing, (double)iy * spacing) <= reach) per_layer++;
   if (per_layer == 0)
     return crater_fail(err, 2, "container.diameter %g m is too small for particles of radius %g m",
-                       scene->container_diameter, r);
+                       2.0 * model->container_radius, r);
   crater_rng rng, sizes;
-  crater_rng_init(&rng, (uint64_t)scene->seed, RNG_STREAM_PACKING);
+  crater_rng_init(&rng, lattice->seed, RNG_STREAM_PACKING);
   /* a graded bed draws its radii from a stream of their own, so its positions are the
    * monodisperse bed's; the sites are spaced for the largest grain */
-  int graded = scene->particles_psd == PSD_UNIFORM;
-  double r_min = scene->particles_radius_min > 0.0 ? scene->particles_radius_min : 0.5 * r;
-  crater_rng_init(&sizes, (uint64_t)scene->seed, RNG_STREAM_GRADING);
-  int64_t target = scene->particles_count;
+  int graded = lattice->graded;
+  double r_min = lattice->radius_min;
+  crater_rng_init(&sizes, lattice->seed, RNG_STREAM_GRADING);
+  int64_t target = lattice->count;
   crater_particles_reserve(&state->particles, target);
   for (int64_t layer = 0; state->particles.count < target; layer++) {
     double z = r + jitter + (double)layer * spacing;
@@ -56,17 +56,17 @@ int crater_bed_generate(crater_state *state, const crater_model *model, const cr
   return 0;
 }
 
-int crater_bed_from_packing(crater_state *state, const crater_model *model,
-                            const crater_packing *packing, crater_error *err) {
-  crater_particles_reserve(&state->particles, packing->count);
-  for (int64_t k = 0; k < packing->count; k++) {
-    double pos[3] = {packing->x[k], packing->y[k], packing->z[k]};
-    if (!(packing->r[k] > 0.0)) return crater_fail(err, 2, "particle %lld: radius must be positive", (long long)k);
-    int64_t i = crater_particle_add(state, model, pos, packing->r[k]);
-    if (packing->v)
+int crater_bed_from_grains(crater_state *state, const crater_model *model, const crater_grains *grains,
+                           crater_error *err) {
+  crater_particles_reserve(&state->particles, grains->count);
+  for (int64_t k = 0; k < grains->count; k++) {
+    double pos[3] = {grains->x[k], grains->y[k], grains->z[k]};
+    if (!(grains->r[k] > 0.0)) return crater_fail(err, 2, "particle %lld: radius must be positive", (long long)k);
+    int64_t i = crater_particle_add(state, model, pos, grains->r[k]);
+    if (grains->v)
       for (int c = 0; c < 3; c++) {
-        state->particles.v[3 * i + c] = packing->v[6 * k + c];
-        state->particles.w[3 * i + c] = packing->v[6 * k + 3 + c];
+        state->particles.v[3 * i + c] = grains->v[6 * k + c];
+        state->particles.w[3 * i + c] = grains->v[6 * k + 3 + c];
       }
   }
   state->dt = crater_stable_dt(state, model);

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "engine/engine.h"
+#include "sim/model.h"
 #include "sim/outputs.h"
 #include "sim/profiles.h"
 #include "sim/psd.h"
@@ -211,11 +212,14 @@ static int prepare_bed(run *r, crater_error *err) {
     if (sc->particles_file[0]) {
       crater_packing packing;
       if (crater_packing_read_csv(&packing, sc->particles_file, err)) return free(key), -1;
-      int rc = crater_bed_from_packing(&r->state, &bed_model, &packing, err);
+      crater_grains grains = crater_grains_of_packing(&packing);
+      int rc = crater_bed_from_grains(&r->state, &bed_model, &grains, err);
       crater_packing_free(&packing);
       if (rc) return free(key), -1;
-    } else if (crater_bed_generate(&r->state, &bed_model, sc, err)) {
-      return free(key), -1;
+    } else {
+      crater_lattice lattice;
+      crater_lattice_from_scene(&lattice, sc);
+      if (crater_bed_generate(&r->state, &bed_model, &lattice, err)) return free(key), -1;
     }
     r->state.dt = crater_stable_dt(&r->state, &bed_model);
   }

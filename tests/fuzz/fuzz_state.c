@@ -6,6 +6,7 @@
 #include "engine/engine.h"
 #include "fuzz_input.h"
 #include "scene/scene.h"
+#include "sim/model.h"
 
 static crater_scene scene;
 static crater_model model;
