@@ -274,16 +274,16 @@ static void test_threads_bit_identical(void) {
   run_steps(&two, &model, 1500);
   /* the cuts between the threads follow measured time; pretend range 0 was 5 times slower,
    * which moves its cut down: nothing may change but the speed */
-  int64_t cut_before = two.pairs.cut[1];
-  two.pairs.range_seconds[0] = 5.0, two.pairs.range_seconds[1] = 1.0;
-  two.pairs.range_steps = 1000, two.pairs.plan_threads = 0;
+  int64_t cut_before = two.plan.cut[1];
+  two.plan.range_seconds[0] = 5.0, two.plan.range_seconds[1] = 1.0;
+  two.plan.range_steps = 1000, two.plan.threads = 0;
   run_steps(&two, &model, 1);
   printf("cut between 2 threads: particle %lld, then %lld after a made-up imbalance (of %lld)\n",
-         (long long)cut_before, (long long)two.pairs.cut[1], (long long)two.particles.count);
-  CHECK(two.pairs.cut[1] < cut_before);
+         (long long)cut_before, (long long)two.plan.cut[1], (long long)two.particles.count);
+  CHECK(two.plan.cut[1] < cut_before);
   run_steps(&two, &model, 1499);
   CHECK(one.profile.rebuilds > 5);
-  CHECK(one.pairs.crossing == 0 && two.pairs.cut_threads == 2 && two.pairs.crossing > 0); /* really split */
+  CHECK(one.plan.crossing == 0 && two.plan.cut_threads == 2 && two.plan.crossing > 0); /* really split */
   CHECK(same_state(&one, &two));
   crater_state_free(&one), crater_state_free(&two);
 }

@@ -159,7 +159,7 @@ int cmd_bench(int argc, char **argv) {
          (long long)state.particles.count, (long long)steps, nthreads, seconds, rate, stats.contacts_per_particle,
          (double)state.pairs.count / (double)state.particles.count, state.dt, (long long)pf->rebuilds,
          pf->neighbor / pf->total, pf->pairs / pf->total, pf->integrate / pf->total,
-         state.pairs.count ? (double)state.pairs.crossing / (double)state.pairs.count : 0.0);
+         state.pairs.count ? (double)state.plan.crossing / (double)state.pairs.count : 0.0);
   crater_state_free(&state);
   return 0;
 }

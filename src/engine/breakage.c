@@ -23,7 +23,7 @@
  *            fragments fly apart and crush their neighbours, which break in turn;
  *   relaxed: a sibling pair's overlap is measured from a reference that shrinks from the birth
  *            overlap to zero over relax_time, but no faster than the pair's push stays under
- *            relax_force F_lim (crater_siblings_update_range). Free siblings part; siblings held
+ *            relax_force F_lim (relax.c). Free siblings part; siblings held
  *            by a load above that small cap (2 %) stay overlapped, and their lenses are solid
  *            volume the break destroyed;
  *   bulking: the same reference, capped at bulk_force F_lim, a cap chosen so that siblings
@@ -38,25 +38,20 @@
  *            overlap, the bound on a break's injection (6 pairs).
  * The work the shrinking references do is booked by the pair stage; in raw dispersal the full
  * overlap's loading work is part of the break's injection. */
+#include "engine/breakage.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include <omp.h>
-
 #include "engine/contact.h"
-#include "engine/engine.h"
-#include "engine/internal.h"
-
-/* Weibull factor with modulus m and mean 1: (-ln U)^(1/m) / Gamma(1 + 1/m). */
-static double strength_factor(const crater_model *model, int64_t id) {
-  crater_rng rng;
-  crater_rng_init(&rng, model->strength.seed ^ ((uint64_t)id * 0x9e3779b97f4a7c15ull), RNG_STREAM_STRENGTH);
-  double u = crater_rng_uniform(&rng);
-  if (u <= 0.0) u = 0x1.0p-53;
-  double m = model->strength.weibull_m;
-  return pow(-log(u), 1.0 / m) / tgamma(1.0 + 1.0 / m);
-}
+#include "engine/history.h"
+#include "engine/measure.h"
+#include "engine/neighbor.h"
+#include "engine/rotation.h"
+#include "engine/strength.h"
+#include "engine/timestep.h"
+#include "engine/walls.h"
 
 void crater_fragment_offsets(const crater_model *model, int64_t id, double radius, double offsets[4][3],
                              double *fragment_radius) {
@@ -78,125 +73,6 @@ void crater_fragment_offsets(const crater_model *model, int64_t id, double radiu
   *fragment_radius = rf;
 }
 
-/* Overlap between two siblings at birth: fragments of radius rf at distance edge = a sqrt(8/3). */
-static double sibling_birth_overlap(double fragment_radius) {
-  double parent = fragment_radius * cbrt(4.0);
-  double a = parent - fragment_radius;
-  return 2.0 * fragment_radius - a * sqrt(8.0 / 3.0);
-}
-
-/* The relaxation's schedule at `age`: the whole birth overlap up to birth (ages at or below
- * zero, which rounding of t - t_birth can give), falling linearly to zero at relax_time. */
-static double scheduled_overlap(const crater_model *model, double rf, double age) {
-  double tau = model->strength.relax_time;
-  if (tau <= 0.0 || age >= tau) return 0.0;
-  double left = age <= 0.0 ? 1.0 : 1.0 - age / tau;
-  return sibling_birth_overlap(rf) * left;
-}
-
-/* Relaxing pairs: siblings while their schedule runs, and any pair that still holds a
- * reference overlap (siblings after it, and fragments that took one over from their parent). */
-static int sibling_scheduled(const crater_particles *p, const crater_model *model, int64_t a, int64_t b, double t) {
-  return crater_siblings(p, a, b) && t - p->birth_time[a] < model->strength.relax_time;
-}
-
-static int relaxing_pair(const crater_particles *p, const crater_pairs *pr, const crater_model *model, int64_t k,
-                         double t) {
-  return model->strength.dispersal != CRATER_DISPERSAL_RAW &&
-         (pr->offset[k] > 0.0 || sibling_scheduled(p, model, pr->a[k], pr->b[k], t));
-}
-
-/* The elastic overlap at which a pair pushes with relax_force F_lim (F_lim of the smaller grain
- * against the other; on the loading line, where a fresh pair is). */
-static double relax_slack(const crater_model *model, double ra, double rb) {
-  const crater_strength_model *st = &model->strength;
-  double flim = crater_force_limit(st, 2.0 * (ra < rb ? ra : rb), ra * rb / (ra + rb), st->e_particle_particle);
-  return st->relax_force * flim / model->particle_law.k_load;
-}
-
-/* The relaxing pairs in pair order: each thread counts its run of the list, then fills its
- * share at the offset the counts before it give, so the list is the one-thread list. */
-void crater_siblings_scan(crater_state *state, const crater_model *model) {
-  crater_pairs *pr = &state->pairs;
-  const crater_particles *p = &state->particles;
-  const int64_t np = pr->count;
-  pr->relaxing = 0;
-  if (model->strength.dispersal == CRATER_DISPERSAL_RAW || np == 0) return;
-  int threads = crater_threads_for(p->count);
-  int64_t *start = crater_calloc((size_t)threads + 1, sizeof(int64_t));
-#pragma omp parallel num_threads(threads)
-  {
-    int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    int64_t lo = np * t / nt, hi = np * (t + 1) / nt, count = 0;
-    for (int64_t k = lo; k < hi; k++) count += relaxing_pair(p, pr, model, k, state->time);
-    start[t + 1] = count;
-#pragma omp barrier
-#pragma omp single
-    {
-      for (int u = 0; u < nt; u++) start[u + 1] += start[u];
-      pr->relaxing = start[nt];
-      if (pr->relaxing > 0) {
-        pr->relax_pairs = crater_realloc(pr->relax_pairs, (size_t)pr->relaxing * sizeof(int64_t));
-        pr->relax_slack = crater_realloc(pr->relax_slack, (size_t)pr->relaxing * sizeof(double));
-      }
-    } /* (a barrier) */
-    for (int64_t k = lo, j = start[t]; k < hi && j < start[t + 1]; k++) {
-      if (!relaxing_pair(p, pr, model, k, state->time)) continue;
-      int64_t a = pr->a[k], b = pr->b[k];
-      /* siblings met for the first time start on the schedule (at birth: the birth overlap);
-       * a relaxing pair without a reference is always such a pair */
-      if (pr->offset[k] <= 0.0) pr->offset[k] = scheduled_overlap(model, p->radius[a], state->time - p->birth_time[a]);
-      pr->relax_slack[j] = relax_slack(model, p->radius[a], p->radius[b]);
-      pr->relax_pairs[j++] = k;
-    }
-  }
-  free(start);
-}
-
-/* One step of relaxation. The reference follows the schedule down, but never so far below
- * the pair's actual overlap that the pair would push harder than the cap:
- *   reference = min(reference before, max(schedule, overlap - slack)).
- * Free siblings part on the schedule; siblings that their neighbours hold in place keep
- * their overlap (the fragments fill the parent's volume, which spheres cannot do without
- * overlapping) and push on each other with at most relax_force F_lim, so they cannot crush
- * the grains around them. The reference only shrinks: pushed together, the pair resists with
- * the full stiffness. Its drop at fixed positions is work put into the pair's spring, which
- * the force stage books as injected energy. */
-int64_t crater_siblings_update_range(crater_state *state, const crater_model *model, int64_t first, int64_t last) {
-  crater_pairs *pr = &state->pairs;
-  const crater_particles *p = &state->particles;
-  int64_t live = 0;
-  for (int64_t j = 0; j < pr->relaxing; j++) {
-    int64_t k = pr->relax_pairs[j], a = pr->a[k], b = pr->b[k];
-    int64_t hi = a > b ? a : b;
-    if (hi < first || hi >= last) continue;
-    int siblings = crater_siblings(p, a, b);
-    double age = state->time - p->birth_time[a];
-    double overlap = crater_pair_overlap(p, a, b);
-    /* siblings follow their decay; a reference taken over from a parent falls as fast as the
-     * cap allows */
-    double schedule = siblings ? scheduled_overlap(model, p->radius[a], age) : 0.0;
-    double held = overlap - pr->relax_slack[j];
-    double target = schedule > held ? schedule : held;
-    double before = pr->offset[k];
-    double now = target < before ? target : before;
-    if (now < 0.0) now = 0.0;
-    pr->offset[k] = now;
-    pr->offset_drop[k] = before - now;
-    live += now > 0.0 || (siblings && age < model->strength.relax_time);
-  }
-  return live;
-}
-
-/* When no pair stays live, the relaxation is over: the step that took the last references to
- * zero has booked their drops, and later steps must see none. */
-void crater_siblings_finish(crater_state *state, int64_t live) {
-  crater_pairs *pr = &state->pairs;
-  if (live > 0) return;
-  for (int64_t j = 0; j < pr->relaxing; j++) pr->offset_drop[pr->relax_pairs[j]] = 0.0;
-  pr->relaxing = 0;
-}
-
 static double kinetic(const crater_particles *p, int64_t i) {
   const double *v = &p->v[3 * i], *w = &p->w[3 * i];
   double inertia = 1.0 / p->inv_inertia[i];
@@ -204,51 +80,34 @@ static double kinetic(const crater_particles *p, int64_t i) {
          0.5 * inertia * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
 }
 
-/* Elastic energy of a rolling spring: |M|^2 / (2 k_s R^2); 0 without rolling resistance. */
-static double rolling_elastic(const crater_contact_law *law, const double roll[3], double r_eff) {
-  if (law->roll_friction <= 0.0 || law->k_shear <= 0.0) return 0.0;
-  return (roll[0] * roll[0] + roll[1] * roll[1] + roll[2] * roll[2]) * law->half_compliance_shear / (r_eff * r_eff);
-}
-
 /* Elastic energy stored in the contacts of each flagged grain (pairs, walls, hammer). */
 static double flagged_elastic(const crater_state *state, const crater_model *model, const unsigned char *flag) {
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   double total = 0.0;
-  crater_contact_energy e = {0, 0, 0};
   for (int64_t k = 0; k < pr->count; k++) {
     int64_t a = pr->a[k], b = pr->b[k];
     if (!flag[a] && !flag[b]) continue;
     if (pr->dmax[k] <= 0.0) continue;
     double overlap = crater_pair_overlap(p, a, b) - pr->offset[k];
     if (overlap <= 0.0) continue;
-    double dmax = pr->dmax[k];
-    double fn = crater_normal_force(&model->particle_law, overlap, &dmax, &e);
-    const double *s = &pr->shear[3 * k];
-    total += fn * fn * model->particle_law.half_compliance_unload +
-             (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->particle_law.half_compliance_shear +
-             rolling_elastic(&model->particle_law, &pr->roll[3 * k], p->radius[a] * p->radius[b] / (p->radius[a] + p->radius[b]));
+    double r_eff = p->radius[a] * p->radius[b] / (p->radius[a] + p->radius[b]);
+    total += crater_contact_stored_energy(&model->particle_law, overlap, pr->dmax[k], &pr->shear[3 * k],
+                                          &pr->roll[3 * k], r_eff);
   }
   for (int64_t i = 0; i < p->count; i++) {
     if (!flag[i]) continue;
-    double r = p->radius[i];
-    if (p->platen_dmax[i] > 0.0 && r - p->x[3 * i + 2] > 0.0) {
-      double dmax = p->platen_dmax[i];
-      double fn = crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e);
-      const double *s = &p->platen_shear[3 * i];
-      total += fn * fn * model->wall_law.half_compliance_unload +
-               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear +
-               rolling_elastic(&model->wall_law, &p->platen_roll[3 * i], r);
-    }
-    double rho = hypot(p->x[3 * i], p->x[3 * i + 1]), overlap = r - (model->container_radius - rho);
-    if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0) {
-      double dmax = p->cylinder_dmax[i];
-      double fn = crater_normal_force(&model->wall_law, overlap, &dmax, &e);
-      const double *s = &p->cylinder_shear[3 * i];
-      total += fn * fn * model->wall_law.half_compliance_unload +
-               (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * model->wall_law.half_compliance_shear +
-               rolling_elastic(&model->wall_law, &p->cylinder_roll[3 * i], r);
-    }
+    const double *x = &p->x[3 * i];
+    double r = p->radius[i], platen = crater_platen_overlap(x, r);
+    if (p->platen_dmax[i] > 0.0 && platen > 0.0)
+      total += crater_contact_stored_energy(&model->wall_law, platen, p->platen_dmax[i], &p->platen_shear[3 * i],
+                                            &p->platen_roll[3 * i], r);
+    /* hypot, not crater_axis_distance: these books have always measured rho so, and their bits
+     * reach the energy outputs */
+    double overlap = crater_cylinder_overlap(model->container_radius, hypot(x[0], x[1]), r);
+    if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0)
+      total += crater_contact_stored_energy(&model->wall_law, overlap, p->cylinder_dmax[i], &p->cylinder_shear[3 * i],
+                                            &p->cylinder_roll[3 * i], r);
   }
   const crater_hammer *h = &state->hammer;
   if (h->active)
@@ -258,13 +117,9 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
       if (i < 0 || !flag[i] || c->dmax <= 0.0) continue;
       double overlap = crater_pebble_overlap(state, model, c->pebble, i);
       if (overlap <= 0.0) continue;
-      double dmax = c->dmax;
-      double fn = crater_normal_force(&model->hammer_law, overlap, &dmax, &e);
-      total += fn * fn * model->hammer_law.half_compliance_unload +
-               (c->shear[0] * c->shear[0] + c->shear[1] * c->shear[1] + c->shear[2] * c->shear[2]) *
-                   model->hammer_law.half_compliance_shear +
-               rolling_elastic(&model->hammer_law, c->roll,
-                               p->radius[i] * model->hammer.pebble_radius / (p->radius[i] + model->hammer.pebble_radius));
+      total += crater_contact_stored_energy(&model->hammer_law, overlap, c->dmax, c->shear, c->roll,
+                                            p->radius[i] * model->hammer.pebble_radius /
+                                                (p->radius[i] + model->hammer.pebble_radius));
     }
   return total;
 }
@@ -283,11 +138,12 @@ static double newborn_loading_work(const crater_state *state, const crater_model
   }
   for (int64_t i = 0; i < p->count; i++) {
     if (!crater_born_at(p, i, birth)) continue;
-    double r = p->radius[i];
-    if ((model->walls & CRATER_WALL_PLATEN) && r - p->x[3 * i + 2] > 0.0)
-      work += 0.5 * model->wall_law.k_load * (r - p->x[3 * i + 2]) * (r - p->x[3 * i + 2]);
-    double rho = hypot(p->x[3 * i], p->x[3 * i + 1]), overlap = r - (model->container_radius - rho);
-    if ((model->walls & CRATER_WALL_CYLINDER) && overlap > 0.0) work += 0.5 * model->wall_law.k_load * overlap * overlap;
+    const double *x = &p->x[3 * i];
+    double r = p->radius[i], platen = crater_platen_overlap(x, r);
+    if ((model->walls & CRATER_WALL_PLATEN) && platen > 0.0) work += 0.5 * model->wall_law.k_load * platen * platen;
+    double overlap = crater_cylinder_overlap(model->container_radius, hypot(x[0], x[1]), r); /* hypot: as above */
+    if ((model->walls & CRATER_WALL_CYLINDER) && overlap > 0.0)
+      work += 0.5 * model->wall_law.k_load * overlap * overlap;
     const crater_hammer *h = &state->hammer;
     if (!h->active) continue;
     for (int q = 0; q < model->hammer.pebbles; q++) {
@@ -329,7 +185,7 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
   double released = flagged_elastic(state, model, flag);
   free(flag);
   /* the contact history by id, while the pair list's indices still name the right grains */
-  crater_history *history = crater_history_capture(state);
+  crater_history_capture(state);
 
   double kinetic_change = 0.0, potential_change = 0.0;
   const double *g = model->gravity_vector;
@@ -370,14 +226,14 @@ int64_t crater_breakage_check(crater_state *state, const crater_model *model, in
       p->generation[j] = generation + 1;
       p->parent[j] = parent_id;
       p->birth_time[j] = state->time;
-      p->strength[j] = st->scatter ? strength_factor(model, p->id[j]) : 1.0;
+      p->strength[j] = st->scatter ? crater_strength_factor(st, p->id[j]) : 1.0;
       /* displacement stays measured from where the parent started */
       for (int c = 0; c < 3; c++) p->x_ref[3 * j + c] = x_ref[c] + o[k][c];
       kinetic_change += kinetic(p, j);
       potential_change -= mf * (g[0] * xf[0] + g[1] * xf[1] + g[2] * xf[2]);
     }
   }
-  crater_neighbor_build_with(state, model, history);
+  crater_neighbor_build_captured(state, model);
   /* the particle set changed: a new dt (the build already set it when it does at every rebuild) */
   if (!model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
   double loading = newborn_loading_work(state, model, state->time);

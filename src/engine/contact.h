@@ -22,7 +22,8 @@
 
 #include <math.h>
 
-#include "engine/engine.h"
+#include "engine/model.h"
+#include "engine/rotation.h"
 
 typedef struct crater_contact_energy {
   double elastic;     /* stored now */
@@ -138,6 +139,20 @@ __attribute__((always_inline)) static inline double crater_contact_force_rolling
   return fn;
 }
 
+/* The elastic energy a contact holds now, from its overlap and history (read, not changed):
+ * F_n^2/(2 k_unload) + |F_s|^2/(2 k_s), and with rolling resistance |M|^2/(2 k_s R^2) for a
+ * contact of effective radius r_eff: what unloading would give back. */
+static inline double crater_contact_stored_energy(const crater_contact_law *law, double overlap, double dmax,
+                                                  const double shear[3], const double roll[3], double r_eff) {
+  crater_contact_energy e = {0, 0, 0};
+  double fn = crater_normal_force(law, overlap, &dmax, &e);
+  double rolling = 0.0;
+  if (!(law->roll_friction <= 0.0 || law->k_shear <= 0.0))
+    rolling = (roll[0] * roll[0] + roll[1] * roll[1] + roll[2] * roll[2]) * law->half_compliance_shear / (r_eff * r_eff);
+  return fn * fn * law->half_compliance_unload +
+         (shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]) * law->half_compliance_shear + rolling;
+}
+
 /* PFC's local damping of one degree of freedom, F - alpha |F| sign(v). Branch-free: in a bed at
  * rest the signs of the velocity components are random, and a branch on each mispredicts half
  * the time. Multiplying by sign(v) in {-1, 0, 1} is exact, so the result is the same bits as
@@ -145,12 +160,6 @@ __attribute__((always_inline)) static inline double crater_contact_force_rolling
 static inline double crater_local_damping(double force, double velocity, double alpha) {
   double sign = (double)((velocity > 0.0) - (velocity < 0.0));
   return force - alpha * fabs(force) * sign;
-}
-
-static inline void crater_cross(const double a[3], const double b[3], double out[3]) {
-  out[0] = a[1] * b[2] - a[2] * b[1];
-  out[1] = a[2] * b[0] - a[0] * b[2];
-  out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
 #endif

@@ -16,6 +16,8 @@
  * Energies are summed per block of ENERGY_BLOCK lower particles (the cuts are on block
  * boundaries), each pair's terms added in pair order within a block, the crossing pairs' at
  * their place; then block after block. */
+#include "engine/forces.h"
+
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -24,8 +26,7 @@
 #include <omp.h>
 
 #include "engine/contact.h"
-#include "engine/engine.h"
-#include "engine/internal.h"
+#include "engine/relax.h"
 
 /* a crossing pair's stored force on a, n x force, and rolling moment on a */
 #define CROSS_FM 9
@@ -93,18 +94,14 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
 static inline int32_t pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
 static inline int32_t pair_hi(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k]; }
 
-void crater_pair_plan_reset(crater_state *state) {
-  state->pairs.plan_threads = 0; /* made again before the next force stage */
-}
-
 /* Cuts for `threads` threads about equal in pairs. */
-static void cuts_by_pairs(crater_pairs *pr, int64_t n, int threads) {
+static void cuts_by_pairs(crater_force_plan *pl, const crater_pairs *pr, int64_t n, int threads) {
   const int64_t np = pr->count, B = ENERGY_BLOCK;
-  pr->cut[0] = 0, pr->cut[threads] = n;
+  pl->cut[0] = 0, pl->cut[threads] = n;
   for (int t = 1; t < threads; t++) {
     int64_t k = np * t / threads;
     int64_t at = np > 0 ? (int64_t)pair_lo(pr, k) / B * B : n * t / threads / B * B;
-    pr->cut[t] = at < pr->cut[t - 1] ? pr->cut[t - 1] : at > n ? n : at;
+    pl->cut[t] = at < pl->cut[t - 1] ? pl->cut[t - 1] : at > n ? n : at;
   }
 }
 
@@ -112,110 +109,105 @@ static void cuts_by_pairs(crater_pairs *pr, int64_t n, int threads) {
  * spread evenly over its particles, the cuts where the running total reaches each share.
  * Pairs are not all equally dear: at the bottom of a bed more of them are in contact, and on
  * the paper's bed cut by pairs the lower of two ranges took 28 % longer than the upper. */
-static void cuts_by_time(crater_pairs *pr, int64_t n, int threads) {
+static void cuts_by_time(crater_force_plan *pl, int64_t n, int threads) {
   const int64_t B = ENERGY_BLOCK;
   double total = 0.0;
-  for (int t = 0; t < threads; t++) total += pr->range_seconds[t];
+  for (int t = 0; t < threads; t++) total += pl->range_seconds[t];
   if (!(total > 0.0)) return;
-  int64_t *old = crater_alloc((size_t)(threads + 1) * sizeof(int64_t)); /* the cuts are rewritten in place */
-  memcpy(old, pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
+  int64_t *old = pl->old_cut; /* the cuts are rewritten in place */
+  memcpy(old, pl->cut, (size_t)(threads + 1) * sizeof(int64_t));
   double before = 0.0; /* the time of the ranges before range t */
   for (int c = 1, t = 0; c < threads; c++) {
     double target = total * c / threads;
-    while (t < threads - 1 && before + pr->range_seconds[t] < target) before += pr->range_seconds[t++];
+    while (t < threads - 1 && before + pl->range_seconds[t] < target) before += pl->range_seconds[t++];
     int64_t width = old[t + 1] - old[t];
-    double share = pr->range_seconds[t] > 0.0 ? (target - before) / pr->range_seconds[t] : 0.5;
+    double share = pl->range_seconds[t] > 0.0 ? (target - before) / pl->range_seconds[t] : 0.5;
     if (share < 0.0) share = 0.0;
     if (share > 1.0) share = 1.0;
     /* half way there: the times of a few hundred steps on a shared machine are noisy */
     double aim = (double)old[t] + share * (double)width;
     int64_t at = (int64_t)(0.5 * (aim + (double)old[c])) / B * B;
-    pr->cut[c] = at < pr->cut[c - 1] ? pr->cut[c - 1] : at > n ? n : at;
+    pl->cut[c] = at < pl->cut[c - 1] ? pl->cut[c - 1] : at > n ? n : at;
   }
-  free(old);
 }
 
 /* The plan for `threads` threads: particle ranges on block boundaries, cut about equal in
  * time (at first in pairs); and the pairs across them. */
 static void make_plan(crater_state *state, int threads) {
   const crater_particles *p = &state->particles;
-  crater_pairs *pr = &state->pairs;
+  const crater_pairs *pr = &state->pairs;
+  crater_force_plan *pl = &state->plan;
   const int64_t n = p->count, np = pr->count;
   for (int64_t k = 1; k < np && threads > 1; k++)
     if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
-  if (threads != pr->cut_threads) {
-    pr->cut = crater_realloc(pr->cut, (size_t)(threads + 1) * sizeof(int64_t));
-    pr->cut_pair = crater_realloc(pr->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
-    pr->range_seconds = crater_realloc(pr->range_seconds, (size_t)threads * sizeof(double));
-    pr->range_live = crater_realloc(pr->range_live, (size_t)threads * sizeof(int64_t));
-    cuts_by_pairs(pr, n, threads);
-    pr->cut_threads = threads, pr->cut_particles = n;
-    memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
-    pr->range_steps = 0;
-  } else if (n != pr->cut_particles) {
+  if (threads > pl->range_capacity) {
+    pl->range_capacity = threads;
+    pl->cut = crater_realloc(pl->cut, (size_t)(threads + 1) * sizeof(int64_t));
+    pl->cut_pair = crater_realloc(pl->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
+    pl->old_cut = crater_realloc(pl->old_cut, (size_t)(threads + 1) * sizeof(int64_t));
+    pl->range_seconds = crater_realloc(pl->range_seconds, (size_t)threads * sizeof(double));
+  }
+  if (threads != pl->cut_threads) {
+    cuts_by_pairs(pl, pr, n, threads);
+    pl->cut_threads = threads, pl->cut_particles = n;
+    memset(pl->range_seconds, 0, (size_t)threads * sizeof(double));
+    pl->range_steps = 0;
+  } else if (n != pl->cut_particles) {
     /* grains were added or removed (a break: the build after it sorts the fragments into
      * place): the cuts stay where the measured times put them, within the new count. Cut
      * again by pairs, they were off balance by up to 28 % for the 200 steps before the next
      * balancing, and in a blow's breakage a break comes every 180 steps. */
     for (int t = 1; t < threads; t++) {
-      int64_t at = pr->cut[t] < n ? pr->cut[t] : n / ENERGY_BLOCK * ENERGY_BLOCK;
-      pr->cut[t] = at < pr->cut[t - 1] ? pr->cut[t - 1] : at;
+      int64_t at = pl->cut[t] < n ? pl->cut[t] : n / ENERGY_BLOCK * ENERGY_BLOCK;
+      pl->cut[t] = at < pl->cut[t - 1] ? pl->cut[t - 1] : at;
     }
-    pr->cut[threads] = n;
-    pr->cut_particles = n;
-  } else if (pr->range_steps >= BALANCE_STEPS) {
-    cuts_by_time(pr, n, threads);
-    memset(pr->range_seconds, 0, (size_t)threads * sizeof(double));
-    pr->range_steps = 0;
+    pl->cut[threads] = n;
+    pl->cut_particles = n;
+  } else if (pl->range_steps >= BALANCE_STEPS) {
+    cuts_by_time(pl, n, threads);
+    memset(pl->range_seconds, 0, (size_t)threads * sizeof(double));
+    pl->range_steps = 0;
   }
   /* the first pair of each range, and the pairs whose upper particle is in a later range */
   int64_t crossing = 0;
-  pr->cut_pair[0] = 0, pr->cut_pair[threads] = np;
+  pl->cut_pair[0] = 0, pl->cut_pair[threads] = np;
   for (int t = 1, k = 0; t < threads; t++) {
-    while (k < np && pair_lo(pr, k) < pr->cut[t]) k++;
-    pr->cut_pair[t] = k;
+    while (k < np && pair_lo(pr, k) < pl->cut[t]) k++;
+    pl->cut_pair[t] = k;
   }
   for (int t = 0; t + 1 < threads; t++) /* the last range has nothing after it */
-    for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++) crossing += pair_hi(pr, k) >= pr->cut[t + 1];
-  pr->crossing = crossing;
-  size_t cap = (size_t)(crossing > 0 ? crossing : 1);
-  pr->cross = crater_realloc(pr->cross, cap * sizeof(int64_t));
-  pr->cross_fm = crater_realloc(pr->cross_fm, cap * CROSS_FM * sizeof(double));
-  pr->cross_e = crater_realloc(pr->cross_e, cap * 4 * sizeof(double));
-  pr->cross_on = crater_realloc(pr->cross_on, cap);
+    for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) crossing += pair_hi(pr, k) >= pl->cut[t + 1];
+  pl->crossing = crossing;
+  if (crossing > pl->cross_capacity || !pl->cross) {
+    size_t cap = (size_t)(crossing > 2 * pl->cross_capacity ? crossing : 2 * pl->cross_capacity);
+    if (cap == 0) cap = 1;
+    pl->cross = crater_realloc(pl->cross, cap * sizeof(int64_t));
+    pl->cross_fm = crater_realloc(pl->cross_fm, cap * CROSS_FM * sizeof(double));
+    pl->cross_e = crater_realloc(pl->cross_e, cap * 4 * sizeof(double));
+    pl->cross_on = crater_realloc(pl->cross_on, cap);
+    pl->cross_capacity = (int64_t)cap;
+  }
   int64_t q = 0;
   for (int t = 0; t + 1 < threads; t++)
-    for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++)
-      if (pair_hi(pr, k) >= pr->cut[t + 1]) pr->cross[q++] = k;
-  pr->plan_threads = threads;
-}
-
-/* The first relaxing pair at or after pair k (relax_pairs is in pair order). Only those pairs
- * have a reference overlap and a drop this step, a percent or two of the list, so the loops
- * find theirs by a cursor instead of reading offset and offset_drop beside every pair (a pair
- * that left the list keeps its last drop, which must not be booked again). */
-static int64_t relax_from(const crater_pairs *pr, int64_t k) {
-  int64_t lo = 0, hi = pr->relaxing;
-  while (lo < hi) {
-    int64_t mid = lo + (hi - lo) / 2;
-    if (pr->relax_pairs[mid] < k) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo;
+    for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++)
+      if (pair_hi(pr, k) >= pl->cut[t + 1]) pl->cross[q++] = k;
+  pl->threads = threads;
+  pl->pairs_version = pr->version;
 }
 
 /* Crossing pair q: 1 when touching; its force on a and n x force into cross_fm, its energy
  * terms into cross_e (one value per term: the contact law adds each term once, so adding
  * them later gives the sums the pair would have made in place). */
-__attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr, const crater_particles *p,
+__attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr, const crater_force_plan *pl,
+                                                                const crater_relax *rx, const crater_particles *p,
                                                                 const crater_contact_law *law, double dt,
                                                                 int64_t q) {
-  int64_t k = pr->cross[q];
-  double *fm = &pr->cross_fm[CROSS_FM * q], *eq = &pr->cross_e[4 * q];
+  int64_t k = pl->cross[q];
+  double *fm = &pl->cross_fm[CROSS_FM * q], *eq = &pl->cross_e[4 * q];
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0, off = 0.0, drop = 0.0;
-  int64_t r = relax_from(pr, k);
-  if (r < pr->relaxing && pr->relax_pairs[r] == k) off = pr->offset[k], drop = pr->offset_drop[k];
+  int64_t r = crater_relax_from(rx, k);
+  if (r < rx->count && rx->pairs[r] == k) off = pr->offset[k], drop = pr->offset_drop[k];
   double *roll = law->roll_friction > 0.0 ? &pr->roll[3 * k] : NULL;
   int touch = pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm,
                            fm + 3, fm + 6, &e, &injected);
@@ -225,21 +217,21 @@ __attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr
 
 /* Phase 1 of range t: zero its particles and sums, then the pairs from earlier ranges into it,
  * in pair order: the first additions to its particles. */
-static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
-                         double *sums, int t) {
-  const int64_t B = ENERGY_BLOCK, first = pr->cut[t], last = pr->cut[t + 1];
+static void run_incoming(crater_pairs *pr, crater_force_plan *pl, const crater_relax *rx, crater_particles *p,
+                         const crater_contact_law *law, double dt, double *sums, int t) {
+  const int64_t B = ENERGY_BLOCK, first = pl->cut[t], last = pl->cut[t + 1];
   if (last > first) {
     memset(&p->f[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
     memset(&p->t[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
   }
   for (int64_t blk = first / B; blk < (last + B - 1) / B; blk++) memset(&sums[4 * blk], 0, 4 * sizeof(double));
-  for (int64_t q = 0; q < pr->crossing; q++) {
-    int64_t k = pr->cross[q];
+  for (int64_t q = 0; q < pl->crossing; q++) {
+    int64_t k = pl->cross[q];
     int32_t hi = pair_hi(pr, k);
     if (hi < first || hi >= last) continue;
-    const double *fm = &pr->cross_fm[CROSS_FM * q];
-    pr->cross_on[q] = (unsigned char)crossing_terms(pr, p, law, dt, q);
-    if (!pr->cross_on[q]) continue;
+    const double *fm = &pl->cross_fm[CROSS_FM * q];
+    pl->cross_on[q] = (unsigned char)crossing_terms(pr, pl, rx, p, law, dt, q);
+    if (!pl->cross_on[q]) continue;
     double r = p->radius[hi], *f = &p->f[3 * hi], *tq = &p->t[3 * hi];
     if (hi == pr->b[k]) f[0] -= fm[0], f[1] -= fm[1], f[2] -= fm[2];
     else f[0] += fm[0], f[1] += fm[1], f[2] += fm[2];
@@ -252,17 +244,17 @@ static void run_incoming(crater_pairs *pr, crater_particles *p, const crater_con
 }
 
 /* Phase 2 of range t: its pairs in order. */
-static void run_range(crater_pairs *pr, crater_particles *p, const crater_contact_law *law, double dt,
-                      double *sums, int t) {
-  const int64_t B = ENERGY_BLOCK, nrelax = pr->relaxing;
+static void run_range(crater_pairs *pr, const crater_force_plan *pl, const crater_relax *rx, crater_particles *p,
+                      const crater_contact_law *law, double dt, double *sums, int t) {
+  const int64_t B = ENERGY_BLOCK, nrelax = rx->count;
   const int rolling = law->roll_friction > 0.0;
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0;
-  int64_t blk = -1, q = 0, r = relax_from(pr, pr->cut_pair[t]);
-  while (q < pr->crossing && pr->cross[q] < pr->cut_pair[t]) q++;
-  int64_t next_cross = q < pr->crossing ? pr->cross[q] : INT64_MAX;
-  int64_t next_relax = r < nrelax ? pr->relax_pairs[r] : INT64_MAX;
-  for (int64_t k = pr->cut_pair[t]; k < pr->cut_pair[t + 1]; k++) {
+  int64_t blk = -1, q = 0, r = crater_relax_from(rx, pl->cut_pair[t]);
+  while (q < pl->crossing && pl->cross[q] < pl->cut_pair[t]) q++;
+  int64_t next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
+  int64_t next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
+  for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) {
     int64_t ia = pr->a[k], ib = pr->b[k];
     int64_t kblk = (ia < ib ? ia : ib) / B;
     if (kblk != blk) { /* energies per block of lower particles */
@@ -277,14 +269,14 @@ static void run_range(crater_pairs *pr, crater_particles *p, const crater_contac
     if (__builtin_expect(k == next_relax, 0)) {
       off = pr->offset[k], drop = pr->offset_drop[k];
       r++;
-      next_relax = r < nrelax ? pr->relax_pairs[r] : INT64_MAX;
+      next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
     }
     double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
     double ra = p->radius[ia], rb = p->radius[ib];
     if (__builtin_expect(k == next_cross, 0)) { /* into a later range: our side */
-      const double *fm = &pr->cross_fm[CROSS_FM * q], *eq = &pr->cross_e[4 * q];
-      int on = pr->cross_on[q++];
-      next_cross = q < pr->crossing ? pr->cross[q] : INT64_MAX;
+      const double *fm = &pl->cross_fm[CROSS_FM * q], *eq = &pl->cross_e[4 * q];
+      int on = pl->cross_on[q++];
+      next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
       e.elastic += eq[0], e.hysteresis += eq[1], e.friction += eq[2], injected += eq[3];
       if (!on) continue;
       if (ia < ib) {
@@ -317,44 +309,63 @@ static void run_range(crater_pairs *pr, crater_particles *p, const crater_contac
   }
 }
 
-void crater_pair_forces(crater_state *state, const crater_model *model) {
+/* The stage. One parallel region, one particle range per thread (should the runtime give
+ * fewer threads, some take several): each range first runs its part of every job and takes
+ * the pairs coming in from earlier ranges, then, after a barrier, its own pairs. Each range's
+ * thread time goes to jobs_seconds (per job, then the pairs) for the step's profile. */
+void crater_pair_forces(crater_state *state, const crater_model *model, const crater_range_job *const *jobs,
+                        int njobs, double *jobs_seconds) {
   crater_particles *p = &state->particles;
   crater_pairs *pr = &state->pairs;
+  crater_force_plan *pl = &state->plan;
+  const crater_relax *rx = &state->relax;
   const int64_t blocks = (p->count + ENERGY_BLOCK - 1) / ENERGY_BLOCK;
   enum { TERMS = 4 };
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   int threads = crater_threads_for(p->count);
-  if (pr->plan_threads != threads) make_plan(state, threads);
-  threads = pr->plan_threads; /* one, if the list were ever out of order */
+  if (pl->threads != threads || pl->pairs_version != pr->version) make_plan(state, threads);
+  threads = pl->threads; /* one, if the list were ever out of order */
   if (threads > 1) state->profile.split_steps++;
-  const int relaxing = pr->relaxing > 0, hammer = state->hammer.active;
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;
-  if (hammer) crater_hammer_search_begin(state, model, threads);
+  const int columns = njobs + 1; /* the jobs, then the pairs */
+  if (threads * columns > pl->job_capacity) {
+    pl->job_capacity = threads * columns;
+    pl->job_seconds = crater_realloc(pl->job_seconds, (size_t)pl->job_capacity * sizeof(double));
+  }
+  memset(pl->job_seconds, 0, (size_t)(threads * columns) * sizeof(double));
+  unsigned runs = 0; /* bit j: job j runs this step */
+  for (int j = 0; j < njobs; j++)
+    if (jobs[j]->begin(state, model, threads)) runs |= 1u << j;
   /* one thread runs the same body without forking */
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-    /* one range per thread; should the runtime give fewer threads, some take several.
-     * A range's thread steps the references it reads: those of its own pairs and of the
-     * pairs coming in, the pairs whose upper particle it owns. */
     int id = omp_get_thread_num(), nt = omp_get_num_threads();
     for (int t = id; t < threads; t += nt) {
-      if (relaxing) pr->range_live[t] = crater_siblings_update_range(state, model, pr->cut[t], pr->cut[t + 1]);
-      if (hammer) crater_hammer_search_part(state, model, t);
-      run_incoming(pr, p, law, state->dt, sums, t);
+      double *seconds = &pl->job_seconds[t * columns], start = omp_get_wtime(), now;
+      for (int j = 0; j < njobs; j++) {
+        if (!(runs & 1u << j)) continue;
+        jobs[j]->part(state, model, t, pl->cut[t], pl->cut[t + 1]);
+        now = omp_get_wtime(), seconds[j] += now - start, start = now;
+      }
+      run_incoming(pr, pl, rx, p, law, state->dt, sums, t);
+      seconds[njobs] += omp_get_wtime() - start;
     }
 #pragma omp barrier
     for (int t = id; t < threads; t += nt) {
       double start = omp_get_wtime();
-      run_range(pr, p, law, state->dt, sums, t);
-      pr->range_seconds[t] += omp_get_wtime() - start;
+      run_range(pr, pl, rx, p, law, state->dt, sums, t);
+      double took = omp_get_wtime() - start;
+      pl->range_seconds[t] += took;
+      pl->job_seconds[t * columns + njobs] += took;
     }
   }
-  if (threads > 1 && ++pr->range_steps >= BALANCE_STEPS) pr->plan_threads = 0; /* balance the cuts again */
-  if (relaxing) {
-    int64_t live = 0;
-    for (int t = 0; t < threads; t++) live += pr->range_live[t];
-    crater_siblings_finish(state, live);
+  if (threads > 1 && ++pl->range_steps >= BALANCE_STEPS) pl->threads = 0; /* balance the cuts again */
+  for (int j = 0; j < njobs; j++)
+    if (runs & 1u << j && jobs[j]->end) jobs[j]->end(state, model, threads);
+  for (int c = 0; c < columns; c++) {
+    jobs_seconds[c] = 0.0;
+    for (int t = 0; t < threads; t++) jobs_seconds[c] += pl->job_seconds[t * columns + c];
   }
   double total[TERMS] = {0.0, 0.0, 0.0, 0.0};
   for (int64_t blk = 0; blk < blocks; blk++)

@@ -10,154 +10,18 @@
  *
  * Motion: leapfrog for the centre of mass; the angular momentum (world frame) is advanced by
  * the torque, the angular velocity follows from the body-frame inertia, and the orientation
- * quaternion is turned by the exact rotation of angle |w| dt. */
+ * quaternion is turned by the exact rotation of angle |w| dt. The pebbles' layout is the
+ * model's (model.c). */
+#include "engine/hammer.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include <omp.h>
-
 #include "engine/contact.h"
-#include "engine/engine.h"
-#include "engine/internal.h"
-
-/* Rings of pebble centres on a disc of radius disc, from the rim inwards a spacing s apart,
- * each with about 2 pi rho / s of them, and one at the centre. Returns the ring count and
- * the pebble count. */
-static int rings_at(double s, double disc, double *rho, int *count, int max_rings, int *total) {
-  int rings = 0;
-  *total = 0;
-  for (double r = disc; r > 0.5 * s && rings < max_rings - 1; r -= s, rings++) {
-    rho[rings] = r;
-    count[rings] = (int)fmax(1.0, floor(2.0 * CRATER_PI * r / s + 0.5));
-    *total += count[rings];
-  }
-  rho[rings] = 0.0, count[rings] = 1, *total += 1;
-  return rings + 1;
-}
-
-/* Rings for n pebbles: the spacing found by bisection (the count falls as it grows), the
- * outer ring taking what the rounding leaves. */
-static int disc_rings(int n, double disc, double *rho, int *count, int max_rings) {
-  double lo = 1e-6 * (disc + 1.0), hi = 4.0 * disc + 1e-3;
-  int total;
-  for (int pass = 0; pass < 80; pass++) {
-    double s = 0.5 * (lo + hi);
-    rings_at(s, disc, rho, count, max_rings, &total);
-    if (total > n) lo = s;
-    else hi = s;
-  }
-  int rings = rings_at(hi, disc, rho, count, max_rings, &total);
-  count[0] += n - total;
-  return rings;
-}
-
-/* Places `pebbles` pebbles of radius rp in `layers` layers: centres from rp above the bottom
- * face to rp below the top one (lower layers take the remainder, so the base has the most),
- * each layer in rings whose outermost touches the side wall, alternate layers turned by half
- * a spacing. */
-static void hammer_layout(crater_hammer_model *h, int pebbles, double R, double height, int layers, double rp) {
-  enum { MAX_RINGS = 64 };
-  h->layers = layers;
-  h->pebble_radius = rp;
-  free(h->pebble_offset);
-  h->pebble_offset = crater_calloc((size_t)pebbles * 3, sizeof(double));
-  int k = 0;
-  for (int layer = 0; layer < layers; layer++) {
-    int n = pebbles / layers + (layer < pebbles % layers ? 1 : 0);
-    double z = layers > 1 ? -0.5 * height + rp + (height - 2.0 * rp) * layer / (layers - 1) : 0.0;
-    double rho[MAX_RINGS];
-    int count[MAX_RINGS];
-    int rings = n > 1 ? disc_rings(n, R - rp, rho, count, MAX_RINGS) : 1;
-    if (n <= 1) rho[0] = 0.0, count[0] = n;
-    for (int g = 0; g < rings; g++)
-      for (int j = 0; j < count[g] && k < pebbles; j++, k++) {
-        double angle = 2.0 * CRATER_PI * (j + 0.5 * (layer % 2) + 0.25 * g) / count[g];
-        h->pebble_offset[3 * k + 0] = rho[g] * cos(angle);
-        h->pebble_offset[3 * k + 1] = rho[g] * sin(angle);
-        h->pebble_offset[3 * k + 2] = z;
-      }
-  }
-}
-
-/* Whether every point of a grid over the cylinder lies inside some pebble: from 0.3 rp inside
- * its faces and side, leaving out the rim, which spheres can only round (radius rp). */
-static int hammer_covers(const crater_hammer_model *h, double R, double height) {
-  enum { NR = 14, NA = 40, NZ = 12 };
-  double rp = h->pebble_radius, in = 0.3 * rp;
-  for (int iz = 0; iz <= NZ; iz++) {
-    double z = -0.5 * height + in + (height - 2.0 * in) * iz / NZ;
-    for (int ir = 0; ir <= NR; ir++) {
-      double rho = (R - in) * ir / NR;
-      if (rho > R - rp && fabs(z) > 0.5 * height - rp) continue; /* the rounded rim */
-      int na = ir == 0 ? 1 : NA;
-      for (int ia = 0; ia < na; ia++) {
-        double angle = 2.0 * CRATER_PI * ia / na;
-        double x = rho * cos(angle), y = rho * sin(angle);
-        int covered = 0;
-        for (int k = 0; k < h->pebbles && !covered; k++) {
-          const double *o = &h->pebble_offset[3 * k];
-          double dx = x - o[0], dy = y - o[1], dz = z - o[2];
-          covered = dx * dx + dy * dy + dz * dz < rp * rp;
-        }
-        if (!covered) return 0;
-      }
-    }
-  }
-  return 1;
-}
-
-void crater_hammer_model_make(crater_hammer_model *h, int pebbles, double diameter, double height,
-                              double density, double damping) {
-  memset(h, 0, sizeof *h);
-  double R = 0.5 * diameter;
-  h->pebbles = pebbles;
-  h->diameter = diameter;
-  h->height = height;
-  h->damping = damping;
-  h->mass = density * CRATER_PI * R * R * height;
-  h->inertia[0] = h->inertia[1] = h->mass * (3.0 * R * R + height * height) / 12.0;
-  h->inertia[2] = 0.5 * h->mass * R * R;
-  /* The pebbles must fill the cylinder, not just outline it: a clump with gaps between its
-   * pebbles lets fragments into the hammer (a layout of 3 layers of 29 pebbles that just touch
-   * took 543 fragments of 15-50 mm inside it in one 10 m blow on the paper's bed). So: layers
-   * of pebbles in rings (hammer_layout), the outermost touching the side wall, the bottom and
-   * top layers the faces; for each layer count, the smallest pebble radius whose union covers
-   * the cylinder (hammer_covers); of those, the smallest radius: the flattest faces and the
-   * sharpest rim that still leave no hole. */
-  int best = 1;
-  double best_rp = INFINITY;
-  const double rp_max = fmin(0.5 * height, R) + 1e-12;
-  for (int layers = 1; layers <= pebbles && layers <= 16; layers++)
-    /* radii up from the layer's own (layers touching), only while they could beat the best */
-    for (double rp = 0.5 * height / layers; rp <= rp_max && rp < best_rp; rp += 0.0025 * height) {
-      hammer_layout(h, pebbles, R, height, layers, rp);
-      if (hammer_covers(h, R, height)) {
-        best_rp = rp, best = layers;
-        break;
-      }
-    }
-  if (!isfinite(best_rp)) best_rp = fmin(0.5 * height, R); /* too few pebbles to cover: the biggest */
-  hammer_layout(h, pebbles, R, height, best, best_rp);
-}
-
-void crater_hammer_model_free(crater_hammer_model *h) {
-  free(h->pebble_offset);
-  memset(h, 0, sizeof *h);
-}
-
-void crater_quat_rotate(const double q[4], const double v[3], double out[3]) {
-  /* v' = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z) */
-  double u[3] = {q[1], q[2], q[3]}, c[3], cc[3];
-  crater_cross(u, v, c);
-  crater_cross(u, c, cc);
-  for (int i = 0; i < 3; i++) out[i] = v[i] + 2.0 * (q[0] * c[i] + cc[i]);
-}
-
-static void quat_conj_rotate(const double q[4], const double v[3], double out[3]) {
-  double qc[4] = {q[0], -q[1], -q[2], -q[3]};
-  crater_quat_rotate(qc, v, out);
-}
+#include "engine/grid.h"
+#include "engine/rotation.h"
+#include "engine/walls.h"
 
 static void update_pebbles(crater_hammer *h, const crater_hammer_model *hm) {
   for (int k = 0; k < hm->pebbles; k++) {
@@ -394,59 +258,59 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
   for (int k = 0; k < 3; k++) h->t[k] += th[k];
 }
 
-typedef struct touch { int64_t particle; int pebble; } touch;
-typedef CRATER_ARRAY(touch) touch_list;
-
 /* The particles overlapping pebble k (centre px, radius rp), in grid order, appended to out. */
 static void find_touching(const crater_particles *p, const crater_grid *g, const double *px, double rp, double reach,
-                          int k, touch_list *out) {
+                          int k, crater_hammer_touch_list *out) {
   int64_t lo[3], hi[3];
   if (!crater_grid_box(g, px, reach, lo, hi)) return;
-  for (int64_t cz = lo[2]; cz <= hi[2]; cz++)
-    for (int64_t cy = lo[1]; cy <= hi[1]; cy++) {
-      int64_t row = (cz * g->dims[1] + cy) * g->dims[0];
-      for (int64_t s = g->cell_start[row + lo[0]]; s < g->cell_start[row + hi[0] + 1]; s++) {
-        int64_t i = g->cell_particles[s];
-        const double *xi = &p->x[3 * i];
-        double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
-        double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        double sum = rp + p->radius[i];
-        if (dist2 >= sum * sum || dist2 == 0.0) continue;
-        touch hit = {i, k};
-        crater_array_push(*out, hit);
-      }
-    }
+  CRATER_GRID_BOX_SLOTS(g, lo, hi, s) {
+    int64_t i = g->cell_particles[s];
+    const double *xi = &p->x[3 * i];
+    double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
+    double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    double sum = rp + p->radius[i];
+    if (dist2 >= sum * sum || dist2 == 0.0) continue;
+    crater_hammer_touch hit = {i, k};
+    crater_array_push(*out, hit);
+  }
 }
 
-void crater_hammer_search_begin(crater_state *state, const crater_model *model, int parts) {
+static void search_begin(crater_state *state, const crater_model *model, int parts) {
   crater_hammer *h = &state->hammer;
   if (parts > model->hammer.pebbles) parts = model->hammer.pebbles > 0 ? model->hammer.pebbles : 1;
   if (parts > h->found_capacity) {
-    h->found = crater_realloc(h->found, (size_t)parts * sizeof(touch_list));
-    memset((touch_list *)h->found + h->found_capacity, 0, (size_t)(parts - h->found_capacity) * sizeof(touch_list));
+    h->found = crater_realloc(h->found, (size_t)parts * sizeof *h->found);
+    memset(h->found + h->found_capacity, 0, (size_t)(parts - h->found_capacity) * sizeof *h->found);
     h->found_capacity = parts;
   }
   h->found_parts = parts;
 }
 
 /* Run `part` of the pebbles: those of [pebbles * part / parts, pebbles * (part + 1) / parts). */
-void crater_hammer_search_part(crater_state *state, const crater_model *model, int part) {
+static void search_part(crater_state *state, const crater_model *model, int part) {
   crater_hammer *h = &state->hammer;
   const crater_hammer_model *hm = &model->hammer;
   if (part >= h->found_parts) return; /* fewer runs than threads: more threads than pebbles */
-  touch_list *out = (touch_list *)h->found + part;
+  crater_hammer_touch_list *out = h->found + part;
   out->count = 0;
   double reach = hm->pebble_radius + state->max_radius + model->skin;
   for (int k = hm->pebbles * part / h->found_parts; k < hm->pebbles * (part + 1) / h->found_parts; k++)
     find_touching(&state->particles, &state->grid, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, out);
 }
 
-void crater_hammer_search_free(crater_hammer *h) {
-  for (int t = 0; t < h->found_capacity; t++) crater_array_free(((touch_list *)h->found)[t]);
-  free(h->found);
-  h->found = NULL;
-  h->found_parts = h->found_capacity = 0;
+/* the search as a job of the force stage: a run of pebbles per range */
+static int search_job_begin(crater_state *state, const crater_model *model, int ranges) {
+  if (!state->hammer.active) return 0;
+  search_begin(state, model, ranges);
+  return 1;
 }
+
+static void search_job_part(crater_state *state, const crater_model *model, int range, int64_t first, int64_t last) {
+  (void)first, (void)last;
+  search_part(state, model, range);
+}
+
+const crater_range_job crater_hammer_search_job = {"hammer search", search_job_begin, search_job_part, NULL};
 
 void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   crater_hammer *h = &state->hammer;
@@ -486,10 +350,10 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
    * of pebbles (on the force stage's threads, or here), the runs joined in order; applied
    * serially */
   if (h->found_parts == 0) {
-    crater_hammer_search_begin(state, model, 1);
-    crater_hammer_search_part(state, model, 0);
+    search_begin(state, model, 1);
+    search_part(state, model, 0);
   }
-  touch_list *found = h->found;
+  crater_hammer_touch_list *found = h->found;
   const int parts = h->found_parts;
   h->found_parts = 0;
   double before_z = 0.0;
@@ -532,11 +396,11 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
     const double *px = &h->pebble_x[3 * k];
     double rp = hm->pebble_radius;
     for (int wall = 0; wall < 2; wall++) {
-      double n[3] = {0, 0, -1}, overlap = rp - px[2];
+      double n[3] = {0, 0, -1}, overlap = crater_platen_overlap(px, rp);
       if (wall == 1) {
-        double rho = sqrt(px[0] * px[0] + px[1] * px[1]);
-        overlap = rp - (model->container_radius - rho);
-        if (rho > 0) n[0] = px[0] / rho, n[1] = px[1] / rho, n[2] = 0.0;
+        double rho = crater_axis_distance(px);
+        overlap = crater_cylinder_overlap(model->container_radius, rho, rp);
+        if (rho > 0) crater_cylinder_normal(px, rho, n);
       }
       double *shear = &h->wall_shear[6 * k + 3 * wall], *dmax = &h->wall_dmax[2 * k + wall];
       if (!(model->walls & (wall ? CRATER_WALL_CYLINDER : CRATER_WALL_PLATEN)) || overlap <= 0.0) {
@@ -590,7 +454,7 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
     h->angular_momentum[c] += dt * td[c];
   }
   double Lb[3], wb[3];
-  quat_conj_rotate(h->q, h->angular_momentum, Lb);
+  crater_quat_conj_rotate(h->q, h->angular_momentum, Lb);
   for (int c = 0; c < 3; c++) wb[c] = Lb[c] / hm->inertia[c];
   crater_quat_rotate(h->q, wb, h->w);
   for (int c = 0; c < 3; c++) {
@@ -602,17 +466,6 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
   state->step_energy[TERM_DAMPING] -= damping_work * dt;
   /* positions to n + 1 */
   for (int c = 0; c < 3; c++) h->x[c] += dt * h->v[c];
-  double wmag = sqrt(h->w[0] * h->w[0] + h->w[1] * h->w[1] + h->w[2] * h->w[2]);
-  if (wmag > 0.0) {
-    double half = 0.5 * wmag * dt, s = sin(half) / wmag;
-    double dq[4] = {cos(half), h->w[0] * s, h->w[1] * s, h->w[2] * s};
-    double *q = h->q, nq[4];
-    nq[0] = dq[0] * q[0] - dq[1] * q[1] - dq[2] * q[2] - dq[3] * q[3];
-    nq[1] = dq[0] * q[1] + dq[1] * q[0] + dq[2] * q[3] - dq[3] * q[2];
-    nq[2] = dq[0] * q[2] - dq[1] * q[3] + dq[2] * q[0] + dq[3] * q[1];
-    nq[3] = dq[0] * q[3] + dq[1] * q[2] - dq[2] * q[1] + dq[3] * q[0];
-    double norm = sqrt(nq[0] * nq[0] + nq[1] * nq[1] + nq[2] * nq[2] + nq[3] * nq[3]);
-    for (int c = 0; c < 4; c++) q[c] = nq[c] / norm;
-  }
+  crater_quat_turn(h->q, h->w, dt);
   update_pebbles(h, hm);
 }

@@ -6,12 +6,14 @@
  * Energies use leapfrog's own measures, which close the balance exactly for linear springs:
  * kinetic energy at step n is 1/2 m v(n-1/2).v(n+1/2), and a force F(n) does work
  * F(n).(v(n-1/2) + v(n+1/2))/2 dt over the step around n. */
+#include "engine/integrate.h"
+
 #include <math.h>
 #include <string.h>
 
 #include "engine/contact.h"
-#include "engine/engine.h"
-#include "engine/internal.h"
+#include "engine/threads.h"
+#include "engine/walls.h"
 
 /* Contact with a static wall: n from the particle to the wall, overlap > 0; roll is the
  * rolling moment's history, NULL without rolling resistance. */
@@ -71,21 +73,21 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       double r = p->radius[i];
       if (platen && x[2] < r) {
         static const double down[3] = {0.0, 0.0, -1.0};
-        wall_contact(&model->wall_law, down, r - x[2], r, v, w, dt, &p->platen_shear[3 * i],
+        wall_contact(&model->wall_law, down, crater_platen_overlap(x, r), r, v, w, dt, &p->platen_shear[3 * i],
                      rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, &e);
       } else if (p->platen_dmax[i] != 0.0) {
         p->platen_dmax[i] = 0.0;
         memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
         memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
       }
-      double rho2 = x[0] * x[0] + x[1] * x[1];
+      double rho2 = crater_axis_distance2(x);
       if (!(rho2 <= out_rho2 && x[2] >= out_low && x[2] <= out_far && fabs(x[0]) <= out_far &&
             fabs(x[1]) <= out_far) && outside < 0.0)
         outside = (double)i;
-      if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) {
-        double rho = sqrt(rho2);
-        double out[3] = {x[0] / rho, x[1] / rho, 0.0};
-        wall_contact(&model->wall_law, out, r - (R - rho), r, v, w, dt, &p->cylinder_shear[3 * i],
+      if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) { /* rho > R - r without the root */
+        double rho = sqrt(rho2), out[3];
+        crater_cylinder_normal(x, rho, out);
+        wall_contact(&model->wall_law, out, crater_cylinder_overlap(R, rho, r), r, v, w, dt, &p->cylinder_shear[3 * i],
                      rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, &e);
       } else if (p->cylinder_dmax[i] != 0.0) {
         p->cylinder_dmax[i] = 0.0;

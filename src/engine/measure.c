@@ -1,11 +1,13 @@
 /* Measures computed on demand from the current state (not in the hot loop). */
+#include "engine/measure.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "engine/contact.h"
-#include "engine/engine.h"
-#include "engine/internal.h"
+#include "engine/strength.h"
+#include "engine/walls.h"
 
 void crater_contact_stats_compute(const crater_state *state, const crater_model *model,
                                   crater_contact_stats *out) {
@@ -24,13 +26,13 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   }
   for (int64_t i = 0; i < p->count; i++) {
     if (p->platen_dmax[i] > 0.0) {
-      double dmax = p->platen_dmax[i], overlap = p->radius[i] - p->x[3 * i + 2];
+      double dmax = p->platen_dmax[i], overlap = crater_platen_overlap(&p->x[3 * i], p->radius[i]);
       crater_contact_energy e = {0, 0, 0};
       if (overlap > 0.0) force_sum += crater_normal_force(&model->wall_law, overlap, &dmax, &e), wall_contacts++;
     }
     if (p->cylinder_dmax[i] > 0.0) {
-      double rho = sqrt(p->x[3 * i] * p->x[3 * i] + p->x[3 * i + 1] * p->x[3 * i + 1]);
-      double dmax = p->cylinder_dmax[i], overlap = p->radius[i] - (model->container_radius - rho);
+      double rho = crater_axis_distance(&p->x[3 * i]);
+      double dmax = p->cylinder_dmax[i], overlap = crater_cylinder_overlap(model->container_radius, rho, p->radius[i]);
       crater_contact_energy e = {0, 0, 0};
       if (overlap > 0.0) force_sum += crater_normal_force(&model->wall_law, overlap, &dmax, &e), wall_contacts++;
     }
@@ -164,12 +166,12 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
   for (int64_t i = 0; i < n; i++) {
     double r = p->radius[i];
     double flim = p->strength[i] * crater_force_limit_at(sigma[i], r, st->e_particle_wall);
-    if (p->platen_dmax[i] > 0.0 && r - p->x[3 * i + 2] > 0.0) {
+    double platen = crater_platen_overlap(&p->x[3 * i], r);
+    if (p->platen_dmax[i] > 0.0 && platen > 0.0) {
       double dmax = p->platen_dmax[i];
-      add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, r - p->x[3 * i + 2], &dmax, &e), flim);
+      add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, platen, &dmax, &e), flim);
     }
-    double rho = sqrt(p->x[3 * i] * p->x[3 * i] + p->x[3 * i + 1] * p->x[3 * i + 1]);
-    double overlap = r - (model->container_radius - rho);
+    double overlap = crater_cylinder_overlap(model->container_radius, crater_axis_distance(&p->x[3 * i]), r);
     if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0) {
       double dmax = p->cylinder_dmax[i];
       add_measure(stress, criticality, i, r, crater_normal_force(&model->wall_law, overlap, &dmax, &e), flim);

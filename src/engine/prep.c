@@ -1,10 +1,13 @@
 /* Sample preparation (docs/model.md §6): spheres on a jittered simple-cubic lattice filling a column
  * of the container from the platen up (taller than the final bed), each with a small random
  * velocity from the packing stream, then settled under gravity with local damping. */
+#include "engine/prep.h"
+
 #include <math.h>
 
-#include "engine/engine.h"
-#include "engine/internal.h"
+#include "engine/measure.h"
+#include "engine/step.h"
+#include "engine/timestep.h"
 
 /* A radius of the uniform grading: mass passing F(d) = (d - d_min) / (d_max - d_min), so by
  * number the density of diameters is proportional to F'(d) / d^3 = 1/d^3, and the inverse of

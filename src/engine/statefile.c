@@ -3,14 +3,18 @@
  * file gives exactly the numbers of a run that never stopped.
  *
  * Layout (little endian): "CRATERST", u32 version, then length-prefixed blocks, and a final
- * FNV-1a 64 checksum of all bytes before it. */
+ * FNV-1a 64 checksum of all bytes before it. The particle and pair arrays are the blocks of
+ * their field tables (state.c), in table order, particles each after a block with its name;
+ * a field a version did not have yet (its `since`) is zero when that version is loaded. */
+#include "engine/statefile.h"
+
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
-#include "engine/engine.h"
-#include "engine/internal.h"
+#include "engine/hammer.h"
+#include "engine/neighbor.h"
 
 #define STATE_MAGIC "CRATERST"
 #define STATE_VERSION 4u
@@ -104,20 +108,17 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   s.energy = state->energy;
   put_block(&w, &s, sizeof s);
   crater_particles *p = (crater_particles *)&state->particles;
-  crater_field fields[32];
-  int nf = crater_particle_fields(p, fields, 32);
-  for (int k = 0; k < nf; k++) {
-    put_block(&w, fields[k].name, strlen(fields[k].name));
-    put_block(&w, *fields[k].data, (size_t)p->count * fields[k].element_size);
+  for (int k = 0; k < crater_particle_field_count; k++) {
+    const crater_field *f = &crater_particle_fields[k];
+    put_block(&w, f->name, strlen(f->name));
+    put_block(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
   }
   put_block(&w, p->index_of_id, (size_t)p->next_id * sizeof(int64_t));
-  const crater_pairs *pr = &state->pairs;
-  put_block(&w, pr->a, (size_t)pr->count * sizeof(int32_t));
-  put_block(&w, pr->b, (size_t)pr->count * sizeof(int32_t));
-  put_block(&w, pr->shear, (size_t)pr->count * 3 * sizeof(double));
-  put_block(&w, pr->roll, (size_t)pr->count * 3 * sizeof(double));
-  put_block(&w, pr->dmax, (size_t)pr->count * sizeof(double));
-  put_block(&w, pr->offset, (size_t)pr->count * sizeof(double));
+  crater_pairs *pr = (crater_pairs *)&state->pairs;
+  for (int k = 0; k < crater_pair_field_count; k++) {
+    const crater_field *f = &crater_pair_fields[k];
+    if (f->since) put_block(&w, *crater_field_data(pr, f), (size_t)pr->count * f->element_size);
+  }
   const crater_hammer *h = &state->hammer;
   hammer_scalars hs;
   memset(&hs, 0, sizeof hs);
@@ -213,16 +214,16 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   crater_particles *p = &state->particles;
   crater_particles_reserve(p, s.particles > 0 ? s.particles : 1);
   p->count = s.particles;
-  crater_field fields[32];
-  int nf = crater_particle_fields(p, fields, 32);
-  for (int k = 0; k < nf; k++) {
-    if (version < 4u && strstr(fields[k].name, "_roll")) {
-      memset(*fields[k].data, 0, (size_t)p->count * fields[k].element_size);
+  for (int k = 0; k < crater_particle_field_count; k++) {
+    const crater_field *f = &crater_particle_fields[k];
+    void *data = *crater_field_data(p, f);
+    if (version < f->since) {
+      memset(data, 0, (size_t)p->count * f->element_size);
       continue;
     }
     const char *name = get_block(&r, &n);
-    if (!name || n != strlen(fields[k].name) || memcmp(name, fields[k].name, n) != 0) goto bad;
-    get_exact(&r, *fields[k].data, (size_t)p->count * fields[k].element_size);
+    if (!name || n != strlen(f->name) || memcmp(name, f->name, n) != 0) goto bad;
+    get_exact(&r, data, (size_t)p->count * f->element_size);
   }
   p->next_id = s.next_id;
   p->id_capacity = s.next_id > 0 ? s.next_id : 1;
@@ -231,22 +232,14 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
 
   crater_pairs *pr = &state->pairs;
   int64_t np = s.pairs;
-  pr->capacity = np > 0 ? np : 1;
-  pr->a = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
-  pr->b = crater_alloc((size_t)pr->capacity * sizeof(int32_t));
-  pr->shear = crater_alloc((size_t)pr->capacity * 3 * sizeof(double));
-  pr->roll = crater_calloc((size_t)pr->capacity * 3, sizeof(double));
-  pr->dmax = crater_alloc((size_t)pr->capacity * sizeof(double));
-  pr->offset = crater_alloc((size_t)pr->capacity * sizeof(double));
-  pr->offset_drop = crater_calloc((size_t)pr->capacity, sizeof(double));
+  crater_pairs_reserve(pr, np > 0 ? np : 1);
   pr->count = np;
-  get_exact(&r, pr->a, (size_t)np * sizeof(int32_t));
-  get_exact(&r, pr->b, (size_t)np * sizeof(int32_t));
-  get_exact(&r, pr->shear, (size_t)np * 3 * sizeof(double));
-  if (version >= 4u) get_exact(&r, pr->roll, (size_t)np * 3 * sizeof(double));
-  get_exact(&r, pr->dmax, (size_t)np * sizeof(double));
-  if (version >= 3u) get_exact(&r, pr->offset, (size_t)np * sizeof(double));
-  else memset(pr->offset, 0, (size_t)np * sizeof(double));
+  for (int k = 0; k < crater_pair_field_count; k++) {
+    const crater_field *f = &crater_pair_fields[k];
+    void *data = *crater_field_data(pr, f);
+    if (f->since == 0 || version < f->since) memset(data, 0, (size_t)np * f->element_size);
+    else get_exact(&r, data, (size_t)np * f->element_size);
+  }
   hammer_scalars hs;
   get_exact(&r, &hs, sizeof hs);
   if (r.failed || hs.pebbles < 0 || hs.contacts < 0 || (uint64_t)hs.contacts > (uint64_t)size ||

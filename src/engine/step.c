@@ -1,16 +1,31 @@
 /* The step: named stages in a fixed order, each timed into the profile. */
+#include "engine/step.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "engine/engine.h"
-#include "engine/internal.h"
+#include "engine/forces.h"
+#include "engine/hammer.h"
+#include "engine/integrate.h"
+#include "engine/neighbor.h"
+#include "engine/relax.h"
 
 void crater_energy_reset(crater_state *state, const crater_model *model) {
   (void)model;
   state->energy_started = 0;
 }
 
+double crater_energy_residual(const crater_energy *e) {
+  return e->initial + e->injected + e->hammer_work -
+         (e->kinetic + e->potential + e->elastic + e->damping + e->hysteresis + e->friction);
+}
+
+double crater_energy_input(const crater_energy *e) {
+  return e->initial - e->potential + e->injected + e->hammer_work;
+}
+
+/* The step's sums into the books: stored terms as they are now, dissipated ones added. */
 static void account_energy(crater_state *state) {
   crater_energy *e = &state->energy;
   const double *s = state->step_energy;
@@ -117,23 +132,40 @@ int crater_guard_check(crater_state *state, const crater_model *model) {
   return 0;
 }
 
+/* The jobs that ride on the force stage's parallel region (threads.h), in the order each
+ * range runs them: one step of the relaxing siblings' reference overlaps, for the pairs the
+ * range reads, and the hammer's contact search, a run of pebbles each. */
+static const crater_range_job *const force_jobs[] = {&crater_relax_job, &crater_hammer_search_job};
+enum { JOB_RELAX, JOB_HAMMER_SEARCH, FORCE_JOBS };
+
 void crater_step(crater_state *state, const crater_model *model) {
+  crater_profile *profile = &state->profile;
   double t0 = crater_wall_seconds();
   crater_neighbor_update(state, model);
   double t1 = crater_wall_seconds();
-  crater_pair_forces(state, model); /* with the siblings' references and the hammer's search */
-  crater_hammer_contacts(state, model);
+  /* relaxation, hammer search and pair forces: one parallel region */
+  double seconds[FORCE_JOBS + 1];
+  crater_pair_forces(state, model, force_jobs, FORCE_JOBS, seconds);
   double t2 = crater_wall_seconds();
-  crater_integrate(state, model);
-  crater_hammer_integrate(state, model);
+  crater_hammer_contacts(state, model);
   double t3 = crater_wall_seconds();
+  crater_integrate(state, model);
+  double t4 = crater_wall_seconds();
+  crater_hammer_integrate(state, model);
+  double t5 = crater_wall_seconds();
   account_energy(state);
   state->time += state->dt;
   state->step++;
-  state->profile.neighbor += t1 - t0;
-  state->profile.pairs += t2 - t1;
-  state->profile.integrate += t3 - t2;
-  state->profile.total += t3 - t0;
+  /* the region's wall time split between its jobs and the pairs in proportion to their
+   * thread time */
+  double busy = seconds[JOB_RELAX] + seconds[JOB_HAMMER_SEARCH] + seconds[FORCE_JOBS];
+  double region = t2 - t1, share = busy > 0.0 ? region / busy : 0.0;
+  profile->neighbor += t1 - t0;
+  profile->relax += share * seconds[JOB_RELAX];
+  profile->hammer += share * seconds[JOB_HAMMER_SEARCH] + (t3 - t2) + (t5 - t4);
+  profile->pairs += busy > 0.0 ? share * seconds[FORCE_JOBS] : region;
+  profile->integrate += t4 - t3;
+  profile->total += t5 - t0;
   if (!isfinite(state->energy.kinetic) && !state->warning[0])
     snprintf(state->warning, sizeof state->warning, "non-finite kinetic energy at step %lld (t = %g s)",
              (long long)state->step, state->time);

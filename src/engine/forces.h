@@ -1,0 +1,16 @@
+/* The pair forces: overlap -> contact law (contact.h, with the relaxing siblings' reference
+ * overlaps, relax.h) -> force and moment on both grains, every grain's sum in pair order
+ * whatever the number of threads; energy terms per fixed block of grains. */
+#ifndef CRATER_ENGINE_FORCES_H
+#define CRATER_ENGINE_FORCES_H
+
+#include "engine/state.h"
+#include "engine/threads.h"
+
+/* Zeroes particles.f and .t and adds every pair's contact force. The stage's parallel region
+ * also runs the njobs jobs (threads.h), each range's part before its pairs; jobs_seconds
+ * (njobs + 1) receives the thread time of each job and then of the pairs, summed over ranges. */
+void crater_pair_forces(crater_state *state, const crater_model *model, const crater_range_job *const *jobs,
+                        int njobs, double *jobs_seconds);
+
+#endif

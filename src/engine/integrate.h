@@ -1,0 +1,10 @@
+/* The per-particle stage (docs/model.md §3): wall contacts, gravity, local damping and the
+ * leapfrog update, with the step's kinetic, potential and damping energy per block. */
+#ifndef CRATER_ENGINE_INTEGRATE_H
+#define CRATER_ENGINE_INTEGRATE_H
+
+#include "engine/state.h"
+
+void crater_integrate(crater_state *state, const crater_model *model);
+
+#endif

@@ -1,0 +1,374 @@
+/* The dynamic state: everything a step changes, grouped by the stage that writes it, each
+ * array with its shape (as MuJoCo's mjdata.h). Hot data (what every step reads and writes)
+ * is kept apart from cold (lineage, outputs) and from the stages' scratch.
+ *
+ * Per-particle and per-pair arrays are each listed once, in a field table
+ * (crater_particle_fields, crater_pair_fields): growing, removing, moving, reordering,
+ * freeing, saving and loading walk the table, so a new field is added in one place. */
+#ifndef CRATER_ENGINE_STATE_H
+#define CRATER_ENGINE_STATE_H
+
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "engine/model.h"
+
+/* ---------------------------------------------------------------- field tables */
+
+/* What a pair field is to the pair list (particle fields are all CRATER_FIELD_PLAIN). */
+typedef enum crater_field_kind {
+  CRATER_FIELD_PLAIN,   /* a particle's */
+  CRATER_FIELD_PAIR,    /* which two grains (a, b): set by whoever makes the pair */
+  CRATER_FIELD_HISTORY, /* contact history: follows the pair of grains (by id) across a build */
+  CRATER_FIELD_STEP     /* this step's only: zero after a build */
+} crater_field_kind;
+
+/* One array of a table: where its pointer sits in the owning struct, and the bytes one
+ * element takes in it. */
+typedef struct crater_field {
+  const char *name;
+  size_t offset;          /* of the array's pointer in crater_particles or crater_pairs */
+  size_t element_size;
+  unsigned since;         /* the first state-file version that holds it; 0: never saved */
+  crater_field_kind kind;
+} crater_field;
+
+/* The array field f of owner (a crater_particles or a crater_pairs). */
+static inline void **crater_field_data(void *owner, const crater_field *f) {
+  return (void **)((char *)owner + f->offset);
+}
+
+/* The tables (state.c), the pairs' in state-file order. */
+extern const crater_field crater_particle_fields[];
+extern const int crater_particle_field_count;
+extern const crater_field crater_pair_fields[];
+extern const int crater_pair_field_count;
+
+/* ---------------------------------------------------------------- particles */
+
+/* Particles: dense struct-of-arrays; index i is dense and changes when particles are
+ * reordered or removed, id is stable. */
+typedef struct crater_particles {
+  int64_t count, capacity;
+
+  /* integrated every step (hot) */
+  double *x;            /* (count x 3) position at step n, m */
+  double *v;            /* (count x 3) velocity at n - 1/2 before the step, n + 1/2 after */
+  double *w;            /* (count x 3) angular velocity, same staggering, rad/s */
+  double *f;            /* (count x 3) force at step n: contacts + walls + gravity, N */
+  double *t;            /* (count x 3) torque at step n, N m */
+  double *radius;       /* (count) m */
+  double *mass;         /* (count) kg */
+  double *inv_mass;     /* (count) 1/kg */
+  double *inv_inertia;  /* (count) 1/(kg m^2), sphere: 1 / (2/5 m r^2) */
+
+  /* wall contact history: tangential force on the particle and maximum overlap */
+  double *platen_shear;    /* (count x 3) */
+  double *platen_dmax;     /* (count) */
+  double *cylinder_shear;  /* (count x 3) */
+  double *cylinder_dmax;   /* (count) */
+  double *platen_roll;     /* (count x 3) rolling moment on the particle (rolling resistance only) */
+  double *cylinder_roll;   /* (count x 3) */
+
+  /* lineage and outputs (cold) */
+  int64_t *id;          /* (count) stable id */
+  int64_t *parent;      /* (count) parent id, -1 for an original grain */
+  int32_t *generation;  /* (count) 0 original, +1 per breakage */
+  double *birth_time;   /* (count) s */
+  double *x_ref;        /* (count x 3) reference position for displacement output */
+  double *strength;     /* (count) factor on sigma_lim: 1, or a Weibull draw with scatter */
+
+  /* neighbour-list bookkeeping */
+  double *x_build;      /* (count x 3) position at the last pair-list build */
+
+  /* id -> dense index (-1 when the id is gone) */
+  int64_t *index_of_id; /* (next_id) */
+  int64_t next_id, id_capacity;
+} crater_particles;
+
+/* ---------------------------------------------------------------- pairs (neighbor.c, forces.c) */
+
+/* Candidate contacts between particles (half list: each pair once, the lower id first), with
+ * the contact history that must persist while the pair stays in contact. Written by the
+ * neighbour stage at a build, by the force stage (history) and the relaxation (offset) every
+ * step. */
+typedef struct crater_pairs {
+  int64_t count, capacity;
+  int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
+  double *shear;        /* (count x 3) tangential force on a, N (history) */
+  double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
+  double *roll;         /* (count x 3) rolling moment on a, N m (history; rolling resistance only) */
+  /* the relaxation's (relax.c): the reference overlap a pair subtracts from its overlap
+   * (sibling fragments, and fragments that took one over from their parent; history: it only
+   * ever shrinks), and how much it shrank at this step; 0 for every other pair */
+  double *offset;       /* (count) m */
+  double *offset_drop;  /* (count) m */
+  int64_t version;      /* changes whenever the list does (a build, a local update, a load):
+                         * what is made from the list (the force plan) says which version */
+} crater_pairs;
+
+/* The relaxing pairs, an index into the pair list (relax.c): the pairs with a reference
+ * overlap, found after every change of the list; the force stage reads their offsets by a
+ * cursor instead of beside every pair. */
+typedef struct crater_relax {
+  int64_t count;        /* relaxing pairs; 0: the force loop ignores offset */
+  int64_t *pairs;       /* (count) their pair indices, in pair order */
+  double *slack;        /* (count) the elastic overlap at the pair's push cap, m */
+  int64_t capacity;
+  int64_t *range_live;  /* (ranges) relaxing pairs that stay live, per range of this step */
+  int64_t *scan_start;  /* (threads + 1) scratch of the scan */
+  int range_capacity, scan_capacity;
+} crater_relax;
+
+/* The force stage's plan for `threads` threads (forces.c; 0: to be made), made for one
+ * version of the pair list: particle ranges cut[t] .. cut[t+1] and their first pairs
+ * cut_pair[t], and the pairs that reach from one range into a later one ("crossing"),
+ * computed first, their force stored. Scratch: results do not depend on it. */
+typedef struct crater_force_plan {
+  int threads;
+  int64_t pairs_version;   /* crater_pairs.version it was made for */
+  int64_t *cut, *cut_pair; /* (threads + 1) */
+  /* the cuts' balance: they are kept across plans for the same threads and particle count,
+   * and moved now and then so that each range takes the same time (results do not depend
+   * on where the cuts are) */
+  int cut_threads;
+  int64_t cut_particles;
+  double *range_seconds;   /* (cut_threads) wall time of each range since the cuts were set */
+  int64_t range_steps;     /* steps measured */
+  int64_t *old_cut;        /* (cut_threads + 1) scratch of the balancing */
+  int range_capacity;      /* of cut, cut_pair, range_seconds, old_cut */
+  int64_t crossing, cross_capacity;
+  int64_t *cross;          /* (crossing) pair indices, in pair order */
+  double *cross_fm;        /* (crossing x 9) force on a, n x force (torque on a or b: r * it), rolling moment on a */
+  double *cross_e;         /* (crossing x 4) the pair's energy terms of the step */
+  unsigned char *cross_on; /* (crossing) 1 when in contact */
+  double *job_seconds;     /* (ranges x (jobs + 1)) thread time of this step's jobs and pairs, per range */
+  int job_capacity;
+} crater_force_plan;
+
+/* ---------------------------------------------------------------- neighbour search (grid.c, neighbor.c) */
+
+/* The cell grid used to build the pair list; the hammer's search reads it. */
+typedef struct crater_grid {
+  double origin[3], cell_size;
+  int64_t dims[3], ncells, ncells_capacity;
+  int64_t *cell_start;     /* (ncells + 1) */
+  int64_t *cell_fill;      /* (ncells) scratch of the counting sort */
+  int64_t *cell_particles; /* (particles) dense indices sorted by cell */
+  int64_t *cell_of;        /* (particles) scratch */
+  int64_t particles_capacity;
+} crater_grid;
+
+/* Contact history by particle id (history.c), taken from the pair list while its dense indices
+ * are valid, handed back by the next build: the pairs that have a history, grouped by their
+ * lower dense index then (a CSR over the old indices, in pair order within a group), and the
+ * id -> old index map of that moment. */
+typedef struct crater_history {
+  int64_t particles;    /* old particle count */
+  int64_t *start;       /* (particles + 1) */
+  crater_pairs entry;   /* (start[particles]) the pairs' fields, copied through the table */
+  int64_t *other;       /* (start[particles]) the old index of each pair's upper particle */
+  int64_t ids;          /* next_id then */
+  int64_t *old_index;   /* (ids): old index of each id, or -1 */
+  int64_t start_capacity, other_capacity, id_capacity;
+} crater_history;
+
+/* Candidate pairs one thread found (neighbor.c, scratch). */
+typedef struct crater_pair_buffer {
+  int32_t *a, *b;
+  int64_t count, capacity;
+} crater_pair_buffer;
+
+/* The neighbour stage's scratch, kept from build to build (neighbor.c). */
+typedef struct crater_neighbor_scratch {
+  crater_pair_buffer *found;  /* (found_threads) a build's candidates, per thread */
+  int found_threads;
+  char *permute;              /* reordering particles: one field at a time */
+  size_t permute_bytes;
+  /* a local update's: the moved grains, a flag per grain, and their pairs before and after */
+  int64_t *moved;
+  unsigned char *flag;
+  int64_t moved_capacity, flag_capacity;
+  struct crater_local_pair *old, *fresh;
+  int64_t old_capacity, fresh_capacity;
+  crater_pairs before;        /* the moved grains' pairs before the update, copied through the table */
+} crater_neighbor_scratch;
+
+/* ---------------------------------------------------------------- energy and profile */
+
+/* Energy bookkeeping (docs/model.md §12), J. The balance:
+ *   energy in  = E0 + work of gravity + injected,
+ *   accounted  = kinetic + elastic + dissipated (damping + hysteresis + friction),
+ *   residual   = energy in - accounted. */
+typedef struct crater_energy {
+  double kinetic;            /* at step n: 1/2 m v(n-1/2).v(n+1/2) + rotation (leapfrog's own measure) */
+  double potential;          /* m g z of every body, relative to z = 0 */
+  double elastic;            /* stored in contact springs, normal + tangential */
+  double damping;            /* dissipated by local damping, cumulative */
+  double hysteresis;         /* dissipated by the hysteretic normal law, cumulative */
+  double friction;           /* dissipated by Coulomb sliding, cumulative */
+  double injected;           /* put in by fragment creation, cumulative */
+  double hammer_work;        /* put in by placing and releasing the hammer, cumulative */
+  double initial;            /* kinetic + potential + elastic when bookkeeping started */
+} crater_energy;
+
+/* Energy terms of a step, summed over blocks (state->step_energy). */
+enum { TERM_ELASTIC, TERM_HYSTERESIS, TERM_FRICTION, TERM_KINETIC, TERM_POTENTIAL, TERM_DAMPING,
+       TERM_INJECTED, CRATER_BLOCK_TERMS };
+
+/* Time spent in each stage, wall seconds, cumulative (step.c books them). */
+typedef struct crater_profile {
+  double neighbor;      /* the neighbour update */
+  double relax;         /* the relaxation of sibling references */
+  double pairs;         /* pair forces */
+  double hammer;        /* the hammer: its contact search, contacts and motion */
+  double integrate;     /* walls, gravity, damping, leapfrog */
+  double total;         /* the whole step */
+  double breakage;      /* wall s in breakage checks and replacements */
+  double outputs;       /* wall s writing outputs (set by the run) */
+  int64_t rebuilds;     /* full pair-list builds */
+  int64_t local_updates; /* pair lists patched for a few moved grains (neighbor.c) */
+  int64_t split_steps;  /* steps whose pair forces were split between threads */
+} crater_profile;
+
+/* ---------------------------------------------------------------- the hammer (hammer.c) */
+
+/* A particle-pebble contact of the hammer, with its history. */
+typedef struct crater_hammer_contact {
+  int64_t particle_id;
+  int32_t pebble;
+  double shear[3];  /* tangential force on the particle, N */
+  double dmax;      /* m */
+  double roll[3];   /* rolling moment on the particle, N m */
+} crater_hammer_contact;
+
+typedef CRATER_ARRAY(crater_hammer_contact) crater_hammer_contact_list;
+
+/* A touching (particle, pebble) pair the search found. */
+typedef struct crater_hammer_touch {
+  int64_t particle;
+  int pebble;
+} crater_hammer_touch;
+
+typedef CRATER_ARRAY(crater_hammer_touch) crater_hammer_touch_list;
+
+/* The hammer's motion: leapfrog like the particles, with the angular momentum in the world
+ * frame and the orientation as a unit quaternion. */
+typedef struct crater_hammer {
+  int active;              /* in the container (during a blow) */
+  double x[3];             /* centre of mass at step n, m */
+  double v[3];             /* velocity at n - 1/2 (n + 1/2 after the step), m/s */
+  double q[4];             /* orientation at n, body to world, (w, x, y, z) */
+  double angular_momentum[3]; /* world frame, at n - 1/2, kg m^2/s */
+  double w[3];             /* angular velocity at n - 1/2, world frame, rad/s */
+  double f[3], t[3];       /* force and torque about the centre of mass at step n (with gravity) */
+  double particle_force_z; /* vertical force from particles on the pebbles at step n, N */
+  double *pebble_x;        /* (pebbles x 3) world positions at step n */
+  crater_hammer_contact_list contacts;      /* this step's, in a fixed order */
+  crater_hammer_contact_list contacts_prev; /* last step's, for the history */
+  double *wall_shear;      /* (pebbles x 6) platen then cylinder tangential force */
+  double *wall_dmax;       /* (pebbles x 2) */
+  double elastic;          /* energy stored in its contacts at step n, J */
+  void *lookup;            /* scratch: last step's contacts by (particle id, pebble), reused */
+  size_t lookup_capacity;  /* slots */
+  crater_hammer_touch_list *found; /* scratch: this step's touching pairs, a list per run of pebbles */
+  int found_parts;         /* runs searched this step (0: not searched yet) */
+  int found_capacity;      /* lists allocated */
+} crater_hammer;
+
+/* ---------------------------------------------------------------- the state */
+
+typedef struct crater_state {
+  crater_particles particles;
+  crater_pairs pairs;
+  crater_relax relax;
+  crater_force_plan plan;
+  crater_grid grid;
+  crater_history history;
+  crater_neighbor_scratch neighbor;
+  crater_energy energy;
+  crater_profile profile;
+  crater_hammer hammer;
+  int64_t hammer_pebbles;  /* size of the hammer's arrays (0 until it is first placed) */
+
+  double time;           /* simulated, s */
+  int64_t step;          /* steps taken */
+  double dt;             /* current time step, s */
+  int need_rebuild;      /* particle set changed */
+  double max_drift2;     /* largest squared displacement since the last pair-list build */
+  int energy_started;    /* 0 until the first step after crater_energy_reset */
+  double step_energy[8]; /* this step's energy terms (TERM_*) */
+  double max_radius;     /* of the current particle set */
+
+  /* per-block partial sums (fixed block size, so sums do not depend on thread count) */
+  double *block_sums;    /* (blocks x terms) */
+  int64_t block_capacity;
+
+  /* the sanity checks of every step (crater_guard_check) */
+  int64_t outside;       /* first grain the last integrate found out of the container, or -1 */
+  double guard_dt_start; /* dt when the energy balance started (0: unknown, after a load) */
+
+  /* runtime warnings (the library never exits): NaN, runaway overlap, a failed sanity
+   * check (crater_guard_check) */
+  char warning[256];
+} crater_state;
+
+/* Fixed block sizes of the deterministic reductions. */
+#define CRATER_PARTICLE_BLOCK 1024
+#define CRATER_PAIR_BLOCK 2048
+
+/* ---------------------------------------------------------------- lifecycle and storage */
+
+void crater_state_init(crater_state *state);
+void crater_state_free(crater_state *state);
+
+/* Appends a particle at rest; returns its dense index. Sets need_rebuild. */
+int64_t crater_particle_add(crater_state *state, const crater_model *model, const double x[3],
+                            double radius);
+/* Removes by dense index (swap with the last), keeping the id map right. */
+void crater_particle_remove(crater_state *state, int64_t index);
+
+void crater_particles_reserve(crater_particles *p, int64_t capacity);
+/* Applies a permutation: new index k holds the particle that was at order[k]. */
+void crater_particles_permute(crater_state *state, const int64_t *order);
+
+void crater_pairs_reserve(crater_pairs *pr, int64_t capacity);
+void crater_pairs_free(crater_pairs *pr);
+/* Every field of pair j of src into pair i of dst (dst and src may be the same list). */
+void crater_pairs_copy(crater_pairs *dst, int64_t i, const crater_pairs *src, int64_t j);
+/* Pair i of dst takes the history of pair j of src, and starts this step afresh (a and b are
+ * the caller's); crater_pairs_clear_history gives it none. */
+void crater_pairs_take_history(crater_pairs *dst, int64_t i, const crater_pairs *src, int64_t j);
+void crater_pairs_clear_history(crater_pairs *pr, int64_t i);
+
+/* Room for blocks x terms per-block partial sums. */
+void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
+
+/* ---------------------------------------------------------------- read off the state */
+
+/* Geometric overlap r_a + r_b - |x_b - x_a| of two particles (before any reference overlap). */
+static inline double crater_pair_overlap(const crater_particles *p, int64_t a, int64_t b) {
+  const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
+  double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
+  return p->radius[a] + p->radius[b] - sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* Overlap of particle i with pebble q of the hammer (at the pebbles' current positions). */
+static inline double crater_pebble_overlap(const crater_state *state, const crater_model *model, int q, int64_t i) {
+  const double *px = &state->hammer.pebble_x[3 * q], *xi = &state->particles.x[3 * i];
+  double dx = px[0] - xi[0], dy = px[1] - xi[1], dz = px[2] - xi[2];
+  return state->particles.radius[i] + model->hammer.pebble_radius - sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* A fragment born at time t (a break replaces grains between steps, at one instant). */
+static inline int crater_born_at(const crater_particles *p, int64_t i, double t) {
+  return p->generation[i] > 0 && p->birth_time[i] == t;
+}
+
+/* Two fragments of the same break: same parent, born in the same instant. */
+static inline int crater_siblings(const crater_particles *p, int64_t a, int64_t b) {
+  return p->generation[a] > 0 && p->parent[a] == p->parent[b] && p->birth_time[a] == p->birth_time[b];
+}
+
+#endif
