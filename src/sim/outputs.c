@@ -464,7 +464,9 @@ static json_object *summary_json(const crater_outputs *o, double t_movie, double
   add(j, "disk_bytes_per_blow", formatted(disk_per_blow, "%.0f"));
   json_object *prof = one_line_object();
   add(prof, "neighbor", formatted(o->profile.neighbor, "%.3f"));
+  add(prof, "relax", formatted(o->profile.relax, "%.3f"));
   add(prof, "forces", formatted(o->profile.pairs, "%.3f"));
+  add(prof, "hammer", formatted(o->profile.hammer, "%.3f"));
   add(prof, "integrate", formatted(o->profile.integrate, "%.3f"));
   add(prof, "breakage", formatted(o->profile.breakage, "%.3f"));
   add(prof, "outputs", formatted(o->profile.outputs, "%.3f"));
