@@ -42,6 +42,22 @@ static void put_block(writer *w, const void *data, size_t n) {
   put(w, data, n);
 }
 
+/* The hammer's contacts as one block of crater_hammer_contact records, each written from a
+ * zeroed copy: the struct's padding is never set, and would carry whatever the stack held
+ * into the file, so that two runs with the same numbers wrote different bytes. */
+static void put_contacts(writer *w, const crater_hammer_contact_list *contacts) {
+  uint64_t len = contacts->count * sizeof(crater_hammer_contact);
+  put(w, &len, sizeof len);
+  for (size_t k = 0; k < contacts->count; k++) {
+    const crater_hammer_contact *from = &contacts->data[k];
+    crater_hammer_contact c;
+    memset(&c, 0, sizeof c);
+    c.particle_id = from->particle_id, c.pebble = from->pebble, c.dmax = from->dmax;
+    memcpy(c.shear, from->shear, sizeof c.shear), memcpy(c.roll, from->roll, sizeof c.roll);
+    put(w, &c, sizeof c);
+  }
+}
+
 typedef struct reader {
   const unsigned char *data;
   size_t size, pos;
@@ -130,7 +146,7 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   memcpy(hs.w, h->w, sizeof hs.w), memcpy(hs.f, h->f, sizeof hs.f), memcpy(hs.t, h->t, sizeof hs.t);
   hs.particle_force_z = h->particle_force_z, hs.elastic = h->elastic;
   put_block(&w, &hs, sizeof hs);
-  put_block(&w, h->contacts.data, h->contacts.count * sizeof(crater_hammer_contact));
+  put_contacts(&w, &h->contacts);
   put_block(&w, h->wall_shear, (size_t)hs.pebbles * 6 * sizeof(double));
   put_block(&w, h->wall_dmax, (size_t)hs.pebbles * 2 * sizeof(double));
   uint64_t hash = w.hash;
