@@ -1,7 +1,12 @@
 /* OSMesa backend: a 3.3 core profile context from OSMesaCreateContextAttribs (llvmpipe hands
  * back 4.5). OSMesa insists on a colour buffer at MakeCurrent, but the renderer draws into
- * its own framebuffer object, so a tiny buffer is enough. */
+ * its own framebuffer object, so a tiny buffer is enough.
+ *
+ * libOSMesa is opened at run time, the first time a frame is drawn, as libEGL is: it brings
+ * LLVM, about 50 MiB of resident memory at load, which every command that draws nothing
+ * (bench, check, a run with --no-render, a study's runs) would otherwise carry. */
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 #include <stdlib.h>
 
 #include "render/context.h"
@@ -12,20 +17,47 @@ typedef struct osmesa_impl {
   unsigned char buffer[4 * 4 * 4];
 } osmesa_impl;
 
+/* the library's four entry points; loaded once and never unloaded (LLVM registers exit
+ * handlers, as Mesa's EGL does) */
+static struct {
+  int loaded;
+  OSMesaContext (*CreateContextAttribs)(const int *, OSMesaContext);
+  GLboolean (*MakeCurrent)(OSMesaContext, void *, GLenum, GLsizei, GLsizei);
+  void (*DestroyContext)(OSMesaContext);
+  OSMESAproc (*GetProcAddress)(const char *);
+} osmesa;
+
+static int osmesa_load(crater_error *err) {
+  if (osmesa.loaded) return 0;
+  void *library = dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_LOCAL);
+  if (!library) {
+    const char *why = dlerror();
+    return crater_fail(err, 1, "OSMesa: cannot load libOSMesa.so.8 (%s)", why ? why : "unknown");
+  }
+  static const char *names[] = {"OSMesaCreateContextAttribs", "OSMesaMakeCurrent", "OSMesaDestroyContext",
+                                "OSMesaGetProcAddress"};
+  void **slots[] = {(void **)&osmesa.CreateContextAttribs, (void **)&osmesa.MakeCurrent,
+                    (void **)&osmesa.DestroyContext, (void **)&osmesa.GetProcAddress};
+  for (int k = 0; k < 4; k++) /* dlsym returns void*; POSIX guarantees it converts to a function pointer */
+    if (!(*slots[k] = dlsym(library, names[k]))) return crater_fail(err, 1, "OSMesa: %s missing from libOSMesa", names[k]);
+  osmesa.loaded = 1;
+  return 0;
+}
+
 static crater_gl_proc osmesa_get_proc(void *impl, const char *name) {
   (void)impl;
-  return (crater_gl_proc)OSMesaGetProcAddress(name);
+  return (crater_gl_proc)osmesa.GetProcAddress(name);
 }
 
 static int osmesa_make_current(void *impl) {
   osmesa_impl *o = impl;
-  return OSMesaMakeCurrent(o->context, o->buffer, GL_UNSIGNED_BYTE, 4, 4) ? 0 : -1;
+  return osmesa.MakeCurrent(o->context, o->buffer, GL_UNSIGNED_BYTE, 4, 4) ? 0 : -1;
 }
 
 static void osmesa_destroy(void *impl) {
   osmesa_impl *o = impl;
   if (!o) return;
-  if (o->context) OSMesaDestroyContext(o->context);
+  if (o->context) osmesa.DestroyContext(o->context);
   free(o);
 }
 
@@ -35,14 +67,15 @@ int crater_gl_osmesa_create(crater_gl_context *ctx, crater_error *err) {
                                 OSMESA_PROFILE, OSMESA_CORE_PROFILE,
                                 OSMESA_CONTEXT_MAJOR_VERSION, 3,
                                 OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+  if (osmesa_load(err)) return 1;
   osmesa_impl *o = crater_calloc(1, sizeof *o);
-  o->context = OSMesaCreateContextAttribs(attribs, NULL);
+  o->context = osmesa.CreateContextAttribs(attribs, NULL);
   if (!o->context) {
     free(o);
     return crater_fail(err, 1, "OSMesa: cannot create a 3.3 core profile context "
                                "(OSMesaCreateContextAttribs returned NULL)");
   }
-  if (!OSMesaMakeCurrent(o->context, o->buffer, GL_UNSIGNED_BYTE, 4, 4)) {
+  if (!osmesa.MakeCurrent(o->context, o->buffer, GL_UNSIGNED_BYTE, 4, 4)) {
     osmesa_destroy(o);
     return crater_fail(err, 1, "OSMesa: OSMesaMakeCurrent failed");
   }
