@@ -31,7 +31,14 @@ if(TARGET crater_render)
 endif()
 
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
-add_executable(crater ${app_sources})
+# the benchmark's settled bed, shipped inside the binary (app/bench_bed.c)
+set(bench_bed_c ${CMAKE_CURRENT_BINARY_DIR}/bench_bed_data.c)
+add_custom_command(OUTPUT ${bench_bed_c}
+                   COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/app/bench_bed.bin -DOUT=${bench_bed_c}
+                           -DNAME=crater_bench_bed -P ${CMAKE_CURRENT_SOURCE_DIR}/app/embed.cmake
+                   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/bench_bed.bin ${CMAKE_CURRENT_SOURCE_DIR}/app/embed.cmake
+                   COMMENT "Embedding the benchmark bed")
+add_executable(crater ${app_sources} ${bench_bed_c})
 target_link_libraries(crater PRIVATE crater_study crater_sim crater_engine crater_media crater_scene crater_util)
 if(TARGET crater_render)
   target_link_libraries(crater PRIVATE crater_render)

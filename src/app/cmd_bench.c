@@ -7,10 +7,12 @@
  * steps is timed. */
 #include <math.h>
 #include <omp.h>
+#include <sys/resource.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/bench_bed.h"
 #include "app/cli.h"
 #include "app/commands.h"
 #include "engine/engine.h"
@@ -19,9 +21,13 @@
 static void usage(FILE *out) {
   fprintf(out,
           "usage: crater bench [--particles N] [--steps S] [--relax R] [--threads N]\n"
-          "                    [--packing FILE.csv] [--cache DIR] [--set KEY=VALUE]... [--quiet]\n\n"
-          "Times the engine on a standard settled bed and prints particle-steps per second.\n"
-          "The last line of the output is one JSON object.\n\n"
+          "                    [--packing FILE.csv] [--cache DIR] [--set KEY=VALUE]... [--quiet]\n"
+          "                    [--write-bed FILE]\n\n"
+          "Times the engine on a standard settled bed and prints particle-steps per second and\n"
+          "the peak resident memory. The last line of the output is one JSON object.\n\n"
+          "The default bed (20,000 spheres) ships settled inside crater, so the first bench\n"
+          "times at once; any other bed is settled once (minutes to hours: about 4 s of\n"
+          "simulated time) and kept in the cache.\n\n"
           "  --particles N   spheres in the bed (default 20000; the cylinder radius scales as\n"
           "                  0.875 m * sqrt(N / 20000) to keep the bed's height)\n"
           "  --steps S       timed steps (default 2000)\n"
@@ -32,6 +38,9 @@ static void usage(FILE *out) {
           "                  side-by-side runs on the identical bed (tests/bench/compare_lammps.sh)\n"
           "  --cache DIR     where settled beds are kept (default out/bench)\n"
           "  --set K=V       override a scene key of the benchmark bed\n"
+          "  --write-bed FILE  settle the bed (or take it from the cache, never the shipped\n"
+          "                  one) and write it in the shipped form: how src/app/bench_bed.bin\n"
+          "                  is made\n"
           "  --quiet         no progress line\n");
 }
 
@@ -41,7 +50,7 @@ static void settle_progress(void *user, const crater_state *s, double ratio) {
 
 int cmd_bench(int argc, char **argv) {
   int64_t particles = 20000, steps = 2000, relax = 500, threads = 0;
-  const char *packing_path = NULL, *cache = "out/bench";
+  const char *packing_path = NULL, *cache = "out/bench", *write_bed = NULL;
   const char *sets[64];
   int nsets = 0, quiet = 0;
   crater_error err = {0};
@@ -58,7 +67,7 @@ int cmd_bench(int argc, char **argv) {
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) return usage(stdout), 0;
     if (!strcmp(a, "--quiet")) { quiet = 1; continue; }
     if (!strcmp(a, "--particles") || !strcmp(a, "--steps") || !strcmp(a, "--relax") || !strcmp(a, "--threads") ||
-        !strcmp(a, "--packing") || !strcmp(a, "--cache")) {
+        !strcmp(a, "--packing") || !strcmp(a, "--cache") || !strcmp(a, "--write-bed")) {
       if (!(v = cli_value("bench", argc, argv, &i))) return 2;
       if (!strcmp(a, "--particles") && cli_int("bench", a, v, 1, 100000000, &particles)) return 2;
       if (!strcmp(a, "--steps") && cli_int("bench", a, v, 1, 1000000000, &steps)) return 2;
@@ -66,12 +75,18 @@ int cmd_bench(int argc, char **argv) {
       if (!strcmp(a, "--threads") && cli_int("bench", a, v, 0, 4096, &threads)) return 2;
       if (!strcmp(a, "--packing")) packing_path = v;
       if (!strcmp(a, "--cache")) cache = v;
+      if (!strcmp(a, "--write-bed")) write_bed = v;
       continue;
     }
     fprintf(stderr, "crater bench: unknown option '%s' (crater bench --help)\n", a);
     return 2;
   }
+  if (write_bed && packing_path) return fprintf(stderr, "crater bench: --write-bed writes a settled bed, not a --packing\n"), 2;
   cli_set_threads(threads);
+  /* the memory of the program before the bed: libraries (OSMesa's LLVM, FFmpeg) and tables */
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  const double startup_rss = 1024.0 * (double)usage.ru_maxrss; /* Linux: KiB */
   int nthreads = omp_get_max_threads();
 
   /* the benchmark bed as a scene, so --set can change any of it */
@@ -96,6 +111,7 @@ int cmd_bench(int argc, char **argv) {
 
   crater_state state;
   crater_state_init(&state);
+  const char *bed = "packing"; /* where the bed came from: packing, cached, shipped or settled */
   cli_progress progress;
   cli_progress_init(&progress, quiet);
   if (packing_path) {
@@ -106,14 +122,30 @@ int cmd_bench(int argc, char **argv) {
     if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
     state.dt = dt;
   } else {
-    /* the cache key is the bed-defining scene, printed */
-    char *key = crater_scene_yaml_text(&scene);
+    /* the cache key: the bed-defining scene keys and the bench's own constants */
+    char *scene_key = crater_scene_bed_key(&scene);
+    size_t key_len = strlen(scene_key) + 128;
+    char *key = crater_alloc(key_len);
+    snprintf(key, key_len, "%sbench.skin: %g\nbench.dt: %g\n", scene_key, model.skin, dt);
+    free(scene_key);
+    uint64_t key_hash = crater_fnv64(CRATER_FNV64_BASIS, key, strlen(key));
     char path[4096];
     snprintf(path, sizeof path, "%s/bed-%lld.state", cache, (long long)particles);
     char *tag = NULL;
+    crater_packing shipped;
+    crater_error ship_err = {0};
     if (crater_file_exists(path) && crater_state_load(&state, &model, path, &tag, NULL, NULL, &err) == 0 &&
         tag && !strcmp(tag, key)) {
+      bed = "cached";
       if (!quiet) fprintf(stderr, "crater bench: reusing the settled bed %s\n", path);
+    } else if (!write_bed && !bench_bed_read(crater_bench_bed, crater_bench_bed_size, key_hash, &shipped, &ship_err)) {
+      crater_state_free(&state);
+      crater_state_init(&state);
+      int rc = crater_bed_from_packing(&state, &model, &shipped, &err);
+      crater_packing_free(&shipped);
+      if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), 1;
+      bed = "shipped";
+      if (!quiet) fprintf(stderr, "crater bench: the settled bed shipped with crater (%lld spheres)\n", (long long)particles);
     } else {
       crater_state_free(&state);
       crater_state_init(&state);
@@ -127,9 +159,14 @@ int cmd_bench(int argc, char **argv) {
                 (long long)particles, crater_wall_seconds() - t0, ratio, path);
       if (crater_mkdir_p(cache, &err) || crater_state_save(&state, path, key, NULL, 0, &err))
         fprintf(stderr, "crater bench: warning: %s\n", err.msg);
+      bed = "settled";
     }
     free(tag);
     free(key);
+    if (write_bed) {
+      if (bench_bed_write(&state, key_hash, write_bed, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 1;
+      if (!quiet) fprintf(stderr, "crater bench: wrote the bed to %s\n", write_bed);
+    }
     state.dt = dt;
   }
 
@@ -142,20 +179,26 @@ int cmd_bench(int argc, char **argv) {
   crater_contact_stats_compute(&state, &model, &stats);
   double rate = (double)state.particles.count * (double)steps / seconds;
   const crater_profile *pf = &state.profile;
+  getrusage(RUSAGE_SELF, &usage);
+  const double peak_rss = 1024.0 * (double)usage.ru_maxrss;
+  const double per_particle = (peak_rss - startup_rss) / (double)state.particles.count;
   printf("crater bench: %lld particles, %lld steps, %d threads: %.3f s, %.4g particle-steps/s, "
          "%.2f contacts per particle\n",
          (long long)state.particles.count, (long long)steps, nthreads, seconds, rate, stats.contacts_per_particle);
   printf("  time in stages: neighbour %.1f %%, pair forces %.1f %%, integrate %.1f %% (%lld rebuilds)\n",
          100 * pf->neighbor / pf->total, 100 * pf->pairs / pf->total, 100 * pf->integrate / pf->total,
          (long long)pf->rebuilds);
+  printf("  peak resident memory %.1f MiB: %.1f MiB at start, then %.0f bytes per particle (bed: %s)\n",
+         peak_rss / 1048576.0, startup_rss / 1048576.0, per_particle, bed);
   printf("{\"particles\": %lld, \"steps\": %lld, \"threads\": %d, \"seconds\": %.6f, \"particle_steps_per_s\": %.6g, "
          "\"contacts_per_particle\": %.4f, \"pairs_per_particle\": %.4f, \"dt\": %g, \"rebuilds\": %lld, "
          "\"fraction_neighbor\": %.4f, \"fraction_pairs\": %.4f, \"fraction_integrate\": %.4f, "
-         "\"cut_pairs\": %.4f}\n",
+         "\"cut_pairs\": %.4f, \"peak_rss_bytes\": %.0f, \"startup_rss_bytes\": %.0f, \"bytes_per_particle\": %.1f, \"bed\": \"%s\"}\n",
          (long long)state.particles.count, (long long)steps, nthreads, seconds, rate, stats.contacts_per_particle,
          (double)state.pairs.count / (double)state.particles.count, state.dt, (long long)pf->rebuilds,
          pf->neighbor / pf->total, pf->pairs / pf->total, pf->integrate / pf->total,
-         state.pairs.count ? (double)state.pairs.crossing / (double)state.pairs.count : 0.0);
+         state.pairs.count ? (double)state.pairs.crossing / (double)state.pairs.count : 0.0, peak_rss,
+         startup_rss, per_particle, bed);
   crater_state_free(&state);
   return 0;
 }
