@@ -193,6 +193,69 @@ static void write_array_tag(FILE *fp, const char *indent, const vtk_array *a, in
   }
 }
 
+/* A PolyData file of one piece: the field data, then the attribute arrays of the piece (point
+ * data of vertex cells, or cell data of line cells), then Points, connectivity and offsets,
+ * which are the last three of arrays. Encodes every array, writes the file atomically. */
+typedef struct vtp_piece {
+  const char *attributes; /* "PointData" or "CellData" */
+  const char *scalars, *vectors;
+  const char *cells; /* "Verts" or "Lines" */
+  int64_t npoints, ncells;
+} vtp_piece;
+
+static int write_polydata(const char *path, crater_vtp_layout layout, vtk_array *fields, int nfields,
+                          vtk_array *arrays, int narrays, const vtp_piece *piece, crater_error *err) {
+  const int first_points = narrays - 3, first_cells = narrays - 2;
+  vtk_array **all = crater_alloc((size_t)(nfields + narrays) * sizeof *all);
+  for (int i = 0; i < nfields; i++) all[i] = &fields[i];
+  for (int i = 0; i < narrays; i++) all[nfields + i] = &arrays[i];
+  int rc = 0;
+  uint64_t offset = 0;
+  for (int i = 0; i < nfields + narrays && rc == 0; i++) {
+    if (all[i]->tuples > 0 && !all[i]->data) rc = crater_fail(err, 2, "%s: array %s missing", path, all[i]->name);
+    if (rc == 0) rc = vtk_encode(all[i], layout, err);
+    all[i]->offset = offset;
+    offset += all[i]->encoded_size;
+  }
+  crater_afile file;
+  if (rc == 0) rc = crater_afile_open(&file, path, err);
+  if (rc == 0) {
+    FILE *fp = file.fp;
+    int verts = !strcmp(piece->cells, "Verts");
+    fprintf(fp,
+            "<?xml version=\"1.0\"?>\n"
+            "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" "
+            "header_type=\"UInt64\"%s>\n"
+            "  <PolyData>\n    <FieldData>\n",
+            host_little_endian() ? "LittleEndian" : "BigEndian",
+            layout == CRATER_VTP_OVITO ? "" : " compressor=\"vtkZLibDataCompressor\"");
+    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1, layout);
+    fprintf(fp,
+            "    </FieldData>\n"
+            "    <Piece NumberOfPoints=\"%lld\" NumberOfVerts=\"%lld\" NumberOfLines=\"%lld\" "
+            "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+            "      <%s Scalars=\"%s\" Vectors=\"%s\">\n",
+            (long long)piece->npoints, (long long)(verts ? piece->ncells : 0),
+            (long long)(verts ? 0 : piece->ncells), piece->attributes, piece->scalars, piece->vectors);
+    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &arrays[i], 0, layout);
+    fprintf(fp, "      </%s>\n      <Points>\n", piece->attributes);
+    write_array_tag(fp, "        ", &arrays[first_points], 0, layout);
+    fprintf(fp, "      </Points>\n      <%s>\n", piece->cells);
+    for (int i = first_cells; i < narrays; i++) write_array_tag(fp, "        ", &arrays[i], 0, layout);
+    fprintf(fp, "      </%s>\n    </Piece>\n  </PolyData>\n", piece->cells);
+    if (layout == CRATER_VTP_COMPRESSED) {
+      fprintf(fp, "  <AppendedData encoding=\"raw\">\n   _");
+      for (int i = 0; i < nfields + narrays; i++) fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
+      fprintf(fp, "\n  </AppendedData>\n");
+    }
+    fprintf(fp, "</VTKFile>\n");
+    rc = crater_afile_commit(&file, err); /* checks the stream for write errors */
+  }
+  for (int i = 0; i < nfields + narrays; i++) free(all[i]->encoded);
+  free(all);
+  return rc;
+}
+
 int crater_vtp_write(const char *path, const crater_snapshot *s, crater_error *err) {
   return crater_vtp_write_layout(path, s, CRATER_VTP_COMPRESSED, err);
 }
@@ -253,57 +316,9 @@ int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_v
       {"connectivity", "Int64", 1, s->count, connectivity, NULL, 0, 0},
       {"offsets", "Int64", 1, s->count, offsets, NULL, 0, 0},
   };
-  enum { nfields = sizeof fields / sizeof fields[0], npoints = sizeof points / sizeof points[0] };
-  enum { first_points = npoints - 3, first_verts = npoints - 2 };
-  vtk_array *all[nfields + npoints];
-  for (int i = 0; i < nfields; i++) all[i] = &fields[i];
-  for (int i = 0; i < npoints; i++) all[nfields + i] = &points[i];
-
-  int rc = 0;
-  uint64_t offset = 0;
-  for (int i = 0; i < nfields + npoints && rc == 0; i++) {
-    if (n > 0 && !all[i]->data)
-      rc = crater_fail(err, 2, "%s: array %s missing", path, all[i]->name);
-    if (rc == 0) rc = vtk_encode(all[i], layout, err);
-    all[i]->offset = offset;
-    offset += all[i]->encoded_size;
-  }
-
-  crater_afile file;
-  if (rc == 0) rc = crater_afile_open(&file, path, err);
-  if (rc == 0) {
-    FILE *fp = file.fp;
-    fprintf(fp,
-            "<?xml version=\"1.0\"?>\n"
-            "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" "
-            "header_type=\"UInt64\"%s>\n"
-            "  <PolyData>\n    <FieldData>\n",
-            host_little_endian() ? "LittleEndian" : "BigEndian",
-            layout == CRATER_VTP_OVITO ? "" : " compressor=\"vtkZLibDataCompressor\"");
-    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1, layout);
-    fprintf(fp,
-            "    </FieldData>\n"
-            "    <Piece NumberOfPoints=\"%lld\" NumberOfVerts=\"%lld\" NumberOfLines=\"0\" "
-            "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
-            "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n",
-            (long long)s->count, (long long)s->count);
-    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &points[i], 0, layout);
-    fprintf(fp, "      </PointData>\n      <Points>\n");
-    write_array_tag(fp, "        ", &points[first_points], 0, layout);
-    fprintf(fp, "      </Points>\n      <Verts>\n");
-    for (int i = first_verts; i < npoints; i++)
-      write_array_tag(fp, "        ", &points[i], 0, layout);
-    fprintf(fp, "      </Verts>\n    </Piece>\n  </PolyData>\n");
-    if (layout == CRATER_VTP_COMPRESSED) {
-      fprintf(fp, "  <AppendedData encoding=\"raw\">\n   _");
-      for (int i = 0; i < nfields + npoints; i++)
-        fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
-      fprintf(fp, "\n  </AppendedData>\n");
-    }
-    fprintf(fp, "</VTKFile>\n");
-    rc = crater_afile_commit(&file, err); /* checks the stream for write errors */
-  }
-  for (int i = 0; i < nfields + npoints; i++) free(all[i]->encoded);
+  const vtp_piece piece = {"PointData", "radius", "velocity", "Verts", s->count, s->count};
+  int rc = write_polydata(path, layout, fields, (int)(sizeof fields / sizeof fields[0]), points,
+                          (int)(sizeof points / sizeof points[0]), &piece, err);
   free(speed);
   free(velocity), free(stress), free(criticality), free(displacement);
   free(connectivity);
@@ -606,44 +621,10 @@ int crater_vtp_write_contacts(const char *path, const crater_snapshot *s, crater
       {"connectivity", "Int64", 1, (int64_t)(2 * n), connectivity, NULL, 0, 0},
       {"offsets", "Int64", 1, (int64_t)n, offsets, NULL, 0, 0},
   };
-  enum { nfields = sizeof fields / sizeof fields[0], ncells = sizeof cells / sizeof cells[0] };
-  enum { first_points = ncells - 3, first_lines = ncells - 2 };
-  vtk_array *all[nfields + ncells];
-  for (int i = 0; i < nfields; i++) all[i] = &fields[i];
-  for (int i = 0; i < ncells; i++) all[nfields + i] = &cells[i];
-  uint64_t offset = 0;
-  for (int i = 0; i < nfields + ncells && rc == 0; i++) {
-    rc = vtk_encode(all[i], CRATER_VTP_COMPRESSED, err);
-    all[i]->offset = offset;
-    offset += all[i]->encoded_size;
-  }
-  crater_afile file;
-  if (rc == 0) rc = crater_afile_open(&file, path, err);
-  if (rc == 0) {
-    FILE *fp = file.fp;
-    fprintf(fp,
-            "<?xml version=\"1.0\"?>\n"
-            "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\" "
-            "compressor=\"vtkZLibDataCompressor\">\n  <PolyData>\n    <FieldData>\n",
-            host_little_endian() ? "LittleEndian" : "BigEndian");
-    for (int i = 0; i < nfields; i++) write_array_tag(fp, "      ", &fields[i], 1, CRATER_VTP_COMPRESSED);
-    fprintf(fp,
-            "    </FieldData>\n"
-            "    <Piece NumberOfPoints=\"%lld\" NumberOfVerts=\"0\" NumberOfLines=\"%lld\" "
-            "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
-            "      <CellData Scalars=\"normal_force\" Vectors=\"force\">\n",
-            (long long)(2 * n), (long long)n);
-    for (int i = 0; i < first_points; i++) write_array_tag(fp, "        ", &cells[i], 0, CRATER_VTP_COMPRESSED);
-    fprintf(fp, "      </CellData>\n      <Points>\n");
-    write_array_tag(fp, "        ", &cells[first_points], 0, CRATER_VTP_COMPRESSED);
-    fprintf(fp, "      </Points>\n      <Lines>\n");
-    for (int i = first_lines; i < ncells; i++) write_array_tag(fp, "        ", &cells[i], 0, CRATER_VTP_COMPRESSED);
-    fprintf(fp, "      </Lines>\n    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _");
-    for (int i = 0; i < nfields + ncells; i++) fwrite(all[i]->encoded, 1, all[i]->encoded_size, fp);
-    fprintf(fp, "\n  </AppendedData>\n</VTKFile>\n");
-    rc = crater_afile_commit(&file, err);
-  }
-  for (int i = 0; i < nfields + ncells; i++) free(all[i]->encoded);
+  const vtp_piece piece = {"CellData", "normal_force", "force", "Lines", (int64_t)(2 * n), (int64_t)n};
+  if (rc == 0)
+    rc = write_polydata(path, CRATER_VTP_COMPRESSED, fields, (int)(sizeof fields / sizeof fields[0]), cells,
+                        (int)(sizeof cells / sizeof cells[0]), &piece, err);
   free(points), free(id_a), free(id_b), free(connectivity), free(offsets);
   free(force), free(normal), free(overlap);
   return rc;
