@@ -1,7 +1,8 @@
 """A run folder belongs to its run (issue: checkpoints tied to their run): --resume refuses a
 scene.yaml edited since the run started, a checkpoint from another run, a partial output
 shorter than the checkpoint records, a folder where the checkpoint should be; a second
-writer is refused while the folder is locked; --resume of a finished run says so; a
+writer is refused while the folder is locked; --resume of a finished run says so, and of one
+stopped after renaming its outputs into place finishes it; a
 settled-bed cache entry that is a folder is an error naming it, not an allocation of
 9e18 bytes. Each refusal exits 2 and leaves the folder as it was."""
 import fcntl
@@ -127,6 +128,27 @@ check(r.returncode == 0, f"restored run resumes: {r.stderr.strip()}")
 check(os.path.exists(os.path.join(a, "summary.json")), "resumed run finishes")
 r = run(["run", "--resume", a, "--no-render", "--quiet"], check=False)
 check(r.returncode == 2 and "the run is finished" in r.stderr, f"--resume of a finished run says so: {r.stderr.strip()}")
+
+# 6b. a run stopped while it put its outputs in place, after the CSVs were renamed and before
+#     summary.json (here its plots fail: a file stands where plots/ goes): it is not taken for
+#     finished, and --resume takes the renamed files back and ends as an unstopped run does
+late, whole = os.path.join(work, "late"), os.path.join(work, "whole")
+for d in (late, whole):
+    shutil.rmtree(d, ignore_errors=True)
+os.makedirs(late)
+open(os.path.join(late, "plots"), "w").close()
+r = run(["run", scene("tiny.yaml"), "-o", late, "--force"] + small, check=False)
+check(r.returncode == 1 and "plots failed" in r.stderr, f"a run whose plots fail exits 1: {r.stderr.strip()}")
+check(not os.path.exists(os.path.join(late, "summary.json")), "... and writes no summary.json: it is not finished")
+check(os.path.exists(os.path.join(late, "checkpoint.state")) and os.path.exists(os.path.join(late, "blows.csv")),
+      "... its checkpoint stays, its CSVs were renamed into place")
+os.remove(os.path.join(late, "plots"))
+r = run(["run", "--resume", late, "--no-render", "--quiet"], check=False)
+check(r.returncode == 0 and os.path.exists(os.path.join(late, "summary.json")), f"--resume finishes it: {r.stderr.strip()}")
+run(["run", scene("tiny.yaml"), "-o", whole] + small)
+for f in ["timeseries.csv", "blows.csv", "psd.csv", "profiles.csv"]:
+    check(open(os.path.join(late, f), "rb").read() == open(os.path.join(whole, f), "rb").read(),
+          f"the resumed run's {f} is the unstopped run's")
 
 # 7. a folder where the cached bed should be: the bed is settled again and its save fails
 #    naming the file, instead of the load asking for 9e18 bytes

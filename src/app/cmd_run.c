@@ -74,6 +74,23 @@ static void on_progress(void *user, const crater_run_status *s) {
                        s->particle_steps_per_s, eta);
 }
 
+/* the run's own figures (hammer displacement, impact stress, crater depth, PSD, Br), drawn
+ * before summary.json is written (crater_run_options.finishing) */
+static int draw_plots(void *user, const char *dir, crater_error *err) {
+  (void)user;
+  crater_scene done;
+  crater_error unread = {0};
+  char path[4200];
+  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
+  if (crater_scene_load(&done, path, &unread) || done.tamping_blows <= 0) return 0;
+  char plots[4200];
+  crater_run_path(plots, sizeof plots, dir, CRATER_RUN_PLOTS);
+  if (crater_plot_run_dir(dir, plots, done.name, err) == 0) return 0;
+  char why[sizeof err->msg];
+  snprintf(why, sizeof why, "%s", err->msg);
+  return crater_fail(err, 1, "the run's plots failed: %s", why);
+}
+
 #ifdef CRATER_HAVE_RENDER
 static int render_frame(void *user, const crater_snapshot *snap, crater_image *frame, crater_error *err) {
   run_ui *ui = user;
@@ -151,6 +168,7 @@ int cmd_run(int argc, char **argv) {
   opt.checkpoint_wall_seconds = checkpoint_every;
   opt.progress = on_progress;
   opt.progress_user = &ui;
+  opt.finishing = draw_plots;
   const char *stop = getenv("CRATER_TEST_STOP_AFTER_STEPS");
   if (stop) opt.stop_after_steps = atoll(stop);
 #ifdef CRATER_HAVE_RENDER
@@ -181,18 +199,6 @@ int cmd_run(int argc, char **argv) {
   if (rc) {
     fprintf(stderr, "crater: %s\n", err.msg);
     return err.code == 2 ? 2 : 1;
-  }
-  /* the run's own figures (hammer displacement, impact stress, crater depth, PSD, Br) */
-  crater_scene done;
-  char path[4200];
-  crater_run_path(path, sizeof path, dir, CRATER_RUN_SCENE);
-  if (crater_scene_load(&done, path, &err) == 0 && done.tamping_blows > 0) {
-    char plots[4200];
-    crater_run_path(plots, sizeof plots, dir, CRATER_RUN_PLOTS);
-    if (crater_plot_run_dir(dir, plots, done.name, &err)) {
-      fprintf(stderr, "crater: the run finished, but its plots failed: %s\n", err.msg);
-      return 1;
-    }
   }
   if (!quiet) fprintf(stderr, "crater run: done in %.1f s; results in %s\n", crater_wall_seconds() - t0, dir);
   return 0;

@@ -500,6 +500,7 @@ int crater_outputs_finish(crater_outputs *o, int rendered, int64_t frames, doubl
   double t_movie = crater_wall_seconds();
   if (rendered && o->scene->output_movie && frames > 0 && encode_movie(o, frames, err)) return -1;
   t_movie = crater_wall_seconds() - t_movie;
+  if (o->finishing && o->finishing(o->finishing_user, o->dir, err)) return -1;
   char path[4400];
   /* disk used by the run's outputs (the bed cache and checkpoints aside), per blow */
   static const crater_run_file parts[] = {CRATER_RUN_FRAMES, CRATER_RUN_SNAPSHOTS, CRATER_RUN_MOVIE, CRATER_RUN_TIMESERIES,

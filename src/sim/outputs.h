@@ -60,6 +60,9 @@ typedef struct crater_outputs {
   double bed_height, bed_porosity; /* the settled bed's surface height (m) and bulk porosity */
   crater_settle_report settle;
   crater_profile profile;
+  /* the run's last words before summary.json (crater_run_options.finishing) */
+  int (*finishing)(void *user, const char *dir, crater_error *err);
+  void *finishing_user;
 } crater_outputs;
 
 /* Checks the directory (never overwrite another scene's results silently), creates

@@ -913,7 +913,10 @@ static int refuse_checkpoint_tag(const crater_scene *scene, const char *tag, con
 }
 
 /* Every partial output is at least as long as the checkpoint recorded (extending a cut file
- * would fill it with NUL bytes). */
+ * would fill it with NUL bytes). A run stopped while it put its outputs into place (renamed,
+ * but summary.json not yet written: the movie, the plots) has NAME where NAME.partial was;
+ * those go back to NAME.partial, once every file has passed, and the run goes on from its
+ * last checkpoint like any other. */
 static int check_partial_outputs(const char *dir, const run_progress *pr, crater_error *err) {
   const struct { crater_run_file name; int64_t bytes; } partial[] = {
       {CRATER_RUN_TIMESERIES, pr->bytes_timeseries},
@@ -921,19 +924,26 @@ static int check_partial_outputs(const char *dir, const run_progress *pr, crater
       {CRATER_RUN_PSD, pr->bytes_psd},
       {CRATER_RUN_PROFILES, pr->bytes_profiles},
   };
-  for (size_t k = 0; k < sizeof partial / sizeof partial[0]; k++) {
-    char file[4096 + 64];
-    crater_run_partial_path(file, sizeof file, dir, partial[k].name);
+  enum { COUNT = sizeof partial / sizeof partial[0] };
+  int promoted[COUNT] = {0};
+  char file[COUNT][4096 + 64], done[COUNT][4096 + 64];
+  for (size_t k = 0; k < COUNT; k++) {
+    crater_run_partial_path(file[k], sizeof file[k], dir, partial[k].name);
+    crater_run_path(done[k], sizeof done[k], dir, partial[k].name);
     struct stat fs;
     char problem[128] = "";
-    if (stat(file, &fs) != 0) snprintf(problem, sizeof problem, "missing");
-    else if (!S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
-    else if ((int64_t)fs.st_size < partial[k].bytes)
+    if (stat(file[k], &fs) != 0 && stat(done[k], &fs) == 0 && S_ISREG(fs.st_mode)) promoted[k] = 1;
+    else if (stat(file[k], &fs) != 0) snprintf(problem, sizeof problem, "missing");
+    if (!problem[0] && !S_ISREG(fs.st_mode)) snprintf(problem, sizeof problem, "not a regular file");
+    else if (!problem[0] && (int64_t)fs.st_size < partial[k].bytes)
       snprintf(problem, sizeof problem, "only %lld bytes", (long long)fs.st_size);
     if (problem[0])
       return crater_fail(err, 2, "%s: %s, but the checkpoint records %lld bytes of it: cannot resume; "
-                         "use --force to run it again", file, problem, (long long)partial[k].bytes);
+                         "use --force to run it again", promoted[k] ? done[k] : file[k], problem, (long long)partial[k].bytes);
   }
+  for (size_t k = 0; k < COUNT; k++)
+    if (promoted[k] && rename(done[k], file[k]) != 0)
+      return crater_fail(err, 1, "%s: cannot resume: %s", done[k], strerror(errno));
   return 0;
 }
 
@@ -1044,6 +1054,8 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.out.final_input = crater_energy_input(&r.state.energy);
   r.out.dt = r.state.dt;
   r.out.profile = r.state.profile;
+  r.out.finishing = opt->finishing;
+  r.out.finishing_user = opt->finishing_user;
   if (opt->progress) {
     crater_run_status st = {.phase = "movie", .blow = r.pr.blow, .blows = (int)sc->tamping_blows, .fraction_done = 1};
     opt->progress(opt->progress_user, &st);

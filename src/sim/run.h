@@ -40,6 +40,11 @@ typedef struct crater_run_options {
   void *render_user;
   void (*progress)(void *user, const crater_run_status *status);
   void *progress_user;
+  /* Called when every output of the finished run is in place but summary.json, which is
+   * written last so that it alone says a run is finished (crater run draws plots/ here: a
+   * run killed while drawing them is not taken for finished). NULL: nothing. */
+  int (*finishing)(void *user, const char *dir, crater_error *err);
+  void *finishing_user;
   /* for tests: stop (as if killed) after this many steps of the run phase; 0 never */
   int64_t stop_after_steps;
 } crater_run_options;
