@@ -5,6 +5,7 @@
 #include "engine/engine.h"
 
 #include "app/commands.h"
+#include "study/study.h"
 
 static const struct {
   const char *name;
@@ -31,6 +32,7 @@ static void usage(FILE *out) {
 }
 
 int main(int argc, char **argv) {
+  crater_study_child_follow(); /* a run of a study stops with the study */
   const char *grain = getenv("CRATER_THREAD_GRAIN");
   if (grain && *grain) crater_engine_set_thread_grain(atoll(grain));
   if (argc < 2) {

@@ -1,25 +1,31 @@
 /* crater study, the pool: settle the shared beds, then run N children (`crater run`) at a
  * time, longest first, each with its log in logs/, a progress line for the whole study, and
- * SIGINT/SIGTERM passed on so that every child leaves a checkpoint.
+ * SIGINT/SIGTERM passed on so that every child stops, resumable from its last checkpoint.
  *
  * The beds are settled before any run starts, one child per distinct bed (blows 0, duration
- * 0, every output off), so that N runs never race to settle and save the same bed. */
-#define _POSIX_C_SOURCE 200809L
+ * 0, every output off), so that N runs never race to settle and save the same bed.
+ *
+ * Children are started with posix_spawn, not fork: under MPI the parent is an OpenMPI
+ * process, with its progress threads and, on an InfiniBand cluster, memory registered with
+ * the network card, and OpenMPI warns against fork() (mpi_warn_on_fork: the child can
+ * corrupt or crash on the registered pages, and only async-signal-safe calls are allowed
+ * before exec in a threaded process). glibc's posix_spawn shares the parent's memory until
+ * the exec (CLONE_VM | CLONE_VFORK), copies no page and runs no fork handler, and one way to
+ * start a child is kept for one host and MPI alike. What the forked child used to do before
+ * its exec, the child now does itself: crater_study_child_follow. */
+#define _GNU_SOURCE /* environ */
 #include "study/study.h"
 
-
-#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
 #include <signal.h>
-#include <sys/prctl.h>
+#include <spawn.h>
 #include <stdarg.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -55,41 +61,76 @@ static void args_free(arg_list *args) {
   crater_array_free(*args);
 }
 
-/* Starts `exe ARGS` with stdout and stderr appended to LOG; returns the pid or -1. */
+/* The child's environment: the study's, with llvmpipe's rasteriser sharing the run's cores,
+ * the study's pid for crater_study_child_follow, and none of the MPI launcher's variables: a
+ * run is a process of its own, never a rank of the study's MPI job. */
+static void child_environment(arg_list *env, int threads) {
+  static const char *const launcher[] = {"OMPI_", "PMIX_", "PMI_", CRATER_STUDY_PARENT_ENV "="};
+  int lp = 0;
+  for (char **e = environ; *e; e++) {
+    int skip = 0;
+    for (size_t k = 0; k < sizeof launcher / sizeof launcher[0]; k++) skip |= !strncmp(*e, launcher[k], strlen(launcher[k]));
+    lp |= !strncmp(*e, "LP_NUM_THREADS=", 15);
+    if (!skip) arg_push(env, "%s", *e);
+  }
+  if (!lp) arg_push(env, "LP_NUM_THREADS=%d", threads);
+  arg_push(env, "%s=%ld", CRATER_STUDY_PARENT_ENV, (long)getpid());
+}
+
+/* Starts `exe ARGS` with stdout and stderr appended to LOG, stdin from /dev/null and SIGINT
+ * and SIGTERM at their defaults; returns the pid or -1. */
 static pid_t spawn(const char *exe, arg_list *args, const char *log, int threads, crater_error *err) {
-  crater_array_push(*args, NULL);
-  int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+  int fd = open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) {
     crater_fail(err, 1, "%s: cannot write: %s", log, strerror(errno));
-    args->count--;
     return -1;
   }
-  fflush(NULL);
-  pid_t parent = getpid();
-  pid_t pid = fork();
-  if (pid == 0) {
-    /* a study killed outright (SIGKILL gives it no chance to stop its runs) takes its runs
-     * down with it: each stops as if interrupted, resumable from its last checkpoint */
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (getppid() != parent) _exit(127); /* the study died before the line above */
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    close(fd);
-    int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
-    char lp[32];
-    sfmt(lp, sizeof lp, "%d", threads);
-    setenv("LP_NUM_THREADS", lp, 0); /* llvmpipe's rasteriser shares the run's cores */
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    execv(exe, args->data);
-    fprintf(stderr, "crater study: cannot start %s: %s\n", exe, strerror(errno));
-    _exit(127);
-  }
+  arg_list env = {0};
+  child_environment(&env, threads);
+  crater_array_push(env, NULL);
+  crater_array_push(*args, NULL);
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_adddup2(&files, fd, STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&files, fd, STDERR_FILENO);
+  posix_spawn_file_actions_addopen(&files, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none, stops;
+  sigemptyset(&none);
+  sigemptyset(&stops);
+  sigaddset(&stops, SIGINT);
+  sigaddset(&stops, SIGTERM);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setsigdefault(&attr, &stops);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  pid_t pid = -1;
+  int rc = posix_spawn(&pid, exe, &files, &attr, args->data, env.data);
+  posix_spawnattr_destroy(&attr);
+  posix_spawn_file_actions_destroy(&files);
   close(fd);
   args->count--;
-  if (pid < 0) crater_fail(err, 1, "cannot start a run: %s", strerror(errno));
+  env.count--;
+  args_free(&env);
+  if (rc) {
+    crater_fail(err, 1, "cannot start %s: %s", exe, strerror(rc));
+    return -1;
+  }
   return pid;
+}
+
+void crater_study_child_follow(void) {
+  const char *text = getenv(CRATER_STUDY_PARENT_ENV);
+  if (!text) return;
+  pid_t study = (pid_t)atol(text);
+  unsetenv(CRATER_STUDY_PARENT_ENV);
+  /* a study killed outright (SIGKILL gives it no chance to stop its runs) takes its runs
+   * down with it: each stops as if interrupted, resumable from its last checkpoint */
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (getppid() != study) {
+    fprintf(stderr, "crater: the study that started this run (pid %ld) has ended; not running\n", (long)study);
+    exit(1);
+  }
 }
 
 static void push_run_args(arg_list *args, const study *st, const study_run *r) {

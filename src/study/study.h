@@ -3,10 +3,10 @@
  * results are gathered into study.csv, plots and report.html.
  *
  * Every run is a child process running `crater run` (the executable given in the options):
- * a crash or a runaway run cannot take the others down, OpenMP never meets fork(), and a
- * run directory of a study is an ordinary run directory that `crater run --resume`,
- * `crater render` and `crater view` understand. The parent only plans, waits, watches the
- * runs' partial time series for its progress line, and gathers.
+ * a crash or a runaway run cannot take the others down, OpenMP never shares a process with
+ * the study, and a run directory of a study is an ordinary run directory that `crater run
+ * --resume`, `crater render` and `crater view` understand. The parent only plans, waits,
+ * watches the runs' partial time series for its progress line, and gathers.
  *
  * Layout of the study folder DIR:
  *   study.yaml        what was varied and the run folders (the study's identity, with base.yaml)
@@ -54,5 +54,11 @@ typedef struct crater_study_options {
  * err otherwise (code 2: bad input or a guarded folder; code 1: a run failed or the study
  * was interrupted, and what finished is still gathered). */
 int crater_study_run(const crater_study_options *opt, crater_error *err);
+
+/* The study's children are `crater run`; the study puts its pid in their environment under
+ * this name, and crater_study_child_follow, called first thing by crater, makes such a
+ * child stop (SIGTERM: resumable) when the study dies, even by SIGKILL. */
+#define CRATER_STUDY_PARENT_ENV "CRATER_STUDY_PARENT"
+void crater_study_child_follow(void);
 
 #endif
