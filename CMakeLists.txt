@@ -52,6 +52,32 @@ pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 # summary.json (written by sim, read by study) and the viewer's JSON: json-c (libjson-c-dev)
 pkg_check_modules(JSONC REQUIRED IMPORTED_TARGET json-c)
 
+# Studies over MPI (`mpirun -np N crater study ...`, src/study/ranks.c): OpenMPI from Debian
+# (openmpi-bin, libopenmpi-dev). AUTO builds it when CMake finds MPI, ON requires it, OFF
+# leaves it out; without it `crater study` runs on one host and refuses to start under mpirun.
+set(CRATER_MPI AUTO CACHE STRING "Studies over MPI: AUTO (when MPI is found), ON (required) or OFF")
+set_property(CACHE CRATER_MPI PROPERTY STRINGS AUTO ON OFF)
+string(TOUPPER "${CRATER_MPI}" crater_mpi_choice)
+if(crater_mpi_choice STREQUAL "AUTO")
+  find_package(MPI COMPONENTS C)
+elseif(CRATER_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+elseif(NOT crater_mpi_choice MATCHES "^(OFF|NO|FALSE|N|0)$")
+  message(FATAL_ERROR "CRATER_MPI=${CRATER_MPI}: give AUTO, ON or OFF")
+endif()
+if(MPI_C_FOUND AND NOT crater_mpi_choice MATCHES "^(OFF|NO|FALSE|N|0)$")
+  set(CRATER_WITH_MPI ON)
+  message(STATUS "crater: studies over MPI: on (CRATER_MPI=${CRATER_MPI}; MPI ${MPI_C_VERSION}, ${MPI_C_LIBRARIES}; "
+                 "tests launch with ${MPIEXEC_EXECUTABLE})")
+elseif(crater_mpi_choice STREQUAL "AUTO")
+  set(CRATER_WITH_MPI OFF)
+  message(STATUS "crater: studies over MPI: off (CRATER_MPI=AUTO found no MPI; install libopenmpi-dev, or say -DCRATER_MPI=OFF)")
+else()
+  set(CRATER_WITH_MPI OFF)
+  set(CRATER_MPI_SWITCHED_OFF ON)
+  message(STATUS "crater: studies over MPI: off (CRATER_MPI=${CRATER_MPI})")
+endif()
+
 # Where the shaders are found: the source tree for a build-tree binary, and the installed
 # data directory for an installed one (src/render looks at both, plus $CRATER_SHADER_DIR).
 include(GNUInstallDirs)

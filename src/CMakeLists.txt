@@ -24,6 +24,11 @@ target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_V
 
 crater_module(study)
 target_link_libraries(crater_study PUBLIC crater_sim crater_scene crater_util PkgConfig::PLPLOT PkgConfig::JSONC m)
+if(CRATER_WITH_MPI)
+  # ranks.c is the only file that includes mpi.h; without MPI it says the study has one rank
+  target_link_libraries(crater_study PUBLIC MPI::MPI_C)
+  target_compile_definitions(crater_study PRIVATE CRATER_HAVE_MPI=1)
+endif()
 
 include(render/render.cmake OPTIONAL)
 if(TARGET crater_render)

@@ -35,10 +35,20 @@ static void usage(FILE *out) {
           "Each run's output goes to DIR/logs/RUN.log. The paper's grid (docs/paper-study.md):\n"
           "  crater study scenes/paper-study.yaml --vary tamping.drop_height=2,4,6,8,10 \\\n"
           "               --vary breakage.enabled=true,false -j 2\n\n"
-          "exit status: 0 success, 1 runtime failure (a run failed or was interrupted), 2 bad input or usage\n");
+          "Over MPI (this crater was built %s):\n"
+          "  mpirun -np N [--hostfile H] crater study SCENE --vary ... -o DIR\n"
+          "spreads the runs over N ranks, on any hosts that share a filesystem holding SCENE and DIR.\n"
+          "Rank 0 settles the bed, hands the runs out one at a time to whichever rank has a slot free,\n"
+          "and gathers, as one host does; the run folders are the same to the byte. Every rank, rank 0\n"
+          "too, runs up to -j N runs at a time, each with --threads threads, or else with its share of\n"
+          "the rank's cores: OMP_NUM_THREADS when mpirun passes it (-x OMP_NUM_THREADS=4), else the\n"
+          "cores mpirun bound the rank to, else the host's cores divided among the ranks on it. A rank\n"
+          "killed mid-study stops its runs, resumable: run the same command again to finish the study.\n\n"
+          "exit status: 0 success, 1 runtime failure (a run failed or was interrupted), 2 bad input or usage\n",
+          crater_study_mpi_built() ? "with MPI" : "without MPI: CRATER_MPI=OFF, or CMake found none");
 }
 
-int cmd_study(int argc, char **argv) {
+static int study_command(int argc, char **argv, const char *exe) {
   const char *scene_path = NULL, *out_dir = NULL;
   const char *sets[256];
   crater_study_axis axes[CRATER_STUDY_MAX_AXES];
@@ -108,11 +118,6 @@ int cmd_study(int argc, char **argv) {
     fprintf(stderr, "crater study: nothing to vary: give at least one --vary KEY=V1,V2,... (crater study --help)\n");
     goto out;
   }
-  /* the runs are children running this very executable */
-  char exe[PATH_MAX];
-  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-  if (n > 0) exe[n] = 0;
-  else snprintf(exe, sizeof exe, "%s", argv[-1] ? argv[-1] : "crater");
   char command_line[8192];
   size_t len = (size_t)snprintf(command_line, sizeof command_line, "crater");
   for (int i = 0; i < argc && len < sizeof command_line; i++)
@@ -142,5 +147,24 @@ int cmd_study(int argc, char **argv) {
   }
 out:
   for (int k = 0; k < naxes; k++) crater_study_axis_free(&axes[k]);
+  return status;
+}
+
+int cmd_study(int argc, char **argv) {
+  crater_study_world world;
+  crater_error err = {0};
+  if (crater_study_world_begin(&argc, &argv, &world, &err)) {
+    if (world.rank <= 0) fprintf(stderr, "crater study: %s\n", err.msg);
+    return 2;
+  }
+  /* the runs are children running this very executable */
+  char exe[PATH_MAX];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n > 0) exe[n] = 0;
+  else snprintf(exe, sizeof exe, "%s", argv[-1] ? argv[-1] : "crater");
+  /* under mpirun only rank 0 reads the command line (so only it says what is wrong with
+   * it); the others run what it hands out */
+  int status = world.rank > 0 ? crater_study_serve(exe, world.rank) : study_command(argc, argv, exe);
+  crater_study_world_end();
   return status;
 }

@@ -5,6 +5,11 @@
  * The beds are settled before any run starts, one child per distinct bed (blows 0, duration
  * 0, every output off), so that N runs never race to settle and save the same bed.
  *
+ * Under MPI (ranks.c) rank 0 runs this pool as it does on one host, and every other rank is
+ * more slots: a rank with a slot free asks for a run, rank 0 hands out the next one in the
+ * same order, and the rank starts the child and says when it ended (crater_study_serve, at
+ * the end of this file). The beds are settled by rank 0 before the others are told to ask.
+ *
  * Children are started with posix_spawn, not fork: under MPI the parent is an OpenMPI
  * process, with its progress threads and, on an InfiniBand cluster, memory registered with
  * the network card, and OpenMPI warns against fork() (mpi_warn_on_fork: the child can
@@ -40,8 +45,6 @@
 static volatile sig_atomic_t stop_signal = 0;
 static void on_signal(int sig) { stop_signal = sig; }
 
-typedef CRATER_ARRAY(char *) arg_list;
-
 static void arg_push(arg_list *args, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void arg_push(arg_list *args, const char *fmt, ...) {
   va_list ap;
@@ -59,6 +62,11 @@ static void arg_push(arg_list *args, const char *fmt, ...) {
 static void args_free(arg_list *args) {
   for (size_t k = 0; k < args->count; k++) free(args->data[k]);
   crater_array_free(*args);
+}
+
+void study_nap(double seconds) {
+  struct timespec ts = {(time_t)seconds, (long)(1e9 * (seconds - floor(seconds)))};
+  nanosleep(&ts, NULL);
 }
 
 /* The child's environment: the study's, with llvmpipe's rasteriser sharing the run's cores,
@@ -144,13 +152,14 @@ static void push_run_args(arg_list *args, const study *st, const study_run *r) {
   }
 }
 
-static int threads_per_run(const study *st, int concurrent) {
-  if (st->opt->threads > 0) return st->opt->threads;
-  long cores = sysconf(_SC_NPROCESSORS_ONLN);
-  if (cores < 1) cores = 1;
-  int t = (int)(cores / (concurrent > 0 ? concurrent : 1));
+/* --threads N, else this rank's cores (on one host, the host's) shared by CONCURRENT runs */
+static int threads_for(int option, int concurrent) {
+  if (option > 0) return option;
+  int t = study_rank_cores() / (concurrent > 0 ? concurrent : 1);
   return t < 1 ? 1 : t;
 }
+
+static int threads_per_run(const study *st, int concurrent) { return threads_for(st->opt->threads, concurrent); }
 
 /* The last row of a run's partial time series: how far it is (for the progress line). */
 static int run_position(const char *dir, int *blow, double *t) {
@@ -220,7 +229,7 @@ static void show_progress(const study *st, progress_line *p, int done, int total
   int len = sfmt(line, sizeof line, "%d of %d runs done, %.0f s", done, total, now - t0);
   for (int i = 0; i < st->nruns && len < (int)sizeof line - 80; i++) {
     const study_run *r = &st->runs[i];
-    if (r->pid <= 0) continue;
+    if (!r->running) continue;
     char dir[4400];
     sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
     int blow;
@@ -299,8 +308,7 @@ static int settle_beds(study *st, progress_line *pl, crater_error *err) {
         fflush(stderr);
         pl->printed = 1;
       }
-      struct timespec ts = {0, 200000000};
-      nanosleep(&ts, NULL);
+      study_nap(0.2);
     }
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
       return crater_fail(err, 1, "settling the bed failed (see %s)", log);
@@ -339,8 +347,9 @@ static int *run_order(const study *st) {
   return order;
 }
 
-/* Starts run r's child (`crater run`, or `crater run --resume`); 0 when it runs. */
-static int start_run(const study *st, study_run *r, int threads, progress_line *pl, crater_error *err) {
+/* Starts run r: its child here (rank 0), or on RANK, which gives each run THREADS threads;
+ * 0 when it runs. */
+static int start_run(const study *st, study_run *r, int rank, int threads, progress_line *pl, crater_error *err) {
   const crater_study_options *opt = st->opt;
   char dir[4400], log[4400], beds[4400];
   sfmt(dir, sizeof dir, "%s/%s", st->dir, r->label);
@@ -360,25 +369,35 @@ static int start_run(const study *st, study_run *r, int threads, progress_line *
     arg_push(&args, "%s", beds);
     if (r->state == RUN_REDO) arg_push(&args, "--force");
   }
-  arg_push(&args, "--threads");
-  arg_push(&args, "%d", threads);
   if (opt->no_render) arg_push(&args, "--no-render");
   r->started = crater_wall_seconds();
-  r->pid = spawn(opt->exe, &args, log, threads, err);
+  r->rank = rank;
+  if (rank) {
+    study_ranks_give(rank, (int)(r - st->runs), log, &args); /* the rank adds its --threads */
+  } else {
+    arg_push(&args, "--threads");
+    arg_push(&args, "%d", threads);
+    r->pid = spawn(opt->exe, &args, log, threads, err);
+  }
   args_free(&args);
-  if (r->pid < 0) {
+  if (!rank && r->pid < 0) {
     r->pid = 0;
     r->result = RESULT_FAILED;
     return -1;
   }
-  say(st, pl, "%s %s (%d thread%s)", r->state == RUN_RESUME ? "resuming" : "started", r->label, threads,
+  r->running = 1;
+  char where[64] = "";
+  if (study_ranks() > 1) sfmt(where, sizeof where, " on rank %d", rank);
+  say(st, pl, "%s %s%s (%d thread%s)", r->state == RUN_RESUME ? "resuming" : "started", r->label, where, threads,
       threads == 1 ? "" : "s");
   return 0;
 }
 
-/* The child w ended with status: its run's result. Returns 1 when it finished, 0 when it failed. */
+/* Run r's child ended with status (as waitpid gives it): its result. Returns 1 when it
+ * finished, 0 when it failed. */
 static int reap_run(const study *st, study_run *r, int status, int done, progress_line *pl) {
   r->pid = 0;
+  r->running = 0;
   r->wall = crater_wall_seconds() - r->started;
   r->exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   char dir[4400];
@@ -389,29 +408,88 @@ static int reap_run(const study *st, study_run *r, int status, int done, progres
     return 1;
   }
   r->result = RESULT_FAILED;
-  if (!stop_signal)
+  if (!stop_signal && !st->interrupted)
     say(st, pl, "FAILED %s (exit status %d; see %s/%s/%s.log)", r->label, r->exit_code, st->dir,
         crater_study_file_name(CRATER_STUDY_LOGS), r->label);
   return 0;
 }
 
-int study_run_all(study *st, crater_error *err) {
-  const crater_study_options *opt = st->opt;
-  progress_line pl = progress_line_make(opt->quiet);
-  int todo = 0, done = 0;
-  for (int i = 0; i < st->nruns; i++) {
-    if (st->runs[i].state == RUN_DONE) done++;
-    else todo++;
+typedef struct pool_count {
+  int done, failed, running, here; /* here: the children of this process */
+} pool_count;
+
+/* Hands out the runs in order while a slot is free: one of this process's JOBS first, then a
+ * rank that asked for work. */
+static void hand_out(study *st, const int *order, int *next, int jobs, int threads, pool_count *n, progress_line *pl,
+                     crater_error *err) {
+  while (!stop_signal && !st->interrupted && *next < st->nruns) {
+    study_run *r = &st->runs[order[*next]];
+    if (r->state == RUN_DONE) {
+      (*next)++;
+      continue;
+    }
+    int rank = 0, rank_threads = threads;
+    if (n->here >= jobs && !(rank = study_ranks_idle(&rank_threads))) return;
+    (*next)++;
+    if (start_run(st, r, rank, rank_threads, pl, err)) {
+      n->failed++;
+      continue;
+    }
+    n->running++;
+    n->here += !rank;
   }
-  if (!todo) return 0;
-  if (done) say(st, &pl, "%d of %d runs finished already; running the other %d", done, st->nruns, todo);
-  struct sigaction sa, old_int, old_term;
+}
+
+/* The runs that ended, here (waitpid) and on the other ranks (their reports). */
+static void reap_ended(study *st, pool_count *n, progress_line *pl) {
+  study_rank_report rep;
+  while (study_ranks_collect(&rep)) {
+    study_run *r = &st->runs[rep.run];
+    n->running--;
+    if (rep.flags & STUDY_INTERRUPTED) st->interrupted = 1;
+    if (rep.flags & STUDY_NOT_STARTED) { /* the rank was stopping: the run stays as it was */
+      r->running = 0;
+      continue;
+    }
+    if (reap_run(st, r, rep.status, n->done, pl)) n->done++;
+    else n->failed++;
+  }
+  int status = 0;
+  pid_t w;
+  while ((w = waitpid(-1, &status, WNOHANG)) > 0)
+    for (int i = 0; i < st->nruns; i++) {
+      study_run *r = &st->runs[i];
+      if (!r->running || r->rank || r->pid != w) continue;
+      n->running--;
+      n->here--;
+      if (reap_run(st, r, status, n->done, pl)) n->done++;
+      else n->failed++;
+    }
+}
+
+static void install_stop_handlers(struct sigaction *old_int, struct sigaction *old_term) {
+  struct sigaction sa;
   memset(&sa, 0, sizeof sa);
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGINT, &sa, old_int);
+  sigaction(SIGTERM, &sa, old_term);
   stop_signal = 0;
+}
+
+int study_run_all(study *st, crater_error *err) {
+  const crater_study_options *opt = st->opt;
+  progress_line pl = progress_line_make(opt->quiet);
+  pool_count n = {0};
+  int todo = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    if (st->runs[i].state == RUN_DONE) n.done++;
+    else todo++;
+  }
+  if (!todo) return 0;
+  if (n.done) say(st, &pl, "%d of %d runs finished already; running the other %d", n.done, st->nruns, todo);
+  struct sigaction old_int, old_term;
+  install_stop_handlers(&old_int, &old_term);
   char logs[4400];
   crater_study_path(logs, sizeof logs, st->dir, CRATER_STUDY_LOGS);
   int rc = crater_mkdir_p(logs, err);
@@ -419,37 +497,24 @@ int study_run_all(study *st, crater_error *err) {
   int jobs = opt->jobs > 0 ? opt->jobs : 1;
   if (jobs > todo) jobs = todo;
   int threads = threads_per_run(st, jobs);
+  if (!rc && study_ranks() > 1)
+    say(st, &pl, "%d ranks, each running up to %d run%s at a time", study_ranks(), jobs, jobs == 1 ? "" : "s");
+  if (!rc) study_ranks_open(jobs, opt->threads);
   double t0 = crater_wall_seconds();
   int *order = run_order(st);
-  int next = 0, running = 0, failed = 0;
+  int next = 0;
   while (!rc) {
-    while (!stop_signal && running < jobs && next < st->nruns) {
-      study_run *r = &st->runs[order[next++]];
-      if (r->state == RUN_DONE) continue;
-      if (start_run(st, r, threads, &pl, err)) failed++;
-      else running++;
-    }
-    if (!running) break;
-    int status = 0;
-    pid_t w = waitpid(-1, &status, WNOHANG);
-    if (w > 0) {
-      for (int i = 0; i < st->nruns; i++) {
-        study_run *r = &st->runs[i];
-        if (r->pid != w) continue;
-        running--;
-        if (reap_run(st, r, status, done, &pl)) done++;
-        else failed++;
-      }
-      continue;
-    }
-    if (stop_signal) {
+    hand_out(st, order, &next, jobs, threads, &n, &pl, err);
+    if (!n.running) break;
+    reap_ended(st, &n, &pl);
+    if (stop_signal || st->interrupted) {
       for (int i = 0; i < st->nruns; i++)
-        if (st->runs[i].pid > 0) kill(st->runs[i].pid, SIGTERM);
+        if (st->runs[i].running && !st->runs[i].rank) kill(st->runs[i].pid, SIGTERM);
+      study_ranks_interrupt();
       st->interrupted = 1;
     }
-    if (!opt->quiet) show_progress(st, &pl, done, st->nruns, t0);
-    struct timespec ts = {0, 100000000};
-    nanosleep(&ts, NULL);
+    if (!opt->quiet) show_progress(st, &pl, n.done, st->nruns, t0);
+    study_nap(0.1);
   }
   free(order);
   progress_clear(&pl);
@@ -457,9 +522,76 @@ int study_run_all(study *st, crater_error *err) {
   sigaction(SIGTERM, &old_term, NULL);
   if (rc) return rc;
   if (st->interrupted)
-    return crater_fail(err, 1, "interrupted: %d of %d runs finished; run the same command again to resume the others", done,
+    return crater_fail(err, 1, "interrupted: %d of %d runs finished; run the same command again to resume the others", n.done,
                        st->nruns);
-  if (failed) return crater_fail(err, 1, "%d of %d runs failed (their logs are in %s/logs)", failed, st->nruns, st->dir);
+  if (n.failed) return crater_fail(err, 1, "%d of %d runs failed (their logs are in %s/logs)", n.failed, st->nruns, st->dir);
   return 0;
 }
 
+/* ---------------------------------------------------------------- another rank */
+
+typedef struct rank_child {
+  pid_t pid;
+  int run;
+} rank_child;
+
+int crater_study_serve(const char *exe, int rank) {
+  struct sigaction old_int, old_term;
+  install_stop_handlers(&old_int, &old_term);
+  CRATER_ARRAY(rank_child) children = {0};
+  int threads = 1, stopping = 0, left = 0;
+  while (!left) {
+    study_order o;
+    while (!left && study_order_next(&o)) {
+      if (o.kind == STUDY_ORDER_SLOTS) {
+        threads = threads_for(o.threads, o.jobs);
+        for (int k = 0; k < o.jobs; k++) study_report(-1, 0, STUDY_WANTS_WORK, threads);
+      } else if (o.kind == STUDY_ORDER_WORK && stopping) {
+        study_report(o.run, 0, STUDY_NOT_STARTED | STUDY_INTERRUPTED, threads);
+      } else if (o.kind == STUDY_ORDER_WORK) {
+        crater_error why = {0};
+        pid_t pid = -1;
+        if (!o.args.count) {
+          crater_fail(&why, 1, "run %d came without a command", o.run);
+        } else { /* this rank's own crater, which need not be at rank 0's path */
+          free(o.args.data[0]);
+          o.args.data[0] = crater_strdup(exe);
+          arg_push(&o.args, "--threads");
+          arg_push(&o.args, "%d", threads);
+          pid = spawn(exe, &o.args, o.log, threads, &why);
+        }
+        if (pid > 0) {
+          rank_child c = {pid, o.run};
+          crater_array_push(children, c);
+        } else {
+          fprintf(stderr, "crater study: rank %d: %s\n", rank, why.msg);
+          study_report(o.run, 127 << 8, STUDY_WANTS_WORK, threads); /* as a child that could not exec */
+        }
+      } else if (o.kind == STUDY_ORDER_INTERRUPT) {
+        stopping = 1;
+      } else if (o.kind == STUDY_ORDER_END) {
+        left = 1;
+      }
+      free(o.log);
+      args_free(&o.args);
+    }
+    stopping |= stop_signal != 0;
+    for (size_t k = 0; k < children.count; k++)
+      if (stopping) kill(children.data[k].pid, SIGTERM);
+    /* a slot that ran a run asks for the next, unless this rank is stopping: then it closes */
+    int status = 0;
+    pid_t w;
+    while ((w = waitpid(-1, &status, WNOHANG)) > 0)
+      for (size_t k = 0; k < children.count; k++) {
+        if (children.data[k].pid != w) continue;
+        study_report(children.data[k].run, status, stopping ? STUDY_INTERRUPTED : STUDY_WANTS_WORK, threads);
+        children.data[k] = children.data[--children.count];
+        break;
+      }
+    if (!left) study_nap(0.1);
+  }
+  crater_array_free(children); /* END comes when every slot is closed: no child is left */
+  sigaction(SIGINT, &old_int, NULL);
+  sigaction(SIGTERM, &old_term, NULL);
+  return 0;
+}

@@ -80,6 +80,7 @@ int crater_study_run(const crater_study_options *opt, crater_error *err) {
   }
   crater_error run_err = {0};
   int run_rc = study_run_all(&st, &run_err);
+  study_ranks_release(); /* under MPI the other ranks are done: they leave while rank 0 gathers */
   /* gather whatever finished, even after a failure */
   study_load_results(&st);
   int gathered = 0;

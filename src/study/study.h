@@ -3,10 +3,12 @@
  * results are gathered into study.csv, plots and report.html.
  *
  * Every run is a child process running `crater run` (the executable given in the options):
- * a crash or a runaway run cannot take the others down, OpenMP never shares a process with
- * the study, and a run directory of a study is an ordinary run directory that `crater run
- * --resume`, `crater render` and `crater view` understand. The parent only plans, waits,
- * watches the runs' partial time series for its progress line, and gathers.
+ * a crash or a runaway run cannot take the others down, OpenMP (and under MPI, OpenMPI)
+ * never shares a process with a run, and a run directory of a study is an ordinary run
+ * directory that `crater run --resume`, `crater render` and `crater view` understand. The
+ * parent only plans, waits, watches the runs' partial time series for its progress line,
+ * and gathers. Under mpirun the runs are spread over the ranks, each running its own
+ * children (see the end of this file).
  *
  * Layout of the study folder DIR:
  *   study.yaml        what was varied and the run folders (the study's identity, with base.yaml)
@@ -54,6 +56,26 @@ typedef struct crater_study_options {
  * err otherwise (code 2: bad input or a guarded folder; code 1: a run failed or the study
  * was interrupted, and what finished is still gathered). */
 int crater_study_run(const crater_study_options *opt, crater_error *err);
+
+/* ---- over MPI (ranks.c; docs/architecture.md, "A study over MPI") ----
+ * `mpirun -np N crater study ...`: rank 0 plans, settles the beds and hands out the runs, every
+ * rank runs the runs it is given as children, N at a time (-j), and rank 0 gathers. */
+typedef struct crater_study_world {
+  int mpi;                         /* 1: started by an MPI launcher, MPI initialised */
+  int rank, size;                  /* 0 and 1 on one host */
+} crater_study_world;
+
+/* First thing of crater study: initialises MPI when an MPI launcher started this process
+ * (OMPI_COMM_WORLD_RANK, PMIX_RANK or PMI_RANK is set), else leaves the study on one host.
+ * err code 2 when started by a launcher with several ranks but built without MPI. */
+int crater_study_world_begin(int *argc, char ***argv, crater_study_world *world, crater_error *err);
+/* Last thing of crater study, on every rank: rank 0 lets the other ranks go; MPI_Finalize. */
+void crater_study_world_end(void);
+int crater_study_mpi_built(void);  /* 1: this crater was built with MPI (CRATER_MPI) */
+
+/* A rank other than 0: runs the runs rank 0 hands out, with the crater executable EXE, until
+ * rank 0 lets it go. */
+int crater_study_serve(const char *exe, int rank);
 
 /* The study's children are `crater run`; the study puts its pid in their environment under
  * this name, and crater_study_child_follow, called first thing by crater, makes such a

@@ -22,6 +22,8 @@ typedef struct study_summary {    /* figures from summary.json */
   double settle_ratio_reached, settle_ratio;
 } study_summary;
 
+typedef CRATER_ARRAY(char *) arg_list; /* a child's argv, each string malloc'd */
+
 typedef struct study_run {
   char label[1024];               /* folder name: tamping.drop_height-4_breakage.enabled-false */
   char pretty[512];               /* legend text: H = 4 m, breakage off */
@@ -36,7 +38,9 @@ typedef struct study_run {
   double drop_height;
   int blows;
   int state, result, exit_code;
+  int running;                    /* its child is out: here (pid) or on another rank (rank) */
   pid_t pid;
+  int rank;
   double started, wall;           /* wall seconds of this invocation's child */
   /* gathered results */
   int loaded;
@@ -82,6 +86,31 @@ int study_guard(study *st, crater_error *err);  /* refuses another study's folde
 void study_classify(study *st);                 /* each run's state: fresh, done, to resume, to redo */
 /* pool.c */
 int study_run_all(study *st, crater_error *err); /* settles the beds, runs every run not done */
+void study_nap(double seconds);                  /* sleeps (a signal cuts it short) */
+/* ranks.c: the other ranks, under MPI (see its head for the messages); on one host
+ * study_ranks() is 1 and the rest is never reached */
+enum { STUDY_WANTS_WORK = 1, STUDY_INTERRUPTED = 2, STUDY_NOT_STARTED = 4 }; /* a READY's flags */
+typedef struct study_rank_report {
+  int rank, run, status, flags, threads; /* status: the child's, as waitpid gives it */
+} study_rank_report;
+int study_ranks(void);                           /* the study's ranks: 1 on one host */
+int study_rank_cores(void);                      /* the cores this rank may use (docs: threads per rank) */
+void study_ranks_open(int jobs, int threads);    /* rank 0: the others start asking for runs */
+int study_ranks_collect(study_rank_report *rep); /* rank 0: 1 and a run that ended elsewhere, or 0 */
+int study_ranks_idle(int *threads);              /* rank 0: a rank with a slot free (taken), or 0 */
+void study_ranks_give(int rank, int run, const char *log, const arg_list *args);
+void study_ranks_interrupt(void);                /* rank 0: every rank stops its runs */
+void study_ranks_release(void);                  /* rank 0, no run out: every rank leaves */
+enum { STUDY_ORDER_SLOTS = 1, STUDY_ORDER_WORK, STUDY_ORDER_NO_WORK, STUDY_ORDER_INTERRUPT, STUDY_ORDER_END };
+typedef struct study_order {
+  int kind;
+  int jobs, threads;                             /* SLOTS */
+  int run;                                       /* WORK: the run, its log and argv */
+  char *log;
+  arg_list args;
+} study_order;
+int study_order_next(study_order *o);            /* another rank: rank 0's next order, or 0 */
+void study_report(int run, int status, int flags, int threads);
 /* gather.c */
 void study_load_results(study *st);              /* the tables and summary of every finished run */
 int study_write_table(const study *st, crater_error *err); /* study.csv */
