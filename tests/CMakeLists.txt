@@ -25,7 +25,14 @@ foreach(f ${module_tests})
   include(${f})
 endforeach()
 
-# The registered tests are exactly those of tests/expected_tests.txt.
+# The registered tests are exactly those of tests/expected_tests.txt, but for the MPI test
+# when MPI was switched off on purpose (CRATER_MPI=OFF; AUTO finding none is a missing
+# dependency, which the list reports).
+set(excused "")
+if(CRATER_MPI_SWITCHED_OFF)
+  set(excused test_study_mpi)
+endif()
 add_test(NAME test_expected_list
          COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND} -DBUILD=${CMAKE_BINARY_DIR}
-                 -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/expected_tests.txt -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expected_tests.cmake)
+                 -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/expected_tests.txt "-DEXCUSED=${excused}"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expected_tests.cmake)

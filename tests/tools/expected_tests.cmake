@@ -1,7 +1,7 @@
 # Compares the tests ctest registers (ctest -N in the build folder) with the list in
 # tests/expected_tests.txt, so that a test left unregistered (a missing dependency at
 # configure time, a guard that quietly drops it) fails instead of vanishing.
-# usage: cmake -DCTEST=... -DBUILD=... -DEXPECTED=... -P expected_tests.cmake
+# usage: cmake -DCTEST=... -DBUILD=... -DEXPECTED=... [-DEXCUSED=...] -P expected_tests.cmake
 execute_process(COMMAND ${CTEST} -N WORKING_DIRECTORY ${BUILD} OUTPUT_VARIABLE listing RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "ctest -N failed in ${BUILD}")
@@ -13,6 +13,10 @@ foreach(line ${lines})
   list(APPEND registered ${name})
 endforeach()
 file(STRINGS ${EXPECTED} expected REGEX "^[^#]")
+# tests a build leaves out by choice (-DEXCUSED=a;b: the MPI test under CRATER_MPI=OFF)
+if(EXCUSED)
+  list(REMOVE_ITEM expected ${EXCUSED})
+endif()
 list(SORT registered)
 list(SORT expected)
 set(missing ${expected})
