@@ -1,6 +1,6 @@
 /* crater study over MPI: the messages between rank 0 and the other ranks. This is the only
  * file that includes mpi.h; built without MPI (CRATER_MPI=OFF, or no MPI found) it says that
- * the study has one rank, and every other function is never called.
+ * the study has one rank, and the rest does nothing.
  *
  * Rank 0 plans, settles the beds, hands out runs and gathers (pool.c, study.c); every rank,
  * rank 0 included, runs its runs as child processes (`crater run`), N at a time (-j N). The
@@ -20,9 +20,9 @@
  * Every request is answered exactly once, and a slot that reports without asking (after an
  * interruption) closes; a rank leaves only on END, which rank 0 sends once every slot is
  * closed, so no message is left unreceived at MPI_Finalize (an INTERRUPT that crosses a
- * slot's last report is read, and ignored, before the END behind it). Nobody blocks in a receive: OpenMPI's blocking receive spins on
- * a core, which is the core a run should have, so both sides poll (MPI_Iprobe) between
- * naps, as the pool already polls waitpid. */
+ * slot's last report is read, and ignored, before the END behind it). Nobody blocks in a
+ * receive: OpenMPI's blocking receive spins on a core, which is the core a run should have,
+ * so both sides poll (MPI_Iprobe) between naps, as the pool already polls waitpid. */
 #define _GNU_SOURCE /* sched_getaffinity */
 #include <sched.h>
 #include <stdlib.h>
