@@ -24,10 +24,11 @@ static void usage(FILE *out) {
           "skipped, interrupted ones resume from their checkpoint.\n\n"
           "  --vary K=V,...  a scene key and its values; several --vary make a grid\n"
           "                  (e.g. --vary tamping.drop_height=2,4,6,8,10 --vary breakage.enabled=true,false)\n"
-          "  -j N            runs at a time (default 1)\n"
+          "  -j N            runs at a time (default 1); under mpirun, on each rank\n"
           "  -o DIR          study folder (default out/NAME-study)\n"
           "  --set K=V       override a scene key in every run\n"
-          "  --threads N     OpenMP threads per run (default: cores / N, at least 1)\n"
+          "  --threads N     OpenMP threads per run (default: cores / N, at least 1; under\n"
+          "                  mpirun, the rank's cores: see below)\n"
           "  --no-render     no frames and no movies\n"
           "  --force         replace another study (or this one's results) in DIR\n"
           "  --replot        redraw study.csv, plots and report.html even when nothing ran\n"
@@ -35,10 +36,21 @@ static void usage(FILE *out) {
           "Each run's output goes to DIR/logs/RUN.log. The paper's grid (docs/paper-study.md):\n"
           "  crater study scenes/paper-study.yaml --vary tamping.drop_height=2,4,6,8,10 \\\n"
           "               --vary breakage.enabled=true,false -j 2\n\n"
-          "exit status: 0 success, 1 runtime failure (a run failed or was interrupted), 2 bad input or usage\n");
+          "Over MPI (this crater was built %s):\n"
+          "  mpirun -np N [--hostfile H] crater study SCENE --vary ... -o DIR\n"
+          "spreads the runs over N ranks, on hosts that share a filesystem holding SCENE and DIR at\n"
+          "the same paths. Rank 0 settles the bed, hands the runs out one at a time to whichever rank\n"
+          "has a slot free, and gathers, as one host does: the run folders are the same to the byte.\n"
+          "Every rank, rank 0 too, runs up to -j N runs at a time, each with --threads threads, or\n"
+          "else with its share of the rank's cores: OMP_NUM_THREADS when mpirun passes it\n"
+          "(-x OMP_NUM_THREADS=4), else the cores mpirun bound the rank to, else the host's cores\n"
+          "divided among the ranks on it. A rank killed mid-study stops its runs, resumable: run\n"
+          "the same command again to finish the study.\n\n"
+          "exit status: 0 success, 1 runtime failure (a run failed or was interrupted), 2 bad input or usage\n",
+          crater_study_mpi_built() ? "with MPI" : "without MPI: CRATER_MPI=OFF, or CMake found none");
 }
 
-int cmd_study(int argc, char **argv) {
+static int study_command(int argc, char **argv, const char *exe) {
   const char *scene_path = NULL, *out_dir = NULL;
   const char *sets[256];
   crater_study_axis axes[CRATER_STUDY_MAX_AXES];
@@ -108,11 +120,6 @@ int cmd_study(int argc, char **argv) {
     fprintf(stderr, "crater study: nothing to vary: give at least one --vary KEY=V1,V2,... (crater study --help)\n");
     goto out;
   }
-  /* the runs are children running this very executable */
-  char exe[PATH_MAX];
-  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-  if (n > 0) exe[n] = 0;
-  else snprintf(exe, sizeof exe, "%s", argv[-1] ? argv[-1] : "crater");
   char command_line[8192];
   size_t len = (size_t)snprintf(command_line, sizeof command_line, "crater");
   for (int i = 0; i < argc && len < sizeof command_line; i++)
@@ -142,5 +149,24 @@ int cmd_study(int argc, char **argv) {
   }
 out:
   for (int k = 0; k < naxes; k++) crater_study_axis_free(&axes[k]);
+  return status;
+}
+
+int cmd_study(int argc, char **argv) {
+  crater_study_world world;
+  crater_error err = {0};
+  if (crater_study_world_begin(&argc, &argv, &world, &err)) {
+    if (world.rank <= 0) fprintf(stderr, "crater study: %s\n", err.msg);
+    return 2;
+  }
+  /* the runs are children running this very executable */
+  char exe[PATH_MAX];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n > 0) exe[n] = 0;
+  else snprintf(exe, sizeof exe, "%s", argv[-1] ? argv[-1] : "crater");
+  /* under mpirun only rank 0 reads the command line (so only it says what is wrong with
+   * it); the others run what it hands out */
+  int status = world.rank > 0 ? crater_study_serve(exe, world.rank) : study_command(argc, argv, exe);
+  crater_study_world_end();
   return status;
 }
