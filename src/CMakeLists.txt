@@ -24,6 +24,11 @@ target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_V
 
 crater_module(study)
 target_link_libraries(crater_study PUBLIC crater_sim crater_scene crater_util PkgConfig::PLPLOT PkgConfig::JSONC m)
+if(CRATER_WITH_MPI)
+  # ranks.c is the only file that includes mpi.h; without MPI it says the study has one rank
+  target_link_libraries(crater_study PUBLIC MPI::MPI_C)
+  target_compile_definitions(crater_study PRIVATE CRATER_HAVE_MPI=1)
+endif()
 
 include(render/render.cmake OPTIONAL)
 if(TARGET crater_render)
@@ -31,7 +36,14 @@ if(TARGET crater_render)
 endif()
 
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
-add_executable(crater ${app_sources})
+# the benchmark's settled bed, shipped inside the binary (app/bench_bed.c)
+set(bench_bed_c ${CMAKE_CURRENT_BINARY_DIR}/bench_bed_data.c)
+add_custom_command(OUTPUT ${bench_bed_c}
+                   COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/app/bench_bed.bin -DOUT=${bench_bed_c}
+                           -DNAME=crater_bench_bed -P ${CMAKE_CURRENT_SOURCE_DIR}/app/embed.cmake
+                   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/bench_bed.bin ${CMAKE_CURRENT_SOURCE_DIR}/app/embed.cmake
+                   COMMENT "Embedding the benchmark bed")
+add_executable(crater ${app_sources} ${bench_bed_c})
 target_link_libraries(crater PRIVATE crater_study crater_sim crater_engine crater_media crater_scene crater_util)
 if(TARGET crater_render)
   target_link_libraries(crater PRIVATE crater_render)
