@@ -43,7 +43,7 @@ if os.geteuid() == 0:
     ENV.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
 # summary.json's clock readings: wall seconds, and the rates and stage times made of them
 WALL_CLOCK = {"wall_seconds", "particle_steps_per_s"}
-WALL_CLOCK_PROFILE = {"neighbor", "forces", "integrate", "breakage", "outputs"}
+WALL_CLOCK_PROFILE = {"neighbor", "relax", "forces", "hammer", "integrate", "breakage", "outputs"}
 # what a resumed run's summary.json tells of its last process only, with or without MPI
 # (crater run --resume: the bed was not loaded, and the profile counts from the checkpoint)
 RESUMED_PROCESS = {"bed", "bed_reused", "profile_seconds"}
