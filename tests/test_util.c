@@ -45,6 +45,28 @@ static void test_atomic_file_refuses_special_files(void) {
   unlink(fifo), rmdir(sub), unlink(plain), rmdir(dir);
 }
 
+/* a killed writer's temporaries go, nothing else does */
+static void test_afile_clean(void) {
+  char dir[] = "/tmp/crater-util-XXXXXX";
+  CHECK(mkdtemp(dir) != NULL);
+  const char *names[] = {"plot.png.tmp.12738", "movie.mp4", "a.tmp.x", "b.tmp.", "c.tmp.12a", ".tmp.5", "plot.png"};
+  const int stays[] = {0, 1, 1, 1, 1, 1, 1};
+  char path[7][256];
+  for (int k = 0; k < 7; k++) {
+    snprintf(path[k], sizeof path[k], "%s/%s", dir, names[k]);
+    FILE *fp = fopen(path[k], "w");
+    CHECK(fp != NULL);
+    if (fp) fclose(fp);
+  }
+  CHECK(crater_afile_clean(dir) == 1);
+  for (int k = 0; k < 7; k++) {
+    CHECK(crater_file_exists(path[k]) == stays[k]);
+    unlink(path[k]);
+  }
+  CHECK(crater_afile_clean("/nonexistent-crater-folder") == 0);
+  rmdir(dir);
+}
+
 static void test_exact_numbers(void) {
   const double xs[] = {0.1, 1.0 / 3.0, 2.892088567267169e-05, 306.30528372500417, 1e-300, -7.5, 0.0};
   for (size_t k = 0; k < sizeof xs / sizeof xs[0]; k++) {
@@ -78,6 +100,7 @@ static void test_run_files(void) {
 
 int main(void) {
   test_atomic_file_refuses_special_files();
+  test_afile_clean();
   test_exact_numbers();
   test_run_files();
   return check_exit("test_util");

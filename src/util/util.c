@@ -103,6 +103,21 @@ char *crater_fmt_double(char buf[32], double x) {
   return buf;
 }
 
+int crater_afile_clean(const char *dir) {
+  DIR *d = opendir(dir);
+  if (!d) return 0;
+  int removed = 0;
+  for (struct dirent *e; (e = readdir(d));) {
+    const char *tmp = strstr(e->d_name, ".tmp.");
+    if (!tmp || tmp == e->d_name || !tmp[5] || strspn(tmp + 5, "0123456789") != strlen(tmp + 5)) continue;
+    char path[4096 + 256];
+    snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+    if (unlink(path) == 0) removed++;
+  }
+  closedir(d);
+  return removed;
+}
+
 int crater_afile_open(crater_afile *f, const char *path, crater_error *err) {
   memset(f, 0, sizeof *f);
   /* the rename at commit replaces whatever is there: never a device, a pipe or a folder

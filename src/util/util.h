@@ -54,6 +54,9 @@ typedef struct crater_afile {
 int crater_afile_open(crater_afile *f, const char *path, crater_error *err);
 int crater_afile_commit(crater_afile *f, crater_error *err); /* flush, fsync, rename */
 void crater_afile_abort(crater_afile *f);
+/* Removes the temporaries a killed writer left in dir (NAME.tmp.PID, from crater_afile_open);
+ * they are never outputs. Returns how many were removed. */
+int crater_afile_clean(const char *dir);
 
 /* ---- whole files ---- */
 /* Reads a file into a NUL-terminated buffer (malloc'd); NULL when it cannot be read. */
