@@ -1,3 +1,4 @@
+#define _POSIX_C_SOURCE 200809L /* fileno */
 /* State files: beds and checkpoints are one format. Everything that determines the future of
  * a run is saved bit for bit, the pair list in its order included, so a run continued from a
  * file gives exactly the numbers of a run that never stopped.
