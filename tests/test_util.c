@@ -46,7 +46,7 @@ static void test_atomic_file_refuses_special_files(void) {
 }
 
 /* a killed writer's temporaries go, nothing else does */
-static void test_afile_clean(void) {
+static void test_temp_clean(void) {
   char dir[] = "/tmp/crater-util-XXXXXX";
   CHECK(mkdtemp(dir) != NULL);
   const char *names[] = {"plot.png.tmp.12738", "movie.mp4", "a.tmp.x", "b.tmp.", "c.tmp.12a", ".tmp.5", "plot.png"};
@@ -58,12 +58,12 @@ static void test_afile_clean(void) {
     CHECK(fp != NULL);
     if (fp) fclose(fp);
   }
-  CHECK(crater_afile_clean(dir) == 1);
+  CHECK(crater_temp_clean(dir) == 1);
   for (int k = 0; k < 7; k++) {
     CHECK(crater_file_exists(path[k]) == stays[k]);
     unlink(path[k]);
   }
-  CHECK(crater_afile_clean("/nonexistent-crater-folder") == 0);
+  CHECK(crater_temp_clean("/nonexistent-crater-folder") == 0);
   rmdir(dir);
 }
 
@@ -100,7 +100,7 @@ static void test_run_files(void) {
 
 int main(void) {
   test_atomic_file_refuses_special_files();
-  test_afile_clean();
+  test_temp_clean();
   test_exact_numbers();
   test_run_files();
   return check_exit("test_util");

@@ -85,7 +85,7 @@ crater_movie *crater_movie_open(const char *path, int width, int height, int fps
   m->width = width;
   m->height = height;
   snprintf(m->path, sizeof m->path, "%s", path);
-  snprintf(m->tmp, sizeof m->tmp, "%s.tmp.%ld", path, (long)getpid());
+  crater_temp_path(m->tmp, sizeof m->tmp, path);
 
   const AVCodec *codec = pick_encoder();
   if (!codec) {

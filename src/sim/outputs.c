@@ -43,12 +43,6 @@ static int is_frame_or_snapshot(const char *n) {
   return len > 4 && (!strcmp(n + len - 4, ".png") || !strcmp(n + len - 4, ".vtp") || !strcmp(n + len - 4, ".pvd"));
 }
 
-/* NAME.tmp.PID: what a killed atomic write leaves */
-static int is_stale_temporary(const char *n) {
-  const char *tmp = strstr(n, ".tmp.");
-  return tmp && tmp[5] && strspn(tmp + 5, "0123456789") == strlen(tmp + 5);
-}
-
 /* Removes the files a run writes (only those: anything else in the folder stays). */
 static void remove_run_files(const char *dir) {
   static const crater_run_file files[] = {CRATER_RUN_TIMESERIES, CRATER_RUN_BLOWS, CRATER_RUN_PSD, CRATER_RUN_PROFILES};
@@ -67,14 +61,16 @@ static void remove_run_files(const char *dir) {
   }
 }
 
-/* A killed run can leave the temporaries of its atomic writes: a resumed run sweeps them away,
- * so the folder ends exactly as an uninterrupted run leaves it. */
+/* A killed run can leave the temporaries of its atomic writes (a snapshot, a frame, the
+ * movie, a plot: a run is killed while drawing its plots too): a resumed run sweeps them
+ * away, so the folder ends exactly as an uninterrupted run leaves it. */
 static void remove_stale_temporaries(const char *dir) {
-  static const crater_run_file folders[] = {CRATER_RUN_SNAPSHOTS, CRATER_RUN_FRAMES, CRATER_RUN_FRAMES_HIDDEN};
-  sweep(dir, is_stale_temporary);
+  static const crater_run_file folders[] = {CRATER_RUN_SNAPSHOTS, CRATER_RUN_FRAMES, CRATER_RUN_FRAMES_HIDDEN,
+                                            CRATER_RUN_PLOTS};
+  crater_temp_clean(dir);
   for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
     char sub[4300];
-    sweep(crater_run_path(sub, sizeof sub, dir, folders[k]), is_stale_temporary);
+    crater_temp_clean(crater_run_path(sub, sizeof sub, dir, folders[k]));
   }
 }
 

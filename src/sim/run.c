@@ -989,15 +989,6 @@ static int load_checkpoint(run *r, crater_error *err) {
                        path, extra_size);
   }
   if (check_partial_outputs(dir, &pr, err)) return free(extra), -1;
-  /* a run killed while writing a file left its temporary (NAME.tmp.PID) behind */
-  static const crater_run_file folders[] = {CRATER_RUN_PLOTS, CRATER_RUN_FRAMES, CRATER_RUN_FRAMES_HIDDEN,
-                                            CRATER_RUN_SNAPSHOTS};
-  crater_afile_clean(dir);
-  for (size_t k = 0; k < sizeof folders / sizeof folders[0]; k++) {
-    char folder[4200];
-    crater_run_path(folder, sizeof folder, dir, folders[k]);
-    crater_afile_clean(folder);
-  }
   r->pr = pr;
   r->snapshot_capacity = r->pr.snapshots + 16;
   r->snapshot_times = crater_alloc((size_t)r->snapshot_capacity * sizeof(double));

@@ -274,7 +274,7 @@ static int figure_complete(const char *path, const char *device) {
  * failed or interrupted plot never leaves a complete-looking figure. */
 static int draw_figure(const crater_plot_figure *fig, const char *device, const char *path, crater_error *err) {
   char tmp[4200];
-  snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+  crater_temp_path(tmp, sizeof tmp, path);
   /* PLplot exits the process when it cannot open its file: find out first */
   FILE *probe = fopen(tmp, "wb");
   if (!probe) return crater_fail(err, 1, "%s: cannot write: %s", path, strerror(errno));

@@ -103,7 +103,12 @@ char *crater_fmt_double(char buf[32], double x) {
   return buf;
 }
 
-int crater_afile_clean(const char *dir) {
+char *crater_temp_path(char *buf, size_t n, const char *path) {
+  snprintf(buf, n, "%s.tmp.%ld", path, (long)getpid());
+  return buf;
+}
+
+int crater_temp_clean(const char *dir) {
   DIR *d = opendir(dir);
   if (!d) return 0;
   int removed = 0;
@@ -126,7 +131,7 @@ int crater_afile_open(crater_afile *f, const char *path, crater_error *err) {
   if (stat(path, &st) == 0 && !S_ISREG(st.st_mode))
     return crater_fail(err, 2, "%s: exists and is not a regular file; not replacing it", path);
   snprintf(f->path, sizeof f->path, "%s", path);
-  snprintf(f->tmp, sizeof f->tmp, "%s.tmp.%ld", path, (long)getpid());
+  crater_temp_path(f->tmp, sizeof f->tmp, path);
   f->fp = fopen(f->tmp, "wb");
   if (!f->fp) return crater_fail(err, 1, "%s: cannot write: %s", f->tmp, strerror(errno));
   return 0;

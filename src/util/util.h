@@ -54,9 +54,12 @@ typedef struct crater_afile {
 int crater_afile_open(crater_afile *f, const char *path, crater_error *err);
 int crater_afile_commit(crater_afile *f, crater_error *err); /* flush, fsync, rename */
 void crater_afile_abort(crater_afile *f);
-/* Removes the temporaries a killed writer left in dir (NAME.tmp.PID, from crater_afile_open);
- * they are never outputs. Returns how many were removed. */
-int crater_afile_clean(const char *dir);
+/* The temporary a writer of path fills before renaming it into place: PATH.tmp.PID (atomic
+ * files, the movie, the plots all name theirs so). */
+char *crater_temp_path(char *buf, size_t n, const char *path);
+/* Removes the temporaries a killed writer left in dir (NAME.tmp.PID); they are never
+ * outputs. Returns how many were removed. */
+int crater_temp_clean(const char *dir);
 
 /* ---- whole files ---- */
 /* Reads a file into a NUL-terminated buffer (malloc'd); NULL when it cannot be read. */
