@@ -45,6 +45,14 @@ static void usage(FILE *out) {
           "  --quiet         no progress line\n");
 }
 
+/* The bench's bed from a packing (a --packing file, or the shipped bed), which it frees. */
+static int bed_of_packing(crater_state *state, const crater_model *model, crater_packing *packing, crater_error *err) {
+  crater_grains grains = crater_grains_of_packing(packing);
+  int rc = crater_bed_from_grains(state, model, &grains, err);
+  crater_packing_free(packing);
+  return rc;
+}
+
 static void settle_progress(void *user, const crater_state *s, double ratio) {
   cli_progress_print(user, "settling bench bed: t = %.3f s, unbalanced/contact force %.2e", s->time, ratio);
 }
@@ -117,12 +125,8 @@ int cmd_bench(int argc, char **argv) {
   cli_progress_init(&progress, quiet);
   if (packing_path) {
     crater_packing packing;
-    if (crater_packing_read_csv(&packing, packing_path, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
-    crater_grains grains = crater_grains_of_packing(&packing);
-    int rc = crater_bed_from_grains(&state, &model, &grains, &err);
-    crater_packing_free(&packing);
-    if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
-    state.dt = dt;
+    if (crater_packing_read_csv(&packing, packing_path, &err) || bed_of_packing(&state, &model, &packing, &err))
+      return fprintf(stderr, "crater bench: %s\n", err.msg), 2;
   } else {
     /* the cache key: the bed-defining scene keys and the bench's own constants */
     char *scene_key = crater_scene_bed_key(&scene);
@@ -143,10 +147,7 @@ int cmd_bench(int argc, char **argv) {
     } else if (!write_bed && !bench_bed_read(crater_bench_bed, crater_bench_bed_size, key_hash, &shipped, &ship_err)) {
       crater_state_free(&state);
       crater_state_init(&state);
-      crater_grains grains = crater_grains_of_packing(&shipped);
-      int rc = crater_bed_from_grains(&state, &model, &grains, &err);
-      crater_packing_free(&shipped);
-      if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), 1;
+      if (bed_of_packing(&state, &model, &shipped, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 1;
       bed = "shipped";
       if (!quiet) fprintf(stderr, "crater bench: the settled bed shipped with crater (%lld spheres)\n", (long long)particles);
     } else {
@@ -172,8 +173,8 @@ int cmd_bench(int argc, char **argv) {
       if (bench_bed_write(&state, key_hash, write_bed, &err)) return fprintf(stderr, "crater bench: %s\n", err.msg), 1;
       if (!quiet) fprintf(stderr, "crater bench: wrote the bed to %s\n", write_bed);
     }
-    state.dt = dt;
   }
+  state.dt = dt; /* the deck's step, whatever the bed's stable step */
 
   for (int64_t s = 0; s < relax; s++) crater_step(&state, &model);
   memset(&state.profile, 0, sizeof state.profile);
