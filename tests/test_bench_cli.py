@@ -15,14 +15,14 @@ speed and memory.
 import json
 import math
 import os
-import struct
 import subprocess
 import sys
-import zlib
 
 import cratertest as t
 
-MAGIC = b"crater-bench-bed 1\n"
+sys.path.insert(0, os.path.join(t.SOURCE, "tests", "bench"))
+from tile_bed import MAGIC, read_bench_bed  # the documented layout, read in Python
+
 work = t.workdir("bench-cli")
 
 
@@ -32,13 +32,12 @@ def bench(args):
 
 
 # the shipped bed, read here from its documented layout
-data = open(os.path.join(t.SOURCE, "src", "app", "bench_bed.bin"), "rb").read()
-t.check(data.startswith(MAGIC), "bench_bed.bin starts with its magic line")
-_key, n, radius, quantum, size = struct.unpack_from("<QqddQ", data, len(MAGIC))
-raw = zlib.decompress(data[len(MAGIC) + 40:])
-t.check(n == 20000 and radius == 0.04 and len(raw) == 12 * n, "the shipped bed holds 20,000 grains of r = 0.04 m")
-q = struct.unpack("<%di" % (3 * n), raw)
-x, y, z = ([v * quantum for v in q[c * n:(c + 1) * n]] for c in range(3))
+shipped = os.path.join(t.SOURCE, "src", "app", "bench_bed.bin")
+t.check(open(shipped, "rb").read(len(MAGIC)) == MAGIC, "bench_bed.bin starts with its magic line")
+grains, radius = read_bench_bed(shipped)
+n = len(grains)
+t.check(n == 20000 and radius == 0.04, "the shipped bed holds 20,000 grains of r = 0.04 m")
+x, y, z = ([g[c] for g in grains] for c in range(3))
 R = 0.875
 t.check(all(math.hypot(x[i], y[i]) <= R - radius + 1e-3 * radius and z[i] >= radius * (1 - 1e-3) for i in range(n)),
         "every shipped grain lies inside the bench's cylinder (R = 0.875 m) and above the platen")
