@@ -17,6 +17,11 @@ typedef struct crater_gl_context {
   void (*destroy)(void *impl);
 } crater_gl_context;
 
+/* Opens soname (never closed: Mesa's libraries register exit handlers) and resolves each of
+ * names[k] into *slots[k]; errors name the backend, the library and the missing symbol. */
+int crater_gl_library_open(const char *backend, const char *soname, const char *const *names, void **const *slots,
+                           int count, void **library, crater_error *err);
+
 /* Each creates a 3.3 core context and makes it current on the calling thread. */
 int crater_gl_osmesa_create(crater_gl_context *ctx, crater_error *err);
 int crater_gl_egl_create(crater_gl_context *ctx, crater_error *err);

@@ -4,7 +4,6 @@
  * OSMesa, and asking for EGL there is a clear error rather than a failed start-up. GL calls
  * go through eglGetProcAddress (EGL 1.5 returns core entry points too). */
 #define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
 #include <stdlib.h>
 
 #include "render/context.h"
@@ -47,43 +46,28 @@ static void egl_destroy(void *impl) {
   free(e);
 }
 
-/* dlsym returns void*; POSIX guarantees it converts to a function pointer */
-#define EGL_LOAD(var, type, name)                                       \
-  do {                                                                  \
-    void *sym_ = dlsym(e->library, name);                               \
-    if (!sym_) {                                                        \
-      egl_destroy(e);                                                   \
-      return crater_fail(err, 1, "EGL: %s missing from libEGL", name);  \
-    }                                                                   \
-    *(void **)&(var) = sym_;                                            \
-  } while (0)
-
 int crater_gl_egl_create(crater_gl_context *ctx, crater_error *err) {
   egl_impl *e = crater_calloc(1, sizeof *e);
   e->display = EGL_NO_DISPLAY;
   e->context = EGL_NO_CONTEXT;
-  e->library = dlopen("libEGL.so.1", RTLD_NOW | RTLD_LOCAL);
-  if (!e->library) {
-    const char *why = dlerror();
-    free(e);
-    return crater_fail(err, 1, "EGL: cannot load libEGL.so.1 (%s)", why ? why : "unknown");
-  }
   PFNEGLGETERRORPROC GetError;
   PFNEGLINITIALIZEPROC Initialize;
   PFNEGLBINDAPIPROC BindAPI;
   PFNEGLCHOOSECONFIGPROC ChooseConfig;
   PFNEGLCREATECONTEXTPROC CreateContext;
   PFNEGLQUERYSTRINGPROC QueryString;
-  EGL_LOAD(e->GetProcAddress, PFNEGLGETPROCADDRESSPROC, "eglGetProcAddress");
-  EGL_LOAD(e->MakeCurrent, PFNEGLMAKECURRENTPROC, "eglMakeCurrent");
-  EGL_LOAD(e->DestroyContext, PFNEGLDESTROYCONTEXTPROC, "eglDestroyContext");
-  EGL_LOAD(e->Terminate, PFNEGLTERMINATEPROC, "eglTerminate");
-  EGL_LOAD(GetError, PFNEGLGETERRORPROC, "eglGetError");
-  EGL_LOAD(Initialize, PFNEGLINITIALIZEPROC, "eglInitialize");
-  EGL_LOAD(BindAPI, PFNEGLBINDAPIPROC, "eglBindAPI");
-  EGL_LOAD(ChooseConfig, PFNEGLCHOOSECONFIGPROC, "eglChooseConfig");
-  EGL_LOAD(CreateContext, PFNEGLCREATECONTEXTPROC, "eglCreateContext");
-  EGL_LOAD(QueryString, PFNEGLQUERYSTRINGPROC, "eglQueryString");
+  static const char *const names[] = {"eglGetProcAddress", "eglMakeCurrent", "eglDestroyContext", "eglTerminate",
+                                      "eglGetError",       "eglInitialize",  "eglBindAPI",        "eglChooseConfig",
+                                      "eglCreateContext",  "eglQueryString"};
+  void **const slots[] = {(void **)&e->GetProcAddress, (void **)&e->MakeCurrent, (void **)&e->DestroyContext,
+                          (void **)&e->Terminate,      (void **)&GetError,       (void **)&Initialize,
+                          (void **)&BindAPI,           (void **)&ChooseConfig,   (void **)&CreateContext,
+                          (void **)&QueryString};
+  if (crater_gl_library_open("EGL", "libEGL.so.1", names, slots, (int)(sizeof names / sizeof names[0]), &e->library,
+                             err)) {
+    egl_destroy(e);
+    return 1;
+  }
 
   const char *client_ext = QueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   PFNEGLGETPLATFORMDISPLAYEXTPROC GetPlatformDisplay =

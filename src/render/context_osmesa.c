@@ -6,7 +6,6 @@
  * LLVM, about 50 MiB of resident memory at load, which every command that draws nothing
  * (bench, check, a run with --no-render, a study's runs) would otherwise carry. */
 #include <GL/osmesa.h>
-#include <dlfcn.h>
 #include <stdlib.h>
 
 #include "render/context.h"
@@ -29,17 +28,12 @@ static struct {
 
 static int osmesa_load(crater_error *err) {
   if (osmesa.loaded) return 0;
-  void *library = dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_LOCAL);
-  if (!library) {
-    const char *why = dlerror();
-    return crater_fail(err, 1, "OSMesa: cannot load libOSMesa.so.8 (%s)", why ? why : "unknown");
-  }
-  static const char *names[] = {"OSMesaCreateContextAttribs", "OSMesaMakeCurrent", "OSMesaDestroyContext",
-                                "OSMesaGetProcAddress"};
-  void **slots[] = {(void **)&osmesa.CreateContextAttribs, (void **)&osmesa.MakeCurrent,
-                    (void **)&osmesa.DestroyContext, (void **)&osmesa.GetProcAddress};
-  for (int k = 0; k < 4; k++) /* dlsym returns void*; POSIX guarantees it converts to a function pointer */
-    if (!(*slots[k] = dlsym(library, names[k]))) return crater_fail(err, 1, "OSMesa: %s missing from libOSMesa", names[k]);
+  static const char *const names[] = {"OSMesaCreateContextAttribs", "OSMesaMakeCurrent", "OSMesaDestroyContext",
+                                      "OSMesaGetProcAddress"};
+  void **const slots[] = {(void **)&osmesa.CreateContextAttribs, (void **)&osmesa.MakeCurrent,
+                          (void **)&osmesa.DestroyContext, (void **)&osmesa.GetProcAddress};
+  void *library;
+  if (crater_gl_library_open("OSMesa", "libOSMesa.so.8", names, slots, 4, &library, err)) return 1;
   osmesa.loaded = 1;
   return 0;
 }
