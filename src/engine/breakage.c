@@ -48,7 +48,7 @@
 #include "engine/history.h"
 #include "engine/measure.h"
 #include "engine/neighbor.h"
-#include "engine/rotation.h"
+#include "util/rotation.h"
 #include "engine/strength.h"
 #include "engine/timestep.h"
 #include "engine/walls.h"

@@ -23,7 +23,7 @@
 #include <math.h>
 
 #include "engine/model.h"
-#include "engine/rotation.h"
+#include "util/rotation.h"
 
 typedef struct crater_contact_energy {
   double elastic;     /* stored now */

@@ -20,7 +20,7 @@
 
 #include "engine/contact.h"
 #include "engine/grid.h"
-#include "engine/rotation.h"
+#include "util/rotation.h"
 #include "engine/walls.h"
 
 static void update_pebbles(crater_hammer *h, const crater_hammer_model *hm) {

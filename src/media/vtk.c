@@ -38,6 +38,7 @@
 #include <zlib.h>
 
 #include "media/media.h"
+#include "util/rotation.h"
 #include "util/run_files.h"
 
 enum { vtk_block_size = 1 << 15 }; /* VTK's own default block size */
@@ -774,13 +775,6 @@ static int write_surface(const char *path, double time, int npoints, const doubl
 }
 
 /* v rotated by the unit quaternion q = (w, x, y, z) */
-static void quat_rotate(const double q[4], const double v[3], double out[3]) {
-  double u[3] = {q[1], q[2], q[3]}, w = q[0];
-  double t[3] = {2 * (u[1] * v[2] - u[2] * v[1]), 2 * (u[2] * v[0] - u[0] * v[2]), 2 * (u[0] * v[1] - u[1] * v[0])};
-  out[0] = v[0] + w * t[0] + (u[1] * t[2] - u[2] * t[1]);
-  out[1] = v[1] + w * t[1] + (u[2] * t[0] - u[0] * t[2]);
-  out[2] = v[2] + w * t[2] + (u[0] * t[1] - u[1] * t[0]);
-}
 
 /* A cylinder of radius r from z0 to z1 in its own frame: a ring of points at each end and,
  * with caps, their centres. Polygons face outwards: the side quads counter-clockwise seen from
@@ -825,7 +819,7 @@ int crater_vtp_write_hammer(const char *path, const crater_snapshot *snap, crate
   cylinder_surface(&s, 0.5 * snap->hammer_diameter, -0.5 * h, 0.5 * h, 1, 1, 1, 0);
   for (int i = 0; i < s.npoints; i++) {
     double world[3];
-    quat_rotate(snap->hammer_quat, s.points + 3 * i, world);
+    crater_quat_rotate(snap->hammer_quat, s.points + 3 * i, world);
     for (int c = 0; c < 3; c++) s.points[3 * i + c] = world[c] + snap->hammer_center[c];
   }
   return write_surface(path, snap->time, s.npoints, s.points, s.npolys, s.connectivity, s.offsets, err);

@@ -1,7 +1,7 @@
 /* Rotation math: the cross product, and unit quaternions (w, x, y, z) turning body-frame
  * vectors into the world frame (the hammer's orientation, a fragment set's random turn). */
-#ifndef CRATER_ENGINE_ROTATION_H
-#define CRATER_ENGINE_ROTATION_H
+#ifndef CRATER_UTIL_ROTATION_H
+#define CRATER_UTIL_ROTATION_H
 
 static inline void crater_cross(const double a[3], const double b[3], double out[3]) {
   out[0] = a[1] * b[2] - a[2] * b[1];

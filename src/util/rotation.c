@@ -1,4 +1,4 @@
-#include "engine/rotation.h"
+#include "util/rotation.h"
 
 #include <math.h>
 
