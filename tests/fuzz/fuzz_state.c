@@ -7,6 +7,7 @@
 #include "fuzz_input.h"
 #include "scene/scene.h"
 #include "sim/model.h"
+#include "util/util.h"
 
 static crater_scene scene;
 static crater_model model;
@@ -21,8 +22,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (size > (1 << 20)) return 0;
   uint8_t *copy = malloc(size + 8);
   memcpy(copy, data, size);
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t i = 0; i < size; i++) h = (h ^ copy[i]) * 0x100000001b3ull;
+  uint64_t h = crater_fnv64(CRATER_FNV64_BASIS, copy, size);
   memcpy(copy + size, &h, 8);
   const char *path = fuzz_file(copy, size + 8, ".state");
   free(copy);
