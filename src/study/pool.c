@@ -159,8 +159,6 @@ static int threads_for(int option, int concurrent) {
   return t < 1 ? 1 : t;
 }
 
-static int threads_per_run(const study *st, int concurrent) { return threads_for(st->opt->threads, concurrent); }
-
 /* The last row of a run's partial time series: how far it is (for the progress line). */
 static int run_position(const char *dir, int *blow, double *t) {
   char path[4400];
@@ -278,7 +276,7 @@ static int settle_beds(study *st, progress_line *pl, crater_error *err) {
       arg_push(&args, "--set");
       arg_push(&args, "%s", bed_only[k]);
     }
-    int threads = threads_per_run(st, 1);
+    int threads = threads_for(st->opt->threads, 1);
     arg_push(&args, "-o");
     arg_push(&args, "%s", dir);
     arg_push(&args, "--beds");
@@ -496,7 +494,7 @@ int study_run_all(study *st, crater_error *err) {
   if (!rc) rc = settle_beds(st, &pl, err);
   int jobs = opt->jobs > 0 ? opt->jobs : 1;
   if (jobs > todo) jobs = todo;
-  int threads = threads_per_run(st, jobs);
+  int threads = threads_for(opt->threads, jobs);
   if (!rc && study_ranks() > 1)
     say(st, &pl, "%d ranks, each running up to %d run%s at a time", study_ranks(), jobs, jobs == 1 ? "" : "s");
   if (!rc) study_ranks_open(jobs, opt->threads);
@@ -539,7 +537,7 @@ int crater_study_serve(const char *exe, int rank) {
   struct sigaction old_int, old_term;
   install_stop_handlers(&old_int, &old_term);
   CRATER_ARRAY(rank_child) children = {0};
-  int threads = 1, stopping = 0, left = 0;
+  int threads = 1, stopping = 0, signalled = 0, left = 0;
   while (!left) {
     study_order o;
     while (!left && study_order_next(&o)) {
@@ -576,8 +574,10 @@ int crater_study_serve(const char *exe, int rank) {
       args_free(&o.args);
     }
     stopping |= stop_signal != 0;
-    for (size_t k = 0; k < children.count; k++)
-      if (stopping) kill(children.data[k].pid, SIGTERM);
+    if (stopping && !signalled) { /* once: no child starts while stopping */
+      for (size_t k = 0; k < children.count; k++) kill(children.data[k].pid, SIGTERM);
+      signalled = 1;
+    }
     /* a slot that ran a run asks for the next, unless this rank is stopping: then it closes */
     int status = 0;
     pid_t w;
