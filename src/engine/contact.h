@@ -162,4 +162,10 @@ static inline double crater_local_damping(double force, double velocity, double 
   return force - alpha * fabs(force) * sign;
 }
 
+/* The same, its size taken from `mean` (multi-rate: the mean force of the grain's own step). */
+static inline double crater_local_damping_of(double force, double mean, double velocity, double alpha) {
+  double sign = (double)((velocity > 0.0) - (velocity < 0.0));
+  return force - alpha * fabs(mean) * sign;
+}
+
 #endif

@@ -26,6 +26,7 @@
 #include <omp.h>
 
 #include "engine/contact.h"
+#include "engine/multirate.h"
 #include "engine/relax.h"
 
 /* a crossing pair's stored force on a, n x force, and rolling moment on a */
@@ -37,11 +38,14 @@
 
 /* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
  * rolling moment on a into mroll. Returns 1 when in contact. */
-__attribute__((always_inline)) static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
-                               int64_t ia, int64_t ib, double *shear, double *roll, double *dmax, double offset,
-                               double offset_drop, double force[3], double moment[3], double mroll[3],
-                               crater_contact_energy *e, double *injected) {
-  const double *xa = &p->x[3 * ia], *xb = &p->x[3 * ib];
+__attribute__((always_inline)) static inline int pair_contact_at(const crater_particles *p, const crater_contact_law *law,
+                                                                  double dt, int64_t ia, int64_t ib, const double *xa,
+                                                                  const double *xb, const double *va, const double *vb,
+                                                                  const double *wa, const double *wb, double *shear,
+                                                                  double *roll, double *dmax, double offset,
+                                                                  double offset_drop, double force[3], double moment[3],
+                                                                  double mroll[3], crater_contact_energy *e,
+                                                                  double *injected) {
   double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
   double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   double ra = p->radius[ia], rb = p->radius[ib];
@@ -70,7 +74,6 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
    * angular momentum is conserved (test_engine_conservation). Arms of the full radii would
    * put the points an overlap apart and leak delta n x F_s per contact.
    * contact-point velocity of b relative to a: v_b + w_b x (-s r_b n) - v_a - w_a x (s r_a n) */
-  const double *va = &p->v[3 * ia], *vb = &p->v[3 * ib], *wa = &p->w[3 * ia], *wb = &p->w[3 * ib];
   double s = dist / reach, sa = s * ra, sb = s * rb;
   double wsum[3] = {sa * wa[0] + sb * wb[0], sa * wa[1] + sb * wb[1], sa * wa[2] + sb * wb[2]};
   double spin[3];
@@ -89,6 +92,50 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
   double sn[3] = {s * n[0], s * n[1], s * n[2]};
   crater_cross(sn, force, moment); /* the moment on a is r_a times it, on b r_b times it */
   return 1;
+}
+
+/* The pair's contact with both grains where they are, at their velocities (single-rate). */
+__attribute__((always_inline)) static inline int pair_contact(const crater_particles *p, const crater_contact_law *law, double dt,
+                               int64_t ia, int64_t ib, double *shear, double *roll, double *dmax, double offset,
+                               double offset_drop, double force[3], double moment[3], double mroll[3],
+                               crater_contact_energy *e, double *injected) {
+  return pair_contact_at(p, law, dt, ia, ib, &p->x[3 * ia], &p->x[3 * ib], &p->v[3 * ia], &p->v[3 * ib], &p->w[3 * ia],
+                         &p->w[3 * ib], shear, roll, dmax, offset, offset_drop, force, moment, mroll, e, injected);
+}
+
+/* ---- multi-rate (multirate.h): a slow pair, one that steps at a finer level than dt or has a
+ * grain that kicks may have reached, at sub-step 0, where every grain steps: at its level's dt,
+ * each grain's mean motion over the pair's last interval, and each grain takes its share of the
+ * force, 2^-(level difference) of it (the pair steps that much more often than the grain). */
+
+static inline double level_share(int pair_level, int grain_level) {
+  return 1.0 / (double)(1 << (pair_level - grain_level)); /* exact */
+}
+
+__attribute__((noinline)) static int slow_pair_contact(const crater_state *state, const crater_contact_law *law, int64_t k,
+                                                       double *shear, double *roll, double *dmax, double offset,
+                                                       double offset_drop, double fm[9], crater_contact_energy *e,
+                                                       double *injected) {
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  int64_t ia = pr->a[k], ib = pr->b[k];
+  int level = state->levels.pair_level[k] & 0x7f;
+  const double *va = &p->v[3 * ia], *vb = &p->v[3 * ib], *wa = &p->w[3 * ia], *wb = &p->w[3 * ib];
+  double mv[12];
+  if (crater_levels_mean_motion(state, ia, level, mv, mv + 3)) va = mv, wa = mv + 3;
+  if (crater_levels_mean_motion(state, ib, level, mv + 6, mv + 9)) vb = mv + 6, wb = mv + 9;
+  return pair_contact_at(p, law, state->levels.dt[level], ia, ib, &p->x[3 * ia], &p->x[3 * ib], va, vb, wa, wb, shear,
+                         roll, dmax, offset, offset_drop, fm, fm + 3, fm + 6, e, injected);
+}
+
+/* Grain i of slow pair k takes its share of the pair's force on a (sign +1 for a, -1 for b). */
+static inline void slow_pair_add(crater_particles *p, const crater_levels *lv, int64_t k, int64_t i, double sign,
+                                 const double fm[9], int rolling) {
+  double w = level_share(lv->pair_level[k] & 0x7f, p->level[i]), sw = sign * w, r = p->radius[i];
+  double *f = &p->f[3 * i], *t = &p->t[3 * i];
+  f[0] += sw * fm[0], f[1] += sw * fm[1], f[2] += sw * fm[2];
+  t[0] += w * (r * fm[3]), t[1] += w * (r * fm[4]), t[2] += w * (r * fm[5]);
+  if (rolling) t[0] += sw * fm[6], t[1] += sw * fm[7], t[2] += sw * fm[8];
 }
 
 static inline int32_t pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
@@ -198,10 +245,11 @@ static void make_plan(crater_state *state, int threads) {
 /* Crossing pair q: 1 when touching; its force on a and n x force into cross_fm, its energy
  * terms into cross_e (one value per term: the contact law adds each term once, so adding
  * them later gives the sums the pair would have made in place). */
-__attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr, const crater_force_plan *pl,
-                                                                const crater_relax *rx, const crater_particles *p,
+__attribute__((always_inline)) static inline int crossing_terms(const crater_state *state, crater_pairs *pr,
+                                                                const crater_force_plan *pl, const crater_relax *rx,
+                                                                const crater_particles *p,
                                                                 const crater_contact_law *law, double dt,
-                                                                int64_t q) {
+                                                                const uint8_t *slow, int64_t q) {
   int64_t k = pl->cross[q];
   double *fm = &pl->cross_fm[CROSS_FM * q], *eq = &pl->cross_e[4 * q];
   crater_contact_energy e = {0, 0, 0};
@@ -209,16 +257,19 @@ __attribute__((always_inline)) static inline int crossing_terms(crater_pairs *pr
   int64_t r = crater_relax_from(rx, k);
   if (r < rx->count && rx->pairs[r] == k) off = pr->offset[k], drop = pr->offset_drop[k];
   double *roll = law->roll_friction > 0.0 ? &pr->roll[3 * k] : NULL;
-  int touch = pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm,
-                           fm + 3, fm + 6, &e, &injected);
+  int touch = slow && slow[k]
+                  ? slow_pair_contact(state, law, k, &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm, &e, &injected)
+                  : pair_contact(p, law, dt, pr->a[k], pr->b[k], &pr->shear[3 * k], roll, &pr->dmax[k], off, drop,
+                                 fm, fm + 3, fm + 6, &e, &injected);
   eq[0] = e.elastic, eq[1] = e.hysteresis, eq[2] = e.friction, eq[3] = injected;
   return touch;
 }
 
 /* Phase 1 of range t: zero its particles and sums, then the pairs from earlier ranges into it,
  * in pair order: the first additions to its particles. */
-static void run_incoming(crater_pairs *pr, crater_force_plan *pl, const crater_relax *rx, crater_particles *p,
-                         const crater_contact_law *law, double dt, double *sums, int t) {
+static void run_incoming(const crater_state *state, crater_pairs *pr, crater_force_plan *pl, const crater_relax *rx,
+                         crater_particles *p, const crater_contact_law *law, double dt, const uint8_t *slow,
+                         double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, first = pl->cut[t], last = pl->cut[t + 1];
   if (last > first) {
     memset(&p->f[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
@@ -230,8 +281,12 @@ static void run_incoming(crater_pairs *pr, crater_force_plan *pl, const crater_r
     int32_t hi = pair_hi(pr, k);
     if (hi < first || hi >= last) continue;
     const double *fm = &pl->cross_fm[CROSS_FM * q];
-    pl->cross_on[q] = (unsigned char)crossing_terms(pr, pl, rx, p, law, dt, q);
+    pl->cross_on[q] = (unsigned char)crossing_terms(state, pr, pl, rx, p, law, dt, slow, q);
     if (!pl->cross_on[q]) continue;
+    if (slow && slow[k]) {
+      slow_pair_add(p, &state->levels, k, hi, hi == pr->b[k] ? -1.0 : 1.0, fm, law->roll_friction > 0.0);
+      continue;
+    }
     double r = p->radius[hi], *f = &p->f[3 * hi], *tq = &p->t[3 * hi];
     if (hi == pr->b[k]) f[0] -= fm[0], f[1] -= fm[1], f[2] -= fm[2];
     else f[0] += fm[0], f[1] += fm[1], f[2] += fm[2];
@@ -244,8 +299,9 @@ static void run_incoming(crater_pairs *pr, crater_force_plan *pl, const crater_r
 }
 
 /* Phase 2 of range t: its pairs in order. */
-static void run_range(crater_pairs *pr, const crater_force_plan *pl, const crater_relax *rx, crater_particles *p,
-                      const crater_contact_law *law, double dt, double *sums, int t) {
+static void run_range(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+                      const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                      const uint8_t *slow, double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, nrelax = rx->count;
   const int rolling = law->roll_friction > 0.0;
   crater_contact_energy e = {0, 0, 0};
@@ -279,6 +335,11 @@ static void run_range(crater_pairs *pr, const crater_force_plan *pl, const crate
       next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
       e.elastic += eq[0], e.hysteresis += eq[1], e.friction += eq[2], injected += eq[3];
       if (!on) continue;
+      if (slow && slow[k]) {
+        int64_t lo = ia < ib ? ia : ib;
+        slow_pair_add(p, &state->levels, k, lo, lo == ia ? 1.0 : -1.0, fm, rolling);
+        continue;
+      }
       if (ia < ib) {
         fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
         ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
@@ -291,6 +352,14 @@ static void run_range(crater_pairs *pr, const crater_force_plan *pl, const crate
       continue;
     }
     double fm[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    if (__builtin_expect(slow && slow[k], 0)) {
+      if (slow_pair_contact(state, law, k, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off,
+                            drop, fm, &e, &injected)) {
+        slow_pair_add(p, &state->levels, k, ia, 1.0, fm, rolling);
+        slow_pair_add(p, &state->levels, k, ib, -1.0, fm, rolling);
+      }
+      continue;
+    }
     if (!pair_contact(p, law, dt, ia, ib, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off,
                       drop, fm, fm + 3, fm + 6, &e, &injected))
       continue;
@@ -328,6 +397,8 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   if (threads > 1) state->profile.split_steps++;
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;
+  /* multi-rate: the pairs that take the slow path (none in a single-rate step) */
+  const uint8_t *slow = state->levels.active ? state->levels.pair_level : NULL;
   const int columns = njobs + 1; /* the jobs, then the pairs */
   if (threads * columns > pl->job_capacity) {
     pl->job_capacity = threads * columns;
@@ -348,13 +419,13 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
         jobs[j]->part(state, model, t, pl->cut[t], pl->cut[t + 1]);
         now = omp_get_wtime(), seconds[j] += now - start, start = now;
       }
-      run_incoming(pr, pl, rx, p, law, state->dt, sums, t);
+      run_incoming(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
       seconds[njobs] += omp_get_wtime() - start;
     }
 #pragma omp barrier
     for (int t = id; t < threads; t += nt) {
       double start = omp_get_wtime();
-      run_range(pr, pl, rx, p, law, state->dt, sums, t);
+      run_range(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
       double took = omp_get_wtime() - start;
       pl->range_seconds[t] += took;
       pl->job_seconds[t * columns + njobs] += took;
@@ -374,4 +445,71 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   state->step_energy[TERM_HYSTERESIS] = total[1];
   state->step_energy[TERM_FRICTION] = total[2];
   state->step_energy[TERM_INJECTED] = total[3];
+}
+
+/* A sub-step after the first of a multi-rate step (multirate.h): the pairs whose level steps now,
+ * finest first and in pair order within a level, each grain where it is at this sub-step; a
+ * relaxing pair's reference shrinks at the pair's own steps (held for a coarse step, it would
+ * drop in chunks the spring takes at once, and the work booked at the loaded end of each chunk
+ * outgrew the work done: a blow on tiny.yaml at levels 2 gained 2-3 J a step and failed the
+ * energy guard). Each pair's force on any thread (it writes only its own history), then all
+ * given to the grains and summed serially in that order, so nothing depends on the threads. Only
+ * the dissipated and injected energies are booked: the stored ones are measured at sub-step 0. */
+enum { SUB_PAIR_TERMS = 13 }; /* force and moments (9), hysteresis, friction, injected, touching */
+
+void crater_pair_forces_substep(crater_state *state, const crater_model *model) {
+  crater_particles *p = &state->particles;
+  crater_pairs *pr = &state->pairs;
+  const crater_levels *lv = &state->levels;
+  const crater_contact_law *law = &model->particle_law;
+  const int rolling = law->roll_friction > 0.0;
+  const int64_t due = lv->pairs_from[lv->due];
+  const double now = state->time + (double)lv->sub * lv->dt[lv->top];
+  double *terms = lv->pair_terms;
+#pragma omp parallel for schedule(static) num_threads(crater_threads_for(due))
+  for (int64_t j = 0; j < due; j++) {
+    int64_t k = lv->pairs[j], ia = pr->a[k], ib = pr->b[k];
+    int level = lv->pair_level[k] & 0x7f;
+    double bufa[3], bufb[3], *out = &terms[SUB_PAIR_TERMS * j];
+    const double *xa = crater_levels_position(state, ia, bufa), *xb = crater_levels_position(state, ib, bufb);
+    double off = 0.0, drop = 0.0;
+    if (lv->pair_relax[j] >= 0 && lv->pair_relax[j] < state->relax.count) { /* (the relaxation may be over) */
+      double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+      double overlap = p->radius[ia] + p->radius[ib] - sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      crater_relax_pair_step(state, model, lv->pair_relax[j], overlap, now);
+      off = pr->offset[k], drop = pr->offset_drop[k];
+    }
+    const double *va = &p->v[3 * ia], *vb = &p->v[3 * ib], *wa = &p->w[3 * ia], *wb = &p->w[3 * ib];
+    double mv[12];
+    if (crater_levels_mean_motion(state, ia, level, mv, mv + 3)) va = mv, wa = mv + 3;
+    if (crater_levels_mean_motion(state, ib, level, mv + 6, mv + 9)) vb = mv + 6, wb = mv + 9;
+    crater_contact_energy e = {0, 0, 0};
+    double injected = 0.0;
+    for (int c = 0; c < 9; c++) out[c] = 0.0;
+    int touch = pair_contact_at(p, law, lv->dt[level], ia, ib, xa, xb, va, vb, wa, wb, &pr->shear[3 * k],
+                                rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off, drop, out, out + 3, out + 6, &e,
+                                &injected);
+    out[9] = e.hysteresis, out[10] = e.friction, out[11] = injected, out[12] = touch;
+  }
+  /* each pair adds at most one term to each sum (crater_contact_force), so these are the sums
+   * a serial loop adding in place would make */
+  crater_contact_energy e = {0, 0, 0};
+  double injected = 0.0;
+  for (int64_t j = 0; j < due; j++) {
+    const double *fm = &terms[SUB_PAIR_TERMS * j];
+    e.hysteresis += fm[9], e.friction += fm[10], injected += fm[11];
+    if (fm[12] == 0.0) continue;
+    int64_t k = lv->pairs[j], ia = pr->a[k], ib = pr->b[k];
+    int level = lv->pair_level[k] & 0x7f;
+    double ra = p->radius[ia], rb = p->radius[ib];
+    double fa[3] = {fm[0], fm[1], fm[2]}, fb[3] = {-fm[0], -fm[1], -fm[2]};
+    double ta[3] = {ra * fm[3], ra * fm[4], ra * fm[5]}, tb[3] = {rb * fm[3], rb * fm[4], rb * fm[5]};
+    if (rolling)
+      for (int c = 0; c < 3; c++) ta[c] += fm[6 + c], tb[c] -= fm[6 + c];
+    crater_levels_receive(state, ia, fa, ta, level);
+    crater_levels_receive(state, ib, fb, tb, level);
+  }
+  state->step_energy[TERM_HYSTERESIS] += e.hysteresis;
+  state->step_energy[TERM_FRICTION] += e.friction;
+  state->step_energy[TERM_INJECTED] += injected;
 }

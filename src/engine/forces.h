@@ -12,5 +12,8 @@
  * (njobs + 1) receives the thread time of each job and then of the pairs, summed over ranges. */
 void crater_pair_forces(crater_state *state, const crater_model *model, const crater_range_job *const *jobs,
                         int njobs, double *jobs_seconds);
+/* A later sub-step of a multi-rate step (multirate.h): the pairs whose level steps now, each grain
+ * where it is now; their forces go to the grains that step now and kick the others. */
+void crater_pair_forces_substep(crater_state *state, const crater_model *model);
 
 #endif

@@ -20,6 +20,7 @@
 
 #include "engine/contact.h"
 #include "engine/grid.h"
+#include "engine/multirate.h"
 #include "util/rotation.h"
 #include "engine/walls.h"
 
@@ -219,18 +220,27 @@ static uint64_t slot_hash(int64_t id, int32_t pebble) {
   return h ^ (h >> 31);
 }
 
-/* Contact of particle i with a moving rigid surface point: n from the particle towards the
- * hammer, c the contact point. Adds the force to the particle and its reaction to the hammer. */
-static void apply_hammer_contact(crater_state *state, int64_t i, const double n[3], double overlap,
+/* Contact of particle i (at xi) with a moving rigid surface point: n from the particle towards
+ * the hammer, c the contact point. Adds the force to the particle and its reaction to the hammer.
+ * Multi-rate: the contact steps with the grain, at its level, when the grain steps; the hammer,
+ * which steps every sub-step, takes the contact's impulse over the grain's step at once, its
+ * force times 2^(top - level) (the hammer is heavy: a contact with it is as stiff as a grain's
+ * with another grain, and the grain's own step resolves it). */
+static void apply_hammer_contact(crater_state *state, int64_t i, const double *xi, const double n[3], double overlap,
                                  const double c[3], double pebble_radius, double *shear, double *roll,
-                                 double *dmax, crater_contact_energy *e, const crater_contact_law *law) {
+                                 double *dmax, crater_contact_energy *e, const crater_contact_law *law,
+                                 int multirate) {
   crater_particles *p = &state->particles;
   crater_hammer *h = &state->hammer;
   const double *v = &p->v[3 * i], *w = &p->w[3 * i];
+  const int level = multirate ? p->level[i] : 0;
+  const double dt = multirate ? state->levels.dt[level] : state->dt;
+  double mean_motion[6];
+  if (multirate && crater_levels_mean_motion(state, i, level, mean_motion, mean_motion + 3))
+    v = mean_motion, w = mean_motion + 3;
   double arm_h[3] = {c[0] - h->x[0], c[1] - h->x[1], c[2] - h->x[2]}, vh[3], vp[3];
   crater_cross(h->w, arm_h, vh);
   /* the particle's arm reaches the hammer's contact point, so that moment and reaction balance */
-  const double *xi = &p->x[3 * i];
   double rn[3] = {c[0] - xi[0], c[1] - xi[1], c[2] - xi[2]};
   crater_cross(w, rn, vp);
   double vrel[3];
@@ -239,12 +249,22 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
   if (law->roll_friction > 0.0) {
     double wrel[3] = {h->w[0] - w[0], h->w[1] - w[1], h->w[2] - w[2]};
     double r = p->radius[i];
-    crater_contact_force_rolling(law, n, overlap, vrel, wrel, r * pebble_radius / (r + pebble_radius), state->dt,
+    crater_contact_force_rolling(law, n, overlap, vrel, wrel, r * pebble_radius / (r + pebble_radius), dt,
                                  shear, roll, dmax, force, rolling, e);
   } else {
-    crater_contact_force(law, n, overlap, vrel, state->dt, shear, dmax, force, e);
+    crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
   }
   crater_cross(rn, force, moment);
+  if (multirate) {
+    double tg[3] = {moment[0] + rolling[0], moment[1] + rolling[1], moment[2] + rolling[2]};
+    crater_levels_receive(state, i, force, tg, level);
+    double scale = (double)(1 << (state->levels.top - level)), th2[3];
+    double reaction[3] = {-scale * force[0], -scale * force[1], -scale * force[2]};
+    for (int k = 0; k < 3; k++) h->f[k] += reaction[k], h->t[k] -= scale * rolling[k];
+    crater_cross(arm_h, reaction, th2);
+    for (int k = 0; k < 3; k++) h->t[k] += th2[k];
+    return;
+  }
   double *f = &p->f[3 * i], *t = &p->t[3 * i];
   for (int k = 0; k < 3; k++) {
     f[k] += force[k];
@@ -258,9 +278,10 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double n[
   for (int k = 0; k < 3; k++) h->t[k] += th[k];
 }
 
-/* The particles overlapping pebble k (centre px, radius rp), in grid order, appended to out. */
+/* The particles overlapping pebble k (centre px, radius rp), in grid order, appended to out.
+ * near (multi-rate, not NULL): also those within `margin` of touching, appended there. */
 static void find_touching(const crater_particles *p, const crater_grid *g, const double *px, double rp, double reach,
-                          int k, crater_hammer_touch_list *out) {
+                          int k, crater_hammer_touch_list *out, crater_hammer_touch_list *near, double margin) {
   int64_t lo[3], hi[3];
   if (!crater_grid_box(g, px, reach, lo, hi)) return;
   CRATER_GRID_BOX_SLOTS(g, lo, hi, s) {
@@ -269,11 +290,17 @@ static void find_touching(const crater_particles *p, const crater_grid *g, const
     double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
     double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     double sum = rp + p->radius[i];
-    if (dist2 >= sum * sum || dist2 == 0.0) continue;
     crater_hammer_touch hit = {i, k};
+    if (near && dist2 < (sum + margin) * (sum + margin)) crater_array_push(*near, hit);
+    if (dist2 >= sum * sum || dist2 == 0.0) continue;
     crater_array_push(*out, hit);
   }
 }
+
+/* Multi-rate: how far the near pairs reach beyond touching. Inside a step a grain stays within
+ * half a skin of where the pair list was built, so within a skin of where the step's first
+ * search saw it; the pebbles are searched again once one has moved half a skin. */
+static double near_margin(const crater_model *model) { return 1.5 * model->skin; }
 
 static void search_begin(crater_state *state, const crater_model *model, int parts) {
   crater_hammer *h = &state->hammer;
@@ -281,6 +308,8 @@ static void search_begin(crater_state *state, const crater_model *model, int par
   if (parts > h->found_capacity) {
     h->found = crater_realloc(h->found, (size_t)parts * sizeof *h->found);
     memset(h->found + h->found_capacity, 0, (size_t)(parts - h->found_capacity) * sizeof *h->found);
+    h->near = crater_realloc(h->near, (size_t)parts * sizeof *h->near);
+    memset(h->near + h->found_capacity, 0, (size_t)(parts - h->found_capacity) * sizeof *h->near);
     h->found_capacity = parts;
   }
   h->found_parts = parts;
@@ -293,9 +322,15 @@ static void search_part(crater_state *state, const crater_model *model, int part
   if (part >= h->found_parts) return; /* fewer runs than threads: more threads than pebbles */
   crater_hammer_touch_list *out = h->found + part;
   out->count = 0;
-  double reach = hm->pebble_radius + state->max_radius + model->skin;
+  /* multi-rate: the near pairs too, for the later sub-steps */
+  const int multirate = state->levels.active;
+  crater_hammer_touch_list *near = multirate ? h->near + part : NULL;
+  double margin = multirate ? near_margin(model) : 0.0;
+  if (near) near->count = 0;
+  double reach = hm->pebble_radius + state->max_radius + (multirate ? margin : model->skin);
   for (int k = hm->pebbles * part / h->found_parts; k < hm->pebbles * (part + 1) / h->found_parts; k++)
-    find_touching(&state->particles, &state->grid, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, out);
+    find_touching(&state->particles, &state->grid, &h->pebble_x[3 * k], hm->pebble_radius, reach, k, out, near,
+                  margin);
 }
 
 /* the search as a job of the force stage: a run of pebbles per range */
@@ -317,6 +352,12 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   const crater_hammer_model *hm = &model->hammer;
   if (!h->active) return;
   const crater_particles *p = &state->particles;
+  /* multi-rate: the hammer and its wall contacts step every sub-step, its contacts with grains
+   * at the grains' levels (apply_hammer_contact); the stored energy is measured at sub-step 0,
+   * where every contact steps */
+  const crater_levels *lv = &state->levels;
+  const int multirate = lv->active, measure = !multirate || lv->sub == 0;
+  const double dt = multirate ? lv->dt[lv->top] : state->dt;
   memset(h->f, 0, sizeof h->f);
   memset(h->t, 0, sizeof h->t);
   h->particle_force_z = 0.0;
@@ -345,6 +386,13 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
     while (table[s].id != -1) s = (s + 1) & (size - 1);
     table[s].id = c->particle_id, table[s].pebble = c->pebble, table[s].index = (int32_t)k;
   }
+  /* multi-rate: a grain off its step keeps its contacts as they are (they step with it) */
+  if (multirate && lv->sub > 0)
+    for (size_t k = 0; k < nprev; k++) {
+      const crater_hammer_contact *c = &h->contacts_prev.data[k];
+      int64_t i = p->index_of_id[c->particle_id];
+      if (i >= 0 && p->level[i] < lv->due) crater_array_push(h->contacts, *c);
+    }
 
   /* the touching (pebble, particle) pairs in pebble order, then grid order: searched in runs
    * of pebbles (on the force stage's threads, or here), the runs joined in order; applied
@@ -361,7 +409,9 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
     for (size_t m = 0; m < found[t].count; m++) {
       int k = found[t].data[m].pebble;
       int64_t i = found[t].data[m].particle;
-      const double *px = &h->pebble_x[3 * k], *xi = &p->x[3 * i];
+      if (multirate && p->level[i] < lv->due) continue; /* off its step: kept above */
+      double buf[3];
+      const double *px = &h->pebble_x[3 * k], *xi = multirate ? crater_levels_position(state, i, buf) : &p->x[3 * i];
       double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
       double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       double sum = hm->pebble_radius + p->radius[i];
@@ -383,8 +433,8 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
         slot_at = (slot_at + 1) & (size - 1);
       }
       before_z = h->f[2];
-      apply_hammer_contact(state, i, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
-                           &model->hammer_law);
+      apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
+                           &model->hammer_law, multirate);
       h->particle_force_z += h->f[2] - before_z;
       crater_array_push(h->contacts, hc);
     }
@@ -413,13 +463,16 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
       crater_cross(h->w, arm, vh);
       double vrel[3] = {-(h->v[0] + vh[0]), -(h->v[1] + vh[1]), -(h->v[2] + vh[2])};
       double force[3], th[3];
-      crater_contact_force(&model->wall_law, n, overlap, vrel, state->dt, shear, dmax, force, &ew);
+      crater_contact_force(&model->wall_law, n, overlap, vrel, dt, shear, dmax, force, &ew);
       crater_cross(arm, force, th);
       for (int c2 = 0; c2 < 3; c2++) h->f[c2] += force[c2], h->t[c2] += th[c2];
     }
   }
-  h->elastic = e.elastic + ew.elastic;
-  state->step_energy[TERM_ELASTIC] += h->elastic;
+  if (measure) {
+    h->elastic = e.elastic + ew.elastic;
+    state->step_energy[TERM_ELASTIC] += h->elastic;
+  }
+  if (multirate) h->impulse_z += h->particle_force_z * dt;
   state->step_energy[TERM_HYSTERESIS] += e.hysteresis + ew.hysteresis;
   state->step_energy[TERM_FRICTION] += e.friction + ew.friction;
 }
@@ -429,7 +482,10 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
   crater_hammer *h = &state->hammer;
   const crater_hammer_model *hm = &model->hammer;
   if (!h->active) return;
-  const double dt = state->dt, M = hm->mass, alpha = hm->damping;
+  /* multi-rate: every sub-step; kinetic and potential energy measured at sub-step 0 */
+  const crater_levels *lv = &state->levels;
+  const int multirate = lv->active, measure = !multirate || lv->sub == 0;
+  const double dt = multirate ? lv->dt[lv->top] : state->dt, M = hm->mass, alpha = hm->damping;
   const double *g = model->gravity_vector;
   double kinetic = 0.0, damping_work = 0.0;
   if (hm->guided) {
@@ -461,11 +517,75 @@ void crater_hammer_integrate(crater_state *state, const crater_model *model) {
     damping_work += (td[c] - h->t[c]) * 0.5 * (w_old[c] + h->w[c]);
     kinetic += 0.25 * (w_old[c] * h->angular_momentum[c] + h->w[c] * L_old[c]);
   }
-  state->step_energy[TERM_KINETIC] += kinetic;
-  state->step_energy[TERM_POTENTIAL] -= M * (g[0] * h->x[0] + g[1] * h->x[1] + g[2] * h->x[2]);
+  if (measure) {
+    state->step_energy[TERM_KINETIC] += kinetic;
+    state->step_energy[TERM_POTENTIAL] -= M * (g[0] * h->x[0] + g[1] * h->x[1] + g[2] * h->x[2]);
+  }
   state->step_energy[TERM_DAMPING] -= damping_work * dt;
   /* positions to n + 1 */
   for (int c = 0; c < 3; c++) h->x[c] += dt * h->v[c];
   crater_quat_turn(h->q, h->w, dt);
   update_pebbles(h, hm);
+}
+
+/* ---- multi-rate: the later sub-steps ---- */
+
+/* The near pairs are good while no pebble has moved half a skin since they were found. */
+static int near_still_valid(const crater_hammer *h, const crater_model *model) {
+  if (!h->near_valid) return 0;
+  double limit = 0.5 * model->skin;
+  for (int k = 0; k < model->hammer.pebbles; k++) {
+    const double *a = &h->pebble_x[3 * k], *b = &h->near_pebble_x[3 * k];
+    double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit * limit) return 0;
+  }
+  return 1;
+}
+
+void crater_hammer_near_found(crater_state *state, const crater_model *model) {
+  crater_hammer *h = &state->hammer;
+  if (!h->active) return;
+  if (!h->near_pebble_x) h->near_pebble_x = crater_alloc((size_t)model->hammer.pebbles * 3 * sizeof(double));
+  memcpy(h->near_pebble_x, h->pebble_x, (size_t)model->hammer.pebbles * 3 * sizeof(double));
+  h->near_parts = h->found_parts;
+  h->near_valid = h->found_parts > 0;
+}
+
+void crater_hammer_near_forget(crater_state *state) { state->hammer.near_valid = 0; }
+
+/* The touching pairs of a later sub-step, among the near pairs of the step's first search, in
+ * its order, so the list is the one a search of the grid would give (a full search, 88 pebbles
+ * each sub-step, took a third of a breaking blow's time on a small bed); the grid is searched
+ * again when the pebbles have moved too far or the pair list was updated. Only the grains that
+ * step now: the others keep their contacts. */
+void crater_hammer_contacts_substep(crater_state *state, const crater_model *model) {
+  crater_hammer *h = &state->hammer;
+  if (!h->active) return;
+  const crater_particles *p = &state->particles;
+  const crater_hammer_model *hm = &model->hammer;
+  const crater_levels *lv = &state->levels;
+  if (!near_still_valid(h, model)) {
+    search_begin(state, model, 1);
+    search_part(state, model, 0);
+    crater_hammer_near_found(state, model);
+    crater_hammer_contacts(state, model);
+    return;
+  }
+  search_begin(state, model, 1);
+  crater_hammer_touch_list *out = h->found;
+  out->count = 0;
+  for (int t = 0; t < h->near_parts; t++)
+    for (size_t m = 0; m < h->near[t].count; m++) {
+      int64_t i = h->near[t].data[m].particle;
+      if (p->level[i] < lv->due) continue; /* off its step */
+      int k = h->near[t].data[m].pebble;
+      double buf[3];
+      const double *xi = crater_levels_position(state, i, buf), *px = &h->pebble_x[3 * k];
+      double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
+      double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      double sum = hm->pebble_radius + p->radius[i];
+      if (dist2 >= sum * sum || dist2 == 0.0) continue;
+      crater_array_push(*out, h->near[t].data[m]);
+    }
+  crater_hammer_contacts(state, model);
 }

@@ -35,7 +35,14 @@ extern const crater_range_job crater_hammer_search_job;
  * grid order: forces on grains and on the hammer; then the pebbles against the walls. */
 void crater_hammer_contacts(crater_state *state, const crater_model *model);
 /* Gravity, hammer damping, leapfrog of the centre of mass; unless guided, the angular momentum
- * and the orientation. */
+ * and the orientation. With multi-rate, every sub-step. */
 void crater_hammer_integrate(crater_state *state, const crater_model *model);
+
+/* Multi-rate (multirate.h): after the step's first search, its near pairs are kept for the
+ * later sub-steps, which find their contacts among them; a pair-list update inside a step
+ * forgets them (a new grid, grains maybe reordered). */
+void crater_hammer_near_found(crater_state *state, const crater_model *model);
+void crater_hammer_near_forget(crater_state *state);
+void crater_hammer_contacts_substep(crater_state *state, const crater_model *model);
 
 #endif

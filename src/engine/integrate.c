@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "engine/contact.h"
+#include "engine/multirate.h"
 #include "engine/threads.h"
 #include "engine/walls.h"
 
@@ -37,15 +38,94 @@ __attribute__((always_inline)) static inline void wall_contact(const crater_cont
   if (roll) t[0] += rolling[0], t[1] += rolling[1], t[2] += rolling[2];
 }
 
+/* What one grain's step adds to its block's sums. */
+typedef struct grain_sums {
+  crater_contact_energy e;
+  double kinetic, potential, damping;
+} grain_sums;
+
+/* One grain's step of dt: walls, gravity, local damping, leapfrog. Multi-rate (multirate.h): the
+ * wall contacts' increments from the grain's mean motion over its step, the damping on the mean
+ * force of its step (its forces plus the kicks' impulse since its last step, over dt), and x
+ * then holds the end of its flight. measure: the kinetic and potential energy too (the step's,
+ * or multi-rate's sub-step 0). Returns the squared drift from x_build of the new x. */
+__attribute__((always_inline)) static inline double grain_step(crater_state *state, const crater_model *model,
+                                                               int64_t i, double dt, int multirate, int measure,
+                                                               grain_sums *acc) {
+  crater_particles *p = &state->particles;
+  const double alpha = model->damping, *g = model->gravity_vector, R = model->container_radius;
+  const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
+  const int rolling = model->wall_law.roll_friction > 0.0;
+  /* f and t are added to where they are: copies of the three in and out went through the
+   * stack, and a 16-byte load of three 8-byte stores missed store forwarding (a tenth
+   * of this loop's time) */
+  double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i], *f = &p->f[3 * i], *t = &p->t[3 * i];
+  const double *vw = v, *ww = w;
+  double mean_motion[6];
+  if (multirate && crater_levels_mean_motion(state, i, p->level[i], mean_motion, mean_motion + 3))
+    vw = mean_motion, ww = mean_motion + 3;
+  double r = p->radius[i];
+  if (platen && x[2] < r) {
+    static const double down[3] = {0.0, 0.0, -1.0};
+    wall_contact(&model->wall_law, down, crater_platen_overlap(x, r), r, vw, ww, dt, &p->platen_shear[3 * i],
+                 rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, &acc->e);
+  } else if (p->platen_dmax[i] != 0.0) {
+    p->platen_dmax[i] = 0.0;
+    memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
+    memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
+  }
+  double rho2 = crater_axis_distance2(x);
+  if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) { /* rho > R - r without the root */
+    double rho = sqrt(rho2), out[3];
+    crater_cylinder_normal(x, rho, out);
+    wall_contact(&model->wall_law, out, crater_cylinder_overlap(R, rho, r), r, vw, ww, dt, &p->cylinder_shear[3 * i],
+                 rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, &acc->e);
+  } else if (p->cylinder_dmax[i] != 0.0) {
+    p->cylinder_dmax[i] = 0.0;
+    memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
+    memset(&p->cylinder_roll[3 * i], 0, 3 * sizeof(double));
+  }
+  double m = p->mass[i];
+  f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];
+
+  double inv_m = p->inv_mass[i], inv_i = p->inv_inertia[i];
+  double inertia = 0.4 * m * r * r;
+  double ke = 0.0, work = 0.0;
+  double *impulse = multirate ? &p->impulse[6 * i] : NULL, inv_dt = multirate ? 1.0 / dt : 0.0;
+  for (int c = 0; c < 3; c++) {
+    double fd = multirate ? crater_local_damping_of(f[c], f[c] + impulse[c] * inv_dt, v[c], alpha)
+                          : crater_local_damping(f[c], v[c], alpha);
+    double v_old = v[c], v_new = v_old + dt * fd * inv_m;
+    work += (fd - f[c]) * 0.5 * (v_old + v_new);
+    ke += v_old * v_new * m;
+    v[c] = v_new;
+    double td = multirate ? crater_local_damping_of(t[c], t[c] + impulse[3 + c] * inv_dt, w[c], alpha)
+                          : crater_local_damping(t[c], w[c], alpha);
+    double w_old = w[c], w_new = w_old + dt * td * inv_i;
+    work += (td - t[c]) * 0.5 * (w_old + w_new);
+    ke += w_old * w_new * inertia;
+    w[c] = w_new;
+  }
+  if (multirate) memset(impulse, 0, 6 * sizeof(double));
+  if (measure) acc->kinetic += 0.5 * ke;
+  acc->damping -= work * dt;
+  if (measure) acc->potential -= m * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
+  x[0] += dt * v[0], x[1] += dt * v[1], x[2] += dt * v[2];
+  const double *xb = &p->x_build[3 * i];
+  double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+
 void crater_integrate(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;
   const int64_t n = p->count;
-  const double dt = state->dt, alpha = model->damping;
-  const double *g = model->gravity_vector;
+  const double dt = state->dt;
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
-  const int rolling = model->wall_law.roll_friction > 0.0;
   const int64_t blocks = (n + CRATER_PARTICLE_BLOCK - 1) / CRATER_PARTICLE_BLOCK;
+  /* multi-rate (sub-step 0): the grains of a finer level, or kicked, step at their level */
+  const crater_levels *lv = &state->levels;
+  const int multirate = lv->active;
   enum { TERMS = 8 };
   /* the region no grain leaves in a sound run (crater_guard_check reports the first that
    * does): through the wall or the platen by more than a diameter of the largest grain, or
@@ -62,68 +142,22 @@ void crater_integrate(crater_state *state, const crater_model *model) {
    * do not depend on which thread took it */
 #pragma omp parallel for schedule(dynamic, 1) num_threads(crater_threads_for(n))
   for (int64_t blk = 0; blk < blocks; blk++) {
-    crater_contact_energy e = {0, 0, 0};
-    double kinetic = 0.0, potential = 0.0, damping = 0.0, drift2 = 0.0, outside = -1.0;
+    grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
+    double drift2 = 0.0, outside = -1.0;
     int64_t end = (blk + 1) * CRATER_PARTICLE_BLOCK < n ? (blk + 1) * CRATER_PARTICLE_BLOCK : n;
     for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
-      /* f and t are added to where they are: copies of the three in and out went through the
-       * stack, and a 16-byte load of three 8-byte stores missed store forwarding (a tenth
-       * of this loop's time) */
-      double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i], *f = &p->f[3 * i], *t = &p->t[3 * i];
-      double r = p->radius[i];
-      if (platen && x[2] < r) {
-        static const double down[3] = {0.0, 0.0, -1.0};
-        wall_contact(&model->wall_law, down, crater_platen_overlap(x, r), r, v, w, dt, &p->platen_shear[3 * i],
-                     rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, &e);
-      } else if (p->platen_dmax[i] != 0.0) {
-        p->platen_dmax[i] = 0.0;
-        memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
-        memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
-      }
+      const double *x = &p->x[3 * i];
       double rho2 = crater_axis_distance2(x);
       if (!(rho2 <= out_rho2 && x[2] >= out_low && x[2] <= out_far && fabs(x[0]) <= out_far &&
             fabs(x[1]) <= out_far) && outside < 0.0)
         outside = (double)i;
-      if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) { /* rho > R - r without the root */
-        double rho = sqrt(rho2), out[3];
-        crater_cylinder_normal(x, rho, out);
-        wall_contact(&model->wall_law, out, crater_cylinder_overlap(R, rho, r), r, v, w, dt, &p->cylinder_shear[3 * i],
-                     rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, &e);
-      } else if (p->cylinder_dmax[i] != 0.0) {
-        p->cylinder_dmax[i] = 0.0;
-        memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
-        memset(&p->cylinder_roll[3 * i], 0, 3 * sizeof(double));
-      }
-      double m = p->mass[i];
-      f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];
-
-      double inv_m = p->inv_mass[i], inv_i = p->inv_inertia[i];
-      double inertia = 0.4 * m * r * r;
-      double ke = 0.0, work = 0.0;
-      for (int c = 0; c < 3; c++) {
-        double fd = crater_local_damping(f[c], v[c], alpha);
-        double v_old = v[c], v_new = v_old + dt * fd * inv_m;
-        work += (fd - f[c]) * 0.5 * (v_old + v_new);
-        ke += v_old * v_new * m;
-        v[c] = v_new;
-        double td = crater_local_damping(t[c], w[c], alpha);
-        double w_old = w[c], w_new = w_old + dt * td * inv_i;
-        work += (td - t[c]) * 0.5 * (w_old + w_new);
-        ke += w_old * w_new * inertia;
-        w[c] = w_new;
-      }
-      kinetic += 0.5 * ke;
-      damping -= work * dt;
-      potential -= m * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
-      x[0] += dt * v[0], x[1] += dt * v[1], x[2] += dt * v[2];
-      const double *xb = &p->x_build[3 * i];
-      double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
-      double d2 = dx * dx + dy * dy + dz * dz;
+      double d2 = multirate && (p->level[i] | p->kickable[i]) ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc)
+                                                              : grain_step(state, model, i, dt, 0, 1, &acc);
       if (d2 > drift2) drift2 = d2;
     }
     double *s = &sums[TERMS * blk];
-    s[0] = e.elastic, s[1] = e.hysteresis, s[2] = e.friction;
-    s[3] = kinetic, s[4] = potential, s[5] = damping, s[6] = drift2, s[7] = outside;
+    s[0] = acc.e.elastic, s[1] = acc.e.hysteresis, s[2] = acc.e.friction;
+    s[3] = acc.kinetic, s[4] = acc.potential, s[5] = acc.damping, s[6] = drift2, s[7] = outside;
   }
 
   double total[TERMS] = {0};
@@ -141,4 +175,20 @@ void crater_integrate(crater_state *state, const crater_model *model) {
   state->step_energy[TERM_KINETIC] = total[3];
   state->step_energy[TERM_POTENTIAL] = total[4];
   state->step_energy[TERM_DAMPING] = total[5];
+}
+
+void crater_integrate_substep(crater_state *state, const crater_model *model) {
+  const crater_levels *lv = &state->levels;
+  const int64_t due = lv->grains_from[lv->due];
+  grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
+  double drift2 = state->max_drift2;
+  for (int64_t m = 0; m < due; m++) {
+    int64_t i = lv->grains[m];
+    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &acc);
+    if (d2 > drift2) drift2 = d2;
+  }
+  state->max_drift2 = drift2;
+  state->step_energy[TERM_HYSTERESIS] += acc.e.hysteresis;
+  state->step_energy[TERM_FRICTION] += acc.e.friction;
+  state->step_energy[TERM_DAMPING] += acc.damping;
 }

@@ -91,7 +91,12 @@ typedef struct crater_model {
   double skin;                       /* neighbour-list skin, m */
   int walls;                         /* bit 0 platen, bit 1 cylinder (tests turn them off) */
   int dt_at_rebuild;                 /* recompute dt (crater_stable_dt) at every pair-list rebuild */
+  int levels;                        /* multi-rate stepping (multirate.c): grains sub-step down to
+                                      * dt / 2^levels; 0: one dt for every grain */
 } crater_model;
+
+/* The most levels of multi-rate stepping (time.levels' bound): 16 sub-steps a step. */
+#define CRATER_MAX_LEVELS 4
 
 enum { CRATER_WALL_PLATEN = 1, CRATER_WALL_CYLINDER = 2 };
 

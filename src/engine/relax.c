@@ -100,8 +100,28 @@ void crater_relax_scan(crater_state *state, const crater_model *model) {
  * the grains around them. The reference only shrinks: pushed together, the pair resists with
  * the full stiffness. Its drop at fixed positions is work put into the pair's spring, which
  * the force stage books as injected energy. */
-static int64_t relax_range(crater_state *state, const crater_model *model, int64_t first, int64_t last) {
+static inline int relax_pair(crater_state *state, const crater_model *model, int64_t j, double overlap, double t) {
   crater_pairs *pr = &state->pairs;
+  const crater_relax *rx = &state->relax;
+  const crater_particles *p = &state->particles;
+  int64_t k = rx->pairs[j], a = pr->a[k], b = pr->b[k];
+  int siblings = crater_siblings(p, a, b);
+  double age = t - p->birth_time[a];
+  /* siblings follow their decay; a reference taken over from a parent falls as fast as the
+   * cap allows */
+  double schedule = siblings ? scheduled_overlap(model, p->radius[a], age) : 0.0;
+  double held = overlap - rx->slack[j];
+  double target = schedule > held ? schedule : held;
+  double before = pr->offset[k];
+  double now = target < before ? target : before;
+  if (now < 0.0) now = 0.0;
+  pr->offset[k] = now;
+  pr->offset_drop[k] = before - now;
+  return now > 0.0 || (siblings && age < model->strength.relax_time);
+}
+
+static int64_t relax_range(crater_state *state, const crater_model *model, int64_t first, int64_t last) {
+  const crater_pairs *pr = &state->pairs;
   const crater_relax *rx = &state->relax;
   const crater_particles *p = &state->particles;
   int64_t live = 0;
@@ -109,22 +129,13 @@ static int64_t relax_range(crater_state *state, const crater_model *model, int64
     int64_t k = rx->pairs[j], a = pr->a[k], b = pr->b[k];
     int64_t hi = a > b ? a : b;
     if (hi < first || hi >= last) continue;
-    int siblings = crater_siblings(p, a, b);
-    double age = state->time - p->birth_time[a];
-    double overlap = crater_pair_overlap(p, a, b);
-    /* siblings follow their decay; a reference taken over from a parent falls as fast as the
-     * cap allows */
-    double schedule = siblings ? scheduled_overlap(model, p->radius[a], age) : 0.0;
-    double held = overlap - rx->slack[j];
-    double target = schedule > held ? schedule : held;
-    double before = pr->offset[k];
-    double now = target < before ? target : before;
-    if (now < 0.0) now = 0.0;
-    pr->offset[k] = now;
-    pr->offset_drop[k] = before - now;
-    live += now > 0.0 || (siblings && age < model->strength.relax_time);
+    live += relax_pair(state, model, j, crater_pair_overlap(p, a, b), state->time);
   }
   return live;
+}
+
+void crater_relax_pair_step(crater_state *state, const crater_model *model, int64_t j, double overlap, double t) {
+  relax_pair(state, model, j, overlap, t);
 }
 
 /* ---- the job of the force stage: each range's thread steps the references of the pairs whose

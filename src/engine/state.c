@@ -9,6 +9,7 @@
 
 #define D sizeof(double)
 #define PARTICLE(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN}
+#define SPARSE(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_SPARSE}
 const crater_field crater_particle_fields[] = {
     PARTICLE(x, 3 * D, 2),
     PARTICLE(v, 3 * D, 2),
@@ -32,6 +33,13 @@ const crater_field crater_particle_fields[] = {
     PARTICLE(x_ref, 3 * D, 2),
     PARTICLE(strength, D, 2),
     PARTICLE(x_build, 3 * D, 2),
+    /* multi-rate: the levels and the kicks the next step needs, saved only by the files of a
+     * multi-rate run that has some (version 5) */
+    SPARSE(level, 1, 5),
+    SPARSE(kickable, 1, 5),
+    SPARSE(impulse, 6 * D, 5),
+    SPARSE(kick_moment, CRATER_MAX_LEVELS * 6 * D, 5),
+    SPARSE(kick_epoch, CRATER_MAX_LEVELS * sizeof(int64_t), 5),
 };
 const int crater_particle_field_count = (int)(sizeof crater_particle_fields / sizeof crater_particle_fields[0]);
 
@@ -205,7 +213,10 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms) {
   }
 }
 
-void crater_state_init(crater_state *state) { memset(state, 0, sizeof *state); }
+void crater_state_init(crater_state *state) {
+  memset(state, 0, sizeof *state);
+  state->levels.pairs_version = -1;
+}
 
 void crater_state_free(crater_state *state) {
   fields_free(&state->particles, crater_particle_fields, crater_particle_field_count);
@@ -226,10 +237,16 @@ void crater_state_free(crater_state *state) {
   free(ns->found), free(ns->permute), free(ns->moved), free(ns->flag), free(ns->old), free(ns->fresh);
   crater_pairs_free(&ns->before);
   free(state->block_sums);
+  crater_levels *lv = &state->levels;
+  free(lv->pair_level), free(lv->pairs), free(lv->pair_relax), free(lv->grains);
+  free(lv->kick), free(lv->kicked), free(lv->kick_on), free(lv->pair_terms);
   crater_hammer *h = &state->hammer;
   free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax), free(h->lookup);
-  for (int t = 0; t < h->found_capacity; t++) crater_array_free(h->found[t]);
-  free(h->found);
+  for (int t = 0; t < h->found_capacity; t++) {
+    crater_array_free(h->found[t]);
+    crater_array_free(h->near[t]);
+  }
+  free(h->found), free(h->near), free(h->near_pebble_x);
   crater_array_free(h->contacts);
   crater_array_free(h->contacts_prev);
   memset(state, 0, sizeof *state);

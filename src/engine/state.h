@@ -19,6 +19,8 @@
 /* What a pair field is to the pair list (particle fields are all CRATER_FIELD_PLAIN). */
 typedef enum crater_field_kind {
   CRATER_FIELD_PLAIN,   /* a particle's */
+  CRATER_FIELD_SPARSE,  /* a particle's, zero for nearly every grain: a state file holds only its
+                         * non-zero elements, and only a file that has some (statefile.c) */
   CRATER_FIELD_PAIR,    /* which two grains (a, b): set by whoever makes the pair */
   CRATER_FIELD_HISTORY, /* contact history: follows the pair of grains (by id) across a build */
   CRATER_FIELD_STEP     /* this step's only: zero after a build */
@@ -81,6 +83,17 @@ typedef struct crater_particles {
 
   /* neighbour-list bookkeeping */
   double *x_build;      /* (count x 3) position at the last pair-list build */
+
+  /* multi-rate stepping (multirate.c; never touched in a single-rate run) */
+  uint8_t *level;       /* (count) the grain steps dt / 2^level (made with the levels) */
+  uint8_t *kickable;    /* (count) 1: a finer pair may kick it between its own steps, or one did in
+                         * the step before (made with the levels) */
+  double *impulse;      /* (count x 6) impulse and angular impulse of the kicks since the grain's own
+                         * last step, for its local damping, N s and N m s */
+  double *kick_moment;  /* (count x CRATER_MAX_LEVELS x 6) per level L: the kicks' dv (t_kick - t_0) /
+                         * (dt / 2^L) over L's interval that began at t_0, m/s and rad/s */
+  int64_t *kick_epoch;  /* (count x CRATER_MAX_LEVELS) the clock at which that interval began, + 1 (0:
+                         * never kicked) */
 
   /* id -> dense index (-1 when the id is gone) */
   int64_t *index_of_id; /* (next_id) */
@@ -230,7 +243,45 @@ typedef struct crater_profile {
   int64_t rebuilds;     /* full pair-list builds */
   int64_t local_updates; /* pair lists patched for a few moved grains (neighbor.c) */
   int64_t split_steps;  /* steps whose pair forces were split between threads */
+  int64_t substeps;     /* multi-rate sub-steps after the first of a step */
+  int64_t substep_updates; /* multi-rate pair-list updates inside a step */
 } crater_profile;
+
+/* ---------------------------------------------------------------- multi-rate stepping (multirate.c) */
+
+/* The levels of multi-rate stepping (model->levels > 0, docs/model.md §4): a step of dt is cut
+ * into 2^top sub-steps of dt / 2^top; a grain of level L steps every 2^(top - L) of them with
+ * dt / 2^L, a pair at the finer level of its two grains, the hammer every sub-step. Made after
+ * every build or update of the pair list (crater_levels_make); what a step writes between its
+ * sub-steps is the kicks' scratch. */
+typedef struct crater_levels {
+  int active;              /* this step has sub-steps, or kicks of the step before to honour */
+  int top;                 /* the finest level of the step (0: every grain steps dt) */
+  int sub;                 /* the sub-step being stepped, 0 .. 2^top - 1 (0 between steps) */
+  int due;                 /* the levels >= due step at this sub-step */
+  double dt[CRATER_MAX_LEVELS + 1]; /* dt / 2^L, s */
+  int64_t pairs_version;   /* the pair list's version the lists were made for; -1: never made */
+  int64_t list_updates;    /* builds + local updates of the pair list when the levels were made */
+  int64_t updates;         /* grain updates in a step: the sum over grains of 2^level */
+  int64_t carried;         /* grains kicked in the step before, at the last making */
+  /* the force loops' slow path: (pairs) 0 for a pair of two level-0 grains neither of which is
+   * kickable (the single-rate path), else 0x80 | the pair's level */
+  uint8_t *pair_level;
+  /* the pairs and grains of level >= 1, finest first, in pair or dense order within a level;
+   * pairs[0 .. pairs_from[L]) have level >= L, and so for grains */
+  int64_t *pairs, *pair_relax; /* pair_relax: each one's place in relax.pairs, -1 if not relaxing */
+  int64_t pairs_from[CRATER_MAX_LEVELS + 2];
+  int64_t *grains;
+  int64_t grains_from[CRATER_MAX_LEVELS + 2];
+  /* a sub-step's kicks: impulses for the grains off their own step, applied once every contact
+   * of the sub-step is evaluated */
+  double *kick;            /* (particles x 6) N s, N m s; zero but for the kicked grains */
+  int64_t *kicked;         /* (kicked_count) those grains, in the order of their first kick */
+  uint8_t *kick_on;        /* (particles) 1 for the grains in kicked */
+  int64_t kicked_count;
+  double *pair_terms;      /* (fine pairs x 13) a sub-step's pair forces and energies, then applied in order */
+  int64_t particle_capacity, pair_capacity, fine_pair_capacity, fine_grain_capacity;
+} crater_levels;
 
 /* ---------------------------------------------------------------- the hammer (hammer.c) */
 
@@ -275,6 +326,13 @@ typedef struct crater_hammer {
   crater_hammer_touch_list *found; /* scratch: this step's touching pairs, a list per run of pebbles */
   int found_parts;         /* runs searched this step (0: not searched yet) */
   int found_capacity;      /* lists allocated */
+  /* multi-rate: the (particle, pebble) pairs within a margin of touching at the step's first
+   * search, a list per run of pebbles, in its order; the later sub-steps test only these */
+  crater_hammer_touch_list *near;
+  double *near_pebble_x;   /* (pebbles x 3) where the pebbles were at that search */
+  int near_parts;          /* lists of them */
+  int near_valid;          /* 0: search the grid again */
+  double impulse_z;        /* multi-rate: particle_force_z times each sub-step's dt, summed over the step */
 } crater_hammer;
 
 /* ---------------------------------------------------------------- the state */
@@ -290,6 +348,7 @@ typedef struct crater_state {
   crater_energy energy;
   crater_profile profile;
   crater_hammer hammer;
+  crater_levels levels;
   int64_t hammer_pebbles;  /* size of the hammer's arrays (0 until it is first placed) */
 
   double time;           /* simulated, s */
@@ -300,6 +359,8 @@ typedef struct crater_state {
   int energy_started;    /* 0 until the first step after crater_energy_reset */
   double step_energy[8]; /* this step's energy terms (TERM_*) */
   double max_radius;     /* of the current particle set */
+  int64_t particle_steps; /* grain updates the last step made (its particles, or with multi-rate
+                          * the sum of their sub-steps) */
 
   /* per-block partial sums (fixed block size, so sums do not depend on thread count) */
   double *block_sums;    /* (blocks x terms) */

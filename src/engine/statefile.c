@@ -15,10 +15,14 @@
 #include <sys/stat.h>
 
 #include "engine/hammer.h"
+#include "engine/multirate.h"
 #include "engine/neighbor.h"
 
 #define STATE_MAGIC "CRATERST"
-#define STATE_VERSION 4u
+/* the newest version; a file without multi-rate kicks is written as version 4, byte for byte
+ * what a build before them wrote, so beds and single-rate checkpoints stay shared between them */
+#define STATE_VERSION 5u
+#define STATE_VERSION_SINGLE_RATE 4u
 
 typedef struct hammer_scalars {
   int64_t active, pebbles, contacts;
@@ -105,12 +109,47 @@ typedef struct scalars {
 
 static int64_t pebbles_of(const crater_state *state) { return state->hammer_pebbles; }
 
+/* Whether element i of a sparse field of es bytes is non-zero. */
+static int element_set(const char *data, int64_t i, size_t es) {
+  for (size_t b = 0; b < es; b++)
+    if (data[(size_t)i * es + b]) return 1;
+  return 0;
+}
+
+/* Whether any sparse field (the kicks of multi-rate stepping) has a non-zero element. */
+static int has_sparse(const crater_particles *p) {
+  for (int k = 0; k < crater_particle_field_count; k++) {
+    const crater_field *f = &crater_particle_fields[k];
+    if (f->kind != CRATER_FIELD_SPARSE) continue;
+    const char *data = *crater_field_data((void *)p, f);
+    for (int64_t i = 0; i < p->count; i++)
+      if (element_set(data, i, f->element_size)) return 1;
+  }
+  return 0;
+}
+
+/* A sparse field: a block of the indices of its non-zero elements (int64), then a block of
+ * those elements. */
+static void put_sparse(writer *w, const char *data, int64_t count, size_t es) {
+  uint64_t set = 0;
+  for (int64_t i = 0; i < count; i++) set += (uint64_t)element_set(data, i, es);
+  uint64_t len = set * sizeof(int64_t);
+  put(w, &len, sizeof len);
+  for (int64_t i = 0; i < count; i++)
+    if (element_set(data, i, es)) put(w, &i, sizeof i);
+  len = set * es;
+  put(w, &len, sizeof len);
+  for (int64_t i = 0; i < count; i++)
+    if (element_set(data, i, es)) put(w, data + (size_t)i * es, es);
+}
+
 int crater_state_save(const crater_state *state, const char *path, const char *tag,
                       const void *extra, size_t extra_size, crater_error *err) {
   crater_afile af;
   if (crater_afile_open(&af, path, err)) return -1;
   writer w = {af.fp, CRATER_FNV64_BASIS, 0};
-  uint32_t version = STATE_VERSION;
+  const int sparse = has_sparse(&state->particles);
+  uint32_t version = sparse ? STATE_VERSION : STATE_VERSION_SINGLE_RATE;
   put(&w, STATE_MAGIC, 8);
   put(&w, &version, sizeof version);
   put_block(&w, tag ? tag : "", tag ? strlen(tag) : 0);
@@ -127,8 +166,10 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   crater_particles *p = (crater_particles *)&state->particles;
   for (int k = 0; k < crater_particle_field_count; k++) {
     const crater_field *f = &crater_particle_fields[k];
+    if (f->since == 0 || f->since > version) continue;
     put_block(&w, f->name, strlen(f->name));
-    put_block(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
+    if (f->kind == CRATER_FIELD_SPARSE) put_sparse(&w, *crater_field_data(p, f), p->count, f->element_size);
+    else put_block(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
   }
   put_block(&w, p->index_of_id, (size_t)p->next_id * sizeof(int64_t));
   crater_pairs *pr = (crater_pairs *)&state->pairs;
@@ -197,8 +238,9 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   uint32_t version;
   memcpy(&version, data + 8, 4);
   /* version 2 lacks the sibling reference overlaps (zero in every bed and in every run before
-   * them), versions 2 and 3 the rolling moments (zero without rolling resistance), so cached
-   * beds and checkpoints of those versions stay usable */
+   * them), versions 2 and 3 the rolling moments (zero without rolling resistance), versions 2
+   * to 4 the multi-rate kicks (zero in a single-rate run, which still writes version 4), so
+   * cached beds and checkpoints of those versions stay usable */
   if (hash != stored || version < 2u || version > STATE_VERSION) {
     free(data);
     return crater_fail(err, 1, "%s: %s", path, hash != stored ? "damaged (checksum mismatch)" : "written by another version of crater");
@@ -234,13 +276,27 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   for (int k = 0; k < crater_particle_field_count; k++) {
     const crater_field *f = &crater_particle_fields[k];
     void *data = *crater_field_data(p, f);
-    if (version < f->since) {
+    if (f->since == 0 || version < f->since) {
       memset(data, 0, (size_t)p->count * f->element_size);
       continue;
     }
     const char *name = get_block(&r, &n);
     if (!name || n != strlen(f->name) || memcmp(name, f->name, n) != 0) goto bad;
-    get_exact(&r, data, (size_t)p->count * f->element_size);
+    if (f->kind != CRATER_FIELD_SPARSE) {
+      get_exact(&r, data, (size_t)p->count * f->element_size);
+      continue;
+    }
+    /* the non-zero elements at their indices, the rest zero */
+    size_t ni, ne, es = f->element_size;
+    const unsigned char *at = get_block(&r, &ni), *values = get_block(&r, &ne);
+    if (!at || !values || ni % sizeof(int64_t) != 0 || ne != ni / sizeof(int64_t) * es) goto bad;
+    memset(data, 0, (size_t)p->count * es);
+    for (size_t m = 0; m < ni / sizeof(int64_t); m++) {
+      int64_t i;
+      memcpy(&i, at + m * sizeof i, sizeof i);
+      if (i < 0 || i >= p->count) goto bad;
+      memcpy((char *)data + (size_t)i * es, values + m * es, es);
+    }
   }
   p->next_id = s.next_id;
   p->id_capacity = s.next_id > 0 ? s.next_id : 1;
@@ -316,6 +372,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   memcpy(state->step_energy, s.step_energy, sizeof s.step_energy);
   state->energy = s.energy;
   crater_neighbor_restore(state, model);
+  crater_levels_loaded(state);
   return 0;
 bad:
   free(data);

@@ -8,6 +8,7 @@
 #include "engine/forces.h"
 #include "engine/hammer.h"
 #include "engine/integrate.h"
+#include "engine/multirate.h"
 #include "engine/neighbor.h"
 #include "engine/relax.h"
 
@@ -138,24 +139,89 @@ int crater_guard_check(crater_state *state, const crater_model *model) {
 static const crater_range_job *const force_jobs[] = {&crater_relax_job, &crater_hammer_search_job};
 enum { JOB_RELAX, JOB_HAMMER_SEARCH, FORCE_JOBS };
 
+/* ---- multi-rate stepping (multirate.h): the sub-steps after the first ---- */
+
+/* A sub-step that starts with some grain's flight ending past half the skin: the list is
+ * updated here, with every grain where it is now; the grains keep their levels and the step its
+ * dt (the levels are made again at the end of the step). */
+static void update_list_inside(crater_state *state, const crater_model *model) {
+  crater_levels_bring_to_now(state);
+  double dt = state->dt;
+  crater_neighbor_update(state, model);
+  state->dt = dt;
+  crater_hammer_near_forget(state);
+  crater_levels_relist(state);
+  crater_levels_fly_on(state);
+  state->profile.substep_updates++;
+}
+
+/* Sub-step s of the step: the pairs, the hammer's contacts and the grains whose level steps
+ * now, then the hammer; the kicks of the grains off their step in between. */
+static void substep(crater_state *state, const crater_model *model, int s) {
+  crater_levels *lv = &state->levels;
+  crater_particles *p = &state->particles;
+  crater_profile *profile = &state->profile;
+  lv->sub = s;
+  lv->due = lv->top - __builtin_ctz((unsigned)s);
+  double t0 = crater_wall_seconds(), half = 0.5 * model->skin;
+  if (state->max_drift2 > half * half) update_list_inside(state, model);
+  const int64_t due = lv->grains_from[lv->due];
+  for (int64_t m = 0; m < due; m++) {
+    int64_t i = lv->grains[m];
+    memset(&p->f[3 * i], 0, 3 * sizeof(double));
+    memset(&p->t[3 * i], 0, 3 * sizeof(double));
+  }
+  double t1 = crater_wall_seconds();
+  crater_pair_forces_substep(state, model);
+  double t2 = crater_wall_seconds();
+  crater_hammer_contacts_substep(state, model);
+  double t3 = crater_wall_seconds();
+  crater_levels_apply_kicks(state);
+  crater_integrate_substep(state, model);
+  double t4 = crater_wall_seconds();
+  crater_hammer_integrate(state, model);
+  double t5 = crater_wall_seconds();
+  profile->neighbor += t1 - t0;
+  profile->pairs += t2 - t1;
+  profile->hammer += (t3 - t2) + (t5 - t4);
+  profile->integrate += t4 - t3;
+  profile->substeps++;
+}
+
 void crater_step(crater_state *state, const crater_model *model) {
   crater_profile *profile = &state->profile;
+  crater_levels *lv = &state->levels;
   double t0 = crater_wall_seconds();
   crater_neighbor_update(state, model);
+  if (model->levels > 0) { /* multi-rate: the levels after a build or update of the pair list */
+    crater_levels_refresh(state, model);
+    if (lv->active) state->hammer.impulse_z = 0.0;
+  }
   double t1 = crater_wall_seconds();
   /* relaxation, hammer search and pair forces: one parallel region */
   double seconds[FORCE_JOBS + 1];
   crater_pair_forces(state, model, force_jobs, FORCE_JOBS, seconds);
   double t2 = crater_wall_seconds();
+  if (lv->active) crater_hammer_near_found(state, model);
   crater_hammer_contacts(state, model);
   double t3 = crater_wall_seconds();
   crater_integrate(state, model);
   double t4 = crater_wall_seconds();
   crater_hammer_integrate(state, model);
   double t5 = crater_wall_seconds();
+  /* multi-rate: the sub-steps after the first */
+  for (int s = 1; s < 1 << lv->top; s++) substep(state, model, s);
+  state->particle_steps = lv->active ? lv->updates : state->particles.count;
+  if (lv->active) {
+    lv->sub = 0, lv->due = 0;
+    if (state->hammer.active) state->hammer.particle_force_z = state->hammer.impulse_z / state->dt;
+  }
+  double t6 = crater_wall_seconds();
   account_energy(state);
   state->time += state->dt;
   state->step++;
+  /* the pair list updated inside the step: the levels again, from where the grains are now */
+  if (model->levels > 0) crater_levels_refresh(state, model);
   /* the region's wall time split between its jobs and the pairs in proportion to their
    * thread time */
   double busy = seconds[JOB_RELAX] + seconds[JOB_HAMMER_SEARCH] + seconds[FORCE_JOBS];
@@ -165,7 +231,7 @@ void crater_step(crater_state *state, const crater_model *model) {
   profile->hammer += share * seconds[JOB_HAMMER_SEARCH] + (t3 - t2) + (t5 - t4);
   profile->pairs += busy > 0.0 ? share * seconds[FORCE_JOBS] : region;
   profile->integrate += t4 - t3;
-  profile->total += t5 - t0;
+  profile->total += t6 - t0;
   if (!isfinite(state->energy.kinetic) && !state->warning[0])
     snprintf(state->warning, sizeof state->warning, "non-finite kinetic energy at step %lld (t = %g s)",
              (long long)state->step, state->time);

@@ -83,6 +83,7 @@
   KEY(breakage_measure_height,   "breakage.measure.height",    REAL, 0.5,    "",          1e-6, 1e4, 0,             "m", "PSD/Br measurement cylinder height") \
   KEY(breakage_fractal_dimension,"breakage.fractal_dimension", REAL, 2.5,    "",          0, 2.999, 0,             "", "fractal dimension alpha of the ultimate PSD") \
   KEY(time_safety,               "time.safety",                REAL, 0.4,    "",          1e-6, 0.8, BED(23),       "", "dt = safety * min sqrt(m/k)") \
+  KEY(time_levels,               "time.levels",                INT,  0,      "",          0, 4, 0,             "", "(crater) multi-rate stepping: fragments sub-step at their own stable step, down to dt / 2^levels, while the bed keeps its step; 0: one dt for all") \
   KEY(time_duration,             "time.duration",              REAL, 0,      "",          0, 1e6, 0,             "s", "with blows 0: simulated seconds to run after settling") \
   KEY(output_every,              "output.every",               REAL, 0.005,  "",          1e-9, 1e6, 0,             "s", "simulated time between output steps (frames, snapshots)") \
   KEY(output_series_every,       "output.series_every",        REAL, 0.0005, "",          1e-9, 1e6, 0,             "s", "simulated time between time-series rows") \

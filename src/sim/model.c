@@ -29,6 +29,7 @@ void crater_model_from_scene(crater_model *model, const crater_scene *s) {
   model->density = s->particles_density;
   model->damping = s->particles_damping;
   model->safety = s->time_safety;
+  model->levels = (int)s->time_levels;
   /* a tenth of a grain diameter, as in the LAMMPS benchmark deck */
   model->skin = 0.2 * s->particles_radius;
   model->walls = CRATER_WALL_PLATEN | CRATER_WALL_CYLINDER;

@@ -179,6 +179,7 @@ static int prepare_bed(run *r, crater_error *err) {
   /* the bed is settled without a hammer, whatever this scene's blows */
   crater_model bed_model = r->model;
   memset(&bed_model.hammer, 0, sizeof bed_model.hammer);
+  bed_model.levels = 0; /* a bed settles single-rate: it is shared by runs of every time.levels */
   if (sc->settle_damping >= 0.0) bed_model.damping = sc->settle_damping;
   char *tag = NULL;
   int reused = 0;
@@ -731,7 +732,7 @@ static int run_step(run *r, crater_error *err) {
   crater_state *s = &r->state;
   crater_step(s, &r->model);
   r->pr.run_steps++;
-  r->pr.particle_steps += s->particles.count;
+  r->pr.particle_steps += s->particle_steps;
   crater_guard_check(s, &r->model);
   if (s->warning[0]) return crater_fail(err, 1, "the simulation failed: %s", s->warning);
   if (r->pr.blow_residual_pending) {

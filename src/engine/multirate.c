@@ -1,0 +1,235 @@
+/* Multi-rate stepping: the levels, and the kicks (multirate.h; docs/model.md §4).
+ *
+ * Why dt is the generation-0 grains' single-rate step. An earlier version chose dt by cost
+ * among power-of-two multiples of the finest grain's step, up to the coarsest grain's own: the
+ * grains deep in a bed then stepped at their own stable step, 4.5 times the single-rate step the
+ * walls set (2.9e-5 s against 1.3e-4 s on the paper's bed). Their contacts' own O(dt^2) error
+ * grew with it, and a plain blow's energy residual came to 4e-4 of M g H against the 2e-4
+ * single-rate keeps; a grain-grain contact took 7 steps instead of 30. Holding the bed's
+ * original grains to the step they have without fragments keeps what single-rate gives them,
+ * and it is the fragments, a few per cent of a bed, that single-rate makes everyone wait for.
+ *
+ * Why the levels are made only when the pair list is built or updated: a grain's stable step
+ * depends on its mass and on whether a wall is within skin of it, and single-rate takes both
+ * from where the grains are at a build or update (crater_stable_dt); made every step, they cost
+ * passes over every grain and pair. Made from the same positions, the step of a bed without
+ * fragments is single-rate's to the bit. */
+#include "engine/multirate.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "engine/timestep.h"
+
+/* Room for the particles and pairs of the state and the fine ones; the kicks' buffer starts
+ * zero and is kept zero but for the grains kicked in a sub-step. */
+static void levels_reserve(crater_levels *lv, int64_t particles, int64_t pairs) {
+  if (particles > lv->particle_capacity) {
+    int64_t cap = particles + particles / 4 + 16, old = lv->particle_capacity;
+    lv->kick = crater_realloc(lv->kick, (size_t)cap * 6 * sizeof(double));
+    lv->kick_on = crater_realloc(lv->kick_on, (size_t)cap);
+    lv->kicked = crater_realloc(lv->kicked, (size_t)cap * sizeof(int64_t));
+    lv->grains = crater_realloc(lv->grains, (size_t)cap * sizeof(int64_t));
+    memset(lv->kick + 6 * old, 0, (size_t)(cap - old) * 6 * sizeof(double));
+    memset(lv->kick_on + old, 0, (size_t)(cap - old));
+    lv->particle_capacity = cap;
+  }
+  if (pairs > lv->pair_capacity) {
+    int64_t cap = pairs + pairs / 4 + 16;
+    lv->pair_level = crater_realloc(lv->pair_level, (size_t)cap);
+    lv->pairs = crater_realloc(lv->pairs, (size_t)cap * sizeof(int64_t));
+    lv->pair_relax = crater_realloc(lv->pair_relax, (size_t)cap * sizeof(int64_t));
+    lv->pair_capacity = cap;
+  }
+}
+
+static inline int pair_level_of(const crater_particles *p, const crater_pairs *pr, int64_t k) {
+  int la = p->level[pr->a[k]], lb = p->level[pr->b[k]];
+  return la > lb ? la : lb;
+}
+
+/* The pairs' flags and the lists, from the grains' levels and kickable flags (which the
+ * coarser grain of every pair of two levels joins). */
+static void make_lists(crater_state *state) {
+  crater_levels *lv = &state->levels;
+  crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  const crater_relax *rx = &state->relax;
+  const int64_t n = p->count, np = pr->count;
+  levels_reserve(lv, n, np);
+  /* the finest level and the updates of a step, from the grains' levels (a loaded state has
+   * only those) */
+  int top = 0;
+  int64_t updates = 0;
+  for (int64_t i = 0; i < n; i++) {
+    if (p->level[i] > top) top = p->level[i];
+    updates += (int64_t)1 << p->level[i];
+  }
+  lv->top = top, lv->updates = updates;
+  for (int L = 0; L <= CRATER_MAX_LEVELS; L++) lv->dt[L] = ldexp(state->dt, -L);
+  for (int64_t k = 0; k < np; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    if (p->level[a] < p->level[b]) p->kickable[a] = 1;
+    else if (p->level[b] < p->level[a]) p->kickable[b] = 1;
+  }
+  int64_t count[CRATER_MAX_LEVELS + 2] = {0}, at[CRATER_MAX_LEVELS + 2];
+  for (int64_t k = 0; k < np; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    int lc = pair_level_of(p, pr, k);
+    lv->pair_level[k] = (uint8_t)(lc > 0 || p->kickable[a] || p->kickable[b] ? 0x80 | lc : 0);
+    count[lc]++;
+  }
+  /* counting sorts, finest first */
+  lv->pairs_from[top + 1] = 0;
+  for (int L = top; L >= 0; L--) lv->pairs_from[L] = lv->pairs_from[L + 1] + count[L];
+  for (int L = top; L >= 1; L--) at[L] = lv->pairs_from[L + 1];
+  for (int64_t k = 0; k < np; k++) {
+    int lc = lv->pair_level[k] & 0x7f;
+    if (lc > 0) lv->pairs[at[lc]++] = k;
+  }
+  /* each fine pair's place among the relaxing pairs (both lists are in pair order within a
+   * level): a sub-step would otherwise search for it */
+  for (int L = top; L >= 1; L--) {
+    int64_t r = 0;
+    for (int64_t j = lv->pairs_from[L + 1]; j < lv->pairs_from[L]; j++) {
+      int64_t k = lv->pairs[j];
+      while (r < rx->count && rx->pairs[r] < k) r++;
+      lv->pair_relax[j] = r < rx->count && rx->pairs[r] == k ? r : -1;
+    }
+  }
+  memset(count, 0, sizeof count);
+  for (int64_t i = 0; i < n; i++) count[p->level[i]]++;
+  lv->grains_from[top + 1] = 0;
+  for (int L = top; L >= 0; L--) lv->grains_from[L] = lv->grains_from[L + 1] + count[L];
+  for (int L = top; L >= 1; L--) at[L] = lv->grains_from[L + 1];
+  for (int64_t i = 0; i < n; i++)
+    if (p->level[i] > 0) lv->grains[at[p->level[i]]++] = i;
+  int64_t fine = lv->pairs_from[1];
+  if (fine > lv->fine_pair_capacity) {
+    lv->fine_pair_capacity = fine + fine / 4 + 16;
+    lv->pair_terms = crater_realloc(lv->pair_terms, (size_t)lv->fine_pair_capacity * 13 * sizeof(double));
+  }
+  /* the slow paths run while some grain steps finer than dt or is kickable (kicks of the step
+   * before to honour, or a finer pair) */
+  int any = 0;
+  for (int64_t i = 0; i < n && !any; i++) any = p->kickable[i];
+  lv->active = top > 0 || any;
+  lv->pairs_version = state->pairs.version;
+}
+
+void crater_levels_make(crater_state *state, const crater_model *model) {
+  crater_levels *lv = &state->levels;
+  crater_particles *p = &state->particles;
+  const int64_t n = p->count;
+  levels_reserve(lv, n, state->pairs.count);
+  /* each grain's m / k_max and the bounds of dt: the generation-0 grains' step, and the finest
+   * grain's times 2^levels (before the roots, as crater_stable_dt takes them) */
+  double originals = INFINITY, finest = INFINITY, coarsest = 0.0;
+  for (int64_t i = 0; i < n; i++) {
+    double q = crater_mass_per_stiffness(p, model, p->x, i);
+    if (p->generation[i] == 0 && q < originals) originals = q;
+    if (q < finest) finest = q;
+    if (q > coarsest) coarsest = q;
+  }
+  if (n > 0) {
+    double ceiling = model->safety * sqrt(isfinite(originals) ? originals : coarsest);
+    double fine = ldexp(model->safety * sqrt(finest), model->levels);
+    state->dt = ceiling < fine ? ceiling : fine;
+  }
+  double dt[CRATER_MAX_LEVELS + 1];
+  for (int L = 0; L <= CRATER_MAX_LEVELS; L++) dt[L] = ldexp(state->dt, -L);
+  /* each grain the coarsest level whose step is within its own; kickable at first when kicks
+   * of the step before are still to be honoured (the clock's epoch of the last interval of
+   * level 0, the whole step) */
+  const int64_t before = state->step > 0 ? (state->step - 1) * CRATER_CLOCK_STEP + 1 : -1;
+  int64_t carried = 0;
+  for (int64_t i = 0; i < n; i++) {
+    double own = model->safety * sqrt(crater_mass_per_stiffness(p, model, p->x, i));
+    int L = 0;
+    while (L < model->levels && dt[L] > own) L++;
+    p->level[i] = (uint8_t)L;
+    int carry = p->kick_epoch[CRATER_MAX_LEVELS * i] == before;
+    p->kickable[i] = (uint8_t)carry;
+    carried += carry;
+  }
+  lv->carried = carried;
+  lv->list_updates = state->profile.rebuilds + state->profile.local_updates;
+  make_lists(state);
+}
+
+void crater_levels_relist(crater_state *state) { make_lists(state); }
+
+void crater_levels_refresh(crater_state *state, const crater_model *model) {
+  crater_levels *lv = &state->levels;
+  if (state->profile.rebuilds + state->profile.local_updates != lv->list_updates) crater_levels_make(state, model);
+  else if (lv->pairs_version != state->pairs.version) make_lists(state);
+}
+
+void crater_levels_loaded(crater_state *state) {
+  state->levels.list_updates = state->profile.rebuilds + state->profile.local_updates;
+  state->levels.pairs_version = -1;
+}
+
+void crater_levels_apply_kicks(crater_state *state) {
+  crater_levels *lv = &state->levels;
+  crater_particles *p = &state->particles;
+  const double h = lv->dt[lv->top];
+  const int64_t clock = crater_levels_clock(state);
+  double drift2 = state->max_drift2;
+  for (int64_t m = 0; m < lv->kicked_count; m++) {
+    int64_t i = lv->kicked[m];
+    double *q = &lv->kick[6 * i], *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i];
+    double *impulse = &p->impulse[6 * i], dv[6];
+    double ahead = (double)crater_levels_ahead(state, i) * h;
+    for (int c = 0; c < 3; c++) {
+      dv[c] = q[c] * p->inv_mass[i], dv[3 + c] = q[3 + c] * p->inv_inertia[i];
+      x[c] += ahead * dv[c]; /* the end of its flight moves with the new velocity */
+      v[c] += dv[c];
+      w[c] += dv[3 + c];
+      impulse[c] += q[c], impulse[3 + c] += q[3 + c];
+    }
+    /* for the contacts of every level coarser than a sub-step: the kick's share of the
+     * displacement over their interval, which their increments must not miss */
+    for (int L = 0; L < lv->top; L++) {
+      int64_t length = CRATER_CLOCK_STEP >> L, start = clock - (clock & (length - 1));
+      int64_t *epoch = &p->kick_epoch[CRATER_MAX_LEVELS * i + L];
+      double *moment = &p->kick_moment[6 * (CRATER_MAX_LEVELS * i + L)];
+      if (*epoch != start + 1) *epoch = start + 1, memset(moment, 0, 6 * sizeof(double));
+      double into = (double)(clock - start) / (double)length;
+      for (int k = 0; k < 6; k++) moment[k] += dv[k] * into;
+    }
+    memset(q, 0, 6 * sizeof(double));
+    lv->kick_on[i] = 0;
+    const double *xb = &p->x_build[3 * i];
+    double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2], d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 > drift2) drift2 = d2;
+  }
+  lv->kicked_count = 0;
+  state->max_drift2 = drift2;
+}
+
+static void fly(crater_state *state, double sign) {
+  crater_particles *p = &state->particles;
+  const double h = state->levels.dt[state->levels.top];
+  for (int64_t i = 0; i < p->count; i++) {
+    int ahead = crater_levels_ahead(state, i);
+    if (ahead == 0) continue;
+    double lag = sign * (double)ahead * h, *x = &p->x[3 * i];
+    const double *v = &p->v[3 * i];
+    x[0] += lag * v[0], x[1] += lag * v[1], x[2] += lag * v[2];
+  }
+}
+
+void crater_levels_bring_to_now(crater_state *state) { fly(state, -1.0); }
+
+void crater_levels_fly_on(crater_state *state) {
+  fly(state, 1.0);
+  const crater_particles *p = &state->particles;
+  double drift2 = 0.0;
+  for (int64_t i = 0; i < p->count; i++) {
+    const double *x = &p->x[3 * i], *xb = &p->x_build[3 * i];
+    double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2], d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 > drift2) drift2 = d2;
+  }
+  state->max_drift2 = drift2;
+}
