@@ -4,6 +4,7 @@ crater_c_test(test_hammer LIBS crater_engine TIMEOUT 300)
 crater_c_test(test_engine_rolling LIBS crater_engine TIMEOUT 120)
 crater_c_test(test_engine_conservation LIBS crater_sim crater_engine TIMEOUT 300)
 crater_c_test(test_engine_guard LIBS crater_engine TIMEOUT 120)
+crater_c_test(test_engine_multirate LIBS crater_engine TIMEOUT 300)
 crater_c_test(test_engine_alloc LIBS crater_sim crater_engine TIMEOUT 300)
 target_link_options(test_engine_alloc PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc)
 # crater bench: the shipped bed is current and settled, memory is reported
