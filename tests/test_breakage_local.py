@@ -13,7 +13,8 @@ and a guided hammer. Expected from the physics, not from an earlier run:
     (under 2 % of them: a few are thrown) lie in the outer ring beyond 0.45 m, which holds
     1 - (0.45 / 0.6)^2 = 44 % of the bed's area;
   - the energy balance closes to 1 % of M g H with the breakage energy booked.
-The positions come from the run's last snapshot, decoded by tests/tools/breakage_map.py."""
+The positions come from the run's last snapshot, decoded by tests/tools/breakage_map.py.
+A number as third argument: the same blow and checks at that time.levels (multi-rate)."""
 import math
 import os
 import sys
@@ -23,9 +24,11 @@ from cratertest import SOURCE, check, finish, rows, run, scene, workdir
 sys.path.insert(0, os.path.join(SOURCE, "tests", "tools"))
 from breakage_map import read_vtp  # noqa: E402
 
-work = workdir("breakage-local")
+levels = int(sys.argv[3]) if len(sys.argv) > 3 else 0
+work = workdir("breakage-local-multirate" if levels else "breakage-local")
 out = os.path.join(work, "run")
 run(["run", scene("small.yaml"), "-o", out, "--no-render", "--quiet", "--beds", os.path.join(work, "beds"),
+     "--set", f"time.levels={levels}",
      "--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.drop_height=10",
      "--set", "tamping.max_blow_time=0.3", "--set", "hammer.guided=true",
      # relaxed dispersal, set here so that a change of the defaults does not change this test
@@ -58,4 +61,4 @@ check(near_share >= 0.95, "fragments lie under the hammer: 95 % of their mass wi
 nfrag = sum(1 for g in a["generation"] if g > 0)
 check(outer < 0.02 * nfrag, "under 2 % of the fragments in the outer ring of the bed")
 check(abs(blow["energy_residual"]) < 0.01 * blow["drop_energy"], "energy balance closes to 1 % of M g H")
-finish("test_breakage_local")
+finish("test_breakage_local_multirate" if levels else "test_breakage_local")

@@ -347,8 +347,30 @@ static void test_threads(void) {
   crater_engine_set_thread_grain(CRATER_MIN_PARTICLES_PER_THREAD);
 }
 
+/* Grains' plus hammer's momentum, summed by the test. */
+static void total_momentum(const crater_state *s, double mass_hammer, double P[3]) {
+  for (int c = 0; c < 3; c++) P[c] = mass_hammer * s->hammer.v[c];
+  for (int64_t i = 0; i < s->particles.count; i++)
+    for (int c = 0; c < 3; c++) P[c] += s->particles.mass[i] * s->particles.v[3 * i + c];
+}
+
+typedef struct substep_watch {
+  double mass_hammer, P0[3], drift;
+  int64_t seen;
+} substep_watch;
+
+static void watch_substep(const crater_state *s, void *user) {
+  substep_watch *w = user;
+  double P[3];
+  total_momentum(s, w->mass_hammer, P);
+  for (int c = 0; c < 3; c++)
+    if (fabs(P[c] - w->P0[c]) > w->drift) w->drift = fabs(P[c] - w->P0[c]);
+  w->seen++;
+}
+
 /* The hammer's contacts step at their grains' levels and the hammer takes each one's impulse
- * at once: with gravity and walls off, grains plus hammer keep their momentum at every step. */
+ * at once: with gravity and walls off, grains plus hammer keep their momentum at every step,
+ * and at every sub-step inside one (each contact's impulse given to both its bodies then). */
 static void test_strike_momentum(void) {
   omp_set_num_threads(1);
   crater_model model = fixture_model(5e6, 0.5, 4e6, 0.5, 0.0);
@@ -372,21 +394,26 @@ static void test_strike_momentum(void) {
   const double M = model.hammer.mass;
   double P0[3], drift = 0.0;
   int touched = 0, levels_seen = 0;
+  substep_watch watch = {M, {0, 0, 0}, 0.0, 0};
   for (int step = 0; step <= 300; step++) {
     if (step > 0) crater_step(&s, &model);
-    double P[3] = {M * s.hammer.v[0], M * s.hammer.v[1], M * s.hammer.v[2]};
-    for (int64_t i = 0; i < s.particles.count; i++)
-      for (int c = 0; c < 3; c++) P[c] += s.particles.mass[i] * s.particles.v[3 * i + c];
-    if (step == 0) memcpy(P0, P, sizeof P0);
+    double P[3];
+    total_momentum(&s, M, P);
+    if (step == 0) {
+      memcpy(P0, P, sizeof P0), memcpy(watch.P0, P, sizeof P0);
+      s.levels.observe = watch_substep, s.levels.observe_user = &watch;
+    }
     for (int c = 0; c < 3; c++)
       if (fabs(P[c] - P0[c]) > drift) drift = fabs(P[c] - P0[c]);
     touched += s.hammer.contacts.count > 0;
     if (s.levels.top > levels_seen) levels_seen = s.levels.top;
   }
-  printf("free strike at levels 4 (finest %d): %d steps with hammer contacts, momentum drift %.3g of %.4g N s\n",
-         levels_seen, touched, drift, fabs(P0[2]));
+  printf("free strike at levels 4 (finest %d): %d steps with hammer contacts, momentum drift %.3g of %.4g N s; "
+         "at %lld sub-step boundaries %.3g\n",
+         levels_seen, touched, drift, fabs(P0[2]), (long long)watch.seen, watch.drift);
   CHECK(touched > 50 && levels_seen >= 2);
   CHECK(drift <= 1e-12 * fabs(P0[2]));
+  CHECK(watch.seen > 300 && watch.drift <= 1e-12 * fabs(P0[2]));
   crater_state_free(&s);
   crater_model_free(&model);
 }

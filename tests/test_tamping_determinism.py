@@ -4,7 +4,9 @@ the threads at every step; a run killed with SIGKILL and resumed gives the same 
 that was never interrupted, and the checkpoint it resumed from is read here to make sure it
 was taken in the middle of a blow (with breakage: with fragments' reference overlaps still
 relaxing); the settled bed is reused by a second run; a settling killed part-way goes on from its
-last save and gives the same bytes."""
+last save and gives the same bytes. With "multirate" as third argument: the breakage checks
+with multi-rate stepping (time.levels 3, the fragments a level finer than the bed), the
+checkpoint resumed from holding kicks (a version-5 state file)."""
 import filecmp
 import json
 import os
@@ -31,19 +33,23 @@ def read_checkpoint(path):
         (n,) = struct.unpack_from("<Q", data, pos)
         blocks.append(data[pos + 8:pos + 8 + n])
         pos += 8 + n
+    (version,) = struct.unpack_from("<I", data, 8)
     phase, blow = struct.unpack_from("<ii", blocks[1], 0)
     names = [i for i, b in enumerate(blocks) if b == b"generation"]
     generations = struct.unpack("<%di" % (len(blocks[names[0] + 1]) // 4), blocks[names[0] + 1]) if names else ()
     offsets = struct.unpack("<%dd" % (len(blocks[-5]) // 8), blocks[-5])
-    return {"phase": phase, "blow": blow, "fragments": sum(1 for g in generations if g > 0),
+    return {"version": version, "phase": phase, "blow": blow, "fragments": sum(1 for g in generations if g > 0),
             "relaxing": sum(1 for o in offsets if o > 0)}
 
 
 from cratertest import CRATER, check, finish, run, scene, workdir
 
-# "breakage" as third argument: the same checks with fragments appearing during the blows
-with_breakage = len(sys.argv) > 3 and sys.argv[3] == "breakage"
-work = workdir("breakage-determinism" if with_breakage else "tamping-determinism")
+# "breakage" as third argument: the same checks with fragments appearing during the blows;
+# "multirate": with breakage, at time.levels 3
+mode = sys.argv[3] if len(sys.argv) > 3 else ""
+with_breakage = mode in ("breakage", "multirate")
+multirate = mode == "multirate"
+work = workdir({"breakage": "breakage-determinism", "multirate": "multirate-determinism"}.get(mode, "tamping-determinism"))
 beds = os.path.join(work, "beds")
 # a small grain makes two threads share the work even on this small bed
 env = {"CRATER_THREAD_GRAIN": "64"}
@@ -54,6 +60,10 @@ if with_breakage:
     # keeps the test short: every generation halves the time step
     common += ["--set", "breakage.enabled=true", "--set", "breakage.relax_time=0.05", "--set", "tamping.drop_height=4",
                "--set", "tamping.max_blow_time=0.12", "--set", "breakage.min_diameter=0.05"]
+if multirate:
+    # walls as soft as the grains, so that the bed's step is the grains' own (4.5 times the
+    # walls' 1e8 N/m one) and the fragments step a level finer, at their own
+    common += ["--set", "time.levels=3", "--set", "container.kn=5e6", "--set", "container.ks=5e6"]
 
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t1"), "--threads", "1"] + common, env)
 run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "t2"), "--threads", "2"] + common, env)
@@ -107,6 +117,8 @@ check(seen is not None and seen["phase"] == 1, f"the checkpoint resumed from was
 if with_breakage:
     check(seen is not None and seen["fragments"] > 0 and seen["relaxing"] > 0,
           f"... with fragments whose reference overlaps still relax: {seen}")
+if multirate:
+    check(seen is not None and seen["version"] == 5, f"... and multi-rate kicks to carry over (version 5): {seen}")
 check(was_running, "the run was killed while still running")
 check(not os.path.exists(os.path.join(killed, "timeseries.csv")), "a killed run leaves no complete-looking timeseries.csv")
 check(not os.path.exists(os.path.join(killed, "summary.json")), "a killed run leaves no summary.json")
@@ -154,4 +166,4 @@ if with_breakage:
     with open(os.path.join(work, "t1", "blows.csv")) as f:
         broken = [int(r["n_broken"]) for r in csv.DictReader(f)]
     check(sum(broken) > 10, f"grains broke during the blows: {broken}")
-finish("test_breakage_determinism" if with_breakage else "test_tamping_determinism")
+finish({"breakage": "test_breakage_determinism", "multirate": "test_multirate_determinism"}.get(mode, "test_tamping_determinism"))

@@ -249,6 +249,8 @@ typedef struct crater_profile {
 
 /* ---------------------------------------------------------------- multi-rate stepping (multirate.c) */
 
+struct crater_state;
+
 /* The levels of multi-rate stepping (model->levels > 0, docs/model.md §4): a step of dt is cut
  * into 2^top sub-steps of dt / 2^top; a grain of level L steps every 2^(top - L) of them with
  * dt / 2^L, a pair at the finer level of its two grains, the hammer every sub-step. Made after
@@ -280,6 +282,9 @@ typedef struct crater_levels {
   uint8_t *kick_on;        /* (particles) 1 for the grains in kicked */
   int64_t kicked_count;
   double *pair_terms;      /* (fine pairs x 13) a sub-step's pair forces and energies, then applied in order */
+  /* for tests: called after every sub-step of a step that has several (NULL: none) */
+  void (*observe)(const struct crater_state *state, void *user);
+  void *observe_user;
   int64_t particle_capacity, pair_capacity, fine_pair_capacity, fine_grain_capacity;
 } crater_levels;
 

@@ -186,6 +186,7 @@ static void substep(crater_state *state, const crater_model *model, int s) {
   profile->hammer += (t3 - t2) + (t5 - t4);
   profile->integrate += t4 - t3;
   profile->substeps++;
+  if (lv->observe) lv->observe(state, lv->observe_user);
 }
 
 void crater_step(crater_state *state, const crater_model *model) {
@@ -210,6 +211,7 @@ void crater_step(crater_state *state, const crater_model *model) {
   crater_hammer_integrate(state, model);
   double t5 = crater_wall_seconds();
   /* multi-rate: the sub-steps after the first */
+  if (lv->top > 0 && lv->observe) lv->observe(state, lv->observe_user);
   for (int s = 1; s < 1 << lv->top; s++) substep(state, model, s);
   state->particle_steps = lv->active ? lv->updates : state->particles.count;
   if (lv->active) {
