@@ -266,8 +266,9 @@ __attribute__((always_inline)) static inline int crossing_terms(const crater_sta
 }
 
 /* Phase 1 of range t: zero its particles and sums, then the pairs from earlier ranges into it,
- * in pair order: the first additions to its particles. */
-static void run_incoming(const crater_state *state, crater_pairs *pr, crater_force_plan *pl, const crater_relax *rx,
+ * in pair order: the first additions to its particles. slow (multi-rate): the pairs' slow-path
+ * flags, NULL in a single-rate step (each phase has an instance for each, below). */
+__attribute__((always_inline)) static inline void run_incoming(const crater_state *state, crater_pairs *pr, crater_force_plan *pl, const crater_relax *rx,
                          crater_particles *p, const crater_contact_law *law, double dt, const uint8_t *slow,
                          double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, first = pl->cut[t], last = pl->cut[t + 1];
@@ -299,7 +300,7 @@ static void run_incoming(const crater_state *state, crater_pairs *pr, crater_for
 }
 
 /* Phase 2 of range t: its pairs in order. */
-static void run_range(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+__attribute__((always_inline)) static inline void run_range(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
                       const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
                       const uint8_t *slow, double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, nrelax = rx->count;
@@ -378,6 +379,29 @@ static void run_range(const crater_state *state, crater_pairs *pr, const crater_
   }
 }
 
+/* Each phase's single-rate instance, where the compiler knows there is no slow pair, and its
+ * multi-rate one. */
+static void run_incoming_single(const crater_state *state, crater_pairs *pr, crater_force_plan *pl,
+                                const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                                double *sums, int t) {
+  run_incoming(state, pr, pl, rx, p, law, dt, NULL, sums, t);
+}
+static void run_incoming_levels(const crater_state *state, crater_pairs *pr, crater_force_plan *pl,
+                                const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                                const uint8_t *slow, double *sums, int t) {
+  run_incoming(state, pr, pl, rx, p, law, dt, slow, sums, t);
+}
+static void run_range_single(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+                             const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                             double *sums, int t) {
+  run_range(state, pr, pl, rx, p, law, dt, NULL, sums, t);
+}
+static void run_range_levels(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+                             const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                             const uint8_t *slow, double *sums, int t) {
+  run_range(state, pr, pl, rx, p, law, dt, slow, sums, t);
+}
+
 /* The stage. One parallel region, one particle range per thread (should the runtime give
  * fewer threads, some take several): each range first runs its part of every job and takes
  * the pairs coming in from earlier ranges, then, after a barrier, its own pairs. Each range's
@@ -419,13 +443,15 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
         jobs[j]->part(state, model, t, pl->cut[t], pl->cut[t + 1]);
         now = omp_get_wtime(), seconds[j] += now - start, start = now;
       }
-      run_incoming(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
+      if (slow) run_incoming_levels(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
+      else run_incoming_single(state, pr, pl, rx, p, law, state->dt, sums, t);
       seconds[njobs] += omp_get_wtime() - start;
     }
 #pragma omp barrier
     for (int t = id; t < threads; t += nt) {
       double start = omp_get_wtime();
-      run_range(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
+      if (slow) run_range_levels(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
+      else run_range_single(state, pr, pl, rx, p, law, state->dt, sums, t);
       double took = omp_get_wtime() - start;
       pl->range_seconds[t] += took;
       pl->job_seconds[t * columns + njobs] += took;

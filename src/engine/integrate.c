@@ -44,14 +44,23 @@ typedef struct grain_sums {
   double kinetic, potential, damping;
 } grain_sums;
 
+/* The region no grain leaves in a sound run (crater_guard_check reports the first that does):
+ * through the wall or the platen by more than a diameter of the largest grain, or a thousand
+ * container sizes up; NaN positions fail the same test. */
+typedef struct region {
+  double out_rho2, out_low, out_far;
+} region;
+
 /* One grain's step of dt: walls, gravity, local damping, leapfrog. Multi-rate (multirate.h): the
  * wall contacts' increments from the grain's mean motion over its step, the damping on the mean
  * force of its step (its forces plus the kicks' impulse since its last step, over dt), and x
  * then holds the end of its flight. measure: the kinetic and potential energy too (the step's,
- * or multi-rate's sub-step 0). Returns the squared drift from x_build of the new x. */
+ * or multi-rate's sub-step 0). inside (not NULL): *outside becomes i if the grain is out of it
+ * and no grain was before. Returns the squared drift from x_build of the new x. */
 __attribute__((always_inline)) static inline double grain_step(crater_state *state, const crater_model *model,
                                                                int64_t i, double dt, int multirate, int measure,
-                                                               grain_sums *acc) {
+                                                               grain_sums *acc, const region *inside,
+                                                               double *outside) {
   crater_particles *p = &state->particles;
   const double alpha = model->damping, *g = model->gravity_vector, R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
@@ -75,6 +84,9 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
     memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
   }
   double rho2 = crater_axis_distance2(x);
+  if (inside && !(rho2 <= inside->out_rho2 && x[2] >= inside->out_low && x[2] <= inside->out_far &&
+                  fabs(x[0]) <= inside->out_far && fabs(x[1]) <= inside->out_far) && *outside < 0.0)
+    *outside = (double)i;
   if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) { /* rho > R - r without the root */
     double rho = sqrt(rho2), out[3];
     crater_cylinder_normal(x, rho, out);
@@ -116,24 +128,24 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
   return dx * dx + dy * dy + dz * dz;
 }
 
-void crater_integrate(crater_state *state, const crater_model *model) {
+/* Every grain, in fixed blocks. multirate (a constant of each instance): the grains of a finer
+ * level, or kicked, step at their level (sub-step 0 of a multi-rate step); the single-rate
+ * instance is the plain loop. */
+__attribute__((always_inline)) static inline void integrate_all(crater_state *state, const crater_model *model,
+                                                                const int multirate) {
   crater_particles *p = &state->particles;
   const int64_t n = p->count;
   const double dt = state->dt;
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
   const int64_t blocks = (n + CRATER_PARTICLE_BLOCK - 1) / CRATER_PARTICLE_BLOCK;
-  /* multi-rate (sub-step 0): the grains of a finer level, or kicked, step at their level */
   const crater_levels *lv = &state->levels;
-  const int multirate = lv->active;
   enum { TERMS = 8 };
-  /* the region no grain leaves in a sound run (crater_guard_check reports the first that
-   * does): through the wall or the platen by more than a diameter of the largest grain, or
-   * a thousand container sizes up; NaN positions fail the same test */
   const double out_margin = 2.0 * state->max_radius;
-  const double out_rho2 = cylinder ? (R + out_margin) * (R + out_margin) : INFINITY;
-  const double out_low = platen ? -out_margin : -INFINITY;
-  const double out_far = 1000.0 * (R + model->container_height + out_margin);
+  region inside;
+  inside.out_rho2 = cylinder ? (R + out_margin) * (R + out_margin) : INFINITY;
+  inside.out_low = platen ? -out_margin : -INFINITY;
+  inside.out_far = 1000.0 * (R + model->container_height + out_margin);
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   double *sums = state->block_sums;
 
@@ -146,13 +158,9 @@ void crater_integrate(crater_state *state, const crater_model *model) {
     double drift2 = 0.0, outside = -1.0;
     int64_t end = (blk + 1) * CRATER_PARTICLE_BLOCK < n ? (blk + 1) * CRATER_PARTICLE_BLOCK : n;
     for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
-      const double *x = &p->x[3 * i];
-      double rho2 = crater_axis_distance2(x);
-      if (!(rho2 <= out_rho2 && x[2] >= out_low && x[2] <= out_far && fabs(x[0]) <= out_far &&
-            fabs(x[1]) <= out_far) && outside < 0.0)
-        outside = (double)i;
-      double d2 = multirate && (p->level[i] | p->kickable[i]) ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc)
-                                                              : grain_step(state, model, i, dt, 0, 1, &acc);
+      double d2 = multirate && (p->level[i] | p->kickable[i])
+                      ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, &inside, &outside)
+                      : grain_step(state, model, i, dt, 0, 1, &acc, &inside, &outside);
       if (d2 > drift2) drift2 = d2;
     }
     double *s = &sums[TERMS * blk];
@@ -177,6 +185,11 @@ void crater_integrate(crater_state *state, const crater_model *model) {
   state->step_energy[TERM_DAMPING] = total[5];
 }
 
+void crater_integrate(crater_state *state, const crater_model *model) {
+  if (state->levels.active) integrate_all(state, model, 1);
+  else integrate_all(state, model, 0);
+}
+
 void crater_integrate_substep(crater_state *state, const crater_model *model) {
   const crater_levels *lv = &state->levels;
   const int64_t due = lv->grains_from[lv->due];
@@ -184,7 +197,7 @@ void crater_integrate_substep(crater_state *state, const crater_model *model) {
   double drift2 = state->max_drift2;
   for (int64_t m = 0; m < due; m++) {
     int64_t i = lv->grains[m];
-    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &acc);
+    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &acc, NULL, NULL);
     if (d2 > drift2) drift2 = d2;
   }
   state->max_drift2 = drift2;
