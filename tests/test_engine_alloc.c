@@ -104,6 +104,9 @@ int main(void) {
   CHECK(s.profile.split_steps - split_before == 1000);
   CHECK(steady == 0);
   CHECK(at_changes <= changes); /* at most one growth a change, and seldom that */
+  /* without rolling resistance its history arrays are not held at all */
+  CHECK(!s.particles.rolling && !s.particles.platen_roll && !s.particles.cylinder_roll && !s.pairs.roll &&
+        !s.history.entry.roll);
   crater_state_free(&s);
   crater_model_free(&model);
   return check_exit("test_engine_alloc");

@@ -90,6 +90,8 @@ static double counter_spin(double mu_r) {
   angular_momentum(&s, L1);
   double scale = fabs(L0[0]) + fabs(L0[1]) + fabs(L0[2]);
   for (int c = 0; c < 3; c++) CHECK_NEAR(L1[c], L0[c], 1e-12 * scale);
+  /* the rolling moments' history is held only in a run with rolling resistance */
+  CHECK((s.particles.platen_roll != NULL && s.pairs.roll != NULL) == (mu_r > 0.0));
   double spin = s.particles.w[1];
   crater_state_free(&s);
   return spin;

@@ -93,7 +93,7 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
     if (overlap <= 0.0) continue;
     double r_eff = p->radius[a] * p->radius[b] / (p->radius[a] + p->radius[b]);
     total += crater_contact_stored_energy(&model->particle_law, overlap, pr->dmax[k], &pr->shear[3 * k],
-                                          &pr->roll[3 * k], r_eff);
+                                          pr->roll ? &pr->roll[3 * k] : NULL, r_eff);
   }
   for (int64_t i = 0; i < p->count; i++) {
     if (!flag[i]) continue;
@@ -101,13 +101,13 @@ static double flagged_elastic(const crater_state *state, const crater_model *mod
     double r = p->radius[i], platen = crater_platen_overlap(x, r);
     if (p->platen_dmax[i] > 0.0 && platen > 0.0)
       total += crater_contact_stored_energy(&model->wall_law, platen, p->platen_dmax[i], &p->platen_shear[3 * i],
-                                            &p->platen_roll[3 * i], r);
+                                            p->platen_roll ? &p->platen_roll[3 * i] : NULL, r);
     /* hypot, not crater_axis_distance: these books have always measured rho so, and their bits
      * reach the energy outputs */
     double overlap = crater_cylinder_overlap(model->container_radius, hypot(x[0], x[1]), r);
     if (p->cylinder_dmax[i] > 0.0 && overlap > 0.0)
       total += crater_contact_stored_energy(&model->wall_law, overlap, p->cylinder_dmax[i], &p->cylinder_shear[3 * i],
-                                            &p->cylinder_roll[3 * i], r);
+                                            p->cylinder_roll ? &p->cylinder_roll[3 * i] : NULL, r);
   }
   const crater_hammer *h = &state->hammer;
   if (h->active)

@@ -147,7 +147,7 @@ static inline double crater_contact_stored_energy(const crater_contact_law *law,
   crater_contact_energy e = {0, 0, 0};
   double fn = crater_normal_force(law, overlap, &dmax, &e);
   double rolling = 0.0;
-  if (!(law->roll_friction <= 0.0 || law->k_shear <= 0.0))
+  if (roll && !(law->roll_friction <= 0.0 || law->k_shear <= 0.0))
     rolling = (roll[0] * roll[0] + roll[1] * roll[1] + roll[2] * roll[2]) * law->half_compliance_shear / (r_eff * r_eff);
   return fn * fn * law->half_compliance_unload +
          (shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]) * law->half_compliance_shear + rolling;

@@ -78,7 +78,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       } else if (p->platen_dmax[i] != 0.0) {
         p->platen_dmax[i] = 0.0;
         memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
-        memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
+        if (p->platen_roll) memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
       }
       double rho2 = crater_axis_distance2(x);
       if (!(rho2 <= out_rho2 && x[2] >= out_low && x[2] <= out_far && fabs(x[0]) <= out_far &&
@@ -92,7 +92,7 @@ void crater_integrate(crater_state *state, const crater_model *model) {
       } else if (p->cylinder_dmax[i] != 0.0) {
         p->cylinder_dmax[i] = 0.0;
         memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
-        memset(&p->cylinder_roll[3 * i], 0, 3 * sizeof(double));
+        if (p->cylinder_roll) memset(&p->cylinder_roll[3 * i], 0, 3 * sizeof(double));
       }
       double m = p->mass[i];
       f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];

@@ -8,7 +8,8 @@
 #include "engine/threads.h"
 
 #define D sizeof(double)
-#define PARTICLE(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN}
+#define PARTICLE(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN, 0}
+#define PARTICLE_ROLLING(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN, 1}
 const crater_field crater_particle_fields[] = {
     PARTICLE(x, 3 * D, 2),
     PARTICLE(v, 3 * D, 2),
@@ -23,8 +24,8 @@ const crater_field crater_particle_fields[] = {
     PARTICLE(platen_dmax, D, 2),
     PARTICLE(cylinder_shear, 3 * D, 2),
     PARTICLE(cylinder_dmax, D, 2),
-    PARTICLE(platen_roll, 3 * D, 4),
-    PARTICLE(cylinder_roll, 3 * D, 4),
+    PARTICLE_ROLLING(platen_roll, 3 * D, 4),
+    PARTICLE_ROLLING(cylinder_roll, 3 * D, 4),
     PARTICLE(id, sizeof(int64_t), 2),
     PARTICLE(parent, sizeof(int64_t), 2),
     PARTICLE(generation, sizeof(int32_t), 2),
@@ -35,12 +36,13 @@ const crater_field crater_particle_fields[] = {
 };
 const int crater_particle_field_count = (int)(sizeof crater_particle_fields / sizeof crater_particle_fields[0]);
 
-#define PAIR(name, size, since, kind) {#name, offsetof(crater_pairs, name), size, since, kind}
+#define PAIR(name, size, since, kind) {#name, offsetof(crater_pairs, name), size, since, kind, 0}
+#define PAIR_ROLLING(name, size, since, kind) {#name, offsetof(crater_pairs, name), size, since, kind, 1}
 const crater_field crater_pair_fields[] = {
     PAIR(a, sizeof(int32_t), 2, CRATER_FIELD_PAIR),
     PAIR(b, sizeof(int32_t), 2, CRATER_FIELD_PAIR),
     PAIR(shear, 3 * D, 2, CRATER_FIELD_HISTORY),
-    PAIR(roll, 3 * D, 4, CRATER_FIELD_HISTORY),
+    PAIR_ROLLING(roll, 3 * D, 4, CRATER_FIELD_HISTORY),
     PAIR(dmax, D, 2, CRATER_FIELD_HISTORY),
     PAIR(offset, D, 3, CRATER_FIELD_HISTORY),
     PAIR(offset_drop, D, 0, CRATER_FIELD_STEP),
@@ -58,17 +60,28 @@ static inline void copy_element(char *to, const char *from, size_t es) {
   }
 }
 
-/* Grows every array of a table to hold `need` elements: from `first`, doubling. */
-static void fields_reserve(void *owner, const crater_field *fields, int nf, int64_t *capacity, int64_t need,
-                           int64_t first) {
+/* Grows every array of a table that is held (rolling_only ones when `rolling`) to hold
+ * `need` elements: from `first`, doubling. */
+static void fields_reserve(void *owner, const crater_field *fields, int nf, int rolling, int64_t *capacity,
+                           int64_t need, int64_t first) {
   if (need <= *capacity) return;
   int64_t cap = *capacity ? *capacity : first;
   while (cap < need) cap *= 2;
   for (int k = 0; k < nf; k++) {
+    if (fields[k].rolling_only && !rolling) continue;
     void **data = crater_field_data(owner, &fields[k]);
     *data = crater_realloc(*data, (size_t)cap * fields[k].element_size);
   }
   *capacity = cap;
+}
+
+/* The rolling_only arrays of a table, zero, at its capacity. */
+static void fields_hold_rolling(void *owner, const crater_field *fields, int nf, int *rolling, int64_t capacity) {
+  if (*rolling) return;
+  *rolling = 1;
+  for (int k = 0; k < nf; k++)
+    if (fields[k].rolling_only && capacity > 0)
+      *crater_field_data(owner, &fields[k]) = crater_calloc((size_t)capacity, fields[k].element_size);
 }
 
 static void fields_free(void *owner, const crater_field *fields, int nf) {
@@ -78,7 +91,7 @@ static void fields_free(void *owner, const crater_field *fields, int nf) {
 /* ---- particles ---- */
 
 void crater_particles_reserve(crater_particles *p, int64_t capacity) {
-  fields_reserve(p, crater_particle_fields, crater_particle_field_count, &p->capacity, capacity, 256);
+  fields_reserve(p, crater_particle_fields, crater_particle_field_count, p->rolling, &p->capacity, capacity, 256);
 }
 
 static void set_mass(crater_particles *p, int64_t i, double density) {
@@ -96,7 +109,8 @@ int64_t crater_particle_add(crater_state *state, const crater_model *model, cons
   int64_t i = p->count++;
   for (int k = 0; k < crater_particle_field_count; k++) {
     const crater_field *f = &crater_particle_fields[k];
-    memset((char *)*crater_field_data(p, f) + (size_t)i * f->element_size, 0, f->element_size);
+    char *data = *crater_field_data(p, f);
+    if (data) memset(data + (size_t)i * f->element_size, 0, f->element_size);
   }
   memcpy(&p->x[3 * i], x, 3 * sizeof(double));
   memcpy(&p->x_ref[3 * i], x, 3 * sizeof(double));
@@ -127,7 +141,7 @@ void crater_particle_remove(crater_state *state, int64_t index) {
       const crater_field *f = &crater_particle_fields[k];
       char *data = *crater_field_data(p, f);
       size_t es = f->element_size;
-      memcpy(data + (size_t)index * es, data + (size_t)last * es, es);
+      if (data) memcpy(data + (size_t)index * es, data + (size_t)last * es, es);
     }
     p->index_of_id[p->id[index]] = index;
   }
@@ -152,6 +166,7 @@ void crater_particles_permute(crater_state *state, const int64_t *order) {
     const crater_field *f = &crater_particle_fields[k];
     size_t es = f->element_size;
     char *data = *crater_field_data(p, f);
+    if (!data) continue;
 #pragma omp parallel for schedule(static) num_threads(crater_threads_for(n))
     for (int64_t i = 0; i < n; i++) memcpy(scratch + (size_t)i * es, data + (size_t)order[i] * es, es);
     memcpy(data, scratch, (size_t)n * es);
@@ -162,7 +177,7 @@ void crater_particles_permute(crater_state *state, const int64_t *order) {
 /* ---- pairs ---- */
 
 void crater_pairs_reserve(crater_pairs *pr, int64_t count) {
-  fields_reserve(pr, crater_pair_fields, crater_pair_field_count, &pr->capacity, count, 1024);
+  fields_reserve(pr, crater_pair_fields, crater_pair_field_count, pr->rolling, &pr->capacity, count, 1024);
 }
 
 void crater_pairs_free(crater_pairs *pr) {
@@ -177,9 +192,12 @@ static void pair_fields_set(crater_pairs *dst, int64_t i, const crater_pairs *sr
   for (int k = 0; k < crater_pair_field_count; k++) {
     const crater_field *f = &crater_pair_fields[k];
     size_t es = f->element_size;
-    char *to = (char *)*crater_field_data(dst, f) + (size_t)i * es;
-    if (what == COPY_ALL || (what == COPY_HISTORY && f->kind == CRATER_FIELD_HISTORY))
-      copy_element(to, (const char *)*crater_field_data((void *)src, f) + (size_t)j * es, es);
+    char *to_data = *crater_field_data(dst, f);
+    if (!to_data) continue; /* a rolling_only array dst does not hold */
+    char *to = to_data + (size_t)i * es;
+    const char *from = src ? *crater_field_data((void *)src, f) : NULL;
+    if (from && (what == COPY_ALL || (what == COPY_HISTORY && f->kind == CRATER_FIELD_HISTORY)))
+      copy_element(to, from + (size_t)j * es, es);
     else if (f->kind != CRATER_FIELD_PAIR)
       memset(to, 0, es);
   }
@@ -206,6 +224,19 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms) {
 }
 
 void crater_state_init(crater_state *state) { memset(state, 0, sizeof *state); }
+
+int crater_model_rolling(const crater_model *model) {
+  return model->particle_law.roll_friction > 0.0 || model->wall_law.roll_friction > 0.0 ||
+         model->hammer_law.roll_friction > 0.0;
+}
+
+void crater_state_hold_rolling(crater_state *state) {
+  crater_particles *p = &state->particles;
+  fields_hold_rolling(p, crater_particle_fields, crater_particle_field_count, &p->rolling, p->capacity);
+  crater_pairs *lists[] = {&state->pairs, &state->history.entry, &state->neighbor.before};
+  for (size_t l = 0; l < sizeof lists / sizeof lists[0]; l++)
+    fields_hold_rolling(lists[l], crater_pair_fields, crater_pair_field_count, &lists[l]->rolling, lists[l]->capacity);
+}
 
 void crater_state_free(crater_state *state) {
   fields_free(&state->particles, crater_particle_fields, crater_particle_field_count);

@@ -32,6 +32,8 @@ typedef struct crater_field {
   size_t element_size;
   unsigned since;         /* the first state-file version that holds it; 0: never saved */
   crater_field_kind kind;
+  int rolling_only;       /* held only with rolling resistance (crater_state_hold_rolling):
+                           * NULL otherwise, and saved as zeros */
 } crater_field;
 
 /* The array field f of owner (a crater_particles or a crater_pairs). */
@@ -51,6 +53,7 @@ extern const int crater_pair_field_count;
  * reordered or removed, id is stable. */
 typedef struct crater_particles {
   int64_t count, capacity;
+  int rolling;          /* 1: the rolling_only arrays are held */
 
   /* integrated every step (hot) */
   double *x;            /* (count x 3) position at step n, m */
@@ -68,8 +71,8 @@ typedef struct crater_particles {
   double *platen_dmax;     /* (count) */
   double *cylinder_shear;  /* (count x 3) */
   double *cylinder_dmax;   /* (count) */
-  double *platen_roll;     /* (count x 3) rolling moment on the particle (rolling resistance only) */
-  double *cylinder_roll;   /* (count x 3) */
+  double *platen_roll;     /* (count x 3) rolling moment on the particle (rolling_only: NULL without) */
+  double *cylinder_roll;   /* (count x 3) (rolling_only) */
 
   /* lineage and outputs (cold) */
   int64_t *id;          /* (count) stable id */
@@ -95,10 +98,11 @@ typedef struct crater_particles {
  * step. */
 typedef struct crater_pairs {
   int64_t count, capacity;
+  int rolling;          /* 1: the rolling_only arrays are held */
   int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
   double *shear;        /* (count x 3) tangential force on a, N (history) */
   double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
-  double *roll;         /* (count x 3) rolling moment on a, N m (history; rolling resistance only) */
+  double *roll;         /* (count x 3) rolling moment on a, N m (history; rolling_only: NULL without) */
   /* the relaxation's (relax.c): the reference overlap a pair subtracts from its overlap
    * (sibling fragments, and fragments that took one over from their parent; history: it only
    * ever shrinks), and how much it shrank at this step; 0 for every other pair */
@@ -322,6 +326,13 @@ typedef struct crater_state {
 
 void crater_state_init(crater_state *state);
 void crater_state_free(crater_state *state);
+
+/* 1 when the model has rolling resistance (any of its contact laws). */
+int crater_model_rolling(const crater_model *model);
+/* Makes the state hold the rolling_only arrays (zero), from now on; they are left out until
+ * a model with rolling resistance steps the state, which saves a sixth of a grain's memory
+ * in a run without it. */
+void crater_state_hold_rolling(crater_state *state);
 
 /* Appends a particle at rest; returns its dense index. Sets need_rebuild. */
 int64_t crater_particle_add(crater_state *state, const crater_model *model, const double x[3],

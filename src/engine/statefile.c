@@ -43,6 +43,19 @@ static void put_block(writer *w, const void *data, size_t n) {
   put(w, data, n);
 }
 
+/* A field's block; an array the state does not hold (NULL: rolling_only, without rolling
+ * resistance) is written as the zeros it stands for, so the file is the same either way. */
+static void put_field(writer *w, const void *data, size_t n) {
+  if (data || n == 0) {
+    put_block(w, data, n);
+    return;
+  }
+  static const unsigned char zeros[4096];
+  uint64_t len = n;
+  put(w, &len, sizeof len);
+  for (size_t done = 0; done < n; done += sizeof zeros) put(w, zeros, n - done < sizeof zeros ? n - done : sizeof zeros);
+}
+
 /* The hammer's contacts as one block of crater_hammer_contact records, each written from a
  * zeroed copy: the struct's padding is never set, and would carry whatever the stack held
  * into the file, so that two runs with the same numbers wrote different bytes. */
@@ -86,6 +99,8 @@ static const void *get_block(reader *r, size_t *n) {
   return get(r, *n);
 }
 
+/* A block of exactly n bytes into out; out NULL: an array the state does not hold, whose
+ * block is passed over. */
 static void get_exact(reader *r, void *out, size_t n) {
   size_t got = 0;
   const void *p = get_block(r, &got);
@@ -93,7 +108,7 @@ static void get_exact(reader *r, void *out, size_t n) {
     r->failed = 1;
     return;
   }
-  memcpy(out, p, n);
+  if (out) memcpy(out, p, n);
 }
 
 typedef struct scalars {
@@ -128,13 +143,13 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
   for (int k = 0; k < crater_particle_field_count; k++) {
     const crater_field *f = &crater_particle_fields[k];
     put_block(&w, f->name, strlen(f->name));
-    put_block(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
+    put_field(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
   }
   put_block(&w, p->index_of_id, (size_t)p->next_id * sizeof(int64_t));
   crater_pairs *pr = (crater_pairs *)&state->pairs;
   for (int k = 0; k < crater_pair_field_count; k++) {
     const crater_field *f = &crater_pair_fields[k];
-    if (f->since) put_block(&w, *crater_field_data(pr, f), (size_t)pr->count * f->element_size);
+    if (f->since) put_field(&w, *crater_field_data(pr, f), (size_t)pr->count * f->element_size);
   }
   const crater_hammer *h = &state->hammer;
   hammer_scalars hs;
@@ -228,6 +243,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
 
   crater_state_free(state);
   crater_state_init(state);
+  if (crater_model_rolling(model)) crater_state_hold_rolling(state);
   crater_particles *p = &state->particles;
   crater_particles_reserve(p, s.particles > 0 ? s.particles : 1);
   p->count = s.particles;
@@ -235,7 +251,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
     const crater_field *f = &crater_particle_fields[k];
     void *data = *crater_field_data(p, f);
     if (version < f->since) {
-      memset(data, 0, (size_t)p->count * f->element_size);
+      if (data) memset(data, 0, (size_t)p->count * f->element_size);
       continue;
     }
     const char *name = get_block(&r, &n);
@@ -254,8 +270,11 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   for (int k = 0; k < crater_pair_field_count; k++) {
     const crater_field *f = &crater_pair_fields[k];
     void *data = *crater_field_data(pr, f);
-    if (f->since == 0 || version < f->since) memset(data, 0, (size_t)np * f->element_size);
-    else get_exact(&r, data, (size_t)np * f->element_size);
+    if (f->since == 0 || version < f->since) {
+      if (data) memset(data, 0, (size_t)np * f->element_size);
+    } else {
+      get_exact(&r, data, (size_t)np * f->element_size);
+    }
   }
   hammer_scalars hs;
   get_exact(&r, &hs, sizeof hs);

@@ -140,6 +140,7 @@ enum { JOB_RELAX, JOB_HAMMER_SEARCH, FORCE_JOBS };
 
 void crater_step(crater_state *state, const crater_model *model) {
   crater_profile *profile = &state->profile;
+  if (!state->particles.rolling && crater_model_rolling(model)) crater_state_hold_rolling(state);
   double t0 = crater_wall_seconds();
   crater_neighbor_update(state, model);
   double t1 = crater_wall_seconds();
