@@ -7,7 +7,7 @@ function(crater_module name)
 endfunction()
 
 crater_module(util)
-target_link_libraries(crater_util PUBLIC m)
+target_link_libraries(crater_util PUBLIC ${CMAKE_DL_LIBS} m)
 
 crater_module(scene)
 target_link_libraries(crater_scene PUBLIC crater_util PkgConfig::FYAML Threads::Threads)
@@ -16,7 +16,10 @@ crater_module(engine)
 target_link_libraries(crater_engine PUBLIC crater_util OpenMP::OpenMP_C m)
 
 crater_module(media)
-target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::AV PkgConfig::CAIRO)
+target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::CAIRO)
+# headers only: FFmpeg's libraries are dlopen'ed by the first movie (movie.c)
+target_include_directories(crater_media PRIVATE ${AV_INCLUDE_DIRS})
+target_compile_options(crater_media PRIVATE ${AV_CFLAGS_OTHER})
 
 crater_module(sim)
 target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene crater_util PkgConfig::JSONC)

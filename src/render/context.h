@@ -4,6 +4,7 @@
 #ifndef CRATER_RENDER_CONTEXT_H
 #define CRATER_RENDER_CONTEXT_H
 
+#include "util/library.h"
 #include "util/util.h"
 
 typedef void (*crater_gl_proc)(void);
@@ -16,11 +17,6 @@ typedef struct crater_gl_context {
   int (*make_current)(void *impl);   /* 0 on success */
   void (*destroy)(void *impl);
 } crater_gl_context;
-
-/* Opens soname (never closed: Mesa's libraries register exit handlers) and resolves each of
- * names[k] into *slots[k]; errors name the backend, the library and the missing symbol. */
-int crater_gl_library_open(const char *backend, const char *soname, const char *const *names, void **const *slots,
-                           int count, void **library, crater_error *err);
 
 /* Each creates a 3.3 core context and makes it current on the calling thread. */
 int crater_gl_osmesa_create(crater_gl_context *ctx, crater_error *err);

@@ -63,7 +63,7 @@ int crater_gl_egl_create(crater_gl_context *ctx, crater_error *err) {
                           (void **)&e->Terminate,      (void **)&GetError,       (void **)&Initialize,
                           (void **)&BindAPI,           (void **)&ChooseConfig,   (void **)&CreateContext,
                           (void **)&QueryString};
-  if (crater_gl_library_open("EGL", "libEGL.so.1", names, slots, (int)(sizeof names / sizeof names[0]), &e->library,
+  if (crater_library_open("EGL", "libEGL.so.1", names, slots, (int)(sizeof names / sizeof names[0]), &e->library,
                              err)) {
     egl_destroy(e);
     return 1;

@@ -33,7 +33,7 @@ static int osmesa_load(crater_error *err) {
   void **const slots[] = {(void **)&osmesa.CreateContextAttribs, (void **)&osmesa.MakeCurrent,
                           (void **)&osmesa.DestroyContext, (void **)&osmesa.GetProcAddress};
   void *library;
-  if (crater_gl_library_open("OSMesa", "libOSMesa.so.8", names, slots, 4, &library, err)) return 1;
+  if (crater_library_open("OSMesa", "libOSMesa.so.8", names, slots, 4, &library, err)) return 1;
   osmesa.loaded = 1;
   return 0;
 }
