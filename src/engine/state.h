@@ -26,6 +26,13 @@ typedef enum crater_field_kind {
   CRATER_FIELD_STEP     /* this step's only: zero after a build */
 } crater_field_kind;
 
+/* Arrays only some models need, held once a model that needs them steps the state (or loads
+ * it), NULL otherwise and saved as zeros: a field's held_with, a table's held. */
+enum {
+  CRATER_HOLD_ROLLING = 1, /* rolling resistance: the rolling moments' history */
+  CRATER_HOLD_LEVELS = 2   /* multi-rate stepping: the levels and the kicks */
+};
+
 /* One array of a table: where its pointer sits in the owning struct, and the bytes one
  * element takes in it. */
 typedef struct crater_field {
@@ -34,6 +41,8 @@ typedef struct crater_field {
   size_t element_size;
   unsigned since;         /* the first state-file version that holds it; 0: never saved */
   crater_field_kind kind;
+  unsigned held_with;     /* 0: always held; else the CRATER_HOLD_ bit of the models that need it
+                           * (crater_state_hold) */
 } crater_field;
 
 /* The array field f of owner (a crater_particles or a crater_pairs). */
@@ -53,6 +62,7 @@ extern const int crater_pair_field_count;
  * reordered or removed, id is stable. */
 typedef struct crater_particles {
   int64_t count, capacity;
+  unsigned held;        /* the CRATER_HOLD_ bits whose arrays are held */
 
   /* integrated every step (hot) */
   double *x;            /* (count x 3) position at step n, m */
@@ -70,8 +80,8 @@ typedef struct crater_particles {
   double *platen_dmax;     /* (count) */
   double *cylinder_shear;  /* (count x 3) */
   double *cylinder_dmax;   /* (count) */
-  double *platen_roll;     /* (count x 3) rolling moment on the particle (rolling resistance only) */
-  double *cylinder_roll;   /* (count x 3) */
+  double *platen_roll;     /* (count x 3) rolling moment on the particle (CRATER_HOLD_ROLLING: NULL without) */
+  double *cylinder_roll;   /* (count x 3) (CRATER_HOLD_ROLLING) */
 
   /* lineage and outputs (cold) */
   int64_t *id;          /* (count) stable id */
@@ -84,7 +94,7 @@ typedef struct crater_particles {
   /* neighbour-list bookkeeping */
   double *x_build;      /* (count x 3) position at the last pair-list build */
 
-  /* multi-rate stepping (multirate.c; never touched in a single-rate run) */
+  /* multi-rate stepping (multirate.c; CRATER_HOLD_LEVELS: NULL in a single-rate run) */
   uint8_t *level;       /* (count) the grain steps dt / 2^level (made with the levels) */
   uint8_t *kickable;    /* (count) 1: a finer pair may kick it between its own steps, or one did in
                          * the step before (made with the levels) */
@@ -108,10 +118,11 @@ typedef struct crater_particles {
  * step. */
 typedef struct crater_pairs {
   int64_t count, capacity;
+  unsigned held;        /* the CRATER_HOLD_ bits whose arrays are held */
   int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
   double *shear;        /* (count x 3) tangential force on a, N (history) */
   double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
-  double *roll;         /* (count x 3) rolling moment on a, N m (history; rolling resistance only) */
+  double *roll;         /* (count x 3) rolling moment on a, N m (history; CRATER_HOLD_ROLLING: NULL without) */
   /* the relaxation's (relax.c): the reference overlap a pair subtracts from its overlap
    * (sibling fragments, and fragments that took one over from their parent; history: it only
    * ever shrinks), and how much it shrank at this step; 0 for every other pair */
@@ -388,6 +399,15 @@ typedef struct crater_state {
 
 void crater_state_init(crater_state *state);
 void crater_state_free(crater_state *state);
+
+/* 1 when the model has rolling resistance (any of its contact laws). */
+int crater_model_rolling(const crater_model *model);
+/* The CRATER_HOLD_ bits of the arrays the model needs: rolling resistance, multi-rate stepping. */
+unsigned crater_model_holds(const crater_model *model);
+/* Makes the state hold the arrays of the `bits` (zero), from now on; they are left out until a
+ * model that needs them steps the state: the rolling moments are a sixth of a grain's memory,
+ * the multi-rate kicks more than half of it. */
+void crater_state_hold(crater_state *state, unsigned bits);
 
 /* Appends a particle at rest; returns its dense index. Sets need_rebuild. */
 int64_t crater_particle_add(crater_state *state, const crater_model *model, const double x[3],

@@ -47,6 +47,19 @@ static void put_block(writer *w, const void *data, size_t n) {
   put(w, data, n);
 }
 
+/* A field's block; an array the state does not hold (NULL: one only some models need, as
+ * rolling resistance's) is written as the zeros it stands for, so the file is the same either way. */
+static void put_field(writer *w, const void *data, size_t n) {
+  if (data || n == 0) {
+    put_block(w, data, n);
+    return;
+  }
+  static const unsigned char zeros[4096];
+  uint64_t len = n;
+  put(w, &len, sizeof len);
+  for (size_t done = 0; done < n; done += sizeof zeros) put(w, zeros, n - done < sizeof zeros ? n - done : sizeof zeros);
+}
+
 /* The hammer's contacts as one block of crater_hammer_contact records, each written from a
  * zeroed copy: the struct's padding is never set, and would carry whatever the stack held
  * into the file, so that two runs with the same numbers wrote different bytes. */
@@ -90,6 +103,8 @@ static const void *get_block(reader *r, size_t *n) {
   return get(r, *n);
 }
 
+/* A block of exactly n bytes into out; out NULL: an array the state does not hold, whose
+ * block is passed over. */
 static void get_exact(reader *r, void *out, size_t n) {
   size_t got = 0;
   const void *p = get_block(r, &got);
@@ -97,7 +112,7 @@ static void get_exact(reader *r, void *out, size_t n) {
     r->failed = 1;
     return;
   }
-  memcpy(out, p, n);
+  if (out) memcpy(out, p, n);
 }
 
 typedef struct scalars {
@@ -122,6 +137,7 @@ static int has_sparse(const crater_particles *p) {
     const crater_field *f = &crater_particle_fields[k];
     if (f->kind != CRATER_FIELD_SPARSE) continue;
     const char *data = *crater_field_data((void *)p, f);
+    if (!data) continue; /* not held: zero */
     for (int64_t i = 0; i < p->count; i++)
       if (element_set(data, i, f->element_size)) return 1;
   }
@@ -131,6 +147,7 @@ static int has_sparse(const crater_particles *p) {
 /* A sparse field: a block of the indices of its non-zero elements (int64), then a block of
  * those elements. */
 static void put_sparse(writer *w, const char *data, int64_t count, size_t es) {
+  if (!data) count = 0; /* not held: no element set */
   uint64_t set = 0;
   for (int64_t i = 0; i < count; i++) set += (uint64_t)element_set(data, i, es);
   uint64_t len = set * sizeof(int64_t);
@@ -169,13 +186,13 @@ int crater_state_save(const crater_state *state, const char *path, const char *t
     if (f->since == 0 || f->since > version) continue;
     put_block(&w, f->name, strlen(f->name));
     if (f->kind == CRATER_FIELD_SPARSE) put_sparse(&w, *crater_field_data(p, f), p->count, f->element_size);
-    else put_block(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
+    else put_field(&w, *crater_field_data(p, f), (size_t)p->count * f->element_size);
   }
   put_block(&w, p->index_of_id, (size_t)p->next_id * sizeof(int64_t));
   crater_pairs *pr = (crater_pairs *)&state->pairs;
   for (int k = 0; k < crater_pair_field_count; k++) {
     const crater_field *f = &crater_pair_fields[k];
-    if (f->since) put_block(&w, *crater_field_data(pr, f), (size_t)pr->count * f->element_size);
+    if (f->since) put_field(&w, *crater_field_data(pr, f), (size_t)pr->count * f->element_size);
   }
   const crater_hammer *h = &state->hammer;
   hammer_scalars hs;
@@ -270,6 +287,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
 
   crater_state_free(state);
   crater_state_init(state);
+  crater_state_hold(state, crater_model_holds(model));
   crater_particles *p = &state->particles;
   crater_particles_reserve(p, s.particles > 0 ? s.particles : 1);
   p->count = s.particles;
@@ -277,7 +295,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
     const crater_field *f = &crater_particle_fields[k];
     void *data = *crater_field_data(p, f);
     if (f->since == 0 || version < f->since) {
-      memset(data, 0, (size_t)p->count * f->element_size);
+      if (data) memset(data, 0, (size_t)p->count * f->element_size);
       continue;
     }
     const char *name = get_block(&r, &n);
@@ -290,6 +308,7 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
     size_t ni, ne, es = f->element_size;
     const unsigned char *at = get_block(&r, &ni), *values = get_block(&r, &ne);
     if (!at || !values || ni % sizeof(int64_t) != 0 || ne != ni / sizeof(int64_t) * es) goto bad;
+    if (!data) continue; /* not held: a single-rate model has no use for the kicks */
     memset(data, 0, (size_t)p->count * es);
     for (size_t m = 0; m < ni / sizeof(int64_t); m++) {
       int64_t i;
@@ -310,8 +329,11 @@ int crater_state_load(crater_state *state, const crater_model *model, const char
   for (int k = 0; k < crater_pair_field_count; k++) {
     const crater_field *f = &crater_pair_fields[k];
     void *data = *crater_field_data(pr, f);
-    if (f->since == 0 || version < f->since) memset(data, 0, (size_t)np * f->element_size);
-    else get_exact(&r, data, (size_t)np * f->element_size);
+    if (f->since == 0 || version < f->since) {
+      if (data) memset(data, 0, (size_t)np * f->element_size);
+    } else {
+      get_exact(&r, data, (size_t)np * f->element_size);
+    }
   }
   hammer_scalars hs;
   get_exact(&r, &hs, sizeof hs);

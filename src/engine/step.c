@@ -192,6 +192,7 @@ static void substep(crater_state *state, const crater_model *model, int s) {
 void crater_step(crater_state *state, const crater_model *model) {
   crater_profile *profile = &state->profile;
   crater_levels *lv = &state->levels;
+  if (crater_model_holds(model) & ~state->particles.held) crater_state_hold(state, crater_model_holds(model));
   double t0 = crater_wall_seconds();
   crater_neighbor_update(state, model);
   if (model->levels > 0) { /* multi-rate: the levels after a build or update of the pair list */
