@@ -6,7 +6,10 @@
  * Layout (little endian): "CRATERST", u32 version, then length-prefixed blocks, and a final
  * FNV-1a 64 checksum of all bytes before it. The particle and pair arrays are the blocks of
  * their field tables (state.c), in table order, particles each after a block with its name;
- * a field a version did not have yet (its `since`) is zero when that version is loaded. */
+ * a field a version did not have yet (its `since`) is zero when that version is loaded. A
+ * sparse field (multi-rate's levels and kicks, version 5) is two blocks, the indices of its
+ * non-zero elements and those elements; a file whose sparse fields are all zero leaves them
+ * out and is version 4, byte for byte what a build before them wrote. */
 #include "engine/statefile.h"
 
 #include <errno.h>
