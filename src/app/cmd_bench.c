@@ -57,6 +57,25 @@ static void settle_progress(void *user, const crater_state *s, double ratio) {
   cli_progress_print(user, "settling bench bed: t = %.3f s, unbalanced/contact force %.2e", s->time, ratio);
 }
 
+/* The process's peak resident size so far, bytes: Linux's VmHWM, which starts afresh at exec.
+ * getrusage's ru_maxrss does not: it keeps the peak of the process before the exec, so a
+ * bench started by a large parent (a Python test that had read the shipped bed) reported
+ * the parent's size as its own startup and peak. */
+static double peak_resident_bytes(void) {
+  FILE *fp = fopen("/proc/self/status", "r");
+  char line[256];
+  double kib = -1.0;
+  while (fp && fgets(line, sizeof line, fp))
+    if (strncmp(line, "VmHWM:", 6) == 0) kib = strtod(line + 6, NULL);
+  if (fp) fclose(fp);
+  if (kib < 0.0) { /* no /proc: the rusage figure, with the caveat above */
+    struct rusage usage;
+    getrusage(RUSAGE_SELF, &usage);
+    kib = (double)usage.ru_maxrss;
+  }
+  return 1024.0 * kib;
+}
+
 int cmd_bench(int argc, char **argv) {
   int64_t particles = 20000, steps = 2000, relax = 500, threads = 0;
   const char *packing_path = NULL, *cache = "out/bench", *write_bed = NULL;
@@ -92,10 +111,8 @@ int cmd_bench(int argc, char **argv) {
   }
   if (write_bed && packing_path) return fprintf(stderr, "crater bench: --write-bed writes a settled bed, not a --packing\n"), 2;
   cli_set_threads(threads);
-  /* the memory of the program before the bed: libraries (OSMesa's LLVM, FFmpeg) and tables */
-  struct rusage usage;
-  getrusage(RUSAGE_SELF, &usage);
-  const double startup_rss = 1024.0 * (double)usage.ru_maxrss; /* Linux: KiB */
+  /* the memory of the program before the bed: libraries and tables */
+  const double startup_rss = peak_resident_bytes();
   int nthreads = omp_get_max_threads();
 
   /* the benchmark bed as a scene, so --set can change any of it */
@@ -185,8 +202,7 @@ int cmd_bench(int argc, char **argv) {
   crater_contact_stats_compute(&state, &model, &stats);
   double rate = (double)state.particles.count * (double)steps / seconds;
   const crater_profile *pf = &state.profile;
-  getrusage(RUSAGE_SELF, &usage);
-  const double peak_rss = 1024.0 * (double)usage.ru_maxrss;
+  const double peak_rss = peak_resident_bytes();
   const double per_particle = (peak_rss - startup_rss) / (double)state.particles.count;
   printf("crater bench: %lld particles, %lld steps, %d threads: %.3f s, %.4g particle-steps/s, "
          "%.2f contacts per particle\n",
