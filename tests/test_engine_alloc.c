@@ -105,8 +105,11 @@ int main(void) {
   CHECK(steady == 0);
   CHECK(at_changes <= changes); /* at most one growth a change, and seldom that */
   /* without rolling resistance its history arrays are not held at all */
-  CHECK(!s.particles.rolling && !s.particles.platen_roll && !s.particles.cylinder_roll && !s.pairs.roll &&
+  CHECK(!(s.particles.held & CRATER_HOLD_ROLLING) && !s.particles.platen_roll && !s.particles.cylinder_roll && !s.pairs.roll &&
         !s.history.entry.roll);
+  /* nor, single-rate, multi-rate's levels and kicks */
+  CHECK(!(s.particles.held & CRATER_HOLD_LEVELS) && !s.particles.level && !s.particles.impulse &&
+        !s.particles.kick_moment && !s.particles.kick_epoch);
   crater_state_free(&s);
   crater_model_free(&model);
   return check_exit("test_engine_alloc");

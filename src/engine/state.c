@@ -9,7 +9,10 @@
 
 #define D sizeof(double)
 #define PARTICLE(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN, 0}
-#define PARTICLE_ROLLING(name, size, since) {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN, 1}
+#define PARTICLE_ROLLING(name, size, since) \
+  {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_PLAIN, CRATER_HOLD_ROLLING}
+#define SPARSE_LEVELS(name, size, since) \
+  {#name, offsetof(crater_particles, name), size, since, CRATER_FIELD_SPARSE, CRATER_HOLD_LEVELS}
 const crater_field crater_particle_fields[] = {
     PARTICLE(x, 3 * D, 2),
     PARTICLE(v, 3 * D, 2),
@@ -33,11 +36,18 @@ const crater_field crater_particle_fields[] = {
     PARTICLE(x_ref, 3 * D, 2),
     PARTICLE(strength, D, 2),
     PARTICLE(x_build, 3 * D, 2),
+    /* multi-rate: the levels and the kicks the next step needs, saved only by the files of a
+     * multi-rate run that has some (version 5) */
+    SPARSE_LEVELS(level, 1, 5),
+    SPARSE_LEVELS(kickable, 1, 5),
+    SPARSE_LEVELS(impulse, 6 * D, 5),
+    SPARSE_LEVELS(kick_moment, CRATER_MAX_LEVELS * 6 * D, 5),
+    SPARSE_LEVELS(kick_epoch, CRATER_MAX_LEVELS * sizeof(int64_t), 5),
 };
 const int crater_particle_field_count = (int)(sizeof crater_particle_fields / sizeof crater_particle_fields[0]);
 
 #define PAIR(name, size, since, kind) {#name, offsetof(crater_pairs, name), size, since, kind, 0}
-#define PAIR_ROLLING(name, size, since, kind) {#name, offsetof(crater_pairs, name), size, since, kind, 1}
+#define PAIR_ROLLING(name, size, since, kind) {#name, offsetof(crater_pairs, name), size, since, kind, CRATER_HOLD_ROLLING}
 const crater_field crater_pair_fields[] = {
     PAIR(a, sizeof(int32_t), 2, CRATER_FIELD_PAIR),
     PAIR(b, sizeof(int32_t), 2, CRATER_FIELD_PAIR),
@@ -60,27 +70,29 @@ static inline void copy_element(char *to, const char *from, size_t es) {
   }
 }
 
-/* Grows every array of a table that is held (rolling_only ones when `rolling`) to hold
- * `need` elements: from `first`, doubling. */
-static void fields_reserve(void *owner, const crater_field *fields, int nf, int rolling, int64_t *capacity,
+/* Grows every array of a table that is held (held_with within `held`) to hold `need` elements:
+ * from `first`, doubling. */
+static void fields_reserve(void *owner, const crater_field *fields, int nf, unsigned held, int64_t *capacity,
                            int64_t need, int64_t first) {
   if (need <= *capacity) return;
   int64_t cap = *capacity ? *capacity : first;
   while (cap < need) cap *= 2;
   for (int k = 0; k < nf; k++) {
-    if (fields[k].rolling_only && !rolling) continue;
+    if (fields[k].held_with & ~held) continue;
     void **data = crater_field_data(owner, &fields[k]);
     *data = crater_realloc(*data, (size_t)cap * fields[k].element_size);
   }
   *capacity = cap;
 }
 
-/* The rolling_only arrays of a table, zero, at its capacity. */
-static void fields_hold_rolling(void *owner, const crater_field *fields, int nf, int *rolling, int64_t capacity) {
-  if (*rolling) return;
-  *rolling = 1;
+/* The arrays of the `bits` a table does not hold yet, zero, at its capacity. */
+static void fields_hold(void *owner, const crater_field *fields, int nf, unsigned *held, unsigned bits,
+                        int64_t capacity) {
+  unsigned fresh = bits & ~*held;
+  if (!fresh) return;
+  *held |= fresh;
   for (int k = 0; k < nf; k++)
-    if (fields[k].rolling_only && capacity > 0)
+    if ((fields[k].held_with & fresh) && capacity > 0)
       *crater_field_data(owner, &fields[k]) = crater_calloc((size_t)capacity, fields[k].element_size);
 }
 
@@ -91,7 +103,7 @@ static void fields_free(void *owner, const crater_field *fields, int nf) {
 /* ---- particles ---- */
 
 void crater_particles_reserve(crater_particles *p, int64_t capacity) {
-  fields_reserve(p, crater_particle_fields, crater_particle_field_count, p->rolling, &p->capacity, capacity, 256);
+  fields_reserve(p, crater_particle_fields, crater_particle_field_count, p->held, &p->capacity, capacity, 256);
 }
 
 static void set_mass(crater_particles *p, int64_t i, double density) {
@@ -177,7 +189,7 @@ void crater_particles_permute(crater_state *state, const int64_t *order) {
 /* ---- pairs ---- */
 
 void crater_pairs_reserve(crater_pairs *pr, int64_t count) {
-  fields_reserve(pr, crater_pair_fields, crater_pair_field_count, pr->rolling, &pr->capacity, count, 1024);
+  fields_reserve(pr, crater_pair_fields, crater_pair_field_count, pr->held, &pr->capacity, count, 1024);
 }
 
 void crater_pairs_free(crater_pairs *pr) {
@@ -193,7 +205,7 @@ static void pair_fields_set(crater_pairs *dst, int64_t i, const crater_pairs *sr
     const crater_field *f = &crater_pair_fields[k];
     size_t es = f->element_size;
     char *to_data = *crater_field_data(dst, f);
-    if (!to_data) continue; /* a rolling_only array dst does not hold */
+    if (!to_data) continue; /* an array dst does not hold */
     char *to = to_data + (size_t)i * es;
     const char *from = src ? *crater_field_data((void *)src, f) : NULL;
     if (from && (what == COPY_ALL || (what == COPY_HISTORY && f->kind == CRATER_FIELD_HISTORY)))
@@ -223,19 +235,26 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms) {
   }
 }
 
-void crater_state_init(crater_state *state) { memset(state, 0, sizeof *state); }
+void crater_state_init(crater_state *state) {
+  memset(state, 0, sizeof *state);
+  state->levels.pairs_version = -1;
+}
 
 int crater_model_rolling(const crater_model *model) {
   return model->particle_law.roll_friction > 0.0 || model->wall_law.roll_friction > 0.0 ||
          model->hammer_law.roll_friction > 0.0;
 }
 
-void crater_state_hold_rolling(crater_state *state) {
+unsigned crater_model_holds(const crater_model *model) {
+  return (crater_model_rolling(model) ? CRATER_HOLD_ROLLING : 0u) | (model->levels > 0 ? CRATER_HOLD_LEVELS : 0u);
+}
+
+void crater_state_hold(crater_state *state, unsigned bits) {
   crater_particles *p = &state->particles;
-  fields_hold_rolling(p, crater_particle_fields, crater_particle_field_count, &p->rolling, p->capacity);
+  fields_hold(p, crater_particle_fields, crater_particle_field_count, &p->held, bits, p->capacity);
   crater_pairs *lists[] = {&state->pairs, &state->history.entry, &state->neighbor.before};
   for (size_t l = 0; l < sizeof lists / sizeof lists[0]; l++)
-    fields_hold_rolling(lists[l], crater_pair_fields, crater_pair_field_count, &lists[l]->rolling, lists[l]->capacity);
+    fields_hold(lists[l], crater_pair_fields, crater_pair_field_count, &lists[l]->held, bits, lists[l]->capacity);
 }
 
 void crater_state_free(crater_state *state) {
@@ -257,10 +276,16 @@ void crater_state_free(crater_state *state) {
   free(ns->found), free(ns->permute), free(ns->moved), free(ns->flag), free(ns->old), free(ns->fresh);
   crater_pairs_free(&ns->before);
   free(state->block_sums);
+  crater_levels *lv = &state->levels;
+  free(lv->pair_level), free(lv->pairs), free(lv->pair_relax), free(lv->grains);
+  free(lv->kick), free(lv->kicked), free(lv->kick_on), free(lv->pair_terms);
   crater_hammer *h = &state->hammer;
   free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax), free(h->lookup);
-  for (int t = 0; t < h->found_capacity; t++) crater_array_free(h->found[t]);
-  free(h->found);
+  for (int t = 0; t < h->found_capacity; t++) {
+    crater_array_free(h->found[t]);
+    crater_array_free(h->near[t]);
+  }
+  free(h->found), free(h->near), free(h->near_pebble_x);
   crater_array_free(h->contacts);
   crater_array_free(h->contacts_prev);
   memset(state, 0, sizeof *state);

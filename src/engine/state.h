@@ -19,10 +19,19 @@
 /* What a pair field is to the pair list (particle fields are all CRATER_FIELD_PLAIN). */
 typedef enum crater_field_kind {
   CRATER_FIELD_PLAIN,   /* a particle's */
+  CRATER_FIELD_SPARSE,  /* a particle's, zero for nearly every grain: a state file holds only its
+                         * non-zero elements, and only a file that has some (statefile.c) */
   CRATER_FIELD_PAIR,    /* which two grains (a, b): set by whoever makes the pair */
   CRATER_FIELD_HISTORY, /* contact history: follows the pair of grains (by id) across a build */
   CRATER_FIELD_STEP     /* this step's only: zero after a build */
 } crater_field_kind;
+
+/* Arrays only some models need, held once a model that needs them steps the state (or loads
+ * it), NULL otherwise and saved as zeros: a field's held_with, a table's held. */
+enum {
+  CRATER_HOLD_ROLLING = 1, /* rolling resistance: the rolling moments' history */
+  CRATER_HOLD_LEVELS = 2   /* multi-rate stepping: the levels and the kicks */
+};
 
 /* One array of a table: where its pointer sits in the owning struct, and the bytes one
  * element takes in it. */
@@ -32,8 +41,8 @@ typedef struct crater_field {
   size_t element_size;
   unsigned since;         /* the first state-file version that holds it; 0: never saved */
   crater_field_kind kind;
-  int rolling_only;       /* held only with rolling resistance (crater_state_hold_rolling):
-                           * NULL otherwise, and saved as zeros */
+  unsigned held_with;     /* 0: always held; else the CRATER_HOLD_ bit of the models that need it
+                           * (crater_state_hold) */
 } crater_field;
 
 /* The array field f of owner (a crater_particles or a crater_pairs). */
@@ -53,7 +62,7 @@ extern const int crater_pair_field_count;
  * reordered or removed, id is stable. */
 typedef struct crater_particles {
   int64_t count, capacity;
-  int rolling;          /* 1: the rolling_only arrays are held */
+  unsigned held;        /* the CRATER_HOLD_ bits whose arrays are held */
 
   /* integrated every step (hot) */
   double *x;            /* (count x 3) position at step n, m */
@@ -71,8 +80,8 @@ typedef struct crater_particles {
   double *platen_dmax;     /* (count) */
   double *cylinder_shear;  /* (count x 3) */
   double *cylinder_dmax;   /* (count) */
-  double *platen_roll;     /* (count x 3) rolling moment on the particle (rolling_only: NULL without) */
-  double *cylinder_roll;   /* (count x 3) (rolling_only) */
+  double *platen_roll;     /* (count x 3) rolling moment on the particle (CRATER_HOLD_ROLLING: NULL without) */
+  double *cylinder_roll;   /* (count x 3) (CRATER_HOLD_ROLLING) */
 
   /* lineage and outputs (cold) */
   int64_t *id;          /* (count) stable id */
@@ -84,6 +93,17 @@ typedef struct crater_particles {
 
   /* neighbour-list bookkeeping */
   double *x_build;      /* (count x 3) position at the last pair-list build */
+
+  /* multi-rate stepping (multirate.c; CRATER_HOLD_LEVELS: NULL in a single-rate run) */
+  uint8_t *level;       /* (count) the grain steps dt / 2^level (made with the levels) */
+  uint8_t *kickable;    /* (count) 1: a finer pair may kick it between its own steps, or one did in
+                         * the step before (made with the levels) */
+  double *impulse;      /* (count x 6) impulse and angular impulse of the kicks since the grain's own
+                         * last step, for its local damping, N s and N m s */
+  double *kick_moment;  /* (count x CRATER_MAX_LEVELS x 6) per level L: the kicks' dv (t_kick - t_0) /
+                         * (dt / 2^L) over L's interval that began at t_0, m/s and rad/s */
+  int64_t *kick_epoch;  /* (count x CRATER_MAX_LEVELS) the clock at which that interval began, + 1 (0:
+                         * never kicked) */
 
   /* id -> dense index (-1 when the id is gone) */
   int64_t *index_of_id; /* (next_id) */
@@ -98,11 +118,11 @@ typedef struct crater_particles {
  * step. */
 typedef struct crater_pairs {
   int64_t count, capacity;
-  int rolling;          /* 1: the rolling_only arrays are held */
+  unsigned held;        /* the CRATER_HOLD_ bits whose arrays are held */
   int32_t *a, *b;       /* (count) dense indices, id[a] < id[b] */
   double *shear;        /* (count x 3) tangential force on a, N (history) */
   double *dmax;         /* (count) maximum overlap since the contact began, m (history) */
-  double *roll;         /* (count x 3) rolling moment on a, N m (history; rolling_only: NULL without) */
+  double *roll;         /* (count x 3) rolling moment on a, N m (history; CRATER_HOLD_ROLLING: NULL without) */
   /* the relaxation's (relax.c): the reference overlap a pair subtracts from its overlap
    * (sibling fragments, and fragments that took one over from their parent; history: it only
    * ever shrinks), and how much it shrank at this step; 0 for every other pair */
@@ -234,7 +254,50 @@ typedef struct crater_profile {
   int64_t rebuilds;     /* full pair-list builds */
   int64_t local_updates; /* pair lists patched for a few moved grains (neighbor.c) */
   int64_t split_steps;  /* steps whose pair forces were split between threads */
+  int64_t substeps;     /* multi-rate sub-steps after the first of a step */
+  int64_t substep_updates; /* multi-rate pair-list updates inside a step */
 } crater_profile;
+
+/* ---------------------------------------------------------------- multi-rate stepping (multirate.c) */
+
+struct crater_state;
+
+/* The levels of multi-rate stepping (model->levels > 0, docs/model.md §4): a step of dt is cut
+ * into 2^top sub-steps of dt / 2^top; a grain of level L steps every 2^(top - L) of them with
+ * dt / 2^L, a pair at the finer level of its two grains, the hammer every sub-step. Made after
+ * every build or update of the pair list (crater_levels_make); what a step writes between its
+ * sub-steps is the kicks' scratch. */
+typedef struct crater_levels {
+  int active;              /* this step has sub-steps, or kicks of the step before to honour */
+  int top;                 /* the finest level of the step (0: every grain steps dt) */
+  int sub;                 /* the sub-step being stepped, 0 .. 2^top - 1 (0 between steps) */
+  int due;                 /* the levels >= due step at this sub-step */
+  double dt[CRATER_MAX_LEVELS + 1]; /* dt / 2^L, s */
+  int64_t pairs_version;   /* the pair list's version the lists were made for; -1: never made */
+  int64_t list_updates;    /* builds + local updates of the pair list when the levels were made */
+  int64_t updates;         /* grain updates in a step: the sum over grains of 2^level */
+  int64_t carried;         /* grains kicked in the step before, at the last making */
+  /* the force loops' slow path: (pairs) 0 for a pair of two level-0 grains neither of which is
+   * kickable (the single-rate path), else 0x80 | the pair's level */
+  uint8_t *pair_level;
+  /* the pairs and grains of level >= 1, finest first, in pair or dense order within a level;
+   * pairs[0 .. pairs_from[L]) have level >= L, and so for grains */
+  int64_t *pairs, *pair_relax; /* pair_relax: each one's place in relax.pairs, -1 if not relaxing */
+  int64_t pairs_from[CRATER_MAX_LEVELS + 2];
+  int64_t *grains;
+  int64_t grains_from[CRATER_MAX_LEVELS + 2];
+  /* a sub-step's kicks: impulses for the grains off their own step, applied once every contact
+   * of the sub-step is evaluated */
+  double *kick;            /* (particles x 6) N s, N m s; zero but for the kicked grains */
+  int64_t *kicked;         /* (kicked_count) those grains, in the order of their first kick */
+  uint8_t *kick_on;        /* (particles) 1 for the grains in kicked */
+  int64_t kicked_count;
+  double *pair_terms;      /* (fine pairs x 13) a sub-step's pair forces and energies, then applied in order */
+  /* for tests: called after every sub-step of a step that has several (NULL: none) */
+  void (*observe)(const struct crater_state *state, void *user);
+  void *observe_user;
+  int64_t particle_capacity, pair_capacity, fine_pair_capacity, fine_grain_capacity;
+} crater_levels;
 
 /* ---------------------------------------------------------------- the hammer (hammer.c) */
 
@@ -279,6 +342,13 @@ typedef struct crater_hammer {
   crater_hammer_touch_list *found; /* scratch: this step's touching pairs, a list per run of pebbles */
   int found_parts;         /* runs searched this step (0: not searched yet) */
   int found_capacity;      /* lists allocated */
+  /* multi-rate: the (particle, pebble) pairs within a margin of touching at the step's first
+   * search, a list per run of pebbles, in its order; the later sub-steps test only these */
+  crater_hammer_touch_list *near;
+  double *near_pebble_x;   /* (pebbles x 3) where the pebbles were at that search */
+  int near_parts;          /* lists of them */
+  int near_valid;          /* 0: search the grid again */
+  double impulse_z;        /* multi-rate: particle_force_z times each sub-step's dt, summed over the step */
 } crater_hammer;
 
 /* ---------------------------------------------------------------- the state */
@@ -294,6 +364,7 @@ typedef struct crater_state {
   crater_energy energy;
   crater_profile profile;
   crater_hammer hammer;
+  crater_levels levels;
   int64_t hammer_pebbles;  /* size of the hammer's arrays (0 until it is first placed) */
 
   double time;           /* simulated, s */
@@ -304,6 +375,8 @@ typedef struct crater_state {
   int energy_started;    /* 0 until the first step after crater_energy_reset */
   double step_energy[8]; /* this step's energy terms (TERM_*) */
   double max_radius;     /* of the current particle set */
+  int64_t particle_steps; /* grain updates the last step made (its particles, or with multi-rate
+                          * the sum of their sub-steps) */
 
   /* per-block partial sums (fixed block size, so sums do not depend on thread count) */
   double *block_sums;    /* (blocks x terms) */
@@ -329,10 +402,12 @@ void crater_state_free(crater_state *state);
 
 /* 1 when the model has rolling resistance (any of its contact laws). */
 int crater_model_rolling(const crater_model *model);
-/* Makes the state hold the rolling_only arrays (zero), from now on; they are left out until
- * a model with rolling resistance steps the state, which saves a sixth of a grain's memory
- * in a run without it. */
-void crater_state_hold_rolling(crater_state *state);
+/* The CRATER_HOLD_ bits of the arrays the model needs: rolling resistance, multi-rate stepping. */
+unsigned crater_model_holds(const crater_model *model);
+/* Makes the state hold the arrays of the `bits` (zero), from now on; they are left out until a
+ * model that needs them steps the state: the rolling moments are a sixth of a grain's memory,
+ * the multi-rate kicks more than half of it. */
+void crater_state_hold(crater_state *state, unsigned bits);
 
 /* Appends a particle at rest; returns its dense index. Sets need_rebuild. */
 int64_t crater_particle_add(crater_state *state, const crater_model *model, const double x[3],
