@@ -39,3 +39,5 @@ breakage:
   m: 10
   interval: 0.003
   min_diameter: 0.015
+time:
+  levels: 3           # multi-rate stepping: fragments sub-step, the bed keeps its step (docs/model.md §4)

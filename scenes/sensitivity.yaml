@@ -16,3 +16,5 @@ particles:
 tamping:
   drop_height: 10.0
   blows: 10
+time:
+  levels: 3        # multi-rate stepping, as the paper study
