@@ -141,7 +141,7 @@ for f in fits:
         float(f[k])  # numbers or nan, never empty text
 
 # ---- every figure, PNG and SVG
-stems = ["hammer_displacement", "crater_depth", "br", "impact_stress_0", "impact_stress_1"]
+stems = ["hammer_displacement", "crater_depth", "peak_stress", "br", "impact_stress_0", "impact_stress_1"]
 per_run = ["hammer_displacement", "impact_stress", "crater_depth", "br"]
 plots = [os.path.join(out, "plots", s) for s in stems]
 plots += [os.path.join(out, "plots", run, s) for run in RUNS for s in per_run]

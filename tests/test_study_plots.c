@@ -136,6 +136,17 @@ int main(void) {
   CHECK(file_size("study_plots_off/psd.png") < 0); /* skipped, not an empty figure */
   CHECK_STR_CONTAINS(slurp("study_plots_off/br_fit.csv"), ",0,0,nan,5,0,Br constant");
 
+  /* ---- Fig 8 of the two runs: peak stress against drop height, with and without breakage */
+  crater_table on_blows, off_blows;
+  CHECK(crater_table_read(&on_blows, "study_run_on/blows.csv", &err) == 0);
+  CHECK(crater_table_read(&off_blows, "study_run_off/blows.csv", &err) == 0);
+  crater_plot_run pair[2] = {{"H = 4 m, breakage on", 0, 1, NULL, &on_blows, NULL},
+                             {"H = 4 m, breakage off", 0, 0, NULL, &off_blows, NULL}};
+  CHECK(crater_plot_peak_stress(pair, 2, "two runs", "study_peak_stress", &err) == 0);
+  check_figure(".", "study_peak_stress");
+  crater_table_free(&on_blows);
+  crater_table_free(&off_blows);
+
   /* ---- an unwritable place is an error, not an exit inside PLplot */
   crater_plot_panel p;
   crater_plot_panel_init(&p);

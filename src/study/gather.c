@@ -218,6 +218,8 @@ int study_write_plots(study *st, crater_error *err) {
   if (!rc) rc = crater_plot_hammer_displacement(all, n, title, stem, err);
   sfmt(stem, sizeof stem, "%s/crater_depth", plots);
   if (!rc) rc = crater_plot_crater_depth(all, n, title, stem, err);
+  sfmt(stem, sizeof stem, "%s/peak_stress", plots);
+  if (!rc) rc = crater_plot_peak_stress(all, n, title, stem, err);
   /* Br: the runs with breakage (all runs when none has it, so the figure says so) */
   crater_plot_run *br_runs = crater_calloc((size_t)st->nruns, sizeof(crater_plot_run));
   for (int i = 0; i < st->nruns; i++)

@@ -542,6 +542,66 @@ int crater_plot_crater_depth(const crater_plot_run *runs, int n, const char *tit
   return rc;
 }
 
+/* The largest of a run's peak stresses over its blows, and its drop height (NAN when blows.csv
+ * has neither). */
+static void run_peak(const crater_plot_run *run, double *height, double *peak) {
+  const crater_table *t = run->blows;
+  int ch = column(t, "drop_height"), cs = column(t, "peak_stress");
+  *height = *peak = NAN;
+  for (int64_t r = 0; ch >= 0 && cs >= 0 && r < t->nrows; r++) {
+    double s = crater_table_at(t, r, cs);
+    *height = crater_table_at(t, r, ch);
+    if (isfinite(s) && !(s <= *peak)) *peak = s;
+  }
+}
+
+int crater_plot_peak_stress(const crater_plot_run *runs, int n, const char *title, const char *stem,
+                            crater_error *err) {
+  run_lines rl = {0};
+  double hmax = 0.0, smax = 0.0;
+  for (int on = 1; on >= 0; on--) {
+    double *x = keep(&rl, crater_alloc((size_t)(n + 1) * sizeof(double)));
+    double *y = keep(&rl, crater_alloc((size_t)(n + 1) * sizeof(double)));
+    int m = 0;
+    for (int k = 0; k < n; k++) {
+      if (!runs[k].breakage != !on) continue;
+      double h, s;
+      run_peak(&runs[k], &h, &s);
+      if (!isfinite(h) || !isfinite(s)) continue;
+      int at = m++; /* by drop height */
+      while (at > 0 && x[at - 1] > h) x[at] = x[at - 1], y[at] = y[at - 1], at--;
+      x[at] = h, y[at] = 1e-6 * s;
+      hmax = fmax(hmax, h), smax = fmax(smax, 1e-6 * s);
+    }
+    if (!m) continue;
+    crater_plot_line ln;
+    memset(&ln, 0, sizeof ln);
+    ln.label = on ? "breakage on" : "breakage off";
+    ln.color = on ? 0 : 1;
+    ln.dashed = !on;
+    ln.markers = 1;
+    ln.n = m, ln.x = x, ln.y = y;
+    crater_array_push(rl.lines, ln);
+  }
+  crater_plot_panel p;
+  crater_plot_panel_init(&p);
+  p.title = title;
+  p.xlabel = "Drop height H (m)";
+  p.ylabel = "Peak impact stress, largest over the blows (MPa)";
+  p.xmin = 0;
+  p.ymin = 0;
+  if (hmax > 0.0) p.xmax = 1.1 * hmax; /* room for the points at the largest height */
+  if (smax > 0.0) p.ymax = 1.15 * smax;
+  p.legend = 2;
+  p.nlines = (int)rl.lines.count;
+  p.lines = rl.lines.data;
+  if (!p.nlines) p.note = "no finished blows";
+  crater_plot_figure fig = {1000, 650, 1, 1, &p};
+  int rc = crater_plot_write(&fig, stem, err);
+  run_lines_free(&rl);
+  return rc;
+}
+
 int crater_plot_psd(const crater_plot_run *run, const char *title, const char *stem, crater_error *err) {
   const crater_table *t = run->psd;
   int cb = column(t, "blow"), cd = column(t, "diameter"), cf = column(t, "fraction_passing");

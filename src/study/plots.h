@@ -82,6 +82,10 @@ int crater_plot_impact_stress(const crater_plot_run *runs, int n, const char *ti
 /* Fig 7: crater depth vs blow number. */
 int crater_plot_crater_depth(const crater_plot_run *runs, int n, const char *title, const char *stem,
                              crater_error *err);
+/* Fig 8: the peak impact stress against drop height, the largest over each run's blows, one
+ * line with breakage and one without, the runs in order of drop height. */
+int crater_plot_peak_stress(const crater_plot_run *runs, int n, const char *title, const char *stem,
+                            crater_error *err);
 /* Fig 9: PSD in the measurement region after each blow of one run. Returns 1 without
  * writing anything when psd.csv has no rows. */
 int crater_plot_psd(const crater_plot_run *run, const char *title, const char *stem, crater_error *err);

@@ -385,6 +385,8 @@ static void write_figures(FILE *fp, const study *st) {
   fprintf(fp, "<h2>Figures</h2>\n");
   figure(fp, "plots/hammer_displacement", "Hammer displacement vs time, all blows (paper Fig 5); dashed: breakage off", 0);
   figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off", 0);
+  figure(fp, "plots/peak_stress",
+         "Peak impact stress vs drop height, the largest over each run's blows (paper Fig 8); dashed: breakage off", 0);
   for (int g = 0;; g++) {
     const study_run *first = NULL;
     for (int i = 0; i < st->nruns && !first; i++)
@@ -395,7 +397,7 @@ static void write_figures(FILE *fp, const study *st) {
     if (!loaded) continue;
     char stem[64], caption[700];
     snprintf(stem, sizeof stem, "plots/impact_stress_%d", g);
-    snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Figs 6, 8)",
+    snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Fig 6)",
              first->group_pretty);
     figure(fp, stem, caption, first->blows > 2);
   }
