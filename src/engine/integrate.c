@@ -123,9 +123,7 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
   acc->damping -= work * dt;
   if (measure) acc->potential -= m * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
   x[0] += dt * v[0], x[1] += dt * v[1], x[2] += dt * v[2];
-  const double *xb = &p->x_build[3 * i];
-  double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
-  return dx * dx + dy * dy + dz * dz;
+  return crater_drift2(p, i);
 }
 
 /* Every grain, in fixed blocks. multirate (a constant of each instance): the grains of a finer

@@ -200,8 +200,7 @@ void crater_levels_apply_kicks(crater_state *state) {
     }
     memset(q, 0, 6 * sizeof(double));
     lv->kick_on[i] = 0;
-    const double *xb = &p->x_build[3 * i];
-    double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2], d2 = dx * dx + dy * dy + dz * dz;
+    double d2 = crater_drift2(p, i);
     if (d2 > drift2) drift2 = d2;
   }
   lv->kicked_count = 0;
@@ -227,8 +226,7 @@ void crater_levels_fly_on(crater_state *state) {
   const crater_particles *p = &state->particles;
   double drift2 = 0.0;
   for (int64_t i = 0; i < p->count; i++) {
-    const double *x = &p->x[3 * i], *xb = &p->x_build[3 * i];
-    double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2], d2 = dx * dx + dy * dy + dz * dz;
+    double d2 = crater_drift2(p, i);
     if (d2 > drift2) drift2 = d2;
   }
   state->max_drift2 = drift2;

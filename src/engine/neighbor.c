@@ -210,12 +210,6 @@ static void local_push(local_pair **out, int64_t *count, int64_t *cap, local_pai
   (*out)[(*count)++] = q;
 }
 
-static double drift2(const crater_particles *p, int64_t i) {
-  const double *x = &p->x[3 * i], *xb = &p->x_build[3 * i];
-  double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
-  return dx * dx + dy * dy + dz * dz;
-}
-
 /* The pairs of the moved grains (flag[i] set, listed in moved[]) as a full build at this moment
  * would need them, sorted, into the scratch's `fresh` list; returns how many. */
 static int64_t local_search(crater_state *state, const crater_model *model, const unsigned char *flag,
@@ -310,7 +304,7 @@ static int local_update(crater_state *state, const crater_model *model) {
   local_scratch(ns, most, n);
   int64_t *moved = ns->moved, nmoved = 0;
   for (int64_t i = 0; i < n && nmoved <= most; i++)
-    if (drift2(p, i) > limit * limit) moved[nmoved++] = i;
+    if (crater_drift2(p, i) > limit * limit) moved[nmoved++] = i;
   if (nmoved > most) return 0;
   unsigned char *flag = ns->flag;
   for (int64_t m = 0; m < nmoved; m++) flag[moved[m]] = 1;

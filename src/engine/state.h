@@ -434,6 +434,13 @@ void crater_block_sums_reserve(crater_state *state, int64_t blocks, int terms);
 /* ---------------------------------------------------------------- read off the state */
 
 /* Geometric overlap r_a + r_b - |x_b - x_a| of two particles (before any reference overlap). */
+/* The squared distance grain i has moved since the pair list was built (x against x_build). */
+static inline double crater_drift2(const crater_particles *p, int64_t i) {
+  const double *x = &p->x[3 * i], *xb = &p->x_build[3 * i];
+  double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+
 static inline double crater_pair_overlap(const crater_particles *p, int64_t a, int64_t b) {
   const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
   double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
