@@ -153,19 +153,18 @@ static inline double crater_contact_stored_energy(const crater_contact_law *law,
          (shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]) * law->half_compliance_shear + rolling;
 }
 
-/* PFC's local damping of one degree of freedom, F - alpha |F| sign(v). Branch-free: in a bed at
- * rest the signs of the velocity components are random, and a branch on each mispredicts half
- * the time. Multiplying by sign(v) in {-1, 0, 1} is exact, so the result is the same bits as
- * the branching form. */
-static inline double crater_local_damping(double force, double velocity, double alpha) {
-  double sign = (double)((velocity > 0.0) - (velocity < 0.0));
-  return force - alpha * fabs(force) * sign;
-}
-
-/* The same, its size taken from `mean` (multi-rate: the mean force of the grain's own step). */
+/* PFC's local damping of one degree of freedom, F - alpha |M| sign(v), M the force whose size
+ * sets it: F itself single-rate, the mean force of the grain's own step multi-rate. Branch-free:
+ * in a bed at rest the signs of the velocity components are random, and a branch on each
+ * mispredicts half the time. Multiplying by sign(v) in {-1, 0, 1} is exact, so the result is
+ * the same bits as the branching form. */
 static inline double crater_local_damping_of(double force, double mean, double velocity, double alpha) {
   double sign = (double)((velocity > 0.0) - (velocity < 0.0));
   return force - alpha * fabs(mean) * sign;
+}
+
+static inline double crater_local_damping(double force, double velocity, double alpha) {
+  return crater_local_damping_of(force, force, velocity, alpha);
 }
 
 #endif
