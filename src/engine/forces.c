@@ -112,10 +112,14 @@ static inline double level_share(int pair_level, int grain_level) {
   return 1.0 / (double)(1 << (pair_level - grain_level)); /* exact */
 }
 
-__attribute__((noinline)) static int slow_pair_contact(const crater_state *state, const crater_contact_law *law, int64_t k,
-                                                       double *shear, double *roll, double *dmax, double offset,
-                                                       double offset_drop, double fm[9], crater_contact_energy *e,
-                                                       double *injected) {
+/* Pair k's contact at its level, its grains at xa and xb: the level's dt, and each grain's mean
+ * motion over the pair's last interval when kicks changed its velocity inside it. */
+__attribute__((always_inline)) static inline int level_pair_contact(const crater_state *state,
+                                                                     const crater_contact_law *law, int64_t k,
+                                                                     const double *xa, const double *xb, double *shear,
+                                                                     double *roll, double *dmax, double offset,
+                                                                     double offset_drop, double fm[9],
+                                                                     crater_contact_energy *e, double *injected) {
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   int64_t ia = pr->a[k], ib = pr->b[k];
@@ -124,8 +128,18 @@ __attribute__((noinline)) static int slow_pair_contact(const crater_state *state
   double mv[12];
   if (crater_levels_mean_motion(state, ia, level, mv, mv + 3)) va = mv, wa = mv + 3;
   if (crater_levels_mean_motion(state, ib, level, mv + 6, mv + 9)) vb = mv + 6, wb = mv + 9;
-  return pair_contact_at(p, law, state->levels.dt[level], ia, ib, &p->x[3 * ia], &p->x[3 * ib], va, vb, wa, wb, shear,
-                         roll, dmax, offset, offset_drop, fm, fm + 3, fm + 6, e, injected);
+  return pair_contact_at(p, law, state->levels.dt[level], ia, ib, xa, xb, va, vb, wa, wb, shear, roll, dmax, offset,
+                         offset_drop, fm, fm + 3, fm + 6, e, injected);
+}
+
+/* A slow pair at sub-step 0, where every grain is at its x: off the plain loop's path. */
+__attribute__((noinline)) static int slow_pair_contact(const crater_state *state, const crater_contact_law *law, int64_t k,
+                                                       double *shear, double *roll, double *dmax, double offset,
+                                                       double offset_drop, double fm[9], crater_contact_energy *e,
+                                                       double *injected) {
+  const double *x = state->particles.x;
+  return level_pair_contact(state, law, k, &x[3 * state->pairs.a[k]], &x[3 * state->pairs.b[k]], shear, roll, dmax,
+                            offset, offset_drop, fm, e, injected);
 }
 
 /* Grain i of slow pair k takes its share of the pair's force on a (sign +1 for a, -1 for b). */
@@ -495,7 +509,6 @@ void crater_pair_forces_substep(crater_state *state, const crater_model *model) 
 #pragma omp parallel for schedule(static) num_threads(crater_threads_for(due))
   for (int64_t j = 0; j < due; j++) {
     int64_t k = lv->pairs[j], ia = pr->a[k], ib = pr->b[k];
-    int level = lv->pair_level[k] & 0x7f;
     double bufa[3], bufb[3], *out = &terms[SUB_PAIR_TERMS * j];
     const double *xa = crater_levels_position(state, ia, bufa), *xb = crater_levels_position(state, ib, bufb);
     double off = 0.0, drop = 0.0;
@@ -505,16 +518,11 @@ void crater_pair_forces_substep(crater_state *state, const crater_model *model) 
       crater_relax_pair_step(state, model, lv->pair_relax[j], overlap, now);
       off = pr->offset[k], drop = pr->offset_drop[k];
     }
-    const double *va = &p->v[3 * ia], *vb = &p->v[3 * ib], *wa = &p->w[3 * ia], *wb = &p->w[3 * ib];
-    double mv[12];
-    if (crater_levels_mean_motion(state, ia, level, mv, mv + 3)) va = mv, wa = mv + 3;
-    if (crater_levels_mean_motion(state, ib, level, mv + 6, mv + 9)) vb = mv + 6, wb = mv + 9;
     crater_contact_energy e = {0, 0, 0};
     double injected = 0.0;
     for (int c = 0; c < 9; c++) out[c] = 0.0;
-    int touch = pair_contact_at(p, law, lv->dt[level], ia, ib, xa, xb, va, vb, wa, wb, &pr->shear[3 * k],
-                                rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off, drop, out, out + 3, out + 6, &e,
-                                &injected);
+    int touch = level_pair_contact(state, law, k, xa, xb, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL,
+                                   &pr->dmax[k], off, drop, out, &e, &injected);
     out[9] = e.hysteresis, out[10] = e.friction, out[11] = injected, out[12] = touch;
   }
   /* each pair adds at most one term to each sum (crater_contact_force), so these are the sums
