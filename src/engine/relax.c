@@ -100,7 +100,7 @@ void crater_relax_scan(crater_state *state, const crater_model *model) {
  * the grains around them. The reference only shrinks: pushed together, the pair resists with
  * the full stiffness. Its drop at fixed positions is work put into the pair's spring, which
  * the force stage books as injected energy. */
-static inline int relax_pair(crater_state *state, const crater_model *model, int64_t j, double overlap, double t) {
+int crater_relax_pair_step(crater_state *state, const crater_model *model, int64_t j, double overlap, double t) {
   crater_pairs *pr = &state->pairs;
   const crater_relax *rx = &state->relax;
   const crater_particles *p = &state->particles;
@@ -129,13 +129,9 @@ static int64_t relax_range(crater_state *state, const crater_model *model, int64
     int64_t k = rx->pairs[j], a = pr->a[k], b = pr->b[k];
     int64_t hi = a > b ? a : b;
     if (hi < first || hi >= last) continue;
-    live += relax_pair(state, model, j, crater_pair_overlap(p, a, b), state->time);
+    live += crater_relax_pair_step(state, model, j, crater_pair_overlap(p, a, b), state->time);
   }
   return live;
-}
-
-void crater_relax_pair_step(crater_state *state, const crater_model *model, int64_t j, double overlap, double t) {
-  relax_pair(state, model, j, overlap, t);
 }
 
 /* ---- the job of the force stage: each range's thread steps the references of the pairs whose

@@ -30,9 +30,10 @@ void crater_relax_inherit(crater_state *state, int64_t k);
 /* One step of the references, range by range, on the force stage's threads. */
 extern const crater_range_job crater_relax_job;
 
-/* One step of relaxing pair j (relax.pairs[j]) alone, at time t with its grains `overlap` apart:
- * a multi-rate sub-step steps the references of the fine pairs at their own rate (forces.c). */
-void crater_relax_pair_step(crater_state *state, const crater_model *model, int64_t j, double overlap, double t);
+/* One step of relaxing pair j (relax.pairs[j]) alone, at time t with its grains `overlap` apart;
+ * 1 while it still relaxes. The references' job steps every pair this way, and a multi-rate
+ * sub-step the fine pairs at their own rate (forces.c). */
+int crater_relax_pair_step(crater_state *state, const crater_model *model, int64_t j, double overlap, double t);
 
 /* The first relaxing pair at or after pair k (rx->pairs is in pair order): the force loops find
  * the relaxing pairs by a cursor instead of reading offset and offset_drop beside every pair
