@@ -390,6 +390,18 @@ static void run_lines_free(run_lines *rl) {
   crater_array_free(rl->lines);
 }
 
+/* The single-panel figure of p with the lines of rl (freed here), 1000 x 650; `empty` the note
+ * of a panel without lines (NULL: none). */
+static int write_panel(crater_plot_panel *p, run_lines *rl, const char *empty, const char *stem, crater_error *err) {
+  p->nlines = (int)rl->lines.count;
+  p->lines = rl->lines.data;
+  if (!p->nlines && empty) p->note = empty;
+  crater_plot_figure fig = {1000, 650, 1, 1, p};
+  int rc = crater_plot_write(&fig, stem, err);
+  run_lines_free(rl);
+  return rc;
+}
+
 static crater_plot_line run_line(const crater_plot_run *run) {
   crater_plot_line ln;
   memset(&ln, 0, sizeof ln);
@@ -426,13 +438,7 @@ int crater_plot_hammer_displacement(const crater_plot_run *runs, int n, const ch
   p.ylabel = "Hammer displacement (m)";
   p.xmin = 0;
   p.legend = 4;
-  p.nlines = (int)rl.lines.count;
-  p.lines = rl.lines.data;
-  if (!p.nlines) p.note = "no time series";
-  crater_plot_figure fig = {1000, 650, 1, 1, &p};
-  int rc = crater_plot_write(&fig, stem, err);
-  run_lines_free(&rl);
-  return rc;
+  return write_panel(&p, &rl, "no time series", stem, err);
 }
 
 static int max_blow(const crater_plot_run *runs, int n) {
@@ -533,13 +539,7 @@ int crater_plot_crater_depth(const crater_plot_run *runs, int n, const char *tit
   p.xtick = p.xmax <= 13 ? 1 : 0;
   p.ymin = 0;
   p.legend = 2;
-  p.nlines = (int)rl.lines.count;
-  p.lines = rl.lines.data;
-  if (!p.nlines) p.note = "no finished blows";
-  crater_plot_figure fig = {1000, 650, 1, 1, &p};
-  int rc = crater_plot_write(&fig, stem, err);
-  run_lines_free(&rl);
-  return rc;
+  return write_panel(&p, &rl, "no finished blows", stem, err);
 }
 
 /* The largest of a run's peak stresses over its blows, and its drop height (NAN when blows.csv
@@ -593,13 +593,7 @@ int crater_plot_peak_stress(const crater_plot_run *runs, int n, const char *titl
   if (hmax > 0.0) p.xmax = 1.1 * hmax; /* room for the points at the largest height */
   if (smax > 0.0) p.ymax = 1.15 * smax;
   p.legend = 2;
-  p.nlines = (int)rl.lines.count;
-  p.lines = rl.lines.data;
-  if (!p.nlines) p.note = "no finished blows";
-  crater_plot_figure fig = {1000, 650, 1, 1, &p};
-  int rc = crater_plot_write(&fig, stem, err);
-  run_lines_free(&rl);
-  return rc;
+  return write_panel(&p, &rl, "no finished blows", stem, err);
 }
 
 int crater_plot_psd(const crater_plot_run *run, const char *title, const char *stem, crater_error *err) {
@@ -640,11 +634,7 @@ int crater_plot_psd(const crater_plot_run *run, const char *title, const char *s
   p.ymin = 0;
   p.ymax = 100;
   p.legend = 2;
-  p.nlines = (int)rl.lines.count;
-  p.lines = rl.lines.data;
-  crater_plot_figure fig = {1000, 650, 1, 1, &p};
-  int rc = crater_plot_write(&fig, stem, err);
-  run_lines_free(&rl);
+  int rc = write_panel(&p, &rl, NULL, stem, err);
   for (size_t k = 0; k < labels.count; k++) free(labels.data[k]);
   crater_array_free(labels);
   return rc;
@@ -699,13 +689,9 @@ int crater_plot_br(const crater_plot_run *runs, int n, const crater_br_fit *fits
   p.xtick = p.xmax <= 13 ? 1 : 0;
   p.ymin = 0;
   p.legend = 2;
-  p.nlines = (int)rl.lines.count;
-  p.lines = rl.lines.data;
   if (!measured) p.ymax = 0.1; /* Br is in [0, 1]; a flat 0 needs no more room */
   if (!measured) p.note = rl.lines.count ? "B#dr#u = 0 after every blow: no breakage measured" : "no finished blows";
-  crater_plot_figure fig = {1000, 650, 1, 1, &p};
-  int rc = crater_plot_write(&fig, stem, err);
-  run_lines_free(&rl);
+  int rc = write_panel(&p, &rl, NULL, stem, err);
   for (size_t k = 0; k < labels.count; k++) free(labels.data[k]);
   crater_array_free(labels);
   return rc;
