@@ -3,18 +3,22 @@
 # folder: its plots copied, and two `crater render` pictures of the breakage run's last
 # snapshot (the bed in section, and the fragments alone).
 #
-# usage: tests/tools/paper_media.sh STUDY_DIR [CRATER]
+# usage: tests/tools/paper_media.sh STUDY_DIR [CRATER [RUN]]
 #   STUDY_DIR  a finished `crater study scenes/paper-study.yaml --vary tamping.drop_height=10
 #              --vary breakage.enabled=true,false ...` (see docs/paper-study.md)
 #   CRATER     the crater binary (default: build/src/crater)
+#   RUN        the breakage run's folder in STUDY_DIR (default:
+#              tamping.drop_height-10_breakage.enabled-true; breakage.enabled-true for a study
+#              that varies breakage.enabled alone)
 # environment: MEDIA_DIR writes the pictures elsewhere (default: media/);
 #              CRATER_GL=osmesa|egl picks the OpenGL backend.
 set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
-study=${1:?usage: tests/tools/paper_media.sh STUDY_DIR [CRATER]}
+study=${1:?usage: tests/tools/paper_media.sh STUDY_DIR [CRATER [RUN]]}
 crater=${2:-$root/build/src/crater}
+run=${3:-tamping.drop_height-10_breakage.enabled-true}
 media=${MEDIA_DIR:-$root/media}
-broken=$study/tamping.drop_height-10_breakage.enabled-true
+broken=$study/$run
 [ -f "$study/study.csv" ] || { echo "paper_media: $study holds no finished study (no study.csv)" >&2; exit 1; }
 [ -f "$broken/summary.json" ] || { echo "paper_media: no finished breakage run in $broken" >&2; exit 1; }
 mkdir -p "$media"
@@ -24,7 +28,7 @@ cp "$study/plots/crater_depth.png" "$media/paper_crater_depth.png"
 cp "$study/plots/br.png" "$media/paper_br.png"
 cp "$study/plots/impact_stress_0.png" "$media/paper_impact_stress.png"
 cp "$study/plots/hammer_displacement.png" "$media/paper_hammer_displacement.png"
-cp "$study/plots/tamping.drop_height-10_breakage.enabled-true/psd.png" "$media/paper_psd.png"
+cp "$study/plots/$run/psd.png" "$media/paper_psd.png"
 
 # 2. the last snapshot, the camera on where the hammer's base ended (the last hammer_z), the
 #    hammer left out to bare the crater: in section through the axis, coloured by
