@@ -206,5 +206,36 @@ p = subprocess.run([crater, "study", scene, "--vary", "tamping.drop_height=1,3",
 check(p.returncode == 2 and "another study" in p.stderr, f"another study refused: {p.returncode} {p.stderr}")
 check(snapshot(out) == before, "a refused study writes nothing")
 
+# ---- 5: a study in sittings (tests/tools/study_keep.py): the finished runs kept small, all but
+# one put back in a new folder (as on another machine, the last run unfinished there), and the
+# same command runs that one and gathers the same tables
+keep_tool = os.path.join(os.path.dirname(os.path.abspath(__file__)), "tools", "study_keep.py")
+keep, elsewhere = os.path.join(work, "study_ci_kept"), os.path.join(work, "study_ci_elsewhere")
+for d in (keep, elsewhere):
+    shutil.rmtree(d, ignore_errors=True)
+p = subprocess.run([sys.executable, keep_tool, "save", out, keep], capture_output=True, text=True)
+check(p.returncode == 0 and f"kept {len(RUNS)} finished runs" in p.stdout, f"study_keep save: {p.stdout}{p.stderr}")
+kept_files = {os.path.relpath(os.path.join(d, f), keep) for d, _, fs in os.walk(keep) for f in fs}
+check(os.path.join(RUNS[0], "timeseries.csv.gz") in kept_files and
+      not any(f.endswith(".state") or "frames" in f for f in kept_files), f"kept: the small files only: {sorted(kept_files)}")
+shutil.rmtree(os.path.join(keep, RUNS[-1]))
+p = subprocess.run([sys.executable, keep_tool, "restore", keep, elsewhere], capture_output=True, text=True)
+check(p.returncode == 0 and f"restored {len(RUNS) - 1} finished runs" in p.stdout, f"study_keep restore: {p.stdout}{p.stderr}")
+saved_out, out = out, elsewhere
+rc, err, _ = study()
+out = saved_out
+check(rc == 0, f"the study goes on from the kept runs (got {rc}): {err}")
+check(err.count("started") == 1 and RUNS[-1] in err, f"only the run that was not kept runs again: {err}")
+for name in ("study.csv", "br_fit.csv"):
+    check(open(os.path.join(out, name), "rb").read() == open(os.path.join(elsewhere, name), "rb").read(),
+          f"{name} gathered from kept runs is the one of the study run in one go")
+# nothing is overwritten: a kept file that differs from the study's is refused, and left as it was
+blows = os.path.join(keep, RUNS[0], "blows.csv")
+with open(blows, "a") as f:
+    f.write("changed\n")
+p = subprocess.run([sys.executable, keep_tool, "save", out, keep], capture_output=True, text=True)
+check(p.returncode == 1 and "differs" in p.stderr and open(blows).read().endswith("changed\n"),
+      f"study_keep refuses to overwrite a kept file that differs: {p.returncode} {p.stderr}")
+
 print(f"test_study: {'FAILED' if failures else 'ok'} ({failures} failures)")
 sys.exit(1 if failures else 0)
