@@ -18,31 +18,12 @@ going is read from its .partial files, a results folder's run from its thinned t
 - the blows that ended at `tamping.max_blow_time` rather than at rest (a duration within 1 ms
   of the largest, when that largest equals the scene's cut).
 """
-import csv
 import os
 import re
 import sys
 
-
-def rows_of(run_dir, name):
-    """A run's CSV: the finished file, the .partial of a run still going, or (timeseries.csv)
-    the thinned copy a results folder keeps (timeseries_thin.csv)."""
-    path = os.path.join(run_dir, name)
-    if not os.path.exists(path):
-        path += ".partial"
-    if not os.path.exists(path):
-        path = os.path.join(run_dir, name.replace(".csv", "_thin.csv"))
-    if not os.path.exists(path):
-        return []
-    with open(path) as f:
-        return [r for r in csv.DictReader(f) if None not in r.values() and "" not in r.values()]
-
-
-def run_dirs(top):
-    if os.path.exists(os.path.join(top, "scene.yaml")):
-        return [top]
-    return sorted(os.path.join(top, d) for d in os.listdir(top)
-                  if os.path.exists(os.path.join(top, d, "scene.yaml")))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from runcsv import rows_of, run_dirs  # noqa: E402
 
 
 def max_blow_time(run_dir):

@@ -20,10 +20,8 @@ bed: `crater study` settles the bed again from the same scene, which gives the s
 the bit only with the same build (summary.json's crater_version names it).
 Exit status: 0 done, 1 a file differs or cannot be copied, 2 usage.
 """
-import filecmp
 import gzip
 import os
-import shutil
 import sys
 
 IDENTITY = ("study.yaml", "base.yaml")
@@ -44,68 +42,52 @@ def finished_runs(study):
                   if os.path.isfile(os.path.join(study, d, "summary.json")))
 
 
-def put(src, dst, opener=None):
-    """Copies src to dst (through opener, gzip.open say, to change its form on the way); a dst
-    already there must hold the same bytes."""
-    os.makedirs(os.path.dirname(dst), exist_ok=True)
-    tmp = dst + ".tmp"
-    if opener is None:
-        shutil.copyfile(src, tmp)
-    else:
-        with opener(src) as fin, open(tmp, "wb") as fout:
-            shutil.copyfileobj(fin, fout)
+def put(data, dst):
+    """Writes data to dst through a temporary file; a dst already there must hold the same
+    bytes (then nothing is written)."""
     if os.path.exists(dst):
-        same = filecmp.cmp(tmp, dst, shallow=False)
-        os.unlink(tmp)
-        if not same:
-            fail("%s is already there and differs from what would go there; nothing overwritten" % dst)
-        return 0
-    os.replace(tmp, dst)
-    return 1
+        with open(dst, "rb") as f:
+            if f.read() != data:
+                fail("%s is already there and differs from what would go there; nothing overwritten" % dst)
+        return
+    os.makedirs(os.path.dirname(dst) or ".", exist_ok=True)
+    with open(dst + ".tmp", "wb") as f:
+        f.write(data)
+    os.replace(dst + ".tmp", dst)
+
+
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def copy_study(src, dst, series_from, series_to, transform):
+    """The identity, then every finished run of src into dst: its files, its time series
+    (series_from in src, transformed, series_to in dst), and its summary.json last."""
+    if not os.path.isfile(os.path.join(src, "study.yaml")):
+        fail("%s holds no crater study (no study.yaml)" % src)
+    for name in IDENTITY:
+        put(read(os.path.join(src, name)), os.path.join(dst, name))
+    runs = finished_runs(src)
+    for run in runs:
+        for name in RUN_FILES:
+            if os.path.exists(os.path.join(src, run, name)):
+                put(read(os.path.join(src, run, name)), os.path.join(dst, run, name))
+        if os.path.exists(os.path.join(src, run, series_from)):
+            put(transform(read(os.path.join(src, run, series_from))), os.path.join(dst, run, series_to))
+        put(read(os.path.join(src, run, SUMMARY)), os.path.join(dst, run, SUMMARY))
+    return len(runs)
 
 
 def save(study, keep):
-    if not os.path.isfile(os.path.join(study, "study.yaml")):
-        fail("%s holds no crater study (no study.yaml)" % study)
-    for name in IDENTITY:
-        put(os.path.join(study, name), os.path.join(keep, name))
-    runs = finished_runs(study)
-    for run in runs:
-        for name in RUN_FILES:
-            src = os.path.join(study, run, name)
-            if os.path.exists(src):
-                put(src, os.path.join(keep, run, name))
-        series = os.path.join(study, run, SERIES)
-        if os.path.exists(series):
-            gz = os.path.join(keep, run, SERIES + ".gz")
-            if not os.path.exists(gz):
-                with open(series, "rb") as fin, gzip.GzipFile(gz + ".tmp", "wb", mtime=0) as fout:
-                    shutil.copyfileobj(fin, fout)
-                os.replace(gz + ".tmp", gz)
-            else:
-                with gzip.open(gz) as f:
-                    if f.read() != open(series, "rb").read():
-                        fail("%s is already there and differs; nothing overwritten" % gz)
-        put(os.path.join(study, run, SUMMARY), os.path.join(keep, run, SUMMARY))
-    print("kept %d finished run%s of %s in %s" % (len(runs), "" if len(runs) == 1 else "s", study, keep))
+    # mtime 0: the same series always packs to the same bytes, so saving again compares equal
+    n = copy_study(study, keep, SERIES, SERIES + ".gz", lambda data: gzip.compress(data, mtime=0))
+    print("kept %d finished run%s of %s in %s" % (n, "" if n == 1 else "s", study, keep))
 
 
 def restore(keep, study):
-    if not os.path.isfile(os.path.join(keep, "study.yaml")):
-        fail("%s holds no kept study (no study.yaml)" % keep)
-    for name in IDENTITY:
-        put(os.path.join(keep, name), os.path.join(study, name))
-    runs = finished_runs(keep)
-    for run in runs:
-        for name in RUN_FILES:
-            src = os.path.join(keep, run, name)
-            if os.path.exists(src):
-                put(src, os.path.join(study, run, name))
-        gz = os.path.join(keep, run, SERIES + ".gz")
-        if os.path.exists(gz):
-            put(gz, os.path.join(study, run, SERIES), opener=gzip.open)
-        put(os.path.join(keep, run, SUMMARY), os.path.join(study, run, SUMMARY))
-    print("restored %d finished run%s into %s" % (len(runs), "" if len(runs) == 1 else "s", study))
+    n = copy_study(keep, study, SERIES + ".gz", SERIES, gzip.decompress)
+    print("restored %d finished run%s into %s" % (n, "" if n == 1 else "s", study))
 
 
 def main(argv):

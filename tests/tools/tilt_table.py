@@ -9,26 +9,11 @@ blow: the crater depth and the drop's start height over the previous blow's rest
 the tilt when it ended (timeseries.csv, `hammer_tilt`, degrees). A guided hammer's tilt is 0
 by construction. Runs still going are read from their .partial files. Prints Markdown.
 """
-import csv
 import os
 import sys
 
-
-def rows_of(run_dir, name):
-    path = os.path.join(run_dir, name)
-    if not os.path.exists(path):
-        path += ".partial"
-    if not os.path.exists(path):
-        return []
-    with open(path) as f:
-        return [r for r in csv.DictReader(f) if None not in r.values() and "" not in r.values()]
-
-
-def run_dirs(top):
-    if os.path.exists(os.path.join(top, "scene.yaml")):
-        return [top]
-    return sorted(os.path.join(top, d) for d in os.listdir(top)
-                  if os.path.exists(os.path.join(top, d, "scene.yaml")))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from runcsv import rows_of, run_dirs  # noqa: E402
 
 
 def main():
