@@ -221,13 +221,23 @@ check(os.path.join(RUNS[0], "timeseries.csv.gz") in kept_files and
 shutil.rmtree(os.path.join(keep, RUNS[-1]))
 p = subprocess.run([sys.executable, keep_tool, "restore", keep, elsewhere], capture_output=True, text=True)
 check(p.returncode == 0 and f"restored {len(RUNS) - 1} finished runs" in p.stdout, f"study_keep restore: {p.stdout}{p.stderr}")
-saved_out, out = out, elsewhere
+# the scene named by another path (relative here, absolute above), as on another machine:
+# still the same study
+saved_out, saved_scene, out = out, scene, elsewhere
+scene = os.path.relpath(scene)
+base_before = open(os.path.join(elsewhere, "base.yaml"), "rb").read()
 rc, err, _ = study()
-out = saved_out
+out, scene = saved_out, saved_scene
+check(open(os.path.join(elsewhere, "base.yaml"), "rb").read() == base_before,
+      "the same study from another path keeps its base.yaml")
 check(rc == 0, f"the study goes on from the kept runs (got {rc}): {err}")
 check(err.count("started") == 1 and RUNS[-1] in err, f"only the run that was not kept runs again: {err}")
+def bytes_of(path):
+    return open(path, "rb").read() if os.path.exists(path) else None
+
+
 for name in ("study.csv", "br_fit.csv"):
-    check(open(os.path.join(out, name), "rb").read() == open(os.path.join(elsewhere, name), "rb").read(),
+    check(bytes_of(os.path.join(elsewhere, name)) == bytes_of(os.path.join(out, name)) is not None,
           f"{name} gathered from kept runs is the one of the study run in one go")
 # nothing is overwritten: a kept file that differs from the study's is refused, and left as it was
 blows = os.path.join(keep, RUNS[0], "blows.csv")

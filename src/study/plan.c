@@ -255,15 +255,28 @@ int study_plan(study *st, crater_error *err) {
   return 0;
 }
 
+/* A resolved scene past its header comments, which say where it was read from: the same scene
+ * named by another path (relative, absolute, or on another machine where the study's kept runs
+ * were put back) is the same study. */
+static const char *past_header(const char *yaml) {
+  while (*yaml == '#') {
+    const char *eol = strchr(yaml, '\n');
+    if (!eol) return yaml + strlen(yaml);
+    yaml = eol + 1;
+  }
+  return yaml;
+}
+
 /* The guard: DIR is new, or holds this very study (resume), or --force. */
 int study_guard(study *st, crater_error *err) {
   char path[4400];
+  int same = 0;
   crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_PLAN);
   if (crater_file_exists(path)) {
     char *theirs = crater_read_file(path, NULL), *base = NULL;
     crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_BASE);
     base = crater_read_file(path, NULL);
-    int same = theirs && base && !strcmp(theirs, st->study_yaml) && !strcmp(base, st->base_yaml);
+    same = theirs && base && !strcmp(theirs, st->study_yaml) && !strcmp(past_header(base), past_header(st->base_yaml));
     free(theirs);
     free(base);
     if (!same && !st->opt->force)
@@ -276,9 +289,10 @@ int study_guard(study *st, crater_error *err) {
                        st->dir);
   }
   if (crater_mkdir_p(st->dir, err)) return -1;
-  /* rewritten only when they change, so that re-running a finished study touches nothing */
+  /* rewritten only when they change, so that re-running a finished study touches nothing (the
+   * same study read from another path keeps the base.yaml it has) */
   crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_BASE);
-  if (write_if_changed(path, st->base_yaml, err)) return -1;
+  if (!same && write_if_changed(path, st->base_yaml, err)) return -1;
   crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_PLAN);
   return write_if_changed(path, st->study_yaml, err);
 }

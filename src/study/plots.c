@@ -292,7 +292,19 @@ static int draw_figure(const crater_plot_figure *fig, const char *device, const 
   plssub(ncols, nrows);
   plinit();
   plfontld(1);
-  plschr(0, nrows > 1 || ncols > 1 ? 1.1 : 1.0);
+  if (nrows > 1 || ncols > 1) {
+    /* PLplot sizes the characters of a grid of subpages by the mean of the page's width and
+     * height and the number of rows alone, so a wide grid (ten blows: 5 x 2 panels on a
+     * 2400 x 760 page) got letters half as large again as a square one's, and the panels'
+     * titles and axis labels fell off their subpages. Every panel is about 380 px high:
+     * letters of 4.3 % of a panel's height, what a 3 x 3 grid gets */
+    PLFLT xp, yp, def_mm, now_mm;
+    PLINT xleng, yleng, xoff, yoff;
+    plgpage(&xp, &yp, &xleng, &yleng, &xoff, &yoff);
+    plgchr(&def_mm, &now_mm);
+    double panel_mm = (double)yleng / nrows / (yp > 0 ? yp / 25.4 : 90.0 / 25.4);
+    plschr(0, def_mm > 0 ? 0.043 * panel_mm / def_mm : 1.1);
+  }
   for (int k = 0; k < fig->npanels; k++) draw_panel(&fig->panels[k], fig->npanels == 1);
   if (fig->npanels == 0) pladv(0);
   plend();

@@ -11,6 +11,7 @@
 #              tamping.drop_height-10_breakage.enabled-true; breakage.enabled-true for a study
 #              that varies breakage.enabled alone)
 # environment: MEDIA_DIR writes the pictures elsewhere (default: media/);
+#              PREFIX names them PREFIX_*.png (default: paper);
 #              CRATER_GL=osmesa|egl picks the OpenGL backend.
 set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -18,24 +19,25 @@ study=${1:?usage: tests/tools/paper_media.sh STUDY_DIR [CRATER [RUN]]}
 crater=${2:-$root/build/src/crater}
 run=${3:-tamping.drop_height-10_breakage.enabled-true}
 media=${MEDIA_DIR:-$root/media}
+prefix=${PREFIX:-paper}
 broken=$study/$run
 [ -f "$study/study.csv" ] || { echo "paper_media: $study holds no finished study (no study.csv)" >&2; exit 1; }
 [ -f "$broken/summary.json" ] || { echo "paper_media: no finished breakage run in $broken" >&2; exit 1; }
 mkdir -p "$media"
 
 # 1. the study's figures, and the breakage run's PSD
-cp "$study/plots/crater_depth.png" "$media/paper_crater_depth.png"
-cp "$study/plots/br.png" "$media/paper_br.png"
-cp "$study/plots/impact_stress_0.png" "$media/paper_impact_stress.png"
-cp "$study/plots/hammer_displacement.png" "$media/paper_hammer_displacement.png"
-cp "$study/plots/$run/psd.png" "$media/paper_psd.png"
+cp "$study/plots/crater_depth.png" "$media/${prefix}_crater_depth.png"
+cp "$study/plots/br.png" "$media/${prefix}_br.png"
+cp "$study/plots/impact_stress_0.png" "$media/${prefix}_impact_stress.png"
+cp "$study/plots/hammer_displacement.png" "$media/${prefix}_hammer_displacement.png"
+cp "$study/plots/$run/psd.png" "$media/${prefix}_psd.png"
 
 # 2. the last snapshot, the camera on where the hammer's base ended (the last hammer_z), the
 #    hammer left out to bare the crater: in section through the axis, coloured by
 #    generation; then only the fragments, intact grains faint, looking down into the crater
 base=$(python3 -c 'import csv, sys; print("%.3f" % [float(r["hammer_z"]) for r in csv.DictReader(open(sys.argv[1])) if float(r["hammer_z"]) > 0][-1])' "$broken/timeseries.csv")
 "$crater" render "$broken" --size 960x540 --fov 9 --camera 0,8,12 --target "0,0,$base" --color generation \
-  --cut on --hammer off -o "$media/paper_section.png" --force
+  --cut on --hammer off -o "$media/${prefix}_section.png" --force
 "$crater" render "$broken" --size 960x540 --fov 14 --camera 30,35,8 --target "0,0,$base" --color generation \
-  --cut off --hammer off --show fragments -o "$media/paper_fragments.png" --force
-ls -l "$media"/paper_*
+  --cut off --hammer off --show fragments -o "$media/${prefix}_fragments.png" --force
+ls -l "$media"/"${prefix}"_*
