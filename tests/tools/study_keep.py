@@ -17,7 +17,7 @@ restore  copies a kept study into STUDY_DIR (made if missing), timeseries.csv.gz
 
 A kept run is only worth gathering with runs made by the same build from the same settled
 bed: `crater study` settles the bed again from the same scene, which gives the same bed to
-the bit only with the same build (summary.json's crater_version names it).
+the bit only with the same build: keep the commit it was built from beside the kept runs.
 Exit status: 0 done, 1 a file differs or cannot be copied, 2 usage.
 """
 import gzip
