@@ -34,10 +34,27 @@ void crater_plot_panel_init(crater_plot_panel *p) {
   p->legend = 1;
 }
 
-static int line_color(int color) {
-  int k = color % CRATER_PLOT_COLORS;
+/* the ordered ramp, from light to dark (viridis, its lightest yellow left out to read on
+ * white): colour map 0's slots after the palette's */
+enum { RAMP = 12, COLOR_FIRST_RAMP = 16 };
+static const int RAMP_ENDS[][3] = {{122, 209, 81}, {34, 168, 132}, {42, 120, 142}, {65, 68, 135}, {68, 1, 84}};
+
+static int line_color(const crater_plot_line *ln) {
+  if (ln->shade > 0.0) {
+    int k = (int)lround(fmin(ln->shade, 1.0) * (RAMP - 1));
+    return COLOR_FIRST_RAMP + k;
+  }
+  int k = ln->color % CRATER_PLOT_COLORS;
   if (k < 0) k += CRATER_PLOT_COLORS;
   return COLOR_FIRST_LINE + k;
+}
+
+/* Slot k of the ramp: linear between its five ends. */
+static void ramp_color(int k, int rgb[3]) {
+  double at = (double)k / (RAMP - 1) * 4.0;
+  int i = at >= 4.0 ? 3 : (int)at;
+  double f = at - i;
+  for (int c = 0; c < 3; c++) rgb[c] = (int)lround((1.0 - f) * RAMP_ENDS[i][c] + f * RAMP_ENDS[i + 1][c]);
 }
 
 static double plot_x(const crater_plot_panel *p, double x) {
@@ -85,7 +102,7 @@ static void panel_range(const crater_plot_panel *p, double *x0, double *x1, doub
 static void draw_line(const crater_plot_panel *p, const crater_plot_line *ln) {
   if (ln->n <= 0) return;
   double *xs = crater_alloc((size_t)ln->n * sizeof(double)), *ys = crater_alloc((size_t)ln->n * sizeof(double));
-  plcol0(line_color(ln->color));
+  plcol0(line_color(ln));
   plwidth(2.0);
   pllsty(ln->dashed ? 3 : 1);
   int m = 0;
@@ -178,7 +195,7 @@ static void draw_legend(const crater_plot_panel *p) {
     const crater_plot_line *ln = &p->lines[l];
     if (!ln->label || !ln->label[0]) continue;
     opt[k] = (ln->no_line ? 0 : PL_LEGEND_LINE) | (ln->markers || ln->no_line ? PL_LEGEND_SYMBOL : 0);
-    colors[k] = line_color(ln->color);
+    colors[k] = line_color(ln);
     text_colors[k] = COLOR_INK;
     styles[k] = ln->dashed ? 3 : 1;
     widths[k] = 2.0;
@@ -194,7 +211,8 @@ static void draw_legend(const crater_plot_panel *p) {
   pllsty(1);
   plwidth(1.0);
   pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, where[p->legend > 4 ? 1 : p->legend] | PL_POSITION_INSIDE,
-           0.02, 0.02, 0.05, COLOR_PAGE, COLOR_INK, 1, 0, 0, n, opt, 1.0, 0.8, 1.8, 0.0, text_colors,
+           0.02, 0.02, 0.05, COLOR_PAGE, COLOR_INK, 1, 0, p->legend_columns > 1 ? p->legend_columns : 0, n, opt, 1.0,
+           0.8, 1.8, 0.0, text_colors,
            (const char *const *)text, NULL, NULL, NULL, NULL, colors, styles, widths, colors, symbol_scales,
            symbol_numbers, (const char *const *)symbols);
   free(opt), free(colors), free(styles), free(symbol_numbers), free(text_colors);
@@ -287,8 +305,13 @@ static int draw_figure(const crater_plot_figure *fig, const char *device, const 
   plspage(0, 0, fig->width > 0 ? fig->width : 1000, fig->height > 0 ? fig->height : 700, 0, 0);
   plscolbg(PALETTE[0][0], PALETTE[0][1], PALETTE[0][2]);
   int ncolors = (int)(sizeof PALETTE / sizeof PALETTE[0]);
-  plscmap0n(16);
+  plscmap0n(COLOR_FIRST_RAMP + RAMP);
   for (int k = 0; k < ncolors; k++) plscol0(k, PALETTE[k][0], PALETTE[k][1], PALETTE[k][2]);
+  for (int k = 0; k < RAMP; k++) {
+    int rgb[3];
+    ramp_color(k, rgb);
+    plscol0(COLOR_FIRST_RAMP + k, rgb[0], rgb[1], rgb[2]);
+  }
   plssub(ncols, nrows);
   plinit();
   plfontld(1);
@@ -628,7 +651,7 @@ int crater_plot_psd(const crater_plot_run *run, const char *title, const char *s
     }
     char *label = crater_alloc(64);
     if (b == 0) snprintf(label, 64, "initial");
-    else snprintf(label, 64, "after blow %d", b);
+    else snprintf(label, 64, "blow %d", b);
     crater_array_push(labels, label);
     crater_plot_line ln;
     memset(&ln, 0, sizeof ln);
@@ -637,6 +660,8 @@ int crater_plot_psd(const crater_plot_run *run, const char *title, const char *s
     ln.n = m, ln.x = x, ln.y = y, ln.markers = m < 30;
     crater_array_push(rl.lines, ln);
   }
+  /* a sequence: the later the blow, the darker; the palette's eight colours would repeat */
+  for (size_t k = 0; k < rl.lines.count; k++) rl.lines.data[k].shade = (double)(k + 1) / (double)rl.lines.count;
   crater_plot_panel p;
   crater_plot_panel_init(&p);
   p.title = title;
@@ -645,7 +670,10 @@ int crater_plot_psd(const crater_plot_run *run, const char *title, const char *s
   p.log_x = 1;
   p.ymin = 0;
   p.ymax = 100;
-  p.legend = 2;
+  /* bottom right, where mass-passing curves are least: they all climb to 100 % at the largest
+   * diameter; after each blow, in columns, to keep it low */
+  p.legend = 3;
+  p.legend_columns = rl.lines.count > 8 ? 3 : rl.lines.count > 4 ? 2 : 1;
   int rc = write_panel(&p, &rl, NULL, stem, err);
   for (size_t k = 0; k < labels.count; k++) free(labels.data[k]);
   crater_array_free(labels);

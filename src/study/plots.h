@@ -24,6 +24,8 @@ typedef struct crater_plot_line {
   int n;
   const double *x, *y;     /* (n); non-finite points break the line */
   int color;               /* 0.. (modulo CRATER_PLOT_COLORS) */
+  double shade;            /* > 0: a colour of the ordered ramp instead, light (0) to dark (1), for a
+                            * sequence (the PSD after each blow) */
   int dashed;
   int markers;             /* a symbol at every point */
   int no_line;             /* markers only */
@@ -36,6 +38,7 @@ typedef struct crater_plot_panel {
   double xmin, xmax, ymin, ymax; /* NAN: from the data */
   double xtick;            /* interval of the x ticks; 0: PLplot's choice */
   int legend;              /* 0 none, 1 top right, 2 top left, 3 bottom right, 4 bottom left */
+  int legend_columns;      /* 0 or 1: one column */
   int nlines;
   const crater_plot_line *lines;
 } crater_plot_panel;
