@@ -11,3 +11,9 @@ if(Python3_Interpreter_FOUND)
                    ${CMAKE_SOURCE_DIR}/scenes ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(test_study PROPERTIES TIMEOUT 300 LABELS study)
 endif()
+if(Python3_Interpreter_FOUND)
+  # the table scripts behind docs/paper-study.md's tables, on run folders written by hand
+  add_test(NAME test_tools_tables
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_tools_tables.py ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(test_tools_tables PROPERTIES TIMEOUT 60 LABELS study)
+endif()
