@@ -9,17 +9,12 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cratertest import check, finish  # noqa: E402
+
 tools = os.path.join(os.path.dirname(os.path.abspath(__file__)), "tools")
 work = os.path.join(sys.argv[1], "tools_tables")
 shutil.rmtree(work, ignore_errors=True)
-failures = 0
-
-
-def check(cond, what):
-    global failures
-    if not cond:
-        failures += 1
-        print("FAILED:", what, file=sys.stderr)
 
 
 def write(path, text):
@@ -70,5 +65,4 @@ lines = [line for line in p.stdout.splitlines() if line.startswith("| 1 ") or li
 check(lines == ["| 1 | 0.123 | 0.002 | 2.0 | 2.0 |", "| 2 | 0.200 | 0.050 | 30.0 | 12.0 |"],
       f"tilt_table.py's rows: {lines}")
 
-print(f"test_tools_tables: {'FAILED' if failures else 'ok'} ({failures} failures)")
-sys.exit(1 if failures else 0)
+finish("test_tools_tables")
