@@ -147,6 +147,50 @@ static void test_name_from_stem(void) {
   CHECK(!strcmp(a.name, "with_packing"));
 }
 
+/* Single-quoted scalars, read by crater itself (libfyaml 0.7.12 misreads two escaped quotes in
+ * a row). The expected texts follow YAML 1.2's rules by hand: '' is one quote, one line break
+ * folds to a space, a break and k empty lines give k newlines, blanks next to a break go. */
+static void check_single_quoted(const char *yaml, const char *expected) {
+  FILE *fp = fopen("quoted_scene.yaml", "w");
+  fputs(yaml, fp);
+  fclose(fp);
+  crater_error err = {0};
+  int rc = crater_scene_load(&a, "quoted_scene.yaml", &err);
+  CHECK(rc == 0);
+  if (rc) fprintf(stderr, "%s: %s\n", yaml, err.msg);
+  else if (strcmp(a.name, expected)) fprintf(stderr, "%s: got [%s], want [%s]\n", yaml, a.name, expected);
+  CHECK(rc == 0 && !strcmp(a.name, expected));
+}
+
+static void test_single_quoted(void) {
+  check_single_quoted("name: 'it''s'\n", "it's");
+  check_single_quoted("name: 'a''''b'\n", "a''b");
+  check_single_quoted("name: '''a'''\n", "'a'");
+  check_single_quoted("name: ''''''\n", "''");
+  check_single_quoted("name: ' lead and trail '\n", " lead and trail ");
+  check_single_quoted("name: 'one  \n   two'\n", "one two");
+  check_single_quoted("name: 'one\r\n  two'\n", "one two");
+  check_single_quoted("name: 'x''\n  ''y'\n", "x' 'y");
+  check_single_quoted("'name': 'n''''m'\n", "n''m");
+  /* a key with escaped quotes: the key table sees the unquoted text */
+  crater_error err = {0};
+  FILE *fp = fopen("quoted_scene.yaml", "w");
+  fputs("'na''''me': 1\n", fp);
+  fclose(fp);
+  CHECK(crater_scene_load(&a, "quoted_scene.yaml", &err) != 0);
+  CHECK(strstr(err.msg, ":1: na''me: unknown key") != NULL);
+  CHECK(crater_scene_set(&a, "name='q''''r'", &err) == 0);
+  CHECK(!strcmp(a.name, "q''r"));
+  /* a break followed by an empty line folds to a newline, which a name may not hold */
+  fp = fopen("quoted_scene.yaml", "w");
+  fputs("name: 'a\n\n  b'\n", fp);
+  fclose(fp);
+  CHECK(crater_scene_load(&a, "quoted_scene.yaml", &err) == 0);
+  CHECK(!strcmp(a.name, "a\nb"));
+  CHECK(crater_scene_validate(&a, &err) != 0);
+  CHECK(strstr(err.msg, "control character") != NULL);
+}
+
 /* particles.file resolves against the scene's folder, and is stored absolute */
 static void test_packing_path(void) {
   crater_error err = {0};
@@ -385,6 +429,7 @@ int main(void) {
   test_empty_file();
   test_load_nested();
   test_name_from_stem();
+  test_single_quoted();
   test_packing_path();
   test_overrides();
   test_round_trip();

@@ -242,7 +242,86 @@ static int node_line(struct fy_node *node, int fallback) {
   return fallback;
 }
 
-static scene_value value_of(struct fy_node *node) {
+/* ---- scalar text ---- */
+
+/* libfyaml 0.7.12 misreads a single-quoted scalar holding two escaped quotes in a row
+ * ('a''''b' comes back as a''') and leaks the buffer it built, so crater unquotes
+ * single-quoted scalars itself, from the bytes the parser read. The copies live until the
+ * source is released. */
+typedef struct yaml_source {
+  const char *text; /* the bytes given to the parser */
+  size_t len;
+  char **copies;
+  int count, cap;
+} yaml_source;
+
+static void yaml_source_release(yaml_source *src) {
+  for (int i = 0; i < src->count; i++) free(src->copies[i]);
+  free(src->copies);
+  src->copies = NULL;
+  src->count = src->cap = 0;
+}
+
+static int is_blank(char c) { return c == ' ' || c == '\t'; }
+static int is_break(char c) { return c == '\n' || c == '\r'; }
+
+/* The value of a single-quoted scalar's content (the n bytes between its quotes) into out,
+ * which holds n bytes; returns its length. YAML 1.2, section 7.3.2: '' is one quote; blanks
+ * next to a line break are dropped; one break folds to a space, and a break followed by k
+ * empty lines to k newlines. */
+static size_t unquote_single(const char *raw, size_t n, char *out) {
+  size_t used = 0;
+  for (size_t i = 0; i < n;) {
+    if (raw[i] == '\'' && i + 1 < n && raw[i + 1] == '\'') {
+      out[used++] = '\'';
+      i += 2;
+    } else if (is_blank(raw[i])) {
+      size_t j = i;
+      while (j < n && is_blank(raw[j])) j++;
+      if (j == n || !is_break(raw[j]))
+        while (i < j) out[used++] = raw[i++];
+      i = j;
+    } else if (is_break(raw[i])) {
+      int breaks = 0;
+      while (i < n && (is_break(raw[i]) || is_blank(raw[i]))) {
+        if (raw[i] == '\r' && i + 1 < n && raw[i + 1] == '\n') i++;
+        if (is_break(raw[i])) breaks++;
+        i++;
+      }
+      if (breaks == 1) out[used++] = ' ';
+      else
+        for (int b = 1; b < breaks; b++) out[used++] = '\n';
+    } else {
+      out[used++] = raw[i++];
+    }
+  }
+  return used;
+}
+
+/* The text of a scalar node (NULL when it has none). */
+static const char *scalar_text(yaml_source *src, struct fy_node *node, size_t *len) {
+  struct fy_token *t = fy_node_get_scalar_token(node);
+  if (t && fy_token_scalar_style(t) == FYSS_SINGLE_QUOTED) {
+    const struct fy_mark *a = fy_token_start_mark(t), *b = fy_token_end_mark(t);
+    /* the marks bound the content, inside the quotes */
+    if (a && b && a->input_pos >= 1 && a->input_pos <= b->input_pos && b->input_pos < src->len &&
+        src->text[a->input_pos - 1] == '\'' && src->text[b->input_pos] == '\'') {
+      size_t n = b->input_pos - a->input_pos;
+      char *copy = crater_alloc(n + 1);
+      *len = unquote_single(src->text + a->input_pos, n, copy);
+      copy[*len] = 0;
+      if (src->count == src->cap) {
+        src->cap = src->cap ? 2 * src->cap : 8;
+        src->copies = crater_realloc(src->copies, (size_t)src->cap * sizeof *src->copies);
+      }
+      src->copies[src->count++] = copy;
+      return copy;
+    }
+  }
+  return fy_node_get_scalar(node, len);
+}
+
+static scene_value value_of(yaml_source *src, struct fy_node *node) {
   scene_value v = {VALUE_NULL, "", 0, 0};
   if (!node) return v;
   switch (fy_node_get_type(node)) {
@@ -251,7 +330,7 @@ static scene_value value_of(struct fy_node *node) {
     case FYNT_SCALAR: {
       enum fy_node_style style = fy_node_get_style(node);
       v.kind = VALUE_SCALAR;
-      v.text = fy_node_get_scalar(node, &v.len);
+      v.text = scalar_text(src, node, &v.len);
       if (!v.text) v.text = "", v.len = 0;
       v.quoted = style != FYNS_PLAIN;
       /* an empty plain value ("key:") is YAML's null */
@@ -266,6 +345,7 @@ typedef struct load_context {
   crater_scene *scene;
   const char *file;
   crater_error *err;
+  yaml_source *src;
 } load_context;
 
 /* Reads one mapping level whose keys are below prefix ("" at the top). */
@@ -283,7 +363,7 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
       return crater_fail(c->err, 2, "%s:%d: %s%skeys must be plain names", c->file, line,
                          prefix, prefix[0] ? ": " : "");
     size_t key_len;
-    const char *key_text = fy_node_get_scalar(key_node, &key_len);
+    const char *key_text = scalar_text(c->src, key_node, &key_len);
     char path[PATH_MAX_KEY];
     if (!key_text || key_len == 0 || key_len + strlen(prefix) + 2 > sizeof path)
       return crater_fail(c->err, 2, "%s:%d: %s%sempty or overlong key", c->file, line, prefix,
@@ -336,7 +416,7 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
     const scene_key *k = scene_key_find(path, strlen(path));
     if (k) {
       char where[PATH_MAX_KEY + CRATER_TEXT_MAX];
-      scene_value v = value_of(value_node);
+      scene_value v = value_of(c->src, value_node);
       /* the value's own line, except for an alias, whose target may be far away */
       int value_line = (v.kind == VALUE_SCALAR && !aliased) ? node_line(value_node, line) : line;
       snprintf(where, sizeof where, "%s:%d: %s", c->file, value_line, path);
@@ -344,7 +424,7 @@ static int load_mapping(load_context *c, struct fy_node *map, const char *prefix
       continue;
     }
     if (scene_is_section(path, strlen(path))) {
-      scene_value v = value_of(value_node);
+      scene_value v = value_of(c->src, value_node);
       if (v.kind == VALUE_NULL) continue; /* "section:" with every key commented out */
       if (v.kind != VALUE_MAPPING) {
         char got[96];
@@ -447,6 +527,7 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
   }
   int status = 0;
   struct fy_document *doc = NULL, *extra = NULL;
+  yaml_source src = {text, len, NULL, 0, 0};
   if (fy_parser_set_string(parser, text, len) != 0) {
     status = crater_fail(err, 2, "%s: cannot read as YAML", path);
     goto done;
@@ -480,7 +561,7 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
   struct fy_node *root = fy_document_root(doc);
   if (!root) goto done;
   if (fy_node_get_type(root) != FYNT_MAPPING) {
-    scene_value v = value_of(root);
+    scene_value v = value_of(&src, root);
     /* a lone "~" or "null" is an empty scene, like an empty file */
     if (v.kind == VALUE_NULL || (!v.quoted && ((v.len == 1 && v.text[0] == '~') ||
                                                (v.len == 4 && !memcmp(v.text, "null", 4)))))
@@ -490,13 +571,14 @@ int crater_scene_load(crater_scene *scene, const char *path, crater_error *err) 
                          v.kind == VALUE_SEQUENCE ? "a sequence" : "a scalar");
     goto done;
   }
-  load_context c = {scene, path, err};
+  load_context c = {scene, path, err, &src};
   status = load_mapping(&c, root, "", 1);
 
 done:
   if (extra) fy_parse_document_destroy(parser, extra);
   if (doc) fy_parse_document_destroy(parser, doc);
   quiet_parser_destroy(parser, diag);
+  yaml_source_release(&src);
   free(text);
   return status;
 }
@@ -580,9 +662,11 @@ int crater_scene_set(crater_scene *scene, const char *assignment, crater_error *
     status = crater_fail(err, 2, "%s: an alias cannot be resolved in a --set value", where);
     goto done;
   }
-  scene_value v = value_of(root);
+  yaml_source src = {value_text, value_len, NULL, 0, 0};
+  scene_value v = value_of(&src, root);
   /* --set paths are typed on the command line, so they resolve against the current folder */
   status = scene_assign(scene, k, &v, where, "", err);
+  yaml_source_release(&src);
 
 done:
   if (extra) fy_parse_document_destroy(parser, extra);
