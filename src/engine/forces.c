@@ -192,23 +192,52 @@ static void cuts_by_time(crater_force_plan *pl, int64_t n, int threads) {
   }
 }
 
+/* A split bed (state.h, crater_domain): the ghosts below as range 0, the own grains cut into
+ * `threads` ranges about equal in pairs on block boundaries of the one-process index, the
+ * ghosts above as the last range. Ghosts have no pairs of their own (no pair of two ghosts is
+ * built), so the ghost ranges only take the pairs that cross into them, as any range does. */
+static void cuts_split(crater_state *state, int threads) {
+  const crater_pairs *pr = &state->pairs;
+  crater_force_plan *pl = &state->plan;
+  const int64_t B = ENERGY_BLOCK, n = state->particles.count, np = pr->count;
+  const int64_t lo = state->domain.own_lo, hi = state->domain.own_hi, shift = state->domain.shift;
+  int64_t first = 0, last = 0; /* the own grains' pairs */
+  while (first < np && pair_lo(pr, first) < lo) first++;
+  for (last = first; last < np && pair_lo(pr, last) < hi;) last++;
+  pl->cut[0] = 0, pl->cut[1] = lo, pl->cut[threads + 1] = hi, pl->cut[threads + 2] = n;
+  for (int t = 1; t < threads; t++) {
+    int64_t k = first + (last - first) * t / threads;
+    int64_t at = k < last ? (int64_t)pair_lo(pr, k) : lo + (hi - lo) * t / threads;
+    at = (at + shift) / B * B - shift;
+    pl->cut[t + 1] = at < pl->cut[t] ? pl->cut[t] : at > hi ? hi : at;
+  }
+}
+
 /* The plan for `threads` threads: particle ranges on block boundaries, cut about equal in
- * time (at first in pairs); and the pairs across them. */
+ * time (at first in pairs); and the pairs across them. A split bed has two ranges more, its
+ * ghosts', and its cuts are made afresh with each plan. */
 static void make_plan(crater_state *state, int threads) {
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   crater_force_plan *pl = &state->plan;
   const int64_t n = p->count, np = pr->count;
+  const int split = state->domain.ops != NULL;
   for (int64_t k = 1; k < np && threads > 1; k++)
     if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
-  if (threads > pl->range_capacity) {
-    pl->range_capacity = threads;
-    pl->cut = crater_realloc(pl->cut, (size_t)(threads + 1) * sizeof(int64_t));
-    pl->cut_pair = crater_realloc(pl->cut_pair, (size_t)(threads + 1) * sizeof(int64_t));
-    pl->old_cut = crater_realloc(pl->old_cut, (size_t)(threads + 1) * sizeof(int64_t));
-    pl->range_seconds = crater_realloc(pl->range_seconds, (size_t)threads * sizeof(double));
+  int ranges = threads + (split ? 2 : 0);
+  if (ranges > pl->range_capacity) {
+    pl->range_capacity = ranges;
+    pl->cut = crater_realloc(pl->cut, (size_t)(ranges + 1) * sizeof(int64_t));
+    pl->cut_pair = crater_realloc(pl->cut_pair, (size_t)(ranges + 1) * sizeof(int64_t));
+    pl->old_cut = crater_realloc(pl->old_cut, (size_t)(ranges + 1) * sizeof(int64_t));
+    pl->range_seconds = crater_realloc(pl->range_seconds, (size_t)ranges * sizeof(double));
   }
-  if (threads != pl->cut_threads) {
+  if (split) {
+    cuts_split(state, threads);
+    pl->cut_threads = 0;
+    memset(pl->range_seconds, 0, (size_t)ranges * sizeof(double));
+    pl->range_steps = 0;
+  } else if (threads != pl->cut_threads) {
     cuts_by_pairs(pl, pr, n, threads);
     pl->cut_threads = threads, pl->cut_particles = n;
     memset(pl->range_seconds, 0, (size_t)threads * sizeof(double));
@@ -229,6 +258,7 @@ static void make_plan(crater_state *state, int threads) {
     memset(pl->range_seconds, 0, (size_t)threads * sizeof(double));
     pl->range_steps = 0;
   }
+  threads = ranges;
   /* the first pair of each range, and the pairs whose upper particle is in a later range */
   int64_t crossing = 0;
   pl->cut_pair[0] = 0, pl->cut_pair[threads] = np;
@@ -285,12 +315,13 @@ __attribute__((always_inline)) static inline int crossing_terms(const crater_sta
 __attribute__((always_inline)) static inline void run_incoming(const crater_state *state, crater_pairs *pr, crater_force_plan *pl, const crater_relax *rx,
                          crater_particles *p, const crater_contact_law *law, double dt, const uint8_t *slow,
                          double *sums, int t) {
-  const int64_t B = ENERGY_BLOCK, first = pl->cut[t], last = pl->cut[t + 1];
+  const int64_t B = ENERGY_BLOCK, first = pl->cut[t], last = pl->cut[t + 1], shift = crater_block_shift(state);
   if (last > first) {
     memset(&p->f[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
     memset(&p->t[3 * first], 0, (size_t)(last - first) * 3 * sizeof(double));
   }
-  for (int64_t blk = first / B; blk < (last + B - 1) / B; blk++) memset(&sums[4 * blk], 0, 4 * sizeof(double));
+  for (int64_t blk = (first + shift) / B; blk < (last + shift + B - 1) / B; blk++)
+    memset(&sums[4 * blk], 0, 4 * sizeof(double));
   for (int64_t q = 0; q < pl->crossing; q++) {
     int64_t k = pl->cross[q];
     int32_t hi = pair_hi(pr, k);
@@ -317,7 +348,7 @@ __attribute__((always_inline)) static inline void run_incoming(const crater_stat
 __attribute__((always_inline)) static inline void run_range(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
                       const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
                       const uint8_t *slow, double *sums, int t) {
-  const int64_t B = ENERGY_BLOCK, nrelax = rx->count;
+  const int64_t B = ENERGY_BLOCK, nrelax = rx->count, shift = crater_block_shift(state);
   const int rolling = law->roll_friction > 0.0;
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0;
@@ -327,7 +358,7 @@ __attribute__((always_inline)) static inline void run_range(const crater_state *
   int64_t next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
   for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) {
     int64_t ia = pr->a[k], ib = pr->b[k];
-    int64_t kblk = (ia < ib ? ia : ib) / B;
+    int64_t kblk = ((ia < ib ? ia : ib) + shift) / B;
     if (kblk != blk) { /* energies per block of lower particles */
       if (blk >= 0) {
         double *sb = &sums[4 * blk];
@@ -426,13 +457,16 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   crater_pairs *pr = &state->pairs;
   crater_force_plan *pl = &state->plan;
   const crater_relax *rx = &state->relax;
-  const int64_t blocks = (p->count + ENERGY_BLOCK - 1) / ENERGY_BLOCK;
+  const crater_domain *d = &state->domain;
+  const int64_t shift = crater_block_shift(state);
+  const int64_t blocks = (p->count + shift + ENERGY_BLOCK - 1) / ENERGY_BLOCK;
   enum { TERMS = 4 };
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
-  int threads = crater_threads_for(p->count);
-  if (pl->threads != threads || pl->pairs_version != pr->version) make_plan(state, threads);
+  int workers = crater_threads_for(crater_own_hi(state) - crater_own_lo(state));
+  int threads = workers + (d->ops ? 2 : 0); /* ranges: a split bed's ghosts have two */
+  if (pl->threads != threads || pl->pairs_version != pr->version) make_plan(state, workers);
   threads = pl->threads; /* one, if the list were ever out of order */
-  if (threads > 1) state->profile.split_steps++;
+  if (workers > 1) state->profile.split_steps++;
   double *sums = state->block_sums;
   const crater_contact_law *law = &model->particle_law;
   /* multi-rate: the pairs that take the slow path (none in a single-rate step) */
@@ -447,7 +481,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   for (int j = 0; j < njobs; j++)
     if (jobs[j]->begin(state, model, threads)) runs |= 1u << j;
   /* one thread runs the same body without forking */
-#pragma omp parallel num_threads(threads) if (threads > 1)
+#pragma omp parallel num_threads(workers) if (workers > 1)
   {
     int id = omp_get_thread_num(), nt = omp_get_num_threads();
     for (int t = id; t < threads; t += nt) {
@@ -471,7 +505,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
       pl->job_seconds[t * columns + njobs] += took;
     }
   }
-  if (threads > 1 && ++pl->range_steps >= BALANCE_STEPS) pl->threads = 0; /* balance the cuts again */
+  if (!d->ops && threads > 1 && ++pl->range_steps >= BALANCE_STEPS) pl->threads = 0; /* balance the cuts again */
   for (int j = 0; j < njobs; j++)
     if (runs & 1u << j && jobs[j]->end) jobs[j]->end(state, model, threads);
   for (int c = 0; c < columns; c++) {
@@ -479,8 +513,13 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
     for (int t = 0; t < threads; t++) jobs_seconds[c] += pl->job_seconds[t * columns + c];
   }
   double total[TERMS] = {0.0, 0.0, 0.0, 0.0};
-  for (int64_t blk = 0; blk < blocks; blk++)
-    for (int k = 0; k < TERMS; k++) total[k] += sums[TERMS * blk + k];
+  if (d->ops) { /* every rank's own blocks, in block order */
+    int64_t first = (d->own_lo + shift) / ENERGY_BLOCK, end = (d->own_hi + shift + ENERGY_BLOCK - 1) / ENERGY_BLOCK;
+    d->ops->block_totals(d, sums + TERMS * first, end - first, TERMS, TERMS, total);
+  } else {
+    for (int64_t blk = 0; blk < blocks; blk++)
+      for (int k = 0; k < TERMS; k++) total[k] += sums[TERMS * blk + k];
+  }
   state->step_energy[TERM_ELASTIC] = total[0];
   state->step_energy[TERM_HYSTERESIS] = total[1];
   state->step_energy[TERM_FRICTION] = total[2];

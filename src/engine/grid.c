@@ -2,15 +2,26 @@
 
 #include <string.h>
 
-crater_grid_shape crater_grid_shape_of(const double *xs, int64_t n, double cell_size) {
-  crater_grid_shape sh;
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (int64_t i = 0; i < n; i++)
+void crater_grid_bounds(const double *xs, int64_t first, int64_t end, double lo[3], double hi[3]) {
+  for (int c = 0; c < 3; c++) lo[c] = INFINITY, hi[c] = -INFINITY;
+  for (int64_t i = first; i < end; i++)
     for (int c = 0; c < 3; c++) {
       double xc = xs[3 * i + c];
       if (xc < lo[c]) lo[c] = xc;
       if (xc > hi[c]) hi[c] = xc;
     }
+}
+
+crater_grid_shape crater_grid_shape_of(const double *xs, int64_t n, double cell_size) {
+  double lo[3], hi[3];
+  crater_grid_bounds(xs, 0, n, lo, hi);
+  return crater_grid_shape_within(lo, hi, n, cell_size);
+}
+
+crater_grid_shape crater_grid_shape_within(const double lo_in[3], const double hi_in[3], int64_t n, double cell_size) {
+  crater_grid_shape sh;
+  double lo[3], hi[3];
+  memcpy(lo, lo_in, sizeof lo), memcpy(hi, hi_in, sizeof hi);
   if (n == 0) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0.0;
   for (;;) {
     int64_t cells = 1;
@@ -78,4 +89,13 @@ void crater_grid_bin_shaped(crater_state *state, const double *xs, const crater_
 void crater_grid_bin(crater_state *state, const double *xs, double cell_size) {
   crater_grid_shape sh = crater_grid_shape_of(xs, state->particles.count, cell_size);
   crater_grid_bin_shaped(state, xs, &sh);
+}
+
+crater_grid_shape crater_grid_shape_of_bed(const crater_state *state, const double *xs, double cell_size) {
+  const crater_domain *d = &state->domain;
+  if (!d->ops) return crater_grid_shape_of(xs, state->particles.count, cell_size);
+  double lo[3], hi[3];
+  crater_grid_bounds(xs, d->own_lo, d->own_hi, lo, hi);
+  for (int c = 0; c < 3; c++) lo[c] = d->ops->min(d, lo[c]), hi[c] = d->ops->max(d, hi[c]);
+  return crater_grid_shape_within(lo, hi, d->ops->sum(d, d->own_hi - d->own_lo), cell_size);
 }

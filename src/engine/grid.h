@@ -15,6 +15,13 @@ typedef struct crater_grid_shape {
 } crater_grid_shape;
 
 crater_grid_shape crater_grid_shape_of(const double *xs, int64_t n, double cell_size);
+/* The lowest and highest coordinates of positions first .. end - 1 of xs (+-inf for none), and
+ * the shape for n positions within them: crater_grid_shape_of in two parts, so that a split
+ * bed can take the bounds of every rank's grains. */
+void crater_grid_bounds(const double *xs, int64_t first, int64_t end, double lo[3], double hi[3]);
+crater_grid_shape crater_grid_shape_within(const double lo[3], const double hi[3], int64_t n, double cell_size);
+/* The shape for the positions xs of the whole bed: of every rank's own grains when it is split. */
+crater_grid_shape crater_grid_shape_of_bed(const crater_state *state, const double *xs, double cell_size);
 int crater_grid_same_shape(const crater_grid *g, const crater_grid_shape *shape);
 
 /* Bins positions xs (particles x 3) into a grid of the given shape, or of the shape

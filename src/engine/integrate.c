@@ -132,11 +132,13 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
 __attribute__((always_inline)) static inline void integrate_all(crater_state *state, const crater_model *model,
                                                                 const int multirate) {
   crater_particles *p = &state->particles;
-  const int64_t n = p->count;
   const double dt = state->dt;
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
-  const int64_t blocks = (n + CRATER_PARTICLE_BLOCK - 1) / CRATER_PARTICLE_BLOCK;
+  /* the own grains (all of them unless the bed is split) in blocks of the one-process index */
+  const int64_t B = CRATER_PARTICLE_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
+  const int64_t shift = crater_block_shift(state);
+  const int64_t first = (lo + shift) / B, blocks = (hi + shift + B - 1) / B;
   const crater_levels *lv = &state->levels;
   enum { TERMS = 8 };
   const double out_margin = 2.0 * state->max_radius;
@@ -150,12 +152,12 @@ __attribute__((always_inline)) static inline void integrate_all(crater_state *st
   /* blocks are handed out as threads get free: the two cores of a shared machine do not
    * always run at the same speed, and each block's sums have their own slot, so the results
    * do not depend on which thread took it */
-#pragma omp parallel for schedule(dynamic, 1) num_threads(crater_threads_for(n))
-  for (int64_t blk = 0; blk < blocks; blk++) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(crater_threads_for(hi - lo))
+  for (int64_t blk = first; blk < blocks; blk++) {
     grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
     double drift2 = 0.0, outside = -1.0;
-    int64_t end = (blk + 1) * CRATER_PARTICLE_BLOCK < n ? (blk + 1) * CRATER_PARTICLE_BLOCK : n;
-    for (int64_t i = blk * CRATER_PARTICLE_BLOCK; i < end; i++) {
+    int64_t begin = blk * B - shift > lo ? blk * B - shift : lo, end = (blk + 1) * B - shift < hi ? (blk + 1) * B - shift : hi;
+    for (int64_t i = begin; i < end; i++) {
       double d2 = multirate && (p->level[i] | p->kickable[i])
                       ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, &inside, &outside)
                       : grain_step(state, model, i, dt, 0, 1, &acc, &inside, &outside);
@@ -169,10 +171,16 @@ __attribute__((always_inline)) static inline void integrate_all(crater_state *st
   double total[TERMS] = {0};
   double drift2 = 0.0;
   state->outside = -1;
-  for (int64_t blk = 0; blk < blocks; blk++) {
+  for (int64_t blk = first; blk < blocks; blk++) {
     for (int k = 0; k < 6; k++) total[k] += sums[TERMS * blk + k];
     if (sums[TERMS * blk + 6] > drift2) drift2 = sums[TERMS * blk + 6];
     if (state->outside < 0 && sums[TERMS * blk + 7] >= 0.0) state->outside = (int64_t)sums[TERMS * blk + 7];
+  }
+  const crater_domain *d = &state->domain;
+  if (d->ops) { /* every rank's blocks in block order; the largest drift; a grain out anywhere */
+    d->ops->block_totals(d, sums + TERMS * first, blocks - first, TERMS, 6, total);
+    drift2 = total[6];
+    if (state->outside < 0 && total[7] >= 0.0) state->outside = CRATER_OUTSIDE_ELSEWHERE;
   }
   state->max_drift2 = drift2;
   state->step_energy[TERM_ELASTIC] += total[0];

@@ -14,6 +14,7 @@
 #include "engine/neighbor.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -66,8 +67,34 @@ static void pairs_changed(crater_state *state, const crater_model *model) {
   crater_relax_scan(state, model);
 }
 
+/* Reordered by cell at this build: at the first, when the particle set changed (fragments are
+ * appended far in memory from their neighbours), and every REORDER_EVERY builds. */
+static int reorder_due(const crater_state *state, int need_rebuild, int64_t n) {
+  return (need_rebuild || state->profile.rebuilds % REORDER_EVERY == 0) && n > 1;
+}
+
+/* Any rank's flag, for a split bed (a rank's own value otherwise). */
+static int any_rank(const crater_state *state, int flag) {
+  const crater_domain *d = &state->domain;
+  return d->ops ? d->ops->max(d, flag ? 1.0 : 0.0) > 0.0 : flag;
+}
+
+/* crater_stable_dt over every grain of the bed, split or not. */
+static double bed_stable_dt(const crater_state *state, const crater_model *model) {
+  const crater_domain *d = &state->domain;
+  double dt = crater_stable_dt(state, model);
+  return d->ops ? d->ops->min(d, state->particles.count > 0 ? dt : INFINITY) : dt;
+}
+
 void crater_neighbor_build(crater_state *state, const crater_model *model) {
-  crater_history_capture(state);
+  const crater_domain *d = &state->domain;
+  if (d->ops) { /* a split bed: the grains where the one-process build puts them, and the ghosts */
+    int need = any_rank(state, state->need_rebuild);
+    state->need_rebuild = need;
+    d->ops->rearrange(state, model, reorder_due(state, need, d->ops->sum(d, d->own_hi - d->own_lo)));
+  } else {
+    crater_history_capture(state);
+  }
   crater_neighbor_build_captured(state, model);
 }
 
@@ -82,15 +109,19 @@ void crater_neighbor_build_captured(crater_state *state, const crater_model *mod
   /* 1. the history of the pairs that have one, by id (captured by the caller) */
   int64_t active = crater_history_count(history);
 
-  /* 2. bin, and now and then reorder the particles by cell for locality */
+  /* 2. bin, and now and then reorder the particles by cell for locality (a split bed was
+   * reordered by the rearrangement) */
+  const crater_domain *d = &state->domain;
   double rmax = 0.0;
   for (int64_t i = 0; i < n; i++)
     if (p->radius[i] > rmax) rmax = p->radius[i];
+  if (d->ops) rmax = d->ops->max(d, rmax);
   state->max_radius = rmax;
   double cell_size = 2.0 * rmax + skin;
   if (cell_size <= 0.0) cell_size = 1.0;
-  crater_grid_bin(state, p->x, cell_size);
-  if ((state->need_rebuild || state->profile.rebuilds % REORDER_EVERY == 0) && n > 1) {
+  crater_grid_shape shape = crater_grid_shape_of_bed(state, p->x, cell_size);
+  crater_grid_bin_shaped(state, p->x, &shape);
+  if (!d->ops && reorder_due(state, state->need_rebuild, n)) {
     crater_particles_permute(state, g->cell_particles);
     crater_grid_bin(state, p->x, cell_size);
   }
@@ -107,11 +138,12 @@ void crater_neighbor_build_captured(crater_state *state, const crater_model *mod
     for (int64_t i = lo; i < hi; i++) {
       const double *xi = &p->x[3 * i];
       double ri = p->radius[i];
+      int ghost = crater_is_ghost(state, i);
       int64_t box_lo[3], box_hi[3];
       crater_grid_neighbours(g, g->cell_of[i], box_lo, box_hi);
       CRATER_GRID_BOX_SLOTS(g, box_lo, box_hi, s) {
         int64_t j = g->cell_particles[s];
-        if (j <= i) continue;
+        if (j <= i || (ghost && crater_is_ghost(state, j))) continue; /* no pair of two ghosts */
         double dx = p->x[3 * j] - xi[0], dy = p->x[3 * j + 1] - xi[1], dz = p->x[3 * j + 2] - xi[2];
         double cut = ri + p->radius[j] + skin;
         if (dx * dx + dy * dy + dz * dz < cut * cut) push_pair(buf, p, i, j);
@@ -143,7 +175,7 @@ void crater_neighbor_build_captured(crater_state *state, const crater_model *mod
 
   pairs_changed(state, model);
   memcpy(p->x_build, p->x, (size_t)n * 3 * sizeof(double));
-  if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
+  if (model->dt_at_rebuild) state->dt = bed_stable_dt(state, model);
   state->need_rebuild = 0;
   state->profile.rebuilds++;
 }
@@ -291,6 +323,25 @@ static void local_scratch(crater_neighbor_scratch *ns, int64_t most, int64_t n) 
   }
 }
 
+/* A split bed takes the same decision over every rank's grains; a local update of a split
+ * bed is not built yet, so when one is due the run stops with a warning rather than build
+ * the list in full, which the one-process run would not. */
+static int split_local_update(crater_state *state, const crater_model *model) {
+  const crater_domain *d = &state->domain;
+  const crater_particles *p = &state->particles;
+  const double limit = LOCAL_DRIFT * model->skin;
+  int64_t n = d->ops->sum(d, d->own_hi - d->own_lo), moved = 0;
+  int64_t most = n / LOCAL_MAX_FRACTION > LOCAL_MIN ? n / LOCAL_MAX_FRACTION : LOCAL_MIN;
+  if (n < 2 * most) return 0;
+  for (int64_t i = d->own_lo; i < d->own_hi; i++) moved += crater_drift2(p, i) > limit * limit;
+  if (d->ops->sum(d, moved) > most) return 0;
+  if (!state->warning[0])
+    snprintf(state->warning, sizeof state->warning,
+             "at step %lld a local update of the pair list was due, which a split run cannot make yet",
+             (long long)state->step);
+  return 0;
+}
+
 /* 1 when done; 0 when too many grains moved for it to pay (then the caller rebuilds). */
 static int local_update(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;
@@ -299,6 +350,7 @@ static int local_update(crater_state *state, const crater_model *model) {
   crater_neighbor_scratch *ns = &state->neighbor;
   const int64_t n = p->count;
   const double limit = LOCAL_DRIFT * model->skin;
+  if (state->domain.ops) return split_local_update(state, model);
   int64_t most = n / LOCAL_MAX_FRACTION > LOCAL_MIN ? n / LOCAL_MAX_FRACTION : LOCAL_MIN;
   if (g->ncells == 0 || n < 2 * most) return 0;
   local_scratch(ns, most, n);
@@ -353,7 +405,7 @@ static int local_update(crater_state *state, const crater_model *model) {
 
 void crater_neighbor_update(crater_state *state, const crater_model *model) {
   double half = 0.5 * model->skin;
-  if (state->need_rebuild) crater_neighbor_build(state, model);
+  if (any_rank(state, state->need_rebuild)) crater_neighbor_build(state, model);
   else if (state->max_drift2 > half * half && !local_update(state, model)) crater_neighbor_build(state, model);
 }
 

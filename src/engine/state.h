@@ -351,6 +351,44 @@ typedef struct crater_hammer {
   double impulse_z;        /* multi-rate: particle_force_z times each sub-step's dt, summed over the step */
 } crater_hammer;
 
+/* ---------------------------------------------------------------- a bed split over ranks */
+
+struct crater_domain_ops;
+
+/* One bed split over ranks (docs/design/one-bed-over-ranks.md). Each rank holds, in the
+ * one-process dense order, the ghosts below its range, its own grains (dense indices
+ * own_lo .. own_hi - 1) and the ghosts above; gidx[i] is grain i's dense index in the
+ * one-process run. Reductions that must give the one-process bits, the rearrangement at a
+ * full build and the ghosts' exchange go through ops. ops NULL: this process holds the whole
+ * bed (own_lo = 0, own_hi = count, no ghosts), and nothing below changes. */
+typedef struct crater_domain {
+  const struct crater_domain_ops *ops;
+  void *comm;            /* the ops' own */
+  int64_t own_lo, own_hi;
+  int64_t shift;         /* gidx of an own grain minus its dense index: the blocks of the
+                          * reductions are (i + shift) / block */
+  int64_t *gidx;         /* (count) */
+  int64_t gidx_capacity;
+} crater_domain;
+
+typedef struct crater_domain_ops {
+  double (*max)(const crater_domain *d, double x);
+  double (*min)(const crater_domain *d, double x);
+  int64_t (*sum)(const crater_domain *d, int64_t x);
+  /* every rank's own blocks' sums (`count` blocks of `terms` doubles here), added in block
+   * order into total (terms); for columns max_from .. terms - 1 the largest instead of the
+   * sum (max_from = terms: none) */
+  void (*block_totals)(const crater_domain *d, const double *sums, int64_t count, int terms, int max_from,
+                       double *total);
+  /* at a full build, before binning: capture the history, replay the one-process reorder
+   * when it is due (reorder set), move grains to their new ranks and take the ghosts; the
+   * history is then the one the build reads */
+  void (*rearrange)(struct crater_state *state, const crater_model *model, int reorder);
+  /* the ghosts' positions and velocities from their ranks (after every integrate) */
+  void (*ghosts)(struct crater_state *state);
+} crater_domain_ops;
+
+
 /* ---------------------------------------------------------------- the state */
 
 typedef struct crater_state {
@@ -365,6 +403,7 @@ typedef struct crater_state {
   crater_profile profile;
   crater_hammer hammer;
   crater_levels levels;
+  crater_domain domain;
   int64_t hammer_pebbles;  /* size of the hammer's arrays (0 until it is first placed) */
 
   double time;           /* simulated, s */
@@ -383,13 +422,26 @@ typedef struct crater_state {
   int64_t block_capacity;
 
   /* the sanity checks of every step (crater_guard_check) */
-  int64_t outside;       /* first grain the last integrate found out of the container, or -1 */
+  int64_t outside;       /* first grain the last integrate found out of the container, or -1;
+                          * CRATER_OUTSIDE_ELSEWHERE: one of another rank's */
   double guard_dt_start; /* dt when the energy balance started (0: unknown, after a load) */
 
   /* runtime warnings (the library never exits): NaN, runaway overlap, a failed sanity
    * check (crater_guard_check) */
   char warning[256];
 } crater_state;
+
+/* This rank's own grains, own_lo .. own_hi - 1 (every grain when the bed is not split), and
+ * the shift from dense index to the one-process index by which the reductions' blocks go. */
+static inline int64_t crater_own_lo(const crater_state *s) { return s->domain.ops ? s->domain.own_lo : 0; }
+static inline int64_t crater_own_hi(const crater_state *s) { return s->domain.ops ? s->domain.own_hi : s->particles.count; }
+static inline int64_t crater_block_shift(const crater_state *s) { return s->domain.ops ? s->domain.shift : 0; }
+/* 1 when dense index i is a ghost (another rank's grain) here. */
+static inline int crater_is_ghost(const crater_state *s, int64_t i) {
+  return s->domain.ops && (i < s->domain.own_lo || i >= s->domain.own_hi);
+}
+
+#define CRATER_OUTSIDE_ELSEWHERE (-2)
 
 /* Fixed block sizes of the deterministic reductions. */
 #define CRATER_PARTICLE_BLOCK 1024

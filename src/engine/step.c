@@ -92,6 +92,10 @@ int crater_guard_check(crater_state *state, const crater_model *model) {
   if (state->warning[0]) return 1;
   const crater_energy *e = &state->energy;
   char detail[160];
+  if (state->outside == CRATER_OUTSIDE_ELSEWHERE) {
+    guard_fail(state, "grain left the container", -1, "a grain of another rank went out of the container");
+    return 1;
+  }
   if (state->outside >= 0) {
     const double *x = &state->particles.x[3 * state->outside];
     double reach = model->container_radius + 2.0 * state->max_radius;
@@ -208,6 +212,7 @@ void crater_step(crater_state *state, const crater_model *model) {
   crater_hammer_contacts(state, model);
   double t3 = crater_wall_seconds();
   crater_integrate(state, model);
+  if (state->domain.ops) state->domain.ops->ghosts(state); /* a split bed: the ghosts where they are now */
   double t4 = crater_wall_seconds();
   crater_hammer_integrate(state, model);
   double t5 = crater_wall_seconds();
