@@ -33,6 +33,12 @@ if(CRATER_WITH_MPI)
   target_compile_definitions(crater_study PRIVATE CRATER_HAVE_MPI=1)
 endif()
 
+if(CRATER_WITH_MPI)
+  # one bed split over MPI ranks (docs/design/one-bed-over-ranks.md)
+  crater_module(split)
+  target_link_libraries(crater_split PUBLIC crater_engine MPI::MPI_C)
+endif()
+
 include(render/render.cmake OPTIONAL)
 if(TARGET crater_render)
   include(view/view.cmake)

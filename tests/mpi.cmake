@@ -9,3 +9,17 @@ if(CRATER_WITH_MPI)
                    ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(test_study_mpi PROPERTIES TIMEOUT 600 LABELS "study;mpi")
 endif()
+
+# One bed split over ranks (src/split): a settling bed stepped by 1, 2 and 3 ranks, compared
+# bit for bit with one process (tests/test_split_mpi.c).
+if(CRATER_WITH_MPI)
+  add_executable(test_split_mpi ${CMAKE_CURRENT_SOURCE_DIR}/test_split_mpi.c)
+  target_link_libraries(test_split_mpi PRIVATE crater_split crater_sim crater_engine m)
+  target_include_directories(test_split_mpi PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  foreach(ranks 1 2 3)
+    add_test(NAME test_split_mpi_${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${ranks} $<TARGET_FILE:test_split_mpi>)
+    set_tests_properties(test_split_mpi_${ranks} PROPERTIES TIMEOUT 300 LABELS "mpi"
+                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+  endforeach()
+endif()

@@ -255,13 +255,14 @@ static int64_t local_search(crater_state *state, const crater_model *model, cons
     int64_t s = moved[m];
     const double *xs = &p->x[3 * s];
     double rs = p->radius[s];
+    int ghost = crater_is_ghost(state, s); /* a split bed builds no pair of two ghosts */
     /* binned positions lie within `extra` of the current ones */
     double reach = rs + state->max_radius + skin + 2.0 * extra;
     int64_t lo[3], hi[3];
     if (crater_grid_box(g, xs, reach, lo, hi)) {
       CRATER_GRID_BOX_SLOTS(g, lo, hi, slot) {
         int64_t j = g->cell_particles[slot];
-        if (flag[j]) continue; /* moved grains among themselves: below */
+        if (flag[j] || (ghost && crater_is_ghost(state, j))) continue; /* moved grains among themselves: below */
         const double *xj = &p->x[3 * j];
         double dx = xj[0] - xs[0], dy = xj[1] - xs[1], dz = xj[2] - xs[2];
         double cut = rs + p->radius[j] + skin + extra;
@@ -271,6 +272,7 @@ static int64_t local_search(crater_state *state, const crater_model *model, cons
     }
     for (int64_t m2 = m + 1; m2 < nmoved; m2++) {
       int64_t j = moved[m2];
+      if (ghost && crater_is_ghost(state, j)) continue;
       const double *xj = &p->x[3 * j];
       double dx = xj[0] - xs[0], dy = xj[1] - xs[1], dz = xj[2] - xs[2];
       double cut = rs + p->radius[j] + skin;
@@ -323,41 +325,38 @@ static void local_scratch(crater_neighbor_scratch *ns, int64_t most, int64_t n) 
   }
 }
 
-/* A split bed takes the same decision over every rank's grains; a local update of a split
- * bed is not built yet, so when one is due the run stops with a warning rather than build
- * the list in full, which the one-process run would not. */
-static int split_local_update(crater_state *state, const crater_model *model) {
-  const crater_domain *d = &state->domain;
-  const crater_particles *p = &state->particles;
-  const double limit = LOCAL_DRIFT * model->skin;
-  int64_t n = d->ops->sum(d, d->own_hi - d->own_lo), moved = 0;
-  int64_t most = n / LOCAL_MAX_FRACTION > LOCAL_MIN ? n / LOCAL_MAX_FRACTION : LOCAL_MIN;
-  if (n < 2 * most) return 0;
-  for (int64_t i = d->own_lo; i < d->own_hi; i++) moved += crater_drift2(p, i) > limit * limit;
-  if (d->ops->sum(d, moved) > most) return 0;
-  if (!state->warning[0])
-    snprintf(state->warning, sizeof state->warning,
-             "at step %lld a local update of the pair list was due, which a split run cannot make yet",
-             (long long)state->step);
-  return 0;
-}
-
 /* 1 when done; 0 when too many grains moved for it to pay (then the caller rebuilds). */
 static int local_update(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;
   crater_pairs *pr = &state->pairs;
   crater_grid *g = &state->grid;
   crater_neighbor_scratch *ns = &state->neighbor;
-  const int64_t n = p->count;
+  const crater_domain *d = &state->domain;
   const double limit = LOCAL_DRIFT * model->skin;
-  if (state->domain.ops) return split_local_update(state, model);
-  int64_t most = n / LOCAL_MAX_FRACTION > LOCAL_MIN ? n / LOCAL_MAX_FRACTION : LOCAL_MIN;
-  if (g->ncells == 0 || n < 2 * most) return 0;
-  local_scratch(ns, most, n);
-  int64_t *moved = ns->moved, nmoved = 0;
-  for (int64_t i = 0; i < n && nmoved <= most; i++)
-    if (crater_drift2(p, i) > limit * limit) moved[nmoved++] = i;
-  if (nmoved > most) return 0;
+  int64_t n = p->count, *moved, nmoved = 0;
+  if (d->ops) {
+    /* a split bed: the decision over every rank's grains, then the ghosts the moved grains
+     * need where they are now (the arrays may grow), and each rank patches its own list */
+    int64_t total = d->ops->sum(d, d->own_hi - d->own_lo), mine = 0;
+    int64_t most = total / LOCAL_MAX_FRACTION > LOCAL_MIN ? total / LOCAL_MAX_FRACTION : LOCAL_MIN;
+    if (total < 2 * most) return 0;
+    for (int64_t i = d->own_lo; i < d->own_hi; i++) mine += crater_drift2(p, i) > limit * limit;
+    if (d->ops->sum(d, mine) > most) return 0;
+    d->ops->widen(state, model, limit);
+    n = p->count;
+    local_scratch(ns, most, n);
+    moved = ns->moved;
+    for (int64_t i = 0; i < n; i++)
+      if (crater_drift2(p, i) > limit * limit) moved[nmoved++] = i;
+  } else {
+    int64_t most = n / LOCAL_MAX_FRACTION > LOCAL_MIN ? n / LOCAL_MAX_FRACTION : LOCAL_MIN;
+    if (g->ncells == 0 || n < 2 * most) return 0;
+    local_scratch(ns, most, n);
+    moved = ns->moved;
+    for (int64_t i = 0; i < n && nmoved <= most; i++)
+      if (crater_drift2(p, i) > limit * limit) moved[nmoved++] = i;
+    if (nmoved > most) return 0;
+  }
   unsigned char *flag = ns->flag;
   for (int64_t m = 0; m < nmoved; m++) flag[moved[m]] = 1;
 
@@ -391,14 +390,14 @@ static int local_update(crater_state *state, const crater_model *model) {
   /* new references; bin again unless the grid would come out the same (a state file holds
    * the references, and a loaded state bins them: it must find this very grid) */
   for (int64_t m = 0; m < nmoved; m++) memcpy(&p->x_build[3 * moved[m]], &p->x[3 * moved[m]], 3 * sizeof(double));
-  crater_grid_shape sh = crater_grid_shape_of(p->x_build, n, 2.0 * state->max_radius + model->skin);
+  crater_grid_shape sh = crater_grid_shape_of_bed(state, p->x_build, 2.0 * state->max_radius + model->skin);
   int rebin = !crater_grid_same_shape(g, &sh);
   const double inv = 1.0 / g->cell_size;
   for (int64_t m = 0; m < nmoved && !rebin; m++)
     rebin = crater_grid_cell_of(g, inv, &p->x_build[3 * moved[m]]) != g->cell_of[moved[m]];
-  if (rebin) crater_grid_bin_shaped(state, p->x_build, &sh);
+  if (any_rank(state, rebin)) crater_grid_bin_shaped(state, p->x_build, &sh);
   for (int64_t m = 0; m < nmoved; m++) flag[moved[m]] = 0;
-  if (model->dt_at_rebuild) state->dt = crater_stable_dt(state, model);
+  if (model->dt_at_rebuild) state->dt = bed_stable_dt(state, model);
   state->profile.local_updates++;
   return 1;
 }

@@ -384,6 +384,9 @@ typedef struct crater_domain_ops {
    * when it is due (reorder set), move grains to their new ranks and take the ghosts; the
    * history is then the one the build reads */
   void (*rearrange)(struct crater_state *state, const crater_model *model, int reorder);
+  /* before a local update of the pair list: the ghosts around the grains that moved more than
+   * `limit` (the update bins them where they are now); the arrays may grow */
+  void (*widen)(struct crater_state *state, const crater_model *model, double limit);
   /* the ghosts' positions and velocities from their ranks (after every integrate) */
   void (*ghosts)(struct crater_state *state);
 } crater_domain_ops;

@@ -1,0 +1,774 @@
+/* A bed split over MPI ranks: the domain operations of engine/state.h (crater_domain_ops).
+ *
+ * Every grain keeps its one-process dense index (its global index, domain.gidx), and a
+ * rank's arrays are a sorted part of the one-process arrays: the ghosts below its own range,
+ * its own grains, the ghosts above. At a full build the ranks replay the one-process reorder
+ * by cell (the new index of a grain is the count of grains in cells before its own, plus
+ * those of its cell held by lower ranks, plus its place among its own rank's), cut the new
+ * order into block-aligned ranges, move each grain to the rank of its range with the
+ * contact history of its pairs, and send each rank the grains in the box of cells around its
+ * own (its ghosts). The engine then builds each rank's pair list with the one-process loop,
+ * which gives every own grain its pairs in the one-process order. After every integrate the
+ * ghosts' positions and velocities come from their ranks. */
+#include "split/split.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine/grid.h"
+#include "engine/history.h"
+
+typedef struct split {
+  MPI_Comm comm;
+  int rank, ranks;
+  int64_t *bounds;            /* (ranks + 1) each rank's own range of global indices */
+  /* the ghosts' exchange after every integrate: the own grains sent to each rank, and the
+   * dense indices each rank's ghosts go to, grouped by rank in the order they are sent */
+  int *send_count, *recv_count, *send_displ, *recv_displ; /* (ranks), in grains */
+  int64_t *send_index, *recv_index;
+  int64_t *send_gidx, *recv_gidx;   /* the same grains by global index */
+  int64_t send_total, recv_total;
+  double *send_motion, *recv_motion; /* (grains x 9) x, v, w */
+  /* MPI_Alltoallv's byte counts (ranks each) */
+  int *bytes_out, *bytes_in, *displ_out, *displ_in;
+} split;
+
+#define MOTION 9 /* doubles of a ghost's update: x, v, w */
+/* A rank's ghosts: the grains in the cells within this many of its own grains' cells. One
+ * would do for a full build (cells are 2 r_max + skin); a local update pairs a moved grain
+ * with grains up to r_a + r_b + 1.25 skin from it, binned half a skin from where they are. */
+#define GHOST_CELLS 2
+
+static split *split_of(const crater_domain *d) { return (split *)d->comm; }
+
+/* ---- the reductions ---- */
+
+static double op_max(const crater_domain *d, double x) {
+  double y;
+  MPI_Allreduce(&x, &y, 1, MPI_DOUBLE, MPI_MAX, split_of(d)->comm);
+  return y;
+}
+
+static double op_min(const crater_domain *d, double x) {
+  double y;
+  MPI_Allreduce(&x, &y, 1, MPI_DOUBLE, MPI_MIN, split_of(d)->comm);
+  return y;
+}
+
+static int64_t op_sum(const crater_domain *d, int64_t x) {
+  int64_t y;
+  MPI_Allreduce(&x, &y, 1, MPI_INT64_T, MPI_SUM, split_of(d)->comm);
+  return y;
+}
+
+/* Every rank's blocks gathered in rank order, which is block order, and added in it. */
+static void op_block_totals(const crater_domain *d, const double *sums, int64_t count, int terms, int max_from,
+                            double *total) {
+  split *sp = split_of(d);
+  int mine = (int)(count * terms);
+  MPI_Allgather(&mine, 1, MPI_INT, sp->bytes_in, 1, MPI_INT, sp->comm);
+  int all = 0;
+  for (int r = 0; r < sp->ranks; r++) sp->displ_in[r] = all, all += sp->bytes_in[r];
+  double *every = crater_alloc((size_t)(all > 0 ? all : 1) * sizeof(double));
+  MPI_Allgatherv(sums, mine, MPI_DOUBLE, every, sp->bytes_in, sp->displ_in, MPI_DOUBLE, sp->comm);
+  for (int k = 0; k < terms; k++) total[k] = k < max_from ? 0.0 : -INFINITY;
+  for (int64_t blk = 0; blk < all / terms; blk++)
+    for (int k = 0; k < terms; k++) {
+      double v = every[(size_t)blk * terms + k];
+      if (k < max_from) total[k] += v;
+      else if (v > total[k]) total[k] = v;
+    }
+  free(every);
+}
+
+/* ---- rows: a grain's or a pair's fields as bytes ---- */
+
+static int held(unsigned have, const crater_field *f) { return (f->held_with & ~have) == 0; }
+
+/* A grain's row: its global index, then every held field of the table. */
+static size_t grain_row_size(const crater_particles *p) {
+  size_t size = sizeof(int64_t);
+  for (int k = 0; k < crater_particle_field_count; k++)
+    if (held(p->held, &crater_particle_fields[k])) size += crater_particle_fields[k].element_size;
+  return size;
+}
+
+static void grain_pack(const crater_particles *p, int64_t i, int64_t gidx, char *out) {
+  memcpy(out, &gidx, sizeof gidx);
+  out += sizeof gidx;
+  for (int k = 0; k < crater_particle_field_count; k++) {
+    const crater_field *f = &crater_particle_fields[k];
+    if (!held(p->held, f)) continue;
+    const char *data = *crater_field_data((void *)p, f);
+    memcpy(out, data + (size_t)i * f->element_size, f->element_size);
+    out += f->element_size;
+  }
+}
+
+static void grain_unpack(crater_particles *p, int64_t i, const char *row) {
+  row += sizeof(int64_t);
+  for (int k = 0; k < crater_particle_field_count; k++) {
+    const crater_field *f = &crater_particle_fields[k];
+    if (!held(p->held, f)) continue;
+    char *data = *crater_field_data(p, f);
+    memcpy(data + (size_t)i * f->element_size, row, f->element_size);
+    row += f->element_size;
+  }
+}
+
+static int64_t row_gidx(const char *row) {
+  int64_t g;
+  memcpy(&g, row, sizeof g);
+  return g;
+}
+
+/* A pair's row: the ids (or global indices) of its two grains, then its held fields but a, b. */
+static size_t pair_row_size(const crater_pairs *pr) {
+  size_t size = 2 * sizeof(int64_t);
+  for (int k = 0; k < crater_pair_field_count; k++) {
+    const crater_field *f = &crater_pair_fields[k];
+    if (f->kind != CRATER_FIELD_PAIR && held(pr->held, f)) size += f->element_size;
+  }
+  return size;
+}
+
+static void pair_pack(const crater_pairs *pr, int64_t k, int64_t first, int64_t second, char *out) {
+  memcpy(out, &first, sizeof first), memcpy(out + sizeof first, &second, sizeof second);
+  out += 2 * sizeof(int64_t);
+  for (int j = 0; j < crater_pair_field_count; j++) {
+    const crater_field *f = &crater_pair_fields[j];
+    if (f->kind == CRATER_FIELD_PAIR || !held(pr->held, f)) continue;
+    const char *data = *crater_field_data((void *)pr, f);
+    memcpy(out, data + (size_t)k * f->element_size, f->element_size);
+    out += f->element_size;
+  }
+}
+
+static void pair_unpack(crater_pairs *pr, int64_t k, const char *row) {
+  row += 2 * sizeof(int64_t);
+  for (int j = 0; j < crater_pair_field_count; j++) {
+    const crater_field *f = &crater_pair_fields[j];
+    if (f->kind == CRATER_FIELD_PAIR || !held(pr->held, f)) continue;
+    char *data = *crater_field_data(pr, f);
+    memcpy(data + (size_t)k * f->element_size, row, f->element_size);
+    row += f->element_size;
+  }
+}
+
+/* ---- moving bytes ---- */
+
+/* A buffer of rows bound for each rank: filled rank by rank (counted first, then packed). */
+typedef struct outbox {
+  size_t row;
+  int64_t *count;  /* (ranks) rows */
+  int64_t *fill;   /* (ranks) rows packed so far */
+  char *bytes;
+} outbox;
+
+static void outbox_open(outbox *o, const split *sp, size_t row) {
+  o->row = row;
+  o->count = crater_calloc((size_t)sp->ranks, sizeof(int64_t));
+  o->fill = crater_calloc((size_t)sp->ranks, sizeof(int64_t));
+  o->bytes = NULL;
+}
+
+/* After counting: room for every row. */
+static void outbox_room(outbox *o, const split *sp) {
+  int64_t rows = 0;
+  for (int r = 0; r < sp->ranks; r++) rows += o->count[r];
+  o->bytes = crater_alloc((size_t)(rows > 0 ? rows : 1) * o->row);
+}
+
+static char *outbox_slot(outbox *o, const split *sp, int to) {
+  int64_t before = 0;
+  for (int r = 0; r < to; r++) before += o->count[r];
+  return o->bytes + (size_t)(before + o->fill[to]++) * o->row;
+}
+
+/* Sends every rank its rows; returns the rows received, grouped by source rank, *rows of them,
+ * and (if not NULL) how many came from each rank. */
+static char *outbox_send(outbox *o, split *sp, int64_t *rows, int64_t *from) {
+  int64_t out = 0;
+  for (int r = 0; r < sp->ranks; r++) {
+    sp->bytes_out[r] = (int)((size_t)o->count[r] * o->row);
+    sp->displ_out[r] = (int)((size_t)out * o->row);
+    out += o->count[r];
+  }
+  MPI_Alltoall(sp->bytes_out, 1, MPI_INT, sp->bytes_in, 1, MPI_INT, sp->comm);
+  int64_t in = 0;
+  for (int r = 0; r < sp->ranks; r++) {
+    sp->displ_in[r] = (int)in;
+    in += sp->bytes_in[r];
+    if (from) from[r] = (int64_t)((size_t)sp->bytes_in[r] / o->row);
+  }
+  char *got = crater_alloc((size_t)(in > 0 ? in : 1));
+  MPI_Alltoallv(o->bytes, sp->bytes_out, sp->displ_out, MPI_BYTE, got, sp->bytes_in, sp->displ_in, MPI_BYTE,
+                sp->comm);
+  free(o->count), free(o->fill), free(o->bytes);
+  *rows = (int64_t)((size_t)in / o->row);
+  return got;
+}
+
+/* The dense index of global index g here (it must be here). */
+static int64_t index_of_gidx(const crater_domain *d, int64_t n, int64_t g) {
+  int64_t a = 0, z = n - 1;
+  while (a < z) {
+    int64_t mid = (a + z) / 2;
+    if (d->gidx[mid] < g) a = mid + 1;
+    else z = mid;
+  }
+  return a;
+}
+
+/* The exchange lists' dense indices again, from their global indices. */
+static void lists_reindex(split *sp, const crater_domain *d, int64_t n) {
+  for (int64_t q = 0; q < sp->send_total; q++) sp->send_index[q] = index_of_gidx(d, n, sp->send_gidx[q]);
+  for (int64_t q = 0; q < sp->recv_total; q++) sp->recv_index[q] = index_of_gidx(d, n, sp->recv_gidx[q]);
+}
+
+/* Room for the exchange lists' indices and the motion they carry. */
+static void lists_room(split *sp) {
+  size_t sends = (size_t)(sp->send_total > 0 ? sp->send_total : 1), recvs = (size_t)(sp->recv_total > 0 ? sp->recv_total : 1);
+  sp->send_index = crater_realloc(sp->send_index, sends * sizeof(int64_t));
+  sp->recv_index = crater_realloc(sp->recv_index, recvs * sizeof(int64_t));
+  sp->send_motion = crater_realloc(sp->send_motion, sends * MOTION * sizeof(double));
+  sp->recv_motion = crater_realloc(sp->recv_motion, recvs * MOTION * sizeof(double));
+}
+
+/* The own range's place in the arrays, from the global indices. */
+static void own_range(split *sp, crater_domain *d, int64_t n) {
+  int64_t lo = 0;
+  while (lo < n && d->gidx[lo] < sp->bounds[sp->rank]) lo++;
+  int64_t hi = lo;
+  while (hi < n && d->gidx[hi] < sp->bounds[sp->rank + 1]) hi++;
+  d->own_lo = lo, d->own_hi = hi;
+  d->shift = sp->bounds[sp->rank] - lo;
+}
+
+static int in_box(const int64_t *b, const int64_t *c) {
+  return c[0] >= b[0] && c[0] <= b[3] && c[1] >= b[1] && c[1] <= b[4] && c[2] >= b[2] && c[2] <= b[5];
+}
+
+/* ---- the rearrangement at a full build ---- */
+
+/* The rank whose range holds global index g. */
+static int owner_of(const split *sp, int64_t g) {
+  int lo = 0, hi = sp->ranks - 1;
+  while (lo < hi) {
+    int mid = (lo + hi + 1) / 2;
+    if (sp->bounds[mid] <= g) lo = mid;
+    else hi = mid - 1;
+  }
+  return lo;
+}
+
+/* Block-aligned ranges about equal in grains. */
+static void cut_ranges(split *sp, int64_t total) {
+  const int64_t B = CRATER_PARTICLE_BLOCK;
+  sp->bounds[0] = 0, sp->bounds[sp->ranks] = total;
+  for (int r = 1; r < sp->ranks; r++) {
+    int64_t at = (total * r / sp->ranks + B / 2) / B * B;
+    if (at < sp->bounds[r - 1]) at = sp->bounds[r - 1];
+    sp->bounds[r] = at > total ? total : at;
+  }
+}
+
+static int cmp_gidx(const void *a, const void *b) {
+  int64_t x = row_gidx(*(char *const *)a), y = row_gidx(*(char *const *)b);
+  return (x > y) - (x < y);
+}
+
+/* The cell coordinates of position x in grid g. */
+static void cell_coords(const crater_grid *g, const double *x, int64_t c[3]) {
+  const double inv = 1.0 / g->cell_size;
+  int64_t cell = crater_grid_cell_of(g, inv, x);
+  c[0] = cell % g->dims[0], c[1] = (cell / g->dims[0]) % g->dims[1], c[2] = cell / (g->dims[0] * g->dims[1]);
+}
+
+static void op_rearrange(crater_state *state, const crater_model *model, int reorder) {
+  crater_domain *d = &state->domain;
+  split *sp = split_of(d);
+  crater_particles *p = &state->particles;
+  const int64_t lo = d->own_lo, hi = d->own_hi, own = hi - lo;
+
+  /* 1. the history of this rank's pairs, by their dense indices here */
+  crater_history_capture(state);
+  const crater_history *hs = &state->history;
+
+  /* 2. the one-process order: reordered by cell, grains in a cell by their old index */
+  const int64_t total = op_sum(d, own);
+  int64_t *next = crater_alloc((size_t)(own > 0 ? own : 1) * sizeof(int64_t));
+  double rmax = 0.0;
+  for (int64_t i = lo; i < hi; i++)
+    if (p->radius[i] > rmax) rmax = p->radius[i];
+  rmax = op_max(d, rmax);
+  double cell_size = 2.0 * rmax + model->skin;
+  if (cell_size <= 0.0) cell_size = 1.0;
+  crater_grid_shape shape = crater_grid_shape_of_bed(state, p->x, cell_size);
+  crater_grid grid;
+  memset(&grid, 0, sizeof grid);
+  memcpy(grid.origin, shape.origin, sizeof grid.origin);
+  memcpy(grid.dims, shape.dims, sizeof grid.dims);
+  grid.cell_size = shape.cell_size;
+  const int64_t ncells = grid.dims[0] * grid.dims[1] * grid.dims[2];
+  if (reorder) {
+    int64_t *count = crater_calloc((size_t)ncells, sizeof(int64_t));
+    int64_t *all = crater_alloc((size_t)ncells * sizeof(int64_t));
+    int64_t *below = crater_calloc((size_t)ncells, sizeof(int64_t));
+    const double inv = 1.0 / grid.cell_size;
+    for (int64_t i = lo; i < hi; i++) count[crater_grid_cell_of(&grid, inv, &p->x[3 * i])]++;
+    MPI_Allreduce(count, all, (int)ncells, MPI_INT64_T, MPI_SUM, sp->comm);
+    MPI_Exscan(count, below, (int)ncells, MPI_INT64_T, MPI_SUM, sp->comm);
+    if (sp->rank == 0) memset(below, 0, (size_t)ncells * sizeof(int64_t));
+    int64_t start = 0; /* all[c] becomes the first index of cell c */
+    for (int64_t c = 0; c < ncells; c++) {
+      int64_t n = all[c];
+      all[c] = start + below[c];
+      start += n;
+    }
+    for (int64_t i = lo; i < hi; i++) next[i - lo] = all[crater_grid_cell_of(&grid, inv, &p->x[3 * i])]++;
+    free(count), free(all), free(below);
+  } else {
+    for (int64_t i = lo; i < hi; i++) next[i - lo] = d->gidx[i];
+  }
+  cut_ranges(sp, total);
+
+  /* 3. grains to their new ranks, with the history of their pairs: a rank sends a pair to
+   * the new rank of each of its own grains in it, so every rank that will own one of the
+   * two has it */
+  outbox grains, pairs;
+  outbox_open(&grains, sp, grain_row_size(p));
+  outbox_open(&pairs, sp, pair_row_size(&hs->entry));
+  for (int64_t i = lo; i < hi; i++) {
+    int to = owner_of(sp, next[i - lo]);
+    if (to != sp->rank) grains.count[to]++;
+  }
+  const int64_t entries = hs->entry.count;
+  for (int side = 0; side < 2; side++)
+    for (int64_t e = 0; e < entries; e++) {
+      int64_t i = side ? hs->entry.b[e] : hs->entry.a[e];
+      if (i < lo || i >= hi) continue;
+      int to = owner_of(sp, next[i - lo]);
+      if (to == sp->rank) continue;
+      pairs.count[to]++;
+    }
+  outbox_room(&grains, sp);
+  outbox_room(&pairs, sp);
+  for (int64_t i = lo; i < hi; i++) {
+    int to = owner_of(sp, next[i - lo]);
+    if (to != sp->rank) grain_pack(p, i, next[i - lo], outbox_slot(&grains, sp, to));
+  }
+  for (int side = 0; side < 2; side++)
+    for (int64_t e = 0; e < entries; e++) {
+      int64_t i = side ? hs->entry.b[e] : hs->entry.a[e];
+      if (i < lo || i >= hi) continue;
+      int to = owner_of(sp, next[i - lo]);
+      if (to == sp->rank) continue;
+      pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], outbox_slot(&pairs, sp, to));
+    }
+  int64_t came = 0, pairs_came = 0;
+  char *arrived = outbox_send(&grains, sp, &came, NULL);
+  char *pairs_arrived = outbox_send(&pairs, sp, &pairs_came, NULL);
+
+  /* the rows this rank keeps, its own grains from now on */
+  const size_t grow = grain_row_size(p);
+  int64_t kept = 0;
+  for (int64_t i = lo; i < hi; i++) kept += owner_of(sp, next[i - lo]) == sp->rank;
+  char *stay = crater_alloc((size_t)(kept > 0 ? kept : 1) * grow);
+  for (int64_t i = lo, m = 0; i < hi; i++)
+    if (owner_of(sp, next[i - lo]) == sp->rank) grain_pack(p, i, next[i - lo], stay + (size_t)m++ * grow);
+  /* the history this rank keeps: its pairs by id, before the arrays change */
+  const size_t prow = pair_row_size(&hs->entry);
+  char *kept_pairs = crater_alloc((size_t)(entries > 0 ? entries : 1) * prow);
+  for (int64_t e = 0; e < entries; e++)
+    pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], kept_pairs + (size_t)e * prow);
+  free(next);
+
+  /* 4. the own grains in order, and the box of cells around them */
+  int64_t nown = kept + came;
+  char **own_rows = crater_alloc((size_t)(nown > 0 ? nown : 1) * sizeof(char *));
+  for (int64_t m = 0; m < kept; m++) own_rows[m] = stay + (size_t)m * grow;
+  for (int64_t m = 0; m < came; m++) own_rows[kept + m] = arrived + (size_t)m * grow;
+  qsort(own_rows, (size_t)nown, sizeof *own_rows, cmp_gidx);
+  /* where a row keeps x: after the global index and the fields before x (x is the first) */
+  const size_t x_at = sizeof(int64_t);
+  int64_t box[6] = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MIN};
+  for (int64_t m = 0; m < nown; m++) {
+    double x[3];
+    int64_t c[3];
+    memcpy(x, own_rows[m] + x_at, sizeof x);
+    cell_coords(&grid, x, c);
+    for (int k = 0; k < 3; k++) {
+      if (c[k] - GHOST_CELLS < box[k]) box[k] = c[k] - GHOST_CELLS;
+      if (c[k] + GHOST_CELLS > box[3 + k]) box[3 + k] = c[k] + GHOST_CELLS;
+    }
+  }
+  int64_t *boxes = crater_alloc((size_t)sp->ranks * 6 * sizeof(int64_t));
+  MPI_Allgather(box, 6, MPI_INT64_T, boxes, 6, MPI_INT64_T, sp->comm);
+
+  /* 5. ghosts: every rank gets the own grains of the others inside its box */
+  outbox ghosts;
+  outbox_open(&ghosts, sp, grow);
+  int64_t *cells = crater_alloc((size_t)(nown > 0 ? nown : 1) * 3 * sizeof(int64_t));
+  for (int64_t m = 0; m < nown; m++) {
+    double x[3];
+    memcpy(x, own_rows[m] + x_at, sizeof x);
+    cell_coords(&grid, x, &cells[3 * m]);
+  }
+  for (int pass = 0; pass < 2; pass++) {
+    for (int r = 0; r < sp->ranks; r++) {
+      if (r == sp->rank) continue;
+      for (int64_t m = 0; m < nown; m++) {
+        if (!in_box(&boxes[6 * r], &cells[3 * m])) continue;
+        if (pass == 0) ghosts.count[r]++;
+        else memcpy(outbox_slot(&ghosts, sp, r), own_rows[m], grow);
+      }
+    }
+    if (pass == 0) outbox_room(&ghosts, sp);
+  }
+  int64_t nghost = 0;
+  int64_t *ghosts_from = crater_alloc((size_t)sp->ranks * sizeof(int64_t));
+  char *ghost_rows = outbox_send(&ghosts, sp, &nghost, ghosts_from);
+
+  /* 6. the new arrays: ghosts and own grains in global order */
+  int64_t n = nown + nghost;
+  char **rows = crater_alloc((size_t)(n > 0 ? n : 1) * sizeof(char *));
+  for (int64_t m = 0; m < nown; m++) rows[m] = own_rows[m];
+  for (int64_t m = 0; m < nghost; m++) rows[nown + m] = ghost_rows + (size_t)m * grow;
+  qsort(rows, (size_t)n, sizeof *rows, cmp_gidx);
+  crater_particles_reserve(p, n > 0 ? n : 1);
+  for (int64_t id = 0; id < p->next_id; id++) p->index_of_id[id] = -1;
+  if (d->gidx_capacity < n) {
+    d->gidx_capacity = 2 * n;
+    d->gidx = crater_realloc(d->gidx, (size_t)d->gidx_capacity * sizeof(int64_t));
+  }
+  for (int64_t i = 0; i < n; i++) {
+    grain_unpack(p, i, rows[i]);
+    d->gidx[i] = row_gidx(rows[i]);
+    p->index_of_id[p->id[i]] = i;
+  }
+  p->count = n;
+  own_range(sp, d, n);
+
+  /* 7. the ghosts' exchange from now to the next build: what goes to each rank, in the order
+   * of its box test above (own order), and where each rank's ghosts went */
+  int64_t sends = 0;
+  for (int r = 0; r < sp->ranks; r++) {
+    int64_t c = 0;
+    if (r != sp->rank)
+      for (int64_t m = 0; m < nown; m++) c += in_box(&boxes[6 * r], &cells[3 * m]);
+    sp->send_count[r] = (int)c;
+    sp->send_displ[r] = (int)sends;
+    sends += c;
+  }
+  sp->send_gidx = crater_realloc(sp->send_gidx, (size_t)(sends > 0 ? sends : 1) * sizeof(int64_t));
+  for (int r = 0, q = 0; r < sp->ranks; r++)
+    if (r != sp->rank)
+      for (int64_t m = 0; m < nown; m++)
+        if (in_box(&boxes[6 * r], &cells[3 * m])) sp->send_gidx[q++] = row_gidx(own_rows[m]);
+  sp->send_total = sends;
+  sp->recv_gidx = crater_realloc(sp->recv_gidx, (size_t)(nghost > 0 ? nghost : 1) * sizeof(int64_t));
+  for (int64_t m = 0; m < nghost; m++) sp->recv_gidx[m] = row_gidx(ghost_rows + (size_t)m * grow);
+  for (int r = 0, at = 0; r < sp->ranks; r++) {
+    sp->recv_count[r] = (int)ghosts_from[r];
+    sp->recv_displ[r] = at;
+    at += (int)ghosts_from[r];
+  }
+  sp->recv_total = nghost;
+  lists_room(sp);
+  lists_reindex(sp, d, n);
+
+  /* 8. the history the build reads: this rank's and what came, for the pairs it now holds */
+  crater_pairs tmp;
+  memset(&tmp, 0, sizeof tmp);
+  tmp.held = state->pairs.held;
+  int64_t rows_in = entries + pairs_came, used = 0;
+  crater_pairs_reserve(&tmp, rows_in + 1);
+  for (int64_t e = 0; e < rows_in; e++) {
+    const char *row = e < entries ? kept_pairs + (size_t)e * prow : pairs_arrived + (size_t)(e - entries) * prow;
+    int64_t ia, ib;
+    memcpy(&ia, row, sizeof ia), memcpy(&ib, row + sizeof ia, sizeof ib);
+    int64_t a = ia < p->next_id ? p->index_of_id[ia] : -1, b = ib < p->next_id ? p->index_of_id[ib] : -1;
+    if (a < 0 || b < 0) continue;
+    tmp.a[used] = (int32_t)a, tmp.b[used] = (int32_t)b;
+    pair_unpack(&tmp, used, row);
+    used++;
+  }
+  tmp.count = used;
+  crater_pairs keep = state->pairs;
+  state->pairs = tmp;
+  crater_history_capture(state);
+  tmp = state->pairs;
+  state->pairs = keep;
+  state->pairs.count = 0;
+  crater_pairs_free(&tmp);
+
+  free(stay), free(arrived), free(pairs_arrived), free(kept_pairs), free(own_rows), free(boxes), free(cells);
+  free(ghosts_from), free(ghost_rows), free(rows);
+}
+
+/* ---- more ghosts before a local update ---- */
+
+/* The grains a local update moves (they will be binned where they are now) and the others
+ * where they were binned: the cell of each own grain for the ghost boxes. */
+static void own_cells(const crater_state *state, const crater_grid *g, double limit, int64_t *cells) {
+  const crater_domain *d = &state->domain;
+  const crater_particles *p = &state->particles;
+  for (int64_t i = d->own_lo; i < d->own_hi; i++) {
+    const double *x = crater_drift2(p, i) > limit * limit ? &p->x[3 * i] : &p->x_build[3 * i];
+    cell_coords(g, x, &cells[3 * (i - d->own_lo)]);
+  }
+}
+
+static void op_widen(crater_state *state, const crater_model *model, double limit) {
+  crater_domain *d = &state->domain;
+  split *sp = split_of(d);
+  crater_particles *p = &state->particles;
+  const crater_grid *g = &state->grid;
+  const int64_t nown = d->own_hi - d->own_lo;
+  (void)model;
+  int64_t *cells = crater_alloc((size_t)(nown > 0 ? nown : 1) * 3 * sizeof(int64_t));
+  own_cells(state, g, limit, cells);
+  int64_t box[6] = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MIN};
+  for (int64_t m = 0; m < nown; m++)
+    for (int k = 0; k < 3; k++) {
+      if (cells[3 * m + k] - GHOST_CELLS < box[k]) box[k] = cells[3 * m + k] - GHOST_CELLS;
+      if (cells[3 * m + k] + GHOST_CELLS > box[3 + k]) box[3 + k] = cells[3 * m + k] + GHOST_CELLS;
+    }
+  int64_t *boxes = crater_alloc((size_t)sp->ranks * 6 * sizeof(int64_t));
+  MPI_Allgather(box, 6, MPI_INT64_T, boxes, 6, MPI_INT64_T, sp->comm);
+
+  /* the own grains newly inside another rank's box; a ghost, once sent, stays until the next
+   * full build (the one-process list keeps its pairs until then) */
+  unsigned char *sent = crater_alloc((size_t)(nown > 0 ? nown : 1));
+  outbox fresh;
+  outbox_open(&fresh, sp, grain_row_size(p));
+  for (int pass = 0; pass < 2; pass++) {
+    for (int r = 0; r < sp->ranks; r++) {
+      if (r == sp->rank) continue;
+      memset(sent, 0, (size_t)(nown > 0 ? nown : 1));
+      for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++)
+        sent[index_of_gidx(d, p->count, sp->send_gidx[q]) - d->own_lo] = 1;
+      for (int64_t m = 0; m < nown; m++) {
+        if (sent[m] || !in_box(&boxes[6 * r], &cells[3 * m])) continue;
+        if (pass == 0) fresh.count[r]++;
+        else grain_pack(p, d->own_lo + m, d->gidx[d->own_lo + m], outbox_slot(&fresh, sp, r));
+      }
+    }
+    if (pass == 0) outbox_room(&fresh, sp);
+  }
+  int64_t *new_to = crater_alloc((size_t)sp->ranks * sizeof(int64_t));
+  for (int r = 0; r < sp->ranks; r++) new_to[r] = fresh.count[r];
+  /* the new send lists: each rank's old sends, then its new ones, in own order */
+  int64_t sends = sp->send_total;
+  for (int r = 0; r < sp->ranks; r++) sends += new_to[r];
+  int64_t *send_gidx = crater_alloc((size_t)(sends > 0 ? sends : 1) * sizeof(int64_t));
+  int64_t at = 0;
+  for (int r = 0; r < sp->ranks; r++) {
+    int first = (int)at;
+    for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++) send_gidx[at++] = sp->send_gidx[q];
+    if (r != sp->rank && new_to[r] > 0) {
+      memset(sent, 0, (size_t)(nown > 0 ? nown : 1));
+      for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++)
+        sent[index_of_gidx(d, p->count, sp->send_gidx[q]) - d->own_lo] = 1;
+      for (int64_t m = 0; m < nown; m++)
+        if (!sent[m] && in_box(&boxes[6 * r], &cells[3 * m])) send_gidx[at++] = d->gidx[d->own_lo + m];
+    }
+    sp->send_displ[r] = first;
+    sp->send_count[r] = (int)(at - first);
+  }
+  free(sp->send_gidx);
+  sp->send_gidx = send_gidx;
+  sp->send_total = sends;
+  int64_t came = 0;
+  int64_t *from = crater_alloc((size_t)sp->ranks * sizeof(int64_t));
+  char *rows_in = outbox_send(&fresh, sp, &came, from);
+
+  /* the new receive lists likewise: each rank's old ghosts, then its new ones */
+  const size_t grow = grain_row_size(p);
+  int64_t recvs = sp->recv_total + came;
+  int64_t *recv_gidx = crater_alloc((size_t)(recvs > 0 ? recvs : 1) * sizeof(int64_t));
+  at = 0;
+  for (int r = 0, in = 0; r < sp->ranks; r++) {
+    int first = (int)at;
+    for (int q = sp->recv_displ[r]; q < sp->recv_displ[r] + sp->recv_count[r]; q++) recv_gidx[at++] = sp->recv_gidx[q];
+    for (int64_t m = 0; m < from[r]; m++) recv_gidx[at++] = row_gidx(rows_in + (size_t)(in++) * grow);
+    sp->recv_displ[r] = first;
+    sp->recv_count[r] = (int)(at - first);
+  }
+  free(sp->recv_gidx);
+  sp->recv_gidx = recv_gidx;
+  sp->recv_total = recvs;
+
+  /* the arrays with the new ghosts in their places, and the pair list's indices after them */
+  if (came > 0) {
+    int64_t n = p->count, total = n + came;
+    char *old_rows = crater_alloc((size_t)(n > 0 ? n : 1) * grow);
+    for (int64_t i = 0; i < n; i++) grain_pack(p, i, d->gidx[i], old_rows + (size_t)i * grow);
+    char **rows = crater_alloc((size_t)total * sizeof(char *));
+    for (int64_t i = 0; i < n; i++) rows[i] = old_rows + (size_t)i * grow;
+    for (int64_t m = 0; m < came; m++) rows[n + m] = rows_in + (size_t)m * grow;
+    qsort(rows, (size_t)total, sizeof *rows, cmp_gidx);
+    int64_t *moved_to = crater_alloc((size_t)(n > 0 ? n : 1) * sizeof(int64_t));
+    crater_particles_reserve(p, total);
+    if (d->gidx_capacity < total) {
+      d->gidx_capacity = 2 * total;
+      d->gidx = crater_realloc(d->gidx, (size_t)d->gidx_capacity * sizeof(int64_t));
+    }
+    for (int64_t i = 0; i < total; i++) {
+      grain_unpack(p, i, rows[i]);
+      d->gidx[i] = row_gidx(rows[i]);
+      p->index_of_id[p->id[i]] = i;
+      if (rows[i] >= old_rows && rows[i] < old_rows + (size_t)n * grow) moved_to[(rows[i] - old_rows) / (ptrdiff_t)grow] = i;
+    }
+    p->count = total;
+    crater_pairs *pr = &state->pairs;
+    for (int64_t k = 0; k < pr->count; k++) {
+      pr->a[k] = (int32_t)moved_to[pr->a[k]];
+      pr->b[k] = (int32_t)moved_to[pr->b[k]];
+    }
+    pr->version++;
+    own_range(sp, d, total);
+    /* the grid binned as it was, the new ghosts where they were binned */
+    crater_grid_shape shape;
+    memcpy(shape.origin, g->origin, sizeof shape.origin);
+    memcpy(shape.dims, g->dims, sizeof shape.dims);
+    shape.cell_size = g->cell_size;
+    crater_grid_bin_shaped(state, p->x_build, &shape);
+    free(old_rows), free(rows), free(moved_to);
+  }
+  lists_room(sp);
+  lists_reindex(sp, d, p->count);
+  free(cells), free(boxes), free(sent), free(new_to), free(from), free(rows_in);
+}
+
+/* ---- the ghosts after every integrate ---- */
+
+static void op_ghosts(crater_state *state) {
+  crater_domain *d = &state->domain;
+  split *sp = split_of(d);
+  crater_particles *p = &state->particles;
+  for (int64_t q = 0; q < sp->send_total; q++) {
+    int64_t i = sp->send_index[q];
+    double *m = &sp->send_motion[MOTION * q];
+    memcpy(m, &p->x[3 * i], 3 * sizeof(double));
+    memcpy(m + 3, &p->v[3 * i], 3 * sizeof(double));
+    memcpy(m + 6, &p->w[3 * i], 3 * sizeof(double));
+  }
+  for (int r = 0; r < sp->ranks; r++) {
+    sp->bytes_out[r] = sp->send_count[r] * MOTION, sp->displ_out[r] = sp->send_displ[r] * MOTION;
+    sp->bytes_in[r] = sp->recv_count[r] * MOTION, sp->displ_in[r] = sp->recv_displ[r] * MOTION;
+  }
+  MPI_Alltoallv(sp->send_motion, sp->bytes_out, sp->displ_out, MPI_DOUBLE, sp->recv_motion, sp->bytes_in,
+                sp->displ_in, MPI_DOUBLE, sp->comm);
+  for (int64_t q = 0; q < sp->recv_total; q++) {
+    int64_t i = sp->recv_index[q];
+    const double *m = &sp->recv_motion[MOTION * q];
+    memcpy(&p->x[3 * i], m, 3 * sizeof(double));
+    memcpy(&p->v[3 * i], m + 3, 3 * sizeof(double));
+    memcpy(&p->w[3 * i], m + 6, 3 * sizeof(double));
+  }
+}
+
+static const crater_domain_ops split_ops = {op_max, op_min, op_sum, op_block_totals, op_rearrange, op_widen, op_ghosts};
+
+/* ---- begin, gather, end ---- */
+
+int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm, crater_error *err) {
+  if (model->levels > 0) return crater_fail(err, 2, "a split run cannot step multi-rate (time.levels) yet");
+  if (state->hammer.active) return crater_fail(err, 2, "a split run cannot step the hammer yet");
+  if (!state->need_rebuild) return crater_fail(err, 2, "a split run starts from a bed whose pair list is to be built");
+  split *sp = crater_calloc(1, sizeof *sp);
+  sp->comm = comm;
+  MPI_Comm_rank(comm, &sp->rank);
+  MPI_Comm_size(comm, &sp->ranks);
+  size_t r = (size_t)sp->ranks;
+  sp->bounds = crater_calloc(r + 1, sizeof(int64_t));
+  int **counts[] = {&sp->send_count, &sp->recv_count, &sp->send_displ, &sp->recv_displ,
+                    &sp->bytes_out, &sp->bytes_in, &sp->displ_out, &sp->displ_in};
+  for (size_t k = 0; k < sizeof counts / sizeof counts[0]; k++) *counts[k] = crater_calloc(r, sizeof(int));
+  crater_domain *d = &state->domain;
+  crater_particles *p = &state->particles;
+  d->ops = &split_ops;
+  d->comm = sp;
+  /* rank 0 holds the bed until the first build hands it out */
+  if (sp->rank != 0) {
+    for (int64_t i = 0; i < p->count; i++) p->index_of_id[p->id[i]] = -1;
+    p->count = 0;
+    state->pairs.count = 0;
+  }
+  d->gidx_capacity = p->count > 0 ? p->count : 1;
+  d->gidx = crater_alloc((size_t)d->gidx_capacity * sizeof(int64_t));
+  for (int64_t i = 0; i < p->count; i++) d->gidx[i] = i;
+  d->own_lo = 0, d->own_hi = p->count, d->shift = 0;
+  return 0;
+}
+
+void crater_split_gather(const crater_state *state, crater_state *whole) {
+  const crater_domain *d = &state->domain;
+  split *sp = split_of(d);
+  const crater_particles *p = &state->particles;
+  const crater_pairs *pr = &state->pairs;
+  const size_t grow = grain_row_size(p), prow = pair_row_size(pr);
+  int64_t nown = d->own_hi - d->own_lo, npairs = 0;
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t low = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+    npairs += low >= d->own_lo && low < d->own_hi;
+  }
+  char *g = crater_alloc((size_t)(nown > 0 ? nown : 1) * grow), *q = crater_alloc((size_t)(npairs > 0 ? npairs : 1) * prow);
+  for (int64_t i = d->own_lo; i < d->own_hi; i++) grain_pack(p, i, d->gidx[i], g + (size_t)(i - d->own_lo) * grow);
+  for (int64_t k = 0, m = 0; k < pr->count; k++) {
+    int64_t low = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+    if (low < d->own_lo || low >= d->own_hi) continue;
+    pair_pack(pr, k, d->gidx[pr->a[k]], d->gidx[pr->b[k]], q + (size_t)m++ * prow);
+  }
+  int mine[2] = {(int)((size_t)nown * grow), (int)((size_t)npairs * prow)};
+  int *sizes = crater_alloc((size_t)sp->ranks * 2 * sizeof(int)), *gs = sp->bytes_in, *gd = sp->displ_in;
+  MPI_Gather(mine, 2, MPI_INT, sizes, 2, MPI_INT, 0, sp->comm);
+  int64_t gtotal = 0, ptotal = 0;
+  if (sp->rank == 0)
+    for (int r = 0; r < sp->ranks; r++) gtotal += sizes[2 * r], ptotal += sizes[2 * r + 1];
+  char *all_g = crater_alloc((size_t)(gtotal > 0 ? gtotal : 1)), *all_p = crater_alloc((size_t)(ptotal > 0 ? ptotal : 1));
+  for (int pass = 0; pass < 2; pass++) {
+    if (sp->rank == 0)
+      for (int r = 0, at = 0; r < sp->ranks; r++) gs[r] = sizes[2 * r + pass], gd[r] = at, at += gs[r];
+    MPI_Gatherv(pass ? q : g, mine[pass], MPI_BYTE, pass ? all_p : all_g, gs, gd, MPI_BYTE, 0, sp->comm);
+  }
+  if (sp->rank == 0) {
+    crater_particles *wp = &whole->particles;
+    int64_t n = gtotal / (int64_t)grow, np = ptotal / (int64_t)prow;
+    wp->held = p->held;
+    crater_particles_reserve(wp, n > 0 ? n : 1);
+    wp->count = n;
+    for (int64_t i = 0; i < n; i++) grain_unpack(wp, i, all_g + (size_t)i * grow);
+    crater_pairs *wr = &whole->pairs;
+    wr->held = pr->held;
+    crater_pairs_reserve(wr, np > 0 ? np : 1);
+    wr->count = np;
+    for (int64_t k = 0; k < np; k++) {
+      const char *row = all_p + (size_t)k * prow;
+      int64_t a, b;
+      memcpy(&a, row, sizeof a), memcpy(&b, row + sizeof a, sizeof b);
+      wr->a[k] = (int32_t)a, wr->b[k] = (int32_t)b;
+      pair_unpack(wr, k, row);
+    }
+    whole->time = state->time, whole->step = state->step, whole->dt = state->dt;
+    whole->energy = state->energy;
+    whole->max_radius = state->max_radius;
+  }
+  free(g), free(q), free(sizes), free(all_g), free(all_p);
+}
+
+void crater_split_end(crater_state *state) {
+  crater_domain *d = &state->domain;
+  split *sp = split_of(d);
+  if (!sp) return;
+  free(sp->bounds), free(sp->send_count), free(sp->recv_count), free(sp->send_displ), free(sp->recv_displ);
+  free(sp->send_index), free(sp->recv_index), free(sp->send_motion), free(sp->recv_motion);
+  free(sp->send_gidx), free(sp->recv_gidx);
+  free(sp->bytes_out), free(sp->bytes_in), free(sp->displ_out), free(sp->displ_in);
+  free(sp);
+  free(d->gidx);
+  memset(d, 0, sizeof *d);
+}
