@@ -180,7 +180,7 @@ static void outbox_room(outbox *o, const split *sp) {
   o->bytes = crater_alloc((size_t)(rows > 0 ? rows : 1) * o->row);
 }
 
-static char *outbox_slot(outbox *o, const split *sp, int to) {
+static char *outbox_slot(outbox *o, int to) {
   int64_t before = 0;
   for (int r = 0; r < to; r++) before += o->count[r];
   return o->bytes + (size_t)(before + o->fill[to]++) * o->row;
@@ -357,7 +357,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   outbox_room(&pairs, sp);
   for (int64_t i = lo; i < hi; i++) {
     int to = owner_of(sp, next[i - lo]);
-    if (to != sp->rank) grain_pack(p, i, next[i - lo], outbox_slot(&grains, sp, to));
+    if (to != sp->rank) grain_pack(p, i, next[i - lo], outbox_slot(&grains, to));
   }
   for (int side = 0; side < 2; side++)
     for (int64_t e = 0; e < entries; e++) {
@@ -365,7 +365,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
       if (i < lo || i >= hi) continue;
       int to = owner_of(sp, next[i - lo]);
       if (to == sp->rank) continue;
-      pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], outbox_slot(&pairs, sp, to));
+      pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], outbox_slot(&pairs, to));
     }
   int64_t came = 0, pairs_came = 0;
   char *arrived = outbox_send(&grains, sp, &came, NULL);
@@ -422,7 +422,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
       for (int64_t m = 0; m < nown; m++) {
         if (!in_box(&boxes[6 * r], &cells[3 * m])) continue;
         if (pass == 0) ghosts.count[r]++;
-        else memcpy(outbox_slot(&ghosts, sp, r), own_rows[m], grow);
+        else memcpy(outbox_slot(&ghosts, r), own_rows[m], grow);
       }
     }
     if (pass == 0) outbox_room(&ghosts, sp);
@@ -553,7 +553,7 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
       for (int64_t m = 0; m < nown; m++) {
         if (sent[m] || !in_box(&boxes[6 * r], &cells[3 * m])) continue;
         if (pass == 0) fresh.count[r]++;
-        else grain_pack(p, d->own_lo + m, d->gidx[d->own_lo + m], outbox_slot(&fresh, sp, r));
+        else grain_pack(p, d->own_lo + m, d->gidx[d->own_lo + m], outbox_slot(&fresh, r));
       }
     }
     if (pass == 0) outbox_room(&fresh, sp);
