@@ -279,6 +279,27 @@ static int cmp_gidx(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
+/* The arrays made again from rows, one a grain in any order: sorted by global index (rows
+ * is sorted with them), the id map, the own range. */
+static void arrays_from_rows(crater_state *state, split *sp, char **rows, int64_t n) {
+  crater_domain *d = &state->domain;
+  crater_particles *p = &state->particles;
+  qsort(rows, (size_t)n, sizeof *rows, cmp_gidx);
+  crater_particles_reserve(p, n > 0 ? n : 1);
+  for (int64_t id = 0; id < p->next_id; id++) p->index_of_id[id] = -1;
+  if (d->gidx_capacity < n) {
+    d->gidx_capacity = 2 * n;
+    d->gidx = crater_realloc(d->gidx, (size_t)d->gidx_capacity * sizeof(int64_t));
+  }
+  for (int64_t i = 0; i < n; i++) {
+    grain_unpack(p, i, rows[i]);
+    d->gidx[i] = row_gidx(rows[i]);
+    p->index_of_id[p->id[i]] = i;
+  }
+  p->count = n;
+  own_range(sp, d, n);
+}
+
 /* The cell coordinates of position x in grid g. */
 static void cell_coords(const crater_grid *g, const double *x, int64_t c[3]) {
   const double inv = 1.0 / g->cell_size;
@@ -340,33 +361,25 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   outbox grains, pairs;
   outbox_open(&grains, sp, grain_row_size(p));
   outbox_open(&pairs, sp, pair_row_size(&hs->entry));
-  for (int64_t i = lo; i < hi; i++) {
-    int to = owner_of(sp, next[i - lo]);
-    if (to != sp->rank) grains.count[to]++;
-  }
   const int64_t entries = hs->entry.count;
-  for (int side = 0; side < 2; side++)
-    for (int64_t e = 0; e < entries; e++) {
-      int64_t i = side ? hs->entry.b[e] : hs->entry.a[e];
-      if (i < lo || i >= hi) continue;
+  for (int pass = 0; pass < 2; pass++) { /* count, then pack */
+    for (int64_t i = lo; i < hi; i++) {
       int to = owner_of(sp, next[i - lo]);
       if (to == sp->rank) continue;
-      pairs.count[to]++;
+      if (pass == 0) grains.count[to]++;
+      else grain_pack(p, i, next[i - lo], outbox_slot(&grains, to));
     }
-  outbox_room(&grains, sp);
-  outbox_room(&pairs, sp);
-  for (int64_t i = lo; i < hi; i++) {
-    int to = owner_of(sp, next[i - lo]);
-    if (to != sp->rank) grain_pack(p, i, next[i - lo], outbox_slot(&grains, to));
+    for (int side = 0; side < 2; side++)
+      for (int64_t e = 0; e < entries; e++) {
+        int64_t i = side ? hs->entry.b[e] : hs->entry.a[e];
+        if (i < lo || i >= hi) continue;
+        int to = owner_of(sp, next[i - lo]);
+        if (to == sp->rank) continue;
+        if (pass == 0) pairs.count[to]++;
+        else pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], outbox_slot(&pairs, to));
+      }
+    if (pass == 0) outbox_room(&grains, sp), outbox_room(&pairs, sp);
   }
-  for (int side = 0; side < 2; side++)
-    for (int64_t e = 0; e < entries; e++) {
-      int64_t i = side ? hs->entry.b[e] : hs->entry.a[e];
-      if (i < lo || i >= hi) continue;
-      int to = owner_of(sp, next[i - lo]);
-      if (to == sp->rank) continue;
-      pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], outbox_slot(&pairs, to));
-    }
   int64_t came = 0, pairs_came = 0;
   char *arrived = outbox_send(&grains, sp, &came, NULL);
   char *pairs_arrived = outbox_send(&pairs, sp, &pairs_came, NULL);
@@ -436,20 +449,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   char **rows = crater_alloc((size_t)(n > 0 ? n : 1) * sizeof(char *));
   for (int64_t m = 0; m < nown; m++) rows[m] = own_rows[m];
   for (int64_t m = 0; m < nghost; m++) rows[nown + m] = ghost_rows + (size_t)m * grow;
-  qsort(rows, (size_t)n, sizeof *rows, cmp_gidx);
-  crater_particles_reserve(p, n > 0 ? n : 1);
-  for (int64_t id = 0; id < p->next_id; id++) p->index_of_id[id] = -1;
-  if (d->gidx_capacity < n) {
-    d->gidx_capacity = 2 * n;
-    d->gidx = crater_realloc(d->gidx, (size_t)d->gidx_capacity * sizeof(int64_t));
-  }
-  for (int64_t i = 0; i < n; i++) {
-    grain_unpack(p, i, rows[i]);
-    d->gidx[i] = row_gidx(rows[i]);
-    p->index_of_id[p->id[i]] = i;
-  }
-  p->count = n;
-  own_range(sp, d, n);
+  arrays_from_rows(state, sp, rows, n);
 
   /* 7. the ghosts' exchange from now to the next build: what goes to each rank, in the order
    * of its box test above (own order), and where each rank's ghosts went */
@@ -609,27 +609,16 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
     char **rows = crater_alloc((size_t)total * sizeof(char *));
     for (int64_t i = 0; i < n; i++) rows[i] = old_rows + (size_t)i * grow;
     for (int64_t m = 0; m < came; m++) rows[n + m] = rows_in + (size_t)m * grow;
-    qsort(rows, (size_t)total, sizeof *rows, cmp_gidx);
+    arrays_from_rows(state, sp, rows, total);
     int64_t *moved_to = crater_alloc((size_t)(n > 0 ? n : 1) * sizeof(int64_t));
-    crater_particles_reserve(p, total);
-    if (d->gidx_capacity < total) {
-      d->gidx_capacity = 2 * total;
-      d->gidx = crater_realloc(d->gidx, (size_t)d->gidx_capacity * sizeof(int64_t));
-    }
-    for (int64_t i = 0; i < total; i++) {
-      grain_unpack(p, i, rows[i]);
-      d->gidx[i] = row_gidx(rows[i]);
-      p->index_of_id[p->id[i]] = i;
+    for (int64_t i = 0; i < total; i++)
       if (rows[i] >= old_rows && rows[i] < old_rows + (size_t)n * grow) moved_to[(rows[i] - old_rows) / (ptrdiff_t)grow] = i;
-    }
-    p->count = total;
     crater_pairs *pr = &state->pairs;
     for (int64_t k = 0; k < pr->count; k++) {
       pr->a[k] = (int32_t)moved_to[pr->a[k]];
       pr->b[k] = (int32_t)moved_to[pr->b[k]];
     }
     pr->version++;
-    own_range(sp, d, total);
     /* the grid binned as it was, the new ghosts where they were binned */
     crater_grid_shape shape;
     memcpy(shape.origin, g->origin, sizeof shape.origin);
