@@ -201,9 +201,10 @@ static void cuts_split(crater_state *state, int threads) {
   crater_force_plan *pl = &state->plan;
   const int64_t B = ENERGY_BLOCK, n = state->particles.count, np = pr->count;
   const int64_t lo = state->domain.own_lo, hi = state->domain.own_hi, shift = state->domain.shift;
-  int64_t first = 0, last = 0; /* the own grains' pairs */
+  int64_t first = 0; /* the own grains' pairs: first .. last - 1 */
   while (first < np && pair_lo(pr, first) < lo) first++;
-  for (last = first; last < np && pair_lo(pr, last) < hi;) last++;
+  int64_t last = first;
+  while (last < np && pair_lo(pr, last) < hi) last++;
   pl->cut[0] = 0, pl->cut[1] = lo, pl->cut[threads + 1] = hi, pl->cut[threads + 2] = n;
   for (int t = 1; t < threads; t++) {
     int64_t k = first + (last - first) * t / threads;

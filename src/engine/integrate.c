@@ -170,17 +170,19 @@ __attribute__((always_inline)) static inline void integrate_all(crater_state *st
 
   double total[TERMS] = {0};
   double drift2 = 0.0;
-  state->outside = -1;
-  for (int64_t blk = first; blk < blocks; blk++) {
-    for (int k = 0; k < 6; k++) total[k] += sums[TERMS * blk + k];
-    if (sums[TERMS * blk + 6] > drift2) drift2 = sums[TERMS * blk + 6];
-    if (state->outside < 0 && sums[TERMS * blk + 7] >= 0.0) state->outside = (int64_t)sums[TERMS * blk + 7];
-  }
   const crater_domain *d = &state->domain;
+  state->outside = -1; /* the first grain out here, named in the guard's message */
+  for (int64_t blk = first; blk < blocks && state->outside < 0; blk++)
+    if (sums[TERMS * blk + 7] >= 0.0) state->outside = (int64_t)sums[TERMS * blk + 7];
   if (d->ops) { /* every rank's blocks in block order; the largest drift; a grain out anywhere */
     d->ops->block_totals(d, sums + TERMS * first, blocks - first, TERMS, 6, total);
     drift2 = total[6];
     if (state->outside < 0 && total[7] >= 0.0) state->outside = CRATER_OUTSIDE_ELSEWHERE;
+  } else {
+    for (int64_t blk = first; blk < blocks; blk++) {
+      for (int k = 0; k < 6; k++) total[k] += sums[TERMS * blk + k];
+      if (sums[TERMS * blk + 6] > drift2) drift2 = sums[TERMS * blk + 6];
+    }
   }
   state->max_drift2 = drift2;
   state->step_energy[TERM_ELASTIC] += total[0];

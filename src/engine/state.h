@@ -391,7 +391,6 @@ typedef struct crater_domain_ops {
   void (*ghosts)(struct crater_state *state);
 } crater_domain_ops;
 
-
 /* ---------------------------------------------------------------- the state */
 
 typedef struct crater_state {

@@ -32,6 +32,8 @@ typedef struct split {
   double *send_motion, *recv_motion; /* (grains x 9) x, v, w */
   /* MPI_Alltoallv's byte counts (ranks each) */
   int *bytes_out, *bytes_in, *displ_out, *displ_in;
+  double *every;                    /* every rank's block sums, kept from step to step */
+  int64_t every_capacity;
 } split;
 
 #define MOTION 9 /* doubles of a ghost's update: x, v, w */
@@ -70,7 +72,11 @@ static void op_block_totals(const crater_domain *d, const double *sums, int64_t 
   MPI_Allgather(&mine, 1, MPI_INT, sp->bytes_in, 1, MPI_INT, sp->comm);
   int all = 0;
   for (int r = 0; r < sp->ranks; r++) sp->displ_in[r] = all, all += sp->bytes_in[r];
-  double *every = crater_alloc((size_t)(all > 0 ? all : 1) * sizeof(double));
+  if (all > sp->every_capacity) {
+    sp->every_capacity = 2 * (int64_t)all;
+    sp->every = crater_realloc(sp->every, (size_t)sp->every_capacity * sizeof(double));
+  }
+  double *every = sp->every;
   MPI_Allgatherv(sums, mine, MPI_DOUBLE, every, sp->bytes_in, sp->displ_in, MPI_DOUBLE, sp->comm);
   for (int k = 0; k < terms; k++) total[k] = k < max_from ? 0.0 : -INFINITY;
   for (int64_t blk = 0; blk < all / terms; blk++)
@@ -79,7 +85,6 @@ static void op_block_totals(const crater_domain *d, const double *sums, int64_t 
       if (k < max_from) total[k] += v;
       else if (v > total[k]) total[k] = v;
     }
-  free(every);
 }
 
 /* ---- rows: a grain's or a pair's fields as bytes ---- */
@@ -162,7 +167,7 @@ static void pair_unpack(crater_pairs *pr, int64_t k, const char *row) {
 typedef struct outbox {
   size_t row;
   int64_t *count;  /* (ranks) rows */
-  int64_t *fill;   /* (ranks) rows packed so far */
+  int64_t *fill;   /* (ranks) where the next row for each rank goes: its first, then on */
   char *bytes;
 } outbox;
 
@@ -173,18 +178,14 @@ static void outbox_open(outbox *o, const split *sp, size_t row) {
   o->bytes = NULL;
 }
 
-/* After counting: room for every row. */
+/* After counting: room for every row, each rank's after the ranks' before it. */
 static void outbox_room(outbox *o, const split *sp) {
   int64_t rows = 0;
-  for (int r = 0; r < sp->ranks; r++) rows += o->count[r];
+  for (int r = 0; r < sp->ranks; r++) o->fill[r] = rows, rows += o->count[r];
   o->bytes = crater_alloc((size_t)(rows > 0 ? rows : 1) * o->row);
 }
 
-static char *outbox_slot(outbox *o, int to) {
-  int64_t before = 0;
-  for (int r = 0; r < to; r++) before += o->count[r];
-  return o->bytes + (size_t)(before + o->fill[to]++) * o->row;
-}
+static char *outbox_slot(outbox *o, int to) { return o->bytes + (size_t)o->fill[to]++ * o->row; }
 
 /* Sends every rank its rows; returns the rows received, grouped by source rank, *rows of them,
  * and (if not NULL) how many came from each rank. */
@@ -248,6 +249,20 @@ static void own_range(split *sp, crater_domain *d, int64_t n) {
 
 static int in_box(const int64_t *b, const int64_t *c) {
   return c[0] >= b[0] && c[0] <= b[3] && c[1] >= b[1] && c[1] <= b[4] && c[2] >= b[2] && c[2] <= b[5];
+}
+
+/* Every rank's box of cells (lo x, y, z, hi x, y, z): its own grains' cells (n of them),
+ * widened by GHOST_CELLS; empty (lo > hi) for none. */
+static int64_t *gather_boxes(const split *sp, const int64_t *cells, int64_t n) {
+  int64_t box[6] = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MIN};
+  for (int64_t m = 0; m < n; m++)
+    for (int k = 0; k < 3; k++) {
+      if (cells[3 * m + k] - GHOST_CELLS < box[k]) box[k] = cells[3 * m + k] - GHOST_CELLS;
+      if (cells[3 * m + k] + GHOST_CELLS > box[3 + k]) box[3 + k] = cells[3 * m + k] + GHOST_CELLS;
+    }
+  int64_t *boxes = crater_alloc((size_t)sp->ranks * 6 * sizeof(int64_t));
+  MPI_Allgather(box, 6, MPI_INT64_T, boxes, 6, MPI_INT64_T, sp->comm);
+  return boxes;
 }
 
 /* ---- the rearrangement at a full build ---- */
@@ -354,6 +369,8 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
     for (int64_t i = lo; i < hi; i++) next[i - lo] = d->gidx[i];
   }
   cut_ranges(sp, total);
+  int *dest = crater_alloc((size_t)(own > 0 ? own : 1) * sizeof(int)); /* each own grain's new rank */
+  for (int64_t i = lo; i < hi; i++) dest[i - lo] = owner_of(sp, next[i - lo]);
 
   /* 3. grains to their new ranks, with the history of their pairs: a rank sends a pair to
    * the new rank of each of its own grains in it, so every rank that will own one of the
@@ -364,7 +381,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   const int64_t entries = hs->entry.count;
   for (int pass = 0; pass < 2; pass++) { /* count, then pack */
     for (int64_t i = lo; i < hi; i++) {
-      int to = owner_of(sp, next[i - lo]);
+      int to = dest[i - lo];
       if (to == sp->rank) continue;
       if (pass == 0) grains.count[to]++;
       else grain_pack(p, i, next[i - lo], outbox_slot(&grains, to));
@@ -373,7 +390,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
       for (int64_t e = 0; e < entries; e++) {
         int64_t i = side ? hs->entry.b[e] : hs->entry.a[e];
         if (i < lo || i >= hi) continue;
-        int to = owner_of(sp, next[i - lo]);
+        int to = dest[i - lo];
         if (to == sp->rank) continue;
         if (pass == 0) pairs.count[to]++;
         else pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], outbox_slot(&pairs, to));
@@ -387,18 +404,18 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   /* the rows this rank keeps, its own grains from now on */
   const size_t grow = grain_row_size(p);
   int64_t kept = 0;
-  for (int64_t i = lo; i < hi; i++) kept += owner_of(sp, next[i - lo]) == sp->rank;
+  for (int64_t i = lo; i < hi; i++) kept += dest[i - lo] == sp->rank;
   char *stay = crater_alloc((size_t)(kept > 0 ? kept : 1) * grow);
   for (int64_t i = lo, m = 0; i < hi; i++)
-    if (owner_of(sp, next[i - lo]) == sp->rank) grain_pack(p, i, next[i - lo], stay + (size_t)m++ * grow);
+    if (dest[i - lo] == sp->rank) grain_pack(p, i, next[i - lo], stay + (size_t)m++ * grow);
   /* the history this rank keeps: its pairs by id, before the arrays change */
   const size_t prow = pair_row_size(&hs->entry);
   char *kept_pairs = crater_alloc((size_t)(entries > 0 ? entries : 1) * prow);
   for (int64_t e = 0; e < entries; e++)
     pair_pack(&hs->entry, e, p->id[hs->entry.a[e]], p->id[hs->entry.b[e]], kept_pairs + (size_t)e * prow);
-  free(next);
+  free(next), free(dest);
 
-  /* 4. the own grains in order, and the box of cells around them */
+  /* 4. the own grains in order, their cells, and the box of cells around them */
   int64_t nown = kept + came;
   char **own_rows = crater_alloc((size_t)(nown > 0 ? nown : 1) * sizeof(char *));
   for (int64_t m = 0; m < kept; m++) own_rows[m] = stay + (size_t)m * grow;
@@ -406,40 +423,40 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   qsort(own_rows, (size_t)nown, sizeof *own_rows, cmp_gidx);
   /* where a row keeps x: after the global index and the fields before x (x is the first) */
   const size_t x_at = sizeof(int64_t);
-  int64_t box[6] = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MIN};
-  for (int64_t m = 0; m < nown; m++) {
-    double x[3];
-    int64_t c[3];
-    memcpy(x, own_rows[m] + x_at, sizeof x);
-    cell_coords(&grid, x, c);
-    for (int k = 0; k < 3; k++) {
-      if (c[k] - GHOST_CELLS < box[k]) box[k] = c[k] - GHOST_CELLS;
-      if (c[k] + GHOST_CELLS > box[3 + k]) box[3 + k] = c[k] + GHOST_CELLS;
-    }
-  }
-  int64_t *boxes = crater_alloc((size_t)sp->ranks * 6 * sizeof(int64_t));
-  MPI_Allgather(box, 6, MPI_INT64_T, boxes, 6, MPI_INT64_T, sp->comm);
-
-  /* 5. ghosts: every rank gets the own grains of the others inside its box */
-  outbox ghosts;
-  outbox_open(&ghosts, sp, grow);
   int64_t *cells = crater_alloc((size_t)(nown > 0 ? nown : 1) * 3 * sizeof(int64_t));
   for (int64_t m = 0; m < nown; m++) {
     double x[3];
     memcpy(x, own_rows[m] + x_at, sizeof x);
     cell_coords(&grid, x, &cells[3 * m]);
   }
+  int64_t *boxes = gather_boxes(sp, cells, nown);
+
+  /* 5. ghosts: every rank gets the own grains of the others inside its box, and they are what
+   * it is sent after every integrate until the next build, in this order */
+  outbox ghosts;
+  outbox_open(&ghosts, sp, grow);
+  int64_t sends = 0;
   for (int pass = 0; pass < 2; pass++) {
     for (int r = 0; r < sp->ranks; r++) {
       if (r == sp->rank) continue;
       for (int64_t m = 0; m < nown; m++) {
         if (!in_box(&boxes[6 * r], &cells[3 * m])) continue;
-        if (pass == 0) ghosts.count[r]++;
-        else memcpy(outbox_slot(&ghosts, r), own_rows[m], grow);
+        if (pass == 0) {
+          ghosts.count[r]++;
+          continue;
+        }
+        sp->send_gidx[ghosts.fill[r]] = row_gidx(own_rows[m]);
+        memcpy(outbox_slot(&ghosts, r), own_rows[m], grow);
       }
     }
-    if (pass == 0) outbox_room(&ghosts, sp);
+    if (pass == 0) {
+      outbox_room(&ghosts, sp);
+      for (int r = 0; r < sp->ranks; r++)
+        sp->send_count[r] = (int)ghosts.count[r], sp->send_displ[r] = (int)ghosts.fill[r], sends += ghosts.count[r];
+      sp->send_gidx = crater_realloc(sp->send_gidx, (size_t)(sends > 0 ? sends : 1) * sizeof(int64_t));
+    }
   }
+  sp->send_total = sends;
   int64_t nghost = 0;
   int64_t *ghosts_from = crater_alloc((size_t)sp->ranks * sizeof(int64_t));
   char *ghost_rows = outbox_send(&ghosts, sp, &nghost, ghosts_from);
@@ -451,23 +468,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   for (int64_t m = 0; m < nghost; m++) rows[nown + m] = ghost_rows + (size_t)m * grow;
   arrays_from_rows(state, sp, rows, n);
 
-  /* 7. the ghosts' exchange from now to the next build: what goes to each rank, in the order
-   * of its box test above (own order), and where each rank's ghosts went */
-  int64_t sends = 0;
-  for (int r = 0; r < sp->ranks; r++) {
-    int64_t c = 0;
-    if (r != sp->rank)
-      for (int64_t m = 0; m < nown; m++) c += in_box(&boxes[6 * r], &cells[3 * m]);
-    sp->send_count[r] = (int)c;
-    sp->send_displ[r] = (int)sends;
-    sends += c;
-  }
-  sp->send_gidx = crater_realloc(sp->send_gidx, (size_t)(sends > 0 ? sends : 1) * sizeof(int64_t));
-  for (int r = 0, q = 0; r < sp->ranks; r++)
-    if (r != sp->rank)
-      for (int64_t m = 0; m < nown; m++)
-        if (in_box(&boxes[6 * r], &cells[3 * m])) sp->send_gidx[q++] = row_gidx(own_rows[m]);
-  sp->send_total = sends;
+  /* 7. where each rank's ghosts went */
   sp->recv_gidx = crater_realloc(sp->recv_gidx, (size_t)(nghost > 0 ? nghost : 1) * sizeof(int64_t));
   for (int64_t m = 0; m < nghost; m++) sp->recv_gidx[m] = row_gidx(ghost_rows + (size_t)m * grow);
   for (int r = 0, at = 0; r < sp->ranks; r++) {
@@ -530,54 +531,41 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
   (void)model;
   int64_t *cells = crater_alloc((size_t)(nown > 0 ? nown : 1) * 3 * sizeof(int64_t));
   own_cells(state, g, limit, cells);
-  int64_t box[6] = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MIN};
-  for (int64_t m = 0; m < nown; m++)
-    for (int k = 0; k < 3; k++) {
-      if (cells[3 * m + k] - GHOST_CELLS < box[k]) box[k] = cells[3 * m + k] - GHOST_CELLS;
-      if (cells[3 * m + k] + GHOST_CELLS > box[3 + k]) box[3 + k] = cells[3 * m + k] + GHOST_CELLS;
-    }
-  int64_t *boxes = crater_alloc((size_t)sp->ranks * 6 * sizeof(int64_t));
-  MPI_Allgather(box, 6, MPI_INT64_T, boxes, 6, MPI_INT64_T, sp->comm);
+  int64_t *boxes = gather_boxes(sp, cells, nown);
 
-  /* the own grains newly inside another rank's box; a ghost, once sent, stays until the next
-   * full build (the one-process list keeps its pairs until then) */
+  /* the own grains newly inside another rank's box, rank by rank, appended to what it is
+   * sent; a ghost, once sent, stays until the next full build (the one-process list keeps
+   * its pairs until then) */
   unsigned char *sent = crater_alloc((size_t)(nown > 0 ? nown : 1));
+  CRATER_ARRAY(int64_t) added = {0}; /* own indices (from own_lo), grouped by rank */
   outbox fresh;
   outbox_open(&fresh, sp, grain_row_size(p));
-  for (int pass = 0; pass < 2; pass++) {
-    for (int r = 0; r < sp->ranks; r++) {
-      if (r == sp->rank) continue;
-      memset(sent, 0, (size_t)(nown > 0 ? nown : 1));
-      for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++)
-        sent[index_of_gidx(d, p->count, sp->send_gidx[q]) - d->own_lo] = 1;
-      for (int64_t m = 0; m < nown; m++) {
-        if (sent[m] || !in_box(&boxes[6 * r], &cells[3 * m])) continue;
-        if (pass == 0) fresh.count[r]++;
-        else grain_pack(p, d->own_lo + m, d->gidx[d->own_lo + m], outbox_slot(&fresh, r));
-      }
-    }
-    if (pass == 0) outbox_room(&fresh, sp);
-  }
-  int64_t *new_to = crater_alloc((size_t)sp->ranks * sizeof(int64_t));
-  for (int r = 0; r < sp->ranks; r++) new_to[r] = fresh.count[r];
-  /* the new send lists: each rank's old sends, then its new ones, in own order */
-  int64_t sends = sp->send_total;
-  for (int r = 0; r < sp->ranks; r++) sends += new_to[r];
-  int64_t *send_gidx = crater_alloc((size_t)(sends > 0 ? sends : 1) * sizeof(int64_t));
-  int64_t at = 0;
   for (int r = 0; r < sp->ranks; r++) {
+    if (r == sp->rank) continue;
+    memset(sent, 0, (size_t)(nown > 0 ? nown : 1));
+    for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++)
+      sent[index_of_gidx(d, p->count, sp->send_gidx[q]) - d->own_lo] = 1;
+    for (int64_t m = 0; m < nown; m++)
+      if (!sent[m] && in_box(&boxes[6 * r], &cells[3 * m])) {
+        crater_array_push(added, m);
+        fresh.count[r]++;
+      }
+  }
+  outbox_room(&fresh, sp);
+  int64_t sends = sp->send_total + (int64_t)added.count, at = 0;
+  int64_t *send_gidx = crater_alloc((size_t)(sends > 0 ? sends : 1) * sizeof(int64_t));
+  for (int r = 0, q = 0; r < sp->ranks; r++) {
     int first = (int)at;
-    for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++) send_gidx[at++] = sp->send_gidx[q];
-    if (r != sp->rank && new_to[r] > 0) {
-      memset(sent, 0, (size_t)(nown > 0 ? nown : 1));
-      for (int q = sp->send_displ[r]; q < sp->send_displ[r] + sp->send_count[r]; q++)
-        sent[index_of_gidx(d, p->count, sp->send_gidx[q]) - d->own_lo] = 1;
-      for (int64_t m = 0; m < nown; m++)
-        if (!sent[m] && in_box(&boxes[6 * r], &cells[3 * m])) send_gidx[at++] = d->gidx[d->own_lo + m];
+    for (int o = sp->send_displ[r]; o < sp->send_displ[r] + sp->send_count[r]; o++) send_gidx[at++] = sp->send_gidx[o];
+    for (int64_t k = 0; k < fresh.count[r]; k++, q++) {
+      int64_t i = d->own_lo + added.data[q];
+      send_gidx[at++] = d->gidx[i];
+      grain_pack(p, i, d->gidx[i], outbox_slot(&fresh, r));
     }
     sp->send_displ[r] = first;
     sp->send_count[r] = (int)(at - first);
   }
+  crater_array_free(added);
   free(sp->send_gidx);
   sp->send_gidx = send_gidx;
   sp->send_total = sends;
@@ -629,7 +617,7 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
   }
   lists_room(sp);
   lists_reindex(sp, d, p->count);
-  free(cells), free(boxes), free(sent), free(new_to), free(from), free(rows_in);
+  free(cells), free(boxes), free(sent), free(from), free(rows_in);
 }
 
 /* ---- the ghosts after every integrate ---- */
@@ -755,7 +743,7 @@ void crater_split_end(crater_state *state) {
   if (!sp) return;
   free(sp->bounds), free(sp->send_count), free(sp->recv_count), free(sp->send_displ), free(sp->recv_displ);
   free(sp->send_index), free(sp->recv_index), free(sp->send_motion), free(sp->recv_motion);
-  free(sp->send_gidx), free(sp->recv_gidx);
+  free(sp->send_gidx), free(sp->recv_gidx), free(sp->every);
   free(sp->bytes_out), free(sp->bytes_in), free(sp->displ_out), free(sp->displ_in);
   free(sp);
   free(d->gidx);
