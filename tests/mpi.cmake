@@ -23,3 +23,12 @@ if(CRATER_WITH_MPI)
                          ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
   endforeach()
 endif()
+
+# crater bench under mpirun: the bench bed split over 2 and 3 ranks, the same bits as one
+# process (the JSON line's bed_hash), and the split's report (tests/test_bench_mpi.py).
+if(CRATER_WITH_MPI)
+  add_test(NAME test_bench_mpi
+           COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_mpi.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR}
+                   ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(test_bench_mpi PROPERTIES TIMEOUT 300 LABELS "mpi")
+endif()

@@ -106,6 +106,18 @@ void crater_particles_reserve(crater_particles *p, int64_t capacity) {
   fields_reserve(p, crater_particle_fields, crater_particle_field_count, p->held, &p->capacity, capacity, 256);
 }
 
+void crater_particles_fit(crater_particles *p) {
+  const int64_t need = p->count + p->count / 4;
+  if (p->capacity <= 256 || p->capacity <= p->count + p->count / 2) return;
+  int64_t cap = need > 256 ? need : 256;
+  for (int k = 0; k < crater_particle_field_count; k++) {
+    if (crater_particle_fields[k].held_with & ~p->held) continue;
+    void **data = crater_field_data(p, &crater_particle_fields[k]);
+    *data = crater_realloc(*data, (size_t)cap * crater_particle_fields[k].element_size);
+  }
+  p->capacity = cap;
+}
+
 static void set_mass(crater_particles *p, int64_t i, double density) {
   double r = p->radius[i];
   double m = density * (4.0 / 3.0) * CRATER_PI * r * r * r;

@@ -470,6 +470,9 @@ int64_t crater_particle_add(crater_state *state, const crater_model *model, cons
 void crater_particle_remove(crater_state *state, int64_t index);
 
 void crater_particles_reserve(crater_particles *p, int64_t capacity);
+/* Gives back the room of a table far larger than its grains (a rank's part of a split bed
+ * after the whole was loaded): capacity count + count / 4 once it exceeds count + count / 2. */
+void crater_particles_fit(crater_particles *p);
 /* Applies a permutation: new index k holds the particle that was at order[k]. */
 void crater_particles_permute(crater_state *state, const int64_t *order);
 

@@ -34,6 +34,7 @@ typedef struct split {
   int *bytes_out, *bytes_in, *displ_out, *displ_in;
   double *every;                    /* every rank's block sums, kept from step to step */
   int64_t every_capacity;
+  crater_split_stats stats;
 } split;
 
 #define MOTION 9 /* doubles of a ghost's update: x, v, w */
@@ -46,21 +47,44 @@ static split *split_of(const crater_domain *d) { return (split *)d->comm; }
 
 /* ---- the reductions ---- */
 
-static double op_max(const crater_domain *d, double x) {
+/* The time an operation takes goes to one of the stats' clocks. */
+static void clock_add(double *clock, int64_t *calls, double since) {
+  *clock += MPI_Wtime() - since;
+  ++*calls;
+}
+
+static double max_of(const split *sp, double x) {
   double y;
-  MPI_Allreduce(&x, &y, 1, MPI_DOUBLE, MPI_MAX, split_of(d)->comm);
+  MPI_Allreduce(&x, &y, 1, MPI_DOUBLE, MPI_MAX, sp->comm);
+  return y;
+}
+
+static int64_t sum_of(const split *sp, int64_t x) {
+  int64_t y;
+  MPI_Allreduce(&x, &y, 1, MPI_INT64_T, MPI_SUM, sp->comm);
+  return y;
+}
+
+static double op_max(const crater_domain *d, double x) {
+  split *sp = split_of(d);
+  double t0 = MPI_Wtime(), y = max_of(sp, x);
+  clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
   return y;
 }
 
 static double op_min(const crater_domain *d, double x) {
-  double y;
-  MPI_Allreduce(&x, &y, 1, MPI_DOUBLE, MPI_MIN, split_of(d)->comm);
+  split *sp = split_of(d);
+  double t0 = MPI_Wtime(), y;
+  MPI_Allreduce(&x, &y, 1, MPI_DOUBLE, MPI_MIN, sp->comm);
+  clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
   return y;
 }
 
 static int64_t op_sum(const crater_domain *d, int64_t x) {
-  int64_t y;
-  MPI_Allreduce(&x, &y, 1, MPI_INT64_T, MPI_SUM, split_of(d)->comm);
+  split *sp = split_of(d);
+  double t0 = MPI_Wtime();
+  int64_t y = sum_of(sp, x);
+  clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
   return y;
 }
 
@@ -68,6 +92,7 @@ static int64_t op_sum(const crater_domain *d, int64_t x) {
 static void op_block_totals(const crater_domain *d, const double *sums, int64_t count, int terms, int max_from,
                             double *total) {
   split *sp = split_of(d);
+  double t0 = MPI_Wtime();
   int mine = (int)(count * terms);
   MPI_Allgather(&mine, 1, MPI_INT, sp->bytes_in, 1, MPI_INT, sp->comm);
   int all = 0;
@@ -78,6 +103,7 @@ static void op_block_totals(const crater_domain *d, const double *sums, int64_t 
   }
   double *every = sp->every;
   MPI_Allgatherv(sums, mine, MPI_DOUBLE, every, sp->bytes_in, sp->displ_in, MPI_DOUBLE, sp->comm);
+  sp->stats.block_bytes_received += (int64_t)all * (int64_t)sizeof(double);
   for (int k = 0; k < terms; k++) total[k] = k < max_from ? 0.0 : -INFINITY;
   for (int64_t blk = 0; blk < all / terms; blk++)
     for (int k = 0; k < terms; k++) {
@@ -85,6 +111,7 @@ static void op_block_totals(const crater_domain *d, const double *sums, int64_t 
       if (k < max_from) total[k] += v;
       else if (v > total[k]) total[k] = v;
     }
+  clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
 }
 
 /* ---- rows: a grain's or a pair's fields as bytes ---- */
@@ -312,6 +339,7 @@ static void arrays_from_rows(crater_state *state, split *sp, char **rows, int64_
     p->index_of_id[p->id[i]] = i;
   }
   p->count = n;
+  crater_particles_fit(p);
   own_range(sp, d, n);
 }
 
@@ -327,18 +355,19 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   split *sp = split_of(d);
   crater_particles *p = &state->particles;
   const int64_t lo = d->own_lo, hi = d->own_hi, own = hi - lo;
+  const double t0 = MPI_Wtime();
 
   /* 1. the history of this rank's pairs, by their dense indices here */
   crater_history_capture(state);
   const crater_history *hs = &state->history;
 
   /* 2. the one-process order: reordered by cell, grains in a cell by their old index */
-  const int64_t total = op_sum(d, own);
+  const int64_t total = sum_of(sp, own);
   int64_t *next = crater_alloc((size_t)(own > 0 ? own : 1) * sizeof(int64_t));
   double rmax = 0.0;
   for (int64_t i = lo; i < hi; i++)
     if (p->radius[i] > rmax) rmax = p->radius[i];
-  rmax = op_max(d, rmax);
+  rmax = max_of(sp, rmax);
   double cell_size = 2.0 * rmax + model->skin;
   if (cell_size <= 0.0) cell_size = 1.0;
   crater_grid_shape shape = crater_grid_shape_of_bed(state, p->x, cell_size);
@@ -507,6 +536,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
 
   free(stay), free(arrived), free(pairs_arrived), free(kept_pairs), free(own_rows), free(boxes), free(cells);
   free(ghosts_from), free(ghost_rows), free(rows);
+  clock_add(&sp->stats.seconds_rearrange, &sp->stats.rearranges, t0);
 }
 
 /* ---- more ghosts before a local update ---- */
@@ -528,6 +558,7 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
   crater_particles *p = &state->particles;
   const crater_grid *g = &state->grid;
   const int64_t nown = d->own_hi - d->own_lo;
+  const double t0 = MPI_Wtime();
   (void)model;
   int64_t *cells = crater_alloc((size_t)(nown > 0 ? nown : 1) * 3 * sizeof(int64_t));
   own_cells(state, g, limit, cells);
@@ -618,6 +649,7 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
   lists_room(sp);
   lists_reindex(sp, d, p->count);
   free(cells), free(boxes), free(sent), free(from), free(rows_in);
+  clock_add(&sp->stats.seconds_widen, &sp->stats.widens, t0);
 }
 
 /* ---- the ghosts after every integrate ---- */
@@ -626,6 +658,7 @@ static void op_ghosts(crater_state *state) {
   crater_domain *d = &state->domain;
   split *sp = split_of(d);
   crater_particles *p = &state->particles;
+  const double t0 = MPI_Wtime();
   for (int64_t q = 0; q < sp->send_total; q++) {
     int64_t i = sp->send_index[q];
     double *m = &sp->send_motion[MOTION * q];
@@ -646,6 +679,8 @@ static void op_ghosts(crater_state *state) {
     memcpy(&p->v[3 * i], m + 3, 3 * sizeof(double));
     memcpy(&p->w[3 * i], m + 6, 3 * sizeof(double));
   }
+  sp->stats.ghost_bytes_sent += sp->send_total * MOTION * (int64_t)sizeof(double);
+  clock_add(&sp->stats.seconds_ghosts, &sp->stats.exchanges, t0);
 }
 
 static const crater_domain_ops split_ops = {op_max, op_min, op_sum, op_block_totals, op_rearrange, op_widen, op_ghosts};
@@ -735,6 +770,22 @@ void crater_split_gather(const crater_state *state, crater_state *whole) {
     whole->max_radius = state->max_radius;
   }
   free(g), free(q), free(sizes), free(all_g), free(all_p);
+}
+
+void crater_split_stats_get(const crater_state *state, crater_split_stats *out) {
+  const crater_domain *d = &state->domain;
+  const split *sp = split_of(d);
+  *out = sp->stats;
+  out->own = d->own_hi - d->own_lo;
+  out->ghosts = state->particles.count - out->own;
+  out->ghosts_sent = sp->send_total;
+  out->neighbours = 0;
+  for (int r = 0; r < sp->ranks; r++) out->neighbours += sp->send_count[r] > 0;
+}
+
+void crater_split_stats_reset(crater_state *state) {
+  split *sp = split_of(&state->domain);
+  memset(&sp->stats, 0, sizeof sp->stats);
 }
 
 void crater_split_end(crater_state *state) {

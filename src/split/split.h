@@ -22,6 +22,24 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
  * order, its pair list in order, its scalars); other ranks leave whole untouched. Collective. */
 void crater_split_gather(const crater_state *state, crater_state *whole);
 
+/* What the split has cost this rank since crater_split_begin or the last reset: the seconds
+ * spent in its operations (the MPI calls, the packing around them, and the waits for slower
+ * ranks), how often each ran, and the ghosts as they are now. */
+typedef struct crater_split_stats {
+  double seconds_ghosts;     /* the x, v, w exchange after every integrate */
+  double seconds_reduce;     /* the reductions: largest, smallest, sums, block totals */
+  double seconds_rearrange;  /* full builds: the reorder replayed, migration, ghosts made */
+  double seconds_widen;      /* the ghosts added before local updates */
+  int64_t exchanges, reductions, rearranges, widens;
+  int64_t ghost_bytes_sent;  /* by the exchanges after integrate, in all */
+  int64_t block_bytes_received; /* every rank's block sums, gathered for the block totals */
+  int64_t own, ghosts;       /* grains held now: own and ghosts */
+  int64_t ghosts_sent;       /* own grains sent to other ranks at each exchange */
+  int64_t neighbours;        /* ranks sent to at each exchange */
+} crater_split_stats;
+void crater_split_stats_get(const crater_state *state, crater_split_stats *out);
+void crater_split_stats_reset(crater_state *state);
+
 /* Frees what the split holds; the state is then this rank's part alone. */
 void crater_split_end(crater_state *state);
 

@@ -23,8 +23,7 @@
  * slot's last report is read, and ignored, before the END behind it). Nobody blocks in a
  * receive: OpenMPI's blocking receive spins on a core, which is the core a run should have,
  * so both sides poll (MPI_Iprobe) between naps, as the pool already polls waitpid. */
-#define _GNU_SOURCE /* sched_getaffinity */
-#include <sched.h>
+#define _POSIX_C_SOURCE 200809L /* stpcpy */
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -49,24 +48,6 @@ static struct {
   int interrupted;
 } world = {.size = 1};
 
-/* The rank an MPI launcher gave this process, from its environment, before MPI is
- * initialised: OpenMPI's mpirun, a PMIx launcher (srun --mpi=pmix), MPICH's Hydra or Slurm's
- * PMI2. -1: not started by one. */
-static int launcher_rank(int *size) {
-  static const char *const vars[][2] = {{"OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE"},
-                                        {"PMIX_RANK", NULL},
-                                        {"PMI_RANK", "PMI_SIZE"}};
-  for (size_t k = 0; k < sizeof vars / sizeof vars[0]; k++) {
-    const char *rank = getenv(vars[k][0]);
-    if (!rank || !*rank) continue;
-    const char *n = vars[k][1] ? getenv(vars[k][1]) : NULL;
-    *size = n && *n ? atoi(n) : 0; /* 0: not said (PMIx says it only through its library) */
-    return atoi(rank);
-  }
-  *size = 1;
-  return -1;
-}
-
 int crater_study_mpi_built(void) {
 #ifdef CRATER_HAVE_MPI
   return 1;
@@ -75,24 +56,9 @@ int crater_study_mpi_built(void) {
 #endif
 }
 
-/* The cores of the host, divided among the ranks on it unless mpirun bound this rank to
- * fewer; OMP_NUM_THREADS (mpirun -x OMP_NUM_THREADS=4) says it outright. */
-static int rank_cores(int ranks_here) {
-  const char *omp = getenv("OMP_NUM_THREADS");
-  char *end = NULL;
-  long n = omp ? strtol(omp, &end, 10) : 0;
-  if (omp && end != omp && (*end == 0 || *end == ',') && n >= 1 && n <= 4096) return (int)n;
-  long online = sysconf(_SC_NPROCESSORS_ONLN);
-  if (online < 1) online = 1;
-  cpu_set_t set;
-  if (sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) < online) return CPU_COUNT(&set);
-  long share = online / (ranks_here > 0 ? ranks_here : 1);
-  return share < 1 ? 1 : (int)share;
-}
-
 int crater_study_world_begin(int *argc, char ***argv, crater_study_world *out, crater_error *err) {
   int size = 1;
-  int rank = launcher_rank(&size);
+  int rank = crater_launcher_rank(&size);
   memset(out, 0, sizeof *out);
   out->size = 1;
   long online = sysconf(_SC_NPROCESSORS_ONLN);
@@ -109,7 +75,7 @@ int crater_study_world_begin(int *argc, char ***argv, crater_study_world *out, c
     MPI_Comm_size(host, &ranks_here);
     MPI_Comm_free(&host);
   }
-  world.cores = rank_cores(ranks_here);
+  world.cores = crater_rank_cores(ranks_here);
   world.launched = 1;
   out->mpi = 1;
   out->rank = world.rank;

@@ -37,6 +37,17 @@ double crater_rng_uniform(crater_rng *rng);       /* [0, 1) with 53 random bits 
 /* ---- time ---- */
 double crater_wall_seconds(void);                 /* monotonic */
 
+/* ---- MPI launchers ----
+ * The rank an MPI launcher gave this process, from its environment, before MPI is
+ * initialised: OpenMPI's mpirun, a PMIx launcher (srun --mpi=pmix), MPICH's Hydra or Slurm's
+ * PMI2; *size is the job's ranks (0: not said; PMIx says it only through its library).
+ * -1 and *size 1: not started by one. */
+int crater_launcher_rank(int *size);
+/* The cores a rank may use: OMP_NUM_THREADS when set (mpirun -x OMP_NUM_THREADS=4), else the
+ * cores mpirun bound it to when fewer than the host's, else the host's cores shared among
+ * the ranks_here ranks on it. */
+int crater_rank_cores(int ranks_here);
+
 /* FNV-1a 64 of n bytes, going on from h (CRATER_FNV64_BASIS to start): state-file checksums,
  * the names of settled beds, the scene a checkpoint belongs to */
 #define CRATER_FNV64_BASIS 0xcbf29ce484222325ull
