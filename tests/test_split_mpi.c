@@ -1,24 +1,31 @@
 /* One bed split over MPI ranks (src/split): a bed of 4,000 grains fallen into a cylinder and
  * still settling, stepped 2,000 steps by one process and by every rank of
  * MPI_COMM_WORLD together, must come out the same to the bit: every field of every grain,
- * the pair list in order with its history, the energy books, the time and the step. Run
- * under mpiexec with 1, 2 and 3 ranks (tests/mpi.cmake). */
+ * the pair list in order with its history, the energy books, the time and the step. Then the
+ * same bed with the hammer set down on it at 4 m/s: the grains, the hammer's motion and
+ * forces (the same on every rank) and its contacts with their history. Run under mpiexec
+ * with 1, 2 and 3 ranks (tests/mpi.cmake). */
 #include <mpi.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
 #include "engine/engine.h"
+#include "engine/hammer.h"
 #include "scene/scene.h"
 #include "sim/model.h"
 #include "split/split.h"
 
-enum { GRAINS = 4000, FALL = 15000, STEPS = 2000 };
+/* the hammer case's steps: it lands at about step 50 and leaves at about 550, so its
+ * contacts, loaded and unloading, are many at the end (at 2.9e-5 s a step) */
+enum { GRAINS = 4000, FALL = 15000, STEPS = 2000, HAMMER_STEPS = 350 };
 
-/* The test's scene: 4,000 of the paper's grains in a 1.4 m cylinder, single-rate. */
-static void make_scene(crater_scene *scene, crater_model *model) {
+/* The test's scene: 4,000 of the paper's grains in a cylinder of the given diameter,
+ * single-rate. */
+static void make_scene(crater_scene *scene, crater_model *model, double diameter) {
   crater_scene_defaults(scene);
-  scene->container_diameter = 1.4;
+  scene->container_diameter = diameter;
   scene->particles_count = GRAINS;
   crater_model_from_scene(model, scene);
   model->levels = 0;
@@ -67,9 +74,47 @@ static void load_bed(crater_state *s, const crater_model *model, const char *pat
   s->need_rebuild = 1;
 }
 
-/* STEPS steps of the bed split over every rank, gathered on rank 0 into whole; with
- * faulty set, one ghost exchange left out. */
-static void run_split(crater_state *whole, const crater_model *model, const char *path, int faulty) {
+/* The hammer's pose, motion and forces: what every rank integrates, and must hold alike. */
+static uint64_t hammer_hash(const crater_hammer *h) {
+  uint64_t k = CRATER_FNV64_BASIS;
+  const double *parts[] = {h->x, h->v, h->w, h->q, h->angular_momentum, h->f, h->t};
+  const size_t sizes[] = {3, 3, 3, 4, 3, 3, 3};
+  for (size_t m = 0; m < sizeof sizes / sizeof sizes[0]; m++) k = crater_fnv64(k, parts[m], sizes[m] * sizeof(double));
+  k = crater_fnv64(k, &h->particle_force_z, sizeof h->particle_force_z);
+  return crater_fnv64(k, &h->elastic, sizeof h->elastic);
+}
+
+static int contact_order(const void *a, const void *b) {
+  const crater_hammer_contact *x = a, *y = b;
+  if (x->particle_id != y->particle_id) return x->particle_id < y->particle_id ? -1 : 1;
+  return (x->pebble > y->pebble) - (x->pebble < y->pebble);
+}
+
+/* The hammer's contacts of every rank on rank 0 (into whole's list), sorted by grain and pebble. */
+static void gather_contacts(const crater_state *split, crater_state *whole) {
+  int ranks, rank;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  int mine = (int)(split->hammer.contacts.count * sizeof(crater_hammer_contact));
+  int sizes[16], displ[16], all = 0;
+  MPI_Gather(&mine, 1, MPI_INT, sizes, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (rank == 0)
+    for (int r = 0; r < ranks; r++) displ[r] = all, all += sizes[r];
+  crater_hammer_contact_list *c = &whole->hammer.contacts;
+  size_t n = (size_t)all / sizeof(crater_hammer_contact);
+  crater_array_reserve(*c, n + 1);
+  MPI_Gatherv(split->hammer.contacts.data, mine, MPI_BYTE, c->data, sizes, displ, MPI_BYTE, 0, MPI_COMM_WORLD);
+  if (rank == 0) {
+    c->count = n;
+    qsort(c->data, n, sizeof *c->data, contact_order);
+  }
+}
+
+/* `steps` steps of the bed split over every rank, gathered on rank 0 into whole (the hammer's
+ * contacts too, and rank 0's hammer); with faulty set, one ghost exchange left out. */
+static uint64_t split_hammer; /* the split's hammer (hammer_hash), after its steps */
+
+static void run_split(crater_state *whole, const crater_model *model, const char *path, int steps, int faulty) {
   static crater_state split;
   static crater_domain_ops broken;
   load_bed(&split, model, path);
@@ -79,13 +124,33 @@ static void run_split(crater_state *whole, const crater_model *model, const char
     true_ops = split.domain.ops;
     broken = *true_ops;
     broken.ghosts = ghosts_but_once;
-    skip_at = split.step + STEPS / 2;
+    skip_at = split.step + steps / 2;
     split.domain.ops = &broken;
   }
-  for (int k = 0; k < STEPS && !split.warning[0]; k++) crater_step(&split, model);
+  int most_ranks = 0; /* the most ranks whose grains touched the hammer at one step */
+  for (int k = 0; k < steps && !split.warning[0]; k++) {
+    crater_step(&split, model);
+    int touching = split.hammer.shares.count > 0, ranks_touching = 0;
+    MPI_Allreduce(&touching, &ranks_touching, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+    if (ranks_touching > most_ranks) most_ranks = ranks_touching;
+  }
   if (split.warning[0]) fprintf(stderr, "%s\n", split.warning);
   CHECK(split.warning[0] == 0);
   crater_split_gather(&split, whole);
+  if (split.hammer.active && !faulty) {
+    /* every rank integrated the same hammer */
+    uint64_t mine = hammer_hash(&split.hammer), lo = 0, hi = 0;
+    MPI_Allreduce(&mine, &lo, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD);
+    MPI_Allreduce(&mine, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+    CHECK(lo == hi);
+    gather_contacts(&split, whole);
+    split_hammer = mine;
+    int rank, ranks;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    if (rank == 0) printf("the grains of at most %d ranks touched the hammer at one step\n", most_ranks);
+    if (rank == 0) CHECK(ranks == 1 || most_ranks >= 2); /* its contacts were added across ranks */
+  }
   if (!faulty) {
     int rank;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -99,7 +164,7 @@ static void run_split(crater_state *whole, const crater_model *model, const char
              (long long)own, (long long)(split.particles.count - own), (long long)most);
       int ranks;
       MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-      CHECK(ranks == 1 || most > 20); /* the ranks' grains touch */
+      CHECK(ranks == 1 || most > 10); /* the ranks' grains touch */
     }
   }
   crater_split_end(&split);
@@ -122,51 +187,116 @@ static int same_state(const crater_state *a, const crater_state *b, int quiet) {
   return same;
 }
 
-int main(int argc, char **argv) {
-  MPI_Init(&argc, &argv);
+/* The hammer, set down at 2 m/s on the shallow bed saved at path, where the lowest boundary
+ * between the ranks' ranges lies: on the row of cells of the grain that will start the second
+ * non-empty range
+ * (ranges are cut at multiples of 1,024 grains, as split.c cuts them, in the order the first
+ * build gives, which one step of one process shows). The bed is about one grain deep, so
+ * ranges meet along a line across it, and the hammer's contacts are with the grains of two
+ * ranks, summed in the one-process order over them. */
+static void place_hammer(crater_state *bed, const crater_model *model, const char *path, int ranks) {
+  static crater_state probe;
+  load_bed(&probe, model, path);
+  crater_step(&probe, model);
+  const int64_t n = probe.particles.count, B = CRATER_PARTICLE_BLOCK;
+  int64_t at = n / 2;
+  for (int r = 1; r < ranks; r++) {
+    int64_t b = (n * r / ranks + B / 2) / B * B;
+    if (b > 0 && b < n) { at = b; break; }
+  }
+  /* the grains below `at` fill the rows of cells below its row and its row up to it: the
+   * hammer on the axis across its row covers rows of both ranges */
+  const double y = probe.particles.x[3 * at + 1];
+  printf("the hammer over grain %lld's row of cells, at (0, %.3f) m\n", (long long)at, y);
+  crater_hammer_place(bed, model, 0.0, y, 0.002, 2.0);
+  crater_state_free(&probe);
+}
+
+/* One case: the bed saved at path, stepped STEPS (HAMMER_STEPS) steps by one process (rank 0) and by every
+ * rank split; with the hammer, its contacts and motion too. */
+static void compare(const crater_model *model, const char *path, int hammer) {
   int rank, ranks;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   static crater_state one, whole, broken;
-  crater_model model;
-  char path[64];
-  snprintf(path, sizeof path, "test_split_mpi_%d.state", ranks);
-  crater_scene scene;
-  make_scene(&scene, &model);
+  const int steps = hammer ? HAMMER_STEPS : STEPS;
   if (rank == 0) {
-    make_bed(&one, &scene, &model);
-    crater_error err = {0};
-    CHECK(crater_state_save(&one, path, "test_split_mpi", NULL, 0, &err) == 0);
-    crater_state_free(&one);
-  }
-  MPI_Barrier(MPI_COMM_WORLD);
-
-  /* one process: the reference */
-  if (rank == 0) {
-    load_bed(&one, &model, path);
-    for (int k = 0; k < STEPS; k++) crater_step(&one, &model);
+    load_bed(&one, model, path);
+    for (int k = 0; k < steps; k++) crater_step(&one, model);
   }
   crater_state_init(&whole);
   crater_state_init(&broken);
-  run_split(&whole, &model, path, 0);
-  if (ranks > 1) run_split(&broken, &model, path, 1);
-
+  run_split(&whole, model, path, steps, 0);
+  if (ranks > 1 && !hammer) run_split(&broken, model, path, steps, 1);
   if (rank == 0) {
     /* the reference exercised what the split replays: full builds (with reorders), local
      * updates, and contacts */
     int64_t touching = 0;
     for (int64_t k = 0; k < one.pairs.count; k++) touching += one.pairs.dmax[k] > 0.0;
-    printf("%d ranks: %lld grains, %lld pairs (%lld touching), %lld builds, %lld local updates\n", ranks,
-           (long long)one.particles.count, (long long)one.pairs.count, (long long)touching,
-           (long long)one.profile.rebuilds, (long long)one.profile.local_updates);
-    CHECK(one.profile.rebuilds > 16);
-    CHECK(one.profile.local_updates > 0);
-    CHECK(touching > GRAINS / 2);
+    printf("%d ranks%s: %lld grains, %lld pairs (%lld touching), %lld builds, %lld local updates\n", ranks,
+           hammer ? ", the hammer" : "", (long long)one.particles.count, (long long)one.pairs.count,
+           (long long)touching, (long long)one.profile.rebuilds, (long long)one.profile.local_updates);
+    if (!hammer) {
+      CHECK(one.profile.rebuilds > 16);
+      CHECK(one.profile.local_updates > 0);
+      CHECK(touching > GRAINS / 2);
+    }
     CHECK(same_state(&whole, &one, 0));
+    if (hammer) {
+      const crater_hammer_contact_list *a = &one.hammer.contacts, *b = &whole.hammer.contacts;
+      qsort(a->data, a->count, sizeof *a->data, contact_order);
+      printf("  the hammer: %zu contacts at the end, %zu on the ranks; hammer at z = %.4f m, v = %.4f m/s\n", a->count,
+             b->count, one.hammer.x[2], one.hammer.v[2]);
+      CHECK(a->count > 10); /* it is in the bed */
+      int same = a->count == b->count;
+      for (size_t k = 0; same && k < a->count; k++) {
+        const crater_hammer_contact *x = &a->data[k], *y = &b->data[k];
+        same = x->particle_id == y->particle_id && x->pebble == y->pebble && !memcmp(x->shear, y->shear, sizeof x->shear) &&
+               !memcmp(&x->dmax, &y->dmax, sizeof x->dmax) && !memcmp(x->roll, y->roll, sizeof x->roll);
+      }
+      CHECK(same); /* the same contacts, with the same history */
+      CHECK(hammer_hash(&one.hammer) == split_hammer);
+    }
     /* and the comparison sees a fault: one ghost exchange left out */
-    if (ranks > 1) CHECK(!same_state(&broken, &one, 1));
+    if (ranks > 1 && !hammer) CHECK(!same_state(&broken, &one, 1));
     remove(path);
   }
+  crater_state_free(&one), crater_state_free(&whole), crater_state_free(&broken);
+}
+
+int main(int argc, char **argv) {
+  MPI_Init(&argc, &argv);
+  int rank, ranks;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  /* a deep bed (1.4 m across); a shallow one (5 m across, about one grain deep: ranks' ranges
+   * meet along lines across it, and a local update of the pair list can change the pairs of
+   * one rank's moved grains and not another's); the shallow one with the hammer, whose
+   * contacts then reach the grains of more than one rank */
+  crater_model model, wide;
+  char path[64], shallow_path[64], hammer_path[64];
+  snprintf(path, sizeof path, "test_split_mpi_%d.state", ranks);
+  snprintf(shallow_path, sizeof shallow_path, "test_split_mpi_%d_shallow.state", ranks);
+  snprintf(hammer_path, sizeof hammer_path, "test_split_mpi_%d_hammer.state", ranks);
+  crater_scene scene, wide_scene;
+  make_scene(&scene, &model, 1.4);
+  make_scene(&wide_scene, &wide, 5.0);
+  if (rank == 0) {
+    static crater_state bed;
+    crater_error err = {0};
+    make_bed(&bed, &scene, &model);
+    CHECK(crater_state_save(&bed, path, "test_split_mpi", NULL, 0, &err) == 0);
+    crater_state_free(&bed);
+    make_bed(&bed, &wide_scene, &wide);
+    CHECK(crater_state_save(&bed, shallow_path, "test_split_mpi", NULL, 0, &err) == 0);
+    place_hammer(&bed, &wide, shallow_path, ranks);
+    CHECK(crater_state_save(&bed, hammer_path, "test_split_mpi", NULL, 0, &err) == 0);
+    crater_state_free(&bed);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  compare(&model, path, 0);
+  compare(&wide, shallow_path, 0);
+  compare(&wide, hammer_path, 1);
   int failed = check_failures, any = 0;
   MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
   MPI_Finalize();

@@ -220,16 +220,20 @@ static uint64_t slot_hash(int64_t id, int32_t pebble) {
   return h ^ (h >> 31);
 }
 
+typedef crater_hammer_share hammer_share;
+
 /* Contact of particle i (at xi) with a moving rigid surface point: n from the particle towards
- * the hammer, c the contact point. Adds the force to the particle and its reaction to the hammer.
+ * the hammer, c the contact point. Adds the force to the particle and keeps its reaction on
+ * the hammer in share (hammer_take adds it).
  * Multi-rate: the contact steps with the grain, at its level, when the grain steps; the hammer,
  * which steps every sub-step, takes the contact's impulse over the grain's step at once, its
  * force times 2^(top - level) (the hammer is heavy: a contact with it is as stiff as a grain's
- * with another grain, and the grain's own step resolves it). */
+ * with another grain, and the grain's own step resolves it); then the hammer takes it at once
+ * and share is not used. */
 static void apply_hammer_contact(crater_state *state, int64_t i, const double *xi, const double n[3], double overlap,
                                  const double c[3], double pebble_radius, double *shear, double *roll,
                                  double *dmax, crater_contact_energy *e, const crater_contact_law *law,
-                                 int multirate) {
+                                 int multirate, hammer_share *share) {
   crater_particles *p = &state->particles;
   crater_hammer *h = &state->hammer;
   const double *v = &p->v[3 * i], *w = &p->w[3 * i];
@@ -245,14 +249,17 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double *x
   crater_cross(w, rn, vp);
   double vrel[3];
   for (int k = 0; k < 3; k++) vrel[k] = (h->v[k] + vh[k]) - (v[k] + vp[k]);
-  double force[3], moment[3], th[3], rolling[3] = {0, 0, 0};
+  double force[3], moment[3], rolling[3] = {0, 0, 0};
+  /* the contact's energy terms alone, each added once to e later (as the contact law adds
+   * them: once each, so the sum is the same) */
+  crater_contact_energy own = {0, 0, 0}, *ec = multirate ? e : &own;
   if (law->roll_friction > 0.0) {
     double wrel[3] = {h->w[0] - w[0], h->w[1] - w[1], h->w[2] - w[2]};
     double r = p->radius[i];
     crater_contact_force_rolling(law, n, overlap, vrel, wrel, r * pebble_radius / (r + pebble_radius), dt,
-                                 shear, roll, dmax, force, rolling, e);
+                                 shear, roll, dmax, force, rolling, ec);
   } else {
-    crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+    crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, ec);
   }
   crater_cross(rn, force, moment);
   if (multirate) {
@@ -269,13 +276,34 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double *x
   for (int k = 0; k < 3; k++) {
     f[k] += force[k];
     t[k] += moment[k];
-    h->f[k] -= force[k];
   }
   if (law->roll_friction > 0.0)
-    for (int k = 0; k < 3; k++) t[k] += rolling[k], h->t[k] -= rolling[k];
+    for (int k = 0; k < 3; k++) t[k] += rolling[k];
   double reaction[3] = {-force[0], -force[1], -force[2]};
-  crater_cross(arm_h, reaction, th);
-  for (int k = 0; k < 3; k++) h->t[k] += th[k];
+  memcpy(share->force, force, sizeof force);
+  memcpy(share->rolling, rolling, sizeof rolling);
+  crater_cross(arm_h, reaction, share->moment);
+  share->elastic = own.elastic, share->hysteresis = own.hysteresis, share->friction = own.friction;
+}
+
+/* The hammer's side of a contact: its reaction, moments and energy, added in turn. */
+static void hammer_take(crater_hammer *h, const hammer_share *s, int rolling, crater_contact_energy *e) {
+  double before_z = h->f[2];
+  for (int k = 0; k < 3; k++) h->f[k] -= s->force[k];
+  if (rolling)
+    for (int k = 0; k < 3; k++) h->t[k] -= s->rolling[k];
+  for (int k = 0; k < 3; k++) h->t[k] += s->moment[k];
+  h->particle_force_z += h->f[2] - before_z;
+  e->elastic += s->elastic;
+  e->hysteresis += s->hysteresis;
+  e->friction += s->friction;
+}
+
+static int share_order(const void *a, const void *b) {
+  const int64_t *x = ((const hammer_share *)a)->key, *y = ((const hammer_share *)b)->key;
+  for (int k = 0; k < 3; k++)
+    if (x[k] != y[k]) return x[k] < y[k] ? -1 : 1;
+  return 0;
 }
 
 /* The particles overlapping pebble k (centre px, radius rp), in grid order, appended to out.
@@ -404,12 +432,14 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   crater_hammer_touch_list *found = h->found;
   const int parts = h->found_parts;
   h->found_parts = 0;
-  double before_z = 0.0;
+  const crater_domain *dom = &state->domain;
+  h->shares.count = 0;
   for (int t = 0; t < parts; t++) {
     for (size_t m = 0; m < found[t].count; m++) {
       int k = found[t].data[m].pebble;
       int64_t i = found[t].data[m].particle;
       if (multirate && p->level[i] < lv->due) continue; /* off its step: kept above */
+      if (crater_is_ghost(state, i)) continue;          /* a split bed: its own rank's contact */
       double buf[3];
       const double *px = &h->pebble_x[3 * k], *xi = multirate ? crater_levels_position(state, i, buf) : &p->x[3 * i];
       double d[3] = {px[0] - xi[0], px[1] - xi[1], px[2] - xi[2]};
@@ -432,12 +462,34 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
         }
         slot_at = (slot_at + 1) & (size - 1);
       }
-      before_z = h->f[2];
-      apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
-                           &model->hammer_law, multirate);
-      h->particle_force_z += h->f[2] - before_z;
+      hammer_share share;
+      if (multirate) {
+        double before_z = h->f[2];
+        apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
+                             &model->hammer_law, 1, NULL);
+        h->particle_force_z += h->f[2] - before_z;
+      } else {
+        apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
+                             &model->hammer_law, 0, &share);
+        share.key[0] = k, share.key[1] = state->grid.cell_of[i], share.key[2] = i + dom->shift;
+        crater_array_push(h->shares, share);
+      }
       crater_array_push(h->contacts, hc);
     }
+  }
+  /* the hammer's side, in the one-process order: every rank's shares, sorted by their key */
+  {
+    const hammer_share *shares = (const hammer_share *)h->shares.data;
+    int64_t count = (int64_t)h->shares.count;
+    void *every = NULL;
+    if (dom->ops) {
+      every = dom->ops->gather(dom, h->shares.data, count, sizeof(hammer_share), &count);
+      qsort(every, (size_t)count, sizeof(hammer_share), share_order);
+      shares = every;
+    }
+    const int rolling = model->hammer_law.roll_friction > 0.0;
+    for (int64_t m = 0; m < count; m++) hammer_take(h, &shares[m], rolling, &e);
+    free(every);
   }
 
   /* pebbles against the platen and the cylinder wall */

@@ -381,7 +381,9 @@ static int local_update(crater_state *state, const crater_model *model) {
     if (o < nold && local_pair_cmp(&old[o], &fresh[f]) == 0) fresh[f].before = old[o].before;
     else same = 0;
   }
-  if (!same) {
+  /* a merge moves every moved grain's pairs that stay behind their group's other pairs: a
+   * split bed merges on every rank when it changes the list of any (the one-process list) */
+  if (any_rank(state, !same)) {
     local_merge(pr, flag, fresh, nfresh, &ns->before);
     pairs_changed(state, model);
   }

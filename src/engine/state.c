@@ -293,6 +293,7 @@ void crater_state_free(crater_state *state) {
   free(lv->kick), free(lv->kicked), free(lv->kick_on), free(lv->pair_terms);
   crater_hammer *h = &state->hammer;
   free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax), free(h->lookup);
+  crater_array_free(h->shares);
   for (int t = 0; t < h->found_capacity; t++) {
     crater_array_free(h->found[t]);
     crater_array_free(h->near[t]);

@@ -312,6 +312,19 @@ typedef struct crater_hammer_contact {
 
 typedef CRATER_ARRAY(crater_hammer_contact) crater_hammer_contact_list;
 
+/* What a contact with a grain gives the hammer (hammer.c), kept until every contact is known
+ * and then added in the one-process order: by pebble, then the grain's cell, then its dense
+ * index in the one-process run (the search's order). A bed split over ranks gathers every
+ * rank's shares and sorts them by that key. */
+typedef struct crater_hammer_share {
+  int64_t key[3];            /* pebble, cell, global index */
+  double force[3];           /* on the grain; the hammer takes the reaction */
+  double rolling[3];         /* the rolling moment on the grain */
+  double moment[3];          /* the reaction's moment about the hammer's centre */
+  double elastic, hysteresis, friction; /* the contact's energy terms, J */
+} crater_hammer_share;
+typedef CRATER_ARRAY(crater_hammer_share) crater_hammer_share_list;
+
 /* A touching (particle, pebble) pair the search found. */
 typedef struct crater_hammer_touch {
   int64_t particle;
@@ -334,6 +347,7 @@ typedef struct crater_hammer {
   double *pebble_x;        /* (pebbles x 3) world positions at step n */
   crater_hammer_contact_list contacts;      /* this step's, in a fixed order */
   crater_hammer_contact_list contacts_prev; /* last step's, for the history */
+  crater_hammer_share_list shares;          /* scratch: this step's, for the hammer's side */
   double *wall_shear;      /* (pebbles x 6) platen then cylinder tangential force */
   double *wall_dmax;       /* (pebbles x 2) */
   double elastic;          /* energy stored in its contacts at step n, J */
@@ -389,6 +403,9 @@ typedef struct crater_domain_ops {
   void (*widen)(struct crater_state *state, const crater_model *model, double limit);
   /* the ghosts' positions and velocities from their ranks (after every integrate) */
   void (*ghosts)(struct crater_state *state);
+  /* every rank's rows (count of row_size bytes here) in rank order, *total of them, in a
+   * buffer the caller frees: the hammer's contacts, to be added in the one-process order */
+  void *(*gather)(const crater_domain *d, const void *rows, int64_t count, size_t row_size, int64_t *total);
 } crater_domain_ops;
 
 /* ---------------------------------------------------------------- the state */

@@ -350,6 +350,40 @@ static void cell_coords(const crater_grid *g, const double *x, int64_t c[3]) {
   c[0] = cell % g->dims[0], c[1] = (cell / g->dims[0]) % g->dims[1], c[2] = cell / (g->dims[0] * g->dims[1]);
 }
 
+/* The hammer's contacts of the grains that move, to their new ranks (dest: each own grain's),
+ * so that their history goes with them; the others stay. */
+static void migrate_hammer_contacts(crater_state *state, split *sp, const int *dest) {
+  crater_hammer *h = &state->hammer;
+  const crater_domain *d = &state->domain;
+  const crater_particles *p = &state->particles;
+  if (!h->active && h->contacts.count == 0) return;
+  outbox out;
+  outbox_open(&out, sp, sizeof(crater_hammer_contact));
+  size_t kept = 0;
+  for (int pass = 0; pass < 2; pass++) {
+    for (size_t k = 0; k < h->contacts.count; k++) {
+      const crater_hammer_contact *c = &h->contacts.data[k];
+      int64_t i = p->index_of_id[c->particle_id];
+      int to = i >= d->own_lo && i < d->own_hi ? dest[i - d->own_lo] : sp->rank;
+      if (to == sp->rank) {
+        if (pass == 1) h->contacts.data[kept++] = *c;
+      } else if (pass == 0) {
+        out.count[to]++;
+      } else {
+        memcpy(outbox_slot(&out, to), c, sizeof *c);
+      }
+    }
+    if (pass == 0) outbox_room(&out, sp);
+  }
+  int64_t came = 0;
+  char *in = outbox_send(&out, sp, &came, NULL);
+  h->contacts.count = kept;
+  crater_array_reserve(h->contacts, kept + (size_t)came);
+  memcpy(h->contacts.data + kept, in, (size_t)came * sizeof(crater_hammer_contact));
+  h->contacts.count = kept + (size_t)came;
+  free(in);
+}
+
 static void op_rearrange(crater_state *state, const crater_model *model, int reorder) {
   crater_domain *d = &state->domain;
   split *sp = split_of(d);
@@ -429,6 +463,7 @@ static void op_rearrange(crater_state *state, const crater_model *model, int reo
   int64_t came = 0, pairs_came = 0;
   char *arrived = outbox_send(&grains, sp, &came, NULL);
   char *pairs_arrived = outbox_send(&pairs, sp, &pairs_came, NULL);
+  migrate_hammer_contacts(state, sp, dest);
 
   /* the rows this rank keeps, its own grains from now on */
   const size_t grow = grain_row_size(p);
@@ -683,13 +718,28 @@ static void op_ghosts(crater_state *state) {
   clock_add(&sp->stats.seconds_ghosts, &sp->stats.exchanges, t0);
 }
 
-static const crater_domain_ops split_ops = {op_max, op_min, op_sum, op_block_totals, op_rearrange, op_widen, op_ghosts};
+/* ---- rows from every rank ---- */
+
+static void *op_gather(const crater_domain *d, const void *rows, int64_t count, size_t row_size, int64_t *total) {
+  split *sp = split_of(d);
+  const double t0 = MPI_Wtime();
+  int mine = (int)((size_t)count * row_size), all = 0;
+  MPI_Allgather(&mine, 1, MPI_INT, sp->bytes_in, 1, MPI_INT, sp->comm);
+  for (int r = 0; r < sp->ranks; r++) sp->displ_in[r] = all, all += sp->bytes_in[r];
+  char *every = crater_alloc((size_t)(all > 0 ? all : 1));
+  MPI_Allgatherv(rows, mine, MPI_BYTE, every, sp->bytes_in, sp->displ_in, MPI_BYTE, sp->comm);
+  *total = (int64_t)((size_t)all / row_size);
+  clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
+  return every;
+}
+
+static const crater_domain_ops split_ops = {op_max,       op_min,   op_sum,    op_block_totals,
+                                            op_rearrange, op_widen, op_ghosts, op_gather};
 
 /* ---- begin, gather, end ---- */
 
 int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm, crater_error *err) {
   if (model->levels > 0) return crater_fail(err, 2, "a split run cannot step multi-rate (time.levels) yet");
-  if (state->hammer.active) return crater_fail(err, 2, "a split run cannot step the hammer yet");
   if (!state->need_rebuild) return crater_fail(err, 2, "a split run starts from a bed whose pair list is to be built");
   split *sp = crater_calloc(1, sizeof *sp);
   sp->comm = comm;

@@ -2,9 +2,11 @@
  * (engine/state.h) served by MPI. Each rank steps its own grains with the ghosts it needs,
  * and the results are the one-process run's bits at any number of ranks.
  *
- * Not built yet: the hammer, breakage, multi-rate stepping and local updates of the pair
- * list; a split run that meets one of them stops with a warning (crater_split_begin refuses
- * the first three). */
+ * The hammer steps on every rank alike: each rank finds its own grains' contacts, and every
+ * rank adds every rank's contacts to the hammer in the one-process order (engine/hammer.c).
+ * Not built yet: multi-rate stepping (crater_split_begin refuses it), breakage (the run
+ * checks it between steps, not crater_step: nothing may break a split bed yet), and the
+ * hammer's placement between blows, which reads the whole bed (place it before the split). */
 #ifndef CRATER_SPLIT_SPLIT_H
 #define CRATER_SPLIT_SPLIT_H
 
