@@ -113,6 +113,7 @@ static void gather_contacts(const crater_state *split, crater_state *whole) {
 /* `steps` steps of the bed split over every rank, gathered on rank 0 into whole (the hammer's
  * contacts too, and rank 0's hammer); with faulty set, one ghost exchange left out. */
 static uint64_t split_hammer; /* the split's hammer (hammer_hash), after its steps */
+static crater_contact_stats split_stats; /* the settling test's figures of the split, chained over ranks */
 
 static void run_split(crater_state *whole, const crater_model *model, const char *path, int steps, int faulty) {
   static crater_state split;
@@ -136,6 +137,9 @@ static void run_split(crater_state *whole, const crater_model *model, const char
   }
   if (split.warning[0]) fprintf(stderr, "%s\n", split.warning);
   CHECK(split.warning[0] == 0);
+  crater_contact_stats stats; /* collective: every rank computes them */
+  crater_contact_stats_compute(&split, model, &stats);
+  if (!faulty) split_stats = stats;
   crater_split_gather(&split, whole);
   if (split.hammer.active && !faulty) {
     /* every rank integrated the same hammer */
@@ -242,6 +246,13 @@ static void compare(const crater_model *model, const char *path, int hammer) {
       CHECK(touching > GRAINS / 2);
     }
     CHECK(same_state(&whole, &one, 0));
+    /* the settling test's sums over every pair and grain, chained over the ranks */
+    crater_contact_stats stats;
+    crater_contact_stats_compute(&one, model, &stats);
+    printf("  contacts %lld, at walls %lld, mean contact force %.6g N, mean unbalanced %.6g N\n",
+           (long long)stats.contacts, (long long)stats.wall_contacts, stats.mean_contact_force,
+           stats.mean_unbalanced_force);
+    CHECK(stats.contacts > 0 && !memcmp(&stats, &split_stats, sizeof stats));
     if (hammer) {
       const crater_hammer_contact_list *a = &one.hammer.contacts, *b = &whole.hammer.contacts;
       qsort(a->data, a->count, sizeof *a->data, contact_order);

@@ -14,9 +14,19 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   const crater_contact_law *law = &model->particle_law;
+  const crater_domain *d = &state->domain;
+  /* a split bed: each rank its own grains and the pairs of its own lower grains, the sums
+   * chained over the ranks in the one-process order (pairs first, then grains) */
+  const int64_t lo = d->ops ? d->own_lo : 0, hi = d->ops ? d->own_hi : p->count;
   int64_t contacts = 0, wall_contacts = 0;
-  double force_sum = 0.0;
+  double sums[2] = {0.0, 0.0}; /* the contact forces, the unbalanced forces */
+  if (d->ops) d->ops->chain(d, sums, 1, 0);
+  double force_sum = sums[0];
   for (int64_t k = 0; k < pr->count; k++) {
+    if (d->ops) {
+      int64_t low = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+      if (low < lo || low >= hi) continue;
+    }
     double overlap = crater_pair_overlap(p, pr->a[k], pr->b[k]);
     if (overlap <= 0.0) continue;
     double dmax = pr->dmax[k];
@@ -24,7 +34,13 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
     force_sum += crater_normal_force(law, overlap, &dmax, &e);
     contacts++;
   }
-  for (int64_t i = 0; i < p->count; i++) {
+  if (d->ops) {
+    sums[0] = force_sum;
+    d->ops->chain(d, sums, 1, 1);
+    d->ops->chain(d, sums, 2, 0);
+    force_sum = sums[0];
+  }
+  for (int64_t i = lo; i < hi; i++) {
     if (p->platen_dmax[i] > 0.0) {
       double dmax = p->platen_dmax[i], overlap = crater_platen_overlap(&p->x[3 * i], p->radius[i]);
       crater_contact_energy e = {0, 0, 0};
@@ -37,16 +53,25 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
       if (overlap > 0.0) force_sum += crater_normal_force(&model->wall_law, overlap, &dmax, &e), wall_contacts++;
     }
   }
-  double unbalanced = 0.0;
-  for (int64_t i = 0; i < p->count; i++) {
+  double unbalanced = sums[1];
+  for (int64_t i = lo; i < hi; i++) {
     const double *f = &p->f[3 * i];
     unbalanced += sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  }
+  int64_t grains = hi - lo;
+  if (d->ops) {
+    sums[0] = force_sum, sums[1] = unbalanced;
+    d->ops->chain(d, sums, 2, 1);
+    force_sum = sums[0], unbalanced = sums[1];
+    contacts = d->ops->sum(d, contacts);
+    wall_contacts = d->ops->sum(d, wall_contacts);
+    grains = d->ops->sum(d, grains);
   }
   out->contacts = contacts;
   out->wall_contacts = wall_contacts;
   out->mean_contact_force = contacts + wall_contacts ? force_sum / (double)(contacts + wall_contacts) : 0.0;
-  out->mean_unbalanced_force = p->count ? unbalanced / (double)p->count : 0.0;
-  out->contacts_per_particle = p->count ? 2.0 * (double)contacts / (double)p->count : 0.0;
+  out->mean_unbalanced_force = grains ? unbalanced / (double)grains : 0.0;
+  out->contacts_per_particle = grains ? 2.0 * (double)contacts / (double)grains : 0.0;
 }
 
 /* the lens two spheres of radii a and b share at centre distance d < a + b */

@@ -733,8 +733,22 @@ static void *op_gather(const crater_domain *d, const void *rows, int64_t count, 
   return every;
 }
 
+/* The chain of a serial sum: ranks add their parts in rank order, which is the one-process
+ * order; R - 1 messages in a row and a broadcast, for sums made once in many steps. */
+static void op_chain(const crater_domain *d, double *sums, int n, int phase) {
+  split *sp = split_of(d);
+  const double t0 = MPI_Wtime();
+  if (phase == 0) {
+    if (sp->rank > 0) MPI_Recv(sums, n, MPI_DOUBLE, sp->rank - 1, 0, sp->comm, MPI_STATUS_IGNORE);
+  } else {
+    if (sp->rank + 1 < sp->ranks) MPI_Send(sums, n, MPI_DOUBLE, sp->rank + 1, 0, sp->comm);
+    MPI_Bcast(sums, n, MPI_DOUBLE, sp->ranks - 1, sp->comm);
+  }
+  clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
+}
+
 static const crater_domain_ops split_ops = {op_max,       op_min,   op_sum,    op_block_totals,
-                                            op_rearrange, op_widen, op_ghosts, op_gather};
+                                            op_rearrange, op_widen, op_ghosts, op_gather, op_chain};
 
 /* ---- begin, gather, end ---- */
 
