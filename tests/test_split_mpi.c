@@ -115,12 +115,19 @@ static void gather_contacts(const crater_state *split, crater_state *whole) {
 static uint64_t split_hammer; /* the split's hammer (hammer_hash), after its steps */
 static crater_contact_stats split_stats; /* the settling test's figures of the split, chained over ranks */
 
-static void run_split(crater_state *whole, const crater_model *model, const char *path, int steps, int faulty) {
+static double hammer_y; /* where place_hammer put it (every rank) */
+
+static void run_split(crater_state *whole, const crater_model *model, const char *path, int steps, int faulty,
+                      int place) {
   static crater_state split;
   static crater_domain_ops broken;
   load_bed(&split, model, path);
   crater_error err = {0};
   CHECK(crater_split_begin(&split, model, MPI_COMM_WORLD, &err) == 0);
+  if (place) { /* a step, then the hammer placed on the split bed */
+    crater_step(&split, model);
+    crater_split_hammer_place(&split, model, 0.0, hammer_y, 0.002, 2.0);
+  }
   if (faulty) {
     true_ops = split.domain.ops;
     broken = *true_ops;
@@ -213,11 +220,14 @@ static void place_hammer(crater_state *bed, const crater_model *model, const cha
   const double y = probe.particles.x[3 * at + 1];
   printf("the hammer over grain %lld's row of cells, at (0, %.3f) m\n", (long long)at, y);
   crater_hammer_place(bed, model, 0.0, y, 0.002, 2.0);
+  hammer_y = y;
   crater_state_free(&probe);
 }
 
 /* One case: the bed saved at path, stepped STEPS (HAMMER_STEPS) steps by one process (rank 0) and by every
  * rank split; with the hammer, its contacts and motion too. */
+/* hammer: 0 none, 1 in the saved bed, 2 placed after a first step of the split bed (one
+ * process: after its first step) */
 static void compare(const crater_model *model, const char *path, int hammer) {
   int rank, ranks;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -226,19 +236,20 @@ static void compare(const crater_model *model, const char *path, int hammer) {
   const int steps = hammer ? HAMMER_STEPS : STEPS;
   if (rank == 0) {
     load_bed(&one, model, path);
+    if (hammer == 2) crater_step(&one, model), crater_hammer_place(&one, model, 0.0, hammer_y, 0.002, 2.0);
     for (int k = 0; k < steps; k++) crater_step(&one, model);
   }
   crater_state_init(&whole);
   crater_state_init(&broken);
-  run_split(&whole, model, path, steps, 0);
-  if (ranks > 1 && !hammer) run_split(&broken, model, path, steps, 1);
+  run_split(&whole, model, path, steps, 0, hammer == 2);
+  if (ranks > 1 && !hammer) run_split(&broken, model, path, steps, 1, 0);
   if (rank == 0) {
     /* the reference exercised what the split replays: full builds (with reorders), local
      * updates, and contacts */
     int64_t touching = 0;
     for (int64_t k = 0; k < one.pairs.count; k++) touching += one.pairs.dmax[k] > 0.0;
     printf("%d ranks%s: %lld grains, %lld pairs (%lld touching), %lld builds, %lld local updates\n", ranks,
-           hammer ? ", the hammer" : "", (long long)one.particles.count, (long long)one.pairs.count,
+           hammer == 2 ? ", the hammer placed on the split bed" : hammer ? ", the hammer" : "", (long long)one.particles.count, (long long)one.pairs.count,
            (long long)touching, (long long)one.profile.rebuilds, (long long)one.profile.local_updates);
     if (!hammer) {
       CHECK(one.profile.rebuilds > 16);
@@ -270,7 +281,6 @@ static void compare(const crater_model *model, const char *path, int hammer) {
     }
     /* and the comparison sees a fault: one ghost exchange left out */
     if (ranks > 1 && !hammer) CHECK(!same_state(&broken, &one, 1));
-    remove(path);
   }
   crater_state_free(&one), crater_state_free(&whole), crater_state_free(&broken);
 }
@@ -305,9 +315,12 @@ int main(int argc, char **argv) {
     crater_state_free(&bed);
   }
   MPI_Barrier(MPI_COMM_WORLD);
+  MPI_Bcast(&hammer_y, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
   compare(&model, path, 0);
   compare(&wide, shallow_path, 0);
   compare(&wide, hammer_path, 1);
+  compare(&wide, shallow_path, 2);
+  if (rank == 0) remove(path), remove(shallow_path), remove(hammer_path);
   int failed = check_failures, any = 0;
   MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
   MPI_Finalize();

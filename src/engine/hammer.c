@@ -156,19 +156,15 @@ void crater_hammer_footprint(const crater_state *state, const crater_model *mode
   free(bed);
 }
 
-double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
-                           double v0) {
-  crater_hammer *h = &state->hammer;
+double crater_hammer_standing_height(const crater_state *state, const crater_model *model, double x, double y) {
   const crater_hammer_model *hm = &model->hammer;
   const crater_particles *p = &state->particles;
-  crater_hammer_remove(state, model);
-  hammer_alloc(state, hm);
-  /* On the bed under the footprint, then the gap above it. The bed is what a chain of
-   * contacts joins to the platen or the wall: a grain still in flight (one that fell off the
-   * lifted hammer, or was thrown out by the blow, or a clump of fragments falling together)
-   * is not the surface. The run waits until none is in the way (crater_hammer_footprint);
-   * if lift_time ran out first, the hammer is raised over those in the way, and since raising
-   * it over one can bring its top face up to another, they are swept until none overlaps. */
+  /* On the bed under the footprint. The bed is what a chain of contacts joins to the platen
+   * or the wall: a grain still in flight (one that fell off the lifted hammer, or was thrown
+   * out by the blow, or a clump of fragments falling together) is not the surface. The run
+   * waits until none is in the way (crater_hammer_footprint); if lift_time ran out first, the
+   * hammer is raised over those in the way, and since raising it over one can bring its top
+   * face up to another, they are swept until none overlaps. */
   unsigned char *bed = supported_grains(state);
   double zc = bed_level(state, hm, bed, x, y);
   for (int raised = 1; raised;) {
@@ -177,6 +173,15 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
       if (!bed[i] && in_the_way(state, hm, i, x, y, zc)) zc = clearing_height(state, hm, i, x, y), raised = 1;
   }
   free(bed);
+  return zc;
+}
+
+double crater_hammer_place_at(crater_state *state, const crater_model *model, double x, double y, double zc,
+                              double gap, double v0) {
+  crater_hammer *h = &state->hammer;
+  const crater_hammer_model *hm = &model->hammer;
+  crater_hammer_remove(state, model);
+  hammer_alloc(state, hm);
   zc += gap > 1e-9 ? gap : 1e-9; /* clear, so the first step starts without overlap */
   h->x[0] = x, h->x[1] = y, h->x[2] = zc;
   h->q[0] = 1.0, h->q[1] = h->q[2] = h->q[3] = 0.0;
@@ -193,6 +198,11 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
   update_pebbles(h, hm);
   state->energy.hammer_work += hammer_mechanical_energy(state, model);
   return zc - 0.5 * hm->height;
+}
+
+double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
+                           double v0) {
+  return crater_hammer_place_at(state, model, x, y, crater_hammer_standing_height(state, model, x, y), gap, v0);
 }
 
 double crater_hammer_contact_radius(const crater_state *state, const crater_model *model) {

@@ -11,6 +11,12 @@
  * this puts in. Returns the height of its bottom face. */
 double crater_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
                            double v0);
+/* crater_hammer_place in its two parts: the height of the hammer's centre standing level on
+ * the bed at (x, y), which reads the whole bed, and the placement at that height, which reads
+ * only the hammer (a split bed finds the height on one rank: split/split.h). */
+double crater_hammer_standing_height(const crater_state *state, const crater_model *model, double x, double y);
+double crater_hammer_place_at(crater_state *state, const crater_model *model, double x, double y, double zc,
+                              double gap, double v0);
 /* What the bed under the hammer's footprint looks like to a hammer about to be set down on
  * it (the hammer's pose does not matter: it is lifted). */
 typedef struct crater_footprint {

@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "engine/grid.h"
+#include "engine/hammer.h"
 #include "engine/history.h"
 
 typedef struct split {
@@ -850,6 +851,37 @@ void crater_split_stats_get(const crater_state *state, crater_split_stats *out) 
 void crater_split_stats_reset(crater_state *state) {
   split *sp = split_of(&state->domain);
   memset(&sp->stats, 0, sizeof sp->stats);
+}
+
+/* ---- the hammer between blows: what reads the whole bed, on rank 0 ---- */
+
+double crater_split_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
+                                 double v0) {
+  split *sp = split_of(&state->domain);
+  crater_state whole;
+  crater_state_init(&whole);
+  crater_split_gather(state, &whole);
+  double zc = 0.0;
+  if (sp->rank == 0) zc = crater_hammer_standing_height(&whole, model, x, y);
+  MPI_Bcast(&zc, 1, MPI_DOUBLE, 0, sp->comm);
+  crater_state_free(&whole);
+  return crater_hammer_place_at(state, model, x, y, zc, gap, v0);
+}
+
+void crater_split_hammer_footprint(const crater_state *state, const crater_model *model, double x, double y,
+                                   crater_footprint *out) {
+  split *sp = split_of(&state->domain);
+  crater_state whole;
+  crater_state_init(&whole);
+  crater_split_gather(state, &whole);
+  double got[2] = {0.0, 0.0};
+  if (sp->rank == 0) {
+    crater_hammer_footprint(&whole, model, x, y, out);
+    got[0] = out->floor, got[1] = (double)out->in_flight;
+  }
+  MPI_Bcast(got, 2, MPI_DOUBLE, 0, sp->comm);
+  out->floor = got[0], out->in_flight = (int64_t)got[1];
+  crater_state_free(&whole);
 }
 
 void crater_split_end(crater_state *state) {

@@ -4,15 +4,16 @@
  *
  * The hammer steps on every rank alike: each rank finds its own grains' contacts, and every
  * rank adds every rank's contacts to the hammer in the one-process order (engine/hammer.c).
- * Not built yet: multi-rate stepping (crater_split_begin refuses it), breakage (the run
- * checks it between steps, not crater_step: nothing may break a split bed yet), and the
- * hammer's placement between blows, which reads the whole bed (place it before the split). */
+ * Between blows the hammer is placed with crater_split_hammer_place. Not built yet:
+ * multi-rate stepping (crater_split_begin refuses it) and breakage (the run checks it
+ * between steps, not crater_step: nothing may break a split bed yet). */
 #ifndef CRATER_SPLIT_SPLIT_H
 #define CRATER_SPLIT_SPLIT_H
 
 #include <mpi.h>
 
 #include "engine/engine.h"
+#include "engine/hammer.h"
 
 /* Splits the state every rank of comm holds alike (the same bed, loaded or made the same
  * way) over the ranks: rank 0 keeps every grain until the first step's build, which must be
@@ -23,6 +24,15 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
 /* The whole bed on rank 0, as the one-process run holds it (its particles in their dense
  * order, its pair list in order, its scalars); other ranks leave whole untouched. Collective. */
 void crater_split_gather(const crater_state *state, crater_state *whole);
+
+/* The hammer between blows on a split bed, as crater_hammer_place and crater_hammer_footprint
+ * (engine/hammer.h) on the whole: the bed is gathered on rank 0, which finds the height (or
+ * the footprint) and tells every rank. Collective; once a blow, so the gather costs little
+ * beside the blow's steps, but rank 0 must hold the whole bed then. */
+double crater_split_hammer_place(crater_state *state, const crater_model *model, double x, double y, double gap,
+                                 double v0);
+void crater_split_hammer_footprint(const crater_state *state, const crater_model *model, double x, double y,
+                                   crater_footprint *out);
 
 /* What the split has cost this rank since crater_split_begin or the last reset: the seconds
  * spent in its operations (the MPI calls, the packing around them, and the waits for slower
