@@ -84,32 +84,6 @@ static uint64_t hammer_hash(const crater_hammer *h) {
   return crater_fnv64(k, &h->elastic, sizeof h->elastic);
 }
 
-static int contact_order(const void *a, const void *b) {
-  const crater_hammer_contact *x = a, *y = b;
-  if (x->particle_id != y->particle_id) return x->particle_id < y->particle_id ? -1 : 1;
-  return (x->pebble > y->pebble) - (x->pebble < y->pebble);
-}
-
-/* The hammer's contacts of every rank on rank 0 (into whole's list), sorted by grain and pebble. */
-static void gather_contacts(const crater_state *split, crater_state *whole) {
-  int ranks, rank;
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  int mine = (int)(split->hammer.contacts.count * sizeof(crater_hammer_contact));
-  int sizes[16], displ[16], all = 0;
-  MPI_Gather(&mine, 1, MPI_INT, sizes, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  if (rank == 0)
-    for (int r = 0; r < ranks; r++) displ[r] = all, all += sizes[r];
-  crater_hammer_contact_list *c = &whole->hammer.contacts;
-  size_t n = (size_t)all / sizeof(crater_hammer_contact);
-  crater_array_reserve(*c, n + 1);
-  MPI_Gatherv(split->hammer.contacts.data, mine, MPI_BYTE, c->data, sizes, displ, MPI_BYTE, 0, MPI_COMM_WORLD);
-  if (rank == 0) {
-    c->count = n;
-    qsort(c->data, n, sizeof *c->data, contact_order);
-  }
-}
-
 /* `steps` steps of the bed split over every rank, gathered on rank 0 into whole (the hammer's
  * contacts too, and rank 0's hammer); with faulty set, one ghost exchange left out. */
 static uint64_t split_hammer; /* the split's hammer (hammer_hash), after its steps */
@@ -154,7 +128,6 @@ static void run_split(crater_state *whole, const crater_model *model, const char
     MPI_Allreduce(&mine, &lo, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD);
     MPI_Allreduce(&mine, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
     CHECK(lo == hi);
-    gather_contacts(&split, whole);
     split_hammer = mine;
     int rank, ranks;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -180,6 +153,20 @@ static void run_split(crater_state *whole, const crater_model *model, const char
   }
   crater_split_end(&split);
   crater_state_free(&split);
+}
+
+/* 1 when the two files hold the same bytes. */
+static int same_file(const char *a, const char *b) {
+  FILE *x = fopen(a, "rb"), *y = fopen(b, "rb");
+  int same = x && y;
+  while (same) {
+    int c = fgetc(x), d = fgetc(y);
+    same = c == d;
+    if (c == EOF || d == EOF) break;
+  }
+  if (x) fclose(x);
+  if (y) fclose(y);
+  return same;
 }
 
 /* 1 when every field of every grain and pair, the books, time and dt agree to the bit. */
@@ -257,6 +244,16 @@ static void compare(const crater_model *model, const char *path, int hammer) {
       CHECK(touching > GRAINS / 2);
     }
     CHECK(same_state(&whole, &one, 0));
+    /* what a checkpoint holds: the gathered split bed saved by rank 0 is the one-process
+     * state file, byte for byte */
+    char one_file[96], split_file[96];
+    snprintf(one_file, sizeof one_file, "test_split_mpi_%d_one.state", ranks);
+    snprintf(split_file, sizeof split_file, "test_split_mpi_%d_split.state", ranks);
+    crater_error err = {0};
+    CHECK(crater_state_save(&one, one_file, "checkpoint", NULL, 0, &err) == 0);
+    CHECK(crater_state_save(&whole, split_file, "checkpoint", NULL, 0, &err) == 0);
+    CHECK(same_file(one_file, split_file));
+    remove(one_file), remove(split_file);
     /* the settling test's sums over every pair and grain, chained over the ranks */
     crater_contact_stats stats;
     crater_contact_stats_compute(&one, model, &stats);
@@ -265,8 +262,8 @@ static void compare(const crater_model *model, const char *path, int hammer) {
            stats.mean_unbalanced_force);
     CHECK(stats.contacts > 0 && !memcmp(&stats, &split_stats, sizeof stats));
     if (hammer) {
+      /* the split's gathered in the one-process order */
       const crater_hammer_contact_list *a = &one.hammer.contacts, *b = &whole.hammer.contacts;
-      qsort(a->data, a->count, sizeof *a->data, contact_order);
       printf("  the hammer: %zu contacts at the end, %zu on the ranks; hammer at z = %.4f m, v = %.4f m/s\n", a->count,
              b->count, one.hammer.x[2], one.hammer.v[2]);
       CHECK(a->count > 10); /* it is in the bed */

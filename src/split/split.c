@@ -782,6 +782,69 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
   return 0;
 }
 
+/* A hammer contact with the key of the one-process order of the contact list (pebble, the
+ * grain's cell at the search, its global index). */
+typedef struct keyed_contact {
+  int64_t key[3];
+  crater_hammer_contact contact;
+} keyed_contact;
+
+static int keyed_order(const void *a, const void *b) {
+  const int64_t *x = ((const keyed_contact *)a)->key, *y = ((const keyed_contact *)b)->key;
+  for (int k = 0; k < 3; k++)
+    if (x[k] != y[k]) return x[k] < y[k] ? -1 : 1;
+  return 0;
+}
+
+/* The hammer on rank 0's whole: rank 0's (every rank holds the same), with every rank's
+ * contacts in the one-process order. Collective. */
+static void gather_hammer(const crater_state *state, crater_state *whole) {
+  const crater_domain *d = &state->domain;
+  split *sp = split_of(d);
+  const crater_hammer *h = &state->hammer;
+  const crater_particles *p = &state->particles;
+  int64_t mine = (int64_t)h->contacts.count, total = 0;
+  keyed_contact *rows = crater_alloc((size_t)(mine > 0 ? mine : 1) * sizeof *rows);
+  for (int64_t k = 0; k < mine; k++) {
+    const crater_hammer_contact *c = &h->contacts.data[k];
+    int64_t i = p->index_of_id[c->particle_id];
+    memset(&rows[k], 0, sizeof rows[k]);
+    rows[k].key[0] = c->pebble, rows[k].key[1] = state->grid.cell_of[i], rows[k].key[2] = d->gidx[i];
+    rows[k].contact = *c;
+  }
+  keyed_contact *every = op_gather(d, rows, mine, sizeof *rows, &total);
+  free(rows);
+  if (sp->rank == 0) {
+    qsort(every, (size_t)total, sizeof *every, keyed_order);
+    crater_hammer *wh = &whole->hammer;
+    crater_hammer_contact_list contacts = wh->contacts, prev = wh->contacts_prev;
+    double *pebble_x = wh->pebble_x, *wall_shear = wh->wall_shear, *wall_dmax = wh->wall_dmax;
+    const int64_t pebbles = state->hammer_pebbles;
+    if (pebbles > 0 && whole->hammer_pebbles != pebbles) {
+      pebble_x = crater_realloc(pebble_x, (size_t)pebbles * 3 * sizeof(double));
+      wall_shear = crater_realloc(wall_shear, (size_t)pebbles * 6 * sizeof(double));
+      wall_dmax = crater_realloc(wall_dmax, (size_t)pebbles * 2 * sizeof(double));
+    }
+    /* the scalars as they are; the arrays whole's own */
+    memcpy(wh->x, h->x, sizeof wh->x), memcpy(wh->v, h->v, sizeof wh->v), memcpy(wh->w, h->w, sizeof wh->w);
+    memcpy(wh->q, h->q, sizeof wh->q), memcpy(wh->angular_momentum, h->angular_momentum, sizeof wh->angular_momentum);
+    memcpy(wh->f, h->f, sizeof wh->f), memcpy(wh->t, h->t, sizeof wh->t);
+    wh->particle_force_z = h->particle_force_z, wh->elastic = h->elastic, wh->active = h->active;
+    wh->pebble_x = pebble_x, wh->wall_shear = wall_shear, wh->wall_dmax = wall_dmax;
+    whole->hammer_pebbles = pebbles;
+    if (pebbles > 0 && h->pebble_x) {
+      memcpy(pebble_x, h->pebble_x, (size_t)pebbles * 3 * sizeof(double));
+      memcpy(wall_shear, h->wall_shear, (size_t)pebbles * 6 * sizeof(double));
+      memcpy(wall_dmax, h->wall_dmax, (size_t)pebbles * 2 * sizeof(double));
+    }
+    contacts.count = 0;
+    crater_array_reserve(contacts, (size_t)total + 1);
+    for (int64_t k = 0; k < total; k++) contacts.data[contacts.count++] = every[k].contact;
+    wh->contacts = contacts, wh->contacts_prev = prev;
+  }
+  free(every);
+}
+
 void crater_split_gather(const crater_state *state, crater_state *whole) {
   const crater_domain *d = &state->domain;
   split *sp = split_of(d);
@@ -833,8 +896,20 @@ void crater_split_gather(const crater_state *state, crater_state *whole) {
     whole->time = state->time, whole->step = state->step, whole->dt = state->dt;
     whole->energy = state->energy;
     whole->max_radius = state->max_radius;
+    /* what a state file holds besides: the same on every rank */
+    whole->max_drift2 = state->max_drift2, whole->need_rebuild = state->need_rebuild;
+    whole->energy_started = state->energy_started, whole->profile.rebuilds = state->profile.rebuilds;
+    memcpy(whole->step_energy, state->step_energy, sizeof whole->step_energy);
+    if (wp->id_capacity < p->next_id) {
+      wp->id_capacity = p->next_id;
+      wp->index_of_id = crater_realloc(wp->index_of_id, (size_t)(p->next_id > 0 ? p->next_id : 1) * sizeof(int64_t));
+    }
+    wp->next_id = p->next_id;
+    for (int64_t id = 0; id < wp->next_id; id++) wp->index_of_id[id] = -1;
+    for (int64_t i = 0; i < n; i++) wp->index_of_id[wp->id[i]] = i;
   }
   free(g), free(q), free(sizes), free(all_g), free(all_p);
+  gather_hammer(state, whole);
 }
 
 void crater_split_stats_get(const crater_state *state, crater_split_stats *out) {

@@ -22,7 +22,9 @@
 int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm, crater_error *err);
 
 /* The whole bed on rank 0, as the one-process run holds it (its particles in their dense
- * order, its pair list in order, its scalars); other ranks leave whole untouched. Collective. */
+ * order, its pair list in order, the hammer with its contacts in order, its scalars): what a
+ * state file of the one-process run holds, so rank 0 can save the checkpoint one process
+ * would; other ranks leave whole untouched. Collective. */
 void crater_split_gather(const crater_state *state, crater_state *whole);
 
 /* The hammer between blows on a split bed, as crater_hammer_place and crater_hammer_footprint
