@@ -9,7 +9,10 @@
  * contact history of its pairs, and send each rank the grains in the box of cells around its
  * own (its ghosts). The engine then builds each rank's pair list with the one-process loop,
  * which gives every own grain its pairs in the one-process order. After every integrate the
- * ghosts' positions and velocities come from their ranks. */
+ * ghosts' positions and velocities come from their ranks. The hammer is on every rank; its
+ * contacts' shares are gathered (op_gather) and added in the one-process order by
+ * engine/hammer.c, and a grain's hammer contacts move with it. What reads the whole bed once
+ * in a while (the hammer's placement, a checkpoint) works on the bed gathered on rank 0. */
 #include "split/split.h"
 
 #include <math.h>
