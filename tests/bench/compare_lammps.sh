@@ -32,7 +32,8 @@ machine, in one go, and prints particle-steps per second (medians) and their rat
      crater's packing CSV x,y,z,r (lammps_data_to_csv.py)
   3. LAMMPS: NRELAX=R untimed steps, then K timed repeats of S steps, on 1 core
      (and on NP ranks with --np NP); rate = N*S/T from each "Loop time" line
-  4. crater bench --packing CSV --steps S --relax R --threads T, K times per thread count
+  4. crater bench --packing CSV --steps S --relax R --threads T, K times per thread count,
+     threads bound to cores (OMP_PROC_BIND=close OMP_PLACES=cores) as the LAMMPS ranks are
      (thread counts interleaved), rate = particle_steps_per_s of the JSON line
 
   --particles N   20000 (cylinder radius 0.875 m, default) or 73318 (1.75 m, top
@@ -206,13 +207,16 @@ for r in "${lammps_ranks[@]}"; do
   log "  median $med particle-steps/s (repeats: $all), $cpp contacts per particle"
 done
 
-# 5. crater, thread counts interleaved so that slow drifts of the machine hit all alike
+# 5. crater, thread counts interleaved so that slow drifts of the machine hit all alike,
+#    threads bound to cores
 crater_json="$bed.crater.$stamp.jsonl"
 : >"$crater_json"
 for ((k = 1; k <= repeats; k++)); do
   for t in "${threads[@]}"; do
     log "crater bench, $t thread(s), repeat $k/$repeats: $relax untimed + $steps timed steps (load $(load))"
-    out=$("$crater" bench --packing "$workdir/$bed.csv" --particles "$particles" --steps "$steps" --relax "$relax" \
+    # threads bound to cores, as LAMMPS's ranks are (mpirun --bind-to core): on the
+    # million-grain bed unbound threads ran 20 % slower (tests/bench/README.md)
+    out=$(OMP_PROC_BIND=close OMP_PLACES=cores "$crater" bench --packing "$workdir/$bed.csv" --particles "$particles" --steps "$steps" --relax "$relax" \
       --threads "$t" --set "container.diameter=$(python3 -c "print(2*$rcyl)")" --quiet) \
       || die "crater bench failed: $out"
     printf '%s\n' "$out" >>"$bed.crater.$stamp.log"
