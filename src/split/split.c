@@ -360,7 +360,7 @@ static void migrate_hammer_contacts(crater_state *state, split *sp, const int *d
   crater_hammer *h = &state->hammer;
   const crater_domain *d = &state->domain;
   const crater_particles *p = &state->particles;
-  if (!h->active && h->contacts.count == 0) return;
+  if (!h->active) return; /* the same on every rank: all or none go on to the exchange */
   outbox out;
   outbox_open(&out, sp, sizeof(crater_hammer_contact));
   size_t kept = 0;
