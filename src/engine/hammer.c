@@ -230,8 +230,6 @@ static uint64_t slot_hash(int64_t id, int32_t pebble) {
   return h ^ (h >> 31);
 }
 
-typedef crater_hammer_share hammer_share;
-
 /* Contact of particle i (at xi) with a moving rigid surface point: n from the particle towards
  * the hammer, c the contact point. Adds the force to the particle and keeps its reaction on
  * the hammer in share (hammer_take adds it).
@@ -243,7 +241,7 @@ typedef crater_hammer_share hammer_share;
 static void apply_hammer_contact(crater_state *state, int64_t i, const double *xi, const double n[3], double overlap,
                                  const double c[3], double pebble_radius, double *shear, double *roll,
                                  double *dmax, crater_contact_energy *e, const crater_contact_law *law,
-                                 int multirate, hammer_share *share) {
+                                 int multirate, crater_hammer_share *share) {
   crater_particles *p = &state->particles;
   crater_hammer *h = &state->hammer;
   const double *v = &p->v[3 * i], *w = &p->w[3 * i];
@@ -297,7 +295,7 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double *x
 }
 
 /* The hammer's side of a contact: its reaction, moments and energy, added in turn. */
-static void hammer_take(crater_hammer *h, const hammer_share *s, int rolling, crater_contact_energy *e) {
+static void hammer_take(crater_hammer *h, const crater_hammer_share *s, int rolling, crater_contact_energy *e) {
   double before_z = h->f[2];
   for (int k = 0; k < 3; k++) h->f[k] -= s->force[k];
   if (rolling)
@@ -309,8 +307,12 @@ static void hammer_take(crater_hammer *h, const hammer_share *s, int rolling, cr
   e->friction += s->friction;
 }
 
-static int share_order(const void *a, const void *b) {
-  const int64_t *x = ((const hammer_share *)a)->key, *y = ((const hammer_share *)b)->key;
+void crater_hammer_key(const crater_state *state, int pebble, int64_t i, int64_t key[3]) {
+  key[0] = pebble, key[1] = state->grid.cell_of[i], key[2] = i + state->domain.shift;
+}
+
+int crater_hammer_key_order(const void *a, const void *b) {
+  const int64_t *x = a, *y = b;
   for (int k = 0; k < 3; k++)
     if (x[k] != y[k]) return x[k] < y[k] ? -1 : 1;
   return 0;
@@ -472,7 +474,7 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
         }
         slot_at = (slot_at + 1) & (size - 1);
       }
-      hammer_share share;
+      crater_hammer_share share;
       if (multirate) {
         double before_z = h->f[2];
         apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
@@ -481,7 +483,7 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
       } else {
         apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
                              &model->hammer_law, 0, &share);
-        share.key[0] = k, share.key[1] = state->grid.cell_of[i], share.key[2] = i + dom->shift;
+        crater_hammer_key(state, k, i, share.key);
         crater_array_push(h->shares, share);
       }
       crater_array_push(h->contacts, hc);
@@ -489,17 +491,14 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
   }
   /* the hammer's side, in the one-process order: every rank's shares, sorted by their key */
   {
-    const hammer_share *shares = (const hammer_share *)h->shares.data;
+    crater_hammer_share *shares = h->shares.data;
     int64_t count = (int64_t)h->shares.count;
-    void *every = NULL;
     if (dom->ops) {
-      every = dom->ops->gather(dom, h->shares.data, count, sizeof(hammer_share), &count);
-      qsort(every, (size_t)count, sizeof(hammer_share), share_order);
-      shares = every;
+      shares = dom->ops->gather(dom, h->shares.data, count, sizeof *shares, &count);
+      qsort(shares, (size_t)count, sizeof *shares, crater_hammer_key_order);
     }
     const int rolling = model->hammer_law.roll_friction > 0.0;
     for (int64_t m = 0; m < count; m++) hammer_take(h, &shares[m], rolling, &e);
-    free(every);
   }
 
   /* pebbles against the platen and the cylinder wall */

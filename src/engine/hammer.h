@@ -17,6 +17,11 @@ double crater_hammer_place(crater_state *state, const crater_model *model, doubl
 double crater_hammer_standing_height(const crater_state *state, const crater_model *model, double x, double y);
 double crater_hammer_place_at(crater_state *state, const crater_model *model, double x, double y, double zc,
                               double gap, double v0);
+/* The key of the one-process order of the hammer's contacts with grain i (its dense index
+ * here) at pebble: (pebble, the grain's cell in the grid of the last build, its one-process
+ * dense index); and qsort's comparison of records that begin with such a key. */
+void crater_hammer_key(const crater_state *state, int pebble, int64_t i, int64_t key[3]);
+int crater_hammer_key_order(const void *a, const void *b);
 /* What the bed under the hammer's footprint looks like to a hammer about to be set down on
  * it (the hammer's pose does not matter: it is lifted). */
 typedef struct crater_footprint {

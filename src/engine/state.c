@@ -72,17 +72,23 @@ static inline void copy_element(char *to, const char *from, size_t es) {
 
 /* Grows every array of a table that is held (held_with within `held`) to hold `need` elements:
  * from `first`, doubling. */
-static void fields_reserve(void *owner, const crater_field *fields, int nf, unsigned held, int64_t *capacity,
-                           int64_t need, int64_t first) {
-  if (need <= *capacity) return;
-  int64_t cap = *capacity ? *capacity : first;
-  while (cap < need) cap *= 2;
+/* Every held array of a table reallocated to hold cap elements, larger or smaller. */
+static void fields_resize(void *owner, const crater_field *fields, int nf, unsigned held, int64_t *capacity,
+                          int64_t cap) {
   for (int k = 0; k < nf; k++) {
     if (fields[k].held_with & ~held) continue;
     void **data = crater_field_data(owner, &fields[k]);
     *data = crater_realloc(*data, (size_t)cap * fields[k].element_size);
   }
   *capacity = cap;
+}
+
+static void fields_reserve(void *owner, const crater_field *fields, int nf, unsigned held, int64_t *capacity,
+                           int64_t need, int64_t first) {
+  if (need <= *capacity) return;
+  int64_t cap = *capacity ? *capacity : first;
+  while (cap < need) cap *= 2;
+  fields_resize(owner, fields, nf, held, capacity, cap);
 }
 
 /* The arrays of the `bits` a table does not hold yet, zero, at its capacity. */
@@ -109,13 +115,7 @@ void crater_particles_reserve(crater_particles *p, int64_t capacity) {
 void crater_particles_fit(crater_particles *p) {
   const int64_t need = p->count + p->count / 4;
   if (p->capacity <= 256 || p->capacity <= p->count + p->count / 2) return;
-  int64_t cap = need > 256 ? need : 256;
-  for (int k = 0; k < crater_particle_field_count; k++) {
-    if (crater_particle_fields[k].held_with & ~p->held) continue;
-    void **data = crater_field_data(p, &crater_particle_fields[k]);
-    *data = crater_realloc(*data, (size_t)cap * crater_particle_fields[k].element_size);
-  }
-  p->capacity = cap;
+  fields_resize(p, crater_particle_fields, crater_particle_field_count, p->held, &p->capacity, need > 256 ? need : 256);
 }
 
 static void set_mass(crater_particles *p, int64_t i, double density) {

@@ -404,7 +404,8 @@ typedef struct crater_domain_ops {
   /* the ghosts' positions and velocities from their ranks (after every integrate) */
   void (*ghosts)(struct crater_state *state);
   /* every rank's rows (count of row_size bytes here) in rank order, *total of them, in a
-   * buffer the caller frees: the hammer's contacts, to be added in the one-process order */
+   * buffer the ops keep until the next gather: the hammer's contacts, to be added in the
+   * one-process order */
   void *(*gather)(const crater_domain *d, const void *rows, int64_t count, size_t row_size, int64_t *total);
   /* a serial sum over every grain or pair in the one-process order, as a chain: before a rank
    * adds its own (phase 0), sums (n doubles) become the running sums of the ranks before it

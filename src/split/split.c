@@ -38,6 +38,8 @@ typedef struct split {
   int *bytes_out, *bytes_in, *displ_out, *displ_in;
   double *every;                    /* every rank's block sums, kept from step to step */
   int64_t every_capacity;
+  char *rows;                       /* every rank's rows of the last op_gather */
+  int64_t rows_capacity;            /* bytes */
   crater_split_stats stats;
 } split;
 
@@ -730,7 +732,11 @@ static void *op_gather(const crater_domain *d, const void *rows, int64_t count, 
   int mine = (int)((size_t)count * row_size), all = 0;
   MPI_Allgather(&mine, 1, MPI_INT, sp->bytes_in, 1, MPI_INT, sp->comm);
   for (int r = 0; r < sp->ranks; r++) sp->displ_in[r] = all, all += sp->bytes_in[r];
-  char *every = crater_alloc((size_t)(all > 0 ? all : 1));
+  if (all > sp->rows_capacity) { /* kept from step to step: the hammer gathers every step */
+    sp->rows_capacity = 2 * (int64_t)all;
+    sp->rows = crater_realloc(sp->rows, (size_t)sp->rows_capacity);
+  }
+  char *every = sp->rows;
   MPI_Allgatherv(rows, mine, MPI_BYTE, every, sp->bytes_in, sp->displ_in, MPI_BYTE, sp->comm);
   *total = (int64_t)((size_t)all / row_size);
   clock_add(&sp->stats.seconds_reduce, &sp->stats.reductions, t0);
@@ -788,16 +794,9 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
 /* A hammer contact with the key of the one-process order of the contact list (pebble, the
  * grain's cell at the search, its global index). */
 typedef struct keyed_contact {
-  int64_t key[3];
+  int64_t key[3]; /* first: crater_hammer_key_order sorts by it */
   crater_hammer_contact contact;
 } keyed_contact;
-
-static int keyed_order(const void *a, const void *b) {
-  const int64_t *x = ((const keyed_contact *)a)->key, *y = ((const keyed_contact *)b)->key;
-  for (int k = 0; k < 3; k++)
-    if (x[k] != y[k]) return x[k] < y[k] ? -1 : 1;
-  return 0;
-}
 
 /* The hammer on rank 0's whole: rank 0's (every rank holds the same), with every rank's
  * contacts in the one-process order. Collective. */
@@ -812,13 +811,13 @@ static void gather_hammer(const crater_state *state, crater_state *whole) {
     const crater_hammer_contact *c = &h->contacts.data[k];
     int64_t i = p->index_of_id[c->particle_id];
     memset(&rows[k], 0, sizeof rows[k]);
-    rows[k].key[0] = c->pebble, rows[k].key[1] = state->grid.cell_of[i], rows[k].key[2] = d->gidx[i];
+    crater_hammer_key(state, c->pebble, i, rows[k].key);
     rows[k].contact = *c;
   }
   keyed_contact *every = op_gather(d, rows, mine, sizeof *rows, &total);
   free(rows);
   if (sp->rank == 0) {
-    qsort(every, (size_t)total, sizeof *every, keyed_order);
+    qsort(every, (size_t)total, sizeof *every, crater_hammer_key_order);
     crater_hammer *wh = &whole->hammer;
     crater_hammer_contact_list contacts = wh->contacts, prev = wh->contacts_prev;
     double *pebble_x = wh->pebble_x, *wall_shear = wh->wall_shear, *wall_dmax = wh->wall_dmax;
@@ -845,7 +844,6 @@ static void gather_hammer(const crater_state *state, crater_state *whole) {
     for (int64_t k = 0; k < total; k++) contacts.data[contacts.count++] = every[k].contact;
     wh->contacts = contacts, wh->contacts_prev = prev;
   }
-  free(every);
 }
 
 void crater_split_gather(const crater_state *state, crater_state *whole) {
@@ -968,7 +966,7 @@ void crater_split_end(crater_state *state) {
   if (!sp) return;
   free(sp->bounds), free(sp->send_count), free(sp->recv_count), free(sp->send_displ), free(sp->recv_displ);
   free(sp->send_index), free(sp->recv_index), free(sp->send_motion), free(sp->recv_motion);
-  free(sp->send_gidx), free(sp->recv_gidx), free(sp->every);
+  free(sp->send_gidx), free(sp->recv_gidx), free(sp->every), free(sp->rows);
   free(sp->bytes_out), free(sp->bytes_in), free(sp->displ_out), free(sp->displ_in);
   free(sp);
   free(d->gidx);
