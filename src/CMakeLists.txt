@@ -21,9 +21,20 @@ target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::
 target_include_directories(crater_media PRIVATE ${AV_INCLUDE_DIRS})
 target_compile_options(crater_media PRIVATE ${AV_CFLAGS_OTHER})
 
+if(CRATER_WITH_MPI)
+  # one bed split over MPI ranks (docs/design/one-bed-over-ranks.md)
+  crater_module(split)
+  target_link_libraries(crater_split PUBLIC crater_engine MPI::MPI_C)
+endif()
+
 crater_module(sim)
 target_link_libraries(crater_sim PUBLIC crater_engine crater_media crater_scene crater_util PkgConfig::JSONC)
 target_compile_definitions(crater_sim PRIVATE CRATER_VERSION_STRING="${PROJECT_VERSION}")
+if(CRATER_WITH_MPI)
+  # a run's bed split over the ranks under mpirun (sim/ranks.c is the only file that calls MPI)
+  target_link_libraries(crater_sim PUBLIC crater_split)
+  target_compile_definitions(crater_sim PRIVATE CRATER_HAVE_SPLIT=1)
+endif()
 
 crater_module(study)
 target_link_libraries(crater_study PUBLIC crater_sim crater_scene crater_util PkgConfig::PLPLOT PkgConfig::JSONC m)
@@ -31,12 +42,6 @@ if(CRATER_WITH_MPI)
   # ranks.c is the only file that includes mpi.h; without MPI it says the study has one rank
   target_link_libraries(crater_study PUBLIC MPI::MPI_C)
   target_compile_definitions(crater_study PRIVATE CRATER_HAVE_MPI=1)
-endif()
-
-if(CRATER_WITH_MPI)
-  # one bed split over MPI ranks (docs/design/one-bed-over-ranks.md)
-  crater_module(split)
-  target_link_libraries(crater_split PUBLIC crater_engine MPI::MPI_C)
 endif()
 
 include(render/render.cmake OPTIONAL)

@@ -30,7 +30,7 @@ endforeach()
 # dependency, which the list reports).
 set(excused "")
 if(CRATER_MPI_SWITCHED_OFF)
-  set(excused test_study_mpi test_split_mpi_1 test_split_mpi_2 test_split_mpi_3 test_bench_mpi)
+  set(excused test_study_mpi test_split_mpi_1 test_split_mpi_2 test_split_mpi_3 test_bench_mpi test_run_mpi)
 endif()
 add_test(NAME test_expected_list
          COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND} -DBUILD=${CMAKE_BINARY_DIR}

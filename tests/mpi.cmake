@@ -32,3 +32,13 @@ if(CRATER_WITH_MPI)
                    ${MPIEXEC_EXECUTABLE})
   set_tests_properties(test_bench_mpi PROPERTIES TIMEOUT 300 LABELS "mpi")
 endif()
+
+# crater run under mpirun: the tiny scene's two blows on 1, 2 and 3 ranks, the same files as
+# one process byte for byte; rank 1 killed, --resume on 3 ranks; a blow with breakage on 2
+# and 3 ranks; multi-rate refused (tests/test_run_mpi.py).
+if(CRATER_WITH_MPI)
+  add_test(NAME test_run_mpi
+           COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_run_mpi.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR}
+                   ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(test_run_mpi PROPERTIES TIMEOUT 900 LABELS "mpi")
+endif()

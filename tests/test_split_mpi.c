@@ -3,7 +3,8 @@
  * MPI_COMM_WORLD together, must come out the same to the bit: every field of every grain,
  * the pair list in order with its history, the energy books, the time and the step. Then the
  * same bed with the hammer set down on it at 4 m/s: the grains, the hammer's motion and
- * forces (the same on every rank) and its contacts with their history. Run under mpiexec
+ * forces (the same on every rank) and its contacts with their history. Then both mid-run,
+ * loaded with their pair lists, which the split takes over without a build. Run under mpiexec
  * with 1, 2 and 3 ranks (tests/mpi.cmake). */
 #include <mpi.h>
 #include <stdio.h>
@@ -64,14 +65,29 @@ static void ghosts_but_once(crater_state *state) {
   if (state->step != skip_at) true_ops->ghosts(state);
 }
 
-/* The bed saved by rank 0, loaded by every rank; its first step builds the pair list. */
+/* The bed saved by rank 0, loaded by every rank; its first step builds the pair list, or
+ * with keep_list set it steps on from the loaded list (a cached bed, a checkpoint), which
+ * the split hands out without a build. */
+static int keep_list;
 static void load_bed(crater_state *s, const crater_model *model, const char *path) {
   crater_state_init(s);
   crater_error err = {0};
   int rc = crater_state_load(s, model, path, NULL, NULL, NULL, &err);
   CHECK(rc == 0);
   if (rc) fprintf(stderr, "%s\n", err.msg);
-  s->need_rebuild = 1;
+  if (!keep_list) s->need_rebuild = 1;
+}
+
+/* The bed at path, stepped `steps` steps by one process (after the build of its first) and
+ * saved to out: mid-run, its pair list built and updated, as a checkpoint holds it. */
+static void save_stepped(const crater_model *model, const char *path, int steps, const char *out) {
+  static crater_state s;
+  load_bed(&s, model, path);
+  for (int k = 0; k < steps; k++) crater_step(&s, model);
+  CHECK(!s.need_rebuild && s.profile.local_updates + s.profile.rebuilds > 1);
+  crater_error err = {0};
+  CHECK(crater_state_save(&s, out, "test_split_mpi", NULL, 0, &err) == 0);
+  crater_state_free(&s);
 }
 
 /* The hammer's pose, motion and forces: what every rank integrates, and must hold alike. */
@@ -235,8 +251,9 @@ static void compare(const crater_model *model, const char *path, int hammer) {
      * updates, and contacts */
     int64_t touching = 0;
     for (int64_t k = 0; k < one.pairs.count; k++) touching += one.pairs.dmax[k] > 0.0;
-    printf("%d ranks%s: %lld grains, %lld pairs (%lld touching), %lld builds, %lld local updates\n", ranks,
-           hammer == 2 ? ", the hammer placed on the split bed" : hammer ? ", the hammer" : "", (long long)one.particles.count, (long long)one.pairs.count,
+    printf("%d ranks%s%s: %lld grains, %lld pairs (%lld touching), %lld builds, %lld local updates\n", ranks,
+           hammer == 2 ? ", the hammer placed on the split bed" : hammer ? ", the hammer" : "",
+           keep_list ? ", from a loaded pair list" : "", (long long)one.particles.count, (long long)one.pairs.count,
            (long long)touching, (long long)one.profile.rebuilds, (long long)one.profile.local_updates);
     if (!hammer) {
       CHECK(one.profile.rebuilds > 16);
@@ -292,10 +309,12 @@ int main(int argc, char **argv) {
    * one rank's moved grains and not another's); the shallow one with the hammer, whose
    * contacts then reach the grains of more than one rank */
   crater_model model, wide;
-  char path[64], shallow_path[64], hammer_path[64];
+  char path[64], shallow_path[64], hammer_path[64], mid_path[64], mid_hammer_path[64];
   snprintf(path, sizeof path, "test_split_mpi_%d.state", ranks);
   snprintf(shallow_path, sizeof shallow_path, "test_split_mpi_%d_shallow.state", ranks);
   snprintf(hammer_path, sizeof hammer_path, "test_split_mpi_%d_hammer.state", ranks);
+  snprintf(mid_path, sizeof mid_path, "test_split_mpi_%d_mid.state", ranks);
+  snprintf(mid_hammer_path, sizeof mid_hammer_path, "test_split_mpi_%d_mid_hammer.state", ranks);
   crater_scene scene, wide_scene;
   make_scene(&scene, &model, 1.4);
   make_scene(&wide_scene, &wide, 5.0);
@@ -310,6 +329,8 @@ int main(int argc, char **argv) {
     place_hammer(&bed, &wide, shallow_path, ranks);
     CHECK(crater_state_save(&bed, hammer_path, "test_split_mpi", NULL, 0, &err) == 0);
     crater_state_free(&bed);
+    save_stepped(&model, path, 300, mid_path);
+    save_stepped(&wide, hammer_path, 100, mid_hammer_path);
   }
   MPI_Barrier(MPI_COMM_WORLD);
   MPI_Bcast(&hammer_y, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
@@ -317,7 +338,11 @@ int main(int argc, char **argv) {
   compare(&wide, shallow_path, 0);
   compare(&wide, hammer_path, 1);
   compare(&wide, shallow_path, 2);
-  if (rank == 0) remove(path), remove(shallow_path), remove(hammer_path);
+  /* the deep bed and the hammer's, mid-run: the split takes over the loaded pair list */
+  keep_list = 1;
+  compare(&model, mid_path, 0);
+  compare(&wide, mid_hammer_path, 1);
+  if (rank == 0) remove(path), remove(shallow_path), remove(hammer_path), remove(mid_path), remove(mid_hammer_path);
   int failed = check_failures, any = 0;
   MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
   MPI_Finalize();

@@ -17,6 +17,7 @@
 #include "app/bench_bed.h"
 #include "app/cli.h"
 #include "app/commands.h"
+#include "app/world.h"
 #include "engine/engine.h"
 #include "scene/scene.h"
 #include "sim/model.h"
@@ -171,66 +172,6 @@ static int bench_bed_load(crater_state *state, const crater_model *model, const 
   return rc;
 }
 
-/* How the bench's process runs: alone, or as one rank of a bed split under mpirun. */
-typedef struct bench_world {
-  int split;         /* 1: under an MPI launcher, the bed split over the ranks */
-  int rank, ranks;
-} bench_world;
-
-/* Starts MPI under a launcher (a build with MPI); 2 with a message when started by one with
- * several ranks but built without MPI. */
-static int bench_world_begin(bench_world *w) {
-  int size = 1, rank = crater_launcher_rank(&size);
-  w->split = 0, w->rank = 0, w->ranks = 1;
-  if (rank < 0) return 0;
-#ifdef CRATER_HAVE_SPLIT
-  MPI_Init(NULL, NULL);
-  MPI_Comm_rank(MPI_COMM_WORLD, &w->rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &w->ranks);
-  w->split = 1;
-  return 0;
-#else
-  if (size == 1) return 0; /* mpirun -np 1: one process */
-  if (rank == 0)
-    fprintf(stderr, "crater bench: started by an MPI launcher with several ranks, but this crater was built without "
-                    "MPI (CRATER_MPI=OFF, or CMake found no MPI): run crater bench without mpirun\n");
-  return 2;
-#endif
-}
-
-/* Every rank's exit status is the worst of them; MPI ends. */
-static int bench_world_end(const bench_world *w, int status) {
-#ifdef CRATER_HAVE_SPLIT
-  if (w->split) {
-    int worst = status;
-    MPI_Allreduce(&status, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    MPI_Finalize();
-    return worst;
-  }
-#else
-  (void)w;
-#endif
-  return status;
-}
-
-/* The threads a rank of a split bench steps with when --threads does not say: its share. */
-static int bench_rank_threads(const bench_world *w) {
-#ifdef CRATER_HAVE_SPLIT
-  if (w->split) {
-    MPI_Comm host;
-    int here = 1;
-    if (MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &host) == MPI_SUCCESS) {
-      MPI_Comm_size(host, &here);
-      MPI_Comm_free(&host);
-    }
-    return crater_rank_cores(here);
-  }
-#else
-  (void)w;
-#endif
-  return 0;
-}
-
 #ifdef CRATER_HAVE_SPLIT
 /* A split bench's report, after the timing: what every rank held and spent, gathered to rank
  * 0, which prints it (text lines, then its part of the JSON object); the bed gathered on rank
@@ -240,7 +181,7 @@ typedef struct rank_row {
       ghost_bytes_per_step, neighbours, reductions_per_step, block_bytes_per_step;
 } rank_row;
 
-static void split_report(crater_state *state, const bench_world *w, int64_t steps, crater_state *whole,
+static void split_report(crater_state *state, const cli_world *w, int64_t steps, crater_state *whole,
                          char *json, size_t json_size) {
   crater_split_stats st;
   crater_split_stats_get(state, &st);
@@ -318,9 +259,9 @@ int cmd_bench(int argc, char **argv) {
   if (write_bed && packing_path) return fprintf(stderr, "crater bench: --write-bed writes a settled bed, not a --packing\n"), 2;
   if (write_bed && launcher_size != 1)
     return fprintf(stderr, "crater bench: --write-bed writes the bed of one process: run it without mpirun\n"), 2;
-  bench_world world;
-  if (bench_world_begin(&world)) return 2;
-  cli_set_threads(threads ? threads : bench_rank_threads(&world));
+  cli_world world;
+  if (cli_world_begin(&world, "bench")) return 2;
+  cli_set_threads(threads ? threads : cli_world_threads(&world));
   /* the memory of the program before the bed: libraries and tables */
   const double startup_rss = peak_resident_bytes();
   int nthreads = omp_get_max_threads();
@@ -340,7 +281,7 @@ int cmd_bench(int argc, char **argv) {
   scene.settle_ratio = 1e-3;
   for (int k = 0; k < nsets; k++)
     if (crater_scene_set(&scene, sets[k], &err))
-      return fprintf(stderr, "crater bench: %s\n", err.msg), bench_world_end(&world, 2);
+      return fprintf(stderr, "crater bench: %s\n", err.msg), cli_world_end(&world, 2);
   crater_model model;
   crater_model_from_scene(&model, &scene);
   model.skin = 0.008; /* the deck's neighbour skin */
@@ -362,11 +303,11 @@ int cmd_bench(int argc, char **argv) {
   } else
 #endif
     rc = bench_bed_load(&state, &model, &scene, packing_path, cache, write_bed, dt, quiet, &progress, &bed, &err);
-  if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), bench_world_end(&world, rc);
+  if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), cli_world_end(&world, rc);
   state.dt = dt; /* the deck's step, whatever the bed's stable step */
 #ifdef CRATER_HAVE_SPLIT
   if (world.split && crater_split_begin(&state, &model, MPI_COMM_WORLD, &err))
-    return fprintf(stderr, "crater bench: %s\n", err.msg), bench_world_end(&world, 1);
+    return fprintf(stderr, "crater bench: %s\n", err.msg), cli_world_end(&world, 1);
 #endif
 
   for (int64_t s = 0; s < relax; s++) crater_step(&state, &model);
@@ -429,5 +370,5 @@ int cmd_bench(int argc, char **argv) {
   if (world.split) crater_split_end(&state), crater_state_free(&whole_state);
 #endif
   crater_state_free(&state);
-  return bench_world_end(&world, 0);
+  return cli_world_end(&world, 0);
 }

@@ -7,6 +7,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
+#include "app/world.h"
 #include "scene/scene.h"
 #include "sim/run.h"
 #include "study/plots.h"
@@ -35,7 +36,18 @@ static void usage(FILE *out) {
           "  --quiet         no progress line (warnings are still printed)\n\n"
           "Progress goes to stderr: on a terminal one line rewritten in place; otherwise (a log\n"
           "file, CI) a plain line every CRATER_PROGRESS_EVERY wall seconds (default 30).\n\n"
-          "exit status: 0 success, 1 runtime failure, 2 bad input or usage\n");
+          "Under mpirun (this crater was built %s), the bed is split over the ranks by\n"
+          "space; each rank steps its part with its share of its host's cores (or --threads), and\n"
+          "rank 0 writes every file, the same bytes as one process. Not yet with multi-rate\n"
+          "stepping (time.levels):\n"
+          "  mpirun -np 4 crater run scenes/tiny.yaml -o out/tiny --no-render\n\n"
+          "exit status: 0 success, 1 runtime failure, 2 bad input or usage\n",
+#ifdef CRATER_HAVE_SPLIT
+          "with MPI"
+#else
+          "without MPI: it cannot split a bed"
+#endif
+  );
 }
 
 typedef struct run_ui {
@@ -105,7 +117,18 @@ static int render_frame(void *user, const crater_snapshot *snap, crater_image *f
 }
 #endif
 
+static int run_command(int argc, char **argv, const cli_world *world);
+
 int cmd_run(int argc, char **argv) {
+  cli_world world;
+  if (cli_world_begin(&world, "run")) return 2;
+  /* under mpirun only rank 0 speaks: every rank reads the same command line and files */
+  if (world.rank > 0 && (!freopen("/dev/null", "w", stderr) || !freopen("/dev/null", "w", stdout)))
+    return cli_world_end(&world, 1);
+  return cli_world_end(&world, run_command(argc, argv, &world));
+}
+
+static int run_command(int argc, char **argv, const cli_world *world) {
   const char *scene_path = NULL, *out_dir = NULL, *beds = NULL, *resume_dir = NULL;
   const char *sets[256];
   int nsets = 0, quiet = 0, no_render = 0, force = 0;
@@ -144,7 +167,7 @@ int cmd_run(int argc, char **argv) {
   if (!resume_dir && !scene_path) return fprintf(stderr, "crater run: which scene? (crater run --help)\n"), 2;
   if (resume_dir && (scene_path || nsets || out_dir || force))
     return fprintf(stderr, "crater run: --resume DIR takes the scene from DIR/scene.yaml; give no scene, -o, --set or --force\n"), 2;
-  cli_set_threads(threads);
+  cli_set_threads(threads ? threads : cli_world_threads(world));
 
   crater_scene scene;
   char dir[4096];
@@ -169,6 +192,7 @@ int cmd_run(int argc, char **argv) {
   opt.progress = on_progress;
   opt.progress_user = &ui;
   opt.finishing = draw_plots;
+  opt.split = world->split && world->ranks > 1;
   const char *stop = getenv("CRATER_TEST_STOP_AFTER_STEPS");
   if (stop) opt.stop_after_steps = atoll(stop);
 #ifdef CRATER_HAVE_RENDER

@@ -219,7 +219,7 @@ void crater_step(crater_state *state, const crater_model *model) {
   /* multi-rate: the sub-steps after the first */
   if (lv->top > 0 && lv->observe) lv->observe(state, lv->observe_user);
   for (int s = 1; s < 1 << lv->top; s++) substep(state, model, s);
-  state->particle_steps = lv->active ? lv->updates : state->particles.count;
+  state->particle_steps = lv->active ? lv->updates : crater_own_hi(state) - crater_own_lo(state);
   if (lv->active) {
     lv->sub = 0, lv->due = 0;
     if (state->hammer.active) state->hammer.particle_force_z = state->hammer.impulse_z / state->dt;

@@ -5,6 +5,7 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -19,6 +20,7 @@
 #include "sim/outputs.h"
 #include "sim/profiles.h"
 #include "sim/psd.h"
+#include "sim/ranks.h"
 #include "util/run_files.h"
 
 /* The run's phases. A blow: placed (BLOW_START), then falling, striking and settling (BLOW);
@@ -88,6 +90,11 @@ typedef struct run {
   crater_snapshot snap;
   crater_image frame;
   int have_frame;
+  /* a run whose bed is split over MPI ranks (opt->split): every rank runs this loop on its
+   * part, and rank 0 (the writer) writes every file from the bed gathered on it */
+  int writer;
+  crater_state whole;         /* that bed, as of state step whole_step (-1: none) */
+  int64_t whole_step;
 } run;
 
 void crater_run_options_default(crater_run_options *opt) {
@@ -95,11 +102,69 @@ void crater_run_options_default(crater_run_options *opt) {
   opt->checkpoint_wall_seconds = 600.0;
 }
 
+/* ---------------------------------------------------------------- a split bed */
+
+static int split_now(const run *r) { return r->state.domain.ops != NULL; }
+
+/* The bed as one process holds it, for what reads all of it (outputs, the PSD, profiles):
+ * the state itself, or on a split bed the bed gathered on rank 0 (other ranks get an empty
+ * one), once a step. Collective on a split bed: every rank calls it at the same points. */
+static const crater_state *bed(run *r) {
+  if (!split_now(r)) return &r->state;
+  if (r->whole_step != r->state.step) {
+    crater_state_free(&r->whole);
+    crater_state_init(&r->whole);
+    run_ranks_gather(&r->state, &r->whole);
+    /* what a loaded state makes from the rest: the grid, the relaxing pairs */
+    if (r->writer) crater_neighbor_restore(&r->whole, &r->model);
+    r->whole_step = r->state.step;
+  }
+  return &r->whole;
+}
+
+/* The gathered bed is out of date: the bed changed within the step (the hammer placed or
+ * lifted, grains broken). */
+static void bed_changed(run *r) { r->whole_step = -1; }
+
+/* The grains of the bed and how many of them are fragments (a sum over the ranks). */
+static void bed_counts(const run *r, int64_t *grains, int64_t *fragments) {
+  const crater_state *s = &r->state;
+  const crater_domain *d = &s->domain;
+  int64_t n = 0, f = 0;
+  for (int64_t i = crater_own_lo(s); i < crater_own_hi(s); i++) n++, f += s->particles.generation[i] > 0;
+  if (d->ops) n = d->ops->sum(d, n), f = d->ops->sum(d, f);
+  *grains = n;
+  if (fragments) *fragments = f;
+}
+
+/* The hammer's contacts with the bed, over every rank. */
+static int64_t hammer_contacts(const run *r) {
+  const crater_domain *d = &r->state.domain;
+  int64_t n = (int64_t)r->state.hammer.contacts.count;
+  return d->ops ? d->ops->sum(d, n) : n;
+}
+
+/* A write of rank 0 failed while the ranks step together: every rank ends (the checkpoint
+ * before stays whole). Alone: the error goes up as ever. */
+static int wrote(run *r, int rc, const crater_error *err) {
+  if (rc && split_now(r)) run_ranks_abort(err->msg);
+  return rc;
+}
+
+/* Before the ranks step together: the worst of every rank's rc (0 or -1), err set on the
+ * ranks that did not fail themselves. */
+static int agree(const run *r, int rc, crater_error *err) {
+  if (!r->opt->split) return rc;
+  int worst = run_ranks_worst(rc ? 1 : 0);
+  if (worst && !rc) crater_fail(err, 1, "rank 0 failed");
+  return worst ? -1 : 0;
+}
+
 /* ---------------------------------------------------------------- bed cache */
 
 /* A warning goes to the progress reporter: the terminal, or the log. */
 static void warn(run *r, const char *text) {
-  if (!r->opt->progress) return;
+  if (!r->writer || !r->opt->progress) return;
   crater_run_status st;
   memset(&st, 0, sizeof st);
   st.phase = "warning";
@@ -109,26 +174,31 @@ static void warn(run *r, const char *text) {
 
 /* Settling a big bed takes an hour and more: its progress is saved beside the bed every
  * checkpoint interval, so that an interrupted run (or study) goes on from there. */
-static void save_settling(run *r, const crater_state *s) {
-  if (!r->settling_path[0] || crater_wall_seconds() - r->last_checkpoint_wall < r->opt->checkpoint_wall_seconds) return;
+static void save_settling(run *r) {
+  int due = r->settling_path[0] && crater_wall_seconds() - r->last_checkpoint_wall >= r->opt->checkpoint_wall_seconds;
+  if (split_now(r)) run_ranks_share(&due, sizeof due); /* rank 0's clock decides */
+  if (!due) return;
+  const crater_state *whole = bed(r);
+  r->last_checkpoint_wall = crater_wall_seconds();
+  if (!r->writer) return;
   crater_error e = {0};
-  if (crater_state_save(s, r->settling_path, r->settling_key, NULL, 0, &e)) {
+  if (crater_state_save(whole, r->settling_path, r->settling_key, NULL, 0, &e)) {
     char text[1100];
     snprintf(text, sizeof text, "could not save the settling bed's progress: %s", e.msg);
     warn(r, text);
   }
-  r->last_checkpoint_wall = crater_wall_seconds();
 }
 
 static void settle_progress(void *user, const crater_state *s, double ratio) {
   run *r = user;
-  save_settling(r, s);
-  if (!r->opt->progress) return;
+  save_settling(r);
   crater_run_status st = {.phase = "settling", .blows = (int)r->scene->tamping_blows, .time = s->time,
-                          .settle_ratio = ratio, .particles = s->particles.count};
+                          .settle_ratio = ratio};
+  bed_counts(r, &st.particles, NULL); /* collective: before the ranks that do not report leave */
+  if (!r->writer || !r->opt->progress) return;
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
-  st.particle_steps_per_s = wall > 0 ? (double)(s->step - r->phase_steps_start) * (double)s->particles.count / wall : 0;
+  st.particle_steps_per_s = wall > 0 ? (double)(s->step - r->phase_steps_start) * (double)st.particles / wall : 0;
   st.fraction_done = r->scene->settle_max_time > 0 ? s->time / r->scene->settle_max_time : 1;
   r->opt->progress(r->opt->progress_user, &st);
 }
@@ -195,6 +265,7 @@ static int prepare_bed(run *r, crater_error *err) {
     free(extra);
     free(tag);
   }
+  if (r->opt->split) reused = !run_ranks_worst(!reused); /* a split bed: reused by every rank, or by none */
   /* a settling interrupted earlier goes on from its last save */
   char partial[4096 + 80];
   crater_bed_settling_path(partial, sizeof partial, bed_dir, crater_text_fnv64(key));
@@ -207,6 +278,7 @@ static int prepare_bed(run *r, crater_error *err) {
     resumed = crater_state_load(&r->state, &bed_model, partial, &ptag, NULL, NULL, &e2) == 0 && ptag && !strcmp(ptag, key);
     free(ptag);
   }
+  if (r->opt->split && !reused) resumed = !run_ranks_worst(!resumed);
   if (!reused && !resumed) {
     crater_state_free(&r->state);
     crater_state_init(&r->state);
@@ -226,14 +298,18 @@ static int prepare_bed(run *r, crater_error *err) {
   }
   if (!reused) {
     /* a generated or read bed starts settling at t = 0; a resumed one has had state.time */
-    if (crater_mkdir_p(bed_dir, err)) return free(key), -1;
+    if (agree(r, r->writer ? crater_mkdir_p(bed_dir, err) : 0, err)) return free(key), -1;
     snprintf(r->settling_path, sizeof r->settling_path, "%s", partial);
     r->settling_key = key;
     r->phase_wall_start = r->last_checkpoint_wall = crater_wall_seconds();
     r->phase_steps_start = r->state.step;
+    /* a split run settles its bed split, then every rank takes the whole of it */
+    if (r->opt->split && agree(r, run_ranks_begin(&r->state, &bed_model, err), err)) return free(key), -1;
     /* what is left of settle.max_time (none: skipped; crater_bed_settle then returns inf) */
     double ratio = crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time - r->state.time,
                                      settle_progress, r);
+    if (split_now(r)) run_ranks_join(&r->state, &bed_model);
+    bed_changed(r);
     r->settling_path[0] = 0;
     r->settling_key = NULL;
     r->pr.wall_settle = crater_wall_seconds() - r->phase_wall_start;
@@ -243,8 +319,9 @@ static int prepare_bed(run *r, crater_error *err) {
       free(key);
       return crater_fail(err, 1, "settling the bed failed: %s", r->state.warning);
     }
-    if (crater_state_save(&r->state, path, key, &r->pr.settle, sizeof r->pr.settle, err)) return free(key), -1;
-    remove(partial);
+    if (agree(r, r->writer ? crater_state_save(&r->state, path, key, &r->pr.settle, sizeof r->pr.settle, err) : 0, err))
+      return free(key), -1;
+    if (r->writer) remove(partial);
   }
   free(key);
   report_settling(r);
@@ -298,12 +375,11 @@ static int write_series_row(run *r, crater_error *err) {
   row.hammer_stress = r->pr.stress_time > 0.0 ? r->pr.stress_integral / r->pr.stress_time : impact_stress(r);
   r->pr.stress_integral = r->pr.stress_time = 0.0;
   if (r->pr.phase == PHASE_BLOW && row.hammer_stress > r->pr.peak_stress) r->pr.peak_stress = row.hammer_stress;
-  row.n_particles = s->particles.count;
-  row.n_fragments = count_fragments(s);
+  bed_counts(r, &row.n_particles, &row.n_fragments);
   row.energy = *e;
   row.residual = crater_energy_residual(e);
   row.dt = s->dt;
-  return crater_outputs_series_row(&r->out, &row, err);
+  return r->writer ? wrote(r, crater_outputs_series_row(&r->out, &row, err), err) : 0;
 }
 
 /* ---------------------------------------------------------------- output steps */
@@ -315,33 +391,32 @@ static crater_region measure_region(const run *r) {
   return (crater_region){0.5 * sc->breakage_measure_diameter, sc->breakage_measure_height, r->pr.psd_z_top};
 }
 
-/* Relative breakage Br of the state as it is now, against the grading as tamping started. */
-static double br_of_state(const run *r) {
+/* Relative breakage Br of the bed as it is now, against the grading as tamping started. */
+static double br_of_state(const run *r, const crater_state *whole) {
   const crater_scene *sc = r->scene;
   crater_region region = measure_region(r);
   double bp = crater_br_potential(sc->breakage_min_diameter, r->pr.psd_d_max, sc->breakage_fractal_dimension, r->pr.psd_s0);
-  double bt = crater_psd_integral(&r->state, &region, r->pr.psd_d_max) - r->pr.psd_s0;
+  double bt = crater_psd_integral(whole, &region, r->pr.psd_d_max) - r->pr.psd_s0;
   return bp > 0.0 ? bt / bp : 0.0;
 }
 
 /* Br for a frame or snapshot drawn mid-blow: the state's, not the last finished blow's. */
-static double br_now(const run *r) {
-  return r->scene->breakage_enabled && r->pr.blow >= 1 ? br_of_state(r) : r->pr.br;
+static double br_now(const run *r, const crater_state *whole) {
+  return r->scene->breakage_enabled && r->pr.blow >= 1 ? br_of_state(r, whole) : r->pr.br;
 }
 
 /* psd.csv's rows of the measurement cylinder for a blow (0: as tamping starts, F_0). */
-static int write_psd(run *r, int blow, crater_error *err) {
+static int write_psd(run *r, int blow, const crater_state *whole, crater_error *err) {
   crater_region region = measure_region(r);
   enum { MAX_SIZES = 256 };
   double diameter[MAX_SIZES], passing[MAX_SIZES];
-  int n = crater_psd(&r->state, &region, MAX_SIZES, diameter, passing);
-  return crater_outputs_psd_rows(&r->out, blow, n, diameter, passing, err);
+  int n = crater_psd(whole, &region, MAX_SIZES, diameter, passing);
+  return wrote(r, crater_outputs_psd_rows(&r->out, blow, n, diameter, passing, err), err);
 }
 
 /* The contact network of the state (contacts_N.vtp, the force chains of a frame): read from
  * the pair list, the snapshot's particle indices being the state's dense ones. */
-static void fill_contacts(run *r) {
-  const crater_state *s = &r->state;
+static void fill_contacts(run *r, const crater_state *s) {
   crater_snapshot *snap = &r->snap;
   crater_snapshot_alloc_contacts(snap, s->pairs.count); /* room for every pair */
   snap->contact_count = crater_pair_contacts(s, &r->model, snap->contact_index, snap->contact_force,
@@ -349,8 +424,7 @@ static void fill_contacts(run *r) {
   for (int64_t k = 0; k < 2 * snap->contact_count; k++) snap->contact_id[k] = s->particles.id[snap->contact_index[k]];
 }
 
-static void fill_snapshot(run *r, int64_t output_step_number) {
-  const crater_state *s = &r->state;
+static void fill_snapshot(run *r, const crater_state *s, int64_t output_step_number) {
   const crater_particles *p = &s->particles;
   crater_snapshot *snap = &r->snap;
   if (snap->count != p->count) {
@@ -363,7 +437,7 @@ static void fill_snapshot(run *r, int64_t output_step_number) {
   snap->blows = (int)r->scene->tamping_blows;
   snap->drop_height = r->scene->tamping_drop_height;
   snap->crater_depth = crater_depth_now(r);
-  snap->br = br_now(r);
+  snap->br = br_now(r, s);
   snap->n_fragments = count_fragments(s);
   snap->container_diameter = r->scene->container_diameter;
   snap->container_height = r->scene->container_height;
@@ -386,7 +460,7 @@ static void fill_snapshot(run *r, int64_t output_step_number) {
     }
   }
   crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
-  if (r->scene->output_contacts || r->scene->render_chains) fill_contacts(r);
+  if (r->scene->output_contacts || r->scene->render_chains) fill_contacts(r, s);
   crater_snapshot_round(snap); /* what the file will hold, so the frame is what a re-render draws */
 }
 
@@ -426,7 +500,13 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
     r->pr.last_output_snapshot = 0;
   }
   if (!want_snapshot && !want_frame) return 0;
-  fill_snapshot(r, number);
+  const crater_state *whole = bed(r);
+  if (!r->writer) { /* the books as rank 0 keeps them, which decide the next output step */
+    if (want_snapshot) r->pr.snapshots++, r->pr.last_output_snapshot = 1;
+    if (want_frame) r->pr.frames++;
+    return 0;
+  }
+  fill_snapshot(r, whole, number);
   if (want_snapshot) {
     if (r->pr.snapshots + 1 > r->snapshot_capacity) {
       r->snapshot_capacity = 2 * (r->pr.snapshots + 16);
@@ -435,7 +515,8 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
     }
     r->snapshot_times[r->pr.snapshots] = r->snap.time;
     r->snapshot_steps[r->pr.snapshots] = number;
-    if (crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots + 1, r->snapshot_steps, r->snapshot_times, err))
+    if (wrote(r, crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots + 1, r->snapshot_steps, r->snapshot_times, err),
+              err))
       return -1;
     r->pr.snapshots++;
     r->pr.last_output_snapshot = 1;
@@ -445,8 +526,8 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
       crater_image_alloc(&r->frame, (int)sc->render_width, (int)sc->render_height);
       r->have_frame = 1;
     }
-    if (r->opt->render(r->opt->render_user, &r->snap, &r->frame, err)) return -1;
-    if (crater_outputs_frame(&r->out, &r->frame, number, err)) return -1;
+    if (wrote(r, r->opt->render(r->opt->render_user, &r->snap, &r->frame, err), err)) return -1;
+    if (wrote(r, crater_outputs_frame(&r->out, &r->frame, number, err), err)) return -1;
     r->pr.frames++;
   }
   return 0;
@@ -524,7 +605,11 @@ static checkpoint_header checkpoint_header_read(const char *tag) {
 }
 
 static int checkpoint(run *r, crater_error *err) {
-  if (crater_outputs_flush(&r->out, err)) return -1;
+  bed_changed(r); /* a checkpoint holds the bed as it is, the hammer's changes included */
+  const crater_state *whole = bed(r);
+  r->last_checkpoint_wall = crater_wall_seconds();
+  if (!r->writer) return 0;
+  if (wrote(r, crater_outputs_flush(&r->out, err), err)) return -1;
   r->pr.bytes_timeseries = r->out.bytes_timeseries;
   r->pr.bytes_blows = r->out.bytes_blows;
   r->pr.bytes_psd = r->out.bytes_psd;
@@ -540,24 +625,23 @@ static int checkpoint(run *r, crater_error *err) {
   char path[4096 + 32], tag[256];
   crater_run_path(path, sizeof path, r->opt->out_dir, CRATER_RUN_CHECKPOINT);
   checkpoint_tag(r->scene, tag, sizeof tag);
-  int rc = crater_state_save(&r->state, path, tag, extra, extra_size, err);
+  int rc = crater_state_save(whole, path, tag, extra, extra_size, err);
   free(extra);
-  r->last_checkpoint_wall = crater_wall_seconds();
-  return rc;
+  return wrote(r, rc, err);
 }
 
 /* ---------------------------------------------------------------- the run */
 
 static void report(run *r, const char *phase) {
-  if (!r->opt->progress) return;
-  const crater_scene *sc = r->scene;
   crater_run_status st;
   memset(&st, 0, sizeof st);
+  bed_counts(r, &st.particles, NULL); /* collective: before the ranks that do not report leave */
+  if (!r->writer || !r->opt->progress) return;
+  const crater_scene *sc = r->scene;
   st.phase = phase;
   st.blow = r->pr.blow;
   st.blows = (int)sc->tamping_blows;
   st.time = r->state.time - r->pr.t0;
-  st.particles = r->state.particles.count;
   st.crater_depth = crater_depth_now(r);
   double wall = crater_wall_seconds() - r->phase_wall_start;
   st.wall_seconds = wall;
@@ -577,10 +661,10 @@ static void report(run *r, const char *phase) {
  * diameter thick inside the hammer's radius, from the crater's floor down to the platen; and
  * against the radius, in rings one diameter wide across the container, over the
  * breakage.measure.height of bed just under the crater's floor. */
-static int write_profiles(run *r, int blow, crater_error *err) {
+static int write_profiles(run *r, int blow, const crater_state *whole, crater_error *err) {
   const crater_scene *sc = r->scene;
   double dz = r->pr.psd_d_max, floor_z = crater_hammer_bottom_z(&r->state, &r->model);
-  if (!(dz > 0.0) || !r->state.hammer.active) return 0;
+  if (!(dz > 0.0) || !r->state.hammer.active || !r->writer) return 0;
   enum { MAX_BINS = 1024 };
   crater_bin bins[MAX_BINS];
   double position[MAX_BINS];
@@ -599,18 +683,19 @@ static int write_profiles(run *r, int blow, crater_error *err) {
   }
   crater_bin_measure measure[MAX_BINS];
   const double axis[2] = {0.0, 0.0};
-  crater_bin_measures(&r->state, axis, n, bins, measure);
+  crater_bin_measures(whole, axis, n, bins, measure);
   for (int b = 0; b < n; b++)
-    if (crater_outputs_profile_row(&r->out, blow, b < depth_bins ? "depth" : "radius", position[b], measure[b].porosity,
-                                   measure[b].coordination, measure[b].particles, err))
+    if (wrote(r, crater_outputs_profile_row(&r->out, blow, b < depth_bins ? "depth" : "radius", position[b],
+                                            measure[b].porosity, measure[b].coordination, measure[b].particles, err),
+              err))
       return -1;
   return 0;
 }
 
 /* The PSD of the measurement cylinder as tamping starts (blow 0 of psd.csv): the grading Br
  * is measured against, monodisperse or graded. */
-static int write_initial_psd(run *r, crater_error *err) {
-  return r->scene->breakage_enabled ? write_psd(r, 0, err) : 0;
+static int write_initial_psd(run *r, const crater_state *whole, crater_error *err) {
+  return r->scene->breakage_enabled && r->writer ? write_psd(r, 0, whole, err) : 0;
 }
 
 static int finish_blow(run *r, crater_error *err) {
@@ -624,9 +709,10 @@ static int finish_blow(run *r, crater_error *err) {
   row.crater_increment = depth - r->pr.prev_crater_depth;
   row.peak_stress = r->pr.peak_stress;
   row.n_broken = r->pr.n_broken_blow;
-  if (sc->breakage_enabled) {
-    if (write_psd(r, r->pr.blow, err)) return -1;
-    r->pr.br = br_of_state(r);
+  const crater_state *whole = bed(r);
+  if (sc->breakage_enabled && r->writer) {
+    if (write_psd(r, r->pr.blow, whole, err)) return -1;
+    r->pr.br = br_of_state(r, whole);
   }
   row.br = r->pr.br;
   row.duration = r->state.time - r->pr.blow_start;
@@ -635,9 +721,9 @@ static int finish_blow(run *r, crater_error *err) {
   row.energy_residual = crater_energy_residual(&r->state.energy) - r->pr.blow_residual_start;
   row.start_height = r->pr.place_bottom - r->pr.prev_rest_bottom;
   row.first_contact_radius = r->pr.first_contact_radius;
-  row.sibling_overlap = crater_sibling_overlap(&r->state);
-  if (crater_outputs_blow_row(&r->out, &row, err)) return -1;
-  if (write_profiles(r, r->pr.blow, err)) return -1;
+  row.sibling_overlap = crater_sibling_overlap(whole);
+  if (r->writer && wrote(r, crater_outputs_blow_row(&r->out, &row, err), err)) return -1;
+  if (write_profiles(r, r->pr.blow, whole, err)) return -1;
   r->pr.prev_crater_depth = depth;
   r->pr.prev_rest_bottom = crater_hammer_bottom_z(&r->state, &r->model);
   /* a snapshot at the end of every blow */
@@ -645,6 +731,7 @@ static int finish_blow(run *r, crater_error *err) {
   if (r->pr.blow < sc->tamping_blows) {
     /* the crane lifts the hammer: the grains on its top face fall back, the bed comes to rest */
     crater_hammer_remove(&r->state, &r->model);
+    bed_changed(r);
     r->pr.phase = PHASE_LIFTED;
     r->pr.lift_start = r->state.time;
     r->pr.rest_since = -1.0;
@@ -658,7 +745,9 @@ static int start_blow(run *r) {
   const crater_scene *sc = r->scene;
   r->pr.blow++;
   double v0 = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
-  double bottom = crater_hammer_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0);
+  double bottom = split_now(r) ? run_ranks_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0)
+                               : crater_hammer_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0);
+  bed_changed(r);
   r->pr.place_bottom = bottom;
   r->pr.first_contact_radius = -1.0;
   if (r->pr.blow == 1) {
@@ -667,12 +756,13 @@ static int start_blow(run *r) {
     r->pr.prev_rest_bottom = r->pr.z_ref;
     /* the measurement region's top is the untamped surface; its initial PSD is F_0 */
     r->pr.psd_z_top = bottom;
+    const crater_state *whole = bed(r);
     double dmax = 0.0;
-    for (int64_t i = 0; i < r->state.particles.count; i++)
-      if (2.0 * r->state.particles.radius[i] > dmax) dmax = 2.0 * r->state.particles.radius[i];
+    for (int64_t i = 0; i < whole->particles.count; i++)
+      if (2.0 * whole->particles.radius[i] > dmax) dmax = 2.0 * whole->particles.radius[i];
     r->pr.psd_d_max = dmax;
     crater_region region = measure_region(r);
-    r->pr.psd_s0 = crater_psd_integral(&r->state, &region, dmax);
+    r->pr.psd_s0 = crater_psd_integral(whole, &region, dmax);
   }
   r->pr.blow_start = r->state.time;
   r->pr.strike_start = -1.0;
@@ -699,7 +789,7 @@ static int strike_outputs(run *r, crater_error *err) {
   int64_t frames = sc->output_impact_frames;
   if ((!(every > 0.0) && frames <= 0) || r->pr.phase != PHASE_BLOW) return 0;
   if (r->pr.strike_start < 0.0) {
-    if (s->hammer.contacts.count == 0) return 0;
+    if (hammer_contacts(r) == 0) return 0;
     r->pr.strike_start = s->time;
     r->pr.strike_index = 0;
     r->pr.strike_speed = -s->hammer.v[2];
@@ -726,13 +816,19 @@ static int strike_outputs(run *r, crater_error *err) {
  * pass over the contacts and the grains; rest_time spans many of them). */
 enum { BED_REST_CHECK_EVERY = 100 };
 
+/* The bed under the hammer's footprint on the axis (crater_hammer_footprint). */
+static void footprint(run *r, crater_footprint *fp) {
+  if (split_now(r)) run_ranks_footprint(&r->state, &r->model, 0.0, 0.0, fp);
+  else crater_hammer_footprint(&r->state, &r->model, 0.0, 0.0, fp);
+}
+
 /* One step of the run phase with its monitors. Returns 1 when the phase is over. */
 static int run_step(run *r, crater_error *err) {
   const crater_scene *sc = r->scene;
   crater_state *s = &r->state;
   crater_step(s, &r->model);
   r->pr.run_steps++;
-  r->pr.particle_steps += s->particle_steps;
+  r->pr.particle_steps += split_now(r) ? s->domain.ops->sum(&s->domain, s->particle_steps) : s->particle_steps;
   crater_guard_check(s, &r->model);
   if (s->warning[0]) return crater_fail(err, 1, "the simulation failed: %s", s->warning);
   if (r->pr.blow_residual_pending) {
@@ -754,15 +850,19 @@ static int run_step(run *r, crater_error *err) {
   if (sc->breakage_enabled &&
       t >= (double)r->pr.break_index * sc->breakage_interval - 1e-12 * sc->breakage_interval) {
     if (r->pr.break_index > 0) {
-      int64_t broken = crater_breakage_check(s, &r->model, NULL);
+      int64_t broken = split_now(r) ? run_ranks_breakage(s, &r->model) : crater_breakage_check(s, &r->model, NULL);
+      if (broken) bed_changed(r);
       r->pr.n_broken_blow += broken;
       r->pr.n_broken_total += broken;
     }
     r->pr.break_index++;
   }
   if (r->pr.phase == PHASE_BLOW) {
-    if (r->pr.first_contact_radius < 0.0 && s->hammer.contacts.count > 0)
-      r->pr.first_contact_radius = crater_hammer_contact_radius(s, &r->model);
+    if (r->pr.first_contact_radius < 0.0 && hammer_contacts(r) > 0) {
+      const crater_state *whole = bed(r);
+      r->pr.first_contact_radius = r->writer ? crater_hammer_contact_radius(whole, &r->model) : 0.0;
+      if (split_now(r)) run_ranks_share(&r->pr.first_contact_radius, sizeof r->pr.first_contact_radius);
+    }
     /* at rest: slower than rest_speed for rest_time, and no deeper than when it slowed down
      * by more than rest_speed * rest_time (the crater no longer deepens) */
     double speed = crater_hammer_speed(s), bottom = crater_hammer_bottom_z(s, &r->model);
@@ -785,7 +885,7 @@ static int run_step(run *r, crater_error *err) {
      * crushed zone at 0.1 m/s a second after a blow; the floor they make has stopped. */
     if (r->pr.run_steps % BED_REST_CHECK_EVERY == 0) {
       crater_footprint fp;
-      crater_hammer_footprint(s, &r->model, 0.0, 0.0, &fp);
+      footprint(r, &fp);
       int still = fp.in_flight == 0 && (r->pr.rest_since < 0 ||
                                          fabs(fp.floor - r->pr.rest_bottom) <= sc->tamping_rest_speed * sc->tamping_rest_time);
       if (!still) {
@@ -799,7 +899,7 @@ static int run_step(run *r, crater_error *err) {
     if (at_rest) return 1;
     if (s->time - r->pr.lift_start >= sc->tamping_lift_time) {
       crater_footprint fp;
-      crater_hammer_footprint(s, &r->model, 0.0, 0.0, &fp);
+      footprint(r, &fp);
       char text[320];
       snprintf(text, sizeof text,
                "blow %d: tamping.lift_time (%.3g s) ran out before the bed under the footprint was at rest (%lld grains "
@@ -826,7 +926,7 @@ static int run_loop(run *r, crater_error *err) {
     if (r->pr.phase == PHASE_BLOW_START) {
       start_blow(r);
       /* the bed before tamping: blow 0 of profiles.csv and psd.csv (F_0, the initial grading) */
-      if (r->pr.blow == 1 && (write_profiles(r, 0, err) || write_initial_psd(r, err))) return -1;
+      if (r->pr.blow == 1 && (write_profiles(r, 0, bed(r), err) || write_initial_psd(r, bed(r), err))) return -1;
     }
     int over = run_step(r, err);
     if (over < 0) return -1;
@@ -843,8 +943,9 @@ static int run_loop(run *r, crater_error *err) {
     if (++since_report >= 50) {
       since_report = 0;
       report(r, sc->tamping_blows > 0 ? "blow" : "running");
-      if (crater_wall_seconds() - r->last_checkpoint_wall >= r->opt->checkpoint_wall_seconds && checkpoint(r, err))
-        return -1;
+      int due = crater_wall_seconds() - r->last_checkpoint_wall >= r->opt->checkpoint_wall_seconds;
+      if (split_now(r)) run_ranks_share(&due, sizeof due); /* rank 0's clock decides */
+      if (due && checkpoint(r, err)) return -1;
     }
     if (r->opt->stop_after_steps > 0 && r->pr.run_steps - steps_at_start >= r->opt->stop_after_steps)
       return crater_fail(err, 1, "stopped after %lld steps (test)", (long long)r->opt->stop_after_steps);
@@ -1006,10 +1107,16 @@ static int load_checkpoint(run *r, crater_error *err) {
 static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err);
 
 int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err) {
-  int lock = lock_run_folder(opt->out_dir, !opt->resume, err);
+  /* a split run's files are rank 0's */
+  int writer = !opt->split || run_ranks_rank() == 0;
+  int lock = writer ? lock_run_folder(opt->out_dir, !opt->resume, err) : INT_MAX;
+  if (opt->split && run_ranks_worst(lock < 0)) {
+    if (lock >= 0) crater_fail(err, 1, "rank 0 failed");
+    lock = -1;
+  }
   if (lock < 0) return -1;
   int rc = run_in_folder(scene_in, opt, err);
-  close(lock);
+  if (lock != INT_MAX) close(lock);
   return rc;
 }
 
@@ -1017,6 +1124,9 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   run r;
   memset(&r, 0, sizeof r);
   r.opt = opt;
+  r.writer = !opt->split || run_ranks_rank() == 0;
+  r.whole_step = -1;
+  crater_state_init(&r.whole);
   crater_scene resumed;
   r.start_wall = crater_wall_seconds();
   if (opt->resume) {
@@ -1032,16 +1142,27 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.model.dt_at_rebuild = 1; /* fragments far from the walls step at their own stable dt */
   crater_state_init(&r.state);
   int rc = -1;
-  if (opt->resume && load_checkpoint(&r, err)) goto done;
-  if (crater_outputs_open(&r.out, opt->out_dir, sc, opt->force, opt->resume, err)) goto done;
+  /* what a split bed cannot do yet refuses before anything is settled or written */
+  if (opt->split && r.model.levels > 0) {
+    crater_fail(err, 2, "a run split over MPI ranks cannot step multi-rate yet: set time.levels: 0, or run it "
+                "without mpirun");
+    goto done;
+  }
+  /* every rank reads the checkpoint; rank 0 opens the files */
+  if (agree(&r, opt->resume ? load_checkpoint(&r, err) : 0, err)) goto done;
+  if (agree(&r, r.writer ? crater_outputs_open(&r.out, opt->out_dir, sc, opt->force, opt->resume, err) : 0, err)) goto done;
   if (opt->resume) {
     r.out.settle = r.pr.settle; /* the outputs were opened after the checkpoint was read */
-    if (crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd, r.pr.bytes_profiles, err)) goto done;
+    if (agree(&r, r.writer ? crater_outputs_truncate(&r.out, r.pr.bytes_timeseries, r.pr.bytes_blows, r.pr.bytes_psd,
+                                                     r.pr.bytes_profiles, err) : 0, err))
+      goto done;
   } else {
-    if (prepare_bed(&r, err)) goto done;
+    /* every rank takes the cached bed, or settles it with the others (rank 0 writes it) */
+    if (agree(&r, prepare_bed(&r, err), err)) goto done;
     begin_run_phase(&r);
-    if (checkpoint(&r, err)) goto done;
+    if (agree(&r, checkpoint(&r, err), err)) goto done;
   }
+  if (opt->split && agree(&r, run_ranks_begin(&r.state, &r.model, err), err)) goto done;
   if (run_loop(&r, err)) goto done;
   /* the end of the run: a last snapshot, the files into place, the movie */
   if (output_step(&r, 1, err)) goto done;
@@ -1049,7 +1170,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.out.wall_run = r.pr.wall_run;
   r.out.run_steps = r.pr.run_steps;
   r.out.particle_steps = r.pr.particle_steps;
-  r.out.final_particles = r.state.particles.count;
+  bed_counts(&r, &r.out.final_particles, NULL);
   r.out.final_crater_depth = r.pr.prev_crater_depth;
   r.out.broken_total = r.pr.n_broken_total;
   r.out.final_br = r.pr.br;
@@ -1061,17 +1182,23 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.out.profile = r.state.profile;
   r.out.finishing = opt->finishing;
   r.out.finishing_user = opt->finishing_user;
-  if (opt->progress) {
-    crater_run_status st = {.phase = "movie", .blow = r.pr.blow, .blows = (int)sc->tamping_blows, .fraction_done = 1};
-    opt->progress(opt->progress_user, &st);
+  if (r.writer) {
+    if (opt->progress) {
+      crater_run_status st = {.phase = "movie", .blow = r.pr.blow, .blows = (int)sc->tamping_blows, .fraction_done = 1};
+      opt->progress(opt->progress_user, &st);
+    }
+    rc = crater_outputs_finish(&r.out, r.opt->render != NULL, r.pr.frames, crater_wall_seconds() - r.start_wall, err);
+    char path[4096 + 32];
+    if (rc == 0) unlink(crater_run_path(path, sizeof path, opt->out_dir, CRATER_RUN_CHECKPOINT));
+  } else {
+    rc = 0;
   }
-  if (crater_outputs_finish(&r.out, r.opt->render != NULL, r.pr.frames, crater_wall_seconds() - r.start_wall, err)) goto done;
-  char path[4096 + 32];
-  unlink(crater_run_path(path, sizeof path, opt->out_dir, CRATER_RUN_CHECKPOINT));
-  rc = 0;
+  rc = agree(&r, rc, err);
 done:
+  if (split_now(&r)) run_ranks_end(&r.state);
   crater_outputs_close(&r.out);
   crater_state_free(&r.state);
+  crater_state_free(&r.whole);
   crater_model_free(&r.model);
   crater_snapshot_free(&r.snap);
   if (r.have_frame) crater_image_free(&r.frame);

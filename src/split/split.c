@@ -22,6 +22,10 @@
 #include "engine/grid.h"
 #include "engine/hammer.h"
 #include "engine/history.h"
+#include "engine/measure.h"
+#include "engine/neighbor.h"
+#include "engine/breakage.h"
+#include "engine/relax.h"
 
 typedef struct split {
   MPI_Comm comm;
@@ -349,11 +353,14 @@ static void arrays_from_rows(crater_state *state, split *sp, char **rows, int64_
   own_range(sp, d, n);
 }
 
+/* The cell coordinates of cell `cell` of grid g. */
+static void cell_coords_of(const crater_grid *g, int64_t cell, int64_t c[3]) {
+  c[0] = cell % g->dims[0], c[1] = (cell / g->dims[0]) % g->dims[1], c[2] = cell / (g->dims[0] * g->dims[1]);
+}
+
 /* The cell coordinates of position x in grid g. */
 static void cell_coords(const crater_grid *g, const double *x, int64_t c[3]) {
-  const double inv = 1.0 / g->cell_size;
-  int64_t cell = crater_grid_cell_of(g, inv, x);
-  c[0] = cell % g->dims[0], c[1] = (cell / g->dims[0]) % g->dims[1], c[2] = cell / (g->dims[0] * g->dims[1]);
+  cell_coords_of(g, crater_grid_cell_of(g, 1.0 / g->cell_size, x), c);
 }
 
 /* The hammer's contacts of the grains that move, to their new ranks (dest: each own grain's),
@@ -762,9 +769,137 @@ static const crater_domain_ops split_ops = {op_max,       op_min,   op_sum,    o
 
 /* ---- begin, gather, end ---- */
 
+/* Marks (1) the grains of other ranks that rank q needs as ghosts: those in its box, and the
+ * partners of its own grains in the pair list. */
+static void mark_ghosts_of(const crater_state *state, const int *owner, const int64_t *coords, const int64_t *box,
+                           int q, unsigned char *need) {
+  const crater_pairs *pr = &state->pairs;
+  const int64_t n = state->particles.count;
+  for (int64_t i = 0; i < n; i++) need[i] = owner[i] != q && in_box(box, &coords[3 * i]);
+  for (int64_t k = 0; k < pr->count; k++) {
+    int64_t a = pr->a[k], b = pr->b[k];
+    if (owner[a] == q && owner[b] != q) need[b] = 1;
+    if (owner[b] == q && owner[a] != q) need[a] = 1;
+  }
+}
+
+/* A bed whose pair list is loaded (a settled bed from the cache, a checkpoint) and held whole
+ * by every rank, as one process holds it: each rank keeps its part without a build, so the
+ * steps go on from the loaded list as one process's do. The ranges are cut in the loaded
+ * order (the last reorder's, up to how far grains have moved since). A rank keeps its own
+ * grains and, as ghosts, the other ranks' grains in its box of cells (its own grains' cells
+ * where the last build binned them, widened by GHOST_CELLS, as a build's ghosts are) and
+ * every partner of its own grains' pairs; its pairs are the loaded list's with an own grain,
+ * in their order, and its hammer contacts those of its own grains. Every rank holds the whole,
+ * so each works out what every other rank needs without a message. */
+static void hand_out_loaded(crater_state *state, const crater_model *model, split *sp) {
+  crater_domain *d = &state->domain;
+  crater_particles *p = &state->particles;
+  crater_pairs *pr = &state->pairs;
+  const crater_grid *g = &state->grid;
+  const int64_t n = p->count;
+  const int me = sp->rank;
+  cut_ranges(sp, n);
+  int *owner = crater_alloc((size_t)(n > 0 ? n : 1) * sizeof(int));
+  int64_t *coords = crater_alloc((size_t)(n > 0 ? n : 1) * 3 * sizeof(int64_t));
+  int64_t *boxes = crater_alloc((size_t)sp->ranks * 6 * sizeof(int64_t));
+  for (int r = 0; r < sp->ranks; r++)
+    for (int k = 0; k < 3; k++) boxes[6 * r + k] = INT64_MAX, boxes[6 * r + 3 + k] = INT64_MIN;
+  for (int64_t i = 0; i < n; i++) {
+    owner[i] = owner_of(sp, i);
+    cell_coords_of(g, g->cell_of[i], &coords[3 * i]);
+    int64_t *b = &boxes[6 * owner[i]];
+    for (int k = 0; k < 3; k++) {
+      if (coords[3 * i + k] - GHOST_CELLS < b[k]) b[k] = coords[3 * i + k] - GHOST_CELLS;
+      if (coords[3 * i + k] + GHOST_CELLS > b[3 + k]) b[3 + k] = coords[3 * i + k] + GHOST_CELLS;
+    }
+  }
+
+  /* what this rank is sent (its ghosts, grouped by owner in dense order) and sends (its own
+   * grains each other rank needs, in dense order) after every integrate */
+  unsigned char *need = crater_alloc((size_t)(n > 0 ? n : 1));
+  unsigned char *keep = crater_calloc((size_t)(n > 0 ? n : 1), 1);
+  mark_ghosts_of(state, owner, coords, &boxes[6 * me], me, need);
+  int64_t recvs = 0;
+  for (int r = 0; r < sp->ranks; r++) sp->recv_count[r] = 0;
+  for (int64_t i = 0; i < n; i++) {
+    keep[i] = owner[i] == me || need[i];
+    if (owner[i] != me && need[i]) sp->recv_count[owner[i]]++, recvs++;
+  }
+  sp->recv_gidx = crater_realloc(sp->recv_gidx, (size_t)(recvs > 0 ? recvs : 1) * sizeof(int64_t));
+  for (int r = 0, at = 0; r < sp->ranks; r++) {
+    sp->recv_displ[r] = at;
+    for (int64_t i = sp->bounds[r]; i < sp->bounds[r + 1]; i++)
+      if (r != me && need[i]) sp->recv_gidx[at++] = i;
+  }
+  sp->recv_total = recvs;
+  CRATER_ARRAY(int64_t) sends = {0};
+  for (int r = 0; r < sp->ranks; r++) {
+    sp->send_displ[r] = (int)sends.count;
+    if (r != me) {
+      mark_ghosts_of(state, owner, coords, &boxes[6 * r], r, need);
+      for (int64_t i = sp->bounds[me]; i < sp->bounds[me + 1]; i++)
+        if (need[i]) crater_array_push(sends, i);
+    }
+    sp->send_count[r] = (int)((int64_t)sends.count - sp->send_displ[r]);
+  }
+  free(sp->send_gidx);
+  sp->send_gidx = crater_alloc((sends.count > 0 ? sends.count : 1) * sizeof(int64_t));
+  if (sends.count) memcpy(sp->send_gidx, sends.data, sends.count * sizeof(int64_t));
+  sp->send_total = (int64_t)sends.count;
+  crater_array_free(sends);
+
+  /* the pairs with an own grain, in order, by the ids of their grains */
+  const size_t prow = pair_row_size(pr);
+  int64_t npairs = 0;
+  for (int64_t k = 0; k < pr->count; k++) npairs += owner[pr->a[k]] == me || owner[pr->b[k]] == me;
+  char *pair_rows = crater_alloc((size_t)(npairs > 0 ? npairs : 1) * prow);
+  for (int64_t k = 0, m = 0; k < pr->count; k++)
+    if (owner[pr->a[k]] == me || owner[pr->b[k]] == me)
+      pair_pack(pr, k, p->id[pr->a[k]], p->id[pr->b[k]], pair_rows + (size_t)m++ * prow);
+
+  /* the arrays: the grains kept, in global order */
+  const size_t grow = grain_row_size(p);
+  int64_t nkeep = 0;
+  for (int64_t i = 0; i < n; i++) nkeep += keep[i];
+  char *grain_rows = crater_alloc((size_t)(nkeep > 0 ? nkeep : 1) * grow);
+  char **rows = crater_alloc((size_t)(nkeep > 0 ? nkeep : 1) * sizeof(char *));
+  for (int64_t i = 0, m = 0; i < n; i++)
+    if (keep[i]) rows[m] = grain_rows + (size_t)m * grow, grain_pack(p, i, i, rows[m]), m++;
+  crater_grid_shape shape;
+  memcpy(shape.origin, g->origin, sizeof shape.origin);
+  memcpy(shape.dims, g->dims, sizeof shape.dims);
+  shape.cell_size = g->cell_size;
+  arrays_from_rows(state, sp, rows, nkeep);
+  pr->count = 0;
+  crater_pairs_reserve(pr, npairs > 0 ? npairs : 1);
+  for (int64_t k = 0; k < npairs; k++) {
+    const char *row = pair_rows + (size_t)k * prow;
+    int64_t ia, ib;
+    memcpy(&ia, row, sizeof ia), memcpy(&ib, row + sizeof ia, sizeof ib);
+    pr->a[k] = (int32_t)p->index_of_id[ia], pr->b[k] = (int32_t)p->index_of_id[ib];
+    pair_unpack(pr, k, row);
+  }
+  pr->count = npairs;
+  crater_hammer *h = &state->hammer;
+  size_t kept = 0;
+  for (size_t k = 0; k < h->contacts.count; k++) {
+    int64_t i = p->index_of_id[h->contacts.data[k].particle_id];
+    if (i >= d->own_lo && i < d->own_hi) h->contacts.data[kept++] = h->contacts.data[k];
+  }
+  h->contacts.count = kept;
+  lists_room(sp);
+  lists_reindex(sp, d, p->count);
+  /* the grid of the whole, binned where the last build put the grains (the hammer's contact
+   * keys and local updates read it); what is made from the pair list, made again */
+  crater_grid_bin_shaped(state, p->x_build, &shape);
+  crater_relax_scan(state, model);
+  pr->version++;
+  free(owner), free(coords), free(boxes), free(need), free(keep), free(pair_rows), free(grain_rows), free(rows);
+}
+
 int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm, crater_error *err) {
   if (model->levels > 0) return crater_fail(err, 2, "a split run cannot step multi-rate (time.levels) yet");
-  if (!state->need_rebuild) return crater_fail(err, 2, "a split run starts from a bed whose pair list is to be built");
   split *sp = crater_calloc(1, sizeof *sp);
   sp->comm = comm;
   MPI_Comm_rank(comm, &sp->rank);
@@ -778,11 +913,18 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
   crater_particles *p = &state->particles;
   d->ops = &split_ops;
   d->comm = sp;
-  /* rank 0 holds the bed until the first build hands it out */
+  if (!state->need_rebuild) {
+    d->gidx_capacity = p->count > 0 ? p->count : 1;
+    d->gidx = crater_alloc((size_t)d->gidx_capacity * sizeof(int64_t));
+    hand_out_loaded(state, model, sp);
+    return 0;
+  }
+  /* a bed to be built: rank 0 holds it until the first build hands it out */
   if (sp->rank != 0) {
     for (int64_t i = 0; i < p->count; i++) p->index_of_id[p->id[i]] = -1;
     p->count = 0;
     state->pairs.count = 0;
+    state->hammer.contacts.count = 0;
   }
   d->gidx_capacity = p->count > 0 ? p->count : 1;
   d->gidx = crater_alloc((size_t)d->gidx_capacity * sizeof(int64_t));
@@ -798,9 +940,9 @@ typedef struct keyed_contact {
   crater_hammer_contact contact;
 } keyed_contact;
 
-/* The hammer on rank 0's whole: rank 0's (every rank holds the same), with every rank's
- * contacts in the one-process order. Collective. */
-static void gather_hammer(const crater_state *state, crater_state *whole) {
+/* The hammer on rank 0's whole (every rank's with everyone set): rank 0's (every rank holds
+ * the same), with every rank's contacts in the one-process order. Collective. */
+static void gather_hammer(const crater_state *state, crater_state *whole, int everyone) {
   const crater_domain *d = &state->domain;
   split *sp = split_of(d);
   const crater_hammer *h = &state->hammer;
@@ -816,7 +958,7 @@ static void gather_hammer(const crater_state *state, crater_state *whole) {
   }
   keyed_contact *every = op_gather(d, rows, mine, sizeof *rows, &total);
   free(rows);
-  if (sp->rank == 0) {
+  if (sp->rank == 0 || everyone) {
     qsort(every, (size_t)total, sizeof *every, crater_hammer_key_order);
     crater_hammer *wh = &whole->hammer;
     crater_hammer_contact_list contacts = wh->contacts, prev = wh->contacts_prev;
@@ -846,7 +988,8 @@ static void gather_hammer(const crater_state *state, crater_state *whole) {
   }
 }
 
-void crater_split_gather(const crater_state *state, crater_state *whole) {
+/* The whole bed on rank 0, or with everyone set on every rank. Collective. */
+static void gather_whole(const crater_state *state, crater_state *whole, int everyone) {
   const crater_domain *d = &state->domain;
   split *sp = split_of(d);
   const crater_particles *p = &state->particles;
@@ -866,17 +1009,22 @@ void crater_split_gather(const crater_state *state, crater_state *whole) {
   }
   int mine[2] = {(int)((size_t)nown * grow), (int)((size_t)npairs * prow)};
   int *sizes = crater_alloc((size_t)sp->ranks * 2 * sizeof(int)), *gs = sp->bytes_in, *gd = sp->displ_in;
-  MPI_Gather(mine, 2, MPI_INT, sizes, 2, MPI_INT, 0, sp->comm);
+  const int receives = sp->rank == 0 || everyone;
+  if (everyone) MPI_Allgather(mine, 2, MPI_INT, sizes, 2, MPI_INT, sp->comm);
+  else MPI_Gather(mine, 2, MPI_INT, sizes, 2, MPI_INT, 0, sp->comm);
   int64_t gtotal = 0, ptotal = 0;
-  if (sp->rank == 0)
+  if (receives)
     for (int r = 0; r < sp->ranks; r++) gtotal += sizes[2 * r], ptotal += sizes[2 * r + 1];
   char *all_g = crater_alloc((size_t)(gtotal > 0 ? gtotal : 1)), *all_p = crater_alloc((size_t)(ptotal > 0 ? ptotal : 1));
   for (int pass = 0; pass < 2; pass++) {
-    if (sp->rank == 0)
+    if (receives)
       for (int r = 0, at = 0; r < sp->ranks; r++) gs[r] = sizes[2 * r + pass], gd[r] = at, at += gs[r];
-    MPI_Gatherv(pass ? q : g, mine[pass], MPI_BYTE, pass ? all_p : all_g, gs, gd, MPI_BYTE, 0, sp->comm);
+    if (everyone)
+      MPI_Allgatherv(pass ? q : g, mine[pass], MPI_BYTE, pass ? all_p : all_g, gs, gd, MPI_BYTE, sp->comm);
+    else
+      MPI_Gatherv(pass ? q : g, mine[pass], MPI_BYTE, pass ? all_p : all_g, gs, gd, MPI_BYTE, 0, sp->comm);
   }
-  if (sp->rank == 0) {
+  if (receives) {
     crater_particles *wp = &whole->particles;
     int64_t n = gtotal / (int64_t)grow, np = ptotal / (int64_t)prow;
     wp->held = p->held;
@@ -910,7 +1058,49 @@ void crater_split_gather(const crater_state *state, crater_state *whole) {
     for (int64_t i = 0; i < n; i++) wp->index_of_id[wp->id[i]] = i;
   }
   free(g), free(q), free(sizes), free(all_g), free(all_p);
-  gather_hammer(state, whole);
+  gather_hammer(state, whole, everyone);
+}
+
+void crater_split_gather(const crater_state *state, crater_state *whole) { gather_whole(state, whole, 0); }
+
+/* ---- breakage ---- */
+
+int64_t crater_split_breakage_check(crater_state *state, const crater_model *model) {
+  const crater_strength_model *st = &model->strength;
+  if (!st->enabled) return 0;
+  split *sp = split_of(&state->domain);
+  const crater_particles *p = &state->particles;
+  /* a grain's criticality is its largest contact's, so its own rank finds the one-process value */
+  double *criticality = crater_alloc((size_t)(p->count > 0 ? p->count : 1) * sizeof(double));
+  crater_particle_measures(state, model, NULL, criticality);
+  int64_t failing = 0;
+  for (int64_t i = state->domain.own_lo; i < state->domain.own_hi; i++)
+    failing += 2.0 * p->radius[i] >= st->breakable_diameter && criticality[i] >= 1.0;
+  free(criticality);
+  if (sum_of(sp, failing) == 0) return 0;
+  /* every rank breaks the whole bed as one process does, then it is split again: rank 0
+   * holds it until the next step's build (breakage asks for one) hands it out */
+  MPI_Comm comm = sp->comm;
+  crater_split_join(state, model);
+  int64_t broken = crater_breakage_check(state, model, NULL);
+  crater_error err = {0};
+  crater_split_begin(state, model, comm, &err); /* as the first one did: it cannot fail now */
+  return broken;
+}
+
+void crater_split_join(crater_state *state, const crater_model *model) {
+  crater_state whole;
+  crater_state_init(&whole);
+  gather_whole(state, &whole, 1);
+  crater_neighbor_restore(&whole, model); /* what a loaded state makes from the rest */
+  /* what a state file does not hold */
+  whole.profile = state->profile;
+  whole.guard_dt_start = state->guard_dt_start;
+  whole.outside = state->outside;
+  memcpy(whole.warning, state->warning, sizeof whole.warning);
+  crater_split_end(state);
+  crater_state_free(state);
+  *state = whole;
 }
 
 void crater_split_stats_get(const crater_state *state, crater_split_stats *out) {

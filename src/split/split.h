@@ -4,9 +4,9 @@
  *
  * The hammer steps on every rank alike: each rank finds its own grains' contacts, and every
  * rank adds every rank's contacts to the hammer in the one-process order (engine/hammer.c).
- * Between blows the hammer is placed with crater_split_hammer_place. Not built yet:
- * multi-rate stepping (crater_split_begin refuses it) and breakage (the run checks it
- * between steps, not crater_step: nothing may break a split bed yet). */
+ * Between blows the hammer is placed with crater_split_hammer_place; grains break with
+ * crater_split_breakage_check. Not built yet: multi-rate stepping (crater_split_begin
+ * refuses it). */
 #ifndef CRATER_SPLIT_SPLIT_H
 #define CRATER_SPLIT_SPLIT_H
 
@@ -35,6 +35,16 @@ double crater_split_hammer_place(crater_state *state, const crater_model *model,
                                  double v0);
 void crater_split_hammer_footprint(const crater_state *state, const crater_model *model, double x, double y,
                                    crater_footprint *out);
+
+/* Breakage on a split bed (engine/breakage.h: crater_breakage_check): each rank looks for
+ * failing grains among its own; when any fails, every rank gathers the whole bed, breaks it
+ * as one process would, and the bed is split again (rank 0 holds it until the next step's
+ * build, a full one, hands it out). Returns the grains broken, on every rank. Collective. */
+int64_t crater_split_breakage_check(crater_state *state, const crater_model *model);
+
+/* The whole bed back on every rank, as one process holds it (what a state file holds, and
+ * what a loaded state makes from it), and the split ended. Collective. */
+void crater_split_join(crater_state *state, const crater_model *model);
 
 /* What the split has cost this rank since crater_split_begin or the last reset: the seconds
  * spent in its operations (the MPI calls, the packing around them, and the waits for slower

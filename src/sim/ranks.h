@@ -1,0 +1,36 @@
+/* A run's ranks (run.c): a run alone, or one whose bed is split over the ranks of
+ * MPI_COMM_WORLD (src/split), each rank stepping its part and rank 0 writing every output
+ * from the bed gathered on it. Built without MPI a run is always alone, and these do what
+ * one process does. */
+#ifndef CRATER_SIM_RANKS_H
+#define CRATER_SIM_RANKS_H
+
+#include <stddef.h>
+
+#include "engine/engine.h"
+#include "engine/hammer.h"
+
+/* This process's rank and the number of ranks of a split run (0 and 1 alone). */
+int run_ranks_rank(void);
+/* The worst (largest) of every rank's status. Collective. */
+int run_ranks_worst(int status);
+/* Rank 0's bytes, to every rank. Collective. */
+void run_ranks_share(void *data, size_t bytes);
+/* Splits the bed every rank holds alike (src/split: crater_split_begin). Collective. */
+int run_ranks_begin(crater_state *state, const crater_model *model, crater_error *err);
+/* The whole bed on rank 0, as one process holds it (crater_split_gather). Collective. */
+void run_ranks_gather(const crater_state *state, crater_state *whole);
+/* The hammer's placement and footprint on the split bed (crater_split_hammer_place, _footprint). */
+double run_ranks_place(crater_state *state, const crater_model *model, double x, double y, double gap, double v0);
+void run_ranks_footprint(const crater_state *state, const crater_model *model, double x, double y,
+                         crater_footprint *out);
+/* Breakage on the split bed (crater_split_breakage_check): the grains broken, on every rank. */
+int64_t run_ranks_breakage(crater_state *state, const crater_model *model);
+/* The whole bed back on every rank and the split ended (crater_split_join). Collective. */
+void run_ranks_join(crater_state *state, const crater_model *model);
+void run_ranks_end(crater_state *state);
+/* Rank 0 alone failed (a file it writes) while the ranks step together: every rank ends
+ * (MPI_Abort), as it cannot tell the others without a collective they are not in. */
+_Noreturn void run_ranks_abort(const char *message);
+
+#endif

@@ -1,0 +1,187 @@
+#!/usr/bin/env python3
+"""crater run under mpirun: one bed split over the ranks (src/split), rank 0 writing every
+file. The tiny scene's two blows (scenes/tiny.yaml, shortened) run by one process, then by
+mpirun -np 1, 2 and 3, must write the same files byte for byte (summary.json: all but its
+clock readings); -np 2 settles its own bed over the ranks, which must be one process's bed
+byte for byte. Then a run under -np 2 has rank 1 killed
+(SIGKILL) once it has checkpointed inside the blows, and --resume under -np 3 must finish it
+to the same bytes. Then a blow with breakage (the whole bed gathered on every rank and broken
+as one process breaks it, then split again) on 2 and 3 ranks, against one process. A split
+run refuses what it cannot do yet (multi-rate stepping) with exit status 2 before it settles
+anything.
+
+usage: test_run_mpi.py CRATER SOURCE_DIR MPIEXEC WORK_DIR"""
+import csv
+import filecmp
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import cratertest
+
+
+def check(cond, what):
+    """cratertest's check, returning what it checked"""
+    cratertest.check(cond, what)
+    return cond
+
+
+crater, source, mpiexec, work = sys.argv[1:5]
+SCENE = os.path.join(source, "scenes", "tiny.yaml")
+beds = os.path.join(work, "run_mpi_beds")
+# two blows and the lift between them: the hammer placed twice on the split bed, the
+# footprint watched while the bed comes to rest
+COMMON = ["--set", "tamping.max_blow_time=0.25", "--set", "output.contacts=true", "--no-render", "--quiet",
+          "--beds", beds]
+ENV = dict(os.environ, OMP_NUM_THREADS="1")
+if os.geteuid() == 0:  # OpenMPI refuses to start as root unless told (the variables its mpirun documents)
+    ENV.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+# summary.json's clock readings, and the profile's counts, which begin when the process does
+# (the reference settled the bed, the others load it: bed_reused)
+CLOCK = {"wall_seconds", "particle_steps_per_s", "profile_seconds", "bed_reused"}
+# what a resumed run's summary.json tells of its last process only (the bed was not loaded)
+RESUMED = {"bed"}
+
+
+def mpirun(ranks, *args):
+    return [mpiexec, "--oversubscribe", "-np", str(ranks), crater, *args]
+
+
+def run(cmd):
+    t0 = time.monotonic()
+    p = subprocess.run(cmd, capture_output=True, text=True, env=ENV)
+    return p, time.monotonic() - t0
+
+
+def files_below(root):
+    return {os.path.relpath(os.path.join(d, n), root) for d, _, names in os.walk(root) for n in names}
+
+
+def summary(path, resumed):
+    with open(path) as f:
+        s = json.load(f)
+    for key in CLOCK | (RESUMED if resumed else set()):
+        s.pop(key, None)
+    return s
+
+
+def same_as(ref, out, what, resumed=False, contacts=5):
+    a, b = files_below(ref), files_below(out)
+    check(a == b, f"{what}: the same files (only one process: {sorted(a - b)}, only here: {sorted(b - a)})")
+    differ = [f for f in sorted(a & b) if not (summary(os.path.join(ref, f), resumed) == summary(os.path.join(out, f), resumed)
+                                              if f == "summary.json" else
+                                              filecmp.cmp(os.path.join(ref, f), os.path.join(out, f), shallow=False))]
+    check(not differ, f"{what}: {len(a & b)} files the same byte for byte as one process's (differ: {differ[:5]})")
+    check(sum(f.startswith("snapshots/contacts_") for f in a) >= contacts and "blows.csv" in a,
+          f"{what}: snapshots, contacts and blows compared")
+
+
+def rank_pid(ranks, out_dir):
+    """the pid of each rank of the crater run writing out_dir, from /proc"""
+    found = {}
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            argv = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
+            env = open(f"/proc/{pid}/environ", "rb").read().split(b"\0")
+        except OSError:
+            continue
+        if argv[:1] != [crater.encode()] or out_dir.encode() not in argv:
+            continue
+        for e in env:
+            if e.startswith(b"OMPI_COMM_WORLD_RANK="):
+                found[int(e.split(b"=")[1])] = int(pid)
+    return found
+
+
+shutil.rmtree(beds, ignore_errors=True)
+ref = os.path.join(work, "run_mpi_one")
+shutil.rmtree(ref, ignore_errors=True)
+p, seconds = run([crater, "run", SCENE, "-o", ref, "--threads", "1"] + COMMON)
+if not check(p.returncode == 0, f"one process: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+    cratertest.finish("test_run_mpi")
+print(f"one process (settling the bed too): {seconds:.1f} s")
+with open(os.path.join(ref, "blows.csv")) as f:
+    check(len(f.readlines()) == 3, "the reference run struck two blows")
+
+# -np 2 settles its own bed, split (rank 0 writes it): the same bytes as one process's bed
+own_beds = os.path.join(work, "run_mpi_own_beds")
+for ranks in (1, 2, 3):
+    out = os.path.join(work, f"run_mpi_{ranks}")
+    shutil.rmtree(out, ignore_errors=True)
+    shutil.rmtree(own_beds, ignore_errors=True)
+    settles = ranks == 2
+    p, seconds = run(mpirun(ranks, "run", SCENE, "-o", out) + COMMON + (["--beds", own_beds] if settles else []))
+    print(f"mpirun -np {ranks}{' (settling the bed too)' if settles else ''}: {seconds:.1f} s")
+    if check(p.returncode == 0, f"mpirun -np {ranks}: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+        same_as(ref, out, f"mpirun -np {ranks}", resumed=settles)
+    if settles:
+        mine = sorted(f for f in os.listdir(own_beds) if f.endswith(".state"))
+        theirs = sorted(f for f in os.listdir(beds) if f.endswith(".state"))
+        check(mine == theirs and all(filecmp.cmp(os.path.join(own_beds, f), os.path.join(beds, f), shallow=False) for f in mine),
+              f"mpirun -np 2: the bed settled over the ranks is one process's, byte for byte ({mine})")
+    shutil.rmtree(out, ignore_errors=True)
+shutil.rmtree(own_beds, ignore_errors=True)
+
+# ---- rank 1 killed inside the blows, then --resume on three ranks
+killed = os.path.join(work, "run_mpi_killed")
+shutil.rmtree(killed, ignore_errors=True)
+job = subprocess.Popen(mpirun(2, "run", SCENE, "-o", killed, "--checkpoint-every", "0.5") + COMMON,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
+checkpoint = os.path.join(killed, "checkpoint.state")
+first = None
+deadline = time.monotonic() + 300
+pids = {}
+while time.monotonic() < deadline and job.poll() is None:
+    time.sleep(0.05)
+    try:
+        mtime = os.stat(checkpoint).st_mtime_ns
+    except FileNotFoundError:
+        continue
+    first = first or mtime
+    pids = rank_pid(2, killed)
+    if mtime != first and 1 in pids:  # a checkpoint since the first (before the blows)
+        os.kill(pids[1], signal.SIGKILL)
+        break
+_, err = job.communicate(timeout=120)
+check(1 in pids and job.returncode != 0, f"rank 1 killed after a checkpoint inside the blows: mpirun fails ({job.returncode})")
+check(not os.path.exists(os.path.join(killed, "summary.json")), "the killed run is not finished")
+p, seconds = run(mpirun(3, "run", "--resume", killed, "--no-render", "--quiet"))
+print(f"mpirun -np 3 --resume: {seconds:.1f} s")
+if check(p.returncode == 0, f"mpirun -np 3 --resume finishes the killed run ({p.returncode}): {p.stderr[-1500:]}"):
+    same_as(ref, killed, "killed on 2 ranks, resumed on 3", resumed=True)
+
+# ---- a blow with breakage: fragments made on the whole bed, split again
+BREAKAGE = ["--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.max_blow_time=0.15"]
+ref_b = os.path.join(work, "run_mpi_breakage_one")
+shutil.rmtree(ref_b, ignore_errors=True)
+p, seconds = run([crater, "run", SCENE, "-o", ref_b, "--threads", "1"] + COMMON + BREAKAGE)
+print(f"one process, breakage: {seconds:.1f} s")
+if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+    with open(os.path.join(ref_b, "blows.csv")) as f:
+        broken = int(list(csv.DictReader(f))[0]["n_broken"])
+    check(broken > 20, f"one process, breakage: the blow broke {broken} grains")
+    for ranks in (2, 3):
+        out = os.path.join(work, f"run_mpi_breakage_{ranks}")
+        shutil.rmtree(out, ignore_errors=True)
+        p, seconds = run(mpirun(ranks, "run", SCENE, "-o", out) + COMMON + BREAKAGE)
+        print(f"mpirun -np {ranks}, breakage: {seconds:.1f} s")
+        if check(p.returncode == 0, f"mpirun -np {ranks}, breakage: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+            same_as(ref_b, out, f"mpirun -np {ranks}, breakage", contacts=2)
+        shutil.rmtree(out, ignore_errors=True)
+shutil.rmtree(ref_b, ignore_errors=True)
+
+# ---- what a split run cannot do yet: refused up front, nothing settled
+for key, word in (("time.levels=2", "multi-rate"),):
+    out = os.path.join(work, "run_mpi_refused")
+    shutil.rmtree(out, ignore_errors=True)
+    p, _ = run(mpirun(2, "run", SCENE, "-o", out, "--set", key, "--beds", os.path.join(work, "run_mpi_no_beds"),
+                      "--no-render", "--quiet"))
+    check(p.returncode == 2 and word in p.stderr, f"mpirun -np 2 with {key}: refused, exit 2 ({p.returncode}): {p.stderr.strip()[-300:]}")
+    check(not os.path.exists(os.path.join(work, "run_mpi_no_beds")), f"... before any bed is settled ({key})")
+
+shutil.rmtree(killed, ignore_errors=True)
+cratertest.finish("test_run_mpi")
