@@ -95,6 +95,8 @@ typedef struct run {
   int writer;
   crater_state whole;         /* that bed, as of state step whole_step (-1: none) */
   int64_t whole_step;
+  int64_t grains;             /* a split bed's grains on every rank (they change only by breakage) */
+  int64_t contacts, contacts_step; /* the hammer's contacts on every rank, as of contacts_step */
 } run;
 
 void crater_run_options_default(crater_run_options *opt) {
@@ -137,11 +139,13 @@ static void bed_counts(const run *r, int64_t *grains, int64_t *fragments) {
   if (fragments) *fragments = f;
 }
 
-/* The hammer's contacts with the bed, over every rank. */
-static int64_t hammer_contacts(const run *r) {
+/* The hammer's contacts with the bed, over every rank (once a step on a split bed). */
+static int64_t hammer_contacts(run *r) {
   const crater_domain *d = &r->state.domain;
   int64_t n = (int64_t)r->state.hammer.contacts.count;
-  return d->ops ? d->ops->sum(d, n) : n;
+  if (!d->ops) return n;
+  if (r->contacts_step != r->state.step) r->contacts = d->ops->sum(d, n), r->contacts_step = r->state.step;
+  return r->contacts;
 }
 
 /* A write of rank 0 failed while the ranks step together: every rank ends (the checkpoint
@@ -828,7 +832,8 @@ static int run_step(run *r, crater_error *err) {
   crater_state *s = &r->state;
   crater_step(s, &r->model);
   r->pr.run_steps++;
-  r->pr.particle_steps += split_now(r) ? s->domain.ops->sum(&s->domain, s->particle_steps) : s->particle_steps;
+  /* a split bed steps single-rate: every grain once a step, without a reduction */
+  r->pr.particle_steps += split_now(r) ? r->grains : s->particle_steps;
   crater_guard_check(s, &r->model);
   if (s->warning[0]) return crater_fail(err, 1, "the simulation failed: %s", s->warning);
   if (r->pr.blow_residual_pending) {
@@ -852,6 +857,7 @@ static int run_step(run *r, crater_error *err) {
     if (r->pr.break_index > 0) {
       int64_t broken = split_now(r) ? run_ranks_breakage(s, &r->model) : crater_breakage_check(s, &r->model, NULL);
       if (broken) bed_changed(r);
+      if (broken && split_now(r)) bed_counts(r, &r->grains, NULL);
       r->pr.n_broken_blow += broken;
       r->pr.n_broken_total += broken;
     }
@@ -1125,7 +1131,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   memset(&r, 0, sizeof r);
   r.opt = opt;
   r.writer = !opt->split || run_ranks_rank() == 0;
-  r.whole_step = -1;
+  r.whole_step = r.contacts_step = -1;
   crater_state_init(&r.whole);
   crater_scene resumed;
   r.start_wall = crater_wall_seconds();
@@ -1163,6 +1169,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
     if (agree(&r, checkpoint(&r, err), err)) goto done;
   }
   if (opt->split && agree(&r, run_ranks_begin(&r.state, &r.model, err), err)) goto done;
+  if (opt->split) bed_counts(&r, &r.grains, NULL);
   if (run_loop(&r, err)) goto done;
   /* the end of the run: a last snapshot, the files into place, the movie */
   if (output_step(&r, 1, err)) goto done;
