@@ -3,10 +3,11 @@
 file. The tiny scene's two blows (scenes/tiny.yaml, shortened) run by one process, then by
 mpirun -np 1, 2 and 3, must write the same files byte for byte (summary.json: all but its
 clock readings); -np 2 settles its own bed over the ranks, which must be one process's bed
-byte for byte. Then a run under -np 2 has rank 1 killed
-(SIGKILL) once it has checkpointed inside the blows, and --resume under -np 3 must finish it
-to the same bytes. Then a blow with breakage (the whole bed gathered on every rank and broken
-as one process breaks it, then split again) on 2 and 3 ranks, against one process. A split
+byte for byte. Then a run under -np 2 has rank 1 killed (SIGKILL) once it has checkpointed
+inside a blow, and --resume under -np 3 must finish it to the same bytes. Then a blow with
+breakage (the whole bed gathered on every rank and broken as one process breaks it, then
+split again) on 2 ranks against one process, and killed on 2 once fragments are in the bed,
+resumed on 3. A split
 run refuses what it cannot do yet (multi-rate stepping) with exit status 2 before it settles
 anything.
 
@@ -126,33 +127,43 @@ for ranks in (1, 2, 3):
     shutil.rmtree(out, ignore_errors=True)
 shutil.rmtree(own_beds, ignore_errors=True)
 
+def kill_and_resume(what, ref, extra, fragments=False):
+    """rank 1 of a run on 2 ranks killed (SIGKILL) once a checkpoint was taken inside a blow
+    (with fragments, if asked), then --resume on 3 ranks: the same files as ref"""
+    killed = os.path.join(work, "run_mpi_killed")
+    shutil.rmtree(killed, ignore_errors=True)
+    job = subprocess.Popen(mpirun(2, "run", SCENE, "-o", killed, "--checkpoint-every", "0.3") + COMMON + extra,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
+    checkpoint = os.path.join(killed, "checkpoint.state")
+    seen, last, pids = None, None, {}
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline and job.poll() is None:
+        time.sleep(0.05)
+        try:
+            mtime = os.stat(checkpoint).st_mtime_ns
+        except FileNotFoundError:
+            continue
+        if mtime == last:
+            continue
+        last = mtime
+        seen = cratertest.read_checkpoint(checkpoint)  # renamed into place whole: what --resume reads
+        pids = rank_pid(2, killed)
+        if seen and seen["phase"] == 1 and (not fragments or seen["fragments"] > 0) and 1 in pids:
+            os.kill(pids[1], signal.SIGKILL)
+            break
+    job.communicate(timeout=120)
+    check(1 in pids and job.returncode != 0 and seen and seen["phase"] == 1 and (not fragments or seen["fragments"] > 0),
+          f"{what}: rank 1 killed after a checkpoint inside a blow ({seen}); mpirun fails ({job.returncode})")
+    check(not os.path.exists(os.path.join(killed, "summary.json")), f"{what}: the killed run is not finished")
+    p, seconds = run(mpirun(3, "run", "--resume", killed, "--no-render", "--quiet"))
+    print(f"{what}: mpirun -np 3 --resume: {seconds:.1f} s")
+    if check(p.returncode == 0, f"{what}: mpirun -np 3 --resume finishes the killed run ({p.returncode}): {p.stderr[-1500:]}"):
+        same_as(ref, killed, f"{what}: killed on 2 ranks, resumed on 3", resumed=True, contacts=2)
+    shutil.rmtree(killed, ignore_errors=True)
+
+
 # ---- rank 1 killed inside the blows, then --resume on three ranks
-killed = os.path.join(work, "run_mpi_killed")
-shutil.rmtree(killed, ignore_errors=True)
-job = subprocess.Popen(mpirun(2, "run", SCENE, "-o", killed, "--checkpoint-every", "0.5") + COMMON,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
-checkpoint = os.path.join(killed, "checkpoint.state")
-first = None
-deadline = time.monotonic() + 300
-pids = {}
-while time.monotonic() < deadline and job.poll() is None:
-    time.sleep(0.05)
-    try:
-        mtime = os.stat(checkpoint).st_mtime_ns
-    except FileNotFoundError:
-        continue
-    first = first or mtime
-    pids = rank_pid(2, killed)
-    if mtime != first and 1 in pids:  # a checkpoint since the first (before the blows)
-        os.kill(pids[1], signal.SIGKILL)
-        break
-_, err = job.communicate(timeout=120)
-check(1 in pids and job.returncode != 0, f"rank 1 killed after a checkpoint inside the blows: mpirun fails ({job.returncode})")
-check(not os.path.exists(os.path.join(killed, "summary.json")), "the killed run is not finished")
-p, seconds = run(mpirun(3, "run", "--resume", killed, "--no-render", "--quiet"))
-print(f"mpirun -np 3 --resume: {seconds:.1f} s")
-if check(p.returncode == 0, f"mpirun -np 3 --resume finishes the killed run ({p.returncode}): {p.stderr[-1500:]}"):
-    same_as(ref, killed, "killed on 2 ranks, resumed on 3", resumed=True)
+kill_and_resume("two blows", ref, [])
 
 # ---- a blow with breakage: fragments made on the whole bed, split again
 BREAKAGE = ["--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.max_blow_time=0.15"]
@@ -164,14 +175,15 @@ if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.return
     with open(os.path.join(ref_b, "blows.csv")) as f:
         broken = int(list(csv.DictReader(f))[0]["n_broken"])
     check(broken > 20, f"one process, breakage: the blow broke {broken} grains")
-    for ranks in (2, 3):
-        out = os.path.join(work, f"run_mpi_breakage_{ranks}")
-        shutil.rmtree(out, ignore_errors=True)
-        p, seconds = run(mpirun(ranks, "run", SCENE, "-o", out) + COMMON + BREAKAGE)
-        print(f"mpirun -np {ranks}, breakage: {seconds:.1f} s")
-        if check(p.returncode == 0, f"mpirun -np {ranks}, breakage: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
-            same_as(ref_b, out, f"mpirun -np {ranks}, breakage", contacts=2)
-        shutil.rmtree(out, ignore_errors=True)
+    out = os.path.join(work, "run_mpi_breakage_2")
+    shutil.rmtree(out, ignore_errors=True)
+    p, seconds = run(mpirun(2, "run", SCENE, "-o", out) + COMMON + BREAKAGE)
+    print(f"mpirun -np 2, breakage: {seconds:.1f} s")
+    if check(p.returncode == 0, f"mpirun -np 2, breakage: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+        same_as(ref_b, out, "mpirun -np 2, breakage", contacts=2)
+    shutil.rmtree(out, ignore_errors=True)
+    # and 3 ranks, from a checkpoint of 2 taken with fragments in the bed
+    kill_and_resume("breakage", ref_b, BREAKAGE, fragments=True)
 shutil.rmtree(ref_b, ignore_errors=True)
 
 # ---- what a split run cannot do yet: refused up front, nothing settled
@@ -183,5 +195,4 @@ for key, word in (("time.levels=2", "multi-rate"),):
     check(p.returncode == 2 and word in p.stderr, f"mpirun -np 2 with {key}: refused, exit 2 ({p.returncode}): {p.stderr.strip()[-300:]}")
     check(not os.path.exists(os.path.join(work, "run_mpi_no_beds")), f"... before any bed is settled ({key})")
 
-shutil.rmtree(killed, ignore_errors=True)
 cratertest.finish("test_run_mpi")

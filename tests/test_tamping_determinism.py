@@ -11,38 +11,13 @@ import filecmp
 import json
 import os
 import signal
-import struct
 import subprocess
 import time
 
 import sys
 
 
-def read_checkpoint(path):
-    """The parts of a state file this test needs, read from the format itself (statefile.c:
-    "CRATERST", u32 version, blocks of u64 length + bytes, FNV-1a 64 checksum; the blocks are
-    tag, run progress, scalars, (name, array) per particle field, index_of_id, the pairs' a,
-    b, shear, dmax and reference overlaps, then four hammer blocks). The run progress starts
-    with the run's phase (1: inside a blow) and the blow's number."""
-    with open(path, "rb") as f:
-        data = f.read()
-    if data[:8] != b"CRATERST":
-        return None
-    pos, blocks = 12, []
-    while pos + 8 < len(data):
-        (n,) = struct.unpack_from("<Q", data, pos)
-        blocks.append(data[pos + 8:pos + 8 + n])
-        pos += 8 + n
-    (version,) = struct.unpack_from("<I", data, 8)
-    phase, blow = struct.unpack_from("<ii", blocks[1], 0)
-    names = [i for i, b in enumerate(blocks) if b == b"generation"]
-    generations = struct.unpack("<%di" % (len(blocks[names[0] + 1]) // 4), blocks[names[0] + 1]) if names else ()
-    offsets = struct.unpack("<%dd" % (len(blocks[-5]) // 8), blocks[-5])
-    return {"version": version, "phase": phase, "blow": blow, "fragments": sum(1 for g in generations if g > 0),
-            "relaxing": sum(1 for o in offsets if o > 0)}
-
-
-from cratertest import CRATER, check, finish, run, scene, workdir
+from cratertest import CRATER, check, finish, read_checkpoint, run, scene, workdir
 
 # "breakage" as third argument: the same checks with fragments appearing during the blows;
 # "multirate": with breakage, at time.levels 3
