@@ -33,13 +33,13 @@ if(CRATER_WITH_MPI)
   set_tests_properties(test_bench_mpi PROPERTIES TIMEOUT 300 LABELS "mpi")
 endif()
 
-# crater run under mpirun: the tiny scene's two blows on 1, 2 and 3 ranks, the same files as
-# one process byte for byte; rank 1 killed, --resume on 3 ranks; a blow with breakage on 2
+# crater run under mpirun: two short blows on 4,000 grains on 1 and 2 ranks, the same files as
+# one process byte for byte; rank 1 killed, --resume on 3 ranks to the same bytes; a blow with breakage on 2
 # ranks, and killed on 2 with fragments in the bed, resumed on 3; multi-rate refused
 # (tests/test_run_mpi.py).
 if(CRATER_WITH_MPI)
   add_test(NAME test_run_mpi
            COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_run_mpi.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR}
                    ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(test_run_mpi PROPERTIES TIMEOUT 900 LABELS "mpi")
+  set_tests_properties(test_run_mpi PROPERTIES TIMEOUT 1800 LABELS "mpi")
 endif()

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """crater run under mpirun: one bed split over the ranks (src/split), rank 0 writing every
-file. The tiny scene's two blows (scenes/tiny.yaml, shortened) run by one process, then by
-mpirun -np 1, 2 and 3, must write the same files byte for byte (summary.json: all but its
-clock readings); -np 2 settles its own bed over the ranks, which must be one process's bed
+file. Two short blows on 4,000 grains (tests/scenes/run-mpi.yaml) run by one process, then by
+mpirun -np 1 and 2, and resumed on 3, must write the same files byte for byte (summary.json:
+all but its clock readings); -np 2 settles its own bed over the ranks, which must be one process's bed
 byte for byte. Then a run under -np 2 has rank 1 killed (SIGKILL) once it has checkpointed
 inside a blow, and --resume under -np 3 must finish it to the same bytes. Then a blow with
 breakage (the whole bed gathered on every rank and broken as one process breaks it, then
@@ -32,12 +32,24 @@ def check(cond, what):
 
 
 crater, source, mpiexec, work = sys.argv[1:5]
-SCENE = os.path.join(source, "scenes", "tiny.yaml")
+SCENE = os.path.join(source, "tests", "scenes", "run-mpi.yaml")
+GRAINS = 4000
 beds = os.path.join(work, "run_mpi_beds")
 # two blows and the lift between them: the hammer placed twice on the split bed, the
 # footprint watched while the bed comes to rest
-COMMON = ["--set", "tamping.max_blow_time=0.25", "--set", "output.contacts=true", "--no-render", "--quiet",
-          "--beds", beds]
+COMMON = ["--no-render", "--quiet", "--beds", beds]
+
+
+def ranges(total, ranks, block=1024):
+    """each rank's range of grains as src/split cuts them (block-aligned, about equal)"""
+    bounds = [0] + [min(total, (total * r // ranks + block // 2) // block * block) for r in range(1, ranks)] + [total]
+    return [bounds[r + 1] - bounds[r] for r in range(ranks)]
+
+
+# the premise: at 2 and 3 ranks every rank owns grains of this bed (the tiny scene's 800 would
+# all be the last rank's), so grains, pairs and ghosts really cross between ranks
+for ranks in (2, 3):
+    check(min(ranges(GRAINS, ranks)) > 0, f"{ranks} ranks each own grains of the bed: {ranges(GRAINS, ranks)}")
 ENV = dict(os.environ, OMP_NUM_THREADS="1")
 if os.geteuid() == 0:  # OpenMPI refuses to start as root unless told (the variables its mpirun documents)
     ENV.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
@@ -110,7 +122,8 @@ with open(os.path.join(ref, "blows.csv")) as f:
 
 # -np 2 settles its own bed, split (rank 0 writes it): the same bytes as one process's bed
 own_beds = os.path.join(work, "run_mpi_own_beds")
-for ranks in (1, 2, 3):
+# (3 ranks: the kill and resume below, which ends on 3, compares every file with one process)
+for ranks in (1, 2):
     out = os.path.join(work, f"run_mpi_{ranks}")
     shutil.rmtree(out, ignore_errors=True)
     shutil.rmtree(own_beds, ignore_errors=True)
@@ -166,7 +179,7 @@ def kill_and_resume(what, ref, extra, fragments=False):
 kill_and_resume("two blows", ref, [])
 
 # ---- a blow with breakage: fragments made on the whole bed, split again
-BREAKAGE = ["--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.max_blow_time=0.15"]
+BREAKAGE = ["--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.max_blow_time=0.1"]
 ref_b = os.path.join(work, "run_mpi_breakage_one")
 shutil.rmtree(ref_b, ignore_errors=True)
 p, seconds = run([crater, "run", SCENE, "-o", ref_b, "--threads", "1"] + COMMON + BREAKAGE)
