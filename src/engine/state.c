@@ -70,9 +70,8 @@ static inline void copy_element(char *to, const char *from, size_t es) {
   }
 }
 
-/* Grows every array of a table that is held (held_with within `held`) to hold `need` elements:
- * from `first`, doubling. */
-/* Every held array of a table reallocated to hold cap elements, larger or smaller. */
+/* Every array of a table that is held (held_with within `held`) reallocated to hold cap
+ * elements, larger or smaller. */
 static void fields_resize(void *owner, const crater_field *fields, int nf, unsigned held, int64_t *capacity,
                           int64_t cap) {
   for (int k = 0; k < nf; k++) {
@@ -83,6 +82,7 @@ static void fields_resize(void *owner, const crater_field *fields, int nf, unsig
   *capacity = cap;
 }
 
+/* Grows every held array of a table to hold `need` elements: from `first`, doubling. */
 static void fields_reserve(void *owner, const crater_field *fields, int nf, unsigned held, int64_t *capacity,
                            int64_t need, int64_t first) {
   if (need <= *capacity) return;

@@ -14,17 +14,20 @@
 int run_ranks_rank(void);
 /* The worst (largest) of every rank's status. Collective. */
 int run_ranks_worst(int status);
-/* Rank 0's bytes, to every rank. Collective. */
-void run_ranks_share(void *data, size_t bytes);
+/* Rank 0's bytes, to every rank, when the bed is split. Collective then. */
+void run_ranks_share(const crater_state *state, void *data, size_t bytes);
 /* Splits the bed every rank holds alike (src/split: crater_split_begin). Collective. */
 int run_ranks_begin(crater_state *state, const crater_model *model, crater_error *err);
-/* The whole bed on rank 0, as one process holds it (crater_split_gather). Collective. */
+/* The whole bed on rank 0, as one process holds it (crater_split_gather); nothing alone.
+ * Collective. From here on, each does what one process does when the bed is not split. */
 void run_ranks_gather(const crater_state *state, crater_state *whole);
-/* The hammer's placement and footprint on the split bed (crater_split_hammer_place, _footprint). */
+/* The hammer's placement and footprint (crater_hammer_place, _footprint; split:
+ * crater_split_hammer_place, _footprint). */
 double run_ranks_place(crater_state *state, const crater_model *model, double x, double y, double gap, double v0);
 void run_ranks_footprint(const crater_state *state, const crater_model *model, double x, double y,
                          crater_footprint *out);
-/* Breakage on the split bed (crater_split_breakage_check): the grains broken, on every rank. */
+/* Breakage (crater_breakage_check; split: crater_split_breakage_check): the grains broken,
+ * on every rank. */
 int64_t run_ranks_breakage(crater_state *state, const crater_model *model);
 /* The whole bed back on every rank and the split ended (crater_split_join). Collective. */
 void run_ranks_join(crater_state *state, const crater_model *model);

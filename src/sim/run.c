@@ -128,15 +128,22 @@ static const crater_state *bed(run *r) {
  * lifted, grains broken). */
 static void bed_changed(run *r) { r->whole_step = -1; }
 
+/* The fragments among grains lo .. hi - 1. */
+static int64_t count_fragments(const crater_state *s, int64_t lo, int64_t hi) {
+  int64_t n = 0;
+  for (int64_t i = lo; i < hi; i++) n += s->particles.generation[i] > 0;
+  return n;
+}
+
 /* The grains of the bed and how many of them are fragments (a sum over the ranks). */
 static void bed_counts(const run *r, int64_t *grains, int64_t *fragments) {
   const crater_state *s = &r->state;
   const crater_domain *d = &s->domain;
-  int64_t n = 0, f = 0;
-  for (int64_t i = crater_own_lo(s); i < crater_own_hi(s); i++) n++, f += s->particles.generation[i] > 0;
-  if (d->ops) n = d->ops->sum(d, n), f = d->ops->sum(d, f);
-  *grains = n;
-  if (fragments) *fragments = f;
+  int64_t n = crater_own_hi(s) - crater_own_lo(s);
+  *grains = d->ops ? d->ops->sum(d, n) : n;
+  if (!fragments) return;
+  int64_t f = count_fragments(s, crater_own_lo(s), crater_own_hi(s));
+  *fragments = d->ops ? d->ops->sum(d, f) : f;
 }
 
 /* The hammer's contacts with the bed, over every rank (once a step on a split bed). */
@@ -180,7 +187,7 @@ static void warn(run *r, const char *text) {
  * checkpoint interval, so that an interrupted run (or study) goes on from there. */
 static void save_settling(run *r) {
   int due = r->settling_path[0] && crater_wall_seconds() - r->last_checkpoint_wall >= r->opt->checkpoint_wall_seconds;
-  if (split_now(r)) run_ranks_share(&due, sizeof due); /* rank 0's clock decides */
+  run_ranks_share(&r->state, &due, sizeof due); /* a split bed: rank 0's clock decides */
   if (!due) return;
   const crater_state *whole = bed(r);
   r->last_checkpoint_wall = crater_wall_seconds();
@@ -312,7 +319,7 @@ static int prepare_bed(run *r, crater_error *err) {
     /* what is left of settle.max_time (none: skipped; crater_bed_settle then returns inf) */
     double ratio = crater_bed_settle(&r->state, &bed_model, sc->settle_ratio, sc->settle_max_time - r->state.time,
                                      settle_progress, r);
-    if (split_now(r)) run_ranks_join(&r->state, &bed_model);
+    run_ranks_join(&r->state, &bed_model);
     bed_changed(r);
     r->settling_path[0] = 0;
     r->settling_key = NULL;
@@ -349,12 +356,6 @@ static double impact_stress(const run *r) {
 static double crater_depth_now(const run *r) {
   if (!r->state.hammer.active || r->pr.blow < 1) return r->pr.prev_crater_depth;
   return r->pr.z_ref - crater_hammer_bottom_z(&r->state, &r->model);
-}
-
-static int64_t count_fragments(const crater_state *s) {
-  int64_t n = 0;
-  for (int64_t i = 0; i < s->particles.count; i++) n += s->particles.generation[i] > 0;
-  return n;
 }
 
 static int write_series_row(run *r, crater_error *err) {
@@ -442,7 +443,7 @@ static void fill_snapshot(run *r, const crater_state *s, int64_t output_step_num
   snap->drop_height = r->scene->tamping_drop_height;
   snap->crater_depth = crater_depth_now(r);
   snap->br = br_now(r, s);
-  snap->n_fragments = count_fragments(s);
+  snap->n_fragments = count_fragments(s, 0, p->count);
   snap->container_diameter = r->scene->container_diameter;
   snap->container_height = r->scene->container_height;
   snap->hammer_present = s->hammer.active;
@@ -749,8 +750,7 @@ static int start_blow(run *r) {
   const crater_scene *sc = r->scene;
   r->pr.blow++;
   double v0 = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
-  double bottom = split_now(r) ? run_ranks_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0)
-                               : crater_hammer_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0);
+  double bottom = run_ranks_place(&r->state, &r->model, 0.0, 0.0, sc->tamping_gap, v0);
   bed_changed(r);
   r->pr.place_bottom = bottom;
   r->pr.first_contact_radius = -1.0;
@@ -820,12 +820,6 @@ static int strike_outputs(run *r, crater_error *err) {
  * pass over the contacts and the grains; rest_time spans many of them). */
 enum { BED_REST_CHECK_EVERY = 100 };
 
-/* The bed under the hammer's footprint on the axis (crater_hammer_footprint). */
-static void footprint(run *r, crater_footprint *fp) {
-  if (split_now(r)) run_ranks_footprint(&r->state, &r->model, 0.0, 0.0, fp);
-  else crater_hammer_footprint(&r->state, &r->model, 0.0, 0.0, fp);
-}
-
 /* One step of the run phase with its monitors. Returns 1 when the phase is over. */
 static int run_step(run *r, crater_error *err) {
   const crater_scene *sc = r->scene;
@@ -855,7 +849,7 @@ static int run_step(run *r, crater_error *err) {
   if (sc->breakage_enabled &&
       t >= (double)r->pr.break_index * sc->breakage_interval - 1e-12 * sc->breakage_interval) {
     if (r->pr.break_index > 0) {
-      int64_t broken = split_now(r) ? run_ranks_breakage(s, &r->model) : crater_breakage_check(s, &r->model, NULL);
+      int64_t broken = run_ranks_breakage(s, &r->model);
       if (broken) bed_changed(r);
       if (broken && split_now(r)) bed_counts(r, &r->grains, NULL);
       r->pr.n_broken_blow += broken;
@@ -867,7 +861,7 @@ static int run_step(run *r, crater_error *err) {
     if (r->pr.first_contact_radius < 0.0 && hammer_contacts(r) > 0) {
       const crater_state *whole = bed(r);
       r->pr.first_contact_radius = r->writer ? crater_hammer_contact_radius(whole, &r->model) : 0.0;
-      if (split_now(r)) run_ranks_share(&r->pr.first_contact_radius, sizeof r->pr.first_contact_radius);
+      run_ranks_share(s, &r->pr.first_contact_radius, sizeof r->pr.first_contact_radius);
     }
     /* at rest: slower than rest_speed for rest_time, and no deeper than when it slowed down
      * by more than rest_speed * rest_time (the crater no longer deepens) */
@@ -891,7 +885,7 @@ static int run_step(run *r, crater_error *err) {
      * crushed zone at 0.1 m/s a second after a blow; the floor they make has stopped. */
     if (r->pr.run_steps % BED_REST_CHECK_EVERY == 0) {
       crater_footprint fp;
-      footprint(r, &fp);
+      run_ranks_footprint(s, &r->model, 0.0, 0.0, &fp);
       int still = fp.in_flight == 0 && (r->pr.rest_since < 0 ||
                                          fabs(fp.floor - r->pr.rest_bottom) <= sc->tamping_rest_speed * sc->tamping_rest_time);
       if (!still) {
@@ -905,7 +899,7 @@ static int run_step(run *r, crater_error *err) {
     if (at_rest) return 1;
     if (s->time - r->pr.lift_start >= sc->tamping_lift_time) {
       crater_footprint fp;
-      footprint(r, &fp);
+      run_ranks_footprint(s, &r->model, 0.0, 0.0, &fp);
       char text[320];
       snprintf(text, sizeof text,
                "blow %d: tamping.lift_time (%.3g s) ran out before the bed under the footprint was at rest (%lld grains "
@@ -950,7 +944,7 @@ static int run_loop(run *r, crater_error *err) {
       since_report = 0;
       report(r, sc->tamping_blows > 0 ? "blow" : "running");
       int due = crater_wall_seconds() - r->last_checkpoint_wall >= r->opt->checkpoint_wall_seconds;
-      if (split_now(r)) run_ranks_share(&due, sizeof due); /* rank 0's clock decides */
+      run_ranks_share(&r->state, &due, sizeof due); /* a split bed: rank 0's clock decides */
       if (due && checkpoint(r, err)) return -1;
     }
     if (r->opt->stop_after_steps > 0 && r->pr.run_steps - steps_at_start >= r->opt->stop_after_steps)
@@ -1110,7 +1104,7 @@ static int load_checkpoint(run *r, crater_error *err) {
   return 0;
 }
 
-static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err);
+static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, int writer, crater_error *err);
 
 int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err) {
   /* a split run's files are rank 0's */
@@ -1121,16 +1115,16 @@ int crater_run(const crater_scene *scene_in, const crater_run_options *opt, crat
     lock = -1;
   }
   if (lock < 0) return -1;
-  int rc = run_in_folder(scene_in, opt, err);
+  int rc = run_in_folder(scene_in, opt, writer, err);
   if (lock != INT_MAX) close(lock);
   return rc;
 }
 
-static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, crater_error *err) {
+static int run_in_folder(const crater_scene *scene_in, const crater_run_options *opt, int writer, crater_error *err) {
   run r;
   memset(&r, 0, sizeof r);
   r.opt = opt;
-  r.writer = !opt->split || run_ranks_rank() == 0;
+  r.writer = writer;
   r.whole_step = r.contacts_step = -1;
   crater_state_init(&r.whole);
   crater_scene resumed;
@@ -1202,7 +1196,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   }
   rc = agree(&r, rc, err);
 done:
-  if (split_now(&r)) run_ranks_end(&r.state);
+  run_ranks_end(&r.state);
   crater_outputs_close(&r.out);
   crater_state_free(&r.state);
   crater_state_free(&r.whole);
