@@ -36,7 +36,8 @@ if(TARGET test_media_vtk)
   endif()
   add_test(NAME test_media_vtk_reader
            COMMAND ${media_vtk_python} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_reader_check.py
-                   vtk_5000 vtk_4096 vtk_0 vtk_ovito_5000 vtk_ovito_1 vtk_ovito_0 geometry)
+                   vtk_5000 vtk_4096 vtk_0 vtk_ovito_5000 vtk_ovito_1 vtk_ovito_0 vtk_pieces geometry
+                   contact_pieces)
   set_tests_properties(test_media_vtk_reader PROPERTIES
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        FIXTURES_REQUIRED media_vtk_files SKIP_RETURN_CODE 77)

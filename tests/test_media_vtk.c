@@ -7,8 +7,10 @@
  *   vtk_4096  4096 particles: a Float64 array is exactly one full block (last size 0)
  *   vtk_0     no particles (the hammer's first drop on an empty container, say)
  *   vtk_ovito_5000, vtk_ovito_1, vtk_ovito_0: the same in the inline layout OVITO reads
- * and vtk.pvd + vtk_pvd.expected for the collection index. Also: corrupt and truncated files
- * fail with a message instead of crashing. */
+ * and vtk.pvd + vtk_pvd.expected for the collection index; vtk_pieces.pvtp, vtk_5000's grains
+ * in three pieces (one of them empty) and their list, with vtk_pieces.expected (the whole's
+ * values), and vtk_contacts_pieces.pvtp, a contact network in two pieces. Also: corrupt and
+ * truncated files fail with a message instead of crashing. */
 #define _POSIX_C_SOURCE 200809L
 #include <float.h>
 #include <stdlib.h>
@@ -360,6 +362,101 @@ static void geometry(void) {
   free(steps), free(at), free(text);
 }
 
+/* grains lo .. hi - 1 of s, as a snapshot of their own that shares s's arrays */
+static crater_snapshot part_of(const crater_snapshot *s, int64_t lo, int64_t hi) {
+  crater_snapshot q = *s;
+  q.count = hi - lo;
+  q.id += lo, q.parent += lo, q.generation += lo, q.radius += lo, q.stress += lo, q.criticality += lo;
+  q.position += 3 * lo, q.velocity += 3 * lo, q.displacement += 3 * lo;
+  return q;
+}
+
+/* A snapshot in pieces (output.pieces): the 5000 grains of vtk_5000 written as pieces of
+ * 3000, 0 and 2000 grains, listed by vtk_pieces.pvtp, read back whole; a contact network in
+ * two pieces; and the lists' errors. */
+static void pieces(void) {
+  crater_error err = {0};
+  crater_snapshot s, back;
+  make_snapshot(&s, 5000);
+  round_measures(&s);
+  const int64_t cut[] = {0, 3000, 3000, 5000};
+  const char *names[] = {"vtk_pieces_0.vtp", "vtk_pieces_1.vtp", "vtk_pieces_2.vtp"};
+  for (int k = 0; k < 3; k++) {
+    crater_snapshot q = part_of(&s, cut[k], cut[k + 1]);
+    CHECK(crater_vtp_write(names[k], &q, &err) == 0);
+  }
+  CHECK(crater_pvtp_write("vtk_pieces.pvtp", CRATER_VTP_GRAINS, 3, names, &err) == 0);
+  write_expected("vtk_pieces.expected", &s);
+  int rc = crater_vtp_read("vtk_pieces.pvtp", &back, &err);
+  CHECK(rc == 0);
+  if (rc) fprintf(stderr, "  %s\n", err.msg);
+  if (rc == 0) {
+    CHECK(same_snapshot(&s, &back));
+    crater_snapshot_free(&back);
+  }
+  size_t size = 0;
+  char *text = crater_read_file("vtk_pieces.pvtp", &size);
+  CHECK(text != NULL);
+  CHECK_STR_CONTAINS(text, "<VTKFile type=\"PPolyData\"");
+  CHECK_STR_CONTAINS(text, "<PDataArray type=\"Float32\" Name=\"criticality\" NumberOfComponents=\"1\"/>");
+  CHECK_STR_CONTAINS(text, "<Piece Source=\"vtk_pieces_2.vtp\"/>");
+  free(text);
+
+  /* contacts: grain k touches grain k + 1, the first 40 contacts in one piece, 59 in the other */
+  crater_snapshot c = s;
+  c.contact_count = 99;
+  crater_snapshot_alloc_contacts(&c, 99);
+  for (int64_t k = 0; k < 99; k++) {
+    c.contact_index[2 * k] = k, c.contact_index[2 * k + 1] = k + 1;
+    c.contact_id[2 * k] = s.id[k], c.contact_id[2 * k + 1] = s.id[k + 1];
+    c.contact_force[3 * k] = 0.5 * (double)k, c.contact_force[3 * k + 2] = -(double)k;
+    c.contact_normal[k] = (double)k, c.contact_overlap[k] = 1e-5 * (double)k;
+  }
+  crater_snapshot head = c, tail = c;
+  head.contact_count = 40;
+  tail.contact_count = 59;
+  tail.contact_id += 80, tail.contact_index += 80, tail.contact_force += 120;
+  tail.contact_normal += 40, tail.contact_overlap += 40;
+  const char *contact_names[] = {"vtk_contacts_pieces_0.vtp", "vtk_contacts_pieces_1.vtp"};
+  CHECK(crater_vtp_write_contacts(contact_names[0], &head, &err) == 0);
+  CHECK(crater_vtp_write_contacts(contact_names[1], &tail, &err) == 0);
+  CHECK(crater_pvtp_write("vtk_contacts_pieces.pvtp", CRATER_VTP_CONTACTS, 2, contact_names, &err) == 0);
+  CHECK(crater_vtp_write_contacts("vtk_contacts_whole.vtp", &c, &err) == 0);
+  crater_snapshot a = s, b = s;
+  a.contact_count = b.contact_count = 0;
+  a.contact_id = a.contact_index = b.contact_id = b.contact_index = NULL;
+  a.contact_force = a.contact_normal = a.contact_overlap = b.contact_force = b.contact_normal = b.contact_overlap = NULL;
+  CHECK(crater_vtp_read_contacts("vtk_contacts_pieces.pvtp", &a, &err) == 0);
+  CHECK(crater_vtp_read_contacts("vtk_contacts_whole.vtp", &b, &err) == 0);
+  CHECK(a.contact_count == 99 && b.contact_count == 99);
+  if (a.contact_count == 99 && b.contact_count == 99) {
+    CHECK(SAME_ARRAY(a.contact_id, b.contact_id, 198) && SAME_ARRAY(a.contact_index, c.contact_index, 198));
+    CHECK(SAME_ARRAY(a.contact_force, b.contact_force, 297) && SAME_ARRAY(a.contact_normal, b.contact_normal, 99));
+    CHECK(SAME_ARRAY(a.contact_overlap, b.contact_overlap, 99));
+  }
+  free(a.contact_id), free(a.contact_index), free(a.contact_force), free(a.contact_normal), free(a.contact_overlap);
+  free(b.contact_id), free(b.contact_index), free(b.contact_force), free(b.contact_normal), free(b.contact_overlap);
+  free(c.contact_id), free(c.contact_index), free(c.contact_force), free(c.contact_normal), free(c.contact_overlap);
+
+  /* a list whose piece is missing names it; a Source outside the list's folder is refused;
+   * a plain .vtp is not a list */
+  const char *missing[] = {"vtk_pieces_0.vtp", "vtk_pieces_gone.vtp"};
+  CHECK(crater_pvtp_write("vtk_pieces_missing.pvtp", CRATER_VTP_GRAINS, 2, missing, &err) == 0);
+  CHECK(crater_vtp_read("vtk_pieces_missing.pvtp", &back, &err) == -1);
+  CHECK_STR_CONTAINS(err.msg, "vtk_pieces_gone.vtp");
+  const char *outside[] = {"../vtk_pieces_0.vtp"};
+  CHECK(crater_pvtp_write("vtk_pieces_outside.pvtp", CRATER_VTP_GRAINS, 1, outside, &err) == 0);
+  CHECK(crater_vtp_read("vtk_pieces_outside.pvtp", &back, &err) == -1);
+  CHECK_STR_CONTAINS(err.msg, "Source");
+  CHECK(crater_pvtp_write("vtk_pieces_none.pvtp", CRATER_VTP_GRAINS, 0, names, &err) == -1);
+  FILE *fp = fopen("vtk_pieces_fake.pvtp", "w");
+  fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\">\n</VTKFile>\n", fp);
+  fclose(fp);
+  CHECK(crater_vtp_read("vtk_pieces_fake.pvtp", &back, &err) == -1);
+  CHECK_STR_CONTAINS(err.msg, "parallel");
+  crater_snapshot_free(&s);
+}
+
 int main(void) {
   geometry();
   round_trip("vtk_5000", 5000, CRATER_VTP_COMPRESSED);
@@ -370,6 +467,7 @@ int main(void) {
   round_trip("vtk_ovito_0", 0, CRATER_VTP_OVITO);
   ovito_layout();
   collection();
+  pieces();
   errors();
   return check_exit("test_media_vtk");
 }

@@ -7,7 +7,8 @@ byte for byte. Then a run under -np 2 has rank 1 killed (SIGKILL) once it has ch
 inside a blow, and --resume under -np 3 must finish it to the same bytes. Then a blow with
 breakage (the whole bed gathered on every rank and broken as one process breaks it, then
 split again) on 2 ranks against one process, and killed on 2 once fragments are in the bed,
-resumed on 3. A split
+resumed on 3; the same on 3 ranks with snapshots in pieces (output.pieces), which one after
+the other must be one process's snapshots and draw the same pictures. A split
 run refuses what it cannot do yet (multi-rate stepping) with exit status 2 before it settles
 anything.
 
@@ -16,6 +17,7 @@ import csv
 import filecmp
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -91,6 +93,71 @@ def same_as(ref, out, what, resumed=False, contacts=5):
     check(not differ, f"{what}: {len(a & b)} files the same byte for byte as one process's (differ: {differ[:5]})")
     check(sum(f.startswith("snapshots/contacts_") for f in a) >= contacts and "blows.csv" in a,
           f"{what}: snapshots, contacts and blows compared")
+
+
+# what a snapshot's FieldData holds: the step's, the same in every piece
+STEP_FIELDS = {"TimeValue", "step", "time", "blow", "blows", "drop_height", "crater_depth", "br", "n_fragments",
+               "container_diameter", "container_height", "hammer_present", "hammer_center", "hammer_quat",
+               "hammer_diameter", "hammer_height", "hammer_rim", "hammer_axis_xy"}
+
+
+def same_pieces(ref, out, ranks):
+    """a run with output.pieces against ref, the same run in one process with whole files:
+    every other file the same bytes; each snapshot_N.vtp and contacts_N.vtp of ref is
+    snapshot_N.pvtp (contacts_N.pvtp) listing one piece a rank, whose arrays one after the
+    other are ref's (the cells' own numbering aside) and whose step fields are ref's; the
+    .pvd lists the lists; crater render draws a step from the pieces as from the whole file"""
+    snapshots = os.path.join("snapshots", "")
+    whole = {f for f in files_below(ref) if f.startswith(snapshots) and re.fullmatch(r"(snapshot|contacts)_\d+\.vtp", f[10:])}
+    a, b = files_below(ref) - whole, files_below(out)
+    listed = {f[:-4] + ".pvtp" for f in whole} | {f"{f[:-4]}_{k}.vtp" for f in whole for k in range(ranks)}
+    check(b == a | listed, f"pieces: the files of one process, each snapshot and contacts file as {ranks} pieces and "
+          f"their list (missing: {sorted((a | listed) - b)[:4]}, extra: {sorted(b - (a | listed))[:4]})")
+    same = [f for f in sorted(a & b) if f not in ("summary.json", "scene.yaml")
+            and not filecmp.cmp(os.path.join(ref, f), os.path.join(out, f), shallow=False)]
+    check(same == [os.path.join("snapshots", "snapshots.pvd")],
+          f"pieces: every other file the same byte for byte, but the index (differ: {same[:5]})")
+    scenes = [open(os.path.join(d, "scene.yaml")).read() for d in (ref, out)]
+    key = re.compile(r"^  pieces: (true|false) *#", re.M)
+    check([m.group(1) for s in scenes for m in key.finditer(s)] == ["false", "true"]
+          and key.sub("", scenes[0]) == key.sub("", scenes[1]), "pieces: the resolved scene is one process's but for output.pieces")
+    index = open(os.path.join(out, "snapshots", "snapshots.pvd")).read()
+    ref_index = open(os.path.join(ref, "snapshots", "snapshots.pvd")).read()
+    check(index == re.sub(r'file="((snapshot|contacts)_\d+)\.vtp"', r'file="\1.pvtp"', ref_index),
+          "pieces: the .pvd is one process's with each snapshot's and contacts' list in place of the file")
+    sizes, differ = set(), []
+    for f in sorted(whole):
+        expected = cratertest.read_vtp(os.path.join(ref, f))
+        listing = open(os.path.join(out, f[:-4] + ".pvtp")).read()
+        sources = re.findall(r'<Piece Source="([^"]+)"', listing)
+        if sources != [f"{os.path.basename(f)[:-4]}_{k}.vtp" for k in range(ranks)] or "PPolyData" not in listing:
+            differ.append(f + " (its list)")
+            continue
+        pieces = [cratertest.read_vtp(os.path.join(out, "snapshots", s)) for s in sources]
+        if "radius" in expected:
+            sizes.add(tuple(len(q["radius"]) for q in pieces))
+        for name, values in expected.items():
+            if name in ("connectivity", "offsets"):
+                continue
+            if name in STEP_FIELDS:
+                same_field = all(q[name] == values for q in pieces)
+            else:
+                same_field = [v for q in pieces for v in q[name]] == values
+            if not same_field:
+                differ.append(f"{f}: {name}")
+    check(not differ, f"pieces: {len(whole)} snapshot and contacts files are their pieces one after the other (differ: {differ[:5]})")
+    check(sizes and all(min(t) > 0 for t in sizes),
+          f"pieces: every rank's piece of every snapshot holds grains ({sorted(sizes)[:3]})")
+    steps = sorted(int(f[19:25]) for f in whole if f.startswith(os.path.join("snapshots", "snapshot_")))
+    step = str(steps[len(steps) // 2])
+    pictures = []
+    for d in (ref, out):
+        picture = os.path.join(work, f"run_mpi_render_{len(pictures)}.png")
+        p, _ = run([crater, "render", d, "--step", step, "-o", picture, "--force", "--quiet", "--chains", "on"])
+        pictures.append(picture if p.returncode == 0 else None)
+        check(p.returncode == 0, f"pieces: crater render --step {step} --chains on draws {d} ({p.returncode}): {p.stderr[-500:]}")
+    if all(pictures):
+        check(filecmp.cmp(*pictures, shallow=False), f"pieces: step {step} drawn from the pieces is the picture of the whole file")
 
 
 def rank_pid(ranks, out_dir):
@@ -197,6 +264,14 @@ if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.return
     shutil.rmtree(out, ignore_errors=True)
     # and 3 ranks, from a checkpoint of 2 taken with fragments in the bed
     kill_and_resume("breakage", ref_b, BREAKAGE, fragments=True)
+    # ---- snapshots in pieces on 3 ranks: each rank's grains and contacts, no gather
+    out = os.path.join(work, "run_mpi_pieces")
+    shutil.rmtree(out, ignore_errors=True)
+    p, seconds = run(mpirun(3, "run", SCENE, "-o", out, "--set", "output.pieces=true") + COMMON + BREAKAGE)
+    print(f"mpirun -np 3, breakage, snapshots in pieces: {seconds:.1f} s")
+    if check(p.returncode == 0, f"pieces: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+        same_pieces(ref_b, out, 3)
+    shutil.rmtree(out, ignore_errors=True)
 shutil.rmtree(ref_b, ignore_errors=True)
 
 # ---- what a split run cannot do yet: refused up front, nothing settled

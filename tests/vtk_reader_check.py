@@ -39,9 +39,12 @@ def array_values(array):
 
 
 def check_case(case):
+    """case.vtp, or case.pvtp (a list of pieces, read with VTK's parallel reader) when there
+    is one, against case.expected"""
     count, expected = parse_expected(case + ".expected")
-    reader = vtk.vtkXMLPolyDataReader()
-    reader.SetFileName(case + ".vtp")
+    pieces = os.path.exists(case + ".pvtp")
+    reader = vtk.vtkXMLPPolyDataReader() if pieces else vtk.vtkXMLPolyDataReader()
+    reader.SetFileName(case + (".pvtp" if pieces else ".vtp"))
     reader.Update()
     out = reader.GetOutput()
     if reader.GetErrorCode() or out.GetNumberOfPoints() != count:
@@ -78,8 +81,8 @@ def check_case(case):
             got = [int(v) for v in got]
         if bits(typ, got) != bits(typ, values):
             fail("%s: VTK reads other values for %s" % (case, name))
-    print("%s.vtp: VTK %s reads %d points and %d arrays as written" % (
-        case, vtk.vtkVersion.GetVTKVersion(), count, len(expected)))
+    print("%s.%s: VTK %s reads %d points and %d arrays as written" % (
+        case, "pvtp" if pieces else "vtp", vtk.vtkVersion.GetVTKVersion(), count, len(expected)))
 
 
 def read_surface(path):
@@ -157,10 +160,39 @@ def check_geometry():
     print("vtk_hammer.vtp, vtk_container.vtp: read by VTK, on their cylinders, faces outwards")
 
 
+def check_contact_pieces():
+    """vtk_contacts_pieces.pvtp of test_media_vtk.c (a contact network in two pieces) read by
+    VTK's parallel reader: the lines, points and cell arrays of vtk_contacts_whole.vtp"""
+    def read(path, parallel):
+        r = vtk.vtkXMLPPolyDataReader() if parallel else vtk.vtkXMLPolyDataReader()
+        r.SetFileName(path)
+        r.Update()
+        if r.GetErrorCode():
+            fail("%s: VTK cannot read it" % path)
+        return r.GetOutput()
+    a, b = read("vtk_contacts_pieces.pvtp", True), read("vtk_contacts_whole.vtp", False)
+    if a.GetNumberOfLines() != 99 or b.GetNumberOfLines() != 99:
+        fail("contacts in pieces: %d and %d lines, expected 99" % (a.GetNumberOfLines(), b.GetNumberOfLines()))
+        return
+    if array_values(a.GetPoints().GetData()) != array_values(b.GetPoints().GetData()):
+        fail("contacts in pieces: other points than the whole file's")
+    for k in range(99):
+        if [a.GetCell(k).GetPointId(e) for e in (0, 1)] != [2 * k, 2 * k + 1]:
+            fail("contacts in pieces: line %d does not join points %d and %d" % (k, 2 * k, 2 * k + 1))
+            break
+    for name in ("id_a", "id_b", "force", "normal_force", "overlap"):
+        x, y = a.GetCellData().GetArray(name), b.GetCellData().GetArray(name)
+        if x is None or y is None or array_values(x) != array_values(y):
+            fail("contacts in pieces: VTK reads other values for %s" % name)
+    print("vtk_contacts_pieces.pvtp: VTK reads the 99 contacts of its two pieces as the whole file's")
+
+
 def main(argv):
     for case in argv[1:]:
         if case == "geometry":
             check_geometry()
+        elif case == "contact_pieces":
+            check_contact_pieces()
         else:
             check_case(case)
     return 1 if failures else 0

@@ -84,6 +84,13 @@ void crater_snapshot_round(crater_snapshot *s);
  * step's metadata, which is stored as FieldData): bit for bit for a rounded snapshot. Allocates s's arrays (free
  * with crater_snapshot_free); s is left untouched on error. */
 int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err);
+/* A snapshot in pieces: each rank writes its grains (and their contacts) with
+ * crater_vtp_write (crater_vtp_write_contacts) as a piece, and this writes the .pvtp that
+ * lists them (VTK's parallel PolyData: the arrays' names and types, then one Piece Source per
+ * piece, a file name beside the .pvtp, in rank order). crater_vtp_read and
+ * crater_vtp_read_contacts take a .pvtp too: the pieces read one after the other. */
+typedef enum crater_vtp_kind { CRATER_VTP_GRAINS, CRATER_VTP_CONTACTS } crater_vtp_kind;
+int crater_pvtp_write(const char *path, crater_vtp_kind kind, int pieces, const char *const *sources, crater_error *err);
 /* Writes the .pvd index (atomically) listing files[i] at times[i] (file names relative to
  * the .pvd's folder). */
 int crater_pvd_write(const char *path, int n, const char *const *files, const double *times,
@@ -105,7 +112,8 @@ int crater_vtp_write_container(const char *path, const crater_snapshot *s, crate
  * contacts' particle indices by id), replacing s's contacts; s's contacts are untouched on error. */
 int crater_vtp_write_contacts(const char *path, const crater_snapshot *s, crater_error *err);
 int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error *err);
-/* The snapshots a run's .pvd lists, in order: for each DataSet whose file is snapshot_N.vtp,
+/* The snapshots a run's .pvd lists, in order: for each DataSet whose file is snapshot_N.vtp
+ * (or snapshot_N.pvtp),
  * N (the output step) in steps[k] and its time in times[k]. Other DataSets (the hammer, the
  * container) and a DataSet cut short at the end of the text are left out. Returns the count;
  * *steps and *times are malloc'd (free them; NULL when the count is 0). */

@@ -56,6 +56,27 @@ typedef struct vtk_array {
   uint64_t offset;    /* from the start of the appended data (compressed layout) */
 } vtk_array;
 
+/* The attribute arrays of the two kinds of file, in their order: the writers and the list of
+ * a file in pieces (.pvtp) name them from here. */
+typedef struct vtk_decl {
+  const char *name, *type;
+  int components;
+} vtk_decl;
+/* a grain's point data */
+static const vtk_decl GRAIN_ARRAYS[] = {
+    {"radius", "Float64", 1},      {"id", "Int64", 1},           {"generation", "Int32", 1},
+    {"parent", "Int64", 1},        {"velocity", "Float32", 3},   {"speed", "Float32", 1},
+    {"stress", "Float32", 1},      {"criticality", "Float32", 1}, {"displacement", "Float32", 3},
+};
+#define GRAIN_SCALARS "radius"
+#define GRAIN_VECTORS "velocity"
+/* a contact's cell data */
+static const vtk_decl CONTACT_ARRAYS[] = {
+    {"id_a", "Int64", 1}, {"id_b", "Int64", 1}, {"force", "Float32", 3}, {"normal_force", "Float32", 1}, {"overlap", "Float32", 1},
+};
+#define CONTACT_SCALARS "normal_force"
+#define CONTACT_VECTORS "force"
+
 static const char base64_digits[] =
     "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
@@ -121,7 +142,7 @@ void crater_snapshot_round(crater_snapshot *s) {
   double *arrays[] = {s->velocity, s->stress, s->criticality, s->displacement};
   int64_t counts[] = {3 * s->count, s->count, s->count, 3 * s->count};
   for (int a = 0; a < 4; a++)
-    for (int64_t i = 0; i < counts[a]; i++) arrays[a][i] = crater_snapshot_float(arrays[a][i]);
+    for (int64_t i = 0; arrays[a] && i < counts[a]; i++) arrays[a][i] = crater_snapshot_float(arrays[a][i]);
   double *contact_arrays[] = {s->contact_force, s->contact_normal, s->contact_overlap};
   int64_t contact_counts[] = {3 * s->contact_count, s->contact_count, s->contact_count};
   for (int a = 0; a < 3; a++)
@@ -303,21 +324,16 @@ int crater_vtp_write_layout(const char *path, const crater_snapshot *s, crater_v
       {"hammer_rim", "Float64", 1, 1, &s->hammer_rim, NULL, 0, 0},
       {"hammer_axis_xy", "Float64", 2, 1, s->hammer_axis_xy, NULL, 0, 0},
   };
-  vtk_array points[] = {
-      {"radius", "Float64", 1, s->count, s->radius, NULL, 0, 0},
-      {"id", "Int64", 1, s->count, s->id, NULL, 0, 0},
-      {"generation", "Int32", 1, s->count, s->generation, NULL, 0, 0},
-      {"parent", "Int64", 1, s->count, s->parent, NULL, 0, 0},
-      {"velocity", "Float32", 3, s->count, velocity, NULL, 0, 0},
-      {"speed", "Float32", 1, s->count, speed, NULL, 0, 0},
-      {"stress", "Float32", 1, s->count, stress, NULL, 0, 0},
-      {"criticality", "Float32", 1, s->count, criticality, NULL, 0, 0},
-      {"displacement", "Float32", 3, s->count, displacement, NULL, 0, 0},
-      {"Points", "Float64", 3, s->count, s->position, NULL, 0, 0},
-      {"connectivity", "Int64", 1, s->count, connectivity, NULL, 0, 0},
-      {"offsets", "Int64", 1, s->count, offsets, NULL, 0, 0},
-  };
-  const vtp_piece piece = {"PointData", "radius", "velocity", "Verts", s->count, s->count};
+  const void *data[] = {s->radius, s->id, s->generation, s->parent, velocity, speed, stress, criticality, displacement};
+  _Static_assert(sizeof data / sizeof data[0] == sizeof GRAIN_ARRAYS / sizeof GRAIN_ARRAYS[0], "one datum an array");
+  enum { GRAIN_DATA = sizeof GRAIN_ARRAYS / sizeof GRAIN_ARRAYS[0] };
+  vtk_array points[GRAIN_DATA + 3];
+  for (int k = 0; k < GRAIN_DATA; k++)
+    points[k] = (vtk_array){GRAIN_ARRAYS[k].name, GRAIN_ARRAYS[k].type, GRAIN_ARRAYS[k].components, s->count, data[k], NULL, 0, 0};
+  points[GRAIN_DATA] = (vtk_array){"Points", "Float64", 3, s->count, s->position, NULL, 0, 0};
+  points[GRAIN_DATA + 1] = (vtk_array){"connectivity", "Int64", 1, s->count, connectivity, NULL, 0, 0};
+  points[GRAIN_DATA + 2] = (vtk_array){"offsets", "Int64", 1, s->count, offsets, NULL, 0, 0};
+  const vtp_piece piece = {"PointData", GRAIN_SCALARS, GRAIN_VECTORS, "Verts", s->count, s->count};
   int rc = write_polydata(path, layout, fields, (int)(sizeof fields / sizeof fields[0]), points,
                           (int)(sizeof points / sizeof points[0]), &piece, err);
   free(speed);
@@ -491,7 +507,7 @@ static int load_file(vtp_file *f, const char *path, crater_error *err) {
   return 0;
 }
 
-int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
+static int read_one(const char *path, crater_snapshot *s, crater_error *err) {
   vtp_file f;
   crater_snapshot r;
   memset(&r, 0, sizeof r);
@@ -612,17 +628,16 @@ int crater_vtp_write_contacts(const char *path, const crater_snapshot *s, crater
       {"TimeValue", "Float64", 1, 1, &s->time, NULL, 0, 0},
       {"step", "Int64", 1, 1, &s->step, NULL, 0, 0},
   };
-  vtk_array cells[] = {
-      {"id_a", "Int64", 1, (int64_t)n, id_a, NULL, 0, 0},
-      {"id_b", "Int64", 1, (int64_t)n, id_b, NULL, 0, 0},
-      {"force", "Float32", 3, (int64_t)n, force, NULL, 0, 0},
-      {"normal_force", "Float32", 1, (int64_t)n, normal, NULL, 0, 0},
-      {"overlap", "Float32", 1, (int64_t)n, overlap, NULL, 0, 0},
-      {"Points", "Float64", 3, (int64_t)(2 * n), points, NULL, 0, 0},
-      {"connectivity", "Int64", 1, (int64_t)(2 * n), connectivity, NULL, 0, 0},
-      {"offsets", "Int64", 1, (int64_t)n, offsets, NULL, 0, 0},
-  };
-  const vtp_piece piece = {"CellData", "normal_force", "force", "Lines", (int64_t)(2 * n), (int64_t)n};
+  const void *data[] = {id_a, id_b, force, normal, overlap};
+  _Static_assert(sizeof data / sizeof data[0] == sizeof CONTACT_ARRAYS / sizeof CONTACT_ARRAYS[0], "one datum an array");
+  enum { CONTACT_DATA = sizeof CONTACT_ARRAYS / sizeof CONTACT_ARRAYS[0] };
+  vtk_array cells[CONTACT_DATA + 3];
+  for (int k = 0; k < CONTACT_DATA; k++)
+    cells[k] = (vtk_array){CONTACT_ARRAYS[k].name, CONTACT_ARRAYS[k].type, CONTACT_ARRAYS[k].components, (int64_t)n, data[k], NULL, 0, 0};
+  cells[CONTACT_DATA] = (vtk_array){"Points", "Float64", 3, (int64_t)(2 * n), points, NULL, 0, 0};
+  cells[CONTACT_DATA + 1] = (vtk_array){"connectivity", "Int64", 1, (int64_t)(2 * n), connectivity, NULL, 0, 0};
+  cells[CONTACT_DATA + 2] = (vtk_array){"offsets", "Int64", 1, (int64_t)n, offsets, NULL, 0, 0};
+  const vtp_piece piece = {"CellData", CONTACT_SCALARS, CONTACT_VECTORS, "Lines", (int64_t)(2 * n), (int64_t)n};
   if (rc == 0)
     rc = write_polydata(path, CRATER_VTP_COMPRESSED, fields, (int)(sizeof fields / sizeof fields[0]), cells,
                         (int)(sizeof cells / sizeof cells[0]), &piece, err);
@@ -640,7 +655,8 @@ static int compare_id(const void *x, const void *y) {
   return (a > b) - (a < b);
 }
 
-int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error *err) {
+/* A contacts file's contacts into c (ids, not yet indices). */
+static int read_contacts_one(const char *path, crater_snapshot *out, crater_error *err) {
   vtp_file f;
   int rc = load_file(&f, path, err);
   char value[64];
@@ -669,6 +685,184 @@ int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error 
     if (rc == 0) rc = read_reals(&f, cd, "normal_force", 1, count, c.contact_normal, err);
     if (rc == 0) rc = read_reals(&f, cd, "overlap", 1, count, c.contact_overlap, err);
   }
+  free(f.bytes);
+  if (rc) crater_snapshot_free(&c);
+  else *out = c;
+  return rc;
+}
+
+static void write_xml_attr_value(FILE *fp, const char *s);
+
+/* ---- files in pieces (.pvtp) ----
+ * A run with output.pieces writes each rank's grains (and contacts) as a .vtp of their own,
+ * and a .pvtp that lists them: VTK's parallel PolyData, which ParaView opens as one data set.
+ * The pieces are contiguous runs of the one-process order, listed in rank order, so read
+ * one after the other they are the whole file's arrays. */
+
+static int has_suffix(const char *s, const char *suffix) {
+  size_t n = strlen(s), k = strlen(suffix);
+  return n >= k && !strcmp(s + n - k, suffix);
+}
+
+static void put_p_arrays(FILE *fp, const char *section, const char *scalars, const char *vectors, const vtk_decl *d,
+                         size_t n) {
+  fprintf(fp, "    <P%s Scalars=\"%s\" Vectors=\"%s\">\n", section, scalars, vectors);
+  for (size_t k = 0; k < n; k++)
+    fprintf(fp, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", d[k].type, d[k].name,
+            d[k].components);
+  fprintf(fp, "    </P%s>\n", section);
+}
+
+int crater_pvtp_write(const char *path, crater_vtp_kind kind, int pieces, const char *const *sources, crater_error *err) {
+  if (pieces < 1 || !sources) return crater_fail(err, 2, "%s: a file in pieces needs at least one piece", path);
+  crater_afile file;
+  if (crater_afile_open(&file, path, err)) return -1;
+  FILE *fp = file.fp;
+  fprintf(fp,
+          "<?xml version=\"1.0\"?>\n"
+          "<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\">\n"
+          "  <PPolyData GhostLevel=\"0\">\n",
+          host_little_endian() ? "LittleEndian" : "BigEndian");
+  if (kind == CRATER_VTP_GRAINS)
+    put_p_arrays(fp, "PointData", GRAIN_SCALARS, GRAIN_VECTORS, GRAIN_ARRAYS, sizeof GRAIN_ARRAYS / sizeof GRAIN_ARRAYS[0]);
+  else
+    put_p_arrays(fp, "CellData", CONTACT_SCALARS, CONTACT_VECTORS, CONTACT_ARRAYS,
+                 sizeof CONTACT_ARRAYS / sizeof CONTACT_ARRAYS[0]);
+  fprintf(fp, "    <PPoints>\n      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n"
+              "    </PPoints>\n");
+  for (int k = 0; k < pieces; k++) {
+    fprintf(fp, "    <Piece Source=\"");
+    write_xml_attr_value(fp, sources[k]);
+    fprintf(fp, "\"/>\n");
+  }
+  fprintf(fp, "  </PPolyData>\n</VTKFile>\n");
+  return crater_afile_commit(&file, err);
+}
+
+/* The pieces a .pvtp lists, as paths beside it; their count, -1 on error. */
+static int list_pieces(const char *path, char ***out, crater_error *err) {
+  vtp_file f;
+  if (load_file(&f, path, err)) return -1;
+  const char *text = (const char *)f.bytes, *vtkfile = strstr(text, "<VTKFile");
+  char value[64];
+  if (!vtkfile || tag_attr(vtkfile, "type", value, sizeof value) || strcmp(value, "PPolyData")) {
+    free(f.bytes);
+    return crater_fail(err, 2, "%s: not a VTK parallel PolyData file", path), -1;
+  }
+  const char *slash = strrchr(path, '/');
+  int folder = slash ? (int)(slash - path + 1) : 0;
+  CRATER_ARRAY(char *) list = {0};
+  int rc = 0;
+  for (const char *p = strstr(text, "<Piece"); p && rc == 0; p = strstr(p + 6, "<Piece")) {
+    char source[1024];
+    if (tag_attr(p, "Source", source, sizeof source) || !source[0] || strchr(source, '/') || strstr(source, "&")) {
+      rc = crater_fail(err, 2, "%s: a Piece without a plain Source file name beside it", path);
+      break;
+    }
+    size_t size = (size_t)folder + strlen(source) + 1;
+    char *full = crater_alloc(size);
+    snprintf(full, size, "%.*s%s", folder, path, source);
+    crater_array_push(list, full);
+  }
+  if (rc == 0 && list.count == 0) rc = crater_fail(err, 2, "%s: lists no piece", path);
+  free(f.bytes);
+  if (rc) {
+    for (size_t k = 0; k < list.count; k++) free(list.data[k]);
+    free(list.data);
+    return -1;
+  }
+  *out = list.data;
+  return (int)list.count;
+}
+
+static void free_list(char **list, int n) {
+  for (int k = 0; k < n; k++) free(list[k]);
+  free(list);
+}
+
+/* The grains of every piece, one after the other; the step's metadata from the first. */
+static int read_pieces(const char *path, crater_snapshot *s, crater_error *err) {
+  char **sources;
+  int n = list_pieces(path, &sources, err);
+  if (n < 0) return -1;
+  crater_snapshot *piece = crater_alloc((size_t)n * sizeof *piece);
+  int rc = 0, got = 0;
+  int64_t total = 0;
+  for (; got < n && rc == 0; got++) {
+    rc = read_one(sources[got], &piece[got], err);
+    if (rc == 0) total += piece[got].count;
+  }
+  if (rc) got--; /* the one that failed holds nothing */
+  crater_snapshot all;
+  memset(&all, 0, sizeof all);
+  if (rc == 0) {
+    all = piece[0]; /* the step's metadata; the arrays are made anew below */
+    crater_snapshot_alloc(&all, total);
+    int64_t at = 0;
+    for (int k = 0; k < n; k++) {
+      const crater_snapshot *q = &piece[k];
+      size_t m = (size_t)q->count;
+      memcpy(all.id + at, q->id, m * sizeof *q->id);
+      memcpy(all.parent + at, q->parent, m * sizeof *q->parent);
+      memcpy(all.generation + at, q->generation, m * sizeof *q->generation);
+      memcpy(all.position + 3 * at, q->position, 3 * m * sizeof *q->position);
+      memcpy(all.radius + at, q->radius, m * sizeof *q->radius);
+      memcpy(all.velocity + 3 * at, q->velocity, 3 * m * sizeof *q->velocity);
+      memcpy(all.stress + at, q->stress, m * sizeof *q->stress);
+      memcpy(all.criticality + at, q->criticality, m * sizeof *q->criticality);
+      memcpy(all.displacement + 3 * at, q->displacement, 3 * m * sizeof *q->displacement);
+      at += q->count;
+    }
+  }
+  for (int k = 0; k < got; k++) crater_snapshot_free(&piece[k]);
+  free(piece);
+  free_list(sources, n);
+  if (rc == 0) *s = all;
+  return rc;
+}
+
+int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
+  return has_suffix(path, ".pvtp") ? read_pieces(path, s, err) : read_one(path, s, err);
+}
+
+/* The contacts of a file, or of every piece of a .pvtp one after the other. */
+static int read_contacts_any(const char *path, crater_snapshot *c, crater_error *err) {
+  if (!has_suffix(path, ".pvtp")) return read_contacts_one(path, c, err);
+  char **sources;
+  int n = list_pieces(path, &sources, err);
+  if (n < 0) return -1;
+  crater_snapshot *piece = crater_alloc((size_t)n * sizeof *piece);
+  int rc = 0, got = 0;
+  int64_t total = 0;
+  for (; got < n && rc == 0; got++) {
+    rc = read_contacts_one(sources[got], &piece[got], err);
+    if (rc == 0) total += piece[got].contact_count;
+  }
+  if (rc) got--;
+  if (rc == 0) {
+    memset(c, 0, sizeof *c);
+    crater_snapshot_alloc_contacts(c, total);
+    int64_t at = 0;
+    for (int k = 0; k < n; k++) {
+      const crater_snapshot *q = &piece[k];
+      size_t m = (size_t)q->contact_count;
+      memcpy(c->contact_id + 2 * at, q->contact_id, 2 * m * sizeof *q->contact_id);
+      memcpy(c->contact_force + 3 * at, q->contact_force, 3 * m * sizeof *q->contact_force);
+      memcpy(c->contact_normal + at, q->contact_normal, m * sizeof *q->contact_normal);
+      memcpy(c->contact_overlap + at, q->contact_overlap, m * sizeof *q->contact_overlap);
+      at += q->contact_count;
+    }
+  }
+  for (int k = 0; k < got; k++) crater_snapshot_free(&piece[k]);
+  free(piece);
+  free_list(sources, n);
+  return rc;
+}
+
+int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error *err) {
+  crater_snapshot c;
+  memset(&c, 0, sizeof c);
+  int rc = read_contacts_any(path, &c, err);
   /* the grains' indices in s, by id */
   if (rc == 0) {
     id_index *map = crater_alloc(((size_t)s->count + 1) * sizeof *map);
@@ -683,7 +877,6 @@ int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error 
     }
     free(map);
   }
-  free(f.bytes);
   if (rc == 0) {
     s->contact_count = c.contact_count;
     free(s->contact_id), free(s->contact_index), free(s->contact_force), free(s->contact_normal), free(s->contact_overlap);
@@ -847,6 +1040,7 @@ int64_t crater_pvd_parse_snapshots(const char *text, int64_t **steps_out, double
     memcpy(name, f + 6, len);
     name[len] = 0;
     int64_t number = crater_run_step_of(name, CRATER_STEP_SNAPSHOT);
+    if (number < 0) number = crater_run_step_of(name, CRATER_STEP_SNAPSHOT_PIECES);
     if (number < 0) continue;
     crater_array_push(steps, number);
     crater_array_push(times, strtod(t + 10, NULL));

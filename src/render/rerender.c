@@ -27,7 +27,7 @@ int64_t crater_rerender_list(const char *dir, int64_t **steps) {
   free(text);
   CRATER_ARRAY(int64_t) found = {0};
   for (int64_t k = 0;; k++) {
-    if (!crater_file_exists(crater_run_step_path(path, sizeof path, dir, CRATER_STEP_SNAPSHOT, k))) break;
+    if (!crater_file_exists(crater_run_snapshot_path(path, sizeof path, dir, k))) break;
     crater_array_push(found, k);
   }
   *steps = found.data;
@@ -82,13 +82,13 @@ void crater_rerender_free(crater_rerender *job) {
 /* Loads the snapshot of output step k (and its contacts, for force chains) into job->snap. */
 static int load(crater_rerender *job, int64_t k, crater_error *err) {
   char path[4400];
-  crater_run_step_path(path, sizeof path, job->dir, CRATER_STEP_SNAPSHOT, k);
+  crater_run_snapshot_path(path, sizeof path, job->dir, k);
   if (job->have_snap) crater_snapshot_free(&job->snap);
   job->have_snap = 0;
   if (crater_vtp_read(path, &job->snap, err)) return -1;
   job->have_snap = 1;
   if (job->view.chains) {
-    crater_run_step_path(path, sizeof path, job->dir, CRATER_STEP_CONTACTS, k);
+    crater_run_contacts_path(path, sizeof path, job->dir, k);
     if (!crater_file_exists(path))
       return crater_fail(err, 2, "%s: no such file: the run wrote no contacts for output step %lld (output.contacts "
                          "off, or a run from before contacts were written); --chains needs them", path, (long long)k);

@@ -40,7 +40,8 @@ static void sweep(const char *folder, int (*ours)(const char *name)) {
 
 static int is_frame_or_snapshot(const char *n) {
   size_t len = strlen(n);
-  return len > 4 && (!strcmp(n + len - 4, ".png") || !strcmp(n + len - 4, ".vtp") || !strcmp(n + len - 4, ".pvd"));
+  return len > 4 && (!strcmp(n + len - 4, ".png") || !strcmp(n + len - 4, ".vtp") || !strcmp(n + len - 4, ".pvd") ||
+                     (len > 5 && !strcmp(n + len - 5, ".pvtp")));
 }
 
 /* Removes the files a run writes (only those: anything else in the folder stays). */
@@ -216,22 +217,65 @@ int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile,
   return 0;
 }
 
-/* The .pvd lists, at each snapshot's time, the grains (part 0), the hammer where it was (part
- * 1: hammer_N.vtp, when the snapshot has one), the container (part 2: container.vtp, one file
- * for the whole run) and the contact network (part 3: contacts_N.vtp, with output.contacts),
- * so ParaView opens them together. */
-int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
-                            const double *times, crater_error *err) {
+/* The base name of path (inside snapshots/), for the .pvd, which names its parts relative to
+ * its own folder. */
+static char *base_name(const char *path) {
+  const char *slash = strrchr(path, '/'), *name = slash ? slash + 1 : path;
+  size_t size = strlen(name) + 1;
+  return memcpy(crater_alloc(size), name, size);
+}
+
+int crater_outputs_piece(const char *dir, const crater_scene *scene, const crater_snapshot *grains,
+                         const crater_snapshot *contacts, int piece, crater_error *err) {
+  char path[4400], name[64];
+  crater_run_piece_name(name, sizeof name, CRATER_STEP_SNAPSHOT, grains->step, piece);
+  snprintf(path, sizeof path, "%s/%s/%s", dir, crater_run_file_name(CRATER_RUN_SNAPSHOTS), name);
+  if (crater_vtp_write(path, grains, err)) return -1;
+  if (!scene->output_contacts) return 0;
+  crater_run_piece_name(name, sizeof name, CRATER_STEP_CONTACTS, grains->step, piece);
+  snprintf(path, sizeof path, "%s/%s/%s", dir, crater_run_file_name(CRATER_RUN_SNAPSHOTS), name);
+  return crater_vtp_write_contacts(path, contacts, err);
+}
+
+/* The list of a step's pieces (.pvtp) of kind `kind`, pieces 0 .. pieces - 1. */
+static int write_piece_list(const char *dir, crater_run_step_file list, crater_run_step_file kind, crater_vtp_kind what,
+                            int64_t step, int pieces, crater_error *err) {
   char path[4400];
-  crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_SNAPSHOT, steps[n - 1]);
-  if (crater_vtp_write(path, s, err)) return -1;
-  if (s->hammer_present) {
-    crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, steps[n - 1]);
-    if (crater_vtp_write_hammer(path, s, err)) return -1;
+  char **names = crater_alloc((size_t)pieces * sizeof *names);
+  for (int k = 0; k < pieces; k++) crater_run_piece_name(names[k] = crater_alloc(64), 64, kind, step, k);
+  int rc = crater_pvtp_write(crater_run_step_path(path, sizeof path, dir, list, step), what, pieces,
+                             (const char *const *)names, err);
+  for (int k = 0; k < pieces; k++) free(names[k]);
+  free(names);
+  return rc;
+}
+
+/* The .pvd lists, at each snapshot's time, the grains (part 0: snapshot_N.vtp, or
+ * snapshot_N.pvtp in pieces), the hammer where it was (part 1: hammer_N.vtp, when the snapshot
+ * has one), the container (part 2: container.vtp, one file for the whole run) and the contact
+ * network (part 3: contacts_N.vtp or .pvtp, with output.contacts), so ParaView opens them
+ * together. */
+int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
+                            const double *times, int pieces, crater_error *err) {
+  char path[4400];
+  const int64_t step = steps[n - 1];
+  if (pieces > 0) {
+    if (write_piece_list(o->dir, CRATER_STEP_SNAPSHOT_PIECES, CRATER_STEP_SNAPSHOT, CRATER_VTP_GRAINS, step, pieces, err))
+      return -1;
+    if (o->scene->output_contacts &&
+        write_piece_list(o->dir, CRATER_STEP_CONTACTS_PIECES, CRATER_STEP_CONTACTS, CRATER_VTP_CONTACTS, step, pieces, err))
+      return -1;
+  } else {
+    crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_SNAPSHOT, step);
+    if (crater_vtp_write(path, s, err)) return -1;
+    if (o->scene->output_contacts) {
+      crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_CONTACTS, step);
+      if (crater_vtp_write_contacts(path, s, err)) return -1;
+    }
   }
-  if (o->scene->output_contacts) {
-    crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_CONTACTS, steps[n - 1]);
-    if (crater_vtp_write_contacts(path, s, err)) return -1;
+  if (s->hammer_present) {
+    crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, step);
+    if (crater_vtp_write_hammer(path, s, err)) return -1;
   }
   crater_run_path(path, sizeof path, o->dir, CRATER_RUN_CONTAINER);
   if (!crater_file_exists(path) && crater_vtp_write_container(path, s, err)) return -1;
@@ -241,16 +285,13 @@ int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t
   int *parts = crater_alloc((size_t)(4 * n) * sizeof(int));
   int count = 0;
   for (int64_t k = 0; k < n; k++) {
-    int with_hammer = crater_file_exists(crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, steps[k]));
-    int with_contacts = crater_file_exists(crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_CONTACTS, steps[k]));
     for (int part = 0; part < 4; part++) {
-      if ((part == 1 && !with_hammer) || (part == 3 && !with_contacts)) continue;
-      names[count] = crater_alloc(32);
-      /* the .pvd names its parts relative to its own folder, snapshots/ */
-      if (part == 0) crater_run_step_name(names[count], 32, CRATER_STEP_SNAPSHOT, steps[k]);
-      else if (part == 1) crater_run_step_name(names[count], 32, CRATER_STEP_HAMMER, steps[k]);
-      else if (part == 2) snprintf(names[count], 32, "%s", strchr(crater_run_file_name(CRATER_RUN_CONTAINER), '/') + 1);
-      else crater_run_step_name(names[count], 32, CRATER_STEP_CONTACTS, steps[k]);
+      if (part == 0) crater_run_snapshot_path(path, sizeof path, o->dir, steps[k]);
+      else if (part == 1) crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, steps[k]);
+      else if (part == 2) crater_run_path(path, sizeof path, o->dir, CRATER_RUN_CONTAINER);
+      else crater_run_contacts_path(path, sizeof path, o->dir, steps[k]);
+      if ((part == 1 || part == 3) && !crater_file_exists(path)) continue;
+      names[count] = base_name(path);
       at[count] = times[k];
       parts[count] = part;
       count++;

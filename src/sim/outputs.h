@@ -74,13 +74,21 @@ int crater_outputs_blow_row(crater_outputs *o, const crater_blow_row *row, crate
 /* psd rows: blow, diameter, fraction passing */
 int crater_outputs_psd_rows(crater_outputs *o, int blow, int n, const double *diameter, const double *passing,
                             crater_error *err);
-/* Writes snapshot s as snapshots/snapshot_N.vtp, N = steps[n - 1] (its output step), and the
- * .pvd index of the n snapshots so far (steps[k] at times[k]). */
 /* profiles rows: blow, profile ("depth" or "radius"), position (m), porosity, coordination, particles */
 int crater_outputs_profile_row(crater_outputs *o, int blow, const char *profile, double position, double porosity,
                                double coordination, int64_t particles, crater_error *err);
+/* Writes snapshot s as snapshots/snapshot_N.vtp (and contacts_N.vtp), N = steps[n - 1] (its
+ * output step), its hammer, and the .pvd index of the n snapshots so far (steps[k] at
+ * times[k]). With pieces > 0 (output.pieces) the grains and contacts are in pieces
+ * 0 .. pieces - 1, written already (crater_outputs_piece): it writes their lists,
+ * snapshot_N.pvtp and contacts_N.pvtp, in place of the whole files; s gives the rest. */
 int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t n, const int64_t *steps,
-                            const double *times, crater_error *err);
+                            const double *times, int pieces, crater_error *err);
+/* Writes one rank's piece of output step grains->step in run folder DIR: the grains of
+ * `grains` as snapshots/snapshot_N_K.vtp (K = piece) and, with output.contacts, the contacts
+ * of `contacts` (whose contact indices name its own grains) as contacts_N_K.vtp. */
+int crater_outputs_piece(const char *dir, const crater_scene *scene, const crater_snapshot *grains,
+                         const crater_snapshot *contacts, int piece, crater_error *err);
 int crater_outputs_frame(crater_outputs *o, const crater_image *frame, int64_t index, crater_error *err);
 /* Flushes the partial files and records their lengths (for a checkpoint). */
 int crater_outputs_flush(crater_outputs *o, crater_error *err);

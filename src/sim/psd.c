@@ -53,13 +53,18 @@ int crater_psd(const crater_state *state, const crater_region *region, int max, 
 
 double crater_psd_integral(const crater_state *state, const crater_region *region, double d_max) {
   const crater_particles *p = &state->particles;
-  double total = 0.0, sum = 0.0;
-  for (int64_t i = 0; i < p->count; i++)
+  const crater_domain *d = &state->domain;
+  /* the mass and its log-size moment; on a split bed chained over the ranks in the
+   * one-process order, so the sums are one process's to the bit */
+  double sums[2] = {0.0, 0.0};
+  if (d->ops) d->ops->chain(d, sums, 2, 0);
+  for (int64_t i = crater_own_lo(state); i < crater_own_hi(state); i++)
     if (in_region(p, i, region)) {
-      total += p->mass[i];
-      sum += p->mass[i] * log(d_max / (2.0 * p->radius[i]));
+      sums[0] += p->mass[i];
+      sums[1] += p->mass[i] * log(d_max / (2.0 * p->radius[i]));
     }
-  return total > 0.0 ? sum / total : 0.0;
+  if (d->ops) d->ops->chain(d, sums, 2, 1);
+  return sums[0] > 0.0 ? sums[1] / sums[0] : 0.0;
 }
 
 double crater_br_potential(double d_min, double d_max, double alpha, double s0) {

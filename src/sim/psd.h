@@ -18,7 +18,7 @@ typedef struct crater_region {
 int crater_psd(const crater_state *state, const crater_region *region, int max, double *diameter, double *passing);
 
 /* S = integral of F(d) d(ln d) from d_m to d_M = sum_i w_i ln(d_M / d_i) over the grains in the
- * region (w_i their mass fractions). */
+ * region (w_i their mass fractions). On a split bed, of the whole bed, on every rank (collective). */
 double crater_psd_integral(const crater_state *state, const crater_region *region, double d_max);
 
 /* B_p = integral of (F_u - F_0) d(ln d), F_u(d) = (d/d_M)^(3 - alpha); s0 the initial PSD's

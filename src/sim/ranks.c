@@ -25,6 +25,17 @@ int run_ranks_rank(void) {
   return rank;
 }
 
+int run_ranks_piece(const crater_state *state, int *pieces) {
+  int rank = 0, ranks = 1;
+#ifdef CRATER_HAVE_SPLIT
+  if (SPLIT(state)) MPI_Comm_rank(MPI_COMM_WORLD, &rank), MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+#else
+  (void)state;
+#endif
+  *pieces = ranks;
+  return rank;
+}
+
 /* Polled, not blocked on: OpenMPI's blocking wait spins on a core, and the ranks wait here
  * while rank 0 alone works (the movie and plots at the end of a run), on the cores it needs. */
 int run_ranks_worst(int status) {

@@ -12,6 +12,9 @@
 
 /* This process's rank and the number of ranks of a split run (0 and 1 alone). */
 int run_ranks_rank(void);
+/* This rank's piece of a snapshot in pieces and (in *pieces) their number: the rank and the
+ * ranks of a split bed, 0 of 1 otherwise (a run alone, under mpirun or not). */
+int run_ranks_piece(const crater_state *state, int *pieces);
 /* The worst (largest) of every rank's status. Collective. */
 int run_ranks_worst(int status);
 /* Rank 0's bytes, to every rank, when the bed is split. Collective then. */

@@ -419,22 +419,37 @@ static int write_psd(run *r, int blow, const crater_state *whole, crater_error *
   return wrote(r, crater_outputs_psd_rows(&r->out, blow, n, diameter, passing, err), err);
 }
 
-/* The contact network of the state (contacts_N.vtp, the force chains of a frame): read from
- * the pair list, the snapshot's particle indices being the state's dense ones. */
-static void fill_contacts(run *r, const crater_state *s) {
-  crater_snapshot *snap = &r->snap;
+/* The contact network of grains lo .. hi - 1 of the state (contacts_N.vtp, the force chains of
+ * a frame): the pairs whose lower grain is one of them, read from the pair list, into snap
+ * with the state's dense indices. The list is grouped by its pairs' lower grains, so the
+ * ranks' pieces, one after the other, are the one-process list. */
+static void fill_contacts(run *r, const crater_state *s, int64_t lo, int64_t hi, crater_snapshot *snap) {
   crater_snapshot_alloc_contacts(snap, s->pairs.count); /* room for every pair */
-  snap->contact_count = crater_pair_contacts(s, &r->model, snap->contact_index, snap->contact_force,
-                                             snap->contact_normal, snap->contact_overlap);
-  for (int64_t k = 0; k < 2 * snap->contact_count; k++) snap->contact_id[k] = s->particles.id[snap->contact_index[k]];
+  int64_t n = crater_pair_contacts(s, &r->model, snap->contact_index, snap->contact_force, snap->contact_normal,
+                                   snap->contact_overlap);
+  int64_t kept = 0;
+  for (int64_t k = 0; k < n; k++) {
+    int64_t a = snap->contact_index[2 * k], b = snap->contact_index[2 * k + 1], lower = a < b ? a : b;
+    if (lower < lo || lower >= hi) continue;
+    snap->contact_index[2 * kept] = snap->contact_index[2 * k], snap->contact_index[2 * kept + 1] = snap->contact_index[2 * k + 1];
+    memmove(&snap->contact_force[3 * kept], &snap->contact_force[3 * k], 3 * sizeof(double));
+    snap->contact_normal[kept] = snap->contact_normal[k], snap->contact_overlap[kept] = snap->contact_overlap[k];
+    kept++;
+  }
+  snap->contact_count = kept;
+  for (int64_t k = 0; k < 2 * kept; k++) snap->contact_id[k] = s->particles.id[snap->contact_index[k]];
 }
 
-static void fill_snapshot(run *r, const crater_state *s, int64_t output_step_number) {
+/* The snapshot of grains lo .. hi - 1 of state s (all of a whole bed, or a rank's own in
+ * pieces), with the step's metadata: br and the fragments are the whole bed's. */
+static void fill_snapshot(run *r, const crater_state *s, int64_t lo, int64_t hi, double br, int64_t fragments,
+                          int64_t output_step_number) {
   const crater_particles *p = &s->particles;
   crater_snapshot *snap = &r->snap;
-  if (snap->count != p->count) {
+  const int64_t count = hi - lo;
+  if (snap->count != count) {
     crater_snapshot_free(snap);
-    crater_snapshot_alloc(snap, p->count);
+    crater_snapshot_alloc(snap, count);
   }
   snap->step = output_step_number;
   snap->time = s->time - r->pr.t0;
@@ -442,8 +457,8 @@ static void fill_snapshot(run *r, const crater_state *s, int64_t output_step_num
   snap->blows = (int)r->scene->tamping_blows;
   snap->drop_height = r->scene->tamping_drop_height;
   snap->crater_depth = crater_depth_now(r);
-  snap->br = br_now(r, s);
-  snap->n_fragments = count_fragments(s, 0, p->count);
+  snap->br = br;
+  snap->n_fragments = fragments;
   snap->container_diameter = r->scene->container_diameter;
   snap->container_height = r->scene->container_height;
   snap->hammer_present = s->hammer.active;
@@ -453,20 +468,61 @@ static void fill_snapshot(run *r, const crater_state *s, int64_t output_step_num
   snap->hammer_height = r->scene->hammer_height;
   snap->hammer_rim = r->model.hammer.pebble_radius;
   snap->hammer_axis_xy[0] = snap->hammer_axis_xy[1] = 0.0;
-  for (int64_t i = 0; i < p->count; i++) {
-    snap->id[i] = p->id[i];
-    snap->parent[i] = p->parent[i];
-    snap->generation[i] = p->generation[i];
-    snap->radius[i] = p->radius[i];
+  for (int64_t i = lo; i < hi; i++) {
+    int64_t j = i - lo;
+    snap->id[j] = p->id[i];
+    snap->parent[j] = p->parent[i];
+    snap->generation[j] = p->generation[i];
+    snap->radius[j] = p->radius[i];
     for (int c = 0; c < 3; c++) {
-      snap->position[3 * i + c] = p->x[3 * i + c];
-      snap->velocity[3 * i + c] = p->v[3 * i + c];
-      snap->displacement[3 * i + c] = p->x[3 * i + c] - p->x_ref[3 * i + c];
+      snap->position[3 * j + c] = p->x[3 * i + c];
+      snap->velocity[3 * j + c] = p->v[3 * i + c];
+      snap->displacement[3 * j + c] = p->x[3 * i + c] - p->x_ref[3 * i + c];
     }
   }
-  crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
-  if (r->scene->output_contacts || r->scene->render_chains) fill_contacts(r, s);
-  crater_snapshot_round(snap); /* what the file will hold, so the frame is what a re-render draws */
+  if (lo == 0 && hi == p->count) {
+    crater_particle_measures(s, &r->model, snap->stress, snap->criticality);
+  } else { /* a rank's own grains: their contacts are all in its pair list */
+    double *stress = crater_alloc(((size_t)p->count + 1) * sizeof(double)), *critical = crater_alloc(((size_t)p->count + 1) * sizeof(double));
+    crater_particle_measures(s, &r->model, stress, critical);
+    memcpy(snap->stress, stress + lo, (size_t)count * sizeof(double));
+    memcpy(snap->criticality, critical + lo, (size_t)count * sizeof(double));
+    free(stress), free(critical);
+  }
+}
+
+/* A snapshot of the whole bed (rank 0's, gathered on a split bed), with its contacts when
+ * they are written or drawn. */
+static void fill_whole(run *r, const crater_state *whole, int64_t output_step_number) {
+  const int64_t n = whole->particles.count;
+  fill_snapshot(r, whole, 0, n, br_now(r, whole), count_fragments(whole, 0, n), output_step_number);
+  if (r->scene->output_contacts || r->scene->render_chains) fill_contacts(r, whole, 0, n, &r->snap);
+  crater_snapshot_round(&r->snap); /* what the file will hold, so the frame is what a re-render draws */
+}
+
+/* Output step `number`'s snapshot in pieces (output.pieces): every rank writes its own grains
+ * and their contacts (the pairs whose lower grain it owns) as its piece; nothing is
+ * gathered. Collective on a split bed. A rank that cannot write ends every rank. */
+static int write_piece(run *r, int64_t number, crater_error *err) {
+  const crater_state *s = &r->state;
+  const int64_t lo = crater_own_lo(s), hi = crater_own_hi(s);
+  int64_t grains, fragments;
+  bed_counts(r, &grains, &fragments);
+  /* br_now on the split bed: the PSD's sums are chained over the ranks */
+  fill_snapshot(r, s, lo, hi, br_now(r, s), fragments, number);
+  /* the contacts index the state's grains, ghosts too: their file takes the positions from there */
+  crater_snapshot contacts;
+  memset(&contacts, 0, sizeof contacts);
+  contacts.step = number, contacts.time = r->snap.time;
+  contacts.count = s->particles.count, contacts.position = s->particles.x;
+  if (r->scene->output_contacts) fill_contacts(r, s, lo, hi, &contacts);
+  crater_snapshot_round(&r->snap);
+  crater_snapshot_round(&contacts); /* its contacts: it holds no grain arrays */
+  int pieces, piece = run_ranks_piece(s, &pieces);
+  int rc = crater_outputs_piece(r->opt->out_dir, r->scene, &r->snap, &contacts, piece, err);
+  contacts.position = NULL;
+  crater_snapshot_free(&contacts);
+  return wrote(r, rc, err);
 }
 
 /* Whether output step r->pr.output_index is taken. Once a blow is output.impact_time past its
@@ -505,27 +561,33 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
     r->pr.last_output_snapshot = 0;
   }
   if (!want_snapshot && !want_frame) return 0;
-  const crater_state *whole = bed(r);
+  /* in pieces, every rank writes its own grains; the whole bed is gathered only for a frame */
+  int pieces = 0;
+  if (want_snapshot && sc->output_pieces) run_ranks_piece(&r->state, &pieces);
+  if (pieces && write_piece(r, number, err)) return -1;
+  const crater_state *whole = want_frame || !pieces ? bed(r) : NULL;
   if (!r->writer) { /* the books as rank 0 keeps them, which decide the next output step */
     if (want_snapshot) r->pr.snapshots++, r->pr.last_output_snapshot = 1;
     if (want_frame) r->pr.frames++;
     return 0;
   }
-  fill_snapshot(r, whole, number);
   if (want_snapshot) {
     if (r->pr.snapshots + 1 > r->snapshot_capacity) {
       r->snapshot_capacity = 2 * (r->pr.snapshots + 16);
       r->snapshot_times = crater_realloc(r->snapshot_times, (size_t)r->snapshot_capacity * sizeof(double));
       r->snapshot_steps = crater_realloc(r->snapshot_steps, (size_t)r->snapshot_capacity * sizeof(int64_t));
     }
+    if (!pieces) fill_whole(r, whole, number); /* in pieces, r->snap is rank 0's piece: its metadata serve */
     r->snapshot_times[r->pr.snapshots] = r->snap.time;
     r->snapshot_steps[r->pr.snapshots] = number;
-    if (wrote(r, crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots + 1, r->snapshot_steps, r->snapshot_times, err),
+    if (wrote(r, crater_outputs_snapshot(&r->out, &r->snap, r->pr.snapshots + 1, r->snapshot_steps, r->snapshot_times,
+                                         pieces, err),
               err))
       return -1;
     r->pr.snapshots++;
     r->pr.last_output_snapshot = 1;
   }
+  if (want_frame && (pieces || !want_snapshot)) fill_whole(r, whole, number);
   if (want_frame) {
     if (!r->have_frame) {
       crater_image_alloc(&r->frame, (int)sc->render_width, (int)sc->render_height);
@@ -719,6 +781,7 @@ static int finish_blow(run *r, crater_error *err) {
     if (write_psd(r, r->pr.blow, whole, err)) return -1;
     r->pr.br = br_of_state(r, whole);
   }
+  if (sc->breakage_enabled) run_ranks_share(&r->state, &r->pr.br, sizeof r->pr.br); /* for snapshots in pieces */
   row.br = r->pr.br;
   row.duration = r->state.time - r->pr.blow_start;
   row.impact_velocity = sqrt(2.0 * r->model.gravity * sc->tamping_drop_height);
@@ -767,6 +830,10 @@ static int start_blow(run *r) {
     r->pr.psd_d_max = dmax;
     crater_region region = measure_region(r);
     r->pr.psd_s0 = crater_psd_integral(whole, &region, dmax);
+    /* rank 0's, on every rank of a split bed: a snapshot in pieces works Br out on the ranks */
+    double psd[2] = {r->pr.psd_d_max, r->pr.psd_s0};
+    run_ranks_share(&r->state, psd, sizeof psd);
+    r->pr.psd_d_max = psd[0], r->pr.psd_s0 = psd[1];
   }
   r->pr.blow_start = r->state.time;
   r->pr.strike_start = -1.0;

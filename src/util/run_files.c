@@ -4,6 +4,7 @@
 #include <inttypes.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 static const char *const RUN_NAMES[CRATER_RUN_FILE_COUNT] = {
     [CRATER_RUN_SCENE] = "scene.yaml",
@@ -31,6 +32,8 @@ static const struct {
     [CRATER_STEP_SNAPSHOT] = {"snapshot_", "snapshots", "snapshot_%06" PRId64 ".vtp"},
     [CRATER_STEP_HAMMER] = {"hammer_", "snapshots", "hammer_%06" PRId64 ".vtp"},
     [CRATER_STEP_CONTACTS] = {"contacts_", "snapshots", "contacts_%06" PRId64 ".vtp"},
+    [CRATER_STEP_SNAPSHOT_PIECES] = {"snapshot_", "snapshots", "snapshot_%06" PRId64 ".pvtp"},
+    [CRATER_STEP_CONTACTS_PIECES] = {"contacts_", "snapshots", "contacts_%06" PRId64 ".pvtp"},
     [CRATER_STEP_RENDER] = {"render_", "", "render_%" PRId64 ".png"},
 };
 
@@ -64,6 +67,31 @@ char *crater_run_step_path(char *out, size_t n, const char *dir, crater_run_step
   if (STEP_FILES[f].folder[0]) snprintf(out, n, "%s/%s/%s", dir, STEP_FILES[f].folder, name);
   else snprintf(out, n, "%s/%s", dir, name);
   return out;
+}
+
+char *crater_run_piece_name(char *out, size_t n, crater_run_step_file f, int64_t step, int piece) {
+  snprintf(out, n, "%s%06" PRId64 "_%d.vtp", STEP_FILES[f].prefix, step, piece);
+  return out;
+}
+
+/* the whole file of kind f when it is there, else its list of pieces */
+static char *whole_or_pieces(char *out, size_t n, const char *dir, crater_run_step_file f, crater_run_step_file pieces,
+                             int64_t step) {
+  crater_run_step_path(out, n, dir, f, step);
+  if (access(out, F_OK) != 0) {
+    char other[4400];
+    crater_run_step_path(other, sizeof other, dir, pieces, step);
+    if (access(other, F_OK) == 0) return crater_run_step_path(out, n, dir, pieces, step);
+  }
+  return out;
+}
+
+char *crater_run_snapshot_path(char *out, size_t n, const char *dir, int64_t step) {
+  return whole_or_pieces(out, n, dir, CRATER_STEP_SNAPSHOT, CRATER_STEP_SNAPSHOT_PIECES, step);
+}
+
+char *crater_run_contacts_path(char *out, size_t n, const char *dir, int64_t step) {
+  return whole_or_pieces(out, n, dir, CRATER_STEP_CONTACTS, CRATER_STEP_CONTACTS_PIECES, step);
 }
 
 int64_t crater_run_step_of(const char *name, crater_run_step_file f) {

@@ -36,6 +36,10 @@ typedef enum crater_run_step_file {
   CRATER_STEP_SNAPSHOT,      /* snapshots/snapshot_NNNNNN.vtp */
   CRATER_STEP_HAMMER,        /* snapshots/hammer_NNNNNN.vtp */
   CRATER_STEP_CONTACTS,      /* snapshots/contacts_NNNNNN.vtp */
+  /* with output.pieces, in place of the two above: the list of each rank's piece
+   * (snapshot_NNNNNN_K.vtp, contacts_NNNNNN_K.vtp: crater_run_piece_name) */
+  CRATER_STEP_SNAPSHOT_PIECES, /* snapshots/snapshot_NNNNNN.pvtp */
+  CRATER_STEP_CONTACTS_PIECES, /* snapshots/contacts_NNNNNN.pvtp */
   CRATER_STEP_RENDER         /* render_N.png: `crater render --step N`'s default picture (not zero-padded) */
 } crater_run_step_file;
 
@@ -52,6 +56,14 @@ char *crater_run_partial_path(char *out, size_t n, const char *dir, crater_run_f
 char *crater_run_step_name(char *out, size_t n, crater_run_step_file f, int64_t step);
 /* Its path in the run folder DIR: "DIR/snapshots/snapshot_000012.vtp", "DIR/frames/frame_000012.png". */
 char *crater_run_step_path(char *out, size_t n, const char *dir, crater_run_step_file f, int64_t step);
+/* The base name of rank K's piece of a snapshot or contacts file in pieces (f is
+ * CRATER_STEP_SNAPSHOT or CRATER_STEP_CONTACTS): "snapshot_000012_1.vtp". */
+char *crater_run_piece_name(char *out, size_t n, crater_run_step_file f, int64_t step, int piece);
+/* The grains' snapshot of output step `step` as it is on disk: snapshot_N.vtp, or else
+ * snapshot_N.pvtp when that exists (a run with output.pieces). */
+char *crater_run_snapshot_path(char *out, size_t n, const char *dir, int64_t step);
+/* The same for the contact network: contacts_N.vtp, or contacts_N.pvtp when that exists. */
+char *crater_run_contacts_path(char *out, size_t n, const char *dir, int64_t step);
 /* The step of a numbered file's base name, or -1 when `name` is not one of kind f. */
 int64_t crater_run_step_of(const char *name, crater_run_step_file f);
 

@@ -321,7 +321,7 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
                        (long long)index, (long long)steps, (long long)first, (long long)last), NULL;
   }
   char path[4300];
-  crater_run_step_path(path, sizeof path, run->dir, CRATER_STEP_SNAPSHOT, index);
+  crater_run_snapshot_path(path, sizeof path, run->dir, index);
   struct stat st;
   if (stat(path, &st) != 0 || !S_ISREG(st.st_mode))
     return crater_fail(err, 1, "step %lld: snapshot file missing", (long long)index), NULL;
@@ -354,7 +354,7 @@ viewer_snapshot *viewer_run_snapshot_or_abort(viewer_run *run, int64_t index, in
   }
   /* the contact network beside it, when the run wrote one (the force chains) */
   char contacts[4300];
-  crater_run_step_path(contacts, sizeof contacts, run->dir, CRATER_STEP_CONTACTS, index);
+  crater_run_contacts_path(contacts, sizeof contacts, run->dir, index);
   if (crater_file_exists(contacts) && crater_vtp_read_contacts(contacts, &s->snap, &load_err) != 0) {
     pthread_mutex_unlock(&run->load_lock);
     crater_snapshot_free(&s->snap);
