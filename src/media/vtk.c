@@ -742,7 +742,7 @@ int crater_pvtp_write(const char *path, crater_vtp_kind kind, int pieces, const 
 /* The pieces a .pvtp lists, as paths beside it; their count, -1 on error. */
 static int list_pieces(const char *path, char ***out, crater_error *err) {
   vtp_file f;
-  if (load_file(&f, path, err)) return -1;
+  if (load_file(&f, path, err)) return free(f.bytes), -1;
   const char *text = (const char *)f.bytes, *vtkfile = strstr(text, "<VTKFile");
   char value[64];
   if (!vtkfile || tag_attr(vtkfile, "type", value, sizeof value) || strcmp(value, "PPolyData")) {
