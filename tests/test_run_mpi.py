@@ -66,9 +66,9 @@ def mpirun(ranks, *args):
     return [mpiexec, "--oversubscribe", "-np", str(ranks), crater, *args]
 
 
-def run(cmd):
+def run(cmd, env=None):
     t0 = time.monotonic()
-    p = subprocess.run(cmd, capture_output=True, text=True, env=ENV)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=dict(ENV, **(env or {})))
     return p, time.monotonic() - t0
 
 
@@ -267,10 +267,16 @@ if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.return
     # ---- snapshots in pieces on 3 ranks: each rank's grains and contacts, no gather
     out = os.path.join(work, "run_mpi_pieces")
     shutil.rmtree(out, ignore_errors=True)
-    p, seconds = run(mpirun(3, "run", SCENE, "-o", out, "--set", "output.pieces=true") + COMMON + BREAKAGE)
+    # (and told that its host has 1 MB left, rank 0 warns before stepping that a gather of
+    # the whole bed would not fit: 4,000 grains take about 5.6 MB)
+    p, seconds = run(mpirun(3, "run", SCENE, "-o", out, "--set", "output.pieces=true") + COMMON + BREAKAGE,
+                     env={"CRATER_MEMORY_AVAILABLE": "1000000"})
     print(f"mpirun -np 3, breakage, snapshots in pieces: {seconds:.1f} s")
     if check(p.returncode == 0, f"pieces: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
         same_pieces(ref_b, out, 3)
+    check(p.stderr.count("rank 0 gathers the whole bed of 4000 grains") == 1 and "about 5.6 MB more" in p.stderr
+          and "has 1.0 MB left" in p.stderr,
+          f"pieces: with 1 MB left on its host, rank 0 warns once that the whole bed's gather would not fit: {p.stderr[-600:]}")
     shutil.rmtree(out, ignore_errors=True)
 shutil.rmtree(ref_b, ignore_errors=True)
 

@@ -96,6 +96,32 @@ static void test_run_files(void) {
   CHECK(crater_text_fnv64("a") == 0xaf63dc4c8601ec8cull);
   CHECK(strcmp(crater_bed_path(path, sizeof path, "beds", 0xaf63dc4c8601ec8cull), "beds/bed-af63dc4c8601ec8c.state") == 0);
   CHECK(strcmp(crater_study_path(path, sizeof path, "s", CRATER_STUDY_REPORT), "s/report.html") == 0);
+  /* a snapshot in pieces: its list, and rank K's piece */
+  CHECK(strcmp(crater_run_step_path(path, sizeof path, "d", CRATER_STEP_SNAPSHOT_PIECES, 12), "d/snapshots/snapshot_000012.pvtp") == 0);
+  CHECK(strcmp(crater_run_piece_name(path, sizeof path, CRATER_STEP_CONTACTS, 12, 3), "contacts_000012_3.vtp") == 0);
+  CHECK(crater_run_step_of("snapshot_000012.pvtp", CRATER_STEP_SNAPSHOT_PIECES) == 12);
+  CHECK(crater_run_step_of("snapshot_000012_0.vtp", CRATER_STEP_SNAPSHOT) == -1); /* a piece is not a snapshot */
+}
+
+/* What the host has left: at most MemTotal of /proc/meminfo (read here), more than nothing;
+ * CRATER_MEMORY_AVAILABLE says it instead, and a value that is not a count of bytes is not
+ * taken. */
+static void test_memory_available(void) {
+  FILE *fp = fopen("/proc/meminfo", "r");
+  long long total_kb = -1;
+  char line[256];
+  while (fp && fgets(line, sizeof line, fp))
+    if (sscanf(line, "MemTotal: %lld kB", &total_kb) == 1) break;
+  if (fp) fclose(fp);
+  unsetenv("CRATER_MEMORY_AVAILABLE");
+  int64_t avail = crater_memory_available();
+  if (total_kb > 0) CHECK(avail > 0 && avail <= (int64_t)total_kb * 1024);
+  setenv("CRATER_MEMORY_AVAILABLE", "123456789", 1);
+  CHECK(crater_memory_available() == 123456789);
+  setenv("CRATER_MEMORY_AVAILABLE", "12 GB", 1);
+  int64_t ignored = crater_memory_available(); /* not 12: the host's figure again */
+  CHECK(ignored != 12 && (total_kb <= 0 || (ignored > 0 && ignored <= (int64_t)total_kb * 1024)));
+  unsetenv("CRATER_MEMORY_AVAILABLE");
 }
 
 int main(void) {
@@ -103,5 +129,6 @@ int main(void) {
   test_temp_clean();
   test_exact_numbers();
   test_run_files();
+  test_memory_available();
   return check_exit("test_util");
 }

@@ -183,6 +183,34 @@ static void warn(run *r, const char *text) {
   r->opt->progress(r->opt->progress_user, &st);
 }
 
+/* What rank 0 of a split run takes on top of its own part when it gathers the whole bed (at
+ * output steps, a blow's end, a checkpoint): the bed as one process holds it, about 1.4 kB a
+ * grain (measured on a million grains with a 1280x720 frame and contacts: rank 0 held 2.06 GB,
+ * rank 1 its own half in 0.68 GB; tests/bench/README.md). */
+#define GATHER_BYTES_PER_GRAIN 1400.0
+
+static char *megabytes(char *out, size_t n, double bytes) {
+  if (bytes >= 1e9) snprintf(out, n, "%.1f GB", bytes * 1e-9);
+  else snprintf(out, n, "%.1f MB", bytes * 1e-6);
+  return out;
+}
+
+/* Before a split run steps: a warning when rank 0's host has less memory left than the first
+ * gather will take, which would end the run there (the kernel's out-of-memory killer). */
+static void warn_memory(run *r) {
+  if (!r->writer) return;
+  const int64_t free_bytes = crater_memory_available();
+  const double need = GATHER_BYTES_PER_GRAIN * (double)r->grains;
+  if (free_bytes < 0 || need <= (double)free_bytes) return;
+  char text[600], needed[32], left[32];
+  snprintf(text, sizeof text,
+           "rank 0 gathers the whole bed of %lld grains at output steps, blow ends and checkpoints: about %s "
+           "more than it holds now, and its host has %s left; the run would be killed at the first of them. "
+           "Give rank 0 a host with more memory (mpirun's --map-by, a hostfile), or run fewer grains",
+           (long long)r->grains, megabytes(needed, sizeof needed, need), megabytes(left, sizeof left, (double)free_bytes));
+  warn(r, text);
+}
+
 /* Settling a big bed takes an hour and more: its progress is saved beside the bed every
  * checkpoint interval, so that an interrupted run (or study) goes on from there. */
 static void save_settling(run *r) {
@@ -1230,7 +1258,7 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
     if (agree(&r, checkpoint(&r, err), err)) goto done;
   }
   if (opt->split && agree(&r, run_ranks_begin(&r.state, &r.model, err), err)) goto done;
-  if (opt->split) bed_counts(&r, &r.grains, NULL);
+  if (opt->split) bed_counts(&r, &r.grains, NULL), warn_memory(&r);
   if (run_loop(&r, err)) goto done;
   /* the end of the run: a last snapshot, the files into place, the movie */
   if (output_step(&r, 1, err)) goto done;

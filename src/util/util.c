@@ -176,6 +176,72 @@ int crater_mkdir_p(const char *path, crater_error *err) {
   return 0;
 }
 
+/* the first number in a file, after `key` when one is given; -1 when there is none */
+static int64_t number_in(const char *path, const char *key) {
+  char *text = crater_read_file(path, NULL);
+  if (!text) return -1;
+  const char *at = key ? strstr(text, key) : text;
+  long long v = -1;
+  if (at && sscanf(at + (key ? strlen(key) : 0), "%lld", &v) != 1) v = -1;
+  free(text);
+  return (int64_t)v;
+}
+
+/* The line of /proc/self/cgroup for `controller` ("0::" for v2, ":memory:" for v1): the
+ * group's path (empty for the root); 0 when there is none. */
+static int cgroup_of(const char *controller, char *group, size_t n) {
+  char *self = crater_read_file("/proc/self/cgroup", NULL), *line = self ? strstr(self, controller) : NULL;
+  int found = line != NULL;
+  group[0] = 0;
+  if (line) {
+    const char *at = line + strlen(controller);
+    size_t len = strcspn(at, "\n");
+    if (len >= n) len = n - 1;
+    memcpy(group, at, len), group[len] = 0;
+  }
+  free(self);
+  if (!strcmp(group, "/")) group[0] = 0;
+  return found;
+}
+
+/* What is left under a cgroup's limit: the files limit and used of its folder below mount.
+ * A container mounts its own group as the root, so the path's leading folders are dropped
+ * until it names a folder that is there. -1 when there is no limit or it cannot be read. */
+static int64_t cgroup_left(const char *controller, const char *mount, const char *limit_file, const char *used_file) {
+  char group[1024], path[1300];
+  if (!cgroup_of(controller, group, sizeof group)) return -1;
+  const char *tail = group;
+  for (;;) {
+    snprintf(path, sizeof path, "%s%s/%s", mount, tail, limit_file);
+    if (crater_file_exists(path) || !*tail) break;
+    const char *next = strchr(tail + 1, '/');
+    tail = next ? next : "";
+  }
+  memmove(group, tail, strlen(tail) + 1);
+  int64_t limit = number_in(path, NULL); /* v2's "max" reads as no number */
+  snprintf(path, sizeof path, "%s%s/%s", mount, group, used_file);
+  int64_t used = number_in(path, NULL);
+  /* v1 says "no limit" with a huge number (a page-aligned LONG_MAX) */
+  if (limit < 0 || used < 0 || limit >= ((int64_t)1 << 60)) return -1;
+  return limit > used ? limit - used : 0;
+}
+
+int64_t crater_memory_available(void) {
+  const char *told = getenv("CRATER_MEMORY_AVAILABLE");
+  if (told && *told) {
+    char *end;
+    long long v = strtoll(told, &end, 10);
+    if (*end == 0 && v >= 0) return (int64_t)v;
+  }
+  int64_t kb = number_in("/proc/meminfo", "MemAvailable:");
+  int64_t avail = kb >= 0 ? kb * 1024 : -1;
+  const int64_t left[] = {cgroup_left("0::", "/sys/fs/cgroup", "memory.max", "memory.current"),
+                          cgroup_left(":memory:", "/sys/fs/cgroup/memory", "memory.limit_in_bytes", "memory.usage_in_bytes")};
+  for (int k = 0; k < 2; k++)
+    if (left[k] >= 0 && (avail < 0 || left[k] < avail)) avail = left[k];
+  return avail;
+}
+
 int crater_file_exists(const char *path) {
   struct stat st;
   return stat(path, &st) == 0;

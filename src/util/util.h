@@ -76,6 +76,13 @@ int crater_temp_clean(const char *dir);
 /* Reads a file into a NUL-terminated buffer (malloc'd); NULL when it cannot be read. */
 char *crater_read_file(const char *path, size_t *length);
 
+/* ---- memory ---- */
+/* The bytes this process may still take: the kernel's MemAvailable, or less when its cgroup
+ * has a limit (v2 memory.max, v1 memory.limit_in_bytes, less what the group uses: batch
+ * schedulers set them); the environment variable CRATER_MEMORY_AVAILABLE (bytes) says it
+ * instead, for limits crater cannot see. -1 when none can be read. */
+int64_t crater_memory_available(void);
+
 /* ---- CSV ---- */
 /* Writes s as one CSV field, quoted (with doubled quotes) only when it holds , " or a newline. */
 void crater_csv_text(FILE *fp, const char *s);
