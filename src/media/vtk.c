@@ -780,45 +780,58 @@ static void free_list(char **list, int n) {
   free(list);
 }
 
-/* The grains of every piece, one after the other; the step's metadata from the first. */
-static int read_pieces(const char *path, crater_snapshot *s, crater_error *err) {
+/* Every piece a .pvtp lists, each read by `read` into pieces[k]: their count, -1 on error
+ * (then nothing is left to free). */
+static int read_each_piece(const char *path, int (*read)(const char *, crater_snapshot *, crater_error *),
+                           crater_snapshot **pieces, crater_error *err) {
   char **sources;
   int n = list_pieces(path, &sources, err);
   if (n < 0) return -1;
   crater_snapshot *piece = crater_alloc((size_t)n * sizeof *piece);
-  int rc = 0, got = 0;
-  int64_t total = 0;
-  for (; got < n && rc == 0; got++) {
-    rc = read_one(sources[got], &piece[got], err);
-    if (rc == 0) total += piece[got].count;
-  }
-  if (rc) got--; /* the one that failed holds nothing */
-  crater_snapshot all;
-  memset(&all, 0, sizeof all);
-  if (rc == 0) {
-    all = piece[0]; /* the step's metadata; the arrays are made anew below */
-    crater_snapshot_alloc(&all, total);
-    int64_t at = 0;
-    for (int k = 0; k < n; k++) {
-      const crater_snapshot *q = &piece[k];
-      size_t m = (size_t)q->count;
-      memcpy(all.id + at, q->id, m * sizeof *q->id);
-      memcpy(all.parent + at, q->parent, m * sizeof *q->parent);
-      memcpy(all.generation + at, q->generation, m * sizeof *q->generation);
-      memcpy(all.position + 3 * at, q->position, 3 * m * sizeof *q->position);
-      memcpy(all.radius + at, q->radius, m * sizeof *q->radius);
-      memcpy(all.velocity + 3 * at, q->velocity, 3 * m * sizeof *q->velocity);
-      memcpy(all.stress + at, q->stress, m * sizeof *q->stress);
-      memcpy(all.criticality + at, q->criticality, m * sizeof *q->criticality);
-      memcpy(all.displacement + 3 * at, q->displacement, 3 * m * sizeof *q->displacement);
-      at += q->count;
-    }
-  }
-  for (int k = 0; k < got; k++) crater_snapshot_free(&piece[k]);
-  free(piece);
+  int got = 0;
+  while (got < n && read(sources[got], &piece[got], err) == 0) got++;
   free_list(sources, n);
-  if (rc == 0) *s = all;
-  return rc;
+  if (got < n) { /* the one that failed holds nothing */
+    for (int k = 0; k < got; k++) crater_snapshot_free(&piece[k]);
+    free(piece);
+    return -1;
+  }
+  *pieces = piece;
+  return n;
+}
+
+static void free_pieces(crater_snapshot *piece, int n) {
+  for (int k = 0; k < n; k++) crater_snapshot_free(&piece[k]);
+  free(piece);
+}
+
+/* The grains of every piece, one after the other; the step's metadata from the first. */
+static int read_pieces(const char *path, crater_snapshot *s, crater_error *err) {
+  crater_snapshot *piece;
+  int n = read_each_piece(path, read_one, &piece, err);
+  if (n < 0) return -1;
+  int64_t total = 0;
+  for (int k = 0; k < n; k++) total += piece[k].count;
+  crater_snapshot all = piece[0]; /* the step's metadata; the arrays are made anew */
+  crater_snapshot_alloc(&all, total);
+  int64_t at = 0;
+  for (int k = 0; k < n; k++) {
+    const crater_snapshot *q = &piece[k];
+    size_t m = (size_t)q->count;
+    memcpy(all.id + at, q->id, m * sizeof *q->id);
+    memcpy(all.parent + at, q->parent, m * sizeof *q->parent);
+    memcpy(all.generation + at, q->generation, m * sizeof *q->generation);
+    memcpy(all.position + 3 * at, q->position, 3 * m * sizeof *q->position);
+    memcpy(all.radius + at, q->radius, m * sizeof *q->radius);
+    memcpy(all.velocity + 3 * at, q->velocity, 3 * m * sizeof *q->velocity);
+    memcpy(all.stress + at, q->stress, m * sizeof *q->stress);
+    memcpy(all.criticality + at, q->criticality, m * sizeof *q->criticality);
+    memcpy(all.displacement + 3 * at, q->displacement, 3 * m * sizeof *q->displacement);
+    at += q->count;
+  }
+  free_pieces(piece, n);
+  *s = all;
+  return 0;
 }
 
 int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
@@ -828,35 +841,25 @@ int crater_vtp_read(const char *path, crater_snapshot *s, crater_error *err) {
 /* The contacts of a file, or of every piece of a .pvtp one after the other. */
 static int read_contacts_any(const char *path, crater_snapshot *c, crater_error *err) {
   if (!has_suffix(path, ".pvtp")) return read_contacts_one(path, c, err);
-  char **sources;
-  int n = list_pieces(path, &sources, err);
+  crater_snapshot *piece;
+  int n = read_each_piece(path, read_contacts_one, &piece, err);
   if (n < 0) return -1;
-  crater_snapshot *piece = crater_alloc((size_t)n * sizeof *piece);
-  int rc = 0, got = 0;
   int64_t total = 0;
-  for (; got < n && rc == 0; got++) {
-    rc = read_contacts_one(sources[got], &piece[got], err);
-    if (rc == 0) total += piece[got].contact_count;
+  for (int k = 0; k < n; k++) total += piece[k].contact_count;
+  memset(c, 0, sizeof *c);
+  crater_snapshot_alloc_contacts(c, total);
+  int64_t at = 0;
+  for (int k = 0; k < n; k++) {
+    const crater_snapshot *q = &piece[k];
+    size_t m = (size_t)q->contact_count;
+    memcpy(c->contact_id + 2 * at, q->contact_id, 2 * m * sizeof *q->contact_id);
+    memcpy(c->contact_force + 3 * at, q->contact_force, 3 * m * sizeof *q->contact_force);
+    memcpy(c->contact_normal + at, q->contact_normal, m * sizeof *q->contact_normal);
+    memcpy(c->contact_overlap + at, q->contact_overlap, m * sizeof *q->contact_overlap);
+    at += q->contact_count;
   }
-  if (rc) got--;
-  if (rc == 0) {
-    memset(c, 0, sizeof *c);
-    crater_snapshot_alloc_contacts(c, total);
-    int64_t at = 0;
-    for (int k = 0; k < n; k++) {
-      const crater_snapshot *q = &piece[k];
-      size_t m = (size_t)q->contact_count;
-      memcpy(c->contact_id + 2 * at, q->contact_id, 2 * m * sizeof *q->contact_id);
-      memcpy(c->contact_force + 3 * at, q->contact_force, 3 * m * sizeof *q->contact_force);
-      memcpy(c->contact_normal + at, q->contact_normal, m * sizeof *q->contact_normal);
-      memcpy(c->contact_overlap + at, q->contact_overlap, m * sizeof *q->contact_overlap);
-      at += q->contact_count;
-    }
-  }
-  for (int k = 0; k < got; k++) crater_snapshot_free(&piece[k]);
-  free(piece);
-  free_list(sources, n);
-  return rc;
+  free_pieces(piece, n);
+  return 0;
 }
 
 int crater_vtp_read_contacts(const char *path, crater_snapshot *s, crater_error *err) {
