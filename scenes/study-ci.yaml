@@ -21,7 +21,9 @@ breakage:
 output:
   every: 0.01
   snapshot_every: 0.05
-  snapshots: false
+  # snapshots on, contacts off: the report's "breakage concentrates under the impact point"
+  # reads each breakage run's last snapshot
+  contacts: false
 render:
   width: 320
   height: 180

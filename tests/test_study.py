@@ -14,6 +14,9 @@ import sys
 import time
 import zlib
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cratertest  # noqa: E402
+
 crater, scenes, work = sys.argv[1], sys.argv[2], sys.argv[3]
 scene = os.path.join(scenes, "study-ci.yaml")
 out = os.path.join(work, "study_ci")
@@ -179,12 +182,40 @@ def verdict(results):
 
 
 broke = any(last_blow(h, "true", "n_broken") > 0 or last_blow(h, "true", "br") > 0 for h in HEIGHTS)
+
+
+def concentrated(h):
+    """the fragments' share of the mass within the hammer's radius of its axis against beyond
+    twice that radius, in the breakage run's last snapshot (read here from the .vtp): at least
+    ten times"""
+    d = os.path.join(out, f"tamping.drop_height-{h}_breakage.enabled-true", "snapshots")
+    last = re.findall(r'part="0" file="([^"]+)"', open(os.path.join(d, "snapshots.pvd")).read())[-1]
+    a = cratertest.read_vtp(os.path.join(d, last))
+    R, (ax, ay) = a["hammer_diameter"][0] / 2, a["hammer_axis_xy"]
+    mass = {(w, f): 0.0 for w in (0, 1) for f in (0, 1)}
+    for k, r in enumerate(a["radius"]):
+        x, y = a["Points"][3 * k] - ax, a["Points"][3 * k + 1] - ay
+        dist = (x * x + y * y) ** 0.5
+        where = 0 if dist < R else 1 if dist > 2 * R else None
+        if where is None:
+            continue
+        mass[where, 0] += r ** 3
+        mass[where, 1] += r ** 3 if a["generation"][k] > 0 else 0.0
+    under, beyond = (mass[w, 1] / mass[w, 0] if mass[w, 0] else 0.0 for w in (0, 1))
+    return under > 0 and under >= 10 * beyond
+
+
+def spread(b):
+    return abs(last_blow("2", b, "crater_depth") - last_blow("1", b, "crater_depth"))
 expected_trends = {
     "Crater depth grows with drop height":
         verdict([last_blow("2", b, "crater_depth") > last_blow("1", b, "crater_depth") for b in BREAKAGE]),
     "Breakage reduces the crater depth":
         verdict([last_blow(h, "true", "crater_depth") < last_blow(h, "false", "crater_depth") for h in HEIGHTS])
         if broke else "not measurable",
+    "Breakage narrows the crater depth's spread across drop heights": verdict([spread("true") < spread("false")]),
+    "Breakage concentrates under the impact point":
+        verdict([concentrated(h) for h in HEIGHTS]) if broke else "not measurable",
 }
 for claim, want in expected_trends.items():
     row = re.search(r"<tr><td>" + re.escape(claim) + r'</td><td class="[a-z]+">([a-z ]+)</td>', html)

@@ -10,7 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "media/media.h"
 #include "study/study_internal.h"
+#include "util/util.h"
 
 const char *study_num(char buf[32], double x, int digits) {
   if (!isfinite(x)) snprintf(buf, 32, "n/a");
@@ -217,16 +219,114 @@ static void trend_breakage_pairs(const study *st, trend *t, int stress) {
   if (!total) snprintf(t->detail, sizeof t->detail, "no finished pair of runs with and without breakage");
 }
 
+/* the crater's spread over the drop heights after the last blow, with and without breakage,
+ * in each series that differs only in those two */
+static void trend_spread(const study *st, trend *t) {
+  t->claim = "Breakage narrows the crater depth's spread across drop heights";
+  if (st->breakage_axis < 0 || st->height_axis < 0 || st->axes[st->height_axis].nvalues < 2) {
+    verdict(t, 0, 0);
+    snprintf(t->detail, sizeof t->detail, "needs drop height and breakage.enabled both varied");
+    return;
+  }
+  int yes = 0, total = 0;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *lead = &st->runs[i];
+    int first = 1;
+    for (int j = 0; j < i; j++)
+      if (same_except(st, &st->runs[j], lead, st->height_axis, st->breakage_axis)) first = 0;
+    if (!first) continue;
+    /* the heights with both runs finished */
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, h_lo = INFINITY, h_hi = -INFINITY;
+    int heights = 0;
+    for (int j = 0; j < st->nruns; j++) {
+      const study_run *on = &st->runs[j];
+      if (!on->loaded || !on->breakage || !nblows(on) || !same_except(st, on, lead, st->height_axis, st->breakage_axis)) continue;
+      for (int k = 0; k < st->nruns; k++) {
+        const study_run *off = &st->runs[k];
+        if (!off->loaded || off->breakage || !nblows(off) || off->drop_height != on->drop_height ||
+            !same_except(st, off, lead, st->height_axis, st->breakage_axis))
+          continue;
+        const double d[2] = {last_value(on, "crater_depth"), last_value(off, "crater_depth")};
+        for (int b = 0; b < 2; b++) lo[b] = fmin(lo[b], d[b]), hi[b] = fmax(hi[b], d[b]);
+        h_lo = fmin(h_lo, on->drop_height), h_hi = fmax(h_hi, on->drop_height);
+        heights++;
+      }
+    }
+    if (heights < 2) continue;
+    total++;
+    yes += hi[0] - lo[0] < hi[1] - lo[1];
+    char a[32], b[32], c[32], e[32];
+    append(t->detail, sizeof t->detail, "%sover %d heights from %s to %s m, after the last blow: %s m with breakage, %s m without",
+           t->detail[0] ? "; " : "", heights, study_num(c, h_lo, 3), study_num(e, h_hi, 3),
+           study_num(a, hi[0] - lo[0], 3), study_num(b, hi[1] - lo[1], 3));
+  }
+  verdict(t, yes, total);
+  if (!total) snprintf(t->detail, sizeof t->detail, "fewer than two drop heights with both runs finished");
+}
+
+/* The fragments' share of the mass in the last snapshot of run r: within the hammer's
+ * radius of its axis (in[0]) and beyond twice it (out[0]); 0 when there is no snapshot. */
+static int fragment_shares(const study *st, const study_run *r, double *in, double *out, double *radius) {
+  char dir[4096 + 1100], path[4096 + 1200];
+  snprintf(dir, sizeof dir, "%s/%s", st->dir, r->label);
+  char *index = crater_read_file(crater_run_path(path, sizeof path, dir, CRATER_RUN_SNAPSHOT_INDEX), NULL);
+  int64_t *steps = NULL;
+  double *times = NULL;
+  int64_t n = index ? crater_pvd_parse_snapshots(index, &steps, &times) : 0;
+  free(index);
+  crater_snapshot s;
+  crater_error err = {0};
+  int ok = n > 0 && crater_vtp_read(crater_run_snapshot_path(path, sizeof path, dir, steps[n - 1]), &s, &err) == 0;
+  free(steps), free(times);
+  if (!ok) return 0;
+  const double R = 0.5 * s.hammer_diameter;
+  double mass[2][2] = {{0, 0}, {0, 0}}; /* [inside, beyond][all, fragments]; the grains share one density */
+  for (int64_t i = 0; i < s.count; i++) {
+    const double dx = s.position[3 * i] - s.hammer_axis_xy[0], dy = s.position[3 * i + 1] - s.hammer_axis_xy[1];
+    const double d = sqrt(dx * dx + dy * dy), m = s.radius[i] * s.radius[i] * s.radius[i];
+    const int where = d < R ? 0 : d > 2.0 * R ? 1 : -1;
+    if (where < 0) continue;
+    mass[where][0] += m;
+    if (s.generation[i] > 0) mass[where][1] += m;
+  }
+  crater_snapshot_free(&s);
+  *in = mass[0][0] > 0 ? mass[0][1] / mass[0][0] : 0.0;
+  *out = mass[1][0] > 0 ? mass[1][1] / mass[1][0] : 0.0;
+  *radius = R;
+  return 1;
+}
+
+/* concentrated: the fragments' share of the mass under the hammer's footprint at least ten
+ * times their share beyond twice its radius, in the last snapshot of each breakage run */
 static void trend_concentration(const study *st, trend *t) {
   t->claim = "Breakage concentrates under the impact point";
-  verdict(t, 0, 0);
-  if (!any_broke(st))
+  if (!any_broke(st)) {
+    verdict(t, 0, 0);
     snprintf(t->detail, sizeof t->detail, "no particle broke%s",
              st->breakage_axis < 0 && st->nruns && !st->runs[0].breakage ? " (breakage off)" : "");
+    return;
+  }
+  int yes = 0, total = 0;
+  double radius = 0.0;
+  for (int i = 0; i < st->nruns; i++) {
+    const study_run *r = &st->runs[i];
+    double in, out;
+    if (!r->loaded || !r->breakage || !fragment_shares(st, r, &in, &out, &radius)) continue;
+    total++;
+    yes += in > 0.0 && in >= 10.0 * out;
+    char a[32], b[32];
+    append(t->detail, sizeof t->detail, "%s%s: %s %% under, %s %% beyond", t->detail[0] ? "; " : "", r->group_pretty,
+           study_num(a, 100.0 * in, 3), study_num(b, 100.0 * out, 2));
+  }
+  verdict(t, yes, total);
+  char a[32], b[32];
+  if (total)
+    append(t->detail, sizeof t->detail,
+           " (the fragments' share of the mass in each breakage run's last snapshot, under the hammer's footprint: within "
+           "%s m of its axis; beyond: farther than %s m; concentrated when under is at least ten times beyond)",
+           study_num(a, radius, 3), study_num(b, 2.0 * radius, 3));
   else
-    snprintf(t->detail, sizeof t->detail,
-             "not measured by the study's tables (they hold Br in the measurement cylinder only); the snapshots' "
-             "generation field and the frames show where the fragments are");
+    snprintf(t->detail, sizeof t->detail, "no breakage run left a snapshot (output.snapshots off)");
 }
 
 static void trend_br_height(const study *st, trend *t) {
@@ -361,18 +461,20 @@ static void write_head(FILE *fp, const study *st) {
 
 /* the paper's trends, each with its verdict from this study's numbers */
 static void write_trends(FILE *fp, const study *st) {
-  trend trends[8];
+  enum { TRENDS = 9 };
+  trend trends[TRENDS];
   memset(trends, 0, sizeof trends);
   trend_depth_height(st, &trends[0]);
   trend_depth_blows(st, &trends[1], 0);
   trend_depth_blows(st, &trends[2], 1);
   trend_breakage_pairs(st, &trends[3], 0);
-  trend_breakage_pairs(st, &trends[4], 1);
-  trend_concentration(st, &trends[5]);
-  trend_br_height(st, &trends[6]);
-  trend_br_log(st, &trends[7]);
+  trend_spread(st, &trends[4]);
+  trend_breakage_pairs(st, &trends[5], 1);
+  trend_concentration(st, &trends[6]);
+  trend_br_height(st, &trends[7]);
+  trend_br_log(st, &trends[8]);
   fprintf(fp, "<h2>The paper's trends, from this study's numbers</h2>\n<table><tr><th>Trend</th><th>Reproduced?</th><th>Evidence</th></tr>\n");
-  for (int k = 0; k < 8; k++) {
+  for (int k = 0; k < TRENDS; k++) {
     const char *cls = !strcmp(trends[k].verdict, "yes") ? "yes" : !strcmp(trends[k].verdict, "no") ? "no" : !strcmp(trends[k].verdict, "partly") ? "partly" : "nm";
     fprintf(fp, "<tr><td>%s</td><td class=\"%s\">%s</td><td>", trends[k].claim, cls, trends[k].verdict);
     html_text(fp, trends[k].detail);
