@@ -386,7 +386,7 @@ static void test_markdown(void) {
   CHECK_STR_CONTAINS(text, "| `output.frames` | true |  | true, false |");
   int rows = 0;
   for (char *p = text; (p = strstr(p, "\n| `")); p++) rows++;
-  CHECK(rows == 84); /* one row per key of keys.h: 64 of the published table and 20 marked (crater) */
+  CHECK(rows == 85); /* one row per key of keys.h: 65 of the published table and 20 marked (crater) */
 }
 
 /* The bed key names every cached bed (beds/bed-HASH.state): its text is held here, written
