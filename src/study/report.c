@@ -63,6 +63,14 @@ static int same_except(const study *st, const study_run *a, const study_run *b, 
   return 1;
 }
 
+/* Whether run i starts its series: no earlier run (with breakage on, when breakage_only) has
+ * the same values but on axes skip1 and skip2. One series per such combination. */
+static int starts_series(const study *st, int i, int skip1, int skip2, int breakage_only) {
+  for (int j = 0; j < i; j++)
+    if ((!breakage_only || st->runs[j].breakage) && same_except(st, &st->runs[j], &st->runs[i], skip1, skip2)) return 0;
+  return 1;
+}
+
 typedef struct trend {
   const char *claim;
   char verdict[32];
@@ -94,11 +102,7 @@ static void trend_depth_height(const study *st, trend *t) {
   int yes = 0, total = 0;
   for (int i = 0; i < st->nruns; i++) {
     const study_run *lead = &st->runs[i];
-    /* one series per combination of the other axes: start it at its first run */
-    int first = 1;
-    for (int j = 0; j < i; j++)
-      if (same_except(st, &st->runs[j], lead, st->height_axis, -1)) first = 0;
-    if (!first) continue;
+    if (!starts_series(st, i, st->height_axis, -1, 0)) continue;
     const study_run *lo = NULL, *hi = NULL;
     int monotone = 1, count = 0;
     double prev_h = -INFINITY, prev_d = -INFINITY;
@@ -231,10 +235,7 @@ static void trend_spread(const study *st, trend *t) {
   int yes = 0, total = 0;
   for (int i = 0; i < st->nruns; i++) {
     const study_run *lead = &st->runs[i];
-    int first = 1;
-    for (int j = 0; j < i; j++)
-      if (same_except(st, &st->runs[j], lead, st->height_axis, st->breakage_axis)) first = 0;
-    if (!first) continue;
+    if (!starts_series(st, i, st->height_axis, st->breakage_axis, 0)) continue;
     /* the heights with both runs finished */
     double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, h_lo = INFINITY, h_hi = -INFINITY;
     int heights = 0;
@@ -352,10 +353,7 @@ static void trend_br_height(const study *st, trend *t) {
   for (int i = 0; i < st->nruns; i++) {
     const study_run *lead = &st->runs[i];
     if (!lead->breakage) continue;
-    int first = 1;
-    for (int j = 0; j < i; j++)
-      if (st->runs[j].breakage && same_except(st, &st->runs[j], lead, st->height_axis, -1)) first = 0;
-    if (!first) continue;
+    if (!starts_series(st, i, st->height_axis, -1, 1)) continue;
     const study_run *lo = NULL, *hi = NULL;
     int monotone = 1, count = 0;
     double prev_h = -INFINITY, prev_br = -INFINITY;
