@@ -234,7 +234,15 @@ check(snapshot(out) == before, "re-running a finished study writes nothing")
 # ---- 4: another study in the same folder is refused
 p = subprocess.run([crater, "study", scene, "--vary", "tamping.drop_height=1,3", "-o", out, "--no-render"],
                    capture_output=True, text=True)
-check(p.returncode == 2 and "another study" in p.stderr, f"another study refused: {p.returncode} {p.stderr}")
+check(p.returncode == 2 and "another study" in p.stderr and "study.yaml varies other keys" in p.stderr,
+      f"another study refused: {p.returncode} {p.stderr}")
+# the same --vary with another --set: the message names the kept scene's first line that differs
+p = subprocess.run([crater, "study", scene, *VARY, "--set", "tamping.blows=3", "-o", out, "--no-render"],
+                   capture_output=True, text=True)
+base_lines = open(os.path.join(out, "base.yaml")).read().split("\n")
+blows_line = next(k + 1 for k, line in enumerate(base_lines) if line.startswith("  blows:"))
+check(p.returncode == 2 and f"base.yaml, line {blows_line}, holds \"  blows: 2\" where this study's scene has "
+      f"\"  blows: 3\"" in p.stderr, f"another --set refused, naming base.yaml line {blows_line}: {p.returncode} {p.stderr}")
 check(snapshot(out) == before, "a refused study writes nothing")
 
 # ---- 5: a study in sittings (tests/tools/study_keep.py): the finished runs kept small, all but

@@ -267,6 +267,27 @@ static const char *past_header(const char *yaml) {
   return yaml;
 }
 
+/* Where two texts first differ: the 1-based line of `a`, and that line of each, without its
+ * comment (at most n bytes each; "" past the end). */
+static int first_difference(const char *a, const char *b, char *line_a, char *line_b, size_t n) {
+  int line = 1;
+  while (*a || *b) {
+    size_t la = strcspn(a, "\n"), lb = strcspn(b, "\n");
+    if (la != lb || strncmp(a, b, la)) {
+      const char *ca = memchr(a, '#', la), *cb = memchr(b, '#', lb);
+      size_t ka = ca ? (size_t)(ca - a) : la, kb = cb ? (size_t)(cb - b) : lb;
+      while (ka > 0 && a[ka - 1] == ' ') ka--;
+      while (kb > 0 && b[kb - 1] == ' ') kb--;
+      snprintf(line_a, n, "%.*s", (int)ka, a);
+      snprintf(line_b, n, "%.*s", (int)kb, b);
+      return line;
+    }
+    a += la + (a[la] == '\n'), b += lb + (b[lb] == '\n');
+    line++;
+  }
+  return 0;
+}
+
 /* The guard: DIR is new, or holds this very study (resume), or --force. */
 int study_guard(study *st, crater_error *err) {
   char path[4400];
@@ -277,13 +298,25 @@ int study_guard(study *st, crater_error *err) {
     crater_study_path(path, sizeof path, st->dir, CRATER_STUDY_BASE);
     base = crater_read_file(path, NULL);
     same = theirs && base && !strcmp(theirs, st->study_yaml) && !strcmp(past_header(base), past_header(st->base_yaml));
+    /* what differs, for the message: the varied keys, or the first line of the resolved scene */
+    char where[1200] = "", kept[400], now[400];
+    if (!same && theirs && strcmp(theirs, st->study_yaml))
+      snprintf(where, sizeof where, " (its %s varies other keys or values)", crater_study_file_name(CRATER_STUDY_PLAN));
+    else if (!same && base) {
+      const char *b = past_header(base), *ours = past_header(st->base_yaml);
+      int header_lines = 0;
+      for (const char *c = base; c < b; c++) header_lines += *c == '\n';
+      int line = first_difference(b, ours, kept, now, sizeof kept);
+      if (line)
+        snprintf(where, sizeof where, " (its %s, line %d, holds \"%s\" where this study's scene has \"%s\": another scene, "
+                 "--set, or a crater that writes other keys)", crater_study_file_name(CRATER_STUDY_BASE), header_lines + line,
+                 kept, now);
+    }
     free(theirs);
     free(base);
     if (!same && !st->opt->force)
-      return crater_fail(err, 2,
-                         "%s holds another study (a different scene, --set or --vary): use --force to replace it, "
-                         "or -o to choose another folder",
-                         st->dir);
+      return crater_fail(err, 2, "%s holds another study%s: use --force to replace it, or -o to choose another folder",
+                         st->dir, where[0] ? where : " (a different scene, --set or --vary)");
   } else if (crater_file_exists(st->dir) && !crater_dir_is_empty(st->dir) && !st->opt->force) {
     return crater_fail(err, 2, "%s is not empty and holds no crater study: use -o to choose another folder, or --force",
                        st->dir);
