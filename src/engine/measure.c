@@ -226,13 +226,14 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
     }
 }
 
-int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int64_t *index, double *force,
-                             double *normal_force, double *overlap) {
+int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int64_t lo, int64_t hi, int64_t *index,
+                             double *force, double *normal_force, double *overlap) {
   const crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   int64_t n = 0;
   for (int64_t k = 0; k < pr->count; k++) {
-    int64_t ia = pr->a[k], ib = pr->b[k];
+    int64_t ia = pr->a[k], ib = pr->b[k], lower = ia < ib ? ia : ib;
+    if (lower < lo || lower >= hi) continue;
     double fn, d[3], dist;
     if (!pair_pushes(p, pr, &model->particle_law, k, &fn, d, &dist) || !(dist > 0.0)) continue;
     double geometric = p->radius[ia] + p->radius[ib] - dist;

@@ -37,10 +37,13 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
  * from b (N: the normal force from the current positions and the contact's history, as
  * crater_particle_measures computes it, plus the tangential spring's force of the last step),
  * its normal part |F_n| (N) and the overlap r_a + r_b - |x_b - x_a| (m). Pairs whose overlap is
- * within a relaxing sibling pair's reference overlap push not at all and are left out. Reads
- * the state only; the arrays must hold state->pairs.count contacts (x2 for index, x3 for
- * force). Returns the number of contacts written. */
-int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int64_t *index, double *force,
-                             double *normal_force, double *overlap);
+ * within a relaxing sibling pair's reference overlap push not at all and are left out. Only
+ * the pairs whose lower grain (by dense index) is one of lo .. hi - 1: all of them for 0 ..
+ * count, a rank's share for its own grains (the list is grouped by lower grain, so the
+ * ranks' shares one after the other are the one-process list). Reads the state only; the
+ * arrays must hold state->pairs.count contacts (x2 for index, x3 for force). Returns the
+ * number of contacts written. */
+int64_t crater_pair_contacts(const crater_state *state, const crater_model *model, int64_t lo, int64_t hi, int64_t *index,
+                             double *force, double *normal_force, double *overlap);
 
 #endif

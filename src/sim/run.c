@@ -448,24 +448,13 @@ static int write_psd(run *r, int blow, const crater_state *whole, crater_error *
 }
 
 /* The contact network of grains lo .. hi - 1 of the state (contacts_N.vtp, the force chains of
- * a frame): the pairs whose lower grain is one of them, read from the pair list, into snap
- * with the state's dense indices. The list is grouped by its pairs' lower grains, so the
- * ranks' pieces, one after the other, are the one-process list. */
+ * a frame): the pairs whose lower grain is one of them (crater_pair_contacts), into snap with
+ * the state's dense indices. */
 static void fill_contacts(run *r, const crater_state *s, int64_t lo, int64_t hi, crater_snapshot *snap) {
   crater_snapshot_alloc_contacts(snap, s->pairs.count); /* room for every pair */
-  int64_t n = crater_pair_contacts(s, &r->model, snap->contact_index, snap->contact_force, snap->contact_normal,
-                                   snap->contact_overlap);
-  int64_t kept = 0;
-  for (int64_t k = 0; k < n; k++) {
-    int64_t a = snap->contact_index[2 * k], b = snap->contact_index[2 * k + 1], lower = a < b ? a : b;
-    if (lower < lo || lower >= hi) continue;
-    snap->contact_index[2 * kept] = snap->contact_index[2 * k], snap->contact_index[2 * kept + 1] = snap->contact_index[2 * k + 1];
-    memmove(&snap->contact_force[3 * kept], &snap->contact_force[3 * k], 3 * sizeof(double));
-    snap->contact_normal[kept] = snap->contact_normal[k], snap->contact_overlap[kept] = snap->contact_overlap[k];
-    kept++;
-  }
-  snap->contact_count = kept;
-  for (int64_t k = 0; k < 2 * kept; k++) snap->contact_id[k] = s->particles.id[snap->contact_index[k]];
+  snap->contact_count = crater_pair_contacts(s, &r->model, lo, hi, snap->contact_index, snap->contact_force,
+                                             snap->contact_normal, snap->contact_overlap);
+  for (int64_t k = 0; k < 2 * snap->contact_count; k++) snap->contact_id[k] = s->particles.id[snap->contact_index[k]];
 }
 
 /* The snapshot of grains lo .. hi - 1 of state s (all of a whole bed, or a rank's own in
@@ -529,9 +518,9 @@ static void fill_whole(run *r, const crater_state *whole, int64_t output_step_nu
 }
 
 /* Output step `number`'s snapshot in pieces (output.pieces): every rank writes its own grains
- * and their contacts (the pairs whose lower grain it owns) as its piece; nothing is
+ * and their contacts (the pairs whose lower grain it owns) as its piece `piece`; nothing is
  * gathered. Collective on a split bed. A rank that cannot write ends every rank. */
-static int write_piece(run *r, int64_t number, crater_error *err) {
+static int write_piece(run *r, int64_t number, int piece, crater_error *err) {
   const crater_state *s = &r->state;
   const int64_t lo = crater_own_lo(s), hi = crater_own_hi(s);
   int64_t grains, fragments;
@@ -546,7 +535,6 @@ static int write_piece(run *r, int64_t number, crater_error *err) {
   if (r->scene->output_contacts) fill_contacts(r, s, lo, hi, &contacts);
   crater_snapshot_round(&r->snap);
   crater_snapshot_round(&contacts); /* its contacts: it holds no grain arrays */
-  int pieces, piece = run_ranks_piece(s, &pieces);
   int rc = crater_outputs_piece(r->opt->out_dir, r->scene, &r->snap, &contacts, piece, err);
   contacts.position = NULL;
   crater_snapshot_free(&contacts);
@@ -590,9 +578,8 @@ static int output_step_untimed(run *r, int force_snapshot, crater_error *err) {
   }
   if (!want_snapshot && !want_frame) return 0;
   /* in pieces, every rank writes its own grains; the whole bed is gathered only for a frame */
-  int pieces = 0;
-  if (want_snapshot && sc->output_pieces) run_ranks_piece(&r->state, &pieces);
-  if (pieces && write_piece(r, number, err)) return -1;
+  int pieces = 0, piece = want_snapshot && sc->output_pieces ? run_ranks_piece(&r->state, &pieces) : 0;
+  if (pieces && write_piece(r, number, piece, err)) return -1;
   const crater_state *whole = want_frame || !pieces ? bed(r) : NULL;
   if (!r->writer) { /* the books as rank 0 keeps them, which decide the next output step */
     if (want_snapshot) r->pr.snapshots++, r->pr.last_output_snapshot = 1;
