@@ -739,6 +739,11 @@ int crater_pvtp_write(const char *path, crater_vtp_kind kind, int pieces, const 
   return crater_afile_commit(&file, err);
 }
 
+static void free_list(char **list, int n) {
+  for (int k = 0; k < n; k++) free(list[k]);
+  free(list);
+}
+
 /* The pieces a .pvtp lists, as paths beside it; their count, -1 on error. */
 static int list_pieces(const char *path, char ***out, crater_error *err) {
   vtp_file f;
@@ -766,18 +771,9 @@ static int list_pieces(const char *path, char ***out, crater_error *err) {
   }
   if (rc == 0 && list.count == 0) rc = crater_fail(err, 2, "%s: lists no piece", path);
   free(f.bytes);
-  if (rc) {
-    for (size_t k = 0; k < list.count; k++) free(list.data[k]);
-    free(list.data);
-    return -1;
-  }
+  if (rc) return free_list(list.data, (int)list.count), -1;
   *out = list.data;
   return (int)list.count;
-}
-
-static void free_list(char **list, int n) {
-  for (int k = 0; k < n; k++) free(list[k]);
-  free(list);
 }
 
 /* Every piece a .pvtp lists, each read by `read` into pieces[k]: their count, -1 on error

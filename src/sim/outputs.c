@@ -279,17 +279,20 @@ int crater_outputs_snapshot(crater_outputs *o, const crater_snapshot *s, int64_t
   }
   crater_run_path(path, sizeof path, o->dir, CRATER_RUN_CONTAINER);
   if (!crater_file_exists(path) && crater_vtp_write_container(path, s, err)) return -1;
-  /* the index lists every snapshot so far, so it is valid at any moment of the run */
+  /* the index lists every snapshot so far, so it is valid at any moment of the run; a run
+   * writes its snapshots whole or in pieces throughout (output.pieces), resumed or not */
+  const crater_run_step_file grains = o->scene->output_pieces ? CRATER_STEP_SNAPSHOT_PIECES : CRATER_STEP_SNAPSHOT;
+  const crater_run_step_file contacts = o->scene->output_pieces ? CRATER_STEP_CONTACTS_PIECES : CRATER_STEP_CONTACTS;
   char **names = crater_alloc((size_t)(4 * n) * sizeof(char *));
   double *at = crater_alloc((size_t)(4 * n) * sizeof(double));
   int *parts = crater_alloc((size_t)(4 * n) * sizeof(int));
   int count = 0;
   for (int64_t k = 0; k < n; k++) {
     for (int part = 0; part < 4; part++) {
-      if (part == 0) crater_run_snapshot_path(path, sizeof path, o->dir, steps[k]);
+      if (part == 0) crater_run_step_path(path, sizeof path, o->dir, grains, steps[k]);
       else if (part == 1) crater_run_step_path(path, sizeof path, o->dir, CRATER_STEP_HAMMER, steps[k]);
       else if (part == 2) crater_run_path(path, sizeof path, o->dir, CRATER_RUN_CONTAINER);
-      else crater_run_contacts_path(path, sizeof path, o->dir, steps[k]);
+      else crater_run_step_path(path, sizeof path, o->dir, contacts, steps[k]);
       if ((part == 1 || part == 3) && !crater_file_exists(path)) continue;
       names[count] = base_name(path);
       at[count] = times[k];

@@ -63,6 +63,9 @@ static int same_except(const study *st, const study_run *a, const study_run *b, 
   return 1;
 }
 
+/* Whether the study varies the drop height over two values or more. */
+static int heights_varied(const study *st) { return st->height_axis >= 0 && st->axes[st->height_axis].nvalues >= 2; }
+
 /* Whether run i starts its series: no earlier run (with breakage on, when breakage_only) has
  * the same values but on axes skip1 and skip2. One series per such combination. */
 static int starts_series(const study *st, int i, int skip1, int skip2, int breakage_only) {
@@ -94,7 +97,7 @@ static void append(char *out, size_t n, const char *fmt, ...) {
 /* crater depth grows with drop height: within each series that differs only in H */
 static void trend_depth_height(const study *st, trend *t) {
   t->claim = "Crater depth grows with drop height";
-  if (st->height_axis < 0 || st->axes[st->height_axis].nvalues < 2) {
+  if (!heights_varied(st)) {
     verdict(t, 0, 0);
     snprintf(t->detail, sizeof t->detail, "only one drop height in this study");
     return;
@@ -227,7 +230,7 @@ static void trend_breakage_pairs(const study *st, trend *t, int stress) {
  * in each series that differs only in those two */
 static void trend_spread(const study *st, trend *t) {
   t->claim = "Breakage narrows the crater depth's spread across drop heights";
-  if (st->breakage_axis < 0 || st->height_axis < 0 || st->axes[st->height_axis].nvalues < 2) {
+  if (st->breakage_axis < 0 || !heights_varied(st)) {
     verdict(t, 0, 0);
     snprintf(t->detail, sizeof t->detail, "needs drop height and breakage.enabled both varied");
     return;
@@ -344,7 +347,7 @@ static void trend_br_height(const study *st, trend *t) {
     snprintf(t->detail, sizeof t->detail, "Br = 0 in every run: nothing broke");
     return;
   }
-  if (st->height_axis < 0 || st->axes[st->height_axis].nvalues < 2) {
+  if (!heights_varied(st)) {
     verdict(t, 0, 0);
     snprintf(t->detail, sizeof t->detail, "only one drop height in this study");
     return;

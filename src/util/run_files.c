@@ -4,7 +4,6 @@
 #include <inttypes.h>
 #include <stdio.h>
 #include <string.h>
-#include <unistd.h>
 
 static const char *const RUN_NAMES[CRATER_RUN_FILE_COUNT] = {
     [CRATER_RUN_SCENE] = "scene.yaml",
@@ -78,11 +77,9 @@ char *crater_run_piece_name(char *out, size_t n, crater_run_step_file f, int64_t
 static char *whole_or_pieces(char *out, size_t n, const char *dir, crater_run_step_file f, crater_run_step_file pieces,
                              int64_t step) {
   crater_run_step_path(out, n, dir, f, step);
-  if (access(out, F_OK) != 0) {
-    char other[4400];
-    crater_run_step_path(other, sizeof other, dir, pieces, step);
-    if (access(other, F_OK) == 0) return crater_run_step_path(out, n, dir, pieces, step);
-  }
+  if (crater_file_exists(out)) return out;
+  char other[4400];
+  if (crater_file_exists(crater_run_step_path(other, sizeof other, dir, pieces, step))) snprintf(out, n, "%s", other);
   return out;
 }
 
