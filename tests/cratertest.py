@@ -5,6 +5,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import time
 
 CRATER = sys.argv[1] if len(sys.argv) > 1 else "crater"
 SOURCE = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..")
@@ -102,3 +103,19 @@ def read_checkpoint(path):
     offsets = struct.unpack("<%dd" % (len(blocks[-5]) // 8), blocks[-5])
     return {"version": version, "phase": phase, "blow": blow, "fragments": sum(1 for g in generations if g > 0),
             "relaxing": sum(1 for o in offsets if o > 0)}
+
+
+def new_versions(path, proc, seconds):
+    """Yields each time the file at path is there anew (a new mtime), polled every 50 ms while
+    proc runs, for up to seconds: a run's checkpoint, renamed into place whole, so that what is
+    read then is what --resume reads."""
+    deadline, last = time.monotonic() + seconds, None
+    while time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        try:
+            mtime = os.stat(path).st_mtime_ns
+        except FileNotFoundError:
+            continue
+        if mtime != last:
+            last = mtime
+            yield

@@ -215,18 +215,9 @@ def kill_and_resume(what, ref, extra, fragments=False):
     job = subprocess.Popen(mpirun(2, "run", SCENE, "-o", killed, "--checkpoint-every", "0.3") + COMMON + extra,
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
     checkpoint = os.path.join(killed, "checkpoint.state")
-    seen, last, pids = None, None, {}
-    deadline = time.monotonic() + 600
-    while time.monotonic() < deadline and job.poll() is None:
-        time.sleep(0.05)
-        try:
-            mtime = os.stat(checkpoint).st_mtime_ns
-        except FileNotFoundError:
-            continue
-        if mtime == last:
-            continue
-        last = mtime
-        seen = cratertest.read_checkpoint(checkpoint)  # renamed into place whole: what --resume reads
+    seen, pids = None, {}
+    for _ in cratertest.new_versions(checkpoint, job, 600):
+        seen = cratertest.read_checkpoint(checkpoint)
         pids = rank_pid(2, killed)
         if seen and seen["phase"] == 1 and (not fragments or seen["fragments"] > 0) and 1 in pids:
             os.kill(pids[1], signal.SIGKILL)

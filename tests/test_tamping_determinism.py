@@ -17,7 +17,7 @@ import time
 import sys
 
 
-from cratertest import CRATER, check, finish, read_checkpoint, run, scene, workdir
+from cratertest import CRATER, check, finish, new_versions, read_checkpoint, run, scene, workdir
 
 # "breakage" as third argument: the same checks with fragments appearing during the blows;
 # "multirate": with breakage, at time.levels 3
@@ -63,23 +63,13 @@ check(all(filecmp.cmp(os.path.join(work, "t1", "snapshots", s), os.path.join(wor
 killed = os.path.join(work, "killed")
 p = subprocess.Popen([CRATER, "run", scene("tiny.yaml"), "-o", killed, "--threads", "2", "--checkpoint-every", "0.3"] + common,
                      env=dict(os.environ, **env), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-deadline = time.time() + 300
 checkpoint = os.path.join(killed, "checkpoint.state")
 seen = None
-# Stop the run (SIGSTOP) now and then and read its checkpoint: once it was taken inside a blow
+# Stop the run (SIGSTOP) at each new checkpoint and read it: once it was taken inside a blow
 # (with breakage: while fragments relax), kill the run there. A stopped process writes
 # nothing, and a checkpoint is renamed into place whole, so what is read is what --resume reads.
-last_mtime = 0
-while time.time() < deadline and p.poll() is None:
-    time.sleep(0.05)
-    try:
-        mtime = os.stat(checkpoint).st_mtime_ns
-    except FileNotFoundError:
-        continue
-    if mtime == last_mtime:
-        continue
+for _ in new_versions(checkpoint, p, 300):
     p.send_signal(signal.SIGSTOP)
-    last_mtime = os.stat(checkpoint).st_mtime_ns
     seen = read_checkpoint(checkpoint)
     if seen and seen["phase"] == 1 and (not with_breakage or seen["relaxing"] > 0):
         break
