@@ -833,15 +833,19 @@ static void run_title(char *out, size_t n, const char *label, const crater_scene
   long long g = (long long)llround(grains);
   if (g >= 1000) snprintf(count, sizeof count, "%lld,%03lld", g / 1000, g % 1000);
   else snprintf(count, sizeof count, "%lld", g);
-  char blows[96];
+  /* a study's label names its varied keys as plan.c's pretty_append writes them ("H = 10 m",
+   * "breakage on"): what it names is not said twice */
+  const int names_height = label && strstr(label, "H = "), names_breakage = label && strstr(label, "breakage ");
+  char blows[96], height[48] = "";
+  if (!names_height) snprintf(height, sizeof height, " from %g m", scene->tamping_drop_height);
   if (scene->tamping_blows > 0)
-    snprintf(blows, sizeof blows, "%lld blow%s from %g m, ", (long long)scene->tamping_blows,
-             scene->tamping_blows == 1 ? "" : "s", scene->tamping_drop_height);
+    snprintf(blows, sizeof blows, "%lld blow%s%s, ", (long long)scene->tamping_blows, scene->tamping_blows == 1 ? "" : "s",
+             height);
   else
     blows[0] = 0;
-  snprintf(out, n, "%s%s%s%s grains of %g cm%s, breakage %s", label && label[0] ? label : "", label && label[0] ? ": " : "",
-           blows, count, 200.0 * scene->particles_radius, scene->particles_psd == PSD_UNIFORM ? " (graded)" : "",
-           scene->breakage_enabled ? "on" : "off");
+  snprintf(out, n, "%s%s%s%s grains of %g cm%s%s%s", label && label[0] ? label : "", label && label[0] ? ": " : "", blows,
+           count, 200.0 * scene->particles_radius, scene->particles_psd == PSD_UNIFORM ? " (graded)" : "",
+           names_breakage ? "" : ", breakage ", names_breakage ? "" : scene->breakage_enabled ? "on" : "off");
 }
 
 int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
