@@ -25,10 +25,24 @@ broken=$study/$run
 [ -f "$broken/summary.json" ] || { echo "paper_media: no finished breakage run in $broken" >&2; exit 1; }
 mkdir -p "$media"
 
-# 1. the study's figures, and the breakage run's PSD
+# 1. the study's figures (the peak stress per drop height when it varies the height), and the
+#    breakage run's PSD
 cp "$study/plots/crater_depth.png" "$media/${prefix}_crater_depth.png"
 cp "$study/plots/br.png" "$media/${prefix}_br.png"
-cp "$study/plots/impact_stress_0.png" "$media/${prefix}_impact_stress.png"
+# the impact stress figure of RUN's group (the study's groups: its runs' values but breakage's,
+# numbered in the order of study.csv's rows)
+group=$(python3 -c '
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+axes = [k for k in rows[0] if "." in k]  # the varied keys, in the order run folders name them
+groups, mine = [], 0
+for r in rows:
+    g = tuple(r[k] for k in axes if k != "breakage.enabled")
+    if g not in groups: groups.append(g)
+    if "_".join(k + "-" + r[k] for k in axes) == sys.argv[2]: mine = groups.index(g)
+print(mine)' "$study/study.csv" "$run")
+cp "$study/plots/impact_stress_$group.png" "$media/${prefix}_impact_stress.png"
+[ ! -f "$study/plots/peak_stress.png" ] || cp "$study/plots/peak_stress.png" "$media/${prefix}_peak_stress.png"
 cp "$study/plots/hammer_displacement.png" "$media/${prefix}_hammer_displacement.png"
 cp "$study/plots/$run/psd.png" "$media/${prefix}_psd.png"
 
