@@ -4,8 +4,8 @@
 # snapshot (the bed in section, and the fragments alone).
 #
 # usage: tests/tools/paper_media.sh STUDY_DIR [CRATER [RUN]]
-#   STUDY_DIR  a finished `crater study scenes/paper-study.yaml --vary tamping.drop_height=10
-#              --vary breakage.enabled=true,false ...` (see docs/paper-study.md)
+#   STUDY_DIR  a finished `crater study scenes/paper-study.yaml --vary breakage.enabled=false,true
+#              --vary tamping.drop_height=2,4,6,8,10 ...` (see docs/paper-study.md)
 #   CRATER     the crater binary (default: build/src/crater)
 #   RUN        the breakage run's folder in STUDY_DIR (default:
 #              tamping.drop_height-10_breakage.enabled-true; breakage.enabled-true for a study
@@ -43,7 +43,6 @@ for r in rows:
 print(mine)' "$study/study.csv" "$run")
 cp "$study/plots/impact_stress_$group.png" "$media/${prefix}_impact_stress.png"
 [ ! -f "$study/plots/peak_stress.png" ] || cp "$study/plots/peak_stress.png" "$media/${prefix}_peak_stress.png"
-cp "$study/plots/hammer_displacement.png" "$media/${prefix}_hammer_displacement.png"
 cp "$study/plots/$run/psd.png" "$media/${prefix}_psd.png"
 
 # 2. the last snapshot, the camera on where the hammer's base ended (the last hammer_z), the
