@@ -144,7 +144,9 @@ for f in fits:
         float(f[k])  # numbers or nan, never empty text
 
 # ---- every figure, PNG and SVG
-stems = ["hammer_displacement", "crater_depth", "peak_stress", "br", "impact_stress_0", "impact_stress_1"]
+# two drop heights: the impact stress and the hammer's displacement per height too
+stems = ["hammer_displacement", "crater_depth", "peak_stress", "br", "impact_stress_0", "impact_stress_1",
+         "hammer_displacement_0", "hammer_displacement_1"]
 per_run = ["hammer_displacement", "impact_stress", "crater_depth", "br"]
 plots = [os.path.join(out, "plots", s) for s in stems]
 plots += [os.path.join(out, "plots", run, s) for run in RUNS for s in per_run]

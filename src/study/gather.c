@@ -235,7 +235,12 @@ int study_write_plots(study *st, crater_error *err) {
       }
   sfmt(stem, sizeof stem, "%s/br", plots);
   if (!rc) rc = crater_plot_br(br_runs, nbr, fits, title, stem, err);
-  /* impact stress, one figure per group, with and without breakage overlaid */
+  /* impact stress, one figure per group, with and without breakage overlaid; and when the study
+   * has several groups (drop heights), the hammer's displacement per group too, which the
+   * figure of every run crowds */
+  int groups = 0;
+  for (int i = 0; i < st->nruns; i++)
+    if (st->runs[i].group + 1 > groups) groups = st->runs[i].group + 1;
   for (int g = 0; !rc; g++) {
     int m = 0;
     const char *group_label = NULL;
@@ -254,6 +259,10 @@ int study_write_plots(study *st, crater_error *err) {
     char group_title[1200];
     sfmt(group_title, sizeof group_title, "%s: %s", st->name, group_label ? group_label : "");
     rc = crater_plot_impact_stress(all, m, group_title, stem, err);
+    if (!rc && groups > 1) {
+      sfmt(stem, sizeof stem, "%s/hammer_displacement_%d", plots, g);
+      rc = crater_plot_hammer_displacement(all, m, group_title, stem, err);
+    }
   }
   /* every run's own figures, its PSD among them */
   for (int i = 0; i < st->nruns && !rc; i++) {

@@ -490,6 +490,9 @@ static void write_figures(FILE *fp, const study *st) {
   figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off", 0);
   figure(fp, "plots/peak_stress",
          "Peak impact stress vs drop height, the largest over each run's blows (paper Fig 8); dashed: breakage off", 0);
+  int groups = 0; /* as gather.c draws them: a displacement figure per group when there are several */
+  for (int i = 0; i < st->nruns; i++)
+    if (st->runs[i].group + 1 > groups) groups = st->runs[i].group + 1;
   for (int g = 0;; g++) {
     const study_run *first = NULL;
     for (int i = 0; i < st->nruns && !first; i++)
@@ -503,6 +506,12 @@ static void write_figures(FILE *fp, const study *st) {
     snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Fig 6)",
              first->group_pretty);
     figure(fp, stem, caption, first->blows > 2);
+    if (groups > 1) {
+      snprintf(stem, sizeof stem, "plots/hammer_displacement_%d", g);
+      snprintf(caption, sizeof caption, "Hammer displacement vs time, %s; dashed: breakage off (paper Fig 5)",
+               first->group_pretty);
+      figure(fp, stem, caption, 0);
+    }
   }
   figure(fp, "plots/br", "Relative breakage Br vs blow number with fitted Br = a + b ln N (paper Fig 10)", 0);
   int psd_shown = 0;

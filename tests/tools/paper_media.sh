@@ -25,8 +25,8 @@ broken=$study/$run
 [ -f "$broken/summary.json" ] || { echo "paper_media: no finished breakage run in $broken" >&2; exit 1; }
 mkdir -p "$media"
 
-# 1. the study's figures (the peak stress per drop height when it varies the height), and the
-#    breakage run's PSD
+# 1. the study's figures (the peak stress per drop height when it varies the height; the impact
+#    stress and the hammer's displacement at RUN's height), and the breakage run's PSD
 cp "$study/plots/crater_depth.png" "$media/${prefix}_crater_depth.png"
 cp "$study/plots/br.png" "$media/${prefix}_br.png"
 # the impact stress figure of RUN's group (the study's groups: its runs' values but breakage's,
@@ -43,6 +43,10 @@ for r in rows:
 print(mine)' "$study/study.csv" "$run")
 cp "$study/plots/impact_stress_$group.png" "$media/${prefix}_impact_stress.png"
 [ ! -f "$study/plots/peak_stress.png" ] || cp "$study/plots/peak_stress.png" "$media/${prefix}_peak_stress.png"
+# the hammer's displacement at RUN's height (a study of several heights draws one per height)
+displacement=$study/plots/hammer_displacement_$group.png
+[ -f "$displacement" ] || displacement=$study/plots/hammer_displacement.png
+cp "$displacement" "$media/${prefix}_hammer_displacement.png"
 cp "$study/plots/$run/psd.png" "$media/${prefix}_psd.png"
 
 # 2. the last snapshot, the camera on where the hammer's base ended (the last hammer_z), the
