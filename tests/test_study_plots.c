@@ -118,7 +118,8 @@ int main(void) {
   CHECK_NEAR(fit.r2, 1.0, 1e-9);
   CHECK_NEAR(fit.br_last, 0.01 + 0.02 * log(5.0), 1e-12);
   crater_table_free(&t);
-  CHECK(crater_plot_run_dir("study_run_on", "study_plots_on", "H = 4 m, breakage on", &err) == 0);
+  CHECK(crater_plot_run_dir("study_run_on", "study_plots_on", "H = 4 m, breakage on",
+                            CRATER_PLOT_NAMES_HEIGHT | CRATER_PLOT_NAMES_BREAKAGE, &err) == 0);
   const char *stems[] = {"hammer_displacement", "impact_stress", "crater_depth", "br", "psd"};
   for (int k = 0; k < 5; k++) check_figure("study_plots_on", stems[k]);
   char *fits = slurp("study_plots_on/br_fit.csv");
@@ -131,7 +132,8 @@ int main(void) {
   crater_br_fit_blows(&t, &fit);
   CHECK(fit.constant && fit.a == 0 && fit.b == 0 && isnan(fit.r2) && fit.n == 5);
   crater_table_free(&t);
-  CHECK(crater_plot_run_dir("study_run_off", "study_plots_off", "H = 4 m, breakage off", &err) == 0);
+  CHECK(crater_plot_run_dir("study_run_off", "study_plots_off", "H = 4 m, breakage off",
+                            CRATER_PLOT_NAMES_HEIGHT | CRATER_PLOT_NAMES_BREAKAGE, &err) == 0);
   for (int k = 0; k < 4; k++) check_figure("study_plots_off", stems[k]);
   CHECK(file_size("study_plots_off/psd.png") < 0); /* skipped, not an empty figure */
   CHECK_STR_CONTAINS(slurp("study_plots_off/br_fit.csv"), ",0,0,nan,5,0,Br constant");

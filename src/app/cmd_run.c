@@ -98,7 +98,7 @@ static int draw_plots(void *user, const char *dir, crater_error *err) {
   if (crater_scene_load(&done, path, &unread) || done.tamping_blows <= 0) return 0;
   char plots[4200];
   crater_run_path(plots, sizeof plots, dir, CRATER_RUN_PLOTS);
-  if (crater_plot_run_dir(dir, plots, done.name, err) == 0) return 0;
+  if (crater_plot_run_dir(dir, plots, done.name, 0, err) == 0) return 0;
   char why[sizeof err->msg];
   snprintf(why, sizeof why, "%s", err->msg);
   return crater_fail(err, 1, "the run's plots failed: %s", why);

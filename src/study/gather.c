@@ -238,10 +238,7 @@ int study_write_plots(study *st, crater_error *err) {
   /* impact stress, one figure per group, with and without breakage overlaid; and when the study
    * has several groups (drop heights), the hammer's displacement per group too, which the
    * figure of every run crowds */
-  int groups = 0;
-  for (int i = 0; i < st->nruns; i++)
-    if (st->runs[i].group + 1 > groups) groups = st->runs[i].group + 1;
-  for (int g = 0; !rc; g++) {
+  for (int g = 0; g < st->ngroups && !rc; g++) {
     int m = 0;
     const char *group_label = NULL;
     for (int i = 0; i < st->nruns; i++)
@@ -251,15 +248,12 @@ int study_write_plots(study *st, crater_error *err) {
         m++;
         group_label = st->runs[i].group_pretty;
       }
-    int exists = 0;
-    for (int i = 0; i < st->nruns; i++) exists |= st->runs[i].group == g;
-    if (!exists) break;
     if (!m) continue;
     sfmt(stem, sizeof stem, "%s/impact_stress_%d", plots, g);
     char group_title[1200];
     sfmt(group_title, sizeof group_title, "%s: %s", st->name, group_label ? group_label : "");
     rc = crater_plot_impact_stress(all, m, group_title, stem, err);
-    if (!rc && groups > 1) {
+    if (!rc && st->ngroups > 1) {
       sfmt(stem, sizeof stem, "%s/hammer_displacement_%d", plots, g);
       rc = crater_plot_hammer_displacement(all, m, group_title, stem, err);
     }
@@ -271,7 +265,10 @@ int study_write_plots(study *st, crater_error *err) {
     char run_dir[4400], out[4600];
     sfmt(run_dir, sizeof run_dir, "%s/%s", st->dir, r->label);
     sfmt(out, sizeof out, "%s/%s", plots, r->label);
-    rc = crater_plot_run_dir(run_dir, out, r->pretty, err);
+    /* the legend text names every varied key, so the figures' titles need not say them again */
+    unsigned named = (st->height_axis >= 0 ? CRATER_PLOT_NAMES_HEIGHT : 0) |
+                     (st->breakage_axis >= 0 ? CRATER_PLOT_NAMES_BREAKAGE : 0);
+    rc = crater_plot_run_dir(run_dir, out, r->pretty, named, err);
   }
   free(all);
   free(br_runs);

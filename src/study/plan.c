@@ -246,9 +246,10 @@ int study_plan(study *st, crater_error *err) {
   if (check_axes(st, &scene, &total, err)) return -1;
   st->nruns = (int)total;
   st->runs = crater_calloc((size_t)total, sizeof(study_run));
-  int ngroups = 0, rc = 0;
+  int rc = 0;
   char **group_names = crater_calloc((size_t)total, sizeof(char *));
-  for (int i = 0; i < st->nruns && !rc; i++) rc = plan_run(st, i, group_names, &ngroups, err);
+  st->ngroups = 0;
+  for (int i = 0; i < st->nruns && !rc; i++) rc = plan_run(st, i, group_names, &st->ngroups, err);
   free(group_names);
   if (rc) return -1;
   st->study_yaml = study_identity(st);

@@ -821,7 +821,8 @@ int crater_plot_profiles(const char *profiles_csv, const char *title, const char
 /* "LABEL: 3 blows from 10 m, 3,500 grains of 8 cm, breakage on": the run and its defining
  * values, from its scene.yaml (NULL: unreadable, the label alone) and its time series (the
  * grain count as tamping began, which a packing file sets). */
-static void run_title(char *out, size_t n, const char *label, const crater_scene *scene, const crater_table *series) {
+static void run_title(char *out, size_t n, const char *label, unsigned named, const crater_scene *scene,
+                      const crater_table *series) {
   if (!scene) {
     snprintf(out, n, "%s", label ? label : "");
     return;
@@ -833,9 +834,7 @@ static void run_title(char *out, size_t n, const char *label, const crater_scene
   long long g = (long long)llround(grains);
   if (g >= 1000) snprintf(count, sizeof count, "%lld,%03lld", g / 1000, g % 1000);
   else snprintf(count, sizeof count, "%lld", g);
-  /* a study's label names its varied keys as plan.c's pretty_append writes them ("H = 10 m",
-   * "breakage on"): what it names is not said twice */
-  const int names_height = label && strstr(label, "H = "), names_breakage = label && strstr(label, "breakage ");
+  const int names_height = named & CRATER_PLOT_NAMES_HEIGHT, names_breakage = named & CRATER_PLOT_NAMES_BREAKAGE;
   char blows[96], height[48] = "";
   if (!names_height) snprintf(height, sizeof height, " from %g m", scene->tamping_drop_height);
   if (scene->tamping_blows > 0)
@@ -848,7 +847,7 @@ static void run_title(char *out, size_t n, const char *label, const crater_scene
            names_breakage ? "" : ", breakage ", names_breakage ? "" : scene->breakage_enabled ? "on" : "off");
 }
 
-int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err) {
+int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, unsigned named, crater_error *err) {
   crater_table series, blows, psd;
   char path[4400];
   crater_run_path(path, sizeof path, run_dir, CRATER_RUN_TIMESERIES);
@@ -865,7 +864,7 @@ int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *la
   int breakage = scene_read ? scene.breakage_enabled : 1;
   /* the figures' title: which run, and the values that make it what it is */
   char title[1024];
-  run_title(title, sizeof title, label, scene_read ? &scene : NULL, &series);
+  run_title(title, sizeof title, label, named, scene_read ? &scene : NULL, &series);
   crater_plot_run run = {label, 0, breakage, &series, &blows, &psd};
   crater_br_fit fit;
   crater_br_fit_blows(&blows, &fit);

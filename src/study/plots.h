@@ -103,7 +103,10 @@ int crater_plot_profiles(const char *profiles_csv, const char *title, const char
 /* Every figure of one finished run directory (RUN/timeseries.csv, blows.csv, psd.csv) into
  * OUT_DIR: hammer_displacement, impact_stress, crater_depth, psd (when there are PSD rows),
  * br, each .png and .svg, and br_fit.csv. */
-int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, crater_error *err);
+enum { CRATER_PLOT_NAMES_HEIGHT = 1, CRATER_PLOT_NAMES_BREAKAGE = 2 };
+/* label (NULL: none) starts the figures' titles; `named` (CRATER_PLOT_NAMES_*) says what it
+ * names already, which the rest of the title then leaves out. */
+int crater_plot_run_dir(const char *run_dir, const char *out_dir, const char *label, unsigned named, crater_error *err);
 
 /* Writes the header and rows of a Br fit table: label,a,b,r2,blows,br_last,note. */
 void crater_br_fit_csv_header(FILE *fp);

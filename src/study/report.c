@@ -490,14 +490,10 @@ static void write_figures(FILE *fp, const study *st) {
   figure(fp, "plots/crater_depth", "Crater depth vs blow number (paper Fig 7); dashed: breakage off", 0);
   figure(fp, "plots/peak_stress",
          "Peak impact stress vs drop height, the largest over each run's blows (paper Fig 8); dashed: breakage off", 0);
-  int groups = 0; /* as gather.c draws them: a displacement figure per group when there are several */
-  for (int i = 0; i < st->nruns; i++)
-    if (st->runs[i].group + 1 > groups) groups = st->runs[i].group + 1;
-  for (int g = 0;; g++) {
+  for (int g = 0; g < st->ngroups; g++) {
     const study_run *first = NULL;
     for (int i = 0; i < st->nruns && !first; i++)
       if (st->runs[i].group == g) first = &st->runs[i];
-    if (!first) break;
     int loaded = 0;
     for (int i = 0; i < st->nruns; i++) loaded |= st->runs[i].group == g && st->runs[i].loaded;
     if (!loaded) continue;
@@ -506,7 +502,7 @@ static void write_figures(FILE *fp, const study *st) {
     snprintf(caption, sizeof caption, "Impact stress vs time for each blow, %s, with and without breakage (paper Fig 6)",
              first->group_pretty);
     figure(fp, stem, caption, first->blows > 2);
-    if (groups > 1) {
+    if (st->ngroups > 1) { /* as gather.c draws them: one per group when there are several */
       snprintf(stem, sizeof stem, "plots/hammer_displacement_%d", g);
       snprintf(caption, sizeof caption, "Hammer displacement vs time, %s; dashed: breakage off (paper Fig 5)",
                first->group_pretty);

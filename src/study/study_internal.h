@@ -60,6 +60,7 @@ typedef struct study {
   int breakage_axis, height_axis; /* index in axes, or -1 */
   int nruns;
   study_run *runs;
+  int ngroups;                    /* the runs' groups: 0 .. ngroups - 1, each with a run */
   char *base_yaml;
   char *study_yaml;
   int interrupted;
