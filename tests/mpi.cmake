@@ -35,8 +35,8 @@ endif()
 
 # crater run under mpirun: two short blows on 4,000 grains on 1 and 2 ranks, the same files as
 # one process byte for byte; rank 1 killed, --resume on 3 ranks to the same bytes; a blow with breakage on 2
-# ranks, and killed on 2 with fragments in the bed, resumed on 3; multi-rate refused
-# (tests/test_run_mpi.py).
+# ranks, and killed on 2 with fragments in the bed, resumed on 3; the same with multi-rate
+# stepping (tests/test_run_mpi.py).
 if(CRATER_WITH_MPI)
   add_test(NAME test_run_mpi
            COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_run_mpi.py $<TARGET_FILE:crater> ${CMAKE_SOURCE_DIR}

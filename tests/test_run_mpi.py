@@ -8,9 +8,9 @@ inside a blow, and --resume under -np 3 must finish it to the same bytes. Then a
 breakage (the whole bed gathered on every rank and broken as one process breaks it, then
 split again) on 2 ranks against one process, and killed on 2 once fragments are in the bed,
 resumed on 3; the same on 3 ranks with snapshots in pieces (output.pieces), which one after
-the other must be one process's snapshots and draw the same pictures. A split
-run refuses what it cannot do yet (multi-rate stepping) with exit status 2 before it settles
-anything.
+the other must be one process's snapshots and draw the same pictures. Then multi-rate
+stepping with breakage on 2 ranks (2 threads each) and 3, and killed on 2 with fragments in the
+bed, resumed on 3: the same files as one process's.
 
 usage: test_run_mpi.py CRATER SOURCE_DIR MPIEXEC WORK_DIR"""
 import csv
@@ -76,18 +76,20 @@ def files_below(root):
     return {os.path.relpath(os.path.join(d, n), root) for d, _, names in os.walk(root) for n in names}
 
 
-def summary(path, resumed):
+def summary(path, resumed, threads=False):
     with open(path) as f:
         s = json.load(f)
-    for key in CLOCK | (RESUMED if resumed else set()):
+    for key in CLOCK | (RESUMED if resumed else set()) | ({"threads"} if threads else set()):
         s.pop(key, None)
     return s
 
 
-def same_as(ref, out, what, resumed=False, contacts=5):
+def same_as(ref, out, what, resumed=False, contacts=5, threads=False):
+    """out's files against ref's; threads: summary.json's thread count may differ"""
     a, b = files_below(ref), files_below(out)
     check(a == b, f"{what}: the same files (only one process: {sorted(a - b)}, only here: {sorted(b - a)})")
-    differ = [f for f in sorted(a & b) if not (summary(os.path.join(ref, f), resumed) == summary(os.path.join(out, f), resumed)
+    differ = [f for f in sorted(a & b) if not (summary(os.path.join(ref, f), resumed, threads) ==
+                                              summary(os.path.join(out, f), resumed, threads)
                                               if f == "summary.json" else
                                               filecmp.cmp(os.path.join(ref, f), os.path.join(out, f), shallow=False))]
     check(not differ, f"{what}: {len(a & b)} files the same byte for byte as one process's (differ: {differ[:5]})")
@@ -271,13 +273,33 @@ if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.return
     shutil.rmtree(out, ignore_errors=True)
 shutil.rmtree(ref_b, ignore_errors=True)
 
-# ---- what a split run cannot do yet: refused up front, nothing settled
-for key, word in (("time.levels=2", "multi-rate"),):
-    out = os.path.join(work, "run_mpi_refused")
-    shutil.rmtree(out, ignore_errors=True)
-    p, _ = run(mpirun(2, "run", SCENE, "-o", out, "--set", key, "--beds", os.path.join(work, "run_mpi_no_beds"),
-                      "--no-render", "--quiet"))
-    check(p.returncode == 2 and word in p.stderr, f"mpirun -np 2 with {key}: refused, exit 2 ({p.returncode}): {p.stderr.strip()[-300:]}")
-    check(not os.path.exists(os.path.join(work, "run_mpi_no_beds")), f"... before any bed is settled ({key})")
+# ---- multi-rate stepping with breakage: the fragments sub-step at their own levels, their
+# ghosts' kicks exchanged and the sub-steps' energy sums taken in the one-process order
+MULTIRATE = BREAKAGE + ["--set", "time.levels=3"]
+ref_m = os.path.join(work, "run_mpi_multirate_one")
+shutil.rmtree(ref_m, ignore_errors=True)
+p, seconds = run([crater, "run", SCENE, "-o", ref_m, "--threads", "1"] + COMMON + MULTIRATE)
+print(f"one process, multi-rate with breakage: {seconds:.1f} s")
+if check(p.returncode == 0, f"one process, multi-rate: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+    with open(os.path.join(ref_m, "blows.csv")) as f:
+        broken = int(list(csv.DictReader(f))[0]["n_broken"])
+    with open(os.path.join(ref_m, "summary.json")) as f:
+        dt = json.load(f)["dt"]
+    with open(os.path.join(ref, "summary.json")) as f:
+        dt_single = json.load(f)["dt"]
+    # the premise: fragments were made, and the bed kept its step (single-rate, the fragments
+    # would set it: a third-generation fragment's step is under half a grain's)
+    check(broken > 20 and dt == dt_single, f"one process, multi-rate: {broken} grains broke, the step stayed the "
+          f"bed's ({dt:.4g} s, single-rate without fragments {dt_single:.4g} s)")
+    for ranks, threads in ((2, "2"), (3, "1")):
+        out = os.path.join(work, f"run_mpi_multirate_{ranks}")
+        shutil.rmtree(out, ignore_errors=True)
+        p, seconds = run(mpirun(ranks, "run", SCENE, "-o", out) + COMMON + MULTIRATE, env={"OMP_NUM_THREADS": threads})
+        print(f"mpirun -np {ranks}, multi-rate with breakage, {threads} thread(s) a rank: {seconds:.1f} s")
+        if check(p.returncode == 0, f"mpirun -np {ranks}, multi-rate: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+            same_as(ref_m, out, f"mpirun -np {ranks}, multi-rate with breakage", contacts=2, threads=threads != "1")
+        shutil.rmtree(out, ignore_errors=True)
+    kill_and_resume("multi-rate", ref_m, MULTIRATE, fragments=True)
+shutil.rmtree(ref_m, ignore_errors=True)
 
 cratertest.finish("test_run_mpi")

@@ -61,8 +61,8 @@ static int same_field(void *a, void *b, const crater_field *f, int64_t count, co
  * behind. The comparison must see that. */
 static const crater_domain_ops *true_ops;
 static int64_t skip_at;
-static void ghosts_but_once(crater_state *state) {
-  if (state->step != skip_at) true_ops->ghosts(state);
+static void ghosts_but_once(crater_state *state, unsigned what) {
+  if (state->step != skip_at) true_ops->ghosts(state, what);
 }
 
 /* The bed saved by rank 0, loaded by every rank; its first step builds the pair list, or
@@ -112,8 +112,7 @@ static void run_split(crater_state *whole, const crater_model *model, const char
   static crater_state split;
   static crater_domain_ops broken;
   load_bed(&split, model, path);
-  crater_error err = {0};
-  CHECK(crater_split_begin(&split, model, MPI_COMM_WORLD, &err) == 0);
+  crater_split_begin(&split, model, MPI_COMM_WORLD);
   if (place) { /* a step, then the hammer placed on the split bed */
     crater_step(&split, model);
     crater_split_hammer_place(&split, model, 0.0, hammer_y, 0.002, 2.0);

@@ -306,8 +306,7 @@ int cmd_bench(int argc, char **argv) {
   if (rc) return fprintf(stderr, "crater bench: %s\n", err.msg), cli_world_end(&world, rc);
   state.dt = dt; /* the deck's step, whatever the bed's stable step */
 #ifdef CRATER_HAVE_SPLIT
-  if (world.split && crater_split_begin(&state, &model, MPI_COMM_WORLD, &err))
-    return fprintf(stderr, "crater bench: %s\n", err.msg), cli_world_end(&world, 1);
+  if (world.split) crater_split_begin(&state, &model, MPI_COMM_WORLD);
 #endif
 
   for (int64_t s = 0; s < relax; s++) crater_step(&state, &model);

@@ -566,15 +566,23 @@ void crater_pair_forces_substep(crater_state *state, const crater_model *model) 
     out[9] = e.hysteresis, out[10] = e.friction, out[11] = injected, out[12] = touch;
   }
   /* each pair adds at most one term to each sum (crater_contact_force), so these are the sums
-   * a serial loop adding in place would make */
+   * a serial loop adding in place would make; a split bed's pairs count on the rank of their
+   * lower grain, their sums taken in the one-process order */
+  const int split = state->domain.ops != NULL;
+  double *rows = split ? crater_levels_sum_rows(&state->levels, due) : NULL;
+  int64_t own = 0;
   crater_contact_energy e = {0, 0, 0};
   double injected = 0.0;
   for (int64_t j = 0; j < due; j++) {
     const double *fm = &terms[SUB_PAIR_TERMS * j];
-    e.hysteresis += fm[9], e.friction += fm[10], injected += fm[11];
-    if (fm[12] == 0.0) continue;
     int64_t k = lv->pairs[j], ia = pr->a[k], ib = pr->b[k];
     int level = lv->pair_level[k] & 0x7f;
+    if (!split) e.hysteresis += fm[9], e.friction += fm[10], injected += fm[11];
+    else if (!crater_is_ghost(state, ia < ib ? ia : ib)) {
+      double *row = &rows[4 * own++];
+      row[0] = (double)level, row[1] = fm[9], row[2] = fm[10], row[3] = fm[11];
+    }
+    if (fm[12] == 0.0) continue;
     double ra = p->radius[ia], rb = p->radius[ib];
     double fa[3] = {fm[0], fm[1], fm[2]}, fb[3] = {-fm[0], -fm[1], -fm[2]};
     double ta[3] = {ra * fm[3], ra * fm[4], ra * fm[5]}, tb[3] = {rb * fm[3], rb * fm[4], rb * fm[5]};
@@ -582,6 +590,11 @@ void crater_pair_forces_substep(crater_state *state, const crater_model *model) 
       for (int c = 0; c < 3; c++) ta[c] += fm[6 + c], tb[c] -= fm[6 + c];
     crater_levels_receive(state, ia, fa, ta, level);
     crater_levels_receive(state, ib, fb, tb, level);
+  }
+  if (split) {
+    double sums[3];
+    crater_levels_list_sums(state, rows, own, sums);
+    e.hysteresis = sums[0], e.friction = sums[1], injected = sums[2];
   }
   state->step_energy[TERM_HYSTERESIS] += e.hysteresis;
   state->step_energy[TERM_FRICTION] += e.friction;

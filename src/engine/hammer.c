@@ -236,12 +236,11 @@ static uint64_t slot_hash(int64_t id, int32_t pebble) {
  * Multi-rate: the contact steps with the grain, at its level, when the grain steps; the hammer,
  * which steps every sub-step, takes the contact's impulse over the grain's step at once, its
  * force times 2^(top - level) (the hammer is heavy: a contact with it is as stiff as a grain's
- * with another grain, and the grain's own step resolves it); then the hammer takes it at once
- * and share is not used. */
+ * with another grain, and the grain's own step resolves it), which share then holds. */
 static void apply_hammer_contact(crater_state *state, int64_t i, const double *xi, const double n[3], double overlap,
                                  const double c[3], double pebble_radius, double *shear, double *roll,
-                                 double *dmax, crater_contact_energy *e, const crater_contact_law *law,
-                                 int multirate, crater_hammer_share *share) {
+                                 double *dmax, const crater_contact_law *law, int multirate,
+                                 crater_hammer_share *share) {
   crater_particles *p = &state->particles;
   crater_hammer *h = &state->hammer;
   const double *v = &p->v[3 * i], *w = &p->w[3 * i];
@@ -258,26 +257,26 @@ static void apply_hammer_contact(crater_state *state, int64_t i, const double *x
   double vrel[3];
   for (int k = 0; k < 3; k++) vrel[k] = (h->v[k] + vh[k]) - (v[k] + vp[k]);
   double force[3], moment[3], rolling[3] = {0, 0, 0};
-  /* the contact's energy terms alone, each added once to e later (as the contact law adds
-   * them: once each, so the sum is the same) */
-  crater_contact_energy own = {0, 0, 0}, *ec = multirate ? e : &own;
+  /* the contact's energy terms alone, each added once to the hammer's sums later (as the
+   * contact law adds them: once each, so the sums are the same) */
+  crater_contact_energy own = {0, 0, 0};
   if (law->roll_friction > 0.0) {
     double wrel[3] = {h->w[0] - w[0], h->w[1] - w[1], h->w[2] - w[2]};
     double r = p->radius[i];
     crater_contact_force_rolling(law, n, overlap, vrel, wrel, r * pebble_radius / (r + pebble_radius), dt,
-                                 shear, roll, dmax, force, rolling, ec);
+                                 shear, roll, dmax, force, rolling, &own);
   } else {
-    crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, ec);
+    crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, &own);
   }
   crater_cross(rn, force, moment);
   if (multirate) {
     double tg[3] = {moment[0] + rolling[0], moment[1] + rolling[1], moment[2] + rolling[2]};
     crater_levels_receive(state, i, force, tg, level);
-    double scale = (double)(1 << (state->levels.top - level)), th2[3];
+    double scale = (double)(1 << (state->levels.top - level));
     double reaction[3] = {-scale * force[0], -scale * force[1], -scale * force[2]};
-    for (int k = 0; k < 3; k++) h->f[k] += reaction[k], h->t[k] -= scale * rolling[k];
-    crater_cross(arm_h, reaction, th2);
-    for (int k = 0; k < 3; k++) h->t[k] += th2[k];
+    for (int k = 0; k < 3; k++) share->force[k] = scale * force[k], share->rolling[k] = scale * rolling[k];
+    crater_cross(arm_h, reaction, share->moment);
+    share->elastic = own.elastic, share->hysteresis = own.hysteresis, share->friction = own.friction;
     return;
   }
   double *f = &p->f[3 * i], *t = &p->t[3 * i];
@@ -475,17 +474,10 @@ void crater_hammer_contacts(crater_state *state, const crater_model *model) {
         slot_at = (slot_at + 1) & (size - 1);
       }
       crater_hammer_share share;
-      if (multirate) {
-        double before_z = h->f[2];
-        apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
-                             &model->hammer_law, 1, NULL);
-        h->particle_force_z += h->f[2] - before_z;
-      } else {
-        apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax, &e,
-                             &model->hammer_law, 0, &share);
-        crater_hammer_key(state, k, i, share.key);
-        crater_array_push(h->shares, share);
-      }
+      apply_hammer_contact(state, i, xi, n, sum - dist, c, hm->pebble_radius, hc.shear, hc.roll, &hc.dmax,
+                           &model->hammer_law, multirate, &share);
+      crater_hammer_key(state, k, i, share.key);
+      crater_array_push(h->shares, share);
       crater_array_push(h->contacts, hc);
     }
   }

@@ -56,11 +56,12 @@ typedef struct region {
  * force of its step (its forces plus the kicks' impulse since its last step, over dt), and x
  * then holds the end of its flight. measure: the kinetic and potential energy too (the step's,
  * or multi-rate's sub-step 0). inside (not NULL): *outside becomes i if the grain is out of it
- * and no grain was before. Returns the squared drift from x_build of the new x. */
+ * and no grain was before. cylinder_e (not NULL): the cylinder wall's energy terms go there
+ * instead of acc, apart from the platen's. Returns the squared drift from x_build of the new x. */
 __attribute__((always_inline)) static inline double grain_step(crater_state *state, const crater_model *model,
                                                                int64_t i, double dt, int multirate, int measure,
                                                                grain_sums *acc, const region *inside,
-                                                               double *outside) {
+                                                               double *outside, crater_contact_energy *cylinder_e) {
   crater_particles *p = &state->particles;
   const double alpha = model->damping, *g = model->gravity_vector, R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
@@ -91,7 +92,7 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
     double rho = sqrt(rho2), out[3];
     crater_cylinder_normal(x, rho, out);
     wall_contact(&model->wall_law, out, crater_cylinder_overlap(R, rho, r), r, vw, ww, dt, &p->cylinder_shear[3 * i],
-                 rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, &acc->e);
+                 rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, cylinder_e ? cylinder_e : &acc->e);
   } else if (p->cylinder_dmax[i] != 0.0) {
     p->cylinder_dmax[i] = 0.0;
     memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
@@ -159,8 +160,8 @@ __attribute__((always_inline)) static inline void integrate_all(crater_state *st
     int64_t begin = blk * B - shift > lo ? blk * B - shift : lo, end = (blk + 1) * B - shift < hi ? (blk + 1) * B - shift : hi;
     for (int64_t i = begin; i < end; i++) {
       double d2 = multirate && (p->level[i] | p->kickable[i])
-                      ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, &inside, &outside)
-                      : grain_step(state, model, i, dt, 0, 1, &acc, &inside, &outside);
+                      ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, &inside, &outside, NULL)
+                      : grain_step(state, model, i, dt, 0, 1, &acc, &inside, &outside, NULL);
       if (d2 > drift2) drift2 = d2;
     }
     double *s = &sums[TERMS * blk];
@@ -203,10 +204,32 @@ void crater_integrate_substep(crater_state *state, const crater_model *model) {
   const int64_t due = lv->grains_from[lv->due];
   grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
   double drift2 = state->max_drift2;
+  /* a split bed: its own grains, their sums taken in the one-process order */
+  const crater_domain *d = &state->domain;
+  double *rows = d->ops ? crater_levels_sum_rows(&state->levels, 2 * due) : NULL;
   for (int64_t m = 0; m < due; m++) {
     int64_t i = lv->grains[m];
-    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &acc, NULL, NULL);
+    if (!d->ops) {
+      double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &acc, NULL, NULL, NULL);
+      if (d2 > drift2) drift2 = d2;
+      continue;
+    }
+    /* two rows a grain, the platen's terms (and the damping) then the cylinder's, each added
+     * where one process adds it (a wall not touched adds +0, which leaves a sum of positive
+     * zero or more as it is) */
+    grain_sums own = {{0, 0, 0}, 0.0, 0.0, 0.0};
+    crater_contact_energy cylinder = {0, 0, 0};
+    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &own, NULL, NULL, &cylinder);
     if (d2 > drift2) drift2 = d2;
+    double *row = &rows[8 * m], level = (double)state->particles.level[i];
+    row[0] = level, row[1] = own.e.hysteresis, row[2] = own.e.friction, row[3] = own.damping;
+    row[4] = level, row[5] = cylinder.hysteresis, row[6] = cylinder.friction, row[7] = 0.0;
+  }
+  if (d->ops) {
+    double sums[3];
+    crater_levels_list_sums(state, rows, 2 * due, sums);
+    acc.e.hysteresis = sums[0], acc.e.friction = sums[1], acc.damping = sums[2];
+    drift2 = d->ops->max(d, drift2);
   }
   state->max_drift2 = drift2;
   state->step_energy[TERM_HYSTERESIS] += acc.e.hysteresis;

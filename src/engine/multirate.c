@@ -49,22 +49,27 @@ static inline int pair_level_of(const crater_particles *p, const crater_pairs *p
 }
 
 /* The pairs' flags and the lists, from the grains' levels and kickable flags (which the
- * coarser grain of every pair of two levels joins). */
+ * coarser grain of every pair of two levels joins). A split bed (state.h, crater_domain): the
+ * finest level and the slow paths' flag are every rank's, the ghosts' levels and flags their
+ * own ranks' (a ghost's pairs are not all here), the grains' list the own grains alone;
+ * collective, as every rank makes its lists at the same steps. */
 static void make_lists(crater_state *state) {
   crater_levels *lv = &state->levels;
   crater_particles *p = &state->particles;
   const crater_pairs *pr = &state->pairs;
   const crater_relax *rx = &state->relax;
-  const int64_t n = p->count, np = pr->count;
+  const crater_domain *d = &state->domain;
+  const int64_t n = p->count, np = pr->count, lo = crater_own_lo(state), hi = crater_own_hi(state);
   levels_reserve(lv, n, np);
-  /* the finest level and the updates of a step, from the grains' levels (a loaded state has
-   * only those) */
+  /* the finest level and the updates of a step (this rank's), from the grains' levels (a
+   * loaded state has only those) */
   int top = 0;
   int64_t updates = 0;
-  for (int64_t i = 0; i < n; i++) {
+  for (int64_t i = lo; i < hi; i++) {
     if (p->level[i] > top) top = p->level[i];
     updates += (int64_t)1 << p->level[i];
   }
+  if (d->ops) top = (int)d->ops->max(d, (double)top);
   lv->top = top, lv->updates = updates;
   for (int L = 0; L <= CRATER_MAX_LEVELS; L++) lv->dt[L] = ldexp(state->dt, -L);
   for (int64_t k = 0; k < np; k++) {
@@ -72,6 +77,7 @@ static void make_lists(crater_state *state) {
     if (p->level[a] < p->level[b]) p->kickable[a] = 1;
     else if (p->level[b] < p->level[a]) p->kickable[b] = 1;
   }
+  if (d->ops) d->ops->ghosts(state, CRATER_GHOSTS_LEVELS);
   int64_t count[CRATER_MAX_LEVELS + 2] = {0}, at[CRATER_MAX_LEVELS + 2];
   for (int64_t k = 0; k < np; k++) {
     int64_t a = pr->a[k], b = pr->b[k];
@@ -98,11 +104,11 @@ static void make_lists(crater_state *state) {
     }
   }
   memset(count, 0, sizeof count);
-  for (int64_t i = 0; i < n; i++) count[p->level[i]]++;
+  for (int64_t i = lo; i < hi; i++) count[p->level[i]]++;
   lv->grains_from[top + 1] = 0;
   for (int L = top; L >= 0; L--) lv->grains_from[L] = lv->grains_from[L + 1] + count[L];
   for (int L = top; L >= 1; L--) at[L] = lv->grains_from[L + 1];
-  for (int64_t i = 0; i < n; i++)
+  for (int64_t i = lo; i < hi; i++)
     if (p->level[i] > 0) lv->grains[at[p->level[i]]++] = i;
   int64_t fine = lv->pairs_from[1];
   if (fine > lv->fine_pair_capacity) {
@@ -112,7 +118,8 @@ static void make_lists(crater_state *state) {
   /* the slow paths run while some grain steps finer than dt or is kickable (kicks of the step
    * before to honour, or a finer pair) */
   int any = 0;
-  for (int64_t i = 0; i < n && !any; i++) any = p->kickable[i];
+  for (int64_t i = lo; i < hi && !any; i++) any = p->kickable[i];
+  if (d->ops) any = d->ops->max(d, (double)any) > 0.0;
   lv->active = top > 0 || any;
   lv->pairs_version = state->pairs.version;
 }
@@ -120,18 +127,25 @@ static void make_lists(crater_state *state) {
 void crater_levels_make(crater_state *state, const crater_model *model) {
   crater_levels *lv = &state->levels;
   crater_particles *p = &state->particles;
-  const int64_t n = p->count;
+  const crater_domain *d = &state->domain;
+  const int64_t n = p->count, lo = crater_own_lo(state), hi = crater_own_hi(state);
   levels_reserve(lv, n, state->pairs.count);
   /* each grain's m / k_max and the bounds of dt: the generation-0 grains' step, and the finest
-   * grain's times 2^levels (before the roots, as crater_stable_dt takes them) */
+   * grain's times 2^levels (before the roots, as crater_stable_dt takes them), over every
+   * rank's grains */
   double originals = INFINITY, finest = INFINITY, coarsest = 0.0;
-  for (int64_t i = 0; i < n; i++) {
+  for (int64_t i = lo; i < hi; i++) {
     double q = crater_mass_per_stiffness(p, model, p->x, i);
     if (p->generation[i] == 0 && q < originals) originals = q;
     if (q < finest) finest = q;
     if (q > coarsest) coarsest = q;
   }
-  if (n > 0) {
+  int64_t grains = hi - lo;
+  if (d->ops) {
+    originals = d->ops->min(d, originals), finest = d->ops->min(d, finest), coarsest = d->ops->max(d, coarsest);
+    grains = d->ops->sum(d, grains);
+  }
+  if (grains > 0) {
     double ceiling = model->safety * sqrt(isfinite(originals) ? originals : coarsest);
     double fine = ldexp(model->safety * sqrt(finest), model->levels);
     state->dt = ceiling < fine ? ceiling : fine;
@@ -142,15 +156,15 @@ void crater_levels_make(crater_state *state, const crater_model *model) {
    * of the step before are still to be honoured (the clock's epoch of the last interval of
    * level 0, the whole step) */
   const int64_t before = state->step > 0 ? (state->step - 1) * CRATER_CLOCK_STEP + 1 : -1;
-  int64_t carried = 0;
-  for (int64_t i = 0; i < n; i++) {
+  int64_t carried = 0; /* (this rank's) */
+  for (int64_t i = 0; i < n; i++) { /* (a split bed's ghosts get theirs from their ranks) */
     double own = model->safety * sqrt(crater_mass_per_stiffness(p, model, p->x, i));
     int L = 0;
     while (L < model->levels && dt[L] > own) L++;
     p->level[i] = (uint8_t)L;
     int carry = p->kick_epoch[CRATER_MAX_LEVELS * i] == before;
     p->kickable[i] = (uint8_t)carry;
-    carried += carry;
+    carried += carry && !crater_is_ghost(state, i);
   }
   lv->carried = carried;
   lv->list_updates = state->profile.rebuilds + state->profile.local_updates;
@@ -161,8 +175,14 @@ void crater_levels_relist(crater_state *state) { make_lists(state); }
 
 void crater_levels_refresh(crater_state *state, const crater_model *model) {
   crater_levels *lv = &state->levels;
-  if (state->profile.rebuilds + state->profile.local_updates != lv->list_updates) crater_levels_make(state, model);
-  else if (lv->pairs_version != state->pairs.version) make_lists(state);
+  const crater_domain *d = &state->domain;
+  if (state->profile.rebuilds + state->profile.local_updates != lv->list_updates) {
+    crater_levels_make(state, model);
+    return;
+  }
+  int changed = lv->pairs_version != state->pairs.version;
+  if (d->ops) changed = d->ops->max(d, (double)changed) > 0.0; /* every rank makes its lists then */
+  if (changed) make_lists(state);
 }
 
 void crater_levels_loaded(crater_state *state) {
@@ -207,6 +227,27 @@ void crater_levels_apply_kicks(crater_state *state) {
   state->max_drift2 = drift2;
 }
 
+void crater_levels_list_sums(const crater_state *state, const double *rows, int64_t count, double sums[3]) {
+  const crater_domain *d = &state->domain;
+  int64_t total = 0;
+  const double *every = d->ops->gather(d, rows, count, 4 * sizeof(double), &total);
+  sums[0] = sums[1] = sums[2] = 0.0;
+  for (int L = state->levels.top; L >= 0; L--)
+    for (int64_t m = 0; m < total; m++) {
+      const double *row = &every[4 * m];
+      if (row[0] != (double)L) continue;
+      sums[0] += row[1], sums[1] += row[2], sums[2] += row[3];
+    }
+}
+
+double *crater_levels_sum_rows(crater_levels *lv, int64_t count) {
+  if (count > lv->sum_row_capacity) {
+    lv->sum_row_capacity = count + count / 4 + 16;
+    lv->sum_rows = crater_realloc(lv->sum_rows, (size_t)lv->sum_row_capacity * 4 * sizeof(double));
+  }
+  return lv->sum_rows;
+}
+
 static void fly(crater_state *state, double sign) {
   crater_particles *p = &state->particles;
   const double h = state->levels.dt[state->levels.top];
@@ -224,10 +265,11 @@ void crater_levels_bring_to_now(crater_state *state) { fly(state, -1.0); }
 void crater_levels_fly_on(crater_state *state) {
   fly(state, 1.0);
   const crater_particles *p = &state->particles;
+  const crater_domain *d = &state->domain;
   double drift2 = 0.0;
-  for (int64_t i = 0; i < p->count; i++) {
+  for (int64_t i = crater_own_lo(state); i < crater_own_hi(state); i++) {
     double d2 = crater_drift2(p, i);
     if (d2 > drift2) drift2 = d2;
   }
-  state->max_drift2 = drift2;
+  state->max_drift2 = d->ops ? d->ops->max(d, drift2) : drift2;
 }

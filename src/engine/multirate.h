@@ -95,6 +95,7 @@ static inline void crater_levels_receive(crater_state *state, int64_t i, const d
                                          int level) {
   crater_levels *lv = &state->levels;
   crater_particles *p = &state->particles;
+  if (crater_is_ghost(state, i)) return; /* a split bed: its own rank gives it the contact */
   int li = p->level[i];
   if (li >= lv->due) {
     double w = 1.0 / (double)(1 << (level - li)); /* exact */
@@ -111,8 +112,16 @@ static inline void crater_levels_receive(crater_state *state, int64_t i, const d
 
 /* The sub-step's kicks, once every contact of it was evaluated (so that none saw another's):
  * velocity, the end of the flight, the impulse for the damping and the moments for the mean
- * motion; max_drift2 grows with the moved ends. */
+ * motion; max_drift2 grows with the moved ends (this rank's, on a split bed). */
 void crater_levels_apply_kicks(crater_state *state);
+
+/* A sub-step's serial sum of three energy terms over a fine list on a split bed: this rank's
+ * rows (the list's level, then the three terms), in its list's order, finest level first; the
+ * sums every rank gets are those of the one-process loop over the whole list, which takes each
+ * level's items rank after rank. Collective. */
+void crater_levels_list_sums(const crater_state *state, const double *rows, int64_t count, double sums[3]);
+/* Room for `count` such rows (kept from sub-step to sub-step). */
+double *crater_levels_sum_rows(crater_levels *lv, int64_t count);
 
 /* A pair-list update inside a step needs every grain where it is now: bring_to_now moves each
  * x from the end of its flight back to this sub-step, fly_on forward again after the update

@@ -293,6 +293,8 @@ typedef struct crater_levels {
   uint8_t *kick_on;        /* (particles) 1 for the grains in kicked */
   int64_t kicked_count;
   double *pair_terms;      /* (fine pairs x 13) a sub-step's pair forces and energies, then applied in order */
+  double *sum_rows;        /* a split bed's sub-step energy rows (crater_levels_list_sums) */
+  int64_t sum_row_capacity;
   /* for tests: called after every sub-step of a step that has several (NULL: none) */
   void (*observe)(const struct crater_state *state, void *user);
   void *observe_user;
@@ -385,6 +387,9 @@ typedef struct crater_domain {
   int64_t gidx_capacity;
 } crater_domain;
 
+/* What a ghosts' update carries: x, v, w; the kicks' epochs and moments; level and kickable. */
+enum { CRATER_GHOSTS_MOTION = 1, CRATER_GHOSTS_KICKS = 2, CRATER_GHOSTS_LEVELS = 4 };
+
 typedef struct crater_domain_ops {
   double (*max)(const crater_domain *d, double x);
   double (*min)(const crater_domain *d, double x);
@@ -401,8 +406,9 @@ typedef struct crater_domain_ops {
   /* before a local update of the pair list: the ghosts around the grains that moved more than
    * `limit` (the update bins them where they are now); the arrays may grow */
   void (*widen)(struct crater_state *state, const crater_model *model, double limit);
-  /* the ghosts' positions and velocities from their ranks (after every integrate) */
-  void (*ghosts)(struct crater_state *state);
+  /* the ghosts' fields from their ranks (what: CRATER_GHOSTS_*): their motion after every
+   * integrate, with multi-rate the kicks too after every sub-step and the levels when made */
+  void (*ghosts)(struct crater_state *state, unsigned what);
   /* every rank's rows (count of row_size bytes here) in rank order, *total of them, in a
    * buffer the ops keep until the next gather: the hammer's contacts, to be added in the
    * one-process order */

@@ -181,7 +181,9 @@ static void substep(crater_state *state, const crater_model *model, int s) {
   crater_hammer_contacts_substep(state, model);
   double t3 = crater_wall_seconds();
   crater_levels_apply_kicks(state);
-  crater_integrate_substep(state, model);
+  crater_integrate_substep(state, model); /* (a split bed: the largest drift of every rank) */
+  /* a split bed: the ghosts where they are now, and the kicks their mean motion reads */
+  if (state->domain.ops) state->domain.ops->ghosts(state, CRATER_GHOSTS_MOTION | CRATER_GHOSTS_KICKS);
   double t4 = crater_wall_seconds();
   crater_hammer_integrate(state, model);
   double t5 = crater_wall_seconds();
@@ -212,7 +214,7 @@ void crater_step(crater_state *state, const crater_model *model) {
   crater_hammer_contacts(state, model);
   double t3 = crater_wall_seconds();
   crater_integrate(state, model);
-  if (state->domain.ops) state->domain.ops->ghosts(state); /* a split bed: the ghosts where they are now */
+  if (state->domain.ops) state->domain.ops->ghosts(state, CRATER_GHOSTS_MOTION); /* a split bed: the ghosts where they are now */
   double t4 = crater_wall_seconds();
   crater_hammer_integrate(state, model);
   double t5 = crater_wall_seconds();

@@ -60,7 +60,9 @@ void run_ranks_share(const crater_state *state, void *data, size_t bytes) {
 
 int run_ranks_begin(crater_state *state, const crater_model *model, crater_error *err) {
 #ifdef CRATER_HAVE_SPLIT
-  return crater_split_begin(state, model, MPI_COMM_WORLD, err);
+  (void)err;
+  crater_split_begin(state, model, MPI_COMM_WORLD);
+  return 0;
 #else
   (void)state, (void)model;
   return crater_fail(err, 2, "this crater was built without MPI: it cannot split a bed over ranks");

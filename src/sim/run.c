@@ -1224,12 +1224,6 @@ static int run_in_folder(const crater_scene *scene_in, const crater_run_options 
   r.model.dt_at_rebuild = 1; /* fragments far from the walls step at their own stable dt */
   crater_state_init(&r.state);
   int rc = -1;
-  /* what a split bed cannot do yet refuses before anything is settled or written */
-  if (opt->split && r.model.levels > 0) {
-    crater_fail(err, 2, "a run split over MPI ranks cannot step multi-rate yet: set time.levels: 0, or run it "
-                "without mpirun");
-    goto done;
-  }
   /* every rank reads the checkpoint; rank 0 opens the files */
   if (agree(&r, opt->resume ? load_checkpoint(&r, err) : 0, err)) goto done;
   if (agree(&r, r.writer ? crater_outputs_open(&r.out, opt->out_dir, sc, opt->force, opt->resume, err) : 0, err)) goto done;

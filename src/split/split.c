@@ -37,7 +37,8 @@ typedef struct split {
   int64_t *send_index, *recv_index;
   int64_t *send_gidx, *recv_gidx;   /* the same grains by global index */
   int64_t send_total, recv_total;
-  double *send_motion, *recv_motion; /* (grains x 9) x, v, w */
+  double *send_motion, *recv_motion; /* (grains x ghost_words) the ghosts' updates */
+  int ghost_words;                   /* the widest update the buffers hold (at least MOTION) */
   /* MPI_Alltoallv's byte counts (ranks each) */
   int *bytes_out, *bytes_in, *displ_out, *displ_in;
   double *every;                    /* every rank's block sums, kept from step to step */
@@ -47,7 +48,7 @@ typedef struct split {
   crater_split_stats stats;
 } split;
 
-#define MOTION 9 /* doubles of a ghost's update: x, v, w */
+#define MOTION 9 /* words of a ghost's motion: x, v, w */
 /* A rank's ghosts: the grains in the cells within this many of its own grains' cells. One
  * would do for a full build (cells are 2 r_max + skin); a local update pairs a moved grain
  * with grains up to r_a + r_b + 1.25 skin from it, binned half a skin from where they are. */
@@ -270,8 +271,9 @@ static void lists_room(split *sp) {
   size_t sends = (size_t)(sp->send_total > 0 ? sp->send_total : 1), recvs = (size_t)(sp->recv_total > 0 ? sp->recv_total : 1);
   sp->send_index = crater_realloc(sp->send_index, sends * sizeof(int64_t));
   sp->recv_index = crater_realloc(sp->recv_index, recvs * sizeof(int64_t));
-  sp->send_motion = crater_realloc(sp->send_motion, sends * MOTION * sizeof(double));
-  sp->recv_motion = crater_realloc(sp->recv_motion, recvs * MOTION * sizeof(double));
+  size_t words = (size_t)(sp->ghost_words > MOTION ? sp->ghost_words : MOTION);
+  sp->send_motion = crater_realloc(sp->send_motion, sends * words * sizeof(double));
+  sp->recv_motion = crater_realloc(sp->recv_motion, recvs * words * sizeof(double));
 }
 
 /* The own range's place in the arrays, from the global indices. */
@@ -702,32 +704,73 @@ static void op_widen(crater_state *state, const crater_model *model, double limi
 
 /* ---- the ghosts after every integrate ---- */
 
-static void op_ghosts(crater_state *state) {
+/* What a ghost's update carries (what: CRATER_GHOSTS_*, state.h), in 8-byte words: x, v and w;
+ * the kicks' epochs and moments, which a ghost's mean motion reads (multi-rate sub-steps); its
+ * level and kickable flag (when the levels are made). */
+static int ghost_words(unsigned what) {
+  return (what & CRATER_GHOSTS_MOTION ? MOTION : 0) + (what & CRATER_GHOSTS_KICKS ? 7 * CRATER_MAX_LEVELS : 0) +
+         (what & CRATER_GHOSTS_LEVELS ? 1 : 0);
+}
+
+static void ghost_pack(const crater_particles *p, int64_t i, unsigned what, double *m) {
+  if (what & CRATER_GHOSTS_MOTION) {
+    memcpy(m, &p->x[3 * i], 3 * sizeof(double));
+    memcpy(m + 3, &p->v[3 * i], 3 * sizeof(double));
+    memcpy(m + 6, &p->w[3 * i], 3 * sizeof(double));
+    m += MOTION;
+  }
+  if (what & CRATER_GHOSTS_KICKS) {
+    memcpy(m, &p->kick_epoch[CRATER_MAX_LEVELS * i], CRATER_MAX_LEVELS * sizeof(int64_t));
+    memcpy(m + CRATER_MAX_LEVELS, &p->kick_moment[6 * CRATER_MAX_LEVELS * i], 6 * CRATER_MAX_LEVELS * sizeof(double));
+    m += 7 * CRATER_MAX_LEVELS;
+  }
+  if (what & CRATER_GHOSTS_LEVELS) {
+    unsigned char *b = (unsigned char *)m;
+    memset(b, 0, sizeof(double));
+    b[0] = p->level[i], b[1] = p->kickable[i];
+  }
+}
+
+static void ghost_unpack(crater_particles *p, int64_t i, unsigned what, const double *m) {
+  if (what & CRATER_GHOSTS_MOTION) {
+    memcpy(&p->x[3 * i], m, 3 * sizeof(double));
+    memcpy(&p->v[3 * i], m + 3, 3 * sizeof(double));
+    memcpy(&p->w[3 * i], m + 6, 3 * sizeof(double));
+    m += MOTION;
+  }
+  if (what & CRATER_GHOSTS_KICKS) {
+    memcpy(&p->kick_epoch[CRATER_MAX_LEVELS * i], m, CRATER_MAX_LEVELS * sizeof(int64_t));
+    memcpy(&p->kick_moment[6 * CRATER_MAX_LEVELS * i], m + CRATER_MAX_LEVELS, 6 * CRATER_MAX_LEVELS * sizeof(double));
+    m += 7 * CRATER_MAX_LEVELS;
+  }
+  if (what & CRATER_GHOSTS_LEVELS) {
+    const unsigned char *b = (const unsigned char *)m;
+    p->level[i] = b[0], p->kickable[i] = b[1];
+  }
+}
+
+static void op_ghosts(crater_state *state, unsigned what) {
   crater_domain *d = &state->domain;
   split *sp = split_of(d);
   crater_particles *p = &state->particles;
   const double t0 = MPI_Wtime();
-  for (int64_t q = 0; q < sp->send_total; q++) {
-    int64_t i = sp->send_index[q];
-    double *m = &sp->send_motion[MOTION * q];
-    memcpy(m, &p->x[3 * i], 3 * sizeof(double));
-    memcpy(m + 3, &p->v[3 * i], 3 * sizeof(double));
-    memcpy(m + 6, &p->w[3 * i], 3 * sizeof(double));
+  const int words = ghost_words(what);
+  if (words > sp->ghost_words) { /* room for the widest update asked for so far */
+    sp->ghost_words = words;
+    lists_room(sp);
   }
+  for (int64_t q = 0; q < sp->send_total; q++) ghost_pack(p, sp->send_index[q], what, &sp->send_motion[words * q]);
   for (int r = 0; r < sp->ranks; r++) {
-    sp->bytes_out[r] = sp->send_count[r] * MOTION, sp->displ_out[r] = sp->send_displ[r] * MOTION;
-    sp->bytes_in[r] = sp->recv_count[r] * MOTION, sp->displ_in[r] = sp->recv_displ[r] * MOTION;
+    sp->bytes_out[r] = sp->send_count[r] * words, sp->displ_out[r] = sp->send_displ[r] * words;
+    sp->bytes_in[r] = sp->recv_count[r] * words, sp->displ_in[r] = sp->recv_displ[r] * words;
   }
-  MPI_Alltoallv(sp->send_motion, sp->bytes_out, sp->displ_out, MPI_DOUBLE, sp->recv_motion, sp->bytes_in,
-                sp->displ_in, MPI_DOUBLE, sp->comm);
-  for (int64_t q = 0; q < sp->recv_total; q++) {
-    int64_t i = sp->recv_index[q];
-    const double *m = &sp->recv_motion[MOTION * q];
-    memcpy(&p->x[3 * i], m, 3 * sizeof(double));
-    memcpy(&p->v[3 * i], m + 3, 3 * sizeof(double));
-    memcpy(&p->w[3 * i], m + 6, 3 * sizeof(double));
-  }
-  sp->stats.ghost_bytes_sent += sp->send_total * MOTION * (int64_t)sizeof(double);
+  /* (the words go as bytes: the epochs are integers) */
+  for (int r = 0; r < sp->ranks; r++)
+    sp->bytes_out[r] *= 8, sp->displ_out[r] *= 8, sp->bytes_in[r] *= 8, sp->displ_in[r] *= 8;
+  MPI_Alltoallv(sp->send_motion, sp->bytes_out, sp->displ_out, MPI_BYTE, sp->recv_motion, sp->bytes_in,
+                sp->displ_in, MPI_BYTE, sp->comm);
+  for (int64_t q = 0; q < sp->recv_total; q++) ghost_unpack(p, sp->recv_index[q], what, &sp->recv_motion[words * q]);
+  sp->stats.ghost_bytes_sent += sp->send_total * words * (int64_t)sizeof(double);
   clock_add(&sp->stats.seconds_ghosts, &sp->stats.exchanges, t0);
 }
 
@@ -898,8 +941,7 @@ static void hand_out_loaded(crater_state *state, const crater_model *model, spli
   free(owner), free(coords), free(boxes), free(need), free(keep), free(pair_rows), free(grain_rows), free(rows);
 }
 
-int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm, crater_error *err) {
-  if (model->levels > 0) return crater_fail(err, 2, "a split run cannot step multi-rate (time.levels) yet");
+void crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm) {
   split *sp = crater_calloc(1, sizeof *sp);
   sp->comm = comm;
   MPI_Comm_rank(comm, &sp->rank);
@@ -917,7 +959,7 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
     d->gidx_capacity = p->count > 0 ? p->count : 1;
     d->gidx = crater_alloc((size_t)d->gidx_capacity * sizeof(int64_t));
     hand_out_loaded(state, model, sp);
-    return 0;
+    return;
   }
   /* a bed to be built: rank 0 holds it until the first build hands it out */
   if (sp->rank != 0) {
@@ -930,7 +972,6 @@ int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm 
   d->gidx = crater_alloc((size_t)d->gidx_capacity * sizeof(int64_t));
   for (int64_t i = 0; i < p->count; i++) d->gidx[i] = i;
   d->own_lo = 0, d->own_hi = p->count, d->shift = 0;
-  return 0;
 }
 
 /* A hammer contact with the key of the one-process order of the contact list (pebble, the
@@ -1083,8 +1124,7 @@ int64_t crater_split_breakage_check(crater_state *state, const crater_model *mod
   MPI_Comm comm = sp->comm;
   crater_split_join(state, model);
   int64_t broken = crater_breakage_check(state, model, NULL);
-  crater_error err = {0};
-  crater_split_begin(state, model, comm, &err); /* as the first one did: it cannot fail now */
+  crater_split_begin(state, model, comm);
   return broken;
 }
 

@@ -5,8 +5,8 @@
  * The hammer steps on every rank alike: each rank finds its own grains' contacts, and every
  * rank adds every rank's contacts to the hammer in the one-process order (engine/hammer.c).
  * Between blows the hammer is placed with crater_split_hammer_place; grains break with
- * crater_split_breakage_check. Not built yet: multi-rate stepping (crater_split_begin
- * refuses it). */
+ * crater_split_breakage_check. Multi-rate sub-steps exchange the ghosts' kicks and take their
+ * energy sums in the one-process order (engine/multirate.h). */
 #ifndef CRATER_SPLIT_SPLIT_H
 #define CRATER_SPLIT_SPLIT_H
 
@@ -17,9 +17,8 @@
 
 /* Splits the state every rank of comm holds alike (the same bed, loaded or made the same
  * way) over the ranks: rank 0 keeps every grain until the first step's build, which must be
- * a full one (state->need_rebuild set, as for a new bed), hands them out. Returns 0, or -1
- * with a message in err when the model or state is one a split run cannot step yet. */
-int crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm, crater_error *err);
+ * a full one (state->need_rebuild set, as for a new bed), hands them out. */
+void crater_split_begin(crater_state *state, const crater_model *model, MPI_Comm comm);
 
 /* The whole bed on rank 0, as the one-process run holds it (its particles in their dense
  * order, its pair list in order, the hammer with its contacts in order, its scalars): what a
