@@ -103,6 +103,18 @@ STEP_FIELDS = {"TimeValue", "step", "time", "blow", "blows", "drop_height", "cra
                "hammer_diameter", "hammer_height", "hammer_rim", "hammer_axis_xy"}
 
 
+def one_process(name, extra, what):
+    """the one-process reference of a section: its folder, whether it ran, the first blow's breaks"""
+    out = os.path.join(work, name)
+    shutil.rmtree(out, ignore_errors=True)
+    p, seconds = run([crater, "run", SCENE, "-o", out, "--threads", "1"] + COMMON + extra)
+    print(f"one process, {what}: {seconds:.1f} s")
+    if not check(p.returncode == 0, f"one process, {what}: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
+        return out, False, 0
+    with open(os.path.join(out, "blows.csv")) as f:
+        return out, True, int(list(csv.DictReader(f))[0]["n_broken"])
+
+
 def same_pieces(ref, out, ranks):
     """a run with output.pieces against ref, the same run in one process with whole files:
     every other file the same bytes; each snapshot_N.vtp and contacts_N.vtp of ref is
@@ -197,10 +209,16 @@ for ranks in (1, 2):
     shutil.rmtree(out, ignore_errors=True)
     shutil.rmtree(own_beds, ignore_errors=True)
     settles = ranks == 2
-    p, seconds = run(mpirun(ranks, "run", SCENE, "-o", out) + COMMON + (["--beds", own_beds] if settles else []))
+    # (told that its host has 1 MB left, rank 0 warns before stepping that its gathers of the
+    # whole bed would not fit: 4,000 grains take about 5.6 MB; one process does not gather)
+    p, seconds = run(mpirun(ranks, "run", SCENE, "-o", out) + COMMON + (["--beds", own_beds] if settles else []),
+                     env={"CRATER_MEMORY_AVAILABLE": "1000000"})
     print(f"mpirun -np {ranks}{' (settling the bed too)' if settles else ''}: {seconds:.1f} s")
     if check(p.returncode == 0, f"mpirun -np {ranks}: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
         same_as(ref, out, f"mpirun -np {ranks}", resumed=settles)
+    warned = p.stderr.count("rank 0 gathers the whole bed of 4000 grains at output steps")
+    check(warned == (ranks > 1) and (ranks == 1 or ("about 5.6 MB more than it holds" in p.stderr and "has 1.0 MB left" in p.stderr)),
+          f"mpirun -np {ranks}, 1 MB left: {'warned once' if ranks > 1 else 'no warning'} ({warned}): {p.stderr[-600:]}")
     if settles:
         mine = sorted(f for f in os.listdir(own_beds) if f.endswith(".state"))
         theirs = sorted(f for f in os.listdir(beds) if f.endswith(".state"))
@@ -240,13 +258,10 @@ kill_and_resume("two blows", ref, [])
 
 # ---- a blow with breakage: fragments made on the whole bed, split again
 BREAKAGE = ["--set", "breakage.enabled=true", "--set", "tamping.blows=1", "--set", "tamping.max_blow_time=0.1"]
-ref_b = os.path.join(work, "run_mpi_breakage_one")
-shutil.rmtree(ref_b, ignore_errors=True)
-p, seconds = run([crater, "run", SCENE, "-o", ref_b, "--threads", "1"] + COMMON + BREAKAGE)
-print(f"one process, breakage: {seconds:.1f} s")
-if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
-    with open(os.path.join(ref_b, "blows.csv")) as f:
-        broken = int(list(csv.DictReader(f))[0]["n_broken"])
+
+
+ref_b, ok, broken = one_process("run_mpi_breakage_one", BREAKAGE, "breakage")
+if ok:
     check(broken > 20, f"one process, breakage: the blow broke {broken} grains")
     out = os.path.join(work, "run_mpi_breakage_2")
     shutil.rmtree(out, ignore_errors=True)
@@ -260,29 +275,24 @@ if check(p.returncode == 0, f"one process, breakage: the run succeeds ({p.return
     # ---- snapshots in pieces on 3 ranks: each rank's grains and contacts, no gather
     out = os.path.join(work, "run_mpi_pieces")
     shutil.rmtree(out, ignore_errors=True)
-    # (and told that its host has 1 MB left, rank 0 warns before stepping that a gather of
-    # the whole bed would not fit: 4,000 grains take about 5.6 MB)
+    # (and told that its host has 6 MB left: rank 0's gather alone would fit, but with breakage
+    # every rank gathers the whole bed, and the three on this host need 3 x 5.6 MB)
     p, seconds = run(mpirun(3, "run", SCENE, "-o", out, "--set", "output.pieces=true") + COMMON + BREAKAGE,
-                     env={"CRATER_MEMORY_AVAILABLE": "1000000"})
+                     env={"CRATER_MEMORY_AVAILABLE": "6000000"})
     print(f"mpirun -np 3, breakage, snapshots in pieces: {seconds:.1f} s")
     if check(p.returncode == 0, f"pieces: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
         same_pieces(ref_b, out, 3)
-    check(p.stderr.count("rank 0 gathers the whole bed of 4000 grains") == 1 and "about 5.6 MB more" in p.stderr
-          and "has 1.0 MB left" in p.stderr,
-          f"pieces: with 1 MB left on its host, rank 0 warns once that the whole bed's gather would not fit: {p.stderr[-600:]}")
+    check(p.stderr.count("every rank gathers the whole bed of 4000 grains when grains break") == 1
+          and "the 3 rank(s) on one host need about 16.8 MB more" in p.stderr and "has 6.0 MB left" in p.stderr,
+          f"pieces: with 6 MB left on the host, rank 0 warns once that three ranks' gathers would not fit: {p.stderr[-600:]}")
     shutil.rmtree(out, ignore_errors=True)
 shutil.rmtree(ref_b, ignore_errors=True)
 
 # ---- multi-rate stepping with breakage: the fragments sub-step at their own levels, their
 # ghosts' kicks exchanged and the sub-steps' energy sums taken in the one-process order
 MULTIRATE = BREAKAGE + ["--set", "time.levels=3"]
-ref_m = os.path.join(work, "run_mpi_multirate_one")
-shutil.rmtree(ref_m, ignore_errors=True)
-p, seconds = run([crater, "run", SCENE, "-o", ref_m, "--threads", "1"] + COMMON + MULTIRATE)
-print(f"one process, multi-rate with breakage: {seconds:.1f} s")
-if check(p.returncode == 0, f"one process, multi-rate: the run succeeds ({p.returncode}): {p.stderr[-1500:]}"):
-    with open(os.path.join(ref_m, "blows.csv")) as f:
-        broken = int(list(csv.DictReader(f))[0]["n_broken"])
+ref_m, ok, broken = one_process("run_mpi_multirate_one", MULTIRATE, "multi-rate with breakage")
+if ok:
     with open(os.path.join(ref_m, "summary.json")) as f:
         dt = json.load(f)["dt"]
     with open(os.path.join(ref, "summary.json")) as f:

@@ -4,8 +4,10 @@
 #define _POSIX_C_SOURCE 200809L /* nanosleep */
 #include "sim/ranks.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "engine/breakage.h"
 
@@ -48,6 +50,31 @@ int run_ranks_worst(int status) {
   while (MPI_Test(&request, &done, MPI_STATUS_IGNORE) == MPI_SUCCESS && !done) nanosleep(&nap, NULL);
 #endif
   return worst;
+}
+
+void run_ranks_tightest_host(const crater_state *state, double need, double available, double host[3]) {
+  host[0] = need, host[1] = available, host[2] = 1.0;
+#ifdef CRATER_HAVE_SPLIT
+  if (!SPLIT(state)) return;
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  double mine[3] = {0.0, available, 1.0};
+  MPI_Allreduce(&need, &mine[0], 1, MPI_DOUBLE, MPI_SUM, node);
+  int on_host = 1, ranks = 1, rank = 0;
+  MPI_Comm_size(node, &on_host);
+  MPI_Comm_free(&node);
+  mine[2] = (double)on_host;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks), MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  double *every = rank == 0 ? malloc((size_t)ranks * sizeof mine) : NULL;
+  MPI_Gather(mine, 3, MPI_DOUBLE, every, 3, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  if (rank != 0) return;
+  host[0] = 0.0, host[1] = INFINITY, host[2] = 1.0;
+  for (int q = 0; q < ranks; q++) /* the smallest margin; a host that cannot tell has none to miss */
+    if (every[3 * q + 1] - every[3 * q] < host[1] - host[0]) memcpy(host, &every[3 * q], sizeof mine);
+  free(every);
+#else
+  (void)state;
+#endif
 }
 
 void run_ranks_share(const crater_state *state, void *data, size_t bytes) {

@@ -17,6 +17,12 @@ int run_ranks_rank(void);
 int run_ranks_piece(const crater_state *state, int *pieces);
 /* The worst (largest) of every rank's status. Collective. */
 int run_ranks_worst(int status);
+/* Memory before a split run steps: each rank gives what it will need on top of what it holds
+ * (bytes) and what its host has left (INFINITY when it cannot tell); the ranks of one host
+ * (MPI_COMM_TYPE_SHARED) add their needs. On rank 0, host gets the host of the smallest
+ * margin: its ranks' need, what it has left and its number of ranks (alone: the arguments
+ * and 1). Collective when the bed is split. */
+void run_ranks_tightest_host(const crater_state *state, double need, double available, double host[3]);
 /* Rank 0's bytes, to every rank, when the bed is split. Collective then. */
 void run_ranks_share(const crater_state *state, void *data, size_t bytes);
 /* Splits the bed every rank holds alike (src/split: crater_split_begin). Collective. */

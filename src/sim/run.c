@@ -195,19 +195,33 @@ static char *megabytes(char *out, size_t n, double bytes) {
   return out;
 }
 
-/* Before a split run steps: a warning when rank 0's host has less memory left than the first
- * gather will take, which would end the run there (the kernel's out-of-memory killer). */
+/* Before a split run steps: a warning when a host has less memory left than the first gather
+ * will take there, which would end the run (the kernel's out-of-memory killer): rank 0's host
+ * for the outputs, and with breakage every rank's, since every rank gathers the whole bed
+ * when a grain breaks (src/split). Collective. */
 static void warn_memory(run *r) {
-  if (!r->writer) return;
+  const int every = r->scene->breakage_enabled;
   const int64_t free_bytes = crater_memory_available();
-  const double need = GATHER_BYTES_PER_GRAIN * (double)r->grains;
-  if (free_bytes < 0 || need <= (double)free_bytes) return;
-  char text[600], needed[32], left[32];
+  const double bed = GATHER_BYTES_PER_GRAIN * (double)r->grains;
+  double host[3];
+  run_ranks_tightest_host(&r->state, every || r->writer ? bed : 0.0, free_bytes < 0 ? INFINITY : (double)free_bytes,
+                          host);
+  if (!r->writer || host[0] <= host[1]) return;
+  char text[800], needed[32], left[32], who[300];
+  if (!every)
+    snprintf(who, sizeof who,
+             "rank 0 gathers the whole bed of %lld grains at output steps, blow ends and checkpoints: about %s more "
+             "than it holds now",
+             (long long)r->grains, megabytes(needed, sizeof needed, host[0]));
+  else
+    snprintf(who, sizeof who,
+             "every rank gathers the whole bed of %lld grains when grains break (rank 0 at output steps too): the "
+             "%d rank(s) on one host need about %s more than they hold now",
+             (long long)r->grains, (int)host[2], megabytes(needed, sizeof needed, host[0]));
   snprintf(text, sizeof text,
-           "rank 0 gathers the whole bed of %lld grains at output steps, blow ends and checkpoints: about %s "
-           "more than it holds now, and its host has %s left; the run would be killed at the first of them. "
-           "Give rank 0 a host with more memory (mpirun's --map-by, a hostfile), or run fewer grains",
-           (long long)r->grains, megabytes(needed, sizeof needed, need), megabytes(left, sizeof left, (double)free_bytes));
+           "%s, and the host has %s left; the run would be killed at the first of them. Give the ranks hosts with "
+           "more memory (mpirun's --map-by, a hostfile), or run fewer grains",
+           who, megabytes(left, sizeof left, host[1]));
   warn(r, text);
 }
 
