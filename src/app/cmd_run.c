@@ -39,8 +39,8 @@ static void usage(FILE *out) {
           "Under mpirun (this crater was built %s), the bed is split over the ranks by\n"
           "space; each rank steps its part with its share of its host's cores (or --threads), and\n"
           "rank 0 writes every file, the same bytes as one process. A rank owns whole blocks of\n"
-          "1,024 grains: below that many grains a rank, some ranks are left without any. Not yet\n"
-          "with multi-rate stepping (time.levels):\n"
+          "1,024 grains: below that many grains a rank, some ranks are left without any. With\n"
+          "breakage and multi-rate stepping (time.levels) too, as the paper's scenes run:\n"
           "  mpirun -np 2 crater run scenes/small.yaml -o out/small-2 --no-render\n\n"
           "exit status: 0 success, 1 runtime failure, 2 bad input or usage\n",
 #ifdef CRATER_HAVE_SPLIT

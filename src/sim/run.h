@@ -47,8 +47,8 @@ typedef struct crater_run_options {
   void *finishing_user;
   /* 1: the bed is split over the ranks of MPI_COMM_WORLD (MPI initialised by the caller; a
    * build with MPI), every rank calls crater_run alike, and rank 0 writes every file, the
-   * same bytes as one process (docs/design/one-bed-over-ranks.md). Not yet with multi-rate
-   * stepping, which crater_run refuses. */
+   * same bytes as one process (docs/design/one-bed-over-ranks.md), breakage and multi-rate
+   * stepping included. */
   int split;
   /* for tests: stop (as if killed) after this many steps of the run phase; 0 never */
   int64_t stop_after_steps;
