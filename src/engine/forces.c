@@ -283,7 +283,7 @@ static void make_plan(crater_state *state, int threads) {
   for (int t = 0; t + 1 < threads; t++)
     for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++)
       if (pair_hi(pr, k) >= pl->cut[t + 1]) pl->cross[q++] = k;
-  pl->threads = threads;
+  pl->threads = pl->ranges = threads;
   pl->pairs_version = pr->version;
 }
 

@@ -11,6 +11,8 @@
 #include <math.h>
 #include <string.h>
 
+#include <omp.h>
+
 #include "engine/contact.h"
 #include "engine/multirate.h"
 #include "engine/threads.h"
@@ -127,21 +129,43 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
   return crater_drift2(p, i);
 }
 
+enum { BLOCK_TERMS = 8 }; /* a block's sums: elastic, hysteresis, friction, kinetic, potential, damping, drift, outside */
+
+/* Block blk of the own grains (one-process index blk * B ...), its sums into s. */
+__attribute__((always_inline)) static inline void integrate_block(crater_state *state, const crater_model *model,
+                                                                  const int multirate, int64_t blk,
+                                                                  const region *inside, double *s) {
+  const crater_particles *p = &state->particles;
+  const crater_levels *lv = &state->levels;
+  const double dt = state->dt;
+  const int64_t B = CRATER_PARTICLE_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
+  const int64_t shift = crater_block_shift(state);
+  grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
+  double drift2 = 0.0, outside = -1.0;
+  int64_t begin = blk * B - shift > lo ? blk * B - shift : lo, end = (blk + 1) * B - shift < hi ? (blk + 1) * B - shift : hi;
+  for (int64_t i = begin; i < end; i++) {
+    double d2 = multirate && (p->level[i] | p->kickable[i])
+                    ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, inside, &outside, NULL)
+                    : grain_step(state, model, i, dt, 0, 1, &acc, inside, &outside, NULL);
+    if (d2 > drift2) drift2 = d2;
+  }
+  s[0] = acc.e.elastic, s[1] = acc.e.hysteresis, s[2] = acc.e.friction;
+  s[3] = acc.kinetic, s[4] = acc.potential, s[5] = acc.damping, s[6] = drift2, s[7] = outside;
+}
+
 /* Every grain, in fixed blocks. multirate (a constant of each instance): the grains of a finer
  * level, or kicked, step at their level (sub-step 0 of a multi-rate step); the single-rate
  * instance is the plain loop. */
 __attribute__((always_inline)) static inline void integrate_all(crater_state *state, const crater_model *model,
                                                                 const int multirate) {
-  crater_particles *p = &state->particles;
-  const double dt = state->dt;
+  const crater_particles *p = &state->particles;
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
   /* the own grains (all of them unless the bed is split) in blocks of the one-process index */
   const int64_t B = CRATER_PARTICLE_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
   const int64_t shift = crater_block_shift(state);
   const int64_t first = (lo + shift) / B, blocks = (hi + shift + B - 1) / B;
-  const crater_levels *lv = &state->levels;
-  enum { TERMS = 8 };
+  enum { TERMS = BLOCK_TERMS };
   const double out_margin = 2.0 * state->max_radius;
   region inside;
   inside.out_rho2 = cylinder ? (R + out_margin) * (R + out_margin) : INFINITY;
@@ -150,23 +174,30 @@ __attribute__((always_inline)) static inline void integrate_all(crater_state *st
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   double *sums = state->block_sums;
 
-  /* blocks are handed out as threads get free: the two cores of a shared machine do not
-   * always run at the same speed, and each block's sums have their own slot, so the results
-   * do not depend on which thread took it */
-#pragma omp parallel for schedule(dynamic, 1) num_threads(crater_threads_for(hi - lo))
-  for (int64_t blk = first; blk < blocks; blk++) {
-    grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
-    double drift2 = 0.0, outside = -1.0;
-    int64_t begin = blk * B - shift > lo ? blk * B - shift : lo, end = (blk + 1) * B - shift < hi ? (blk + 1) * B - shift : hi;
-    for (int64_t i = begin; i < end; i++) {
-      double d2 = multirate && (p->level[i] | p->kickable[i])
-                      ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, &inside, &outside, NULL)
-                      : grain_step(state, model, i, dt, 0, 1, &acc, &inside, &outside, NULL);
-      if (d2 > drift2) drift2 = d2;
+  /* Each thread takes the blocks that start in the force stage's ranges it ran (forces.c:
+   * range t on thread t mod threads), so that a grain's force, written there, and its motion,
+   * read there next step, stay in that core's cache. Handed out as threads got free, half
+   * the blocks went to the other core, and two threads integrated the paper's blow only 1.2
+   * times as fast as one, against 1.8 for its pairs. Without a plan made for these pairs (a
+   * stage that integrates without the pair stage) they are handed out so. Each block's sums
+   * have their own slot, so the results do not depend on which thread took it. */
+  const crater_force_plan *pl = &state->plan;
+  const int workers = crater_threads_for(hi - lo);
+  const int follow = workers > 1 && pl->ranges == workers + (state->domain.ops ? 2 : 0) &&
+                     pl->pairs_version == state->pairs.version && pl->cut[pl->ranges] == p->count;
+#pragma omp parallel num_threads(workers) if (workers > 1)
+  {
+    const int id = omp_get_thread_num(), nt = omp_get_num_threads();
+    if (follow) {
+      for (int64_t blk = first, t = 0; blk < blocks; blk++) {
+        const int64_t start = blk * B - shift > lo ? blk * B - shift : lo; /* the block's first grain */
+        while (start >= pl->cut[t + 1]) t++;
+        if (t % nt == id) integrate_block(state, model, multirate, blk, &inside, &sums[TERMS * blk]);
+      }
+    } else {
+#pragma omp for schedule(dynamic, 1)
+      for (int64_t blk = first; blk < blocks; blk++) integrate_block(state, model, multirate, blk, &inside, &sums[TERMS * blk]);
     }
-    double *s = &sums[TERMS * blk];
-    s[0] = acc.e.elastic, s[1] = acc.e.hysteresis, s[2] = acc.e.friction;
-    s[3] = acc.kinetic, s[4] = acc.potential, s[5] = acc.damping, s[6] = drift2, s[7] = outside;
   }
 
   double total[TERMS] = {0};
