@@ -214,6 +214,18 @@ static void cuts_split(crater_state *state, int threads) {
   }
 }
 
+/* The plan's ranges for `workers` threads: theirs, and a split bed's ghosts' two. */
+static int plan_ranges(const crater_state *state, int workers) { return workers + (state->domain.ops ? 2 : 0); }
+
+const crater_force_plan *crater_force_plan_of_step(const crater_state *state) {
+  const crater_force_plan *pl = &state->plan;
+  const int workers = crater_threads_for(crater_own_hi(state) - crater_own_lo(state));
+  return workers > 1 && pl->threads == plan_ranges(state, workers) && pl->pairs_version == state->pairs.version &&
+                 pl->cut[pl->threads] == state->particles.count
+             ? pl
+             : NULL;
+}
+
 /* The plan for `threads` threads: particle ranges on block boundaries, cut about equal in
  * time (at first in pairs); and the pairs across them. A split bed has two ranges more, its
  * ghosts', and its cuts are made afresh with each plan. */
@@ -283,7 +295,7 @@ static void make_plan(crater_state *state, int threads) {
   for (int t = 0; t + 1 < threads; t++)
     for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++)
       if (pair_hi(pr, k) >= pl->cut[t + 1]) pl->cross[q++] = k;
-  pl->threads = pl->ranges = threads;
+  pl->threads = threads;
   pl->pairs_version = pr->version;
 }
 
@@ -464,8 +476,10 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   enum { TERMS = 4 };
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   int workers = crater_threads_for(crater_own_hi(state) - crater_own_lo(state));
-  int threads = workers + (d->ops ? 2 : 0); /* ranges: a split bed's ghosts have two */
-  if (pl->threads != threads || pl->pairs_version != pr->version) make_plan(state, workers);
+  int threads = plan_ranges(state, workers);
+  /* made again for new pairs, and every BALANCE_STEPS steps to balance the cuts */
+  if (pl->threads != threads || pl->pairs_version != pr->version || pl->range_steps >= BALANCE_STEPS)
+    make_plan(state, workers);
   threads = pl->threads; /* one, if the list were ever out of order */
   if (workers > 1) state->profile.split_steps++;
   double *sums = state->block_sums;
@@ -506,7 +520,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
       pl->job_seconds[t * columns + njobs] += took;
     }
   }
-  if (!d->ops && threads > 1 && ++pl->range_steps >= BALANCE_STEPS) pl->threads = 0; /* balance the cuts again */
+  if (!d->ops && threads > 1) pl->range_steps++;
   for (int j = 0; j < njobs; j++)
     if (runs & 1u << j && jobs[j]->end) jobs[j]->end(state, model, threads);
   for (int c = 0; c < columns; c++) {

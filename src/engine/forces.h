@@ -12,6 +12,10 @@
  * (njobs + 1) receives the thread time of each job and then of the pairs, summed over ranges. */
 void crater_pair_forces(crater_state *state, const crater_model *model, const crater_range_job *const *jobs,
                         int njobs, double *jobs_seconds);
+/* The plan the step's pair stage ran on (its ranges: cut, range t on thread t mod threads),
+ * when it ran on several threads and the plan is still the one for these pairs and grains;
+ * NULL otherwise. */
+const crater_force_plan *crater_force_plan_of_step(const crater_state *state);
 /* A later sub-step of a multi-rate step (multirate.h): the pairs whose level steps now, each grain
  * where it is now; their forces go to the grains that step now and kick the others. */
 void crater_pair_forces_substep(crater_state *state, const crater_model *model);

@@ -14,6 +14,7 @@
 #include <omp.h>
 
 #include "engine/contact.h"
+#include "engine/forces.h"
 #include "engine/multirate.h"
 #include "engine/threads.h"
 #include "engine/walls.h"
@@ -158,7 +159,6 @@ __attribute__((always_inline)) static inline void integrate_block(crater_state *
  * instance is the plain loop. */
 __attribute__((always_inline)) static inline void integrate_all(crater_state *state, const crater_model *model,
                                                                 const int multirate) {
-  const crater_particles *p = &state->particles;
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
   /* the own grains (all of them unless the bed is split) in blocks of the one-process index */
@@ -181,14 +181,12 @@ __attribute__((always_inline)) static inline void integrate_all(crater_state *st
    * times as fast as one, against 1.8 for its pairs. Without a plan made for these pairs (a
    * stage that integrates without the pair stage) they are handed out so. Each block's sums
    * have their own slot, so the results do not depend on which thread took it. */
-  const crater_force_plan *pl = &state->plan;
+  const crater_force_plan *pl = crater_force_plan_of_step(state);
   const int workers = crater_threads_for(hi - lo);
-  const int follow = workers > 1 && pl->ranges == workers + (state->domain.ops ? 2 : 0) &&
-                     pl->pairs_version == state->pairs.version && pl->cut[pl->ranges] == p->count;
 #pragma omp parallel num_threads(workers) if (workers > 1)
   {
     const int id = omp_get_thread_num(), nt = omp_get_num_threads();
-    if (follow) {
+    if (pl) {
       for (int64_t blk = first, t = 0; blk < blocks; blk++) {
         const int64_t start = blk * B - shift > lo ? blk * B - shift : lo; /* the block's first grain */
         while (start >= pl->cut[t + 1]) t++;
@@ -235,28 +233,30 @@ void crater_integrate_substep(crater_state *state, const crater_model *model) {
   const int64_t due = lv->grains_from[lv->due];
   grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
   double drift2 = state->max_drift2;
-  /* a split bed: its own grains, their sums taken in the one-process order */
+  /* Each grain's terms apart, the platen's (and the damping) and the cylinder's: one process
+   * adds them to the sums in that order, grain after grain; a split bed gives them as two rows
+   * a grain, summed in the one-process order over the ranks. Each wall adds at most one term,
+   * and a term added to +0 is itself, so the sums are the ones made in place. */
   const crater_domain *d = &state->domain;
-  double *rows = d->ops ? crater_levels_sum_rows(&state->levels, 2 * due) : NULL;
+  const int split = d->ops != NULL; /* (rows may be NULL on a rank with no grain due) */
+  double *rows = split ? crater_levels_sum_rows(&state->levels, 2 * due) : NULL;
   for (int64_t m = 0; m < due; m++) {
     int64_t i = lv->grains[m];
-    if (!d->ops) {
-      double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &acc, NULL, NULL, NULL);
-      if (d2 > drift2) drift2 = d2;
-      continue;
-    }
-    /* two rows a grain, the platen's terms (and the damping) then the cylinder's, each added
-     * where one process adds it (a wall not touched adds +0, which leaves a sum of positive
-     * zero or more as it is) */
     grain_sums own = {{0, 0, 0}, 0.0, 0.0, 0.0};
     crater_contact_energy cylinder = {0, 0, 0};
     double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &own, NULL, NULL, &cylinder);
     if (d2 > drift2) drift2 = d2;
+    if (!split) {
+      acc.e.hysteresis += own.e.hysteresis, acc.e.friction += own.e.friction;
+      acc.e.hysteresis += cylinder.hysteresis, acc.e.friction += cylinder.friction;
+      acc.damping += own.damping;
+      continue;
+    }
     double *row = &rows[8 * m], level = (double)state->particles.level[i];
     row[0] = level, row[1] = own.e.hysteresis, row[2] = own.e.friction, row[3] = own.damping;
     row[4] = level, row[5] = cylinder.hysteresis, row[6] = cylinder.friction, row[7] = 0.0;
   }
-  if (d->ops) {
+  if (split) {
     double sums[3];
     crater_levels_list_sums(state, rows, 2 * due, sums);
     acc.e.hysteresis = sums[0], acc.e.friction = sums[1], acc.damping = sums[2];

@@ -150,8 +150,7 @@ typedef struct crater_relax {
  * cut_pair[t], and the pairs that reach from one range into a later one ("crossing"),
  * computed first, their force stored. Scratch: results do not depend on it. */
 typedef struct crater_force_plan {
-  int threads;             /* its ranges; 0 when it is to be made again */
-  int ranges;              /* the ranges of cut, kept while threads is 0 (integrate.c follows them) */
+  int threads;             /* its ranges */
   int64_t pairs_version;   /* crater_pairs.version it was made for */
   int64_t *cut, *cut_pair; /* (threads + 1) */
   /* the cuts' balance: they are kept across plans for the same threads and particle count,

@@ -760,17 +760,15 @@ static void op_ghosts(crater_state *state, unsigned what) {
     lists_room(sp);
   }
   for (int64_t q = 0; q < sp->send_total; q++) ghost_pack(p, sp->send_index[q], what, &sp->send_motion[words * q]);
+  const int bytes = words * (int)sizeof(double); /* sent as bytes: the epochs are integers */
   for (int r = 0; r < sp->ranks; r++) {
-    sp->bytes_out[r] = sp->send_count[r] * words, sp->displ_out[r] = sp->send_displ[r] * words;
-    sp->bytes_in[r] = sp->recv_count[r] * words, sp->displ_in[r] = sp->recv_displ[r] * words;
+    sp->bytes_out[r] = sp->send_count[r] * bytes, sp->displ_out[r] = sp->send_displ[r] * bytes;
+    sp->bytes_in[r] = sp->recv_count[r] * bytes, sp->displ_in[r] = sp->recv_displ[r] * bytes;
   }
-  /* (the words go as bytes: the epochs are integers) */
-  for (int r = 0; r < sp->ranks; r++)
-    sp->bytes_out[r] *= 8, sp->displ_out[r] *= 8, sp->bytes_in[r] *= 8, sp->displ_in[r] *= 8;
   MPI_Alltoallv(sp->send_motion, sp->bytes_out, sp->displ_out, MPI_BYTE, sp->recv_motion, sp->bytes_in,
                 sp->displ_in, MPI_BYTE, sp->comm);
   for (int64_t q = 0; q < sp->recv_total; q++) ghost_unpack(p, sp->recv_index[q], what, &sp->recv_motion[words * q]);
-  sp->stats.ghost_bytes_sent += sp->send_total * words * (int64_t)sizeof(double);
+  sp->stats.ghost_bytes_sent += sp->send_total * (int64_t)bytes;
   clock_add(&sp->stats.seconds_ghosts, &sp->stats.exchanges, t0);
 }
 

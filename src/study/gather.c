@@ -258,16 +258,16 @@ int study_write_plots(study *st, crater_error *err) {
       rc = crater_plot_hammer_displacement(all, m, group_title, stem, err);
     }
   }
-  /* every run's own figures, its PSD among them */
+  /* every run's own figures, its PSD among them; the label names every varied key, so the
+   * figures' titles need not say them again */
+  const unsigned named = (st->height_axis >= 0 ? CRATER_PLOT_NAMES_HEIGHT : 0) |
+                         (st->breakage_axis >= 0 ? CRATER_PLOT_NAMES_BREAKAGE : 0);
   for (int i = 0; i < st->nruns && !rc; i++) {
     const study_run *r = &st->runs[i];
     if (!r->loaded) continue;
     char run_dir[4400], out[4600];
     sfmt(run_dir, sizeof run_dir, "%s/%s", st->dir, r->label);
     sfmt(out, sizeof out, "%s/%s", plots, r->label);
-    /* the legend text names every varied key, so the figures' titles need not say them again */
-    unsigned named = (st->height_axis >= 0 ? CRATER_PLOT_NAMES_HEIGHT : 0) |
-                     (st->breakage_axis >= 0 ? CRATER_PLOT_NAMES_BREAKAGE : 0);
     rc = crater_plot_run_dir(run_dir, out, r->pretty, named, err);
   }
   free(all);
