@@ -8,10 +8,10 @@
  * pairs that reach into a later thread's range (those across the T - 1 cuts, a layer of cells
  * each) are computed first, by the thread that owns their upper particle: it adds their force
  * to that particle before any other, which is their place in pair order, because all of
- * them precede the pairs of its own range. They store their force, and after a barrier their
- * lower particle's thread adds it at their place in its loop. So each particle gets the same
- * additions in the same order as with one thread: the bits do not depend on T, and with one
- * thread nothing is stored at all.
+ * them precede the pairs of its own range. They store their force, and their lower
+ * particle's thread, once that range has published that it is done with them, adds it at
+ * their place in its loop. So each particle gets the same additions in the same order as with
+ * one thread: the bits do not depend on T, and with one thread nothing is stored at all.
  *
  * Energies are summed per block of ENERGY_BLOCK lower particles (the cuts are on block
  * boundaries), each pair's terms added in pair order within a block, the crossing pairs' at
@@ -19,6 +19,7 @@
 #include "engine/forces.h"
 
 #include <math.h>
+#include <sched.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,13 +29,12 @@
 #include "engine/contact.h"
 #include "engine/multirate.h"
 #include "engine/relax.h"
+#include "engine/threads.h"
 
 /* a crossing pair's stored force on a, n x force, and rolling moment on a */
 #define CROSS_FM 9
 /* particles per energy block, and the granularity of the cuts between threads */
 #define ENERGY_BLOCK 128
-/* the cuts are balanced again by measured time after this many steps */
-#define BALANCE_STEPS 200
 
 /* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
  * rolling moment on a into mroll. Returns 1 when in contact. */
@@ -170,28 +170,6 @@ static void cuts_by_pairs(crater_force_plan *pl, const crater_pairs *pr, int64_t
  * spread evenly over its particles, the cuts where the running total reaches each share.
  * Pairs are not all equally dear: at the bottom of a bed more of them are in contact, and on
  * the paper's bed cut by pairs the lower of two ranges took 28 % longer than the upper. */
-static void cuts_by_time(crater_force_plan *pl, int64_t n, int threads) {
-  const int64_t B = ENERGY_BLOCK;
-  double total = 0.0;
-  for (int t = 0; t < threads; t++) total += pl->range_seconds[t];
-  if (!(total > 0.0)) return;
-  int64_t *old = pl->old_cut; /* the cuts are rewritten in place */
-  memcpy(old, pl->cut, (size_t)(threads + 1) * sizeof(int64_t));
-  double before = 0.0; /* the time of the ranges before range t */
-  for (int c = 1, t = 0; c < threads; c++) {
-    double target = total * c / threads;
-    while (t < threads - 1 && before + pl->range_seconds[t] < target) before += pl->range_seconds[t++];
-    int64_t width = old[t + 1] - old[t];
-    double share = pl->range_seconds[t] > 0.0 ? (target - before) / pl->range_seconds[t] : 0.5;
-    if (share < 0.0) share = 0.0;
-    if (share > 1.0) share = 1.0;
-    /* half way there: the times of a few hundred steps on a shared machine are noisy */
-    double aim = (double)old[t] + share * (double)width;
-    int64_t at = (int64_t)(0.5 * (aim + (double)old[c])) / B * B;
-    pl->cut[c] = at < pl->cut[c - 1] ? pl->cut[c - 1] : at > n ? n : at;
-  }
-}
-
 /* A split bed (state.h, crater_domain): the ghosts below as range 0, the own grains cut into
  * `threads` ranges about equal in pairs on block boundaries of the one-process index, the
  * ghosts above as the last range. Ghosts have no pairs of their own (no pair of two ghosts is
@@ -244,6 +222,8 @@ static void make_plan(crater_state *state, int threads) {
     pl->cut_pair = crater_realloc(pl->cut_pair, (size_t)(ranges + 1) * sizeof(int64_t));
     pl->old_cut = crater_realloc(pl->old_cut, (size_t)(ranges + 1) * sizeof(int64_t));
     pl->range_seconds = crater_realloc(pl->range_seconds, (size_t)ranges * sizeof(double));
+    pl->incoming_done = crater_realloc(pl->incoming_done, (size_t)ranges * sizeof(int64_t));
+    for (int t = 0; t < ranges; t++) pl->incoming_done[t] = -1;
   }
   if (split) {
     cuts_split(state, threads);
@@ -266,8 +246,8 @@ static void make_plan(crater_state *state, int threads) {
     }
     pl->cut[threads] = n;
     pl->cut_particles = n;
-  } else if (pl->range_steps >= BALANCE_STEPS) {
-    cuts_by_time(pl, n, threads);
+  } else if (pl->range_steps >= CRATER_BALANCE_STEPS) {
+    crater_cuts_balance(pl->cut, pl->old_cut, pl->range_seconds, threads, n, ENERGY_BLOCK);
     memset(pl->range_seconds, 0, (size_t)threads * sizeof(double));
     pl->range_steps = 0;
   }
@@ -322,6 +302,23 @@ __attribute__((always_inline)) static inline int crossing_terms(const crater_sta
   return touch;
 }
 
+/* The range that particle i is in, searched from range u on. */
+static inline int range_of(const crater_force_plan *pl, int64_t i, int u) {
+  while (i >= pl->cut[u + 1]) u++;
+  return u;
+}
+
+/* Waits until range u's phase 1 of this step is done (its thread publishes the epoch with
+ * release order, so its crossing pairs' stored terms are seen whole); returns the seconds
+ * waited. The thread it waits for is running, not blocked: it only spins, then yields. */
+static double wait_incoming(const crater_force_plan *pl, int u) {
+  if (__atomic_load_n(&pl->incoming_done[u], __ATOMIC_ACQUIRE) == pl->epoch) return 0.0;
+  double start = omp_get_wtime();
+  for (unsigned spins = 0; __atomic_load_n(&pl->incoming_done[u], __ATOMIC_ACQUIRE) != pl->epoch; spins++)
+    if (spins > 4096) sched_yield();
+  return omp_get_wtime() - start;
+}
+
 /* Phase 1 of range t: zero its particles and sums, then the pairs from earlier ranges into it,
  * in pair order: the first additions to its particles. slow (multi-rate): the pairs' slow-path
  * flags, NULL in a single-rate step (each phase has an instance for each, below). */
@@ -355,10 +352,12 @@ __attribute__((always_inline)) static inline void run_incoming(const crater_stat
       tq[0] += sign * fm[6], tq[1] += sign * fm[7], tq[2] += sign * fm[8];
     }
   }
+  __atomic_store_n(&pl->incoming_done[t], pl->epoch, __ATOMIC_RELEASE);
 }
 
-/* Phase 2 of range t: its pairs in order. */
-__attribute__((always_inline)) static inline void run_range(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+/* Phase 2 of range t: its pairs in order. A pair into a later range waits for that range's
+ * phase 1, which computed it; returns the seconds waited. */
+__attribute__((always_inline)) static inline double run_range(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
                       const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
                       const uint8_t *slow, double *sums, int t) {
   const int64_t B = ENERGY_BLOCK, nrelax = rx->count, shift = crater_block_shift(state);
@@ -369,8 +368,11 @@ __attribute__((always_inline)) static inline void run_range(const crater_state *
   while (q < pl->crossing && pl->cross[q] < pl->cut_pair[t]) q++;
   int64_t next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
   int64_t next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
+  double waited = 0.0;
   for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) {
     int64_t ia = pr->a[k], ib = pr->b[k];
+    /* (before reading the pair's reference, which that range's relaxation steps) */
+    if (__builtin_expect(k == next_cross, 0)) waited += wait_incoming(pl, range_of(pl, pair_hi(pr, k), t + 1));
     int64_t kblk = ((ia < ib ? ia : ib) + shift) / B;
     if (kblk != blk) { /* energies per block of lower particles */
       if (blk >= 0) {
@@ -435,6 +437,7 @@ __attribute__((always_inline)) static inline void run_range(const crater_state *
     double *sb = &sums[4 * blk];
     sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
   }
+  return waited;
 }
 
 /* Each phase's single-rate instance, where the compiler knows there is no slow pair, and its
@@ -449,20 +452,21 @@ static void run_incoming_levels(const crater_state *state, crater_pairs *pr, cra
                                 const uint8_t *slow, double *sums, int t) {
   run_incoming(state, pr, pl, rx, p, law, dt, slow, sums, t);
 }
-static void run_range_single(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
-                             const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
-                             double *sums, int t) {
-  run_range(state, pr, pl, rx, p, law, dt, NULL, sums, t);
+static double run_range_single(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+                               const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                               double *sums, int t) {
+  return run_range(state, pr, pl, rx, p, law, dt, NULL, sums, t);
 }
-static void run_range_levels(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
-                             const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
-                             const uint8_t *slow, double *sums, int t) {
-  run_range(state, pr, pl, rx, p, law, dt, slow, sums, t);
+static double run_range_levels(const crater_state *state, crater_pairs *pr, const crater_force_plan *pl,
+                               const crater_relax *rx, crater_particles *p, const crater_contact_law *law, double dt,
+                               const uint8_t *slow, double *sums, int t) {
+  return run_range(state, pr, pl, rx, p, law, dt, slow, sums, t);
 }
 
 /* The stage. One parallel region, one particle range per thread (should the runtime give
  * fewer threads, some take several): each range first runs its part of every job and takes
- * the pairs coming in from earlier ranges, then, after a barrier, its own pairs. Each range's
+ * the pairs coming in from earlier ranges, then its own pairs (waiting, at a pair into a later
+ * range, for that range's incoming pairs, not for every range at a barrier). Each range's
  * thread time goes to jobs_seconds (per job, then the pairs) for the step's profile. */
 void crater_pair_forces(crater_state *state, const crater_model *model, const crater_range_job *const *jobs,
                         int njobs, double *jobs_seconds) {
@@ -477,8 +481,8 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
   int workers = crater_threads_for(crater_own_hi(state) - crater_own_lo(state));
   int threads = plan_ranges(state, workers);
-  /* made again for new pairs, and every BALANCE_STEPS steps to balance the cuts */
-  if (pl->threads != threads || pl->pairs_version != pr->version || pl->range_steps >= BALANCE_STEPS)
+  /* made again for new pairs, and every CRATER_BALANCE_STEPS steps to balance the cuts */
+  if (pl->threads != threads || pl->pairs_version != pr->version || pl->range_steps >= CRATER_BALANCE_STEPS)
     make_plan(state, workers);
   threads = pl->threads; /* one, if the list were ever out of order */
   if (workers > 1) state->profile.split_steps++;
@@ -495,7 +499,11 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
   unsigned runs = 0; /* bit j: job j runs this step */
   for (int j = 0; j < njobs; j++)
     if (jobs[j]->begin(state, model, threads)) runs |= 1u << j;
-  /* one thread runs the same body without forking */
+  pl->epoch++;
+  /* One thread runs the same body without forking. A thread runs phase 1 of all its ranges
+   * before phase 2 of any, so every wait in phase 2 is for a phase 1 that needs nothing. A
+   * range's time, the measure its cut is balanced by, is both phases, less the waits: with no
+   * barrier between them, a thread's ranges end when their own work is done. */
 #pragma omp parallel num_threads(workers) if (workers > 1)
   {
     int id = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -508,14 +516,15 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
       }
       if (slow) run_incoming_levels(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
       else run_incoming_single(state, pr, pl, rx, p, law, state->dt, sums, t);
-      seconds[njobs] += omp_get_wtime() - start;
-    }
-#pragma omp barrier
-    for (int t = id; t < threads; t += nt) {
-      double start = omp_get_wtime();
-      if (slow) run_range_levels(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
-      else run_range_single(state, pr, pl, rx, p, law, state->dt, sums, t);
       double took = omp_get_wtime() - start;
+      seconds[njobs] += took;
+      pl->range_seconds[t] += took;
+    }
+    for (int t = id; t < threads; t += nt) {
+      double start = omp_get_wtime(), waited;
+      if (slow) waited = run_range_levels(state, pr, pl, rx, p, law, state->dt, slow, sums, t);
+      else waited = run_range_single(state, pr, pl, rx, p, law, state->dt, sums, t);
+      double took = omp_get_wtime() - start - waited;
       pl->range_seconds[t] += took;
       pl->job_seconds[t * columns + njobs] += took;
     }

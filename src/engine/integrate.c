@@ -132,18 +132,18 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
 
 enum { BLOCK_TERMS = 8 }; /* a block's sums: elastic, hysteresis, friction, kinetic, potential, damping, drift, outside */
 
-/* Block blk of the own grains (one-process index blk * B ...), its sums into s. */
-__attribute__((always_inline)) static inline void integrate_block(crater_state *state, const crater_model *model,
-                                                                  const int multirate, int64_t blk,
-                                                                  const region *inside, double *s) {
+/* Sub-block sb of the own grains (one-process index sb * CRATER_SUB_BLOCK ...), its sums into s. */
+__attribute__((always_inline)) static inline void integrate_sub_block(crater_state *state, const crater_model *model,
+                                                                      const int multirate, int64_t sb,
+                                                                      const region *inside, double *s) {
   const crater_particles *p = &state->particles;
   const crater_levels *lv = &state->levels;
   const double dt = state->dt;
-  const int64_t B = CRATER_PARTICLE_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
+  const int64_t SB = CRATER_SUB_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
   const int64_t shift = crater_block_shift(state);
   grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
   double drift2 = 0.0, outside = -1.0;
-  int64_t begin = blk * B - shift > lo ? blk * B - shift : lo, end = (blk + 1) * B - shift < hi ? (blk + 1) * B - shift : hi;
+  int64_t begin = sb * SB - shift > lo ? sb * SB - shift : lo, end = (sb + 1) * SB - shift < hi ? (sb + 1) * SB - shift : hi;
   for (int64_t i = begin; i < end; i++) {
     double d2 = multirate && (p->level[i] | p->kickable[i])
                     ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, inside, &outside, NULL)
@@ -154,47 +154,101 @@ __attribute__((always_inline)) static inline void integrate_block(crater_state *
   s[3] = acc.kinetic, s[4] = acc.potential, s[5] = acc.damping, s[6] = drift2, s[7] = outside;
 }
 
-/* Every grain, in fixed blocks. multirate (a constant of each instance): the grains of a finer
- * level, or kicked, step at their level (sub-step 0 of a multi-rate step); the single-rate
- * instance is the plain loop. */
+/* The integration plan for the step's force plan: its cuts, balanced by time on a whole bed. */
+static crater_integrate_plan *integrate_plan_of(crater_state *state, const crater_force_plan *pl) {
+  crater_integrate_plan *ip = &state->integrate_plan;
+  const int ranges = pl->threads;
+  const int64_t n = state->particles.count;
+  if (ranges > ip->capacity) {
+    ip->capacity = ranges;
+    ip->cut = crater_realloc(ip->cut, (size_t)(ranges + 1) * sizeof(int64_t));
+    ip->old_cut = crater_realloc(ip->old_cut, (size_t)(ranges + 1) * sizeof(int64_t));
+    ip->seconds = crater_realloc(ip->seconds, (size_t)ranges * sizeof(double));
+    ip->ranges = 0;
+  }
+  /* a split bed takes its ranges' cuts as they are (made again with each force plan) */
+  if (state->domain.ops || ip->ranges != ranges || ip->particles != n) {
+    memcpy(ip->cut, pl->cut, (size_t)(ranges + 1) * sizeof(int64_t));
+    ip->ranges = ranges, ip->particles = n;
+    memset(ip->seconds, 0, (size_t)ranges * sizeof(double));
+    ip->steps = 0;
+  } else if (ip->steps >= CRATER_BALANCE_STEPS) {
+    crater_cuts_balance(ip->cut, ip->old_cut, ip->seconds, ranges, n, CRATER_SUB_BLOCK);
+    memset(ip->seconds, 0, (size_t)ranges * sizeof(double));
+    ip->steps = 0;
+  }
+  return ip;
+}
+
+/* Every grain, in fixed sub-blocks. multirate (a constant of each instance): the grains of a
+ * finer level, or kicked, step at their level (sub-step 0 of a multi-rate step); the
+ * single-rate instance is the plain loop. */
 __attribute__((always_inline)) static inline void integrate_all(crater_state *state, const crater_model *model,
                                                                 const int multirate) {
   const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
-  /* the own grains (all of them unless the bed is split) in blocks of the one-process index */
-  const int64_t B = CRATER_PARTICLE_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
-  const int64_t shift = crater_block_shift(state);
+  /* the own grains (all of them unless the bed is split) in blocks of the one-process index,
+   * each of PER sub-blocks */
+  const int64_t B = CRATER_PARTICLE_BLOCK, SB = CRATER_SUB_BLOCK, PER = B / SB;
+  const int64_t lo = crater_own_lo(state), hi = crater_own_hi(state), shift = crater_block_shift(state);
   const int64_t first = (lo + shift) / B, blocks = (hi + shift + B - 1) / B;
+  const int64_t sub_first = first * PER, sub_end = blocks * PER;
   enum { TERMS = BLOCK_TERMS };
   const double out_margin = 2.0 * state->max_radius;
   region inside;
   inside.out_rho2 = cylinder ? (R + out_margin) * (R + out_margin) : INFINITY;
   inside.out_low = platen ? -out_margin : -INFINITY;
   inside.out_far = 1000.0 * (R + model->container_height + out_margin);
-  crater_block_sums_reserve(state, blocks > 0 ? blocks : 1, TERMS);
-  double *sums = state->block_sums;
+  /* the blocks' rows (all blocks up to the last own one), then the own sub-blocks' */
+  crater_block_sums_reserve(state, (blocks > 0 ? blocks : 1) + (sub_end - sub_first), TERMS);
+  double *sums = state->block_sums, *sub = sums + TERMS * (blocks > 0 ? blocks : 1); /* sub-block sub_first first */
 
-  /* Each thread takes the blocks that start in the force stage's ranges it ran (forces.c:
-   * range t on thread t mod threads), so that a grain's force, written there, and its motion,
-   * read there next step, stay in that core's cache. Handed out as threads got free, half
-   * the blocks went to the other core, and two threads integrated the paper's blow only 1.2
-   * times as fast as one, against 1.8 for its pairs. Without a plan made for these pairs (a
-   * stage that integrates without the pair stage) they are handed out so. Each block's sums
+  /* Each range's thread takes its sub-blocks (crater_integrate_plan): they start where the
+   * force stage's ranges are, so that a grain's force, written there, and its motion, read
+   * there next step, stay in that core's cache. Handed out as threads got free, half the
+   * grains went to the other core, and two threads integrated the paper's blow only 1.2 times
+   * as fast as one, against 1.8 for its pairs. Without a plan made for these pairs (a stage
+   * that integrates without the pair stage) they are handed out so. Each sub-block's sums
    * have their own slot, so the results do not depend on which thread took it. */
   const crater_force_plan *pl = crater_force_plan_of_step(state);
+  crater_integrate_plan *ip = pl ? integrate_plan_of(state, pl) : NULL;
   const int workers = crater_threads_for(hi - lo);
 #pragma omp parallel num_threads(workers) if (workers > 1)
   {
     const int id = omp_get_thread_num(), nt = omp_get_num_threads();
-    if (pl) {
-      for (int64_t blk = first, t = 0; blk < blocks; blk++) {
-        const int64_t start = blk * B - shift > lo ? blk * B - shift : lo; /* the block's first grain */
-        while (start >= pl->cut[t + 1]) t++;
-        if (t % nt == id) integrate_block(state, model, multirate, blk, &inside, &sums[TERMS * blk]);
+    if (ip) {
+      int t = 0, timed = -1; /* timed: the range whose run of sub-blocks is on the clock */
+      double start = 0.0;
+      for (int64_t sb = sub_first; sb < sub_end; sb++) {
+        const int64_t at = sb * SB - shift > lo ? sb * SB - shift : lo; /* the sub-block's first grain */
+        while (t < ip->ranges - 1 && at >= ip->cut[t + 1]) t++;
+        if (t % nt != id) continue;
+        if (t != timed) {
+          double now = omp_get_wtime();
+          if (timed >= 0) ip->seconds[timed] += now - start;
+          timed = t, start = now;
+        }
+        integrate_sub_block(state, model, multirate, sb, &inside, &sub[TERMS * (sb - sub_first)]);
       }
+      if (timed >= 0) ip->seconds[timed] += omp_get_wtime() - start;
     } else {
-#pragma omp for schedule(dynamic, 1)
-      for (int64_t blk = first; blk < blocks; blk++) integrate_block(state, model, multirate, blk, &inside, &sums[TERMS * blk]);
+#pragma omp for schedule(dynamic, 8)
+      for (int64_t sb = sub_first; sb < sub_end; sb++)
+        integrate_sub_block(state, model, multirate, sb, &inside, &sub[TERMS * (sb - sub_first)]);
+    }
+  }
+  if (ip) ip->steps++;
+  /* each block's row from its sub-blocks in order: the sums added, the largest drift, the
+   * first grain out */
+  for (int64_t blk = first; blk < blocks; blk++) {
+    double *row = &sums[TERMS * blk];
+    const double *s = &sub[TERMS * (blk * PER - sub_first)];
+    memcpy(row, s, TERMS * sizeof(double));
+    for (int64_t m = 1; m < PER; m++) {
+      s += TERMS;
+      for (int k = 0; k < 6; k++) row[k] += s[k];
+      if (s[6] > row[6]) row[6] = s[6];
+      if (row[7] < 0.0) row[7] = s[7];
     }
   }
 

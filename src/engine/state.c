@@ -278,6 +278,9 @@ void crater_state_free(crater_state *state) {
   crater_force_plan *pl = &state->plan;
   free(pl->cut), free(pl->cut_pair), free(pl->range_seconds), free(pl->old_cut);
   free(pl->cross), free(pl->cross_fm), free(pl->cross_e), free(pl->cross_on), free(pl->job_seconds);
+  free(pl->incoming_done);
+  crater_integrate_plan *ip = &state->integrate_plan;
+  free(ip->cut), free(ip->old_cut), free(ip->seconds);
   crater_grid *g = &state->grid;
   free(g->cell_start), free(g->cell_fill), free(g->cell_particles), free(g->cell_of);
   crater_history *hs = &state->history;

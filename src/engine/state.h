@@ -169,7 +169,24 @@ typedef struct crater_force_plan {
   unsigned char *cross_on; /* (crossing) 1 when in contact */
   double *job_seconds;     /* (ranges x (jobs + 1)) thread time of this step's jobs and pairs, per range */
   int job_capacity;
+  /* each range's incoming pairs are in once incoming_done[range] holds this step's epoch: the
+   * ranges before it wait for that, not for every range, when they reach a pair into it */
+  int64_t epoch, *incoming_done; /* (range_capacity) */
 } crater_force_plan;
+
+/* Which thread integrates which grains (integrate.c): range t of the force plan's ranges
+ * integrates the sub-blocks (CRATER_SUB_BLOCK grains) that start in [cut[t], cut[t + 1]) on
+ * range t's thread. The cuts start where the force stage's are, so that a grain's force and its
+ * motion stay in one core's cache, and on a whole bed they are then moved now and then so that
+ * each range's integration takes the same time (the grains at a wall take longer). */
+typedef struct crater_integrate_plan {
+  int ranges;
+  int64_t particles;       /* the grain count the cuts are for */
+  int64_t *cut, *old_cut;  /* (ranges + 1) */
+  double *seconds;         /* (ranges) wall time of each range since the cuts were set */
+  int64_t steps;           /* steps measured */
+  int capacity;
+} crater_integrate_plan;
 
 /* ---------------------------------------------------------------- neighbour search (grid.c, neighbor.c) */
 
@@ -426,6 +443,7 @@ typedef struct crater_state {
   crater_pairs pairs;
   crater_relax relax;
   crater_force_plan plan;
+  crater_integrate_plan integrate_plan;
   crater_grid grid;
   crater_history history;
   crater_neighbor_scratch neighbor;
@@ -475,6 +493,10 @@ static inline int crater_is_ghost(const crater_state *s, int64_t i) {
 
 /* Fixed block sizes of the deterministic reductions. */
 #define CRATER_PARTICLE_BLOCK 1024
+/* the per-grain sums' smaller blocks, CRATER_PARTICLE_BLOCK / CRATER_SUB_BLOCK to a block: a
+ * block's sum is its sub-blocks' sums in order, so that threads can divide the grains finer
+ * than the blocks the ranks exchange */
+#define CRATER_SUB_BLOCK 128
 #define CRATER_PAIR_BLOCK 2048
 
 /* ---------------------------------------------------------------- lifecycle and storage */
