@@ -35,6 +35,8 @@
 #define CROSS_FM 9
 /* particles per energy block, and the granularity of the cuts between threads */
 #define ENERGY_BLOCK 128
+/* pairs whose contact test is made ahead of the loop at a time (the bits of a word) */
+#define PAIR_CHUNK 64
 
 /* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
  * rolling moment on a into mroll. Returns 1 when in contact. */
@@ -369,7 +371,39 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
   int64_t next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
   int64_t next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
   double waited = 0.0;
-  for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) {
+  const int64_t end = pl->cut_pair[t + 1];
+  for (int64_t k0 = pl->cut_pair[t]; k0 < end; k0 += PAIR_CHUNK) {
+    const int64_t kn = k0 + PAIR_CHUNK < end ? k0 + PAIR_CHUNK : end;
+    /* The chunk's pairs that go through the loop below: those touching, and those that always
+     * do (a pair into a later range, a relaxing pair, a slow pair). A pair that does not touch
+     * adds nothing to any sum, and skipping it here rather than at a branch in the loop spares
+     * a mispredicted branch at about one pair in three; those that separated lose their
+     * history here. The test is pair_contact_at's own, so the same pairs touch. */
+    uint64_t forced = 0, todo = 0, separated = 0;
+    for (int64_t m = q; m < pl->crossing && pl->cross[m] < kn; m++) forced |= 1ull << (pl->cross[m] - k0);
+    for (int64_t m = r; m < nrelax && rx->pairs[m] < kn; m++) forced |= 1ull << (rx->pairs[m] - k0);
+    if (slow)
+      for (int64_t k = k0; k < kn; k++) forced |= (uint64_t)(slow[k] != 0) << (k - k0);
+    for (int64_t k = k0; k < kn; k++) {
+      const double *xa = &p->x[3 * pr->a[k]], *xb = &p->x[3 * pr->b[k]];
+      double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+      double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      double reach = p->radius[pr->a[k]] + p->radius[pr->b[k]];
+      uint64_t apart = dist2 >= reach * reach;
+      todo |= (apart ^ 1u) << (k - k0);
+      separated |= (apart & (pr->dmax[k] != 0.0)) << (k - k0);
+    }
+    separated &= ~forced; /* (a forced pair's history is its own path's: a crossing pair's is
+                           * another thread's) */
+    todo |= forced;
+    for (; separated; separated &= separated - 1) {
+      int64_t k = k0 + __builtin_ctzll(separated);
+      pr->dmax[k] = 0.0;
+      memset(&pr->shear[3 * k], 0, 3 * sizeof(double));
+      if (rolling) memset(&pr->roll[3 * k], 0, 3 * sizeof(double));
+    }
+  for (; todo; todo &= todo - 1) {
+    const int64_t k = k0 + __builtin_ctzll(todo);
     int64_t ia = pr->a[k], ib = pr->b[k];
     /* (before reading the pair's reference, which that range's relaxation steps) */
     if (__builtin_expect(k == next_cross, 0)) waited += wait_incoming(pl, range_of(pl, pair_hi(pr, k), t + 1));
@@ -432,6 +466,7 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
       ta[0] += fm[6], ta[1] += fm[7], ta[2] += fm[8];
       tb[0] -= fm[6], tb[1] -= fm[7], tb[2] -= fm[8];
     }
+  }
   }
   if (blk >= 0) {
     double *sb = &sums[4 * blk];
