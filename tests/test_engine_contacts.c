@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "check.h"
+#include "engine/contact.h"
 #include "engine/engine.h"
 #include "engine_fixture.h"
 #include "scene/scene.h"
@@ -300,6 +301,38 @@ static void test_stable_dt(void) {
   crater_model_free(&model);
 }
 
+/* The shear force carried into a turned contact plane (docs/model.md §2): last step's force
+ * F, in the plane normal to z, is projected onto the plane normal to n, z turned by theta, and
+ * rescaled to its magnitude. With no relative motion and no sliding the new force is that
+ * vector, worked out here in long double. The small angles take the series form of the
+ * rescale (x = (F.n)^2 / |F|^2 = 0.2 sin^2(theta) below 1e-8), the larger ones the square
+ * root; a rescale of 1 + x instead of 1 + x/2, or none, is off by x/2 |F|, 3e-11 N at 1e-5
+ * rad against a tolerance of 4e-15 N (both fail here). */
+static void test_shear_rotation(void) {
+  crater_contact_law law = crater_contact_law_make(5e6, 1.0, 5e6, 1e3);
+  const double angles[] = {1e-7, 1e-5, 1e-3, 0.3};
+  for (int a = 0; a < 4; a++) {
+    double sin_t = sin(angles[a]), cos_t = cos(angles[a]);
+    double n[3] = {0.8 * sin_t, 0.6 * sin_t, cos_t}, vrel[3] = {0, 0, 0};
+    double shear[3] = {3.0, -1.5, 0.0}, slip = -1.0;
+    long double f[3] = {3.0L, -1.5L, 0.0L}, fn = 0.0L, proj[3], size = 0.0L, size_proj = 0.0L;
+    for (int c = 0; c < 3; c++) fn += f[c] * n[c];
+    for (int c = 0; c < 3; c++) proj[c] = f[c] - fn * n[c], size += f[c] * f[c], size_proj += proj[c] * proj[c];
+    long double scale = sqrtl(size / size_proj);
+    double stored = crater_tangential_force(&law, n, vrel, 1e-5, 1e3, shear, &slip);
+    double tol = 1.2e-15 * sqrt((double)size);
+    for (int c = 0; c < 3; c++) CHECK_NEAR(shear[c], (double)(proj[c] * scale), tol);
+    CHECK_NEAR(slip, 0.0, 0.0); /* it sticks */
+    /* the stored energy is |F|^2 / (2 k_s): the magnitude kept */
+    CHECK_REL(stored, (double)(size / (2.0L * 5e6L)), 4e-15);
+  }
+  /* a force so small that |F|^2 is subnormal, exactly in the plane: kept as it is (its inverse
+   * once made a not-a-number of 0 times infinity that blew up a settle) */
+  double n[3] = {0, 0, 1}, vrel[3] = {0, 0, 0}, shear[3] = {8e-156, -6e-156, 0.0}, slip = -1.0; /* |F|^2 = 1e-310 */
+  crater_tangential_force(&law, n, vrel, 1e-5, 1e3, shear, &slip);
+  CHECK(shear[0] == 8e-156 && shear[1] == -6e-156 && shear[2] == 0.0);
+}
+
 int main(void) {
   omp_set_num_threads(1);
   test_stable_dt();
@@ -310,5 +343,6 @@ int main(void) {
   test_mass_on_spring();
   test_incline();
   test_local_damping();
+  test_shear_rotation();
   return check_exit("test_engine_contacts");
 }

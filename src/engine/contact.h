@@ -20,6 +20,7 @@
 #ifndef CRATER_CONTACT_H
 #define CRATER_CONTACT_H
 
+#include <float.h>
 #include <math.h>
 
 #include "engine/model.h"
@@ -45,28 +46,37 @@ __attribute__((always_inline)) static inline double crater_normal_force(const cr
 }
 
 /* Tangential force on the body, from the contact-point velocity of the other body relative
- * to it (vrel), over one step dt. shear holds the force of the previous step (history).
- * Returns the elastic energy the tangential spring stores; *slip gets the work sliding
- * dissipated (0 when it sticks). The rolling spring is the same algebra, moments for forces
- * and angular velocities for velocities (crater_rolling_moment). */
-__attribute__((always_inline)) static inline double crater_tangential_force(const crater_contact_law *law, const double n[3],
-                                           const double vrel[3], double dt, double normal_force,
-                                           double shear[3], double *slip) {
+ * to it (vrel), over one step dt. shear holds the force of the previous step (history);
+ * mag2 is its squared size and inv_mag2 = crater_history_inverse(mag2), which a caller may
+ * work out early, off the contact's chain of dependent operations. Returns the elastic
+ * energy the tangential spring stores; *slip gets the work sliding dissipated (0 when it
+ * sticks). The rolling spring is the same algebra, moments for forces and angular velocities
+ * for velocities (crater_rolling_moment). */
+__attribute__((always_inline)) static inline double crater_tangential_force_from(
+    const crater_contact_law *law, const double n[3], const double vrel[3], double dt, double normal_force,
+    double shear[3], double mag2, double inv_mag2, double *slip) {
   *slip = 0.0;
   if (law->k_shear <= 0.0) {
     shear[0] = shear[1] = shear[2] = 0.0;
     return 0.0;
   }
-  /* rotate last step's force into the current contact plane, keeping its magnitude */
+  /* Rotate last step's force into the current contact plane, keeping its magnitude. The
+   * projection shortens it: |old|^2 = |F|^2 (1 - x), x = sn^2 / |F|^2, so the rescale is
+   * 1 / sqrt(1 - x) = 1 + x/2 + 3x^2/8 + ... Below x = 1e-8 the terms after x/2 are under
+   * 4e-17, less than half the spacing of doubles at 1, and 1 + x/2 is the rescale to rounding,
+   * a multiplication where the exact form takes a divide and a square root on the contact's
+   * critical path; in a bed the contact planes turn by less than 1e-4 rad a step at almost
+   * every contact. */
   double sn = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
   double old[3] = {shear[0] - sn * n[0], shear[1] - sn * n[1], shear[2] - sn * n[2]};
-  double mag2_before = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
-  /* the projection shortens the force by a factor 1 - (sn^2/|F|^2)/2; below 1e-15 that is
-   * under rounding, and skipping the rescale saves a divide and a square root per contact */
-  if (sn * sn > 1e-15 * mag2_before) {
+  double sn2 = sn * sn;
+  if (sn2 < 1e-8 * mag2) {
+    double scale = 1.0 + 0.5 * (sn2 * inv_mag2);
+    old[0] *= scale, old[1] *= scale, old[2] *= scale;
+  } else if (sn2 > 0.0) {
     double mag2_after = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
     if (mag2_after > 0.0) {
-      double scale = sqrt(mag2_before / mag2_after);
+      double scale = sqrt(mag2 / mag2_after);
       old[0] *= scale, old[1] *= scale, old[2] *= scale;
     }
   }
@@ -86,6 +96,20 @@ __attribute__((always_inline)) static inline double crater_tangential_force(cons
   }
   shear[0] = s[0], shear[1] = s[1], shear[2] = s[2];
   return (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * law->half_compliance_shear;
+}
+
+/* The squared size of a history vector, and its inverse: 1 below the smallest normal double
+ * (for no history, or a force under 1e-154 N), where the inverse of a subnormal would be
+ * infinite and 0 times it, for a component exactly in the plane, not a number; the rescale is
+ * then 1, as it is to rounding. */
+static inline double crater_history_mag2(const double h[3]) { return h[0] * h[0] + h[1] * h[1] + h[2] * h[2]; }
+static inline double crater_history_inverse(double mag2) { return 1.0 / (mag2 >= DBL_MIN ? mag2 : 1.0); }
+
+__attribute__((always_inline)) static inline double crater_tangential_force(const crater_contact_law *law, const double n[3],
+                                           const double vrel[3], double dt, double normal_force,
+                                           double shear[3], double *slip) {
+  double mag2 = crater_history_mag2(shear);
+  return crater_tangential_force_from(law, n, vrel, dt, normal_force, shear, mag2, crater_history_inverse(mag2), slip);
 }
 
 /* Rolling moment on the body (history in roll), from the angular velocity of the other body
@@ -108,18 +132,26 @@ __attribute__((always_inline)) static inline double crater_rolling_moment(const 
  * other body's angular velocity relative to the body's) and r_eff. Each energy term of e gets
  * at most one addition per contact, so a contact's terms computed apart (into a zeroed e)
  * and added later give the same sums (forces.c relies on it). */
-__attribute__((always_inline)) static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
+__attribute__((always_inline)) static inline double crater_contact_force_from(const crater_contact_law *law, const double n[3],
                                           double overlap, const double vrel[3], double dt,
-                                          double shear[3], double *dmax, double force[3],
+                                          double shear[3], double mag2, double inv_mag2, double *dmax, double force[3],
                                           crater_contact_energy *e) {
   double fn = crater_normal_force(law, overlap, dmax, e), slip;
-  double tangential = crater_tangential_force(law, n, vrel, dt, fn, shear, &slip);
+  double tangential = crater_tangential_force_from(law, n, vrel, dt, fn, shear, mag2, inv_mag2, &slip);
   e->elastic += fn * fn * law->half_compliance_unload + tangential;
   e->friction += slip;
   force[0] = shear[0] - fn * n[0];
   force[1] = shear[1] - fn * n[1];
   force[2] = shear[2] - fn * n[2];
   return fn;
+}
+
+__attribute__((always_inline)) static inline double crater_contact_force(const crater_contact_law *law, const double n[3],
+                                          double overlap, const double vrel[3], double dt,
+                                          double shear[3], double *dmax, double force[3],
+                                          crater_contact_energy *e) {
+  double mag2 = crater_history_mag2(shear);
+  return crater_contact_force_from(law, n, overlap, vrel, dt, shear, mag2, crater_history_inverse(mag2), dmax, force, e);
 }
 
 /* crater_contact_force with rolling resistance: also the rolling moment on the body. */

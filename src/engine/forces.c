@@ -48,6 +48,8 @@ __attribute__((always_inline)) static inline int pair_contact_at(const crater_pa
                                                                   double offset_drop, double force[3], double moment[3],
                                                                   double mroll[3], crater_contact_energy *e,
                                                                   double *injected) {
+  /* the history's size first: its divide then runs beside the distance's square root */
+  double mag2 = crater_history_mag2(shear), inv_mag2 = crater_history_inverse(mag2);
   double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
   double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   double ra = p->radius[ia], rb = p->radius[ib];
@@ -87,7 +89,7 @@ __attribute__((always_inline)) static inline int pair_contact_at(const crater_pa
     fn = crater_contact_force_rolling(law, n, overlap, vrel, wrel, ra * rb / reach, dt, shear, roll, dmax, force,
                                       mroll, e);
   } else {
-    fn = crater_contact_force(law, n, overlap, vrel, dt, shear, dmax, force, e);
+    fn = crater_contact_force_from(law, n, overlap, vrel, dt, shear, mag2, inv_mag2, dmax, force, e);
   }
   /* the reference shrank by offset_drop at fixed positions: work put into the spring */
   *injected += fn * offset_drop;
