@@ -90,12 +90,12 @@ __attribute__((always_inline)) static inline double crater_tangential_force_from
     double scale = s2 > 0.0 ? cap / sqrt(s2) : 0.0;
     s[0] *= scale, s[1] *= scale, s[2] *= scale;
     double old2 = old[0] * old[0] + old[1] * old[1] + old[2] * old[2];
-    double new2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    s2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2]; /* at the cap now */
     double work = 0.5 * ((old[0] + s[0]) * du[0] + (old[1] + s[1]) * du[1] + (old[2] + s[2]) * du[2]);
-    *slip = work - (new2 - old2) * law->half_compliance_shear;
+    *slip = work - (s2 - old2) * law->half_compliance_shear;
   }
   shear[0] = s[0], shear[1] = s[1], shear[2] = s[2];
-  return (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * law->half_compliance_shear;
+  return s2 * law->half_compliance_shear;
 }
 
 /* The squared size of a history vector, and its inverse: 1 below the smallest normal double

@@ -38,6 +38,22 @@
 /* pairs whose contact test is made ahead of the loop at a time (the bits of a word) */
 #define PAIR_CHUNK 64
 
+/* The contact test, made ahead of the pair loop and again in it: 1 when the spheres of radii
+ * summing to reach at xa and xb are apart; d gets the vector from a to b, *dist2 its square. */
+__attribute__((always_inline)) static inline int pair_apart(const double *xa, const double *xb, double reach,
+                                                             double d[3], double *dist2) {
+  d[0] = xb[0] - xa[0], d[1] = xb[1] - xa[1], d[2] = xb[2] - xa[2];
+  *dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  return *dist2 >= reach * reach;
+}
+
+/* The pair is out of contact: its history ends. */
+static inline void pair_history_end(double *shear, double *roll, double *dmax) {
+  *dmax = 0.0;
+  shear[0] = shear[1] = shear[2] = 0.0;
+  if (roll) roll[0] = roll[1] = roll[2] = 0.0;
+}
+
 /* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
  * rolling moment on a into mroll. Returns 1 when in contact. */
 __attribute__((always_inline)) static inline int pair_contact_at(const crater_particles *p, const crater_contact_law *law,
@@ -50,16 +66,10 @@ __attribute__((always_inline)) static inline int pair_contact_at(const crater_pa
                                                                   double *injected) {
   /* the history's size first: its divide then runs beside the distance's square root */
   double mag2 = crater_history_mag2(shear), inv_mag2 = crater_history_inverse(mag2);
-  double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-  double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   double ra = p->radius[ia], rb = p->radius[ib];
-  double reach = ra + rb;
-  if (dist2 >= reach * reach) {
-    if (*dmax != 0.0) { /* the pair separated: its history ends */
-      *dmax = 0.0;
-      shear[0] = shear[1] = shear[2] = 0.0;
-      if (roll) roll[0] = roll[1] = roll[2] = 0.0;
-    }
+  double reach = ra + rb, d[3], dist2;
+  if (pair_apart(xa, xb, reach, d, &dist2)) {
+    if (*dmax != 0.0) pair_history_end(shear, roll, dmax); /* the pair separated */
     return 0;
   }
   double dist = sqrt(dist2);
@@ -68,9 +78,7 @@ __attribute__((always_inline)) static inline int pair_contact_at(const crater_pa
   /* relaxing siblings push on each other only past their shrinking reference overlap */
   double overlap = reach - dist - offset;
   if (overlap <= 0.0) {
-    *dmax = 0.0;
-    shear[0] = shear[1] = shear[2] = 0.0;
-    if (roll) roll[0] = roll[1] = roll[2] = 0.0;
+    pair_history_end(shear, roll, dmax);
     return 0;
   }
   /* One contact point for both grains, on the line of centres at s r_a from a and s r_b from
@@ -170,10 +178,6 @@ static void cuts_by_pairs(crater_force_plan *pl, const crater_pairs *pr, int64_t
   }
 }
 
-/* Moves the cuts so that each range would have taken the same time: the time of each range
- * spread evenly over its particles, the cuts where the running total reaches each share.
- * Pairs are not all equally dear: at the bottom of a bed more of them are in contact, and on
- * the paper's bed cut by pairs the lower of two ranges took 28 % longer than the upper. */
 /* A split bed (state.h, crater_domain): the ghosts below as range 0, the own grains cut into
  * `threads` ranges about equal in pairs on block boundaries of the one-process index, the
  * ghosts above as the last range. Ghosts have no pairs of their own (no pair of two ghosts is
@@ -251,6 +255,9 @@ static void make_plan(crater_state *state, int threads) {
     pl->cut[threads] = n;
     pl->cut_particles = n;
   } else if (pl->range_steps >= CRATER_BALANCE_STEPS) {
+    /* by measured time: pairs are not all equally dear (at the bottom of a bed more of them
+     * are in contact, and on the paper's bed cut by pairs the lower of two ranges took 28 %
+     * longer than the upper) */
     crater_cuts_balance(pl->cut, pl->old_cut, pl->range_seconds, threads, n, ENERGY_BLOCK);
     memset(pl->range_seconds, 0, (size_t)threads * sizeof(double));
     pl->range_steps = 0;
@@ -387,11 +394,9 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
     if (slow)
       for (int64_t k = k0; k < kn; k++) forced |= (uint64_t)(slow[k] != 0) << (k - k0);
     for (int64_t k = k0; k < kn; k++) {
-      const double *xa = &p->x[3 * pr->a[k]], *xb = &p->x[3 * pr->b[k]];
-      double d[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-      double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      double reach = p->radius[pr->a[k]] + p->radius[pr->b[k]];
-      uint64_t apart = dist2 >= reach * reach;
+      const int64_t a = pr->a[k], b = pr->b[k];
+      double d[3], dist2;
+      uint64_t apart = (uint64_t)pair_apart(&p->x[3 * a], &p->x[3 * b], p->radius[a] + p->radius[b], d, &dist2);
       todo |= (apart ^ 1u) << (k - k0);
       separated |= (apart & (pr->dmax[k] != 0.0)) << (k - k0);
     }
@@ -400,9 +405,7 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
     todo |= forced;
     for (; separated; separated &= separated - 1) {
       int64_t k = k0 + __builtin_ctzll(separated);
-      pr->dmax[k] = 0.0;
-      memset(&pr->shear[3 * k], 0, 3 * sizeof(double));
-      if (rolling) memset(&pr->roll[3 * k], 0, 3 * sizeof(double));
+      pair_history_end(&pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k]);
     }
   for (; todo; todo &= todo - 1) {
     const int64_t k = k0 + __builtin_ctzll(todo);

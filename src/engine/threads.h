@@ -18,13 +18,14 @@ void crater_engine_set_thread_grain(int64_t particles_per_thread);
 /* Threads to use for a stage over this many particles. */
 int crater_threads_for(int64_t particles);
 
-/* The cuts between `ranges` contiguous ranges of [0, n), moved so that each range would take
- * the same time, from each range's measured seconds since they were set: half the way there
- * (times of a few hundred steps on a shared machine are noisy), to the nearest multiple of
- * `align`. old is scratch of ranges + 1. Where the cuts are never changes results, only which
- * thread computes what. */
-/* Steps between such balancings. */
+/* Steps between balancings of a stage's cuts (crater_cuts_balance). */
 #define CRATER_BALANCE_STEPS 200
+
+/* The cuts between `ranges` contiguous ranges of [0, n), moved so that each range would take
+ * the same time, from each range's measured seconds since they were set (each range's time
+ * spread evenly over its width): half the way there (times of a few hundred steps on a shared
+ * machine are noisy), to the nearest multiple of `align`. old is scratch of ranges + 1. Where
+ * the cuts are never changes results, only which thread computes what. */
 void crater_cuts_balance(int64_t *cut, int64_t *old, const double *seconds, int ranges, int64_t n, int64_t align);
 
 /* A job that rides on the force stage's parallel region, a part for each of its particle
