@@ -54,24 +54,18 @@ static inline void pair_history_end(double *shear, double *roll, double *dmax) {
   if (roll) roll[0] = roll[1] = roll[2] = 0.0;
 }
 
-/* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
- * rolling moment on a into mroll. Returns 1 when in contact. */
-__attribute__((always_inline)) static inline int pair_contact_at(const crater_particles *p, const crater_contact_law *law,
-                                                                  double dt, int64_t ia, int64_t ib, const double *xa,
-                                                                  const double *xb, const double *va, const double *vb,
-                                                                  const double *wa, const double *wb, double *shear,
-                                                                  double *roll, double *dmax, double offset,
-                                                                  double offset_drop, double force[3], double moment[3],
-                                                                  double mroll[3], crater_contact_energy *e,
-                                                                  double *injected) {
+/* pair_contact_at for a pair whose contact test passed (pair_apart gave d and dist2), so that
+ * the pair loop, which made the test ahead, does not make it again. 0 when the overlap is
+ * not past a relaxing pair's reference. */
+__attribute__((always_inline)) static inline int pair_touch(const crater_contact_law *law, double dt, double ra, double rb,
+                                                             const double d[3], double dist2, const double *va,
+                                                             const double *vb, const double *wa, const double *wb,
+                                                             double *shear, double *roll, double *dmax, double offset,
+                                                             double offset_drop, double force[3], double moment[3],
+                                                             double mroll[3], crater_contact_energy *e, double *injected) {
   /* the history's size first: its divide then runs beside the distance's square root */
   double mag2 = crater_history_mag2(shear), inv_mag2 = crater_history_inverse(mag2);
-  double ra = p->radius[ia], rb = p->radius[ib];
-  double reach = ra + rb, d[3], dist2;
-  if (pair_apart(xa, xb, reach, d, &dist2)) {
-    if (*dmax != 0.0) pair_history_end(shear, roll, dmax); /* the pair separated */
-    return 0;
-  }
+  const double reach = ra + rb;
   double dist = sqrt(dist2);
   double inv = 1.0 / dist;
   double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
@@ -104,6 +98,26 @@ __attribute__((always_inline)) static inline int pair_contact_at(const crater_pa
   double sn[3] = {s * n[0], s * n[1], s * n[2]};
   crater_cross(sn, force, moment); /* the moment on a is r_a times it, on b r_b times it */
   return 1;
+}
+
+/* Force on a from b for pair k, and n x force; with rolling resistance (roll not NULL) the
+ * rolling moment on a into mroll. Returns 1 when in contact. */
+__attribute__((always_inline)) static inline int pair_contact_at(const crater_particles *p, const crater_contact_law *law,
+                                                                  double dt, int64_t ia, int64_t ib, const double *xa,
+                                                                  const double *xb, const double *va, const double *vb,
+                                                                  const double *wa, const double *wb, double *shear,
+                                                                  double *roll, double *dmax, double offset,
+                                                                  double offset_drop, double force[3], double moment[3],
+                                                                  double mroll[3], crater_contact_energy *e,
+                                                                  double *injected) {
+  double ra = p->radius[ia], rb = p->radius[ib];
+  double reach = ra + rb, d[3], dist2;
+  if (pair_apart(xa, xb, reach, d, &dist2)) {
+    if (*dmax != 0.0) pair_history_end(shear, roll, dmax); /* the pair separated */
+    return 0;
+  }
+  return pair_touch(law, dt, ra, rb, d, dist2, va, vb, wa, wb, shear, roll, dmax, offset, offset_drop, force, moment,
+                    mroll, e, injected);
 }
 
 /* The pair's contact with both grains where they are, at their velocities (single-rate). */
@@ -387,21 +401,24 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
      * do (a pair into a later range, a relaxing pair, a slow pair). A pair that does not touch
      * adds nothing to any sum, and skipping it here rather than at a branch in the loop spares
      * a mispredicted branch at about one pair in three; those that separated lose their
-     * history here. The test is pair_contact_at's own, so the same pairs touch. */
+     * history here. The test is pair_contact_at's own (pair_apart), and the loop takes its
+     * results from here rather than make it again. */
     uint64_t forced = 0, todo = 0, separated = 0;
+    double geom[PAIR_CHUNK][4]; /* each pair's d and dist2 from the test, for the loop */
     for (int64_t m = q; m < pl->crossing && pl->cross[m] < kn; m++) forced |= 1ull << (pl->cross[m] - k0);
     for (int64_t m = r; m < nrelax && rx->pairs[m] < kn; m++) forced |= 1ull << (rx->pairs[m] - k0);
     if (slow)
       for (int64_t k = k0; k < kn; k++) forced |= (uint64_t)(slow[k] != 0) << (k - k0);
     for (int64_t k = k0; k < kn; k++) {
       const int64_t a = pr->a[k], b = pr->b[k];
-      double d[3], dist2;
-      uint64_t apart = (uint64_t)pair_apart(&p->x[3 * a], &p->x[3 * b], p->radius[a] + p->radius[b], d, &dist2);
+      double *g = geom[k - k0];
+      uint64_t apart = (uint64_t)pair_apart(&p->x[3 * a], &p->x[3 * b], p->radius[a] + p->radius[b], g, &g[3]);
       todo |= (apart ^ 1u) << (k - k0);
       separated |= (apart & (pr->dmax[k] != 0.0)) << (k - k0);
     }
     separated &= ~forced; /* (a forced pair's history is its own path's: a crossing pair's is
                            * another thread's) */
+    const uint64_t touching = todo;
     todo |= forced;
     for (; separated; separated &= separated - 1) {
       int64_t k = k0 + __builtin_ctzll(separated);
@@ -460,8 +477,14 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
       }
       continue;
     }
-    if (!pair_contact(p, law, dt, ia, ib, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off,
-                      drop, fm, fm + 3, fm + 6, &e, &injected))
+    double *roll = rolling ? &pr->roll[3 * k] : NULL;
+    if (!(touching >> (k - k0) & 1u)) { /* a relaxing pair apart */
+      if (pr->dmax[k] != 0.0) pair_history_end(&pr->shear[3 * k], roll, &pr->dmax[k]);
+      continue;
+    }
+    const double *g = geom[k - k0];
+    if (!pair_touch(law, dt, ra, rb, g, g[3], &p->v[3 * ia], &p->v[3 * ib], &p->w[3 * ia], &p->w[3 * ib],
+                    &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm, fm + 3, fm + 6, &e, &injected))
       continue;
     fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
     fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
