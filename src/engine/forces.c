@@ -27,6 +27,7 @@
 #include <omp.h>
 
 #include "engine/contact.h"
+#include "engine/contact_batch.h"
 #include "engine/multirate.h"
 #include "engine/relax.h"
 #include "engine/threads.h"
@@ -36,7 +37,7 @@
 /* particles per energy block, and the granularity of the cuts between threads */
 #define ENERGY_BLOCK 128
 /* pairs whose contact test is made ahead of the loop at a time (the bits of a word) */
-#define PAIR_CHUNK 64
+#define PAIR_CHUNK CRATER_BATCH
 
 /* The contact test, made ahead of the pair loop and again in it: 1 when the spheres of radii
  * summing to reach at xa and xb are apart; d gets the vector from a to b, *dist2 its square. */
@@ -176,6 +177,19 @@ static inline void slow_pair_add(crater_particles *p, const crater_levels *lv, i
   f[0] += sw * fm[0], f[1] += sw * fm[1], f[2] += sw * fm[2];
   t[0] += w * (r * fm[3]), t[1] += w * (r * fm[4]), t[2] += w * (r * fm[5]);
   if (rolling) t[0] += sw * fm[6], t[1] += sw * fm[7], t[2] += sw * fm[8];
+}
+
+/* Lane j of the batch: pair k, its test's d and dist2 in g. */
+static inline void batch_gather(crater_contact_batch *b, int j, const crater_particles *p, const crater_pairs *pr,
+                                int64_t k, const double g[4]) {
+  const int64_t ia = pr->a[k], ib = pr->b[k];
+  const double *va = &p->v[3 * ia], *vb = &p->v[3 * ib], *wa = &p->w[3 * ia], *wb = &p->w[3 * ib];
+  const double *h = &pr->shear[3 * k];
+  for (int c = 0; c < 3; c++) {
+    b->d[c][j] = g[c], b->dv[c][j] = vb[c] - va[c];
+    b->wa[c][j] = wa[c], b->wb[c][j] = wb[c], b->shear[c][j] = h[c];
+  }
+  b->dist2[j] = g[3], b->ra[j] = p->radius[ia], b->rb[j] = p->radius[ib], b->dmax[j] = pr->dmax[k];
 }
 
 static inline int32_t pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
@@ -395,6 +409,9 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
   int64_t next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
   double waited = 0.0;
   const int64_t end = pl->cut_pair[t + 1];
+  /* plain contacts go through the batch when the law is the batch's */
+  const int batched = !rolling && law->k_shear > 0.0;
+  crater_contact_batch batch_store, *batch = &batch_store;
   for (int64_t k0 = pl->cut_pair[t]; k0 < end; k0 += PAIR_CHUNK) {
     const int64_t kn = k0 + PAIR_CHUNK < end ? k0 + PAIR_CHUNK : end;
     /* The chunk's pairs that go through the loop below: those touching, and those that always
@@ -424,6 +441,12 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
       int64_t k = k0 + __builtin_ctzll(separated);
       pair_history_end(&pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k]);
     }
+    /* the plain contacts' law all at once (contact_batch.h), lane after lane in pair order */
+    const uint64_t plain = batched ? touching & ~forced : 0;
+    int lanes = 0, lane = 0;
+    for (uint64_t bits = plain; bits; bits &= bits - 1, lanes++)
+      batch_gather(batch, lanes, p, pr, k0 + __builtin_ctzll(bits), geom[__builtin_ctzll(bits)]);
+    if (lanes) crater_contact_batch_run(batch, lanes, law, dt);
   for (; todo; todo &= todo - 1) {
     const int64_t k = k0 + __builtin_ctzll(todo);
     int64_t ia = pr->a[k], ib = pr->b[k];
@@ -446,6 +469,23 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
     }
     double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
     double ra = p->radius[ia], rb = p->radius[ib];
+    if (plain >> (k - k0) & 1u) {
+      const int j = lane++;
+      double *h = &pr->shear[3 * k];
+      h[0] = batch->shear[0][j], h[1] = batch->shear[1][j], h[2] = batch->shear[2][j];
+      pr->dmax[k] = batch->dmax[j];
+      if (batch->on[j] == 0.0) continue;
+      e.hysteresis += batch->hysteresis[j];
+      e.elastic += batch->elastic[j];
+      e.friction += batch->friction[j];
+      const double f0 = batch->f[0][j], f1 = batch->f[1][j], f2 = batch->f[2][j];
+      const double m0 = batch->m[0][j], m1 = batch->m[1][j], m2 = batch->m[2][j];
+      fa[0] += f0, fa[1] += f1, fa[2] += f2;
+      fb[0] -= f0, fb[1] -= f1, fb[2] -= f2;
+      ta[0] += ra * m0, ta[1] += ra * m1, ta[2] += ra * m2;
+      tb[0] += rb * m0, tb[1] += rb * m1, tb[2] += rb * m2;
+      continue;
+    }
     if (__builtin_expect(k == next_cross, 0)) { /* into a later range: our side */
       const double *fm = &pl->cross_fm[CROSS_FM * q], *eq = &pl->cross_e[4 * q];
       int on = pl->cross_on[q++];
