@@ -16,6 +16,7 @@
 #include "engine/contact.h"
 #include "engine/forces.h"
 #include "engine/multirate.h"
+#include "engine/simd.h"
 #include "engine/threads.h"
 #include "engine/walls.h"
 
@@ -54,26 +55,24 @@ typedef struct region {
   double out_rho2, out_low, out_far;
 } region;
 
-/* One grain's step of dt: walls, gravity, local damping, leapfrog. Multi-rate (multirate.h): the
- * wall contacts' increments from the grain's mean motion over its step, the damping on the mean
- * force of its step (its forces plus the kicks' impulse since its last step, over dt), and x
- * then holds the end of its flight. measure: the kinetic and potential energy too (the step's,
- * or multi-rate's sub-step 0). inside (not NULL): *outside becomes i if the grain is out of it
- * and no grain was before. cylinder_e (not NULL): the cylinder wall's energy terms go there
- * instead of acc, apart from the platen's. Returns the squared drift from x_build of the new x. */
-__attribute__((always_inline)) static inline double grain_step(crater_state *state, const crater_model *model,
-                                                               int64_t i, double dt, int multirate, int measure,
-                                                               grain_sums *acc, const region *inside,
-                                                               double *outside, crater_contact_energy *cylinder_e) {
+/* One grain's wall contacts over its step dt, and whether it is inside. multirate (the grain
+ * steps at a finer level, or was kicked): the contacts' increments from its mean motion over
+ * its step. inside (not NULL): *outside becomes i if the grain is out of it and no grain was
+ * before. cylinder_e (not NULL): the cylinder wall's energy terms go there instead of e,
+ * apart from the platen's. */
+__attribute__((always_inline)) static inline void grain_walls(crater_state *state, const crater_model *model,
+                                                              int64_t i, double dt, int multirate,
+                                                              crater_contact_energy *e, const region *inside,
+                                                              double *outside, crater_contact_energy *cylinder_e) {
   crater_particles *p = &state->particles;
-  const double alpha = model->damping, *g = model->gravity_vector, R = model->container_radius;
+  const double R = model->container_radius;
   const int platen = model->walls & CRATER_WALL_PLATEN, cylinder = model->walls & CRATER_WALL_CYLINDER;
   const int rolling = model->wall_law.roll_friction > 0.0;
   /* f and t are added to where they are: copies of the three in and out went through the
    * stack, and a 16-byte load of three 8-byte stores missed store forwarding (a tenth
    * of this loop's time) */
-  double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i], *f = &p->f[3 * i], *t = &p->t[3 * i];
-  const double *vw = v, *ww = w;
+  double *x = &p->x[3 * i], *f = &p->f[3 * i], *t = &p->t[3 * i];
+  const double *vw = &p->v[3 * i], *ww = &p->w[3 * i];
   double mean_motion[6];
   if (multirate && crater_levels_mean_motion(state, i, p->level[i], mean_motion, mean_motion + 3))
     vw = mean_motion, ww = mean_motion + 3;
@@ -81,7 +80,7 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
   if (platen && x[2] < r) {
     static const double down[3] = {0.0, 0.0, -1.0};
     wall_contact(&model->wall_law, down, crater_platen_overlap(x, r), r, vw, ww, dt, &p->platen_shear[3 * i],
-                 rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, &acc->e);
+                 rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, e);
   } else if (p->platen_dmax[i] != 0.0) {
     p->platen_dmax[i] = 0.0;
     memset(&p->platen_shear[3 * i], 0, 3 * sizeof(double));
@@ -95,60 +94,144 @@ __attribute__((always_inline)) static inline double grain_step(crater_state *sta
     double rho = sqrt(rho2), out[3];
     crater_cylinder_normal(x, rho, out);
     wall_contact(&model->wall_law, out, crater_cylinder_overlap(R, rho, r), r, vw, ww, dt, &p->cylinder_shear[3 * i],
-                 rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, cylinder_e ? cylinder_e : &acc->e);
+                 rolling ? &p->cylinder_roll[3 * i] : NULL, &p->cylinder_dmax[i], f, t, cylinder_e ? cylinder_e : e);
   } else if (p->cylinder_dmax[i] != 0.0) {
     p->cylinder_dmax[i] = 0.0;
     memset(&p->cylinder_shear[3 * i], 0, 3 * sizeof(double));
     if (p->cylinder_roll) memset(&p->cylinder_roll[3 * i], 0, 3 * sizeof(double));
   }
-  double m = p->mass[i];
-  f[0] += m * g[0], f[1] += m * g[1], f[2] += m * g[2];
+}
 
+/* PFC's local damping (crater_local_damping_of) with the sign as a selection of doubles, which
+ * a loop over grains makes in vector registers (an int among doubles keeps it scalar for
+ * SSE2); the same values, NaN's sign 0 included. */
+static inline double damping_select(double force, double mean, double velocity, double alpha) {
+  double sign = velocity > 0.0 ? 1.0 : velocity < 0.0 ? -1.0 : 0.0;
+  return force - alpha * fabs(mean) * sign;
+}
+
+/* One degree of freedom's damped leapfrog: velocity u under force q (mean force mean) and inverse
+ * inertia inv over dt; *work and *ke get its terms. */
+__attribute__((always_inline)) static inline double axis_step(double *u, double q, double mean, double inv, double inertia,
+                                                              double dt, double alpha, double *work, double *ke) {
+  double qd = damping_select(q, mean, *u, alpha);
+  double u_old = *u, u_new = u_old + dt * qd * inv;
+  *work += (qd - q) * 0.5 * (u_old + u_new);
+  *ke += u_old * u_new * inertia;
+  return *u = u_new;
+}
+
+/* Grain i's motion over its step dt, its walls' forces added: gravity, local damping, leapfrog.
+ * The damping acts on the mean force of its step: its force, plus (extra not NULL, multi-rate)
+ * the kicks' impulse since its last step over dt: extra[0], extra[step], ... extra[5 step],
+ * force then torque; x then holds the end of
+ * its flight. terms gets its kinetic energy's twice (ke), the damping's power over dt (work)
+ * and m g.x before the move (gravity). Returns the squared drift from x_build of the new x.
+ * Written for a loop over grains to make in vector registers: no branch, and the three axes
+ * written out (a loop over them inside keeps the loop over grains scalar). */
+__attribute__((always_inline)) static inline double grain_motion(crater_particles *p, int64_t i, double dt,
+                                                                 const double g[3], double alpha, const double *extra,
+                                                                 int64_t step, double terms[3]) {
+  double *x = &p->x[3 * i], *v = &p->v[3 * i], *w = &p->w[3 * i], *f = &p->f[3 * i], *t = &p->t[3 * i];
+  double m = p->mass[i], r = p->radius[i];
+  double f0 = f[0] + m * g[0], f1 = f[1] + m * g[1], f2 = f[2] + m * g[2];
+  f[0] = f0, f[1] = f1, f[2] = f2;
+  double t0 = t[0], t1 = t[1], t2 = t[2];
   double inv_m = p->inv_mass[i], inv_i = p->inv_inertia[i];
   double inertia = 0.4 * m * r * r;
   double ke = 0.0, work = 0.0;
-  double *impulse = multirate ? &p->impulse[6 * i] : NULL, inv_dt = multirate ? 1.0 / dt : 0.0;
-  for (int c = 0; c < 3; c++) {
-    double fd = multirate ? crater_local_damping_of(f[c], f[c] + impulse[c] * inv_dt, v[c], alpha)
-                          : crater_local_damping(f[c], v[c], alpha);
-    double v_old = v[c], v_new = v_old + dt * fd * inv_m;
-    work += (fd - f[c]) * 0.5 * (v_old + v_new);
-    ke += v_old * v_new * m;
-    v[c] = v_new;
-    double td = multirate ? crater_local_damping_of(t[c], t[c] + impulse[3 + c] * inv_dt, w[c], alpha)
-                          : crater_local_damping(t[c], w[c], alpha);
-    double w_old = w[c], w_new = w_old + dt * td * inv_i;
-    work += (td - t[c]) * 0.5 * (w_old + w_new);
-    ke += w_old * w_new * inertia;
-    w[c] = w_new;
+  /* (the order of the terms: each axis's translation, then its rotation) */
+  double v0 = axis_step(&v[0], f0, extra ? f0 + extra[0] : f0, inv_m, m, dt, alpha, &work, &ke);
+  axis_step(&w[0], t0, extra ? t0 + extra[3 * step] : t0, inv_i, inertia, dt, alpha, &work, &ke);
+  double v1 = axis_step(&v[1], f1, extra ? f1 + extra[step] : f1, inv_m, m, dt, alpha, &work, &ke);
+  axis_step(&w[1], t1, extra ? t1 + extra[4 * step] : t1, inv_i, inertia, dt, alpha, &work, &ke);
+  double v2 = axis_step(&v[2], f2, extra ? f2 + extra[2 * step] : f2, inv_m, m, dt, alpha, &work, &ke);
+  axis_step(&w[2], t2, extra ? t2 + extra[5 * step] : t2, inv_i, inertia, dt, alpha, &work, &ke);
+  double x0 = x[0], x1 = x[1], x2 = x[2];
+  terms[0] = ke, terms[1] = work, terms[2] = m * (g[0] * x0 + g[1] * x1 + g[2] * x2);
+  x0 += dt * v0, x1 += dt * v1, x2 += dt * v2;
+  x[0] = x0, x[1] = x1, x[2] = x2;
+  const double *xb = &p->x_build[3 * i];
+  double d0 = x0 - xb[0], d1 = x1 - xb[1], d2 = x2 - xb[2];
+  return d0 * d0 + d1 * d1 + d2 * d2; /* crater_drift2 */
+}
+
+/* The kicks' impulse of multi-rate grain i over its step dt, for grain_motion's extra (extra[c
+ * step]); the impulse starts again from zero. */
+static inline void grain_impulse(crater_particles *p, int64_t i, double dt, double *extra, int64_t step) {
+  double *impulse = &p->impulse[6 * i], inv_dt = 1.0 / dt;
+  for (int c = 0; c < 6; c++) extra[c * step] = impulse[c] * inv_dt;
+  memset(impulse, 0, 6 * sizeof(double));
+}
+
+/* The motion of grains begin .. begin + count - 1 (count <= CRATER_SUB_BLOCK), in one loop:
+ * multi-rate (dts not NULL) at their dts[j], their extra by column (extra[c CRATER_SUB_BLOCK +
+ * j]); single-rate at dt. terms[j]: grain_motion's terms, then the squared drift. */
+CRATER_SIMD_CLONES __attribute__((noinline)) static void motion_run(crater_particles *p, int64_t begin, int count,
+                                                                    const double *dts, double dt, const double g[3],
+                                                                    double alpha, const double *extra,
+                                                                    double (*terms)[4]) {
+  if (dts) {
+#pragma omp simd
+    for (int j = 0; j < count; j++)
+      terms[j][3] = grain_motion(p, begin + j, dts[j], g, alpha, &extra[j], CRATER_SUB_BLOCK, terms[j]);
+  } else {
+#pragma omp simd
+    for (int j = 0; j < count; j++) terms[j][3] = grain_motion(p, begin + j, dt, g, alpha, NULL, 0, terms[j]);
   }
-  if (multirate) memset(impulse, 0, 6 * sizeof(double));
-  if (measure) acc->kinetic += 0.5 * ke;
-  acc->damping -= work * dt;
-  if (measure) acc->potential -= m * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
-  x[0] += dt * v[0], x[1] += dt * v[1], x[2] += dt * v[2];
-  return crater_drift2(p, i);
+}
+
+/* One grain's whole step of dt, walls and motion (grain_walls, grain_motion), its terms added
+ * to acc; measure: the kinetic and potential energy too. Returns the squared drift. */
+static inline double grain_step(crater_state *state, const crater_model *model, int64_t i, double dt, int multirate,
+                                int measure, grain_sums *acc, crater_contact_energy *cylinder_e) {
+  crater_particles *p = &state->particles;
+  grain_walls(state, model, i, dt, multirate, &acc->e, NULL, NULL, cylinder_e);
+  double extra[6], terms[3];
+  if (multirate) grain_impulse(p, i, dt, extra, 1);
+  double d2 = grain_motion(p, i, dt, model->gravity_vector, model->damping, multirate ? extra : NULL, 1, terms);
+  if (measure) acc->kinetic += 0.5 * terms[0];
+  acc->damping -= terms[1] * dt;
+  if (measure) acc->potential -= terms[2];
+  return d2;
 }
 
 enum { BLOCK_TERMS = 8 }; /* a block's sums: elastic, hysteresis, friction, kinetic, potential, damping, drift, outside */
 
-/* Sub-block sb of the own grains (one-process index sb * CRATER_SUB_BLOCK ...), its sums into s. */
+/* Sub-block sb of the own grains (one-process index sb * CRATER_SUB_BLOCK ...), its sums into s:
+ * the walls grain after grain (few grains touch one), the motion of all of them in one loop
+ * over grains that the compiler makes in vector registers, then the terms added in grain order. */
 __attribute__((always_inline)) static inline void integrate_sub_block(crater_state *state, const crater_model *model,
                                                                       const int multirate, int64_t sb,
                                                                       const region *inside, double *s) {
-  const crater_particles *p = &state->particles;
+  crater_particles *p = &state->particles;
   const crater_levels *lv = &state->levels;
-  const double dt = state->dt;
+  const double dt = state->dt, alpha = model->damping, *g = model->gravity_vector;
   const int64_t SB = CRATER_SUB_BLOCK, lo = crater_own_lo(state), hi = crater_own_hi(state);
   const int64_t shift = crater_block_shift(state);
   grain_sums acc = {{0, 0, 0}, 0.0, 0.0, 0.0};
   double drift2 = 0.0, outside = -1.0;
   int64_t begin = sb * SB - shift > lo ? sb * SB - shift : lo, end = (sb + 1) * SB - shift < hi ? (sb + 1) * SB - shift : hi;
-  for (int64_t i = begin; i < end; i++) {
-    double d2 = multirate && (p->level[i] | p->kickable[i])
-                    ? grain_step(state, model, i, lv->dt[p->level[i]], 1, 1, &acc, inside, &outside, NULL)
-                    : grain_step(state, model, i, dt, 0, 1, &acc, inside, &outside, NULL);
-    if (d2 > drift2) drift2 = d2;
+  const int count = end > begin ? (int)(end - begin) : 0;
+  /* each grain's dt, its mean force's extra (zero but for a multi-rate grain), its terms */
+  double dts[CRATER_SUB_BLOCK], extra[6][CRATER_SUB_BLOCK], terms[CRATER_SUB_BLOCK][4]; /* (extra by column) */
+  for (int j = 0; j < count; j++) {
+    const int64_t i = begin + j;
+    const int fine = multirate && (p->level[i] | p->kickable[i]);
+    const double dti = fine ? lv->dt[p->level[i]] : dt;
+    grain_walls(state, model, i, dti, fine, &acc.e, inside, &outside, NULL);
+    if (!multirate) continue;
+    dts[j] = dti;
+    if (fine) grain_impulse(p, i, dti, &extra[0][j], CRATER_SUB_BLOCK);
+    else /* (f + 0 has f's size: the same damping) */
+      for (int c = 0; c < 6; c++) extra[c][j] = 0.0;
+  }
+  motion_run(p, begin, count, multirate ? dts : NULL, dt, g, alpha, multirate ? &extra[0][0] : NULL, terms);
+  for (int j = 0; j < count; j++) {
+    acc.kinetic += 0.5 * terms[j][0];
+    acc.damping -= terms[j][1] * (multirate ? dts[j] : dt);
+    acc.potential -= terms[j][2];
+    if (terms[j][3] > drift2) drift2 = terms[j][3];
   }
   s[0] = acc.e.elastic, s[1] = acc.e.hysteresis, s[2] = acc.e.friction;
   s[3] = acc.kinetic, s[4] = acc.potential, s[5] = acc.damping, s[6] = drift2, s[7] = outside;
@@ -298,7 +381,7 @@ void crater_integrate_substep(crater_state *state, const crater_model *model) {
     int64_t i = lv->grains[m];
     grain_sums own = {{0, 0, 0}, 0.0, 0.0, 0.0};
     crater_contact_energy cylinder = {0, 0, 0};
-    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &own, NULL, NULL, &cylinder);
+    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &own, &cylinder);
     if (d2 > drift2) drift2 = d2;
     if (!split) {
       acc.e.hysteresis += own.e.hysteresis, acc.e.friction += own.e.friction;
