@@ -14,9 +14,9 @@ target_link_libraries(crater_scene PUBLIC crater_util PkgConfig::FYAML Threads::
 
 crater_module(engine)
 target_link_libraries(crater_engine PUBLIC crater_util OpenMP::OpenMP_C m)
-# the batch's branches as selections of values both sides computed, which the compiler makes
-# only when floating-point exceptions need not trap (no value changes)
-set_source_files_properties(engine/contact_batch.c PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+# the vector loops' branches as selections of values both sides computed, which the compiler
+# makes only when floating-point exceptions need not trap (no value changes; engine/simd.h)
+set_source_files_properties(engine/contact_batch.c engine/integrate.c PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 
 crater_module(media)
 target_link_libraries(crater_media PUBLIC crater_util PkgConfig::PNG PkgConfig::ZLIB PkgConfig::CAIRO)

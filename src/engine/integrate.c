@@ -9,6 +9,7 @@
 #include "engine/integrate.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include <omp.h>
@@ -198,6 +199,37 @@ static inline double grain_step(crater_state *state, const crater_model *model, 
 
 enum { BLOCK_TERMS = 8 }; /* a block's sums: elastic, hysteresis, friction, kinetic, potential, damping, drift, outside */
 
+/* The grains of begin .. begin + count - 1 (count <= CRATER_SUB_BLOCK) that grain_walls has
+ * work for, as bits of due: touching the platen or the cylinder, holding a history of either
+ * to end, or (inside not NULL) outside the region. The rest, most of a bed, skip it: its tests,
+ * grain by grain, were half of integration's time once the motion was vectorised, the
+ * branches on them mispredicted where wall grains and inner grains alternate. */
+CRATER_SIMD_CLONES __attribute__((noinline)) static void walls_due(const crater_particles *p,
+                                                                   const crater_model *model, int64_t begin,
+                                                                   int count, const region *inside,
+                                                                   uint64_t due[CRATER_SUB_BLOCK / 64]) {
+  const double R = model->container_radius;
+  const int platen = (model->walls & CRATER_WALL_PLATEN) != 0, cylinder = (model->walls & CRATER_WALL_CYLINDER) != 0;
+  const int check = inside != NULL;
+  const double rho2_out = check ? inside->out_rho2 : 0.0, low = check ? inside->out_low : 0.0;
+  const double far = check ? inside->out_far : 0.0;
+  double flag[CRATER_SUB_BLOCK];
+#pragma omp simd
+  for (int j = 0; j < count; j++) {
+    const int64_t i = begin + j;
+    const double *x = &p->x[3 * i];
+    const double x0 = x[0], x1 = x[1], x2 = x[2], r = p->radius[i];
+    const double rho2 = x0 * x0 + x1 * x1; /* crater_axis_distance2 */
+    const double in = rho2 <= rho2_out && x2 >= low && x2 <= far && fabs(x0) <= far && fabs(x1) <= far ? 0.0 : 1.0;
+    const double on_platen = platen && x2 < r ? 1.0 : 0.0;
+    const double on_cylinder = cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0 ? 1.0 : 0.0;
+    const double held = (p->platen_dmax[i] != 0.0 ? 1.0 : 0.0) + (p->cylinder_dmax[i] != 0.0 ? 1.0 : 0.0);
+    flag[j] = on_platen + on_cylinder + held + (check ? in : 0.0);
+  }
+  for (int w = 0; w < CRATER_SUB_BLOCK / 64; w++) due[w] = 0;
+  for (int j = 0; j < count; j++) due[j >> 6] |= (uint64_t)(flag[j] != 0.0) << (j & 63);
+}
+
 /* Sub-block sb of the own grains (one-process index sb * CRATER_SUB_BLOCK ...), its sums into s:
  * the walls grain after grain (few grains touch one), the motion of all of them in one loop
  * over grains that the compiler makes in vector registers, then the terms added in grain order. */
@@ -215,17 +247,24 @@ __attribute__((always_inline)) static inline void integrate_sub_block(crater_sta
   const int count = end > begin ? (int)(end - begin) : 0;
   /* each grain's dt, its mean force's extra (zero but for a multi-rate grain), its terms */
   double dts[CRATER_SUB_BLOCK], extra[6][CRATER_SUB_BLOCK], terms[CRATER_SUB_BLOCK][4]; /* (extra by column) */
-  for (int j = 0; j < count; j++) {
-    const int64_t i = begin + j;
-    const int fine = multirate && (p->level[i] | p->kickable[i]);
-    const double dti = fine ? lv->dt[p->level[i]] : dt;
-    grain_walls(state, model, i, dti, fine, &acc.e, inside, &outside, NULL);
-    if (!multirate) continue;
-    dts[j] = dti;
-    if (fine) grain_impulse(p, i, dti, &extra[0][j], CRATER_SUB_BLOCK);
-    else /* (f + 0 has f's size: the same damping) */
-      for (int c = 0; c < 6; c++) extra[c][j] = 0.0;
-  }
+  if (multirate)
+    for (int j = 0; j < count; j++) {
+      const int64_t i = begin + j;
+      const int fine = p->level[i] | p->kickable[i];
+      dts[j] = fine ? lv->dt[p->level[i]] : dt;
+      if (fine) grain_impulse(p, i, dts[j], &extra[0][j], CRATER_SUB_BLOCK);
+      else /* (f + 0 has f's size: the same damping) */
+        for (int c = 0; c < 6; c++) extra[c][j] = 0.0;
+    }
+  uint64_t due[CRATER_SUB_BLOCK / 64];
+  walls_due(p, model, begin, count, inside, due);
+  for (int w = 0; w < CRATER_SUB_BLOCK / 64; w++)
+    for (uint64_t bits = due[w]; bits; bits &= bits - 1) {
+      const int j = 64 * w + __builtin_ctzll(bits);
+      const int64_t i = begin + j;
+      const int fine = multirate && (p->level[i] | p->kickable[i]);
+      grain_walls(state, model, i, multirate ? dts[j] : dt, fine, &acc.e, inside, &outside, NULL);
+    }
   motion_run(p, begin, count, multirate ? dts : NULL, dt, g, alpha, multirate ? &extra[0][0] : NULL, terms);
   for (int j = 0; j < count; j++) {
     acc.kinetic += 0.5 * terms[j][0];
