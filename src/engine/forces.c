@@ -662,6 +662,7 @@ void crater_pair_forces(crater_state *state, const crater_model *model, const cr
  * given to the grains and summed serially in that order, so nothing depends on the threads. Only
  * the dissipated and injected energies are booked: the stored ones are measured at sub-step 0. */
 enum { SUB_PAIR_TERMS = 13 }; /* force and moments (9), hysteresis, friction, injected, touching */
+enum { SUB_PAIR_WORK = 4 };   /* a sub-step pair's cost in grain updates, roughly (the thread policy's unit) */
 
 void crater_pair_forces_substep(crater_state *state, const crater_model *model) {
   crater_particles *p = &state->particles;
@@ -672,7 +673,10 @@ void crater_pair_forces_substep(crater_state *state, const crater_model *model) 
   const int64_t due = lv->pairs_from[lv->due];
   const double now = state->time + (double)lv->sub * lv->dt[lv->top];
   double *terms = lv->pair_terms;
-#pragma omp parallel for schedule(static) num_threads(crater_threads_for(due))
+  /* threads by work: a sub-step pair (its grains' places and mean motion, the law, its terms
+   * kept) costs several grain updates, and the fine pairs of a breakage blow (a few thousand)
+   * ran on one thread, as slow on two as on one */
+#pragma omp parallel for schedule(static) num_threads(crater_threads_for(SUB_PAIR_WORK * due))
   for (int64_t j = 0; j < due; j++) {
     int64_t k = lv->pairs[j], ia = pr->a[k], ib = pr->b[k];
     double bufa[3], bufb[3], *out = &terms[SUB_PAIR_TERMS * j];

@@ -293,20 +293,31 @@ static void pair_put(crater_pairs *pr, int64_t to, const local_pair *q, const cr
 /* Replaces the moved grains' pairs by `fresh` (sorted, history filled in), in place, keeping
  * the list sorted by lower index: the pairs that stay close up, then from the back each
  * fresh pair goes in after the pairs that stay of its group. */
+static inline int32_t pair_lower(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
+
 static void local_merge(crater_pairs *pr, const unsigned char *flag, const local_pair *fresh, int64_t nfresh,
                         const crater_pairs *before) {
+  /* the pairs that stay close up, run by run (moved a pair at a time, through every field,
+   * this was a third of a local update's time) */
   int64_t kept = 0;
-  for (int64_t k = 0; k < pr->count; k++)
-    if (!flag[pr->a[k]] && !flag[pr->b[k]]) {
-      if (kept != k) crater_pairs_copy(pr, kept, pr, k);
-      kept++;
+  for (int64_t k = 0; k < pr->count;) {
+    if (flag[pr->a[k]] || flag[pr->b[k]]) {
+      k++;
+      continue;
     }
+    int64_t start = k;
+    while (k < pr->count && !flag[pr->a[k]] && !flag[pr->b[k]]) k++;
+    crater_pairs_move(pr, kept, start, k - start);
+    kept += k - start;
+  }
   crater_pairs_reserve(pr, kept + nfresh);
   int64_t out = kept + nfresh, k = kept, f = nfresh;
   while (f > 0) { /* once the fresh pairs are in, the rest is in place */
-    int32_t lo = k > 0 ? (pr->a[k - 1] < pr->b[k - 1] ? pr->a[k - 1] : pr->b[k - 1]) : -1;
-    if (k > 0 && fresh[f - 1].lo < lo) --out, --k, crater_pairs_copy(pr, out, pr, k);
-    else pair_put(pr, --out, &fresh[--f], before);
+    int64_t run = 0; /* the pairs above the next fresh one, which move up past it */
+    while (k - run > 0 && fresh[f - 1].lo < pair_lower(pr, k - run - 1)) run++;
+    out -= run, k -= run;
+    crater_pairs_move(pr, out, k, run);
+    pair_put(pr, --out, &fresh[--f], before);
   }
   pr->count = kept + nfresh;
 }

@@ -231,6 +231,16 @@ void crater_pairs_copy(crater_pairs *dst, int64_t i, const crater_pairs *src, in
   pair_fields_set(dst, i, src, j, COPY_ALL);
 }
 
+void crater_pairs_move(crater_pairs *pr, int64_t to, int64_t from, int64_t count) {
+  if (count <= 0 || to == from) return;
+  for (int k = 0; k < crater_pair_field_count; k++) {
+    const crater_field *f = &crater_pair_fields[k];
+    char *data = *crater_field_data(pr, f);
+    if (data) memmove(data + (size_t)to * f->element_size, data + (size_t)from * f->element_size,
+                      (size_t)count * f->element_size);
+  }
+}
+
 void crater_pairs_take_history(crater_pairs *dst, int64_t i, const crater_pairs *src, int64_t j) {
   pair_fields_set(dst, i, src, j, COPY_HISTORY);
 }

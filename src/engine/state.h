@@ -530,6 +530,9 @@ void crater_pairs_reserve(crater_pairs *pr, int64_t capacity);
 void crater_pairs_free(crater_pairs *pr);
 /* Every field of pair j of src into pair i of dst (dst and src may be the same list). */
 void crater_pairs_copy(crater_pairs *dst, int64_t i, const crater_pairs *src, int64_t j);
+/* Pairs from .. from + count - 1 of the list to to .. to + count - 1, every field at once (the
+ * ranges may overlap): crater_pairs_copy for each, in a pass over each array. */
+void crater_pairs_move(crater_pairs *pr, int64_t to, int64_t from, int64_t count);
 /* Pair i of dst takes the history of pair j of src, and starts this step afresh (a and b are
  * the caller's); crater_pairs_clear_history gives it none. */
 void crater_pairs_take_history(crater_pairs *dst, int64_t i, const crater_pairs *src, int64_t j);
