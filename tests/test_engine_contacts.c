@@ -2,10 +2,12 @@
  * value is computed here from the formulas, never from the code under test. */
 #include <math.h>
 #include <omp.h>
+#include <stdint.h>
 #include <stdio.h>
 
 #include "check.h"
 #include "engine/contact.h"
+#include "engine/contact_batch.h"
 #include "engine/engine.h"
 #include "engine_fixture.h"
 #include "scene/scene.h"
@@ -333,6 +335,76 @@ static void test_shear_rotation(void) {
   CHECK(shear[0] == 8e-156 && shear[1] == -6e-156 && shear[2] == 0.0);
 }
 
+/* The batch of contacts (contact_batch.h), one vector loop for many contacts, against the
+ * scalar contact law lane by lane: the same bits for every output, over lanes that load and
+ * unload (to zero force too), stick and slide, carry a history turned a little or much, or
+ * none, and lanes whose spheres are apart. The reference is the pair loop's scalar path written
+ * out from the formulas of docs/model.md §2 over crater_contact_force. */
+static uint64_t lcg_state = 12345;
+static double uniform(void) {
+  lcg_state = lcg_state * 6364136223846793005ull + 1442695040888963407ull;
+  return (double)(lcg_state >> 11) * 0x1.0p-53;
+}
+
+static void test_contact_batch(void) {
+  crater_contact_law law = crater_contact_law_make(1e6, 0.5, 8e5, 0.5);
+  enum { BATCHES = 40 };
+  int seen[6] = {0}; /* apart, loading, unloading, at zero force, sliding, turned far */
+  for (int batch_no = 0; batch_no < BATCHES; batch_no++) {
+    crater_contact_batch b;
+    const int count = CRATER_BATCH - batch_no % 7;
+    for (int j = 0; j < count; j++) {
+      double ra = 0.01 + 0.02 * uniform(), rb = 0.01 + 0.02 * uniform(), reach = ra + rb;
+      double u[3] = {uniform() - 0.5, uniform() - 0.5, uniform() - 0.5};
+      double len = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+      double dist = j % 13 == 0 ? reach * (1.0 + 1e-3) : reach * (1.0 - 0.02 * uniform());
+      double overlap = reach - dist, speed = j % 3 == 0 ? 1.0 : 0.01;
+      for (int c = 0; c < 3; c++) {
+        b.d[c][j] = dist * u[c] / len;
+        b.dv[c][j] = speed * (uniform() - 0.5), b.wa[c][j] = 10.0 * (uniform() - 0.5), b.wb[c][j] = 10.0 * (uniform() - 0.5);
+      }
+      b.dist2[j] = b.d[0][j] * b.d[0][j] + b.d[1][j] * b.d[1][j] + b.d[2][j] * b.d[2][j];
+      b.ra[j] = ra, b.rb[j] = rb;
+      const double dmax_of[4] = {0.0, 0.5 * overlap, 1.5 * overlap, 3.0 * overlap};
+      b.dmax[j] = dmax_of[j % 4];
+      /* a history in the plane of n, with a normal part of 1e-6 of it (a small turn, the
+       * series rescale), 3e-4 (x = 1e-7, just past the series) or 1e-2, or none */
+      double n[3] = {u[0] / len, u[1] / len, u[2] / len}, t[3] = {n[1], -n[0], 0.0};
+      double size = j % 5 == 0 ? 0.0 : 200.0 * overlap * uniform(), normal = j % 7 == 0 ? 1e-2 : j % 11 == 0 ? 3e-4 : 1e-6;
+      for (int c = 0; c < 3; c++) b.shear[c][j] = size * (t[c] + normal * n[c]);
+    }
+    crater_contact_batch in = b;
+    crater_contact_batch_run(&b, count, &law, 1e-5);
+    for (int j = 0; j < count; j++) {
+      double d[3] = {in.d[0][j], in.d[1][j], in.d[2][j]}, shear[3] = {in.shear[0][j], in.shear[1][j], in.shear[2][j]};
+      double ra = in.ra[j], rb = in.rb[j], reach = ra + rb, dist = sqrt(in.dist2[j]), inv = 1.0 / dist;
+      double n[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, overlap = reach - dist, dmax = in.dmax[j];
+      if (overlap <= 0.0) {
+        seen[0]++;
+        CHECK(b.on[j] == 0.0 && b.dmax[j] == 0.0 && b.shear[0][j] == 0.0 && b.shear[1][j] == 0.0 && b.shear[2][j] == 0.0);
+        continue;
+      }
+      double s = dist / reach, sa = s * ra, sb = s * rb, wsum[3], spin[3], vrel[3], force[3], arm[3], moment[3];
+      for (int c = 0; c < 3; c++) wsum[c] = sa * in.wa[c][j] + sb * in.wb[c][j];
+      crater_cross(wsum, n, spin);
+      for (int c = 0; c < 3; c++) vrel[c] = in.dv[c][j] - spin[c];
+      double mag2 = crater_history_mag2(shear), sn = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
+      seen[5] += sn * sn >= 1e-8 * mag2 && mag2 > 0.0;
+      seen[overlap > dmax ? 1 : 2]++;
+      crater_contact_energy e = {0, 0, 0};
+      double fn = crater_contact_force(&law, n, overlap, vrel, 1e-5, shear, &dmax, force, &e);
+      seen[3] += fn == 0.0;
+      seen[4] += e.friction != 0.0;
+      for (int c = 0; c < 3; c++) arm[c] = s * n[c];
+      crater_cross(arm, force, moment);
+      CHECK(b.on[j] == 1.0 && b.dmax[j] == dmax);
+      for (int c = 0; c < 3; c++) CHECK(b.f[c][j] == force[c] && b.m[c][j] == moment[c] && b.shear[c][j] == shear[c]);
+      CHECK(b.elastic[j] == e.elastic && b.hysteresis[j] == e.hysteresis && b.friction[j] == e.friction);
+    }
+  }
+  for (int k = 0; k < 6; k++) CHECK(seen[k] > 0); /* every case came up */
+}
+
 int main(void) {
   omp_set_num_threads(1);
   test_stable_dt();
@@ -344,5 +416,6 @@ int main(void) {
   test_incline();
   test_local_damping();
   test_shear_rotation();
+  test_contact_batch();
   return check_exit("test_engine_contacts");
 }
