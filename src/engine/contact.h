@@ -189,9 +189,11 @@ static inline double crater_contact_stored_energy(const crater_contact_law *law,
  * sets it: F itself single-rate, the mean force of the grain's own step multi-rate. Branch-free:
  * in a bed at rest the signs of the velocity components are random, and a branch on each
  * mispredicts half the time. Multiplying by sign(v) in {-1, 0, 1} is exact, so the result is
- * the same bits as the branching form. */
+ * the same bits as the branching form. The sign is a selection of doubles (NaN's is 0), which
+ * integration's loop over grains makes in vector registers; an int among the doubles kept that
+ * loop scalar for SSE2. */
 static inline double crater_local_damping_of(double force, double mean, double velocity, double alpha) {
-  double sign = (double)((velocity > 0.0) - (velocity < 0.0));
+  double sign = velocity > 0.0 ? 1.0 : velocity < 0.0 ? -1.0 : 0.0;
   return force - alpha * fabs(mean) * sign;
 }
 

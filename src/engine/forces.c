@@ -179,6 +179,17 @@ static inline void slow_pair_add(crater_particles *p, const crater_levels *lv, i
   if (rolling) t[0] += sw * fm[6], t[1] += sw * fm[7], t[2] += sw * fm[8];
 }
 
+/* One grain's side of a pair (sign +1 for a, -1 for b): the force on a, f, the moment arm's
+ * s n x f, m, of which the grain's moment is its radius r times, and (roll not NULL) the
+ * rolling moment on a. A sign of +-1 multiplies exactly: the same bits as adding or
+ * subtracting. */
+__attribute__((always_inline)) static inline void grain_add(double *force, double *torque, double r, double sign,
+                                                            const double f[3], const double m[3], const double *roll) {
+  force[0] += sign * f[0], force[1] += sign * f[1], force[2] += sign * f[2];
+  torque[0] += r * m[0], torque[1] += r * m[1], torque[2] += r * m[2];
+  if (roll) torque[0] += sign * roll[0], torque[1] += sign * roll[1], torque[2] += sign * roll[2];
+}
+
 /* Lane j of the batch: pair k, its test's d and dist2 in g. */
 static inline void batch_gather(crater_contact_batch *b, int j, const crater_particles *p, const crater_pairs *pr,
                                 int64_t k, const double g[4]) {
@@ -192,16 +203,13 @@ static inline void batch_gather(crater_contact_batch *b, int j, const crater_par
   b->dist2[j] = g[3], b->ra[j] = p->radius[ia], b->rb[j] = p->radius[ib], b->dmax[j] = pr->dmax[k];
 }
 
-static inline int32_t pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
-static inline int32_t pair_hi(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k]; }
-
 /* Cuts for `threads` threads about equal in pairs. */
 static void cuts_by_pairs(crater_force_plan *pl, const crater_pairs *pr, int64_t n, int threads) {
   const int64_t np = pr->count, B = ENERGY_BLOCK;
   pl->cut[0] = 0, pl->cut[threads] = n;
   for (int t = 1; t < threads; t++) {
     int64_t k = np * t / threads;
-    int64_t at = np > 0 ? (int64_t)pair_lo(pr, k) / B * B : n * t / threads / B * B;
+    int64_t at = np > 0 ? (int64_t)crater_pair_lo(pr, k) / B * B : n * t / threads / B * B;
     pl->cut[t] = at < pl->cut[t - 1] ? pl->cut[t - 1] : at > n ? n : at;
   }
 }
@@ -216,13 +224,13 @@ static void cuts_split(crater_state *state, int threads) {
   const int64_t B = ENERGY_BLOCK, n = state->particles.count, np = pr->count;
   const int64_t lo = state->domain.own_lo, hi = state->domain.own_hi, shift = state->domain.shift;
   int64_t first = 0; /* the own grains' pairs: first .. last - 1 */
-  while (first < np && pair_lo(pr, first) < lo) first++;
+  while (first < np && crater_pair_lo(pr, first) < lo) first++;
   int64_t last = first;
-  while (last < np && pair_lo(pr, last) < hi) last++;
+  while (last < np && crater_pair_lo(pr, last) < hi) last++;
   pl->cut[0] = 0, pl->cut[1] = lo, pl->cut[threads + 1] = hi, pl->cut[threads + 2] = n;
   for (int t = 1; t < threads; t++) {
     int64_t k = first + (last - first) * t / threads;
-    int64_t at = k < last ? (int64_t)pair_lo(pr, k) : lo + (hi - lo) * t / threads;
+    int64_t at = k < last ? (int64_t)crater_pair_lo(pr, k) : lo + (hi - lo) * t / threads;
     at = (at + shift) / B * B - shift;
     pl->cut[t + 1] = at < pl->cut[t] ? pl->cut[t] : at > hi ? hi : at;
   }
@@ -250,7 +258,7 @@ static void make_plan(crater_state *state, int threads) {
   const int64_t n = p->count, np = pr->count;
   const int split = state->domain.ops != NULL;
   for (int64_t k = 1; k < np && threads > 1; k++)
-    if (pair_lo(pr, k) < pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
+    if (crater_pair_lo(pr, k) < crater_pair_lo(pr, k - 1)) threads = 1; /* never as built; one thread is exact anyway */
   int ranges = threads + (split ? 2 : 0);
   if (ranges > pl->range_capacity) {
     pl->range_capacity = ranges;
@@ -295,11 +303,11 @@ static void make_plan(crater_state *state, int threads) {
   int64_t crossing = 0;
   pl->cut_pair[0] = 0, pl->cut_pair[threads] = np;
   for (int t = 1, k = 0; t < threads; t++) {
-    while (k < np && pair_lo(pr, k) < pl->cut[t]) k++;
+    while (k < np && crater_pair_lo(pr, k) < pl->cut[t]) k++;
     pl->cut_pair[t] = k;
   }
   for (int t = 0; t + 1 < threads; t++) /* the last range has nothing after it */
-    for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) crossing += pair_hi(pr, k) >= pl->cut[t + 1];
+    for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++) crossing += crater_pair_hi(pr, k) >= pl->cut[t + 1];
   pl->crossing = crossing;
   if (crossing > pl->cross_capacity || !pl->cross) {
     size_t cap = (size_t)(crossing > 2 * pl->cross_capacity ? crossing : 2 * pl->cross_capacity);
@@ -313,7 +321,7 @@ static void make_plan(crater_state *state, int threads) {
   int64_t q = 0;
   for (int t = 0; t + 1 < threads; t++)
     for (int64_t k = pl->cut_pair[t]; k < pl->cut_pair[t + 1]; k++)
-      if (pair_hi(pr, k) >= pl->cut[t + 1]) pl->cross[q++] = k;
+      if (crater_pair_hi(pr, k) >= pl->cut[t + 1]) pl->cross[q++] = k;
   pl->threads = threads;
   pl->pairs_version = pr->version;
 }
@@ -373,7 +381,7 @@ __attribute__((always_inline)) static inline void run_incoming(const crater_stat
     memset(&sums[4 * blk], 0, 4 * sizeof(double));
   for (int64_t q = 0; q < pl->crossing; q++) {
     int64_t k = pl->cross[q];
-    int32_t hi = pair_hi(pr, k);
+    int32_t hi = crater_pair_hi(pr, k);
     if (hi < first || hi >= last) continue;
     const double *fm = &pl->cross_fm[CROSS_FM * q];
     pl->cross_on[q] = (unsigned char)crossing_terms(state, pr, pl, rx, p, law, dt, slow, q);
@@ -382,14 +390,8 @@ __attribute__((always_inline)) static inline void run_incoming(const crater_stat
       slow_pair_add(p, &state->levels, k, hi, hi == pr->b[k] ? -1.0 : 1.0, fm, law->roll_friction > 0.0);
       continue;
     }
-    double r = p->radius[hi], *f = &p->f[3 * hi], *tq = &p->t[3 * hi];
-    if (hi == pr->b[k]) f[0] -= fm[0], f[1] -= fm[1], f[2] -= fm[2];
-    else f[0] += fm[0], f[1] += fm[1], f[2] += fm[2];
-    tq[0] += r * fm[3], tq[1] += r * fm[4], tq[2] += r * fm[5];
-    if (law->roll_friction > 0.0) { /* the moment on a; b gets its opposite */
-      double sign = hi == pr->b[k] ? -1.0 : 1.0;
-      tq[0] += sign * fm[6], tq[1] += sign * fm[7], tq[2] += sign * fm[8];
-    }
+    grain_add(&p->f[3 * hi], &p->t[3 * hi], p->radius[hi], hi == pr->b[k] ? -1.0 : 1.0, fm, fm + 3,
+              law->roll_friction > 0.0 ? fm + 6 : NULL);
   }
   __atomic_store_n(&pl->incoming_done[t], pl->epoch, __ATOMIC_RELEASE);
 }
@@ -447,94 +449,79 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
     for (uint64_t bits = plain; bits; bits &= bits - 1, lanes++)
       batch_gather(batch, lanes, p, pr, k0 + __builtin_ctzll(bits), geom[__builtin_ctzll(bits)]);
     if (lanes) crater_contact_batch_run(batch, lanes, law, dt);
-  for (; todo; todo &= todo - 1) {
-    const int64_t k = k0 + __builtin_ctzll(todo);
-    int64_t ia = pr->a[k], ib = pr->b[k];
-    /* (before reading the pair's reference, which that range's relaxation steps) */
-    if (__builtin_expect(k == next_cross, 0)) waited += wait_incoming(pl, range_of(pl, pair_hi(pr, k), t + 1));
-    int64_t kblk = ((ia < ib ? ia : ib) + shift) / B;
-    if (kblk != blk) { /* energies per block of lower particles */
-      if (blk >= 0) {
-        double *sb = &sums[4 * blk];
-        sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
+    for (; todo; todo &= todo - 1) {
+      const int64_t k = k0 + __builtin_ctzll(todo);
+      int64_t ia = pr->a[k], ib = pr->b[k];
+      /* (before reading the pair's reference, which that range's relaxation steps) */
+      if (__builtin_expect(k == next_cross, 0)) waited += wait_incoming(pl, range_of(pl, crater_pair_hi(pr, k), t + 1));
+      int64_t kblk = ((ia < ib ? ia : ib) + shift) / B;
+      if (kblk != blk) { /* energies per block of lower particles */
+        if (blk >= 0) {
+          double *sb = &sums[4 * blk];
+          sb[0] = e.elastic, sb[1] = e.hysteresis, sb[2] = e.friction, sb[3] = injected;
+        }
+        e.elastic = e.hysteresis = e.friction = injected = 0.0;
+        blk = kblk;
       }
-      e.elastic = e.hysteresis = e.friction = injected = 0.0;
-      blk = kblk;
-    }
-    double off = 0.0, drop = 0.0;
-    if (__builtin_expect(k == next_relax, 0)) {
-      off = pr->offset[k], drop = pr->offset_drop[k];
-      r++;
-      next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
-    }
-    double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
-    double ra = p->radius[ia], rb = p->radius[ib];
-    if (plain >> (k - k0) & 1u) {
-      const int j = lane++;
-      double *h = &pr->shear[3 * k];
-      h[0] = batch->shear[0][j], h[1] = batch->shear[1][j], h[2] = batch->shear[2][j];
-      pr->dmax[k] = batch->dmax[j];
-      if (batch->on[j] == 0.0) continue;
-      e.hysteresis += batch->hysteresis[j];
-      e.elastic += batch->elastic[j];
-      e.friction += batch->friction[j];
-      const double f0 = batch->f[0][j], f1 = batch->f[1][j], f2 = batch->f[2][j];
-      const double m0 = batch->m[0][j], m1 = batch->m[1][j], m2 = batch->m[2][j];
-      fa[0] += f0, fa[1] += f1, fa[2] += f2;
-      fb[0] -= f0, fb[1] -= f1, fb[2] -= f2;
-      ta[0] += ra * m0, ta[1] += ra * m1, ta[2] += ra * m2;
-      tb[0] += rb * m0, tb[1] += rb * m1, tb[2] += rb * m2;
-      continue;
-    }
-    if (__builtin_expect(k == next_cross, 0)) { /* into a later range: our side */
-      const double *fm = &pl->cross_fm[CROSS_FM * q], *eq = &pl->cross_e[4 * q];
-      int on = pl->cross_on[q++];
-      next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
-      e.elastic += eq[0], e.hysteresis += eq[1], e.friction += eq[2], injected += eq[3];
-      if (!on) continue;
-      if (slow && slow[k]) {
-        int64_t lo = ia < ib ? ia : ib;
-        slow_pair_add(p, &state->levels, k, lo, lo == ia ? 1.0 : -1.0, fm, rolling);
+      double off = 0.0, drop = 0.0;
+      if (__builtin_expect(k == next_relax, 0)) {
+        off = pr->offset[k], drop = pr->offset_drop[k];
+        r++;
+        next_relax = r < nrelax ? rx->pairs[r] : INT64_MAX;
+      }
+      double *fa = &p->f[3 * ia], *fb = &p->f[3 * ib], *ta = &p->t[3 * ia], *tb = &p->t[3 * ib];
+      double ra = p->radius[ia], rb = p->radius[ib];
+      if (plain >> (k - k0) & 1u) {
+        const int j = lane++;
+        double *h = &pr->shear[3 * k];
+        h[0] = batch->shear[0][j], h[1] = batch->shear[1][j], h[2] = batch->shear[2][j];
+        pr->dmax[k] = batch->dmax[j];
+        if (batch->on[j] == 0.0) continue;
+        e.hysteresis += batch->hysteresis[j];
+        e.elastic += batch->elastic[j];
+        e.friction += batch->friction[j];
+        const double f[3] = {batch->f[0][j], batch->f[1][j], batch->f[2][j]};
+        const double m[3] = {batch->m[0][j], batch->m[1][j], batch->m[2][j]};
+        grain_add(fa, ta, ra, 1.0, f, m, NULL);
+        grain_add(fb, tb, rb, -1.0, f, m, NULL);
         continue;
       }
-      if (ia < ib) {
-        fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
-        ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
-        if (rolling) ta[0] += fm[6], ta[1] += fm[7], ta[2] += fm[8];
-      } else {
-        fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
-        tb[0] += rb * fm[3], tb[1] += rb * fm[4], tb[2] += rb * fm[5];
-        if (rolling) tb[0] -= fm[6], tb[1] -= fm[7], tb[2] -= fm[8];
+      if (__builtin_expect(k == next_cross, 0)) { /* into a later range: our side */
+        const double *fm = &pl->cross_fm[CROSS_FM * q], *eq = &pl->cross_e[4 * q];
+        int on = pl->cross_on[q++];
+        next_cross = q < pl->crossing ? pl->cross[q] : INT64_MAX;
+        e.elastic += eq[0], e.hysteresis += eq[1], e.friction += eq[2], injected += eq[3];
+        if (!on) continue;
+        if (slow && slow[k]) {
+          int64_t lo = ia < ib ? ia : ib;
+          slow_pair_add(p, &state->levels, k, lo, lo == ia ? 1.0 : -1.0, fm, rolling);
+          continue;
+        }
+        if (ia < ib) grain_add(fa, ta, ra, 1.0, fm, fm + 3, rolling ? fm + 6 : NULL);
+        else grain_add(fb, tb, rb, -1.0, fm, fm + 3, rolling ? fm + 6 : NULL);
+        continue;
       }
-      continue;
-    }
-    double fm[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    if (__builtin_expect(slow && slow[k], 0)) {
-      if (slow_pair_contact(state, law, k, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off,
-                            drop, fm, &e, &injected)) {
-        slow_pair_add(p, &state->levels, k, ia, 1.0, fm, rolling);
-        slow_pair_add(p, &state->levels, k, ib, -1.0, fm, rolling);
+      double fm[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+      if (__builtin_expect(slow && slow[k], 0)) {
+        if (slow_pair_contact(state, law, k, &pr->shear[3 * k], rolling ? &pr->roll[3 * k] : NULL, &pr->dmax[k], off,
+                              drop, fm, &e, &injected)) {
+          slow_pair_add(p, &state->levels, k, ia, 1.0, fm, rolling);
+          slow_pair_add(p, &state->levels, k, ib, -1.0, fm, rolling);
+        }
+        continue;
       }
-      continue;
+      double *roll = rolling ? &pr->roll[3 * k] : NULL;
+      if (!(touching >> (k - k0) & 1u)) { /* a relaxing pair apart */
+        if (pr->dmax[k] != 0.0) pair_history_end(&pr->shear[3 * k], roll, &pr->dmax[k]);
+        continue;
+      }
+      const double *g = geom[k - k0];
+      if (!pair_touch(law, dt, ra, rb, g, g[3], &p->v[3 * ia], &p->v[3 * ib], &p->w[3 * ia], &p->w[3 * ib],
+                      &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm, fm + 3, fm + 6, &e, &injected))
+        continue;
+      grain_add(fa, ta, ra, 1.0, fm, fm + 3, rolling ? fm + 6 : NULL);
+      grain_add(fb, tb, rb, -1.0, fm, fm + 3, rolling ? fm + 6 : NULL);
     }
-    double *roll = rolling ? &pr->roll[3 * k] : NULL;
-    if (!(touching >> (k - k0) & 1u)) { /* a relaxing pair apart */
-      if (pr->dmax[k] != 0.0) pair_history_end(&pr->shear[3 * k], roll, &pr->dmax[k]);
-      continue;
-    }
-    const double *g = geom[k - k0];
-    if (!pair_touch(law, dt, ra, rb, g, g[3], &p->v[3 * ia], &p->v[3 * ib], &p->w[3 * ia], &p->w[3 * ib],
-                    &pr->shear[3 * k], roll, &pr->dmax[k], off, drop, fm, fm + 3, fm + 6, &e, &injected))
-      continue;
-    fa[0] += fm[0], fa[1] += fm[1], fa[2] += fm[2];
-    fb[0] -= fm[0], fb[1] -= fm[1], fb[2] -= fm[2];
-    ta[0] += ra * fm[3], ta[1] += ra * fm[4], ta[2] += ra * fm[5];
-    tb[0] += rb * fm[3], tb[1] += rb * fm[4], tb[2] += rb * fm[5];
-    if (rolling) {
-      ta[0] += fm[6], ta[1] += fm[7], ta[2] += fm[8];
-      tb[0] -= fm[6], tb[1] -= fm[7], tb[2] -= fm[8];
-    }
-  }
   }
   if (blk >= 0) {
     double *sb = &sums[4 * blk];

@@ -23,7 +23,7 @@ void crater_history_capture(crater_state *state) {
   memset(h->start, 0, ((size_t)n + 2) * sizeof(int64_t));
   /* a counting sort by lower index (stable: pair order within a group) */
   for (int64_t k = 0; k < pr->count; k++)
-    if (has_history(pr, k)) h->start[(pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]) + 2]++;
+    if (has_history(pr, k)) h->start[crater_pair_lo(pr, k) + 2]++;
   for (int64_t i = 0; i < n; i++) h->start[i + 2] += h->start[i + 1];
   int64_t entries = h->start[n + 1];
   crater_pairs_reserve(&h->entry, entries + 1);
@@ -34,10 +34,10 @@ void crater_history_capture(crater_state *state) {
   int64_t *fill = h->start + 1; /* fill[lo] runs from start[lo] to start[lo + 1] */
   for (int64_t k = 0; k < pr->count; k++) {
     if (!has_history(pr, k)) continue;
-    int64_t lo = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+    int64_t lo = crater_pair_lo(pr, k);
     int64_t e = fill[lo]++;
     crater_pairs_copy(&h->entry, e, pr, k);
-    h->other[e] = pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k];
+    h->other[e] = crater_pair_hi(pr, k);
   }
   h->entry.count = entries;
   h->ids = p->next_id;

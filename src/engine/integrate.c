@@ -56,6 +56,16 @@ typedef struct region {
   double out_rho2, out_low, out_far;
 } region;
 
+/* The tests for wall work, grain_walls' and walls_due's: a grain of radius r at x, rho2 from the
+ * axis, touches the platen, touches the cylinder wall of radius R (rho > R - r without the
+ * root), is inside the region. */
+static inline int touches_platen(const double x[3], double r) { return x[2] < r; }
+static inline int touches_cylinder(double R, double r, double rho2) { return (rho2 > (R - r) * (R - r)) & (rho2 > 0.0); }
+static inline int region_holds(const region *in, const double x[3], double rho2) {
+  const double far = in->out_far; /* (& not &&: every value read, which keeps walls_due's loop in vector registers) */
+  return (rho2 <= in->out_rho2) & (x[2] >= in->out_low) & (x[2] <= far) & (fabs(x[0]) <= far) & (fabs(x[1]) <= far);
+}
+
 /* One grain's wall contacts over its step dt, and whether it is inside. multirate (the grain
  * steps at a finer level, or was kicked): the contacts' increments from its mean motion over
  * its step. inside (not NULL): *outside becomes i if the grain is out of it and no grain was
@@ -78,7 +88,7 @@ __attribute__((always_inline)) static inline void grain_walls(crater_state *stat
   if (multirate && crater_levels_mean_motion(state, i, p->level[i], mean_motion, mean_motion + 3))
     vw = mean_motion, ww = mean_motion + 3;
   double r = p->radius[i];
-  if (platen && x[2] < r) {
+  if (platen && touches_platen(x, r)) {
     static const double down[3] = {0.0, 0.0, -1.0};
     wall_contact(&model->wall_law, down, crater_platen_overlap(x, r), r, vw, ww, dt, &p->platen_shear[3 * i],
                  rolling ? &p->platen_roll[3 * i] : NULL, &p->platen_dmax[i], f, t, e);
@@ -88,10 +98,8 @@ __attribute__((always_inline)) static inline void grain_walls(crater_state *stat
     if (p->platen_roll) memset(&p->platen_roll[3 * i], 0, 3 * sizeof(double));
   }
   double rho2 = crater_axis_distance2(x);
-  if (inside && !(rho2 <= inside->out_rho2 && x[2] >= inside->out_low && x[2] <= inside->out_far &&
-                  fabs(x[0]) <= inside->out_far && fabs(x[1]) <= inside->out_far) && *outside < 0.0)
-    *outside = (double)i;
-  if (cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0) { /* rho > R - r without the root */
+  if (inside && !region_holds(inside, x, rho2) && *outside < 0.0) *outside = (double)i;
+  if (cylinder && touches_cylinder(R, r, rho2)) {
     double rho = sqrt(rho2), out[3];
     crater_cylinder_normal(x, rho, out);
     wall_contact(&model->wall_law, out, crater_cylinder_overlap(R, rho, r), r, vw, ww, dt, &p->cylinder_shear[3 * i],
@@ -103,19 +111,11 @@ __attribute__((always_inline)) static inline void grain_walls(crater_state *stat
   }
 }
 
-/* PFC's local damping (crater_local_damping_of) with the sign as a selection of doubles, which
- * a loop over grains makes in vector registers (an int among doubles keeps it scalar for
- * SSE2); the same values, NaN's sign 0 included. */
-static inline double damping_select(double force, double mean, double velocity, double alpha) {
-  double sign = velocity > 0.0 ? 1.0 : velocity < 0.0 ? -1.0 : 0.0;
-  return force - alpha * fabs(mean) * sign;
-}
-
 /* One degree of freedom's damped leapfrog: velocity u under force q (mean force mean) and inverse
  * inertia inv over dt; *work and *ke get its terms. */
 __attribute__((always_inline)) static inline double axis_step(double *u, double q, double mean, double inv, double inertia,
                                                               double dt, double alpha, double *work, double *ke) {
-  double qd = damping_select(q, mean, *u, alpha);
+  double qd = crater_local_damping_of(q, mean, *u, alpha);
   double u_old = *u, u_new = u_old + dt * qd * inv;
   *work += (qd - q) * 0.5 * (u_old + u_new);
   *ke += u_old * u_new * inertia;
@@ -182,18 +182,17 @@ CRATER_SIMD_CLONES __attribute__((noinline)) static void motion_run(crater_parti
   }
 }
 
-/* One grain's whole step of dt, walls and motion (grain_walls, grain_motion), its terms added
- * to acc; measure: the kinetic and potential energy too. Returns the squared drift. */
-static inline double grain_step(crater_state *state, const crater_model *model, int64_t i, double dt, int multirate,
-                                int measure, grain_sums *acc, crater_contact_energy *cylinder_e) {
+/* A multi-rate grain's whole step of dt at a later sub-step, walls and motion (grain_walls,
+ * grain_motion), its dissipated terms added to acc (the stored ones are measured at sub-step
+ * 0). Returns the squared drift. */
+static inline double grain_substep(crater_state *state, const crater_model *model, int64_t i, double dt,
+                                   grain_sums *acc, crater_contact_energy *cylinder_e) {
   crater_particles *p = &state->particles;
-  grain_walls(state, model, i, dt, multirate, &acc->e, NULL, NULL, cylinder_e);
+  grain_walls(state, model, i, dt, 1, &acc->e, NULL, NULL, cylinder_e);
   double extra[6], terms[3];
-  if (multirate) grain_impulse(p, i, dt, extra, 1);
-  double d2 = grain_motion(p, i, dt, model->gravity_vector, model->damping, multirate ? extra : NULL, 1, terms);
-  if (measure) acc->kinetic += 0.5 * terms[0];
+  grain_impulse(p, i, dt, extra, 1);
+  double d2 = grain_motion(p, i, dt, model->gravity_vector, model->damping, extra, 1, terms);
   acc->damping -= terms[1] * dt;
-  if (measure) acc->potential -= terms[2];
   return d2;
 }
 
@@ -210,21 +209,19 @@ CRATER_SIMD_CLONES __attribute__((noinline)) static void walls_due(const crater_
                                                                    uint64_t due[CRATER_SUB_BLOCK / 64]) {
   const double R = model->container_radius;
   const int platen = (model->walls & CRATER_WALL_PLATEN) != 0, cylinder = (model->walls & CRATER_WALL_CYLINDER) != 0;
-  const int check = inside != NULL;
-  const double rho2_out = check ? inside->out_rho2 : 0.0, low = check ? inside->out_low : 0.0;
-  const double far = check ? inside->out_far : 0.0;
+  const region everywhere = {INFINITY, -INFINITY, INFINITY}, *in = inside ? inside : &everywhere;
+  const double *xs = p->x, *radius = p->radius, *platen_dmax = p->platen_dmax, *cylinder_dmax = p->cylinder_dmax;
   double flag[CRATER_SUB_BLOCK];
 #pragma omp simd
   for (int j = 0; j < count; j++) {
     const int64_t i = begin + j;
-    const double *x = &p->x[3 * i];
-    const double x0 = x[0], x1 = x[1], x2 = x[2], r = p->radius[i];
-    const double rho2 = x0 * x0 + x1 * x1; /* crater_axis_distance2 */
-    const double in = rho2 <= rho2_out && x2 >= low && x2 <= far && fabs(x0) <= far && fabs(x1) <= far ? 0.0 : 1.0;
-    const double on_platen = platen && x2 < r ? 1.0 : 0.0;
-    const double on_cylinder = cylinder && rho2 > (R - r) * (R - r) && rho2 > 0.0 ? 1.0 : 0.0;
-    const double held = (p->platen_dmax[i] != 0.0 ? 1.0 : 0.0) + (p->cylinder_dmax[i] != 0.0 ? 1.0 : 0.0);
-    flag[j] = on_platen + on_cylinder + held + (check ? in : 0.0);
+    const double *x = &xs[3 * i];
+    const double r = radius[i], rho2 = crater_axis_distance2(x);
+    const double out = region_holds(in, x, rho2) ? 0.0 : 1.0; /* (NaN positions too) */
+    const double on_platen = platen & touches_platen(x, r) ? 1.0 : 0.0;
+    const double on_cylinder = cylinder & touches_cylinder(R, r, rho2) ? 1.0 : 0.0;
+    const double held = (platen_dmax[i] != 0.0 ? 1.0 : 0.0) + (cylinder_dmax[i] != 0.0 ? 1.0 : 0.0);
+    flag[j] = on_platen + on_cylinder + held + (inside ? out : 0.0);
   }
   for (int w = 0; w < CRATER_SUB_BLOCK / 64; w++) due[w] = 0;
   for (int j = 0; j < count; j++) due[j >> 6] |= (uint64_t)(flag[j] != 0.0) << (j & 63);
@@ -420,7 +417,7 @@ void crater_integrate_substep(crater_state *state, const crater_model *model) {
     int64_t i = lv->grains[m];
     grain_sums own = {{0, 0, 0}, 0.0, 0.0, 0.0};
     crater_contact_energy cylinder = {0, 0, 0};
-    double d2 = grain_step(state, model, i, lv->dt[state->particles.level[i]], 1, 0, &own, &cylinder);
+    double d2 = grain_substep(state, model, i, lv->dt[state->particles.level[i]], &own, &cylinder);
     if (d2 > drift2) drift2 = d2;
     if (!split) {
       acc.e.hysteresis += own.e.hysteresis, acc.e.friction += own.e.friction;

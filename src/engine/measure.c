@@ -24,7 +24,7 @@ void crater_contact_stats_compute(const crater_state *state, const crater_model 
   double force_sum = sums[0];
   for (int64_t k = 0; k < pr->count; k++) {
     if (d->ops) {
-      int64_t low = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+      int64_t low = crater_pair_lo(pr, k);
       if (low < lo || low >= hi) continue;
     }
     double overlap = crater_pair_overlap(p, pr->a[k], pr->b[k]);

@@ -293,8 +293,6 @@ static void pair_put(crater_pairs *pr, int64_t to, const local_pair *q, const cr
 /* Replaces the moved grains' pairs by `fresh` (sorted, history filled in), in place, keeping
  * the list sorted by lower index: the pairs that stay close up, then from the back each
  * fresh pair goes in after the pairs that stay of its group. */
-static inline int32_t pair_lower(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
-
 static void local_merge(crater_pairs *pr, const unsigned char *flag, const local_pair *fresh, int64_t nfresh,
                         const crater_pairs *before) {
   /* the pairs that stay close up, run by run (moved a pair at a time, through every field,
@@ -314,7 +312,7 @@ static void local_merge(crater_pairs *pr, const unsigned char *flag, const local
   int64_t out = kept + nfresh, k = kept, f = nfresh;
   while (f > 0) { /* once the fresh pairs are in, the rest is in place */
     int64_t run = 0; /* the pairs above the next fresh one, which move up past it */
-    while (k - run > 0 && fresh[f - 1].lo < pair_lower(pr, k - run - 1)) run++;
+    while (k - run > 0 && fresh[f - 1].lo < crater_pair_lo(pr, k - run - 1)) run++;
     out -= run, k -= run;
     crater_pairs_move(pr, out, k, run);
     pair_put(pr, --out, &fresh[--f], before);

@@ -1,6 +1,7 @@
 /* Loops over grains or contacts that the compiler makes in vector registers: one copy of such a
- * function for each instruction set the machine may have (SSE2, which every x86-64 has, and
- * AVX2's twice as wide), the one for the machine chosen when the program starts. All copies
+ * function for each instruction set the machine may have (SSE2, which every x86-64 has, AVX2
+ * twice as wide, AVX-512 four times with 32 registers), the one for the machine chosen when
+ * the program starts. All copies
  * give the same bits: vector additions, multiplications, divisions and square roots round as
  * the scalar ones do, and no multiply-add is fused (-ffp-contract=off). Elsewhere, and under the
  * sanitizers (or built with -DCRATER_SIMD_ONE_COPY, to check that the copies agree), one copy. */

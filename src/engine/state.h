@@ -551,6 +551,10 @@ static inline double crater_drift2(const crater_particles *p, int64_t i) {
   return dx * dx + dy * dy + dz * dz;
 }
 
+/* A pair's lower and upper dense index (the list is sorted by the lower). */
+static inline int32_t crater_pair_lo(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k]; }
+static inline int32_t crater_pair_hi(const crater_pairs *pr, int64_t k) { return pr->a[k] < pr->b[k] ? pr->b[k] : pr->a[k]; }
+
 static inline double crater_pair_overlap(const crater_particles *p, int64_t a, int64_t b) {
   const double *xa = &p->x[3 * a], *xb = &p->x[3 * b];
   double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];

@@ -15,7 +15,8 @@ struct crater_model;
 #define CRATER_MIN_PARTICLES_PER_THREAD 4096
 void crater_engine_set_thread_grain(int64_t particles_per_thread);
 
-/* Threads to use for a stage over this many particles. */
+/* Threads to use for a stage over this many particles, or of this much work counted in grain
+ * updates (a stage whose items cost more passes their count times their cost). */
 int crater_threads_for(int64_t particles);
 
 /* Steps between balancings of a stage's cuts (crater_cuts_balance). */

@@ -1036,13 +1036,13 @@ static void gather_whole(const crater_state *state, crater_state *whole, int eve
   const size_t grow = grain_row_size(p), prow = pair_row_size(pr);
   int64_t nown = d->own_hi - d->own_lo, npairs = 0;
   for (int64_t k = 0; k < pr->count; k++) {
-    int64_t low = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+    int64_t low = crater_pair_lo(pr, k);
     npairs += low >= d->own_lo && low < d->own_hi;
   }
   char *g = crater_alloc((size_t)(nown > 0 ? nown : 1) * grow), *q = crater_alloc((size_t)(npairs > 0 ? npairs : 1) * prow);
   for (int64_t i = d->own_lo; i < d->own_hi; i++) grain_pack(p, i, d->gidx[i], g + (size_t)(i - d->own_lo) * grow);
   for (int64_t k = 0, m = 0; k < pr->count; k++) {
-    int64_t low = pr->a[k] < pr->b[k] ? pr->a[k] : pr->b[k];
+    int64_t low = crater_pair_lo(pr, k);
     if (low < d->own_lo || low >= d->own_hi) continue;
     pair_pack(pr, k, d->gidx[pr->a[k]], d->gidx[pr->b[k]], q + (size_t)m++ * prow);
   }
