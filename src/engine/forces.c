@@ -48,6 +48,16 @@ __attribute__((always_inline)) static inline int pair_apart(const double *xa, co
   return *dist2 >= reach * reach;
 }
 
+/* Bits k0 .. k0 + count - 1 (count <= 64) of the bit array words, as bits 0 .. count - 1;
+ * the word after the one that holds the last bit is read, and must exist. */
+static inline uint64_t crater_bits_at(const uint64_t *words, int64_t k0, int count) {
+  const int64_t w = k0 >> 6;
+  const int off = (int)(k0 & 63);
+  uint64_t bits = words[w] >> off;
+  if (off) bits |= words[w + 1] << (64 - off);
+  return count < 64 ? bits & ((1ull << count) - 1) : bits;
+}
+
 /* The pair is out of contact: its history ends. */
 static inline void pair_history_end(double *shear, double *roll, double *dmax) {
   *dmax = 0.0;
@@ -426,8 +436,7 @@ __attribute__((always_inline)) static inline double run_range(const crater_state
     double geom[PAIR_CHUNK][4]; /* each pair's d and dist2 from the test, for the loop */
     for (int64_t m = q; m < pl->crossing && pl->cross[m] < kn; m++) forced |= 1ull << (pl->cross[m] - k0);
     for (int64_t m = r; m < nrelax && rx->pairs[m] < kn; m++) forced |= 1ull << (rx->pairs[m] - k0);
-    if (slow)
-      for (int64_t k = k0; k < kn; k++) forced |= (uint64_t)(slow[k] != 0) << (k - k0);
+    if (slow) forced |= crater_bits_at(state->levels.slow_bits, k0, (int)(kn - k0));
     for (int64_t k = k0; k < kn; k++) {
       const int64_t a = pr->a[k], b = pr->b[k];
       double *g = geom[k - k0];

@@ -242,9 +242,16 @@ __attribute__((always_inline)) static inline void integrate_sub_block(crater_sta
   double drift2 = 0.0, outside = -1.0;
   int64_t begin = sb * SB - shift > lo ? sb * SB - shift : lo, end = (sb + 1) * SB - shift < hi ? (sb + 1) * SB - shift : hi;
   const int count = end > begin ? (int)(end - begin) : 0;
+  /* A sub-block without a grain of a finer level or kicked (most of a bed: the fragments sit
+   * together, sorted by cell) steps single-rate: dt and a zero extra are what a coarse grain
+   * gets multi-rate, and the mean force plus zero has the force's size (the same damping). */
+  unsigned char fine_any = 0;
+  if (multirate)
+    for (int j = 0; j < count; j++) fine_any |= p->level[begin + j] | p->kickable[begin + j];
+  const int mr = multirate && fine_any;
   /* each grain's dt, its mean force's extra (zero but for a multi-rate grain), its terms */
   double dts[CRATER_SUB_BLOCK], extra[6][CRATER_SUB_BLOCK], terms[CRATER_SUB_BLOCK][4]; /* (extra by column) */
-  if (multirate)
+  if (mr)
     for (int j = 0; j < count; j++) {
       const int64_t i = begin + j;
       const int fine = p->level[i] | p->kickable[i];
@@ -259,13 +266,13 @@ __attribute__((always_inline)) static inline void integrate_sub_block(crater_sta
     for (uint64_t bits = due[w]; bits; bits &= bits - 1) {
       const int j = 64 * w + __builtin_ctzll(bits);
       const int64_t i = begin + j;
-      const int fine = multirate && (p->level[i] | p->kickable[i]);
-      grain_walls(state, model, i, multirate ? dts[j] : dt, fine, &acc.e, inside, &outside, NULL);
+      const int fine = mr && (p->level[i] | p->kickable[i]);
+      grain_walls(state, model, i, mr ? dts[j] : dt, fine, &acc.e, inside, &outside, NULL);
     }
-  motion_run(p, begin, count, multirate ? dts : NULL, dt, g, alpha, multirate ? &extra[0][0] : NULL, terms);
+  motion_run(p, begin, count, mr ? dts : NULL, dt, g, alpha, mr ? &extra[0][0] : NULL, terms);
   for (int j = 0; j < count; j++) {
     acc.kinetic += 0.5 * terms[j][0];
-    acc.damping -= terms[j][1] * (multirate ? dts[j] : dt);
+    acc.damping -= terms[j][1] * (mr ? dts[j] : dt);
     acc.potential -= terms[j][2];
     if (terms[j][3] > drift2) drift2 = terms[j][3];
   }

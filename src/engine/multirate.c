@@ -19,6 +19,9 @@
 #include <math.h>
 #include <string.h>
 
+#include <omp.h>
+
+#include "engine/threads.h"
 #include "engine/timestep.h"
 
 /* Room for the particles and pairs of the state and the fine ones; the kicks' buffer starts
@@ -37,6 +40,7 @@ static void levels_reserve(crater_levels *lv, int64_t particles, int64_t pairs) 
   if (pairs > lv->pair_capacity) {
     int64_t cap = pairs + pairs / 4 + 16;
     lv->pair_level = crater_realloc(lv->pair_level, (size_t)cap);
+    lv->slow_bits = crater_realloc(lv->slow_bits, (size_t)(cap / 64 + 2) * sizeof(uint64_t));
     lv->pairs = crater_realloc(lv->pairs, (size_t)cap * sizeof(int64_t));
     lv->pair_relax = crater_realloc(lv->pair_relax, (size_t)cap * sizeof(int64_t));
     lv->pair_capacity = cap;
@@ -72,27 +76,63 @@ static void make_lists(crater_state *state) {
   if (d->ops) top = (int)d->ops->max(d, (double)top);
   lv->top = top, lv->updates = updates;
   for (int L = 0; L <= CRATER_MAX_LEVELS; L++) lv->dt[L] = ldexp(state->dt, -L);
-  for (int64_t k = 0; k < np; k++) {
-    int64_t a = pr->a[k], b = pr->b[k];
-    if (p->level[a] < p->level[b]) p->kickable[a] = 1;
-    else if (p->level[b] < p->level[a]) p->kickable[b] = 1;
+  /* The passes over the pairs, threaded: each thread a contiguous run of them (in the second,
+   * of whole words of slow_bits). A grain of several pairs may be marked kickable by two
+   * threads at once (the same byte set to 1: relaxed atomic stores). The fine pairs go into
+   * their levels' lists in pair order: each thread's run of each level after the runs before
+   * it. */
+  const int threads = crater_threads_for(np / 4); /* a pair costs a fraction of a grain update */
+  int64_t (*count_t)[CRATER_MAX_LEVELS + 2] = lv->list_counts;
+  if (threads > lv->list_count_threads) {
+    lv->list_counts = count_t = crater_realloc(lv->list_counts, (size_t)threads * sizeof *count_t);
+    lv->list_count_threads = threads;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    for (int64_t k = np * t / nt; k < np * (t + 1) / nt; k++) {
+      int64_t a = pr->a[k], b = pr->b[k];
+      if (p->level[a] < p->level[b]) __atomic_store_n(&p->kickable[a], 1, __ATOMIC_RELAXED);
+      else if (p->level[b] < p->level[a]) __atomic_store_n(&p->kickable[b], 1, __ATOMIC_RELAXED);
+    }
   }
   if (d->ops) d->ops->ghosts(state, CRATER_GHOSTS_LEVELS);
-  int64_t count[CRATER_MAX_LEVELS + 2] = {0}, at[CRATER_MAX_LEVELS + 2];
-  for (int64_t k = 0; k < np; k++) {
-    int64_t a = pr->a[k], b = pr->b[k];
-    int lc = pair_level_of(p, pr, k);
-    lv->pair_level[k] = (uint8_t)(lc > 0 || p->kickable[a] || p->kickable[b] ? 0x80 | lc : 0);
-    count[lc]++;
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const int64_t k0 = np * t / nt / 64 * 64, k1 = t + 1 == nt ? np : np * (t + 1) / nt / 64 * 64;
+    int64_t *own = count_t[t];
+    memset(own, 0, sizeof count_t[t]);
+    for (int64_t k = k0; k < k1; k++) {
+      int64_t a = pr->a[k], b = pr->b[k];
+      int lc = pair_level_of(p, pr, k);
+      lv->pair_level[k] = (uint8_t)(lc > 0 || p->kickable[a] || p->kickable[b] ? 0x80 | lc : 0);
+      own[lc]++;
+    }
+    for (int64_t w = k0 / 64; w < (k1 + 63) / 64; w++) {
+      uint64_t bits = 0;
+      for (int64_t k = 64 * w; k < 64 * w + 64 && k < k1; k++) bits |= (uint64_t)(lv->pair_level[k] != 0) << (k & 63);
+      lv->slow_bits[w] = bits;
+    }
+    if (t + 1 == nt) lv->slow_bits[(np + 63) / 64] = 0; /* (a chunk's bits read the word after) */
+#pragma omp barrier
+    /* where this thread's run of each level starts: the level's place, finest first, then the
+     * runs of the threads before (every thread works the same sums out) */
+    int64_t at[CRATER_MAX_LEVELS + 2], from = 0;
+    for (int L = CRATER_MAX_LEVELS + 1; L >= 1; L--) {
+      at[L] = from;
+      for (int u = 0; u < nt; u++) from += count_t[u][L], at[L] += u < t ? count_t[u][L] : 0;
+    }
+    for (int64_t k = k0; k < k1; k++) {
+      int lc = lv->pair_level[k] & 0x7f;
+      if (lc > 0) lv->pairs[at[lc]++] = k;
+    }
   }
-  /* counting sorts, finest first */
+  int64_t count[CRATER_MAX_LEVELS + 2] = {0}, at[CRATER_MAX_LEVELS + 2];
+  for (int u = 0; u < threads; u++)
+    for (int L = 0; L <= CRATER_MAX_LEVELS + 1; L++) count[L] += count_t[u][L];
   lv->pairs_from[top + 1] = 0;
   for (int L = top; L >= 0; L--) lv->pairs_from[L] = lv->pairs_from[L + 1] + count[L];
-  for (int L = top; L >= 1; L--) at[L] = lv->pairs_from[L + 1];
-  for (int64_t k = 0; k < np; k++) {
-    int lc = lv->pair_level[k] & 0x7f;
-    if (lc > 0) lv->pairs[at[lc]++] = k;
-  }
   /* each fine pair's place among the relaxing pairs (both lists are in pair order within a
    * level): a sub-step would otherwise search for it */
   for (int L = top; L >= 1; L--) {
@@ -134,11 +174,23 @@ void crater_levels_make(crater_state *state, const crater_model *model) {
    * grain's times 2^levels (before the roots, as crater_stable_dt takes them), over every
    * rank's grains */
   double originals = INFINITY, finest = INFINITY, coarsest = 0.0;
-  for (int64_t i = lo; i < hi; i++) {
-    double q = crater_mass_per_stiffness(p, model, p->x, i);
-    if (p->generation[i] == 0 && q < originals) originals = q;
-    if (q < finest) finest = q;
-    if (q > coarsest) coarsest = q;
+  const int threads = crater_threads_for(n); /* (minima, maxima and counts: the same in any order) */
+#pragma omp parallel num_threads(threads)
+  {
+    double own_originals = INFINITY, own_finest = INFINITY, own_coarsest = 0.0;
+#pragma omp for schedule(static) nowait
+    for (int64_t i = lo; i < hi; i++) {
+      double q = crater_mass_per_stiffness(p, model, p->x, i);
+      if (p->generation[i] == 0 && q < own_originals) own_originals = q;
+      if (q < own_finest) own_finest = q;
+      if (q > own_coarsest) own_coarsest = q;
+    }
+#pragma omp critical(crater_levels_bounds)
+    {
+      if (own_originals < originals) originals = own_originals;
+      if (own_finest < finest) finest = own_finest;
+      if (own_coarsest > coarsest) coarsest = own_coarsest;
+    }
   }
   int64_t grains = hi - lo;
   if (d->ops) {
@@ -157,6 +209,7 @@ void crater_levels_make(crater_state *state, const crater_model *model) {
    * level 0, the whole step) */
   const int64_t before = state->step > 0 ? (state->step - 1) * CRATER_CLOCK_STEP + 1 : -1;
   int64_t carried = 0; /* (this rank's) */
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : carried)
   for (int64_t i = 0; i < n; i++) { /* (a split bed's ghosts get theirs from their ranks) */
     double own = model->safety * sqrt(crater_mass_per_stiffness(p, model, p->x, i));
     int L = 0;

@@ -302,8 +302,8 @@ void crater_state_free(crater_state *state) {
   crater_pairs_free(&ns->before);
   free(state->block_sums);
   crater_levels *lv = &state->levels;
-  free(lv->pair_level), free(lv->pairs), free(lv->pair_relax), free(lv->grains);
-  free(lv->kick), free(lv->kicked), free(lv->kick_on), free(lv->pair_terms), free(lv->sum_rows);
+  free(lv->pair_level), free(lv->slow_bits), free(lv->pairs), free(lv->pair_relax), free(lv->grains);
+  free(lv->kick), free(lv->kicked), free(lv->kick_on), free(lv->pair_terms), free(lv->sum_rows), free(lv->list_counts);
   crater_hammer *h = &state->hammer;
   free(h->pebble_x), free(h->wall_shear), free(h->wall_dmax), free(h->lookup);
   crater_array_free(h->shares);

@@ -297,6 +297,7 @@ typedef struct crater_levels {
   /* the force loops' slow path: (pairs) 0 for a pair of two level-0 grains neither of which is
    * kickable (the single-rate path), else 0x80 | the pair's level */
   uint8_t *pair_level;
+  uint64_t *slow_bits;     /* (pairs / 64 + 2 words) bit k % 64 of word k / 64: pair_level[k] != 0 */
   /* the pairs and grains of level >= 1, finest first, in pair or dense order within a level;
    * pairs[0 .. pairs_from[L]) have level >= L, and so for grains */
   int64_t *pairs, *pair_relax; /* pair_relax: each one's place in relax.pairs, -1 if not relaxing */
@@ -312,6 +313,8 @@ typedef struct crater_levels {
   double *pair_terms;      /* (fine pairs x 13) a sub-step's pair forces and energies, then applied in order */
   double *sum_rows;        /* a split bed's sub-step energy rows (crater_levels_list_sums) */
   int64_t sum_row_capacity;
+  int64_t (*list_counts)[CRATER_MAX_LEVELS + 2]; /* (list_count_threads) making the lists: each thread's pairs per level */
+  int list_count_threads;
   /* for tests: called after every sub-step of a step that has several (NULL: none) */
   void (*observe)(const struct crater_state *state, void *user);
   void *observe_user;
