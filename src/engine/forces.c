@@ -145,9 +145,6 @@ __attribute__((always_inline)) static inline int pair_contact(const crater_parti
  * each grain's mean motion over the pair's last interval, and each grain takes its share of the
  * force, 2^-(level difference) of it (the pair steps that much more often than the grain). */
 
-static inline double level_share(int pair_level, int grain_level) {
-  return 1.0 / (double)(1 << (pair_level - grain_level)); /* exact */
-}
 
 /* Pair k's contact at its level, its grains at xa and xb: the level's dt, and each grain's mean
  * motion over the pair's last interval when kicks changed its velocity inside it. */
@@ -182,7 +179,7 @@ __attribute__((noinline)) static int slow_pair_contact(const crater_state *state
 /* Grain i of slow pair k takes its share of the pair's force on a (sign +1 for a, -1 for b). */
 static inline void slow_pair_add(crater_particles *p, const crater_levels *lv, int64_t k, int64_t i, double sign,
                                  const double fm[9], int rolling) {
-  double w = level_share(lv->pair_level[k] & 0x7f, p->level[i]), sw = sign * w, r = p->radius[i];
+  double w = crater_level_share((lv->pair_level[k] & 0x7f) - p->level[i]), sw = sign * w, r = p->radius[i];
   double *f = &p->f[3 * i], *t = &p->t[3 * i];
   f[0] += sw * fm[0], f[1] += sw * fm[1], f[2] += sw * fm[2];
   t[0] += w * (r * fm[3]), t[1] += w * (r * fm[4]), t[2] += w * (r * fm[5]);

@@ -7,6 +7,7 @@
 
 #include "engine/contact.h"
 #include "engine/strength.h"
+#include "engine/threads.h"
 #include "engine/walls.h"
 
 void crater_contact_stats_compute(const crater_state *state, const crater_model *model,
@@ -168,15 +169,34 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
   if (stress) memset(stress, 0, (size_t)n * sizeof(double));
   if (criticality) memset(criticality, 0, (size_t)n * sizeof(double));
   crater_contact_energy e = {0, 0, 0};
-  /* each grain's sigma_lim once (a power law), not once per contact */
+  /* each grain's sigma_lim once (a power law), not once per contact, and once for a run of
+   * grains of one size (a bed's grains come in a few sizes) */
+  const int threads = crater_threads_for(n);
   double *sigma = crater_alloc(((size_t)n + 1) * sizeof(double));
-  for (int64_t i = 0; i < n; i++) sigma[i] = crater_sigma_lim(st, 2 * p->radius[i]);
-  for (int64_t k = 0; k < pr->count; k++) {
+#pragma omp parallel num_threads(threads)
+  {
+    double size = NAN, value = 0.0; /* (NaN: the first grain computes it) */
+#pragma omp for schedule(static)
+    for (int64_t i = 0; i < n; i++) {
+      if (p->radius[i] != size) size = p->radius[i], value = crater_sigma_lim(st, 2 * size);
+      sigma[i] = value;
+    }
+  }
+  /* each pair's normal force (-1 where it does not push: a force is never negative) on the
+   * threads, then added to the grains in pair order */
+  const int64_t np = pr->count;
+  double *pair_fn = crater_alloc(((size_t)np + 1) * sizeof(double));
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int64_t k = 0; k < np; k++) {
+    double fn, d[3], dist;
+    pair_fn[k] = pair_pushes(p, pr, &model->particle_law, k, &fn, d, &dist) ? fn : -1.0;
+  }
+  for (int64_t k = 0; k < np; k++) {
     int64_t a = pr->a[k], b = pr->b[k];
     double ra = p->radius[a], rb = p->radius[b];
     /* relaxing siblings: the force (and so the stress) acts only past the reference overlap */
-    double fn, d[3], dist;
-    if (!pair_pushes(p, pr, &model->particle_law, k, &fn, d, &dist)) continue;
+    const double fn = pair_fn[k];
+    if (fn < 0.0) continue;
     double r_eff = ra * rb / (ra + rb);
     /* siblings of one break overlap by construction: their mutual push is an artifact of the
      * replacement, not a load that crushes either of them, so it counts in their stress but
@@ -218,7 +238,7 @@ void crater_particle_measures(const crater_state *state, const crater_model *mod
                   p->strength[i] * crater_force_limit_at(sigma[i], r * rp / (r + rp), st->e_particle_hammer));
     }
   }
-  free(sigma);
+  free(sigma), free(pair_fn);
   if (stress)
     for (int64_t i = 0; i < n; i++) {
       double r = p->radius[i];

@@ -88,6 +88,14 @@ static inline int crater_levels_mean_motion(const crater_state *state, int64_t i
   return 1;
 }
 
+/* 2^-d for a difference of levels d, 0 <= d <= CRATER_MAX_LEVELS: exact, and a load rather than
+ * a division in the loops that share a contact's force among its grains. */
+static inline double crater_level_share(int d) {
+  static const double share[] = {1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.015625, 0.0078125, 0.00390625};
+  _Static_assert(sizeof share / sizeof share[0] > CRATER_MAX_LEVELS, "a share for every difference of levels");
+  return share[d];
+}
+
 /* A contact of `level` evaluated now gives grain i the force f and moment t. A grain that steps
  * now takes them into its force as their share of its own step, 2^-(level - its level); a grain
  * off its step gets the impulse over the contact's dt as a kick at the end of the sub-step. */
@@ -98,7 +106,7 @@ static inline void crater_levels_receive(crater_state *state, int64_t i, const d
   if (crater_is_ghost(state, i)) return; /* a split bed: its own rank gives it the contact */
   int li = p->level[i];
   if (li >= lv->due) {
-    double w = 1.0 / (double)(1 << (level - li)); /* exact */
+    double w = crater_level_share(level - li);
     double *fi = &p->f[3 * i], *ti = &p->t[3 * i];
     fi[0] += w * f[0], fi[1] += w * f[1], fi[2] += w * f[2];
     ti[0] += w * t[0], ti[1] += w * t[1], ti[2] += w * t[2];
