@@ -97,10 +97,12 @@ static void make_lists(crater_state *state) {
     }
   }
   if (d->ops) d->ops->ghosts(state, CRATER_GHOSTS_LEVELS);
+  int runs = 1; /* the threads the runtime gave, each a run of pairs */
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const int64_t k0 = np * t / nt / 64 * 64, k1 = t + 1 == nt ? np : np * (t + 1) / nt / 64 * 64;
+    if (t == 0) runs = nt;
     int64_t *own = count_t[t];
     memset(own, 0, sizeof count_t[t]);
     for (int64_t k = k0; k < k1; k++) {
@@ -129,7 +131,7 @@ static void make_lists(crater_state *state) {
     }
   }
   int64_t count[CRATER_MAX_LEVELS + 2] = {0}, at[CRATER_MAX_LEVELS + 2];
-  for (int u = 0; u < threads; u++)
+  for (int u = 0; u < runs; u++)
     for (int L = 0; L <= CRATER_MAX_LEVELS + 1; L++) count[L] += count_t[u][L];
   lv->pairs_from[top + 1] = 0;
   for (int L = top; L >= 0; L--) lv->pairs_from[L] = lv->pairs_from[L + 1] + count[L];
