@@ -6,7 +6,8 @@ was taken in the middle of a blow (with breakage: with fragments' reference over
 relaxing); the settled bed is reused by a second run; a settling killed part-way goes on from its
 last save and gives the same bytes. With "multirate" as third argument: the breakage checks
 with multi-rate stepping (time.levels 3, the fragments a level finer than the bed), the
-checkpoint resumed from holding kicks (a version-5 state file)."""
+checkpoint resumed from holding kicks (a version-5 state file), and two threads asked for where
+the runtime gives one."""
 import filecmp
 import json
 import os
@@ -58,6 +59,16 @@ snaps = sorted(os.listdir(os.path.join(work, "t1", "snapshots")))
 check(len(snaps) > 5, f"{len(snaps)} snapshot files")
 check(all(filecmp.cmp(os.path.join(work, "t1", "snapshots", s), os.path.join(work, "t2", "snapshots", s), shallow=False)
           for s in snaps), "snapshots byte-identical at 1 and 2 threads")
+
+if multirate:
+    # two threads asked for and one given (OMP_THREAD_LIMIT): the stages that join per-thread
+    # work must join what the threads the runtime gave did (the fine lists once summed the
+    # counts of threads it had not given, and the blow blew up)
+    run(["run", scene("tiny.yaml"), "-o", os.path.join(work, "limited"), "--threads", "2"] + common,
+        dict(env, OMP_THREAD_LIMIT="1"))
+    for name in ["timeseries.csv", "blows.csv", "psd.csv"]:
+        check(filecmp.cmp(os.path.join(work, "t1", name), os.path.join(work, "limited", name), shallow=False),
+              f"{name}: two threads asked for and one given, byte-identical to one thread")
 
 # kill part-way, resume, compare with the uninterrupted run t2
 killed = os.path.join(work, "killed")
