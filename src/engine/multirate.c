@@ -105,16 +105,15 @@ static void make_lists(crater_state *state) {
     if (t == 0) runs = nt;
     int64_t *own = count_t[t];
     memset(own, 0, sizeof count_t[t]);
+    uint64_t bits = 0; /* (k0 is a word's first bit) */
     for (int64_t k = k0; k < k1; k++) {
       int64_t a = pr->a[k], b = pr->b[k];
       int lc = pair_level_of(p, pr, k);
-      lv->pair_level[k] = (uint8_t)(lc > 0 || p->kickable[a] || p->kickable[b] ? 0x80 | lc : 0);
+      uint8_t flag = (uint8_t)(lc > 0 || p->kickable[a] || p->kickable[b] ? 0x80 | lc : 0);
+      lv->pair_level[k] = flag;
+      bits |= (uint64_t)(flag != 0) << (k & 63);
+      if ((k & 63) == 63 || k + 1 == k1) lv->slow_bits[k >> 6] = bits, bits = 0;
       own[lc]++;
-    }
-    for (int64_t w = k0 / 64; w < (k1 + 63) / 64; w++) {
-      uint64_t bits = 0;
-      for (int64_t k = 64 * w; k < 64 * w + 64 && k < k1; k++) bits |= (uint64_t)(lv->pair_level[k] != 0) << (k & 63);
-      lv->slow_bits[w] = bits;
     }
     if (t + 1 == nt) lv->slow_bits[(np + 63) / 64] = 0; /* (a chunk's bits read the word after) */
 #pragma omp barrier
@@ -175,25 +174,8 @@ void crater_levels_make(crater_state *state, const crater_model *model) {
   /* each grain's m / k_max and the bounds of dt: the generation-0 grains' step, and the finest
    * grain's times 2^levels (before the roots, as crater_stable_dt takes them), over every
    * rank's grains */
-  double originals = INFINITY, finest = INFINITY, coarsest = 0.0;
-  const int threads = crater_threads_for(n); /* (minima, maxima and counts: the same in any order) */
-#pragma omp parallel num_threads(threads)
-  {
-    double own_originals = INFINITY, own_finest = INFINITY, own_coarsest = 0.0;
-#pragma omp for schedule(static) nowait
-    for (int64_t i = lo; i < hi; i++) {
-      double q = crater_mass_per_stiffness(p, model, p->x, i);
-      if (p->generation[i] == 0 && q < own_originals) own_originals = q;
-      if (q < own_finest) own_finest = q;
-      if (q > own_coarsest) own_coarsest = q;
-    }
-#pragma omp critical(crater_levels_bounds)
-    {
-      if (own_originals < originals) originals = own_originals;
-      if (own_finest < finest) finest = own_finest;
-      if (own_coarsest > coarsest) coarsest = own_coarsest;
-    }
-  }
+  const crater_stiffness_bounds bounds = crater_mass_per_stiffness_bounds(state, model, lo, hi);
+  double originals = bounds.originals, finest = bounds.finest, coarsest = bounds.coarsest;
   int64_t grains = hi - lo;
   if (d->ops) {
     originals = d->ops->min(d, originals), finest = d->ops->min(d, finest), coarsest = d->ops->max(d, coarsest);
@@ -211,7 +193,7 @@ void crater_levels_make(crater_state *state, const crater_model *model) {
    * level 0, the whole step) */
   const int64_t before = state->step > 0 ? (state->step - 1) * CRATER_CLOCK_STEP + 1 : -1;
   int64_t carried = 0; /* (this rank's) */
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : carried)
+#pragma omp parallel for schedule(static) num_threads(crater_threads_for(n)) reduction(+ : carried)
   for (int64_t i = 0; i < n; i++) { /* (a split bed's ghosts get theirs from their ranks) */
     double own = model->safety * sqrt(crater_mass_per_stiffness(p, model, p->x, i));
     int L = 0;

@@ -34,4 +34,14 @@ static inline double crater_mass_per_stiffness(const crater_particles *p, const 
  * wall's stiffness (sqrt(20) = 4.5x larger steps with the defaults). */
 double crater_stable_dt(const crater_state *state, const crater_model *model);
 
+/* The bounds of crater_mass_per_stiffness over grains lo .. hi - 1 at their positions: the
+ * least (finest), the least among the generation-0 grains (originals), the greatest
+ * (coarsest); INFINITY, INFINITY and 0 for no grain. On the threads: minima and maxima are the
+ * same in any order. */
+typedef struct crater_stiffness_bounds {
+  double finest, originals, coarsest;
+} crater_stiffness_bounds;
+crater_stiffness_bounds crater_mass_per_stiffness_bounds(const crater_state *state, const crater_model *model,
+                                                         int64_t lo, int64_t hi);
+
 #endif
